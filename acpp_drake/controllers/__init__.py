@@ -1,0 +1,16 @@
+"""Joint-space controllers as Drake LeafSystems, all sampled at a period T with the torque held in state."""
+
+from acpp_drake.controllers._base import JointSpaceController
+from acpp_drake.controllers.adaptive import PROJECTIONS, AdaptiveActuatorInertiaController
+from acpp_drake.controllers.drake_idc import SampledInverseDynamicsController
+from acpp_drake.controllers.idfl import IDFLController
+from acpp_drake.controllers.joint_pd import PDController
+
+__all__ = [
+    "AdaptiveActuatorInertiaController",
+    "IDFLController",
+    "JointSpaceController",
+    "PDController",
+    "PROJECTIONS",
+    "SampledInverseDynamicsController",
+]

@@ -1,0 +1,123 @@
+"""The adaptive actuator-inertia controller, ACPP paper eqs (6)-(10), with or without the ACPP projection."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+
+from acpp_drake import validation
+from acpp_drake.controllers._base import JointSpaceController
+from acpp_drake.projection import acpp_euler_step
+
+PROJECTIONS = ("none", "positive")
+
+
+class AdaptiveActuatorInertiaController(JointSpaceController):
+    """Adaptive tracking control that estimates the reflected actuator inertia ``a_m = (eta_i r_i^2)``.
+
+    With ``qtilde = q - q_d``, ``qdot_r = qdot_d - alpha qtilde``, ``qddot_r = qddot_d - alpha qtilde_dot``
+    and the sliding vector ``s = qdot - qdot_r`` (6), the torque is eq (9) with ERRATA A1 (the velocity
+    *error*, which the Lyapunov argument (11)-(14) needs; the printed ``-K_v qdot`` only agrees for a
+    constant set-point):
+
+        u = -K_v qtilde_dot - K_p qtilde + M(q) qddot_r + C(q, qdot) qdot_r + g(q) + diag(qddot_r) a_hat,
+
+    where ``C`` is the Christoffel form recovered by polarisation (ERRATA A2, :mod:`acpp_drake.dynamics`).
+    The nominal adaptation rate is eq (10), ``nu = -L_m diag(qddot_r) s``, integrated by Euler at ``T``:
+
+    - ``projection="none"``: ``a_hat[k+1] = a_hat[k] + T nu[k]``, the paper's plain law (9)-(10), which
+      lets estimates go negative;
+    - ``projection="positive"``: ACPP, eqs (15)-(17) (ERRATA A7, :func:`acpp_drake.projection.acpp_euler_step`):
+      an estimate at or below ``beta`` whose rate points further down lands exactly on ``beta``.
+
+    ``M``, ``C`` and ``g`` come from the control plant (the paper's nominal model, links only; a control
+    plant that already carries some reflected inertia makes ``a_hat`` estimate the remainder).
+
+    .. pydrake_system::
+
+        name: AdaptiveActuatorInertiaController
+        input_ports:
+        - estimated_state
+        - desired_state
+        - desired_acceleration
+        output_ports:
+        - actuation
+        - actuator_inertia_estimate
+
+    ``actuator_inertia_estimate`` is ``a_hat[k+1]`` from the last update, i.e. the estimate the next torque
+    will use. Sampling semantics: :class:`JointSpaceController`.
+
+    Args:
+        control_plant: finalized, fully actuated MultibodyPlant the law computes with.
+        kp, kv: ``K_p``, ``K_v``: a positive scalar, a positive diagonal, or a symmetric positive-definite
+            matrix.
+        alpha: the sliding-surface slope ``alpha`` > 0.
+        adaptation_gain: diagonal of ``L_m`` (a positive scalar or vector).
+        initial_estimate: ``a_hat[0]`` [kg m^2], a scalar or one per joint.
+        period: sampling period ``T`` [s].
+        projection: ``"none"`` or ``"positive"``.
+        beta: the lower bound ``beta`` > 0 of the ``"positive"`` projection; must be None for ``"none"``.
+            With ``"positive"`` every initial estimate must be >= ``beta``.
+    """
+
+    def __init__(
+        self,
+        control_plant: MultibodyPlant,
+        *,
+        kp,
+        kv,
+        alpha: float,
+        adaptation_gain,
+        initial_estimate,
+        period: float,
+        projection: str = "positive",
+        beta: float | None = None,
+    ):
+        if not isinstance(projection, str):
+            raise TypeError(f"projection: expected one of {PROJECTIONS}, got {type(projection).__name__}")
+        if projection not in PROJECTIONS:
+            raise ValueError(f"projection: expected one of {PROJECTIONS}, got {projection!r}")
+        n = validation.fully_actuated_plant(control_plant, "control_plant").shape[0]
+        a0 = validation.vector(initial_estimate, n, "initial_estimate")
+        if projection == "positive":
+            if beta is None:
+                raise ValueError("beta: the 'positive' projection needs a lower bound beta > 0")
+            beta = validation.positive_scalar(beta, "beta")
+            if np.any(a0 < beta):
+                raise ValueError(f"initial_estimate: every entry must be >= beta = {beta}, got {a0.tolist()}")
+        elif beta is not None:
+            raise ValueError("beta: only the 'positive' projection uses beta; pass beta=None with 'none'")
+        super().__init__(control_plant, period, initial_estimate=a0)
+        self._kp = validation.gain_matrix(kp, n, "kp")
+        self._kv = validation.gain_matrix(kv, n, "kv")
+        self._alpha = validation.positive_scalar(alpha, "alpha")
+        self._gamma = validation.positive_vector(adaptation_gain, n, "adaptation_gain")
+        self._projection = projection
+        self._beta = beta
+        self.DeclareStateOutputPort("actuator_inertia_estimate", self._estimate_index)
+
+    @property
+    def projection(self) -> str:
+        return self._projection
+
+    @property
+    def beta(self) -> float | None:
+        return self._beta
+
+    def _control(self, context, q, v, q_d, v_d, a_d):
+        a_hat = context.get_discrete_state(self._estimate_index).get_value()
+        q_err, v_err = q - q_d, v - v_d
+        qdot_r = v_d - self._alpha * q_err
+        qddot_r = a_d - self._alpha * v_err
+        s = v_err + self._alpha * q_err
+        tau = (
+            self._terms.mass_times_plus_coriolis(qddot_r, qdot_r)
+            + self._terms.gravity()
+            - self._kv @ v_err
+            - self._kp @ q_err
+            + qddot_r * a_hat
+        )
+        nu = -self._gamma * qddot_r * s
+        if self._projection == "positive":
+            return tau, acpp_euler_step(a_hat, nu, self._beta, self._period)
+        return tau, a_hat + self._period * nu

@@ -1,0 +1,42 @@
+"""Inverse dynamics with feedback linearisation, ACPP paper eqs (3)-(4)."""
+
+from __future__ import annotations
+
+from pydrake.multibody.plant import MultibodyPlant
+
+from acpp_drake import validation
+from acpp_drake.controllers._base import JointSpaceController
+
+
+class IDFLController(JointSpaceController):
+    """``u = M(q) a_q + C(q, qdot) qdot + g(q)`` (3) with ``a_q = qddot_d - K_v qtilde_dot - K_p qtilde`` (4).
+
+    ``qtilde = q - q_d``. ``M``, ``C`` and ``g`` come from the control plant given here (the paper's
+    nominal model: links only). With ``K_p``, ``K_v`` diagonal this is Drake's ``InverseDynamicsController``
+    with ``ki = 0``, sampled at ``period`` (sampling semantics: :class:`JointSpaceController`).
+
+    .. pydrake_system::
+
+        name: IDFLController
+        input_ports:
+        - estimated_state
+        - desired_state
+        - desired_acceleration
+        output_ports:
+        - actuation
+
+    Args:
+        control_plant: finalized, fully actuated MultibodyPlant the law computes with.
+        kp, kv: ``K_p``, ``K_v``: a positive scalar, a positive diagonal, or a symmetric positive-definite
+            matrix.
+        period: sampling period ``T`` [s].
+    """
+
+    def __init__(self, control_plant: MultibodyPlant, *, kp, kv, period: float):
+        super().__init__(control_plant, period)
+        self._kp = validation.gain_matrix(kp, self._n, "kp")
+        self._kv = validation.gain_matrix(kv, self._n, "kv")
+
+    def _control(self, context, q, v, q_d, v_d, a_d):
+        a_q = a_d - self._kv @ (v - v_d) - self._kp @ (q - q_d)
+        return self._terms.inverse_dynamics(a_q), None

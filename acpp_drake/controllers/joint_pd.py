@@ -1,0 +1,45 @@
+"""PD control with Coriolis and gravity compensation, ACPP paper eq (5), extended to tracking."""
+
+from __future__ import annotations
+
+from pydrake.multibody.plant import MultibodyPlant
+
+from acpp_drake import validation
+from acpp_drake.controllers._base import JointSpaceController
+
+
+class PDController(JointSpaceController):
+    """``u = -K_p qtilde - K_v qtilde_dot + M(q) qddot_d + C(q, qdot) qdot + g(q)``.
+
+    For a set-point (``qddot_d = 0``) this is eq (5) of the ACPP paper exactly (Shen & Featherstone's law):
+    the PD feedback reaches the motors unscaled by ``M``, which is why it is insensitive to the
+    ill-conditioning of ``M``. The paper's law is for regulation only; to track a moving ``q_d(t)`` the
+    feedforward ``M(q) qddot_d`` is added, which gives the nominal closed loop
+    ``M(q) qtilde_ddot + K_v qtilde_dot + K_p qtilde = 0``. That loop is not covered by a global Lyapunov
+    proof when ``M`` varies fast (``Mdot`` is not cancelled); keep ``K_v`` large against ``Mdot / 2``.
+
+    .. pydrake_system::
+
+        name: PDController
+        input_ports:
+        - estimated_state
+        - desired_state
+        - desired_acceleration
+        output_ports:
+        - actuation
+
+    Args:
+        control_plant: finalized, fully actuated MultibodyPlant the law computes with.
+        kp, kv: ``K_p``, ``K_v``: a positive scalar, a positive diagonal, or a symmetric positive-definite
+            matrix.
+        period: sampling period ``T`` [s].
+    """
+
+    def __init__(self, control_plant: MultibodyPlant, *, kp, kv, period: float):
+        super().__init__(control_plant, period)
+        self._kp = validation.gain_matrix(kp, self._n, "kp")
+        self._kv = validation.gain_matrix(kv, self._n, "kv")
+
+    def _control(self, context, q, v, q_d, v_d, a_d):
+        # inverse_dynamics(a_d) = M(q) qddot_d + C(q, qdot) qdot + g(q).
+        return self._terms.inverse_dynamics(a_d) - self._kp @ (q - q_d) - self._kv @ (v - v_d), None

@@ -1,0 +1,66 @@
+"""The rigid-body terms M(q), C(q, v) w and g(q) of a control plant, evaluated in one reused context.
+
+Drake gives ``CalcBiasTerm`` = ``C(q, v) v`` only. The adaptive law needs ``C(q, qdot) qdot_r`` with the
+Christoffel-form ``C`` (the one for which ``Mdot - 2C`` is skew, as the Lyapunov proof needs). Because
+``C(q, v) v`` is a quadratic form in ``v`` whose Christoffel symbols are symmetric, polarisation recovers
+it exactly (ERRATA A2):
+
+    C(q, v) w = [h(v + w) - h(v - w)] / 4,        h(v) = C(q, v) v.
+
+The mass-matrix product is folded into the same two inverse-dynamics calls (no O(n^2) mass matrix):
+
+    ID(2a, v + w) - ID(-2a, v - w) = 4 M(q) a + 4 C(q, v) w,      ID(a, v) = M(q) a + C(q, v) v.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import MultibodyForces
+
+from acpp_drake import validation
+
+
+class RigidBodyTerms:
+    """Evaluates the dynamics terms of a finalized, fully actuated ``plant`` at a state set by ``set_state``.
+
+    The plant is kept referenced for this object's lifetime and one context is created here, once.
+    """
+
+    def __init__(self, plant: MultibodyPlant):
+        self.actuation_from_generalized = validation.fully_actuated_plant(plant, "control_plant")
+        self.plant = plant
+        self.num_velocities = plant.num_velocities()
+        self._context = plant.CreateDefaultContext()
+        self._no_forces = MultibodyForces(plant)
+        self._v = np.zeros(self.num_velocities)
+
+    def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
+        """Writes ``[q; v]`` into the context (one call)."""
+        self.plant.SetPositionsAndVelocities(self._context, np.concatenate([q, v]))
+        self._v = np.asarray(v, dtype=float)
+
+    def mass_matrix(self) -> np.ndarray:
+        return self.plant.CalcMassMatrix(self._context)
+
+    def gravity(self) -> np.ndarray:
+        """``g(q)`` in the paper's sign convention (``M qddot + C qdot + g = tau``)."""
+        return -self.plant.CalcGravityGeneralizedForces(self._context)
+
+    def inverse_dynamics(self, vdot: np.ndarray) -> np.ndarray:
+        """``M(q) vdot + C(q, v) v + g(q)`` at the current state."""
+        return self.plant.CalcInverseDynamics(self._context, vdot, self._no_forces) + self.gravity()
+
+    def mass_times_plus_coriolis(self, a: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """``M(q) a + C(q, v) w`` with the Christoffel-form ``C`` (module docstring). Restores ``v``."""
+        plant, context = self.plant, self._context
+        plant.SetVelocities(context, self._v + w)
+        plus = plant.CalcInverseDynamics(context, 2.0 * a, self._no_forces)
+        plant.SetVelocities(context, self._v - w)
+        minus = plant.CalcInverseDynamics(context, -2.0 * a, self._no_forces)
+        plant.SetVelocities(context, self._v)
+        return 0.25 * (plus - minus)
+
+    def coriolis(self, w: np.ndarray) -> np.ndarray:
+        """``C(q, v) w`` with the Christoffel-form ``C``."""
+        return self.mass_times_plus_coriolis(np.zeros(self.num_velocities), w)

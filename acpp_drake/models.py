@@ -1,0 +1,170 @@
+"""The shipped robot models and the two plants built from each: the *true* plant and the *control* plant.
+
+One URDF serves both. The true plant is what the simulator integrates: links plus the reflected rotor
+inertia ``eta_i r_i^2`` that Drake adds to the mass-matrix diagonal from ``drake:rotor_inertia`` and
+``drake:gear_ratio``. The control plant is the controller's model: the same links with the reflected
+inertia set to zero (the paper's nominal model, eq 1) or to a given estimate.
+
+The true reflected inertia of the LBR4+ is not given by the ACPP paper (ERRATA A3). The default is the
+Ott 2008 set that Drake ships for the iiwa7 (set A of LBR4P_PARAMETERS.md); ``actuator_set`` selects the
+alternative iiwa14 estimate (set B) and ``reflected_inertia_scale`` scales whichever set is chosen.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
+from pydrake.systems.framework import DiagramBuilder
+
+from acpp_drake import validation
+
+MODEL_FILES = {"lbr4p": "lbr4p.urdf", "planar3": "planar3.urdf"}
+
+
+@dataclass(frozen=True)
+class ActuatorSet:
+    """Rotor inertias ``eta`` [kg m^2] and gear ratios ``r`` of one arm, with where they came from."""
+
+    rotor_inertia: tuple[float, ...]
+    gear_ratio: tuple[float, ...]
+    source: str
+
+    @property
+    def reflected_inertia(self) -> np.ndarray:
+        """``eta_i r_i^2`` per joint [kg m^2]."""
+        return np.asarray(self.rotor_inertia) * np.asarray(self.gear_ratio) ** 2
+
+
+ACTUATOR_SETS: dict[str, dict[str, ActuatorSet]] = {
+    "lbr4p": {
+        "ott2008": ActuatorSet(
+            rotor_inertia=(7.171875e-5, 1.737109e-4, 1.266406e-4, 7.09765e-5, 5.4375e-5, 5.4765e-5, 5.4375e-5),
+            gear_ratio=(160.0,) * 7,
+            source="Ott 2008 Tab. A.2 via Drake iiwa7_no_collision.sdf (PR #20420); the URDF's own values",
+        ),
+        "iiwa14_estimate": ActuatorSet(
+            rotor_inertia=(1.321e-4, 1.321e-4, 1.321e-4, 1.321e-4, 1.321e-4, 4.54e-5, 4.54e-5),
+            gear_ratio=(160.0, 160.0, 160.0, 160.0, 100.0, 160.0, 160.0),
+            source="Drake iiwa14 README estimate from DLR LWR III motors and gears (PR #19344)",
+        ),
+    },
+    "planar3": {
+        "none": ActuatorSet(rotor_inertia=(0.0,) * 3, gear_ratio=(1.0,) * 3, source="AOSC paper: no actuator model"),
+    },
+}
+DEFAULT_ACTUATOR_SET = {"lbr4p": "ott2008", "planar3": "none"}
+
+
+def models_directory() -> Path:
+    """The folder holding the URDF files, from a checkout (``<repo>/models``) or an installed wheel."""
+    package = Path(__file__).resolve().parent
+    for candidate in (package / "_models", package.parent / "models"):
+        if (candidate / MODEL_FILES["lbr4p"]).is_file():
+            return candidate
+    raise FileNotFoundError(f"acpp_drake model files not found next to {package}")
+
+
+def model_file(model: str) -> Path:
+    """Path of a shipped model (``"lbr4p"`` or ``"planar3"``) or of a URDF/SDF file given by path."""
+    if not isinstance(model, (str, Path)):
+        raise TypeError(f"model: expected a model name or a file path, got {type(model).__name__}")
+    if str(model) in MODEL_FILES:
+        return models_directory() / MODEL_FILES[str(model)]
+    path = Path(model)
+    if path.suffix.lower() not in (".urdf", ".sdf"):
+        raise ValueError(f"model: {model!r} is neither one of {sorted(MODEL_FILES)} nor a .urdf/.sdf file")
+    if not path.is_file():
+        raise ValueError(f"model: file {str(path)!r} does not exist")
+    return path
+
+
+def true_reflected_inertia(model: str = "lbr4p", actuator_set: str | None = None, scale: float = 1.0) -> np.ndarray:
+    """The diagonal of the true ``M_m`` [kg m^2] for a shipped model: ``scale * eta_i r_i^2``."""
+    sets = ACTUATOR_SETS.get(str(model))
+    if sets is None:
+        raise ValueError(f"model: actuator sets are known only for {sorted(ACTUATOR_SETS)}, got {model!r}")
+    name = DEFAULT_ACTUATOR_SET[str(model)] if actuator_set is None else actuator_set
+    if name not in sets:
+        raise ValueError(f"actuator_set: expected one of {sorted(sets)} for {model!r}, got {name!r}")
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not np.isfinite(scale) or scale < 0:
+        raise ValueError(f"reflected_inertia_scale: must be a finite number >= 0, got {scale!r}")
+    return float(scale) * sets[name].reflected_inertia
+
+
+def _load(plant: MultibodyPlant, model: str, reflected_inertia) -> None:
+    """Parses the model into ``plant``, sets every actuator's reflected inertia, and finalizes.
+
+    ``reflected_inertia`` is None (keep the file's values), a scalar for every actuator, or one per actuator.
+    """
+    Parser(plant).AddModels(str(model_file(model)))
+    actuators = [plant.get_joint_actuator(index) for index in plant.GetJointActuatorIndices()]
+    if reflected_inertia is not None:
+        values = validation.vector(reflected_inertia, len(actuators), "reflected_inertia")
+        for actuator, value in zip(actuators, values):
+            # Gear ratio 1 makes the reflected inertia exactly the given value.
+            actuator.set_default_gear_ratio(1.0)
+            actuator.set_default_rotor_inertia(float(value))
+    plant.Finalize()
+
+
+def _true_plant_reflected_inertia(model: str, actuator_set: str | None, reflected_inertia_scale: float):
+    if str(model) in ACTUATOR_SETS:
+        return true_reflected_inertia(model, actuator_set, reflected_inertia_scale)
+    if actuator_set is not None or reflected_inertia_scale != 1.0:
+        raise ValueError("actuator_set: the actuator options apply to the shipped models only")
+    return None
+
+
+def _check_time_step(time_step) -> float:
+    if isinstance(time_step, bool) or not isinstance(time_step, (int, float)) or not time_step >= 0:
+        raise ValueError(f"time_step: must be a number >= 0, got {time_step!r}")
+    return float(time_step)
+
+
+def add_true_plant(
+    builder: DiagramBuilder,
+    model: str = "lbr4p",
+    *,
+    time_step: float = 0.0,
+    actuator_set: str | None = None,
+    reflected_inertia_scale: float = 1.0,
+):
+    """Adds the true plant (links + reflected rotor inertia) and a SceneGraph to ``builder``.
+
+    Returns ``(plant, scene_graph)``. ``time_step = 0`` gives a continuous-time plant. For a model file
+    given by path the reflected inertia is the file's own and the actuator options must stay at their
+    defaults.
+    """
+    reflected = _true_plant_reflected_inertia(model, actuator_set, reflected_inertia_scale)
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=_check_time_step(time_step))
+    _load(plant, model, reflected)
+    return plant, scene_graph
+
+
+def make_true_plant(
+    model: str = "lbr4p",
+    *,
+    time_step: float = 0.0,
+    actuator_set: str | None = None,
+    reflected_inertia_scale: float = 1.0,
+) -> MultibodyPlant:
+    """A standalone finalized true plant, without geometry (the options are those of :func:`add_true_plant`)."""
+    reflected = _true_plant_reflected_inertia(model, actuator_set, reflected_inertia_scale)
+    plant = MultibodyPlant(_check_time_step(time_step))
+    _load(plant, model, reflected)
+    return plant
+
+
+def make_control_plant(model: str = "lbr4p", *, reflected_inertia=None, time_step: float = 0.0) -> MultibodyPlant:
+    """The controller's model: the same links, with reflected inertia zero (default) or as given [kg m^2].
+
+    The result is finalized and standalone; a controller keeps a reference to it, so it lives as long as
+    the controller does.
+    """
+    plant = MultibodyPlant(_check_time_step(time_step))
+    _load(plant, model, 0.0 if reflected_inertia is None else reflected_inertia)
+    return plant

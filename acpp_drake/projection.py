@@ -1,0 +1,19 @@
+"""Parameter projections as pure numpy functions, so that each can be tested on its own."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def acpp_euler_step(a_hat: np.ndarray, nu: np.ndarray, beta: float, period: float) -> np.ndarray:
+    """One Euler step ``a_hat[k+1] = a_hat[k] + T adot[k]`` of the ACPP projected law, eqs (15)-(17).
+
+    With ``f_i = beta - a_hat_i`` (15) and ``grad f_i = -1``, eq (16) takes the nominal rate ``nu_i`` unless
+    ``f_i >= 0`` (the estimate is at or below ``beta``) and ``nu_i grad f_i >= 0`` (``nu_i`` points further
+    down). Then the rate is ``gamma_i lambda`` with ``lambda = (beta - a_hat_i[k]) / (gamma_i T)`` from (17),
+    and the step lands exactly on ``beta`` (ERRATA A7): ``gamma_i`` cancels. In every other case the step is
+    the nominal one, so an estimate that starts above ``beta`` may end a step below it, and stays there for
+    one sample until the next step restores it (Remark 3). ``beta`` and ``period`` are assumed validated.
+    """
+    restore = (a_hat <= beta) & (nu <= 0.0)
+    return np.where(restore, beta, a_hat + period * nu)
