@@ -96,19 +96,21 @@ def true_reflected_inertia(model: str = "lbr4p", actuator_set: str | None = None
 
 
 def _load(plant: MultibodyPlant, model: str, reflected_inertia) -> None:
-    """Parses the model into ``plant``, sets every actuator's reflected inertia, and finalizes.
+    """Parses the model into ``plant``, finalizes it, and sets every actuator's default reflected inertia.
 
-    ``reflected_inertia`` is None (keep the file's values), a scalar for every actuator, or one per actuator.
+    ``reflected_inertia`` is None (keep the file's values), a scalar for every actuator, or one value per
+    generalized velocity (joint order, whatever order the actuators were declared in).
     """
     Parser(plant).AddModels(str(model_file(model)))
-    actuators = [plant.get_joint_actuator(index) for index in plant.GetJointActuatorIndices()]
-    if reflected_inertia is not None:
-        values = validation.vector(reflected_inertia, len(actuators), "reflected_inertia")
-        for actuator, value in zip(actuators, values):
-            # Gear ratio 1 makes the reflected inertia exactly the given value.
-            actuator.set_default_gear_ratio(1.0)
-            actuator.set_default_rotor_inertia(float(value))
     plant.Finalize()
+    if reflected_inertia is None:
+        return
+    values = validation.vector(reflected_inertia, plant.num_velocities(), "reflected_inertia")
+    for index in plant.GetJointActuatorIndices():
+        actuator = plant.get_joint_actuator(index)
+        # Gear ratio 1 makes the reflected inertia exactly the given value.
+        actuator.set_default_gear_ratio(1.0)
+        actuator.set_default_rotor_inertia(float(values[actuator.joint().velocity_start()]))
 
 
 def _true_plant_reflected_inertia(model: str, actuator_set: str | None, reflected_inertia_scale: float):

@@ -1,0 +1,105 @@
+"""Short closed-loop runs on the LBR4+: every controller reduces the error; sampling; Meshcat replay."""
+
+import base64
+import re
+
+import numpy as np
+import pytest
+from pydrake.geometry import Meshcat
+from pydrake.trajectories import PiecewisePolynomial
+
+from acpp_drake import models
+from acpp_drake.controllers import (
+    AdaptiveActuatorInertiaController,
+    IDFLController,
+    PDController,
+    SampledInverseDynamicsController,
+)
+from acpp_drake.diagrams import build_joint_space_loop, simulate
+
+Q0 = np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0])
+QD = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
+A0 = [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02]
+T = 0.025
+
+
+def make(name):
+    plant = models.make_control_plant("lbr4p")
+    adaptive = dict(kp=9, kv=6, alpha=1.5, adaptation_gain=0.15, initial_estimate=A0, period=T)
+    return {
+        "idfl": lambda: IDFLController(plant, kp=9, kv=6, period=T),
+        "pd": lambda: PDController(plant, kp=9, kv=6, period=T),
+        "acpp": lambda: AdaptiveActuatorInertiaController(plant, projection="positive", beta=0.015, **adaptive),
+        "adaptive": lambda: AdaptiveActuatorInertiaController(plant, projection="none", **adaptive),
+        "drake_idc": lambda: SampledInverseDynamicsController(plant, kp=9, kv=6, period=T),
+    }[name]()
+
+
+@pytest.mark.parametrize(
+    "name, ratio", [("idfl", 0.7), ("pd", 0.05), ("acpp", 0.05), ("adaptive", 0.05), ("drake_idc", 0.7)]
+)
+def test_five_seconds_reduce_the_joint_error(name, ratio):
+    logs = simulate(build_joint_space_loop(make(name), QD), Q0, 5.0)
+    error = np.linalg.norm(logs["q"] - QD, axis=1)
+    assert error[0] == pytest.approx(np.linalg.norm(Q0 - QD))
+    assert error[-1] < ratio * error[0]
+    assert logs["t"][1] == pytest.approx(T)
+    assert logs["torque"].shape == (len(logs["t"]), 7)
+    assert np.all(logs["condition_number"] > 1e4)  # the link-only M (ERRATA A4)
+    if name in ("acpp", "adaptive"):
+        assert np.all(logs["estimated_condition_number"] < 200)
+
+
+def test_plain_law_goes_negative_and_acpp_does_not():
+    """Fig 1 set-up: the plain law (9)-(10) drives two estimates below zero; ACPP keeps all positive."""
+    plain = simulate(build_joint_space_loop(make("adaptive"), QD), Q0, 3.0)["estimate"]
+    acpp = simulate(build_joint_space_loop(make("acpp"), QD), Q0, 3.0)["estimate"]
+    assert (np.flatnonzero(plain.min(axis=0) < 0) + 1).tolist() == [2, 3]
+    assert np.all(acpp > 0)
+
+
+def test_torque_over_the_first_period_is_computed_from_the_initial_state():
+    """The update at t_k uses x(t_k), and its torque is held over [t_k, t_k+1) (no extra delay)."""
+    logs = simulate(build_joint_space_loop(make("pd"), QD), Q0, 3 * T)
+    reference = make("pd")
+    context = reference.CreateDefaultContext()
+    reference.GetInputPort("estimated_state").FixValue(context, np.concatenate([Q0, np.zeros(7)]))
+    reference.GetInputPort("desired_state").FixValue(context, np.concatenate([QD, np.zeros(7)]))
+    reference.GetInputPort("desired_acceleration").FixValue(context, np.zeros(7))
+    u0 = reference.EvalUniquePeriodicDiscreteUpdate(context).get_vector(0).CopyToVector()
+    np.testing.assert_allclose(logs["torque"][1], u0, rtol=1e-12)  # logged at t_1: held over [t_0, t_1)
+    np.testing.assert_array_equal(logs["torque"][0], 0.0)  # before the first update
+
+
+def test_adaptive_law_tracks_a_moving_trajectory():
+    """With the true M_m as its estimate the law (9) with A1 tracks q_d(t) up to the sampling error; the
+    printed -K_v qdot (no velocity error) would leave a lag of about K_v qdot_d / K_p."""
+    times = np.linspace(0.0, 6.0, 61)
+    samples = QD[:, None] + 0.2 * np.sin(times)[None, :]
+    trajectory = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+        times, samples, np.full(7, 0.2), np.full(7, 0.2 * np.cos(6.0))
+    )
+    controller = AdaptiveActuatorInertiaController(
+        models.make_control_plant("lbr4p"), kp=9, kv=6, alpha=1.5, adaptation_gain=0.15,
+        initial_estimate=models.true_reflected_inertia(), period=0.005, projection="positive", beta=0.015,
+    )  # fmt: skip
+    loop = build_joint_space_loop(controller, trajectory)
+    logs = simulate(loop, trajectory.value(0.0).ravel(), 5.0, v0=trajectory.EvalDerivative(0.0, 1).ravel())
+    desired = np.array([trajectory.value(t).ravel() for t in logs["t"]])
+    error = np.linalg.norm(logs["q"] - desired, axis=1)
+    assert error[0] == 0.0
+    assert error.max() < 5e-3
+
+
+def test_meshcat_replay_is_written_and_self_contained(tmp_path):
+    meshcat = Meshcat()
+    loop = build_joint_space_loop(make("acpp"), QD, meshcat=meshcat)
+    path = tmp_path / "replay.html"
+    simulate(loop, Q0, 1.0, replay_html=path)
+    html = path.read_text()
+    # The scene and the animation are embedded as base64 msgpack blobs.
+    blobs = [base64.b64decode(b) for b in re.findall(r"[A-Za-z0-9+/]{1000,}={0,2}", html)]
+    assert any(b"lbr4p_link_7" in blob for blob in blobs)
+    assert any(b"animation" in blob or b"clip" in blob for blob in blobs)
+    loaded = re.findall(r"<(?:script|link|img|iframe)\b[^>]*\b(?:src|href)\s*=\s*[\"']\s*(?:https?:)?//", html)
+    assert loaded == []
