@@ -106,6 +106,9 @@ def build_joint_space_loop(
 
     if meshcat is not None:
         MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, MeshcatVisualizerParams(publish_period=1 / 32))
+        if str(model) in models.CAMERA_POSES:
+            position, target = models.CAMERA_POSES[str(model)]
+            meshcat.SetCameraPose(np.array(position), np.array(target))
     diagram = builder.Build()
     return JointSpaceLoop(diagram, plant, controller, loggers, monitor, meshcat, keep_alive)
 

@@ -57,6 +57,8 @@ ACTUATOR_SETS: dict[str, dict[str, ActuatorSet]] = {
     },
 }
 DEFAULT_ACTUATOR_SET = {"lbr4p": "ott2008", "planar3": "none"}
+# Meshcat camera (position, target) in world coordinates [m] that frames each shipped arm.
+CAMERA_POSES = {"lbr4p": ((1.1, -1.1, 1.0), (0.0, 0.0, 0.5)), "planar3": ((0.0, 1.2, 6.0), (0.0, 1.2, 0.0))}
 
 
 def models_directory() -> Path:

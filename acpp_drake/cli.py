@@ -1,0 +1,51 @@
+"""The command-line conventions shared by the experiment programs."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Callable
+
+
+def parse_arguments(description: str, default_out: str, argv=None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--config", type=Path, help="YAML file overriding the paper's defaults (unknown keys rejected)")
+    parser.add_argument("--out", type=Path, default=Path(default_out), help=f"output folder (default {default_out})")
+    parser.add_argument("--smoke", action="store_true", help="short horizons, for a quick check of the pipeline")
+    parser.add_argument("--meshcat", action="store_true", help="also write self-contained Meshcat HTML replays")
+    return parser.parse_args(argv)
+
+
+def prepare_output_folder(path: Path) -> Path:
+    """Creates ``path`` if needed and checks that it can be written; raises ValueError naming it otherwise."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ValueError(f"--out: cannot create {str(path)!r}: {error.strerror}") from None
+    if not path.is_dir() or not os.access(path, os.W_OK | os.X_OK):
+        raise ValueError(f"--out: {str(path)!r} is not a writable folder")
+    return path
+
+
+def write_json(data, path: Path) -> None:
+    """Writes ``data`` deterministically (same input, same bytes)."""
+    path.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+
+
+def run_program(program: str, prepare: Callable[[], object], execute: Callable[[object], None]) -> None:
+    """``execute(prepare())``. Bad input found by ``prepare`` (ValueError/TypeError) exits 2, and a failed
+    simulation in ``execute`` (RuntimeError) exits 1, each with a single line on stderr. Anything else is
+    a bug and keeps its traceback."""
+    try:
+        prepared = prepare()
+    except (ValueError, TypeError) as error:
+        print(f"{program}: error: {error}", file=sys.stderr)
+        sys.exit(2)
+    try:
+        execute(prepared)
+    except RuntimeError as error:
+        print(f"{program}: run failed: {' '.join(str(error).split())}", file=sys.stderr)
+        sys.exit(1)

@@ -1,0 +1,48 @@
+"""Numbers a reader would quote from a joint-space run's logs."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def settling_time(t: np.ndarray, error_norm: np.ndarray, threshold: float) -> float | None:
+    """The first sample time after which ``error_norm`` stays below ``threshold``; None if it never does."""
+    above = np.flatnonzero(error_norm >= threshold)
+    if above.size == 0:
+        return float(t[0])
+    if above[-1] == len(t) - 1:
+        return None
+    return float(t[above[-1] + 1])
+
+
+def _floats(values) -> list[float]:
+    return [float(value) for value in np.atleast_1d(values)]
+
+
+def joint_space_summary(logs: dict[str, np.ndarray], q_d: np.ndarray, beta: float | None = None) -> dict:
+    """The per-run fields of results.json (see experiments/acpp_lbr4p.py) from :func:`diagrams.simulate` logs.
+
+    With an ``estimate`` log: ``negative_joints`` (1-based joints whose estimate was below 0 at any
+    sample), ``min_estimate`` per joint, ``samples_below_beta`` (samples where some estimate < ``beta``),
+    and the invariant of the ACPP claim, ``min_eig_M_plus_estimate`` (over all samples, of the nominal
+    ``M + diag(a_hat)``) with ``samples_not_positive_definite``.
+    """
+    error = np.linalg.norm(logs["q"] - q_d, axis=1)
+    summary = {
+        "final_error_norm": float(error[-1]),
+        "settling_time_1e-3": settling_time(logs["t"], error, 1e-3),
+        "settling_time_1e-6": settling_time(logs["t"], error, 1e-6),
+        "max_abs_torque": _floats(np.abs(logs["torque"]).max(axis=0)),
+        "cond_M_final": float(logs["condition_number"][-1]),
+    }
+    if "estimate" in logs:
+        estimate = logs["estimate"]
+        summary["cond_M_plus_estimate_final"] = float(logs["estimated_condition_number"][-1])
+        summary["negative_joints"] = [int(j) + 1 for j in np.flatnonzero(estimate.min(axis=0) < 0.0)]
+        summary["min_estimate"] = _floats(estimate.min(axis=0))
+        summary["final_estimate"] = _floats(estimate[-1])
+        if beta is not None:
+            summary["samples_below_beta"] = int(np.count_nonzero(estimate.min(axis=1) < beta))
+        summary["min_eig_M_plus_estimate"] = float(logs["estimated_min_eigenvalue"].min())
+        summary["samples_not_positive_definite"] = int(np.count_nonzero(logs["estimated_min_eigenvalue"] <= 0.0))
+    return summary

@@ -1,0 +1,155 @@
+"""Headless (Agg) figures drawn from saved logs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+COLORS = {"idfl": "tab:red", "pd": "tab:blue", "acpp": "tab:green", "adaptive": "tab:orange", "drake_idc": "black"}
+LABELS = {
+    "idfl": "IDFL (3)-(4)",
+    "pd": "PD + C qdot + g (5)",
+    "acpp": "ACPP (9), (16)",
+    "adaptive": "plain adaptive (9)-(10)",
+    "drake_idc": "Drake InverseDynamicsController + ZOH",
+}
+
+
+def _save(figure, path: Path) -> Path:
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return path
+
+
+def _estimates(axis, logs, title, beta=None):
+    for j in range(logs["estimate"].shape[1]):
+        axis.plot(logs["t"], logs["estimate"][:, j], label=f"joint {j + 1}")
+    axis.axhline(0.0, color="0.4", linewidth=0.8)
+    if beta is not None:
+        axis.axhline(beta, color="k", linestyle="--", linewidth=0.8, label=f"beta = {beta:g}")
+    axis.set_title(title)
+    axis.set_xlabel("time [s]")
+    axis.set_ylabel("estimate a_hat [kg m^2]")
+    axis.grid(alpha=0.3)
+
+
+def estimates_pair(plain, acpp, beta, path: Path) -> Path:
+    """Fig 1: plain adaptive law (a) against ACPP (b)."""
+    figure, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    _estimates(axes[0], plain, "(a) plain adaptive law (9)-(10)")
+    _estimates(axes[1], acpp, "(b) ACPP (9), (16)-(17)", beta)
+    axes[1].legend(fontsize=7, ncol=2)
+    return _save(figure, path)
+
+
+def sampling_sweep(rows: dict[str, dict[float, dict]], betas: dict[str, float], path: Path) -> Path:
+    """Fig 2: ACPP estimates for each sampling period (columns), one row per set-up."""
+    periods = sorted(next(iter(rows.values())), reverse=True)
+    figure, axes = plt.subplots(
+        len(rows), len(periods), figsize=(3.6 * len(periods), 3.4 * len(rows)), squeeze=False, sharey="row"
+    )
+    for r, (setup, runs) in enumerate(rows.items()):
+        for c, period in enumerate(periods):
+            logs = runs[period]
+            negative = [int(j) + 1 for j in np.flatnonzero(logs["estimate"].min(axis=0) < 0)]
+            _estimates(axes[r, c], logs, f"T = {period * 1e3:g} ms, negative: {negative or 'none'}", betas[setup])
+            if c > 0:
+                axes[r, c].set_ylabel("")
+        axes[r, 0].set_ylabel(f"{setup}\nestimate a_hat [kg m^2]")
+    axes[0, -1].legend(fontsize=6)
+    return _save(figure, path)
+
+
+def error_norms(runs: dict[str, dict], q_d, path: Path) -> Path:
+    """Fig 3: joint-error norm, log scale."""
+    figure, axis = plt.subplots(figsize=(7, 4))
+    for name, logs in runs.items():
+        style = "--" if name in ("adaptive", "drake_idc") else "-"
+        axis.semilogy(logs["t"], np.linalg.norm(logs["q"] - q_d, axis=1), style, color=COLORS[name], label=LABELS[name])
+    axis.set_xlabel("time [s]")
+    axis.set_ylabel("||q - q_d|| [rad]")
+    axis.set_ylim(bottom=1e-16)
+    axis.grid(alpha=0.3, which="both")
+    axis.legend(fontsize=8)
+    return _save(figure, path)
+
+
+def joint_configurations(runs: dict[str, dict], q_d, path: Path) -> Path:
+    """Fig 4: every joint against time, the desired value dashed."""
+    n = len(q_d)
+    figure, axes = plt.subplots(2, (n + 1) // 2, figsize=(14, 6), sharex=True)
+    for j, axis in enumerate(axes.flat):
+        if j >= n:
+            axis.axis("off")
+            continue
+        for name, logs in runs.items():
+            axis.plot(logs["t"], logs["q"][:, j], color=COLORS[name], label=LABELS[name])
+        axis.axhline(q_d[j], color="k", linestyle="--", linewidth=0.8, label="q_d")
+        axis.set_title(f"joint {j + 1}")
+        axis.set_xlabel("time [s]")
+        axis.set_ylabel("q [rad]")
+        axis.grid(alpha=0.3)
+    axes.flat[0].legend(fontsize=7)
+    return _save(figure, path)
+
+
+def singular_values(logs: dict, path: Path) -> Path:
+    """Fig 5: singular values of the nominal M(q) along a run."""
+    figure, axis = plt.subplots(figsize=(7, 4))
+    for i in range(logs["singular_values"].shape[1]):
+        axis.semilogy(logs["t"], logs["singular_values"][:, i], label=f"sigma_{i + 1}")
+    axis.set_xlabel("time [s]")
+    axis.set_ylabel("singular value of M(q) [kg m^2]")
+    axis.set_title("nominal M(q) along the IDFL run")
+    axis.grid(alpha=0.3, which="both")
+    axis.legend(fontsize=7, ncol=2)
+    return _save(figure, path)
+
+
+def condition_numbers(logs: dict, true_condition: np.ndarray | None, path: Path) -> Path:
+    """Fig 6: cond(M) against cond(M + M_m_hat) along the ACPP run (and the true plant's, if given)."""
+    figure, axis = plt.subplots(figsize=(7, 4))
+    axis.semilogy(logs["t"], logs["condition_number"], label="cond(M(q)), nominal links only")
+    axis.semilogy(logs["t"], logs["estimated_condition_number"], label="cond(M(q) + diag(a_hat)), ACPP")
+    if true_condition is not None:
+        axis.semilogy(logs["t"], true_condition, "--", label="cond(M(q) + M_m), true plant")
+    axis.set_xlabel("time [s]")
+    axis.set_ylabel("2-norm condition number [-]")
+    axis.grid(alpha=0.3, which="both")
+    axis.legend(fontsize=8)
+    return _save(figure, path)
+
+
+def sensitivity(table: dict[str, dict[str, dict]], path: Path) -> Path:
+    """Settling time (1e-3) and final error per controller for each true-inertia variant."""
+    variants = list(table)
+    controllers = list(next(iter(table.values())))
+    figure, axes = plt.subplots(1, 2, figsize=(12, 4))
+    width = 0.8 / len(controllers)
+    x = np.arange(len(variants))
+    for k, name in enumerate(controllers):
+        settle = [table[v][name]["settling_time_1e-3"] for v in variants]
+        heights = [np.nan if s is None else s for s in settle]
+        axes[0].bar(x + k * width, heights, width, color=COLORS[name], label=LABELS[name])
+        for xi, s in zip(x, settle):
+            if s is None:
+                axes[0].text(
+                    xi + k * width, 0.02, "never", rotation=90, ha="center", va="bottom", fontsize=7,
+                    transform=axes[0].get_xaxis_transform(),
+                )  # fmt: skip
+        axes[1].bar(x + k * width, [table[v][name]["final_error_norm"] for v in variants], width, color=COLORS[name])
+    for axis in axes:
+        axis.set_xticks(x + 0.4 - width / 2, variants, fontsize=8)
+        axis.set_xlabel("true reflected inertia")
+        axis.grid(alpha=0.3, axis="y")
+    axes[0].set_ylabel("settling time to ||q - q_d|| < 1e-3 [s]")
+    axes[1].set_ylabel("final ||q - q_d|| [rad]")
+    axes[1].set_yscale("log")
+    axes[0].legend(fontsize=7)
+    return _save(figure, path)

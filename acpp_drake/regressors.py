@@ -1,0 +1,611 @@
+"""Linear parameterisations of the adaptive operational-space law (Tee & Yan), computed numerically.
+
+Everything here is numeric, evaluated from a finalized ``MultibodyPlant`` in one reused context; no Drake
+symbolic types (the symbolic route does not scale beyond three links, ERRATA B8).
+
+Inertial parameters (ERRATA B2, B3). The mass matrix is written exactly as a linear combination
+
+    M(q) = sum_k pi_k M_k(q),
+
+where the parameters of each body are its mass (with the centre of mass fixed at the model's) and its
+rotational inertias ``Ixx, Iyy, Izz`` about the centre of mass in the body frame. With ``J_v`` the
+translational Jacobian of the centre of mass and ``J_w^B`` the angular-velocity Jacobian expressed in the
+body frame,
+
+    M_mass = J_v^T J_v,        M_Iii = (J_w^B)^T e_i e_i^T J_w^B        (each positive semidefinite, B3).
+
+Everything else the model puts into ``M`` (products of inertia, reflected rotor inertia) is gathered in one
+extra basis matrix ``M_known(q)`` whose coefficient is a parameter with true value 1 (named ``"known"``).
+Parameters whose ``M_k`` vanishes identically (a body welded to the world, a centre of mass on a fixed
+axis, ``Ixx``/``Iyy`` of a planar arm) are dropped, as is ``M_known`` when it vanishes.
+
+Generalised inverse for one degree of redundancy, ``n = m + 1`` (ERRATA B1, B2). Property 4 of the paper,
+``d = det(M)^(n-1) det(J J^T)``, is false for ``m < n`` (B1) and eq (48) built on it must not be used. With
+``nv`` the generalised cross product of the rows of ``J`` (``J nv = 0``, ``|nv|^2 = det(J J^T)``),
+
+    Jbar = M^-1 J^T (J M^-1 J^T)^-1 = Jbar_n / d                                        (eqs 5, 12)
+    d    = det(J J^T) nv^T M nv                             = psi_d(q) phi_d            (eq 13)
+    Jbar_n = [(nv^T M nv) I - nv nv^T M] J^T adj(J J^T),    Jbar_n^T rho = psi_n(q, rho) phi_n   (eqs 14, 15)
+
+both linear in the inertial parameters, so ``phi_d`` and ``phi_n`` are each the vector ``pi`` (estimated
+separately by the controller). Eq (17)'s ``d = det(J adj(M) J^T)`` is correct but not linear: for
+``n = m + 1`` it equals ``det(M)^(m-1) nv^T M nv`` (degree ``m^2`` in ``pi``); B2's ``d`` is it times
+``det(J J^T) / det(M)^(m-1)``, and vanishes like ``det(J J^T)^2`` at kinematic singularities.
+The centre of mass of each body is fixed at the model's value: an error in a CoM position is not
+representable in this basis (it would need the first moments ``m c`` as parameters). Gravity (eq 25): ``G = sum_k pi_k G_k`` is linear in the masses, so
+``Jbar_n^T G = psi_g(q) phi_g`` with ``phi_g`` the products ``pi_k pi_l`` (unordered pairs that involve a
+mass doing work); on a horizontal arm ``G = 0`` and ``psi_g`` has no columns.
+
+Robust regressor (eqs 28-30, ERRATA B5, B6): ``psi = [psi_A psi_B psi_C]`` has
+``L = m^2 n + m n(n+1)/2 + m(m+1)/2`` columns (27 for ``n = 3, m = 2``).
+"""
+
+from __future__ import annotations
+
+import functools
+import numbers
+from collections.abc import Sequence
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import BodyIndex, Frame, FrameIndex, JacobianWrtVariable
+
+KNOWN_PARAMETER = "known"
+"""Name of the coefficient of ``M_known`` (true value 1)."""
+
+_AXES = ("Ixx", "Iyy", "Izz")
+_KINDS = ("mass",) + _AXES
+
+
+# --------------------------------------------------------------------------------------------------------
+# Small dense helpers
+# --------------------------------------------------------------------------------------------------------
+
+
+@functools.lru_cache(maxsize=None)
+def _minor_columns(n: int) -> np.ndarray:
+    """``(n, n-1)`` column indices: row ``i`` lists every column except ``i``."""
+    return np.array([[j for j in range(n) if j != i] for i in range(n)], dtype=int).reshape(n, n - 1)
+
+
+def generalized_cross_product(J: np.ndarray) -> np.ndarray:
+    """The generalised cross product ``nv`` of the ``m`` rows of an ``m x (m+1)`` matrix (ERRATA B2).
+
+    ``nv_i = (-1)^i det(J without column i)``, i.e. ``det([x^T; J]) = x . nv`` for every ``x``; hence
+    ``J nv = 0`` and, by Cauchy-Binet, ``|nv|^2 = det(J J^T)``. For ``m = 2`` it is ``J[0] x J[1]``.
+    """
+    J = np.asarray(J, dtype=float)
+    if J.ndim != 2 or J.shape[1] != J.shape[0] + 1:
+        raise ValueError(f"J: expected an m x (m+1) matrix, got shape {J.shape}")
+    m, n = J.shape
+    if m == 1:
+        return np.array([J[0, 1], -J[0, 0]])
+    if m == 2:  # J[0] x J[1], written out (np.cross is slow on tiny vectors)
+        (a1, a2, a3), (b1, b2, b3) = J
+        return np.array([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1])
+    minors = np.transpose(J[:, _minor_columns(n)], (1, 0, 2))  # (n, m, m)
+    signs = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+    return signs * np.linalg.det(minors)
+
+
+def adjugate(A: np.ndarray) -> np.ndarray:
+    """The adjugate (transposed cofactor matrix) of a square matrix, defined also when it is singular."""
+    A = np.asarray(A, dtype=float)
+    if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
+        raise ValueError(f"A: expected a non-empty square matrix, got shape {A.shape}")
+    m = A.shape[0]
+    if m == 1:
+        return np.ones((1, 1))
+    if m == 2:
+        return np.array([[A[1, 1], -A[0, 1]], [-A[1, 0], A[0, 0]]])
+    keep = _minor_columns(m)
+    minors = A[keep[:, None, :, None], keep[None, :, None, :]]  # (m, m, m-1, m-1): minor (i, j)
+    cofactors = np.linalg.det(minors) * np.where(np.add.outer(np.arange(m), np.arange(m)) % 2 == 0, 1.0, -1.0)
+    return cofactors.T
+
+
+# --------------------------------------------------------------------------------------------------------
+# Argument checks
+# --------------------------------------------------------------------------------------------------------
+
+
+def _check_plant(plant, name: str = "plant") -> MultibodyPlant:
+    if not isinstance(plant, MultibodyPlant):
+        raise TypeError(f"{name}: expected a pydrake MultibodyPlant, got {type(plant).__name__}")
+    if not plant.is_finalized():
+        raise ValueError(f"{name}: the MultibodyPlant must be finalized (call Finalize() first)")
+    if plant.num_positions() != plant.num_velocities():
+        raise ValueError(f"{name}: needs as many positions as velocities (no quaternion floating bases)")
+    if plant.num_velocities() == 0:
+        raise ValueError(f"{name}: the plant has no degrees of freedom")
+    return plant
+
+
+def _vector(value, size: int, name: str) -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if array.shape != (size,):
+        raise ValueError(f"{name}: expected a vector of length {size}, got shape {array.shape}")
+    return array
+
+
+def _any_vector(value, name: str) -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if array.ndim != 1 or array.size == 0:
+        raise ValueError(f"{name}: expected a non-empty vector, got shape {array.shape}")
+    return array
+
+
+def _probe_positions(plant: MultibodyPlant, count: int, seed: int) -> list[np.ndarray]:
+    """``count`` random configurations inside the joint limits (``[-pi, pi]`` where a limit is infinite)."""
+    lower = np.maximum(plant.GetPositionLowerLimits(), -np.pi)
+    upper = np.minimum(plant.GetPositionUpperLimits(), np.pi)
+    degenerate = ~(upper > lower)
+    lower[degenerate], upper[degenerate] = -np.pi, np.pi
+    rng = np.random.default_rng(seed)
+    return [rng.uniform(lower, upper) for _ in range(count)]
+
+
+# --------------------------------------------------------------------------------------------------------
+# a) Task kinematics
+# --------------------------------------------------------------------------------------------------------
+
+
+class TaskKinematics:
+    """The task point ``x = S p_WF(q)``: the origin of a plant frame F, rows ``task_rows`` of its world position.
+
+    ``x`` (eq 2's ``F(q)``), ``J = dx/dq`` (``m x n``, with respect to ``v``) and ``Jdot v`` (eq 3) are
+    evaluated at whatever state the given context holds; the caller sets the state once per step.
+    """
+
+    def __init__(self, plant: MultibodyPlant, frame: str | Frame, task_rows: Sequence[int]):
+        self.plant = _check_plant(plant)
+        self.frame = self._resolve_frame(plant, frame)
+        self.task_rows = self._check_task_rows(task_rows)
+        self.num_task = len(self.task_rows)
+        self.num_velocities = plant.num_velocities()
+        self._rows = np.array(self.task_rows, dtype=int)
+        self._origin = np.zeros(3)
+        self._world = plant.world_frame()
+
+    @staticmethod
+    def _resolve_frame(plant: MultibodyPlant, frame) -> Frame:
+        if isinstance(frame, Frame):
+            if frame.GetParentPlant() is not plant:
+                raise ValueError(f"frame: {frame.name()!r} does not belong to this plant")
+            return frame
+        if not isinstance(frame, str):
+            raise TypeError(f"frame: expected a frame name or a Frame, got {type(frame).__name__}")
+        if not plant.HasFrameNamed(frame):
+            names = sorted({plant.get_frame(FrameIndex(i)).name() for i in range(plant.num_frames())})
+            raise ValueError(f"frame: the plant has no frame named {frame!r} (frames: {names})")
+        return plant.GetFrameByName(frame)
+
+    @staticmethod
+    def _check_task_rows(task_rows) -> tuple[int, ...]:
+        if isinstance(task_rows, (str, bytes)) or not isinstance(task_rows, Sequence):
+            raise TypeError(f"task_rows: expected a sequence of world coordinates (0, 1, 2), got {task_rows!r}")
+        rows = tuple(task_rows)
+        if any(isinstance(row, bool) or not isinstance(row, numbers.Integral) for row in rows):
+            raise TypeError(f"task_rows: every entry must be an integer, got {rows!r}")
+        rows = tuple(int(row) for row in rows)
+        if not rows or len(set(rows)) != len(rows) or any(row not in (0, 1, 2) for row in rows):
+            raise ValueError(f"task_rows: expected distinct world coordinates among 0, 1, 2, got {rows!r}")
+        return rows
+
+    def position(self, context) -> np.ndarray:
+        """``x = S p_WF`` [m]."""
+        p_WF = self.plant.CalcPointsPositions(context, self.frame, self._origin, self._world)
+        return p_WF[self._rows, 0]
+
+    def jacobian(self, context) -> np.ndarray:
+        """``J`` (``m x n``): ``xdot = J v`` (eq 2)."""
+        Jv = self.plant.CalcJacobianTranslationalVelocity(
+            context, JacobianWrtVariable.kV, self.frame, self._origin, self._world, self._world
+        )
+        return Jv[self._rows]
+
+    def bias_acceleration(self, context) -> np.ndarray:
+        """``Jdot v`` (``m``): ``xddot = J vdot + Jdot v`` (eq 3)."""
+        a = self.plant.CalcBiasTranslationalAcceleration(
+            context, JacobianWrtVariable.kV, self.frame, self._origin, self._world, self._world
+        )
+        return a[self._rows, 0]
+
+
+# --------------------------------------------------------------------------------------------------------
+# b) Inertial parameter basis
+# --------------------------------------------------------------------------------------------------------
+
+
+class InertialParameterBasis:
+    """``M(q) = sum_k pi_k M_k(q)`` exactly, with ``M_k`` from body Jacobians (module docstring; ERRATA B2, B3, B8).
+
+    The structure (which bodies, their centres of mass, products of inertia, reflected rotor inertia) and
+    ``pi_true`` are read once, from the plant's default context. Construction checks at ``num_probes``
+    random configurations which ``M_k`` vanish (those parameters are dropped) and that the basis
+    reproduces ``CalcMassMatrix``; a model with a mass-matrix contribution it does not know raises.
+    Massless bodies (zero spatial inertia, e.g. a tip marker) get no parameters.
+    """
+
+    def __init__(self, plant: MultibodyPlant, *, num_probes: int = 3, seed: int = 0):
+        self.plant = _check_plant(plant)
+        if isinstance(num_probes, bool) or not isinstance(num_probes, numbers.Integral) or num_probes < 1:
+            raise ValueError(f"num_probes: must be an integer >= 1, got {num_probes!r}")
+        n = plant.num_velocities()
+        self.num_velocities = n
+        context = plant.CreateDefaultContext()
+        world = plant.world_body().index()
+
+        bodies, com, true_values, products = [], [], [], []
+        for index in range(plant.num_bodies()):
+            body = plant.get_body(BodyIndex(index))
+            if body.index() == world:
+                continue
+            inertia = body.CalcSpatialInertiaInBodyFrame(context)
+            mass, p = inertia.get_mass(), np.asarray(inertia.get_com()).reshape(3)
+            I_Bo = inertia.CalcRotationalInertia().CopyToFullMatrix3()
+            I_cm = I_Bo - mass * (p @ p * np.eye(3) - np.outer(p, p))  # parallel-axis theorem
+            if mass == 0.0 and not np.any(I_cm):
+                continue
+            bodies.append(body)
+            com.append(p)
+            true_values.append([mass, I_cm[0, 0], I_cm[1, 1], I_cm[2, 2]])
+            products.append(I_cm - np.diag(np.diag(I_cm)))
+        self._all_com = np.array(com).reshape(-1, 3)
+        self._all_products = np.array(products).reshape(-1, 3, 3)
+        all_true = np.array(true_values, dtype=float).reshape(-1)
+
+        self._reflected = np.zeros(n)
+        for actuator_index in plant.GetJointActuatorIndices():
+            actuator = plant.get_joint_actuator(actuator_index)
+            self._reflected[actuator.joint().velocity_start()] += actuator.calc_reflected_inertia(context)
+
+        # Probe: which candidate matrices vanish identically?
+        self._bodies, self._com, self._products = bodies, self._all_com, self._all_products
+        probes = _probe_positions(plant, int(num_probes), seed)
+        samples = []
+        for q in probes:
+            plant.SetPositions(context, q)
+            samples.append(self._candidates(context))
+        candidates = np.array([s[0] for s in samples])  # (probes, 4B, n, n)
+        known = np.array([s[1] for s in samples])  # (probes, n, n)
+        size = np.abs(candidates).max(axis=(0, 2, 3)) if candidates.size else np.zeros(0)
+        scale = max(1.0, float(size.max()) if size.size else 0.0, float(np.abs(known).max()))
+        kept = np.flatnonzero(size > 1e-12 * scale)
+        has_known = bool(np.abs(known).max() > 1e-12 * scale)
+
+        names = [f"{self._body_label(bodies[k // 4])}.{_KINDS[k % 4]}" for k in kept]
+        values = list(all_true[kept])
+        if has_known:
+            names.append(KNOWN_PARAMETER)
+            values.append(1.0)
+        if not names:
+            raise ValueError("plant: no inertial parameter enters the mass matrix")
+        self.parameter_names: tuple[str, ...] = tuple(names)
+        self.pi_true: np.ndarray = np.array(values)
+        self.num_parameters = len(names)
+
+        # Keep only the bodies that carry a kept parameter (the others have zero Jacobians).
+        active = sorted({int(k) // 4 for k in kept})
+        remap = {body: i for i, body in enumerate(active)}
+        self._bodies = [bodies[i] for i in active]
+        self._com = self._all_com[active]
+        self._products = self._all_products[active]
+        self._kept = np.array([4 * remap[int(k) // 4] + int(k) % 4 for k in kept], dtype=int)
+        self._has_known = has_known
+        self._mass_parameters = np.array([i for i, k in enumerate(kept) if k % 4 == 0], dtype=int)
+
+        # Check that the basis is the plant's mass matrix, and find the masses on which gravity does work.
+        gravity = np.zeros(self._mass_parameters.size)
+        for q in probes:
+            plant.SetPositions(context, q)
+            M = plant.CalcMassMatrix(context)
+            error = np.abs(np.tensordot(self.pi_true, self.matrices(context), axes=1) - M).max()
+            if error > 1e-9 * max(1.0, np.abs(M).max()):
+                raise ValueError(
+                    f"plant: the inertial basis does not reproduce CalcMassMatrix (error {error:.3g}); the model "
+                    "has a mass-matrix contribution other than rigid bodies and reflected rotor inertia"
+                )
+            G = self._mass_gravity(context)
+            if G.size:
+                gravity = np.maximum(gravity, np.abs(G).max(axis=1))
+        tiny = 1e-12 * max(1.0, float(gravity.max()) if gravity.size else 0.0)
+        self.gravity_parameters: np.ndarray = self._mass_parameters[gravity > tiny]
+        """Indices into ``pi`` of the masses on which gravity does work (``G_k`` not identically zero)."""
+
+    def _body_label(self, body) -> str:
+        if self.plant.NumBodiesWithName(body.name()) > 1:
+            return f"{self.plant.GetModelInstanceName(body.model_instance())}::{body.name()}"
+        return body.name()
+
+    def _jacobians(self, context) -> np.ndarray:
+        """``(B, 6, n)``: per body, ``[J_w; J_v]`` of its centre of mass, expressed in the body frame."""
+        plant, world = self.plant, self.plant.world_frame()
+        out = np.empty((len(self._bodies), 6, self.num_velocities))
+        for i, (body, p) in enumerate(zip(self._bodies, self._com)):
+            frame = body.body_frame()
+            out[i] = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, frame, p, world, frame)
+        return out
+
+    def _candidates(self, context) -> tuple[np.ndarray, np.ndarray]:
+        """All ``4B`` candidate matrices (mass, Ixx, Iyy, Izz per body) and ``M_known``."""
+        J = self._jacobians(context)
+        Jw, Jv = J[:, :3], J[:, 3:]
+        n, count = self.num_velocities, len(self._bodies)
+        out = np.empty((count, 4, n, n))
+        out[:, 0] = np.einsum("bin,bim->bnm", Jv, Jv)
+        out[:, 1:] = Jw[:, :, :, None] * Jw[:, :, None, :]
+        known = np.einsum("bin,bij,bjm->nm", Jw, self._products, Jw) + np.diag(self._reflected)
+        return out.reshape(4 * count, n, n), known
+
+    def matrices(self, context) -> np.ndarray:
+        """``(l, n, n)``: the ``M_k(q)`` at the context's positions, in the order of ``parameter_names``."""
+        candidates, known = self._candidates(context)
+        kept = candidates[self._kept]
+        return np.concatenate([kept, known[None]]) if self._has_known else kept
+
+    def mass_matrix(self, context, pi: np.ndarray) -> np.ndarray:
+        """``M(q, pi) = sum_k pi_k M_k(q)``."""
+        return np.tensordot(_vector(pi, self.num_parameters, "pi"), self.matrices(context), axes=1)
+
+    def _gravity_rows(self, context, rows: np.ndarray) -> np.ndarray:
+        """``(len(rows), n)``: ``G_k = -J_v,k^T g_W`` for the mass parameters ``rows`` (indices into ``pi``)."""
+        plant, world = self.plant, self.plant.world_frame()
+        g = plant.gravity_field().gravity_vector()
+        out = np.empty((len(rows), self.num_velocities))
+        for i, row in enumerate(rows):
+            k = self._kept[row]
+            frame, p = self._bodies[k // 4].body_frame(), self._com[k // 4]
+            Jv = plant.CalcJacobianTranslationalVelocity(context, JacobianWrtVariable.kV, frame, p, world, world)
+            out[i] = -Jv.T @ g
+        return out
+
+    def _mass_gravity(self, context) -> np.ndarray:
+        return self._gravity_rows(context, self._mass_parameters)
+
+    def gravity_vectors(self, context) -> np.ndarray:
+        """``(l, n)``: ``G_k(q)`` with ``G(q) = sum_k pi_k G_k(q)`` (zero rows for the other parameters).
+
+        ``G`` is in the paper's sign convention (``M qddot + C qdot + G = tau``), i.e.
+        ``-CalcGravityGeneralizedForces``. Only masses on which gravity does work are evaluated.
+        """
+        G = np.zeros((self.num_parameters, self.num_velocities))
+        G[self.gravity_parameters] = self._gravity_rows(context, self.gravity_parameters)
+        return G
+
+
+# --------------------------------------------------------------------------------------------------------
+# c) The AOSC parameterisation for n = m + 1
+# --------------------------------------------------------------------------------------------------------
+
+
+class OperationalSpaceRegressors:
+    """``d``, ``Jbar_n``, their regressors ``psi_d``, ``psi_n``, ``psi_g`` and the true ``Jbar`` (eqs 12-15, 25).
+
+    For an arm with one degree of redundancy in position, ``n = m + 1`` (ERRATA B2): with ``nv`` the
+    generalised cross product of the rows of ``J``,
+
+        d(q, pi)      = det(J J^T) nv^T M(q, pi) nv                   = psi_d(q) pi
+        Jbar_n(q, pi) = [(nv^T M nv) I - nv nv^T M] J^T adj(J J^T)    (linear in pi)
+        Jbar_n^T rho  = psi_n(q, rho) pi,   Jbar_n^T G = psi_g(q) phi_g(pi)
+
+    and ``Jbar = Jbar_n / d = M^-1 J^T (J M^-1 J^T)^-1``. Property 4 / eq (48) of the paper are not used
+    (ERRATA B1). Every ``M_k`` is PSD, so ``psi_d >= 0`` elementwise (B3).
+
+    One context is created here; ``set_state`` writes ``[q; v]`` into it once per step and evaluates the
+    kinematics and the basis; every other method reads those cached values. After ``set_state`` the
+    attributes ``x``, ``J``, ``Jdot_v`` (task kinematics, eqs 2-3), ``M_k`` (``(l, n, n)`` basis), ``nv``
+    and ``det_JJt`` (``= |nv|^2``) hold the values at that state.
+
+    ``psi_d`` is ``>= 0`` in every mass / rotational-inertia entry; the entry of the ``"known"`` parameter
+    (products of inertia, reflected rotor inertia) may have either sign, but ``d = psi_d pi`` is ``> 0``
+    away from kinematic singularities for any ``pi`` that gives a positive-definite ``M``.
+    """
+
+    def __init__(
+        self,
+        plant: MultibodyPlant,
+        frame: str | Frame,
+        task_rows: Sequence[int],
+        *,
+        basis: InertialParameterBasis | None = None,
+    ):
+        self.kinematics = TaskKinematics(plant, frame, task_rows)
+        self.plant = plant
+        n, m = plant.num_velocities(), self.kinematics.num_task
+        if n != m + 1:
+            raise ValueError(
+                f"task_rows: the AOSC parameterisation (ERRATA B2) needs one degree of redundancy, n = m + 1; "
+                f"the plant has n = {n} velocities and task_rows {self.kinematics.task_rows} give m = {m}"
+            )
+        if basis is None:
+            basis = InertialParameterBasis(plant)
+        elif not isinstance(basis, InertialParameterBasis):
+            raise TypeError(f"basis: expected an InertialParameterBasis, got {type(basis).__name__}")
+        elif basis.plant is not plant:
+            raise ValueError("basis: was built for a different plant")
+        self.basis = basis
+        self.num_velocities, self.num_task = n, m
+        self.num_parameters = basis.num_parameters
+        self.parameter_names = basis.parameter_names
+        self.pi_true = basis.pi_true
+        self._psd = np.array([name != KNOWN_PARAMETER for name in self.parameter_names])
+        self._context = plant.CreateDefaultContext()
+
+        # Unordered pairs {k, l}, k <= l, that involve at least one mass on which gravity does work.
+        gravity = np.zeros(self.num_parameters, dtype=bool)
+        gravity[basis.gravity_parameters] = True
+        rows, cols = np.triu_indices(self.num_parameters)
+        pair = gravity[rows] | gravity[cols]
+        self._pair_rows, self._pair_cols = rows[pair], cols[pair]
+        self.gravity_parameter_names: tuple[str, ...] = tuple(
+            f"{self.parameter_names[i]}*{self.parameter_names[j]}" for i, j in zip(self._pair_rows, self._pair_cols)
+        )
+        self.set_state(np.zeros(n), np.zeros(n))
+
+    @property
+    def context(self):
+        """The regressors' own plant context (holds the state of the last ``set_state``)."""
+        return self._context
+
+    def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
+        """Writes ``[q; v]`` (one call) and evaluates ``x``, ``J``, ``Jdot v``, the ``M_k`` and ``nv``."""
+        n = self.num_velocities
+        q, v = _vector(q, n, "q"), _vector(v, n, "v")
+        context, kinematics = self._context, self.kinematics
+        self.plant.SetPositionsAndVelocities(context, np.concatenate([q, v]))
+        self.x = kinematics.position(context)
+        self.J = kinematics.jacobian(context)
+        self.Jdot_v = kinematics.bias_acceleration(context)
+        self.M_k = self.basis.matrices(context)  # (l, n, n)
+        self.nv = generalized_cross_product(self.J)
+        self.det_JJt = float(self.nv @ self.nv)  # Cauchy-Binet: exactly >= 0, unlike det() near singularities
+        self._P = self.J.T @ adjugate(self.J @ self.J.T)  # (n, m): J^T adj(J J^T)
+        self._W = self.M_k @ self.nv  # (l, n): M_k nv
+        self._s = self._W @ self.nv  # (l,): nv^T M_k nv
+        self._s[self._psd] = np.maximum(self._s[self._psd], 0.0)  # PSD M_k: remove rounding below zero (B3)
+        self._gravity = None
+
+    # -- d, eq (13) ----------------------------------------------------------------------------------------
+    def psi_d(self) -> np.ndarray:
+        """``(l,)``: ``psi_d(q)_k = det(J J^T) nv^T M_k nv`` (eq 13; ERRATA B2), ``>= 0`` for PSD ``M_k`` (B3)."""
+        return self.det_JJt * self._s
+
+    def d(self, phi_d: np.ndarray) -> float:
+        """``d(q, phi_d) = psi_d(q) phi_d``."""
+        return float(self.psi_d() @ _vector(phi_d, self.num_parameters, "phi_d"))
+
+    # -- Jbar_n, eqs (14)-(15) -----------------------------------------------------------------------------
+    def psi_n(self, rho: np.ndarray) -> np.ndarray:
+        """``(m, l)``: ``Jbar_n^T(q, pi) rho = psi_n(q, rho) pi``; column k is ``Jbar_{n,k}^T rho`` (eq 15)."""
+        rho = _vector(rho, self.num_velocities, "rho")
+        # Jbar_{n,k}^T rho = P^T [(nv^T M_k nv) rho - M_k nv (nv . rho)]
+        return self._P.T @ (np.outer(rho, self._s) - float(self.nv @ rho) * self._W.T)
+
+    def jbar_n(self, phi_n: np.ndarray) -> np.ndarray:
+        """``(n, m)``: ``Jbar_n = [(nv^T M nv) I - nv nv^T M] J^T adj(J J^T)`` with ``M = M(q, phi_n)`` (B2)."""
+        phi_n = _vector(phi_n, self.num_parameters, "phi_n")
+        s, w = float(self._s @ phi_n), phi_n @ self._W
+        return s * self._P - np.outer(self.nv, w @ self._P)
+
+    def jbar_estimate(self, phi_d: np.ndarray, phi_n: np.ndarray) -> np.ndarray:
+        """``Jbar_hat = Jbar_n(q, phi_n) / d(q, phi_d)`` (eq 12 with estimates, as in eq 22)."""
+        return self.jbar_n(phi_n) / self.d(phi_d)
+
+    def jbar_true(self) -> np.ndarray:
+        """``Jbar = M^-1 J^T (J M^-1 J^T)^-1`` (eq 5) with the plant's own ``CalcMassMatrix``."""
+        M = self.plant.CalcMassMatrix(self._context)
+        MinvJt = np.linalg.solve(M, self.J.T)
+        return MinvJt @ np.linalg.inv(self.J @ MinvJt)
+
+    def mass_matrix(self, pi: np.ndarray) -> np.ndarray:
+        """``M(q, pi) = sum_k pi_k M_k(q)`` at the current state."""
+        return np.tensordot(_vector(pi, self.num_parameters, "pi"), self.M_k, axes=1)
+
+    # -- gravity, eq (25) ----------------------------------------------------------------------------------
+    @property
+    def has_gravity(self) -> bool:
+        """Whether gravity does work on the arm (otherwise ``psi_g`` has no columns)."""
+        return self._pair_rows.size > 0
+
+    def gravity_vectors(self) -> np.ndarray:
+        """``(l, n)``: ``G_k(q)``, ``G = sum_k pi_k G_k`` (paper's sign, ``= -CalcGravityGeneralizedForces``)."""
+        if self._gravity is None:
+            self._gravity = self.basis.gravity_vectors(self._context)
+        return self._gravity
+
+    def psi_g(self) -> np.ndarray:
+        """``(m, l_g)``: ``Jbar_n^T G = psi_g(q) phi_g`` with ``phi_g = gravity_parameters(pi)`` (eq 25).
+
+        ``Jbar_n^T G = sum_{k,l} pi_k pi_l Jbar_{n,k}^T G_l``; the column of the pair ``{k, l}`` is
+        ``Jbar_{n,k}^T G_l + Jbar_{n,l}^T G_k`` (``k < l``) or ``Jbar_{n,k}^T G_k``. Empty when ``G = 0``.
+        """
+        m = self.num_task
+        if not self.has_gravity:
+            return np.zeros((m, 0))
+        G = self.gravity_vectors()
+        GP, WP, Gnv = G @ self._P, self._W @ self._P, G @ self.nv
+        T = self._s[:, None, None] * GP[None, :, :] - WP[:, None, :] * Gnv[None, :, None]  # T[k, l] = Jbar_{n,k}^T G_l
+        i, j = self._pair_rows, self._pair_cols
+        columns = T[i, j] + np.where((i != j)[:, None], T[j, i], 0.0)
+        return columns.T
+
+    def gravity_parameters(self, pi: np.ndarray) -> np.ndarray:
+        """``phi_g(pi)``: the products ``pi_k pi_l`` in the column order of ``psi_g`` (``gravity_parameter_names``)."""
+        pi = _vector(pi, self.num_parameters, "pi")
+        return pi[self._pair_rows] * pi[self._pair_cols]
+
+
+# --------------------------------------------------------------------------------------------------------
+# d) The robust regressor, eqs (28)-(30)
+# --------------------------------------------------------------------------------------------------------
+
+
+def num_robust_parameters(n: int, m: int) -> int:
+    """``L = m^2 n + m n(n+1)/2 + m(m+1)/2`` (ERRATA B6; the paper's ``2 l_M + m n(m+n)`` is wrong)."""
+    return m * m * n + m * n * (n + 1) // 2 + m * (m + 1) // 2
+
+
+def psi_A(nu: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+    """``(m, m^2 n)``: block-diag over the m rows of ``(nu kron qdot)^T`` (eq 29).
+
+    With ``A_ij = qdot^T a_ij`` (eq 27), ``A nu = psi_A theta_A`` where row ``i``'s block of ``theta_A`` is
+    ``[a_i1; ...; a_im]`` (the paper's ``-(d Mdot_x + ddot M_x) nu / 2`` absorbs the 1/2 into theta; B5).
+    """
+    nu, qdot = _any_vector(nu, "nu"), _any_vector(qdot, "qdot")
+    return _block_diagonal_rows(np.outer(nu, qdot).ravel(), nu.size)
+
+
+def _block_diagonal_rows(row: np.ndarray, m: int) -> np.ndarray:
+    """``kron(I_m, row)``: the ``m x m w`` block-diagonal matrix repeating ``row`` (length ``w``)."""
+    out = np.zeros((m, m, row.size))
+    out[np.arange(m), np.arange(m)] = row
+    return out.reshape(m, m * row.size)
+
+
+def quadratic_monomials(qdot: np.ndarray) -> np.ndarray:
+    """``([qdot_i^2], [qdot_i qdot_j, i < j])`` (below eq 30), pairs in the order (1,2), (1,3), ..., (n-1,n)."""
+    qdot = _any_vector(qdot, "qdot")
+    i, j = np.triu_indices(qdot.size, 1)
+    return np.concatenate([qdot * qdot, qdot[i] * qdot[j]])
+
+
+def psi_B(qdot: np.ndarray, m: int) -> np.ndarray:
+    """``(m, m n(n+1)/2)``: block-diag over the m rows of :func:`quadratic_monomials` (eq 29; ERRATA B6).
+
+    ``(B qdot)_i = qdot^T Q_i qdot`` with ``B_ij = qdot^T b_ij``; row ``i``'s block of ``theta_B`` holds
+    ``Q_i,jj`` and ``Q_i,jk + Q_i,kj`` (``j < k``): ``n(n+1)/2`` entries, not ``n^2``.
+    """
+    if isinstance(m, bool) or not isinstance(m, numbers.Integral) or m < 1:
+        raise ValueError(f"m: must be an integer >= 1, got {m!r}")
+    return _block_diagonal_rows(quadratic_monomials(qdot), int(m))
+
+
+@functools.lru_cache(maxsize=None)
+def _symmetric_index(m: int) -> np.ndarray:
+    """``(m, m)``: position of entry ``(min(i,j), max(i,j))`` in the row-ordered upper triangle."""
+    index = np.zeros((m, m), dtype=int)
+    rows, cols = np.triu_indices(m)
+    index[rows, cols] = np.arange(rows.size)
+    index[cols, rows] = np.arange(rows.size)
+    return index
+
+
+def psi_C(alphadot: np.ndarray) -> np.ndarray:
+    """``(m, m(m+1)/2)``: ``psi_C theta_C = Mbar alphadot`` for symmetric ``Mbar`` (eq 30).
+
+    ``theta_C`` are the upper-triangular entries of ``Mbar`` in row order ``(11, 12, ..., 1m, 22, ..., mm)``.
+    """
+    alphadot = _any_vector(alphadot, "alphadot")
+    m = alphadot.size
+    out = np.zeros((m, m * (m + 1) // 2))
+    out[np.repeat(np.arange(m), m), _symmetric_index(m).ravel()] = np.tile(alphadot, m)
+    return out
+
+
+def robust_regressor(nu: np.ndarray, qdot: np.ndarray, alphadot: np.ndarray) -> np.ndarray:
+    """``psi = [psi_A(nu, qdot) psi_B(qdot) psi_C(alphadot)]`` (eqs 33-34), ``m x L`` (ERRATA B6)."""
+    nu, alphadot = _any_vector(nu, "nu"), _any_vector(alphadot, "alphadot")
+    if alphadot.size != nu.size:
+        raise ValueError(f"alphadot: expected length {nu.size} (the task dimension of nu), got {alphadot.size}")
+    return np.hstack([psi_A(nu, qdot), psi_B(qdot, nu.size), psi_C(alphadot)])

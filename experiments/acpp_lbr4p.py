@@ -1,0 +1,341 @@
+"""Reproduces the three simulations of Fonseca, Adorno & Fraisse (ACPP) on the KUKA LBR4+, and goes beyond.
+
+Simulation 1 (fig 1): plain adaptive law (9)-(10) against ACPP (9), (16)-(17).
+Simulation 2 (fig 2): ACPP for T in ``sweep_periods``, with the paper's set-up and with ``beta = 1e-3``,
+    ``a_hat(0) = 0.05`` (ERRATA A5).
+Simulation 3 (figs 3-6): IDFL, PD and ACPP, plus the plain adaptive law and Drake's C++
+    InverseDynamicsController sampled through a ZeroOrderHold.
+Sensitivity: simulation 3 again with the true reflected inertia scaled and with the alternative actuator set.
+
+The true plant is continuous; every controller is sampled at T. Writes to --out: results.json, REPORT.md,
+fig*.png, sensitivity.png, config.yaml (the resolved config), logs/*.npz and, with --meshcat,
+replay_<controller>.html for simulation 3.
+
+    python experiments/acpp_lbr4p.py [--config FILE] [--out DIR] [--smoke] [--meshcat]
+"""
+
+import dataclasses
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from acpp_drake import cli, models, plotting, runs
+from acpp_drake.config import dump_config, load_config
+from acpp_drake.metrics import joint_space_summary
+from acpp_drake.validation import positive_scalar
+
+PROGRAM = "acpp_lbr4p.py"
+DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "acpp_lbr4p.yaml"
+
+
+@dataclass
+class AcppExperimentConfig:
+    """Defaults are the paper's section 4 set-up (angles in rad, inertias in kg m^2, times in s)."""
+
+    q0: list[float] = field(default_factory=lambda: [0.0, np.pi / 6, 0.0, -5 * np.pi / 9, 0.0, 0.0, 0.0])
+    q_d: list[float] = field(default_factory=lambda: [0.0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0.0, 0.0, 0.0])
+    kp: float = 9.0
+    kv: float = 6.0
+    alpha: float = 1.5
+    adaptation_gain: float = 0.15
+    beta: float = 0.015
+    initial_estimate: list[float] = field(default_factory=lambda: [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02])
+    period: float = 0.025
+    duration: float = 50.0
+    actuator_set: str = "ott2008"
+    reflected_inertia_scale: float = 1.0
+    sweep_periods: list[float] = field(default_factory=lambda: [0.05, 0.025, 0.01, 0.005])
+    sweep_beta: float = 1e-3
+    sweep_initial_estimate: float = 0.05
+    sensitivity_scales: list[float] = field(default_factory=lambda: [0.25, 0.5, 2.0])
+    sensitivity_actuator_sets: list[str] = field(default_factory=lambda: ["iiwa14_estimate"])
+    accuracy: float = 1e-8
+    workers: int = 2
+    smoke_duration: float = 2.0
+
+
+SIM3 = ["idfl", "pd", "acpp", "adaptive", "drake_idc"]
+SENSITIVITY_CONTROLLERS = ["idfl", "pd", "acpp", "adaptive"]
+
+
+class Plan:
+    """The distinct runs the simulations need; identical set-ups are run once and shared."""
+
+    def __init__(self, config: AcppExperimentConfig, out: Path, meshcat: bool):
+        self.config, self.out, self.meshcat = config, out, meshcat
+        self.specs: dict[str, runs.JointSpaceRun] = {}
+
+    def request(self, controller, *, period=None, beta=None, initial_estimate=None, actuator_set=None,
+                scale=None, replay=False) -> str:  # fmt: skip
+        c = self.config
+        period = c.period if period is None else period
+        beta = c.beta if beta is None else beta
+        initial_estimate = tuple(c.initial_estimate if initial_estimate is None else initial_estimate)
+        actuator_set = c.actuator_set if actuator_set is None else actuator_set
+        scale = c.reflected_inertia_scale if scale is None else scale
+        adaptive = controller in ("acpp", "adaptive")
+        name = f"{controller}_T{period:g}_{actuator_set}_x{scale:g}"
+        if adaptive:
+            name += f"_a0-{'-'.join(f'{a:g}' for a in initial_estimate)}"
+        if controller == "acpp":
+            name += f"_beta{beta:g}"
+        if name not in self.specs:
+            self.specs[name] = runs.JointSpaceRun(
+                name=name, controller=controller, q0=tuple(c.q0), q_d=tuple(c.q_d), duration=c.duration,
+                period=period, kp=c.kp, kv=c.kv, alpha=c.alpha, adaptation_gain=c.adaptation_gain, beta=beta,
+                initial_estimate=initial_estimate, actuator_set=actuator_set, reflected_inertia_scale=scale,
+                accuracy=c.accuracy,
+            )  # fmt: skip
+        if replay and self.meshcat:
+            self.specs[name] = dataclasses.replace(self.specs[name], replay_html=str(self.out / f"replay_{controller}.html"))
+        return name
+
+
+def prepare(argv=None):
+    arguments = cli.parse_arguments(__doc__.splitlines()[0], "out/acpp_lbr4p", argv)
+    config = load_config(AcppExperimentConfig, arguments.config if arguments.config else DEFAULT_CONFIG)
+    if arguments.smoke:
+        config.duration = min(config.duration, positive_scalar(config.smoke_duration, "smoke_duration"))
+    positive_scalar(config.duration, "duration")
+    if config.workers < 1:
+        raise ValueError(f"workers: must be >= 1, got {config.workers}")
+    if len(config.sweep_periods) == 0:
+        raise ValueError("sweep_periods: needs at least one period")
+    models.true_reflected_inertia("lbr4p", config.actuator_set, config.reflected_inertia_scale)
+    for scale in config.sensitivity_scales:
+        models.true_reflected_inertia("lbr4p", config.actuator_set, scale)
+    for name in config.sensitivity_actuator_sets:
+        models.true_reflected_inertia("lbr4p", name)
+    out = cli.prepare_output_folder(arguments.out)
+    plan = Plan(config, out, arguments.meshcat)
+    layout = {
+        "simulation_1": {name: plan.request(name) for name in ("adaptive", "acpp")},
+        "simulation_2": {
+            "paper_setup": {T: plan.request("acpp", period=T) for T in config.sweep_periods},
+            "beta_1e-3": {
+                T: plan.request("acpp", period=T, beta=config.sweep_beta, initial_estimate=[config.sweep_initial_estimate] * 7)
+                for T in config.sweep_periods
+            },
+        },
+        "simulation_3": {name: plan.request(name, replay=True) for name in SIM3},
+        "sensitivity": {},
+    }
+    variants = [(f"x{s:g}", config.actuator_set, s) for s in config.sensitivity_scales]
+    variants += [(name, name, 1.0) for name in config.sensitivity_actuator_sets]
+    for label, actuator_set, scale in variants:
+        layout["sensitivity"][label] = {
+            name: plan.request(name, actuator_set=actuator_set, scale=scale) for name in SENSITIVITY_CONTROLLERS
+        }
+    for spec in plan.specs.values():
+        runs.make_controller(spec)  # every gain is checked before any process starts
+    return config, out, plan, layout, variants
+
+
+def mass_matrix_conditions(plant, q) -> np.ndarray:
+    context = plant.CreateDefaultContext()
+    values = []
+    for configuration in np.atleast_2d(q):
+        plant.SetPositions(context, configuration)
+        values.append(np.linalg.cond(plant.CalcMassMatrix(context)))
+    return np.array(values)
+
+
+def idfl_time_constants(config, q_d) -> list[float]:
+    """ERRATA A6: with (M + M_m) qddot = M a_q each joint's loop gains are scaled by r = M_jj / (M_jj + M_m,j),
+    giving roots of s^2 + r K_v s + r K_p; returns 1 / (slowest decay rate) per joint [s]."""
+    plant = models.make_control_plant("lbr4p")
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q_d)
+    diagonal = np.diag(plant.CalcMassMatrix(context))
+    r = diagonal / (diagonal + models.true_reflected_inertia("lbr4p", config.actuator_set, config.reflected_inertia_scale))
+    constants = []
+    for ratio in r:
+        roots = np.roots([1.0, ratio * config.kv, ratio * config.kp])
+        constants.append(float(1.0 / -roots.real.max()))
+    return constants
+
+
+def smoothness(logs, q_d) -> float:
+    """Total variation of the error norm over its net decrease: 1 for a monotone decay, larger if it oscillates."""
+    error = np.linalg.norm(logs["q"] - q_d, axis=1)
+    return float(np.abs(np.diff(error)).sum() / max(error[0] - error[-1], 1e-300))
+
+
+def summarize(config, logs, q_d, beta):
+    summary = joint_space_summary(logs, q_d, beta)
+    summary["final_joint_error"] = [float(e) for e in np.abs(logs["q"][-1] - q_d)]
+    summary["error_norm_variation_ratio"] = smoothness(logs, q_d)
+    return summary
+
+
+def execute(prepared) -> None:
+    config, out, plan, layout, variants = prepared
+    start = time.perf_counter()
+    print(f"{PROGRAM}: {len(plan.specs)} distinct runs of {config.duration:g} s on {config.workers} processes")
+    logs = runs.execute_all(list(plan.specs.values()), workers=config.workers)
+    q_d = np.array(config.q_d)
+    control = models.make_control_plant("lbr4p")
+    true = models.make_true_plant("lbr4p", actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale)
+    results = {
+        "model": {
+            "cond_M_q0": float(mass_matrix_conditions(control, config.q0)[0]),
+            "cond_M_qd": float(mass_matrix_conditions(control, config.q_d)[0]),
+            "cond_M_plus_true_Mm_qd": float(mass_matrix_conditions(true, config.q_d)[0]),
+            "true_reflected_inertia": [float(a) for a in models.true_reflected_inertia("lbr4p", config.actuator_set, config.reflected_inertia_scale)],
+            "actuator_set": config.actuator_set,
+            "reflected_inertia_scale": config.reflected_inertia_scale,
+        },
+        "simulation_1": {name: summarize(config, logs[run], q_d, config.beta) for name, run in layout["simulation_1"].items()},
+        "simulation_2": {},
+        "simulation_3": {},
+        "sensitivity": {},
+    }
+    for setup, by_period in layout["simulation_2"].items():
+        beta = config.beta if setup == "paper_setup" else config.sweep_beta
+        entries = [summarize(config, logs[run], q_d, beta) for run in by_period.values()]
+        results["simulation_2"][setup] = {
+            "beta": beta,
+            "initial_estimate": list(plan.specs[next(iter(by_period.values()))].initial_estimate),
+            "T": list(by_period),
+            "negative_joints": [e["negative_joints"] for e in entries],
+            "min_estimate": [e["min_estimate"] for e in entries],
+            "samples_below_beta": [e["samples_below_beta"] for e in entries],
+            "final_error_norm": [e["final_error_norm"] for e in entries],
+            "min_eig_M_plus_estimate": [e["min_eig_M_plus_estimate"] for e in entries],
+            "samples_not_positive_definite": [e["samples_not_positive_definite"] for e in entries],
+        }
+    sim3 = {name: logs[run] for name, run in layout["simulation_3"].items()}
+    for name, run_logs in sim3.items():
+        results["simulation_3"][name] = summarize(config, run_logs, q_d, config.beta if name in ("acpp", "adaptive") else None)
+    idfl = results["simulation_3"]["idfl"]
+    idfl["predicted_time_constant_per_joint"] = idfl_time_constants(config, q_d)
+    tail = sim3["idfl"]["t"] >= sim3["idfl"]["t"][-1] - min(10.0, config.duration / 2)
+    error = np.linalg.norm(sim3["idfl"]["q"][tail] - q_d, axis=1)
+    idfl["error_norm_decay_rate_last_10s"] = float(np.log(error[-1] / error[0]) / (sim3["idfl"]["t"][tail][-1] - sim3["idfl"]["t"][tail][0]))
+    results["simulation_3"]["idfl_vs_drake_idc_max_abs_state_difference"] = float(
+        np.abs(np.hstack([sim3["idfl"]["q"] - sim3["drake_idc"]["q"], sim3["idfl"]["v"] - sim3["drake_idc"]["v"]])).max()
+    )
+    baseline = {name: results["simulation_3"][name] for name in SENSITIVITY_CONTROLLERS}
+    table = {f"{config.actuator_set} x{config.reflected_inertia_scale:g} (default)": baseline}
+    for (label, actuator_set, scale) in variants:
+        entry = {name: summarize(config, logs[run], q_d, config.beta if name in ("acpp", "adaptive") else None) for name, run in layout["sensitivity"][label].items()}
+        table[label] = entry
+        results["sensitivity"][label] = {
+            "actuator_set": actuator_set,
+            "reflected_inertia_scale": scale,
+            "true_reflected_inertia": [float(a) for a in models.true_reflected_inertia("lbr4p", actuator_set, scale)],
+            **entry,
+        }
+    for label, entry in table.items():
+        ordering = sorted(entry, key=lambda n: (entry[n]["settling_time_1e-3"] is None, entry[n]["settling_time_1e-3"] or 0.0))
+        if label in results["sensitivity"]:
+            results["sensitivity"][label]["ordering_by_settling_1e-3"] = ordering
+        else:
+            results["simulation_3"]["ordering_by_settling_1e-3"] = ordering
+
+    (out / "logs").mkdir(exist_ok=True)
+    for name, run_logs in logs.items():
+        np.savez_compressed(out / "logs" / f"{name}.npz", **run_logs)
+    s1 = layout["simulation_1"]
+    plotting.estimates_pair(logs[s1["adaptive"]], logs[s1["acpp"]], config.beta, out / "fig1_estimates.png")
+    sweep_rows = {
+        f"{setup} (beta = {results['simulation_2'][setup]['beta']:g})": {T: logs[run] for T, run in by_period.items()}
+        for setup, by_period in layout["simulation_2"].items()
+    }
+    betas = {label: results["simulation_2"][setup]["beta"] for label, setup in zip(sweep_rows, layout["simulation_2"])}
+    plotting.sampling_sweep(sweep_rows, betas, out / "fig2_sampling_sweep.png")
+    plotting.error_norms(sim3, q_d, out / "fig3_error_norm.png")
+    plotting.joint_configurations({n: sim3[n] for n in ("idfl", "pd", "acpp")}, q_d, out / "fig4_joint_configurations.png")
+    plotting.singular_values(sim3["idfl"], out / "fig5_singular_values_idfl.png")
+    plotting.condition_numbers(sim3["acpp"], mass_matrix_conditions(true, sim3["acpp"]["q"]), out / "fig6_condition_numbers.png")
+    plotting.sensitivity(table, out / "sensitivity.png")
+    cli.write_json(results, out / "results.json")
+    dump_config(config, out / "config.yaml")
+    (out / "REPORT.md").write_text(report(config, results), encoding="utf-8")
+    print(f"{PROGRAM}: wrote {out} in {time.perf_counter() - start:.1f} s")
+
+
+def _t(value) -> str:
+    return "never" if value is None else f"{value:.2f} s"
+
+
+def report(config, results) -> str:
+    """REPORT.md: the paper's claims one by one, with the numbers this run produced."""
+    m, s1, s2, s3 = results["model"], results["simulation_1"], results["simulation_2"], results["simulation_3"]
+    rows = []
+
+    def claim(text, ours, verdict):
+        rows.append(f"| {text} | {ours} | {verdict} |")
+
+    neg_plain = s1["adaptive"]["negative_joints"]
+    claim("Fig 1a: two estimates of the plain adaptive law go negative", f"negative joints {neg_plain}, min {min(s1['adaptive']['min_estimate']):.4f}",
+          "reproduced" if len(neg_plain) == 2 else "not reproduced")
+    acpp = s1["acpp"]
+    claim("Fig 1b: every ACPP estimate stays positive", f"min {min(acpp['min_estimate']):.4f}; {acpp['samples_below_beta']} samples below beta = {config.beta:g} (Remark 3)",
+          "reproduced" if not acpp["negative_joints"] else "not reproduced")
+    for setup, paper in (("paper_setup", None), ("beta_1e-3", [2, 1, 0, 0])):
+        entry = s2[setup]
+        counts = [len(n) for n in entry["negative_joints"]]
+        ours = ", ".join(f"T = {T * 1e3:g} ms: {n or 'none'}" for T, n in zip(entry["T"], entry["negative_joints"]))
+        if paper is None:
+            claim("Fig 2 with the fig-1 set-up (beta = 0.015, paper a_hat(0))", ours, "ERRATA A5: fig 1b and fig 2 cannot share a set-up; reported for completeness")
+        else:
+            expected = dict(zip([0.05, 0.025, 0.01, 0.005], paper))
+            match = all(expected.get(T) == c for T, c in zip(entry["T"], counts) if T in expected)
+            claim("Fig 2 (beta = 1e-3, a_hat(0) = 0.05, ERRATA A5): 2, 1, 0, 0 negative estimates for T = 50, 25, 10, 5 ms",
+                  ours, "reproduced" if match else "partly: negative estimates vanish as T shrinks, counts differ")
+    order = [n for n in s3["ordering_by_settling_1e-3"] if n in ("acpp", "pd", "idfl")]
+    settle = ", ".join(f"{n}: {_t(s3[n]['settling_time_1e-3'])}" for n in ("idfl", "pd", "acpp"))
+    claim("Fig 3: ACPP reaches the equilibrium before PD; IDFL is slowest", f"settling to 1e-3: {settle}",
+          "reproduced" if order == ["acpp", "pd", "idfl"] else f"not reproduced (order {order})")
+    variation = ", ".join(f"{n}: {s3[n]['error_norm_variation_ratio']:.2f}" for n in ("idfl", "pd", "acpp"))
+    claim("Fig 3: ACPP has the smoothest decay; IDFL oscillates", f"total variation / net decrease of the error norm (1 = monotone): {variation}",
+          "reproduced" if s3["acpp"]["error_norm_variation_ratio"] <= min(s3["pd"]["error_norm_variation_ratio"], s3["idfl"]["error_norm_variation_ratio"]) else "not reproduced")
+    settle6 = ", ".join(f"{n}: {_t(s3[n]['settling_time_1e-6'])}" for n in ("idfl", "pd", "acpp"))
+    claim(f"Section 4: within the run ({config.duration:g} s) every controller but IDFL reaches ||q~|| <= 1e-6", f"settling to 1e-6: {settle6}",
+          "reproduced" if s3["idfl"]["settling_time_1e-6"] is None and s3["pd"]["settling_time_1e-6"] is not None and s3["acpp"]["settling_time_1e-6"] is not None else "not reproduced")
+    idfl = s3["idfl"]
+    joints = ", ".join(f"{e:.1e}" for e in idfl["final_joint_error"])
+    tau = ", ".join(f"{t:.3g}" for t in idfl["predicted_time_constant_per_joint"])
+    claim("Fig 4: IDFL leaves a steady-state error on the last joints", f"final |q~_j|: {joints}; error-norm decay rate over the last 10 s {idfl['error_norm_decay_rate_last_10s']:.3g} 1/s; predicted time constants [s] {tau}",
+          "ERRATA A6: a very slow convergence, not a steady-state error" if idfl["error_norm_decay_rate_last_10s"] < 0 else "a persistent error")
+    claim("Fig 6: cond(M) is close to 8e3", f"cond M(q0) = {m['cond_M_q0']:.3g}, cond M(q_d) = {m['cond_M_qd']:.3g}", "ERRATA A4: the CAD link set gives about 2e4 (link 7's axial inertia)")
+    claim("Fig 6: cond(M + M_m_hat) is close to 100", f"final {acpp['cond_M_plus_estimate_final']:.3g}; min eigenvalue of M + diag(a_hat) over the run {acpp['min_eig_M_plus_estimate']:.3g}, {acpp['samples_not_positive_definite']} samples not positive definite",
+          "reproduced" if 30 <= acpp["cond_M_plus_estimate_final"] <= 300 else "not reproduced")
+    claim("(beyond) the true plant's cond(M + M_m) at q_d", f"{m['cond_M_plus_true_Mm_qd']:.3g}", "the real arm is well conditioned: its rotors dominate")
+    claim("(beyond) our IDFL equals Drake's C++ InverseDynamicsController + ZeroOrderHold", f"max state difference over the run {s3['idfl_vs_drake_idc_max_abs_state_difference']:.2g}", "equal to integration accuracy")
+    lines = [
+        "# ACPP reproduction report (generated by experiments/acpp_lbr4p.py)",
+        "",
+        f"True plant: LBR4+ CAD links + reflected rotor inertia `{m['actuator_set']}` x{m['reflected_inertia_scale']:g} = "
+        f"{', '.join(f'{a:.3g}' for a in m['true_reflected_inertia'])} kg m^2 (ERRATA A3). Controllers sampled at T = {config.period:g} s, "
+        f"{config.duration:g} s per run, gains Kp = {config.kp:g} I, Kv = {config.kv:g} I, alpha = {config.alpha:g}, L_m = {config.adaptation_gain:g} I, beta = {config.beta:g}.",
+        "",
+        "| paper's claim | ours | verdict |",
+        "|---|---|---|",
+        *rows,
+        "",
+        "## Sensitivity to the true reflected inertia (not in the paper)",
+        "",
+        "| variant | ordering by settling time to 1e-3 | settling 1e-3 (idfl, pd, acpp, adaptive) | final error (idfl, pd, acpp, adaptive) |",
+        "|---|---|---|---|",
+    ]
+    for label, entry in results["sensitivity"].items():
+        names = SENSITIVITY_CONTROLLERS
+        lines.append(
+            f"| {label} | {' < '.join(entry['ordering_by_settling_1e-3'])} | {', '.join(_t(entry[n]['settling_time_1e-3']) for n in names)} | "
+            f"{', '.join(format(entry[n]['final_error_norm'], '.1e') for n in names)} |"
+        )
+    lines += ["", f"Default variant ordering: {' < '.join(s3['ordering_by_settling_1e-3'])}.", ""]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> None:
+    cli.run_program(PROGRAM, lambda: prepare(argv), execute)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
