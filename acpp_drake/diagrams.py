@@ -105,7 +105,10 @@ def build_joint_space_loop(
             loggers[name] = LogVectorOutput(monitor.GetOutputPort(name), builder, log_period)
 
     if meshcat is not None:
-        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, MeshcatVisualizerParams(publish_period=1 / 32))
+        # A whole number of logging periods, about 1/32 s: the recording then adds no integration break
+        # points, so a run gives the same numbers with and without a replay.
+        frame_period = log_period * max(1, round((1 / 32) / log_period))
+        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, MeshcatVisualizerParams(publish_period=frame_period))
         if str(model) in models.CAMERA_POSES:
             position, target = models.CAMERA_POSES[str(model)]
             meshcat.SetCameraPose(np.array(position), np.array(target))

@@ -1,0 +1,77 @@
+"""Each experiment program in its smoke configuration, run as a user runs it (a subprocess)."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from acpp_drake.config import load_config
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run(script, *arguments, timeout=120):
+    return subprocess.run(
+        [sys.executable, str(ROOT / "experiments" / script), *map(str, arguments)],
+        capture_output=True, text=True, timeout=timeout,
+    )  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def acpp_smoke(tmp_path_factory):
+    out = tmp_path_factory.mktemp("acpp") / "out"
+    result = run("acpp_lbr4p.py", "--smoke", "--meshcat", "--out", out)
+    assert result.returncode == 0, result.stderr
+    return out, result
+
+
+def test_acpp_smoke_writes_every_output(acpp_smoke):
+    out, result = acpp_smoke
+    assert "[28/28]" in result.stdout  # one progress line per finished run
+    for name in ["results.json", "REPORT.md", "sensitivity.png"] + [
+        f"fig{i}_{s}.png"
+        for i, s in [(1, "estimates"), (2, "sampling_sweep"), (3, "error_norm"), (4, "joint_configurations"),
+                     (5, "singular_values_idfl"), (6, "condition_numbers")]  # fmt: skip
+    ]:
+        assert (out / name).stat().st_size > 1000, name
+    for controller in ["idfl", "pd", "acpp", "adaptive", "drake_idc"]:
+        assert (out / f"replay_{controller}.html").stat().st_size > 100_000
+    sys.path.insert(0, str(ROOT / "experiments"))
+    from acpp_lbr4p import AcppExperimentConfig
+
+    resolved = load_config(AcppExperimentConfig, out / "config.yaml")
+    assert resolved.duration == 2.0 and resolved.kp == 9.0 and resolved.period == 0.025
+    results = json.loads((out / "results.json").read_text())
+    assert list(results) == ["model", "simulation_1", "simulation_2", "simulation_3", "sensitivity"]
+    assert 2.0e4 < results["model"]["cond_M_qd"] < 2.3e4
+    assert results["model"]["true_reflected_inertia"][0] == pytest.approx(1.836)
+    for name in ["idfl", "pd", "acpp", "adaptive", "drake_idc"]:
+        run_result = results["simulation_3"][name]
+        for key in ["final_error_norm", "settling_time_1e-3", "settling_time_1e-6", "max_abs_torque", "cond_M_final"]:
+            assert key in run_result, (name, key)
+        assert len(run_result["max_abs_torque"]) == 7
+    for name in ["acpp", "adaptive"]:
+        for key in ["cond_M_plus_estimate_final", "negative_joints", "min_estimate", "samples_below_beta",
+                    "min_eig_M_plus_estimate", "samples_not_positive_definite"]:  # fmt: skip
+            assert key in results["simulation_3"][name], (name, key)
+    for setup in ["paper_setup", "beta_1e-3"]:
+        sweep = results["simulation_2"][setup]
+        assert sweep["T"] == [0.05, 0.025, 0.01, 0.005] and len(sweep["negative_joints"]) == 4
+    assert set(results["sensitivity"]) == {"x0.25", "x0.5", "x2", "iiwa14_estimate"}
+    logs = np.load(out / "logs" / f"{results_run_name(out)}.npz")
+    assert logs["t"][-1] == pytest.approx(2.0) and logs["q"].shape[1] == 7
+    assert "| paper's claim | ours | verdict |" in (out / "REPORT.md").read_text()
+
+
+def results_run_name(out):
+    return sorted(p.stem for p in (out / "logs").glob("acpp_T0.025_ott2008_x1_*_beta0.015.npz"))[0]
+
+
+def test_acpp_smoke_results_are_byte_identical_when_repeated(acpp_smoke, tmp_path):
+    out, _ = acpp_smoke
+    again = run("acpp_lbr4p.py", "--smoke", "--out", tmp_path / "again")  # no replay this time, one worker
+    assert again.returncode == 0, again.stderr
+    assert (tmp_path / "again" / "results.json").read_bytes() == (out / "results.json").read_bytes()
