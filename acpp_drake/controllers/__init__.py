@@ -1,6 +1,6 @@
 """Joint-space controllers as Drake LeafSystems, all sampled at a period T with the torque held in state."""
 
-from acpp_drake.controllers._base import JointSpaceController
+from acpp_drake.controllers._base import JointSpaceController, SampledController
 from acpp_drake.controllers.adaptive import PROJECTIONS, AdaptiveActuatorInertiaController
 from acpp_drake.controllers.drake_idc import SampledInverseDynamicsController
 from acpp_drake.controllers.idfl import IDFLController
@@ -12,5 +12,6 @@ __all__ = [
     "JointSpaceController",
     "PDController",
     "PROJECTIONS",
+    "SampledController",
     "SampledInverseDynamicsController",
 ]

@@ -45,7 +45,7 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
         - actuator_inertia_estimate
 
     ``actuator_inertia_estimate`` is ``a_hat[k+1]`` from the last update, i.e. the estimate the next torque
-    will use. Sampling semantics: :class:`JointSpaceController`.
+    will use. Sampling semantics: :class:`~acpp_drake.controllers.SampledController`.
 
     Args:
         control_plant: finalized, fully actuated MultibodyPlant the law computes with.
@@ -87,14 +87,14 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
                 raise ValueError(f"initial_estimate: every entry must be >= beta = {beta}, got {a0.tolist()}")
         elif beta is not None:
             raise ValueError("beta: only the 'positive' projection uses beta; pass beta=None with 'none'")
-        super().__init__(control_plant, period, initial_estimate=a0)
+        super().__init__(control_plant, period)
+        self._estimate_index = self._declare_state(a0, output="actuator_inertia_estimate")
         self._kp = validation.gain_matrix(kp, n, "kp")
         self._kv = validation.gain_matrix(kv, n, "kv")
         self._alpha = validation.positive_scalar(alpha, "alpha")
         self._gamma = validation.positive_vector(adaptation_gain, n, "adaptation_gain")
         self._projection = projection
         self._beta = beta
-        self.DeclareStateOutputPort("actuator_inertia_estimate", self._estimate_index)
 
     @property
     def projection(self) -> str:
@@ -104,7 +104,7 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
     def beta(self) -> float | None:
         return self._beta
 
-    def _control(self, context, q, v, q_d, v_d, a_d):
+    def _joint_control(self, context, q, v, q_d, v_d, a_d):
         a_hat = context.get_discrete_state(self._estimate_index).get_value()
         q_err, v_err = q - q_d, v - v_d
         qdot_r = v_d - self._alpha * q_err
@@ -119,5 +119,5 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
         )
         nu = -self._gamma * qddot_r * s
         if self._projection == "positive":
-            return tau, acpp_euler_step(a_hat, nu, self._beta, self._period)
-        return tau, a_hat + self._period * nu
+            return tau, [acpp_euler_step(a_hat, nu, self._beta, self._period)]
+        return tau, [a_hat + self._period * nu]

@@ -15,7 +15,7 @@ class SampledInverseDynamicsController(Diagram):
     """Drake's ``InverseDynamicsController`` (``ki = 0``) followed by a ``ZeroOrderHold`` at ``period``.
 
     The hold samples the continuous law at ``t_k`` and holds it over ``[t_k, t_k+1)``, the sampling
-    semantics of :class:`~acpp_drake.controllers.JointSpaceController`, so this diagram computes the same
+    semantics of :class:`~acpp_drake.controllers.SampledController`, so this diagram computes the same
     torque as :class:`~acpp_drake.controllers.IDFLController` with diagonal gains. The control plant is
     kept referenced here: Drake's controller does not keep it alive.
 

@@ -13,7 +13,7 @@ class IDFLController(JointSpaceController):
 
     ``qtilde = q - q_d``. ``M``, ``C`` and ``g`` come from the control plant given here (the paper's
     nominal model: links only). With ``K_p``, ``K_v`` diagonal this is Drake's ``InverseDynamicsController``
-    with ``ki = 0``, sampled at ``period`` (sampling semantics: :class:`JointSpaceController`).
+    with ``ki = 0``, sampled at ``period`` (sampling semantics: :class:`~acpp_drake.controllers.SampledController`).
 
     .. pydrake_system::
 
@@ -37,6 +37,6 @@ class IDFLController(JointSpaceController):
         self._kp = validation.gain_matrix(kp, self._n, "kp")
         self._kv = validation.gain_matrix(kv, self._n, "kv")
 
-    def _control(self, context, q, v, q_d, v_d, a_d):
+    def _joint_control(self, context, q, v, q_d, v_d, a_d):
         a_q = a_d - self._kv @ (v - v_d) - self._kp @ (q - q_d)
-        return self._terms.inverse_dynamics(a_q), None
+        return self._terms.inverse_dynamics(a_q), []

@@ -40,6 +40,6 @@ class PDController(JointSpaceController):
         self._kp = validation.gain_matrix(kp, self._n, "kp")
         self._kv = validation.gain_matrix(kv, self._n, "kv")
 
-    def _control(self, context, q, v, q_d, v_d, a_d):
+    def _joint_control(self, context, q, v, q_d, v_d, a_d):
         # inverse_dynamics(a_d) = M(q) qddot_d + C(q, qdot) qdot + g(q).
-        return self._terms.inverse_dynamics(a_d) - self._kp @ (q - q_d) - self._kv @ (v - v_d), None
+        return self._terms.inverse_dynamics(a_d) - self._kp @ (q - q_d) - self._kv @ (v - v_d), []
