@@ -20,16 +20,44 @@ ESTIMATE_PORT = "actuator_inertia_estimate"
 
 
 @dataclass
-class JointSpaceLoop:
+class ClosedLoop:
     """A built closed loop and the handles a run needs. Keep it alive while the diagram is used."""
 
     diagram: Diagram
     plant: MultibodyPlant
     controller: System
     loggers: dict[str, VectorLogSink]
-    monitor: InertiaConditioningMonitor | None
-    meshcat: Meshcat | None = None
+    model: str
+    monitor: InertiaConditioningMonitor | None = None
     keep_alive: list = field(default_factory=list)
+
+
+def _check_controller(controller: System, inputs: tuple[str, ...], log_period) -> float:
+    if not isinstance(controller, System):
+        raise TypeError(f"controller: expected a Drake System, got {type(controller).__name__}")
+    for name in inputs:
+        if not controller.HasInputPort(name):
+            raise ValueError(f"controller: has no input port named '{name}'")
+    if not controller.HasOutputPort("actuation"):
+        raise ValueError("controller: has no output port named 'actuation'")
+    if log_period is None:
+        log_period = getattr(controller, "period", None)
+        if log_period is None:
+            raise ValueError("log_period: the controller has no 'period'; give log_period explicitly")
+    return validation.positive_scalar(log_period, "log_period")
+
+
+def _plant_in_loop(builder, controller, model, log_period, **plant_options):
+    """Adds the true plant and ``controller`` in feedback, and the state and torque loggers."""
+    plant, _ = models.add_true_plant(builder, model, **plant_options)
+    builder.AddSystem(controller)
+    builder.Connect(plant.get_state_output_port(), controller.GetInputPort("estimated_state"))
+    builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port())
+    loggers = {
+        "state": LogVectorOutput(plant.get_state_output_port(), builder, log_period),
+        "torque": LogVectorOutput(controller.GetOutputPort("actuation"), builder, log_period),
+    }
+    return plant, loggers
 
 
 def build_joint_space_loop(
@@ -41,50 +69,31 @@ def build_joint_space_loop(
     reflected_inertia_scale: float = 1.0,
     monitor_plant: MultibodyPlant | None = None,
     log_period: float | None = None,
-    meshcat: Meshcat | None = None,
-) -> JointSpaceLoop:
-    """Wires the true plant of ``model`` in closed loop with ``controller``.
+) -> ClosedLoop:
+    """Wires the true plant of ``model`` in closed loop with a joint-space ``controller``.
 
-    ``controller`` is any System with inputs ``estimated_state``, ``desired_state``, ``desired_acceleration``
-    and output ``actuation`` (the library's controllers, :class:`SampledInverseDynamicsController`, or a
-    user's own). If it has an ``actuator_inertia_estimate`` output, the estimate is logged and fed to the
-    monitor. ``desired`` is a set-point vector or a Drake ``Trajectory`` of ``q_d(t)``.
+    ``controller`` is any System with inputs ``estimated_state``, ``desired_state`` (and optionally
+    ``desired_acceleration``) and output ``actuation``: the library's controllers,
+    :class:`SampledInverseDynamicsController`, or a user's own. If it has an ``actuator_inertia_estimate``
+    output, the estimate is logged and fed to the monitor. ``desired`` is a set-point vector or a Drake
+    ``Trajectory`` of ``q_d(t)``.
 
     Loggers (period ``log_period``, default the controller's ``period``): ``state`` ([q; v] of the true
     plant), ``torque`` (the held actuation), ``estimate``, and the monitor's ``singular_values``,
     ``condition_number``, ``estimated_condition_number``, ``estimated_min_eigenvalue``. The monitor reports
     ``M`` of ``monitor_plant`` (default: the link-only control plant of ``model``); ``monitor_plant=False``
-    leaves it out. With ``meshcat``, a MeshcatVisualizer is added for a recording (see :func:`simulate`).
+    leaves it out.
     """
-    if not isinstance(controller, System):
-        raise TypeError(f"controller: expected a Drake System, got {type(controller).__name__}")
-    for name in ("estimated_state", "desired_state", "actuation"):
-        has = controller.HasInputPort(name) if name != "actuation" else controller.HasOutputPort(name)
-        if not has:
-            raise ValueError(f"controller: has no port named '{name}'")
-    if log_period is None:
-        log_period = getattr(controller, "period", None)
-        if log_period is None:
-            raise ValueError("log_period: the controller has no 'period'; give log_period explicitly")
-    log_period = validation.positive_scalar(log_period, "log_period")
-
+    log_period = _check_controller(controller, ("estimated_state", "desired_state"), log_period)
     builder = DiagramBuilder()
-    plant, scene_graph = models.add_true_plant(
-        builder, model, actuator_set=actuator_set, reflected_inertia_scale=reflected_inertia_scale
+    plant, loggers = _plant_in_loop(
+        builder, controller, model, log_period, actuator_set=actuator_set, reflected_inertia_scale=reflected_inertia_scale
     )
     n = plant.num_positions()
-    builder.AddSystem(controller)
     source = builder.AddSystem(JointTrajectorySource(desired, n))
-    builder.Connect(plant.get_state_output_port(), controller.GetInputPort("estimated_state"))
     builder.Connect(source.GetOutputPort("desired_state"), controller.GetInputPort("desired_state"))
     if controller.HasInputPort("desired_acceleration"):
         builder.Connect(source.GetOutputPort("desired_acceleration"), controller.GetInputPort("desired_acceleration"))
-    builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port())
-
-    loggers = {
-        "state": LogVectorOutput(plant.get_state_output_port(), builder, log_period),
-        "torque": LogVectorOutput(controller.GetOutputPort("actuation"), builder, log_period),
-    }
     has_estimate = controller.HasOutputPort(ESTIMATE_PORT)
     if has_estimate:
         loggers["estimate"] = LogVectorOutput(controller.GetOutputPort(ESTIMATE_PORT), builder, log_period)
@@ -103,21 +112,48 @@ def build_joint_space_loop(
             outputs += ["estimated_condition_number", "estimated_min_eigenvalue"]
         for name in outputs:
             loggers[name] = LogVectorOutput(monitor.GetOutputPort(name), builder, log_period)
+    return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), monitor, keep_alive)
 
-    if meshcat is not None:
-        # A whole number of logging periods, about 1/32 s: the recording then adds no integration break
-        # points, so a run gives the same numbers with and without a replay.
-        frame_period = log_period * max(1, round((1 / 32) / log_period))
-        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, MeshcatVisualizerParams(publish_period=frame_period))
-        if str(model) in models.CAMERA_POSES:
-            position, target = models.CAMERA_POSES[str(model)]
-            meshcat.SetCameraPose(np.array(position), np.array(target))
-    diagram = builder.Build()
-    return JointSpaceLoop(diagram, plant, controller, loggers, monitor, meshcat, keep_alive)
+
+def build_operational_space_loop(
+    controller: System,
+    task_trajectory: System,
+    nullspace_torque: System | None = None,
+    *,
+    model: str = "planar3",
+    log_period: float | None = None,
+) -> ClosedLoop:
+    """Wires the true plant of ``model`` in closed loop with a task-space ``controller``.
+
+    ``controller`` has inputs ``estimated_state``, ``desired_task_trajectory`` (and optionally
+    ``nullspace_torque``) and output ``actuation``. ``task_trajectory`` is a System whose first output is
+    ``[x_d; xdot_d; xddot_d]`` (e.g. :class:`~acpp_drake.trajectories.CircleTaskTrajectory`);
+    ``nullspace_torque`` one whose first output is ``tau_n(t)`` (e.g.
+    :func:`~acpp_drake.trajectories.sinusoidal_torque`), or None for zero.
+
+    Loggers: ``state``, ``torque``, ``desired_task_trajectory``, and where present ``nullspace_torque``,
+    ``task_error`` and ``parameter_estimates`` (the controller's outputs of those names).
+    """
+    log_period = _check_controller(controller, ("estimated_state", "desired_task_trajectory"), log_period)
+    builder = DiagramBuilder()
+    plant, loggers = _plant_in_loop(builder, controller, model, log_period)
+    builder.AddSystem(task_trajectory)
+    builder.Connect(task_trajectory.get_output_port(0), controller.GetInputPort("desired_task_trajectory"))
+    loggers["desired_task_trajectory"] = LogVectorOutput(task_trajectory.get_output_port(0), builder, log_period)
+    if nullspace_torque is not None:
+        if not controller.HasInputPort("nullspace_torque"):
+            raise ValueError("nullspace_torque: the controller has no 'nullspace_torque' input")
+        builder.AddSystem(nullspace_torque)
+        builder.Connect(nullspace_torque.get_output_port(0), controller.GetInputPort("nullspace_torque"))
+        loggers["nullspace_torque"] = LogVectorOutput(nullspace_torque.get_output_port(0), builder, log_period)
+    for name in ("task_error", "parameter_estimates"):
+        if controller.HasOutputPort(name):
+            loggers[name] = LogVectorOutput(controller.GetOutputPort(name), builder, log_period)
+    return ClosedLoop(builder.Build(), plant, controller, loggers, str(model))
 
 
 def simulate(
-    loop: JointSpaceLoop,
+    loop: ClosedLoop,
     q0,
     duration: float,
     *,
@@ -128,12 +164,11 @@ def simulate(
     """Simulates ``loop`` from ``[q0; v0]`` for ``duration`` seconds and returns the logs as numpy arrays.
 
     The true plant is integrated by Drake's default error-controlled integrator at ``accuracy``. Keys:
-    ``t`` (sample times), ``q``, ``v`` (samples x n), ``torque`` and, where logged, ``estimate``,
-    ``singular_values``, and the scalars ``condition_number``, ``estimated_condition_number``,
-    ``estimated_min_eigenvalue`` (1-D). Every logger samples at the same times; at ``t_k`` a logger sees
-    the discrete state *before* the update at ``t_k``: the torque held over ``[t_k-1, t_k)`` and the
-    estimate ``a_hat[k]``. With ``replay_html`` (and a loop built with ``meshcat``), the run is recorded
-    and written there as a self-contained HTML page.
+    ``t`` (sample times), ``q``, ``v`` (samples x n), ``torque`` and every other logger by name (a
+    one-column log as a 1-D array). Every logger samples at the same times; at ``t_k`` a logger sees the
+    discrete state *before* the update at ``t_k``: the torque held over ``[t_k-1, t_k)``, the estimate
+    ``a_hat[k]``. With ``replay_html``, the logged motion is written there as a self-contained Meshcat page
+    (:func:`write_replay`); the replay is drawn after the run, so it cannot change the run's numbers.
 
     A failure inside the run (a non-finite input or torque, an integrator that gives up on a diverging
     run) raises ``RuntimeError`` naming the controller and the simulated time.
@@ -142,26 +177,18 @@ def simulate(
     q0 = validation.vector(q0, n, "q0")
     v0 = np.zeros(n) if v0 is None else validation.vector(v0, n, "v0")
     duration = validation.positive_scalar(duration, "duration")
-    if replay_html is not None and loop.meshcat is None:
-        raise ValueError("replay_html: the loop was built without meshcat")
     accuracy = validation.positive_scalar(accuracy, "accuracy")
 
     simulator = Simulator(loop.diagram)
     simulator.get_mutable_integrator().set_target_accuracy(accuracy)
     context = simulator.get_mutable_context()
     loop.plant.SetPositionsAndVelocities(loop.plant.GetMyMutableContextFromRoot(context), np.concatenate([q0, v0]))
-    if replay_html is not None:
-        loop.meshcat.StartRecording(set_visualizations_while_recording=False)
     try:
         simulator.AdvanceTo(duration)
     except RuntimeError as error:
         raise RuntimeError(
             f"{loop.controller.get_name()}: simulation failed at t = {context.get_time():.6g} s: {error}"
         ) from error
-    if replay_html is not None:
-        loop.meshcat.StopRecording()
-        loop.meshcat.PublishRecording()
-        Path(replay_html).write_text(loop.meshcat.StaticHtml(), encoding="utf-8")
 
     logs = {}
     for name, logger in loop.loggers.items():
@@ -177,4 +204,36 @@ def simulate(
     for name, values in logs.items():
         if not np.all(np.isfinite(values)):
             raise RuntimeError(f"{loop.controller.get_name()}: the log '{name}' holds non-finite values")
+    if replay_html is not None:
+        write_replay(loop.model, logs["t"], logs["q"], replay_html)
     return logs
+
+
+def write_replay(model: str, t: np.ndarray, q: np.ndarray, path: str | Path, frames_per_second: float = 32.0) -> Path:
+    """Writes the motion ``q(t)`` of ``model`` as a self-contained Meshcat HTML replay (headless).
+
+    The frames are drawn from the samples nearest to a ``frames_per_second`` grid, through a visualizer of
+    the model's geometry outside any simulated diagram.
+    """
+    builder = DiagramBuilder()
+    plant, scene_graph = models.add_true_plant(builder, model)
+    meshcat = Meshcat()
+    visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, MeshcatVisualizerParams())
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    visualizer_context = visualizer.GetMyContextFromRoot(context)
+    if str(model) in models.CAMERA_POSES:
+        position, target = models.CAMERA_POSES[str(model)]
+        meshcat.SetCameraPose(np.array(position), np.array(target))
+    meshcat.StartRecording(frames_per_second, set_visualizations_while_recording=False)
+    frames = np.arange(t[0], t[-1] + 0.5 / frames_per_second, 1.0 / frames_per_second)
+    for time in frames:
+        plant.SetPositions(plant_context, q[min(np.searchsorted(t, time), len(t) - 1)])
+        context.SetTime(time)
+        visualizer.ForcedPublish(visualizer_context)
+    meshcat.StopRecording()
+    meshcat.PublishRecording()
+    path = Path(path)
+    path.write_text(meshcat.StaticHtml(), encoding="utf-8")
+    return path

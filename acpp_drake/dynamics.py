@@ -35,6 +35,11 @@ class RigidBodyTerms:
         self._no_forces = MultibodyForces(plant)
         self._v = np.zeros(self.num_velocities)
 
+    @property
+    def context(self):
+        """The model's own context, holding the state of the last ``set_state``."""
+        return self._context
+
     def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
         """Writes ``[q; v]`` into the context (one call)."""
         self.plant.SetPositionsAndVelocities(self._context, np.concatenate([q, v]))

@@ -12,6 +12,7 @@ alternative iiwa14 estimate (set B) and ``reflected_inertia_scale`` scales which
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -97,13 +98,34 @@ def true_reflected_inertia(model: str = "lbr4p", actuator_set: str | None = None
     return float(scale) * sets[name].reflected_inertia
 
 
-def _load(plant: MultibodyPlant, model: str, reflected_inertia) -> None:
+def _scaled_urdf(path: Path, mass_scale: float, inertia_scale: float) -> str:
+    """The URDF text of ``path`` with every link mass and rotational inertia (about the CoM) scaled."""
+    root = ElementTree.parse(path).getroot()
+    for inertial in root.iter("inertial"):
+        mass = inertial.find("mass")
+        mass.set("value", repr(float(mass.get("value")) * mass_scale))
+        inertia = inertial.find("inertia")
+        for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
+            inertia.set(key, repr(float(inertia.get(key, "0")) * inertia_scale))
+    return ElementTree.tostring(root, encoding="unicode")
+
+
+def _load(plant: MultibodyPlant, model: str, reflected_inertia, mass_scale: float = 1.0, inertia_scale: float = 1.0):
     """Parses the model into ``plant``, finalizes it, and sets every actuator's default reflected inertia.
 
     ``reflected_inertia`` is None (keep the file's values), a scalar for every actuator, or one value per
-    generalized velocity (joint order, whatever order the actuators were declared in).
+    generalized velocity (joint order, whatever order the actuators were declared in). ``mass_scale`` and
+    ``inertia_scale`` multiply every link's mass and rotational inertia (URDF files only).
     """
-    Parser(plant).AddModels(str(model_file(model)))
+    path = model_file(model)
+    mass_scale = validation.positive_scalar(mass_scale, "mass_scale")
+    inertia_scale = validation.positive_scalar(inertia_scale, "inertia_scale")
+    if mass_scale == 1.0 and inertia_scale == 1.0:
+        Parser(plant).AddModels(str(path))
+    elif path.suffix.lower() == ".urdf":
+        Parser(plant).AddModelsFromString(_scaled_urdf(path, mass_scale, inertia_scale), "urdf")
+    else:
+        raise ValueError("mass_scale: scaling the inertial parameters needs a URDF model")
     plant.Finalize()
     if reflected_inertia is None:
         return
@@ -163,12 +185,20 @@ def make_true_plant(
     return plant
 
 
-def make_control_plant(model: str = "lbr4p", *, reflected_inertia=None, time_step: float = 0.0) -> MultibodyPlant:
+def make_control_plant(
+    model: str = "lbr4p",
+    *,
+    reflected_inertia=None,
+    mass_scale: float = 1.0,
+    inertia_scale: float = 1.0,
+    time_step: float = 0.0,
+) -> MultibodyPlant:
     """The controller's model: the same links, with reflected inertia zero (default) or as given [kg m^2].
 
-    The result is finalized and standalone; a controller keeps a reference to it, so it lives as long as
-    the controller does.
+    ``mass_scale`` and ``inertia_scale`` make a deliberately wrong model (every link mass, and every
+    rotational inertia about the centre of mass, scaled). The result is finalized and standalone; a
+    controller keeps a reference to it, so it lives as long as the controller does.
     """
     plant = MultibodyPlant(_check_time_step(time_step))
-    _load(plant, model, 0.0 if reflected_inertia is None else reflected_inertia)
+    _load(plant, model, 0.0 if reflected_inertia is None else reflected_inertia, mass_scale, inertia_scale)
     return plant

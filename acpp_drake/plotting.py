@@ -153,3 +153,79 @@ def sensitivity(table: dict[str, dict[str, dict]], path: Path) -> Path:
     axes[1].set_yscale("log")
     axes[0].legend(fontsize=7)
     return _save(figure, path)
+
+
+AOSC_LABELS = {
+    "aosc": "adaptive OSC (Tee & Yan)",
+    "osc_exact": "OSC, exact model",
+    "osc_wrong": "OSC, masses x1.5, inertias x0.5",
+    "aosc_frozen": "adaptive OSC, adaptation frozen",
+}
+
+
+def task_errors(logs: dict, m: int, path: Path) -> Path:
+    """AOSC fig 1: the components of z = x - x_d and nu = xdot - alpha."""
+    figure, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    t, error = logs["t"][1:], logs["task_error"][1:]  # sample 0 is the state before the first update
+    for i in range(m):
+        axes[0].plot(t, error[:, i], label=f"z_{i + 1}")
+        axes[1].plot(t, error[:, m + i], label=f"nu_{i + 1}")
+    axes[0].set_ylabel("z = x - x_d [m]")
+    axes[1].set_ylabel("nu = xdot - alpha [m/s]")
+    axes[1].set_xlabel("time [s]")
+    for axis in axes:
+        axis.grid(alpha=0.3)
+        axis.legend(fontsize=8)
+    return _save(figure, path)
+
+
+def estimate_norms(logs: dict, slices: dict, path: Path) -> Path:
+    """AOSC fig 2: the norms of phi_d_hat and phi_n_hat, and beta_hat."""
+    figure, axis = plt.subplots(figsize=(8, 4))
+    estimates = logs["parameter_estimates"]
+    axis.plot(logs["t"], np.linalg.norm(estimates[:, slices["phi_d_hat"]], axis=1), label="||phi_d_hat||")
+    axis.plot(logs["t"], np.linalg.norm(estimates[:, slices["phi_n_hat"]], axis=1), label="||phi_n_hat||")
+    axis.plot(logs["t"], estimates[:, slices["beta_hat"]][:, 0], label="beta_hat")
+    axis.set_xlabel("time [s]")
+    axis.set_ylabel("estimate (SI units of each parameter)")
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=8)
+    return _save(figure, path)
+
+
+def joint_signals(logs: dict, key: str, ylabel: str, path: Path) -> Path:
+    """AOSC figs 3-4: joint velocities or torques."""
+    figure, axis = plt.subplots(figsize=(8, 4))
+    for j in range(logs[key].shape[1]):
+        axis.plot(logs["t"], logs[key][:, j], label=f"joint {j + 1}")
+    axis.set_xlabel("time [s]")
+    axis.set_ylabel(ylabel)
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=8)
+    return _save(figure, path)
+
+
+def denominator(t, d_hat, d_true, path: Path) -> Path:
+    """d_hat = psi_d phi_d_hat against the true d = psi_d pi along the run (ERRATA B2)."""
+    figure, axis = plt.subplots(figsize=(8, 4))
+    axis.plot(t, d_true, label="true d = det(J J^T) nv^T M nv")
+    axis.plot(t, d_hat, label="d_hat = psi_d phi_d_hat")
+    axis.set_xlabel("time [s]")
+    axis.set_ylabel("d [SI units]")
+    axis.set_yscale("log")
+    axis.grid(alpha=0.3, which="both")
+    axis.legend(fontsize=8)
+    return _save(figure, path)
+
+
+def task_error_comparison(runs: dict[str, dict], m: int, path: Path) -> Path:
+    """|z| of every AOSC run, log scale."""
+    figure, axis = plt.subplots(figsize=(8, 4))
+    for name, logs in runs.items():
+        # Sample 0 is the state before the first update.
+        axis.semilogy(logs["t"][1:], np.linalg.norm(logs["task_error"][1:, :m], axis=1), label=AOSC_LABELS.get(name, name))
+    axis.set_xlabel("time [s]")
+    axis.set_ylabel("||z|| = ||x - x_d|| [m]")
+    axis.grid(alpha=0.3, which="both")
+    axis.legend(fontsize=8)
+    return _save(figure, path)

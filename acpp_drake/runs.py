@@ -1,8 +1,8 @@
-"""Picklable joint-space run specifications and a process-parallel executor for sweeps.
+"""Picklable run specifications and a process-parallel executor for sweeps.
 
 pydrake's ``MonteCarloSimulation`` is serial; here each run is a frozen dataclass that a worker process
-turns into its own diagram (:func:`execute`), so sweeps use every core and give the same numbers as a
-serial run.
+turns into its own diagram (its ``execute`` method), so sweeps use every core and give the same numbers
+as a serial run.
 """
 
 from __future__ import annotations
@@ -19,13 +19,17 @@ from pydrake.systems.framework import System
 from acpp_drake import models
 from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
+    AdaptiveOperationalSpaceController,
     IDFLController,
+    OperationalSpaceController,
     PDController,
     SampledInverseDynamicsController,
 )
-from acpp_drake.diagrams import build_joint_space_loop, simulate
+from acpp_drake.diagrams import build_joint_space_loop, build_operational_space_loop, simulate
+from acpp_drake.trajectories import CircleTaskTrajectory, sinusoidal_torque
 
 CONTROLLERS = ("idfl", "pd", "acpp", "adaptive", "drake_idc")
+TASK_CONTROLLERS = ("aosc", "aosc_frozen", "osc")
 
 
 @dataclass(frozen=True)
@@ -56,60 +60,122 @@ class JointSpaceRun:
     replay_html: str | None = None
 
 
-def make_controller(run: JointSpaceRun) -> System:
-    """The controller of ``run`` on a fresh link-only control plant (raises on bad gains)."""
-    plant = models.make_control_plant(run.model)
-    gains = dict(kp=run.kp, kv=run.kv, period=run.period)
-    if run.controller == "idfl":
-        return IDFLController(plant, **gains)
-    if run.controller == "pd":
-        return PDController(plant, **gains)
-    if run.controller == "drake_idc":
-        return SampledInverseDynamicsController(plant, **gains)
-    if run.controller in ("acpp", "adaptive"):
-        positive = run.controller == "acpp"
-        return AdaptiveActuatorInertiaController(
-            plant,
-            alpha=run.alpha,
-            adaptation_gain=run.adaptation_gain,
-            initial_estimate=np.array(run.initial_estimate),
-            projection="positive" if positive else "none",
-            beta=run.beta if positive else None,
-            **gains,
+    def make_controller(self) -> System:
+        """The controller of this run on a fresh link-only control plant (raises on bad gains)."""
+        plant = models.make_control_plant(self.model)
+        gains = dict(kp=self.kp, kv=self.kv, period=self.period)
+        if self.controller == "idfl":
+            return IDFLController(plant, **gains)
+        if self.controller == "pd":
+            return PDController(plant, **gains)
+        if self.controller == "drake_idc":
+            return SampledInverseDynamicsController(plant, **gains)
+        if self.controller in ("acpp", "adaptive"):
+            positive = self.controller == "acpp"
+            return AdaptiveActuatorInertiaController(
+                plant,
+                alpha=self.alpha,
+                adaptation_gain=self.adaptation_gain,
+                initial_estimate=np.array(self.initial_estimate),
+                projection="positive" if positive else "none",
+                beta=self.beta if positive else None,
+                **gains,
+            )
+        raise ValueError(f"controller: expected one of {CONTROLLERS}, got {self.controller!r}")
+
+    def execute(self) -> dict[str, np.ndarray]:
+        """Builds and simulates the run; returns its logs (see :func:`acpp_drake.diagrams.simulate`)."""
+        controller = self.make_controller()
+        controller.set_name(self.name)
+        loop = build_joint_space_loop(
+            controller,
+            np.array(self.q_d),
+            model=self.model,
+            actuator_set=self.actuator_set,
+            reflected_inertia_scale=self.reflected_inertia_scale,
         )
-    raise ValueError(f"controller: expected one of {CONTROLLERS}, got {run.controller!r}")
+        return simulate(loop, np.array(self.q0), self.duration, accuracy=self.accuracy, replay_html=self.replay_html)
+
+    def describe(self, logs) -> str:
+        return f"final |q - q_d| = {np.linalg.norm(logs['q'][-1] - np.array(self.q_d)):.3g} rad"
 
 
-def execute(run: JointSpaceRun) -> dict[str, np.ndarray]:
-    """Builds and simulates ``run``; returns its logs (see :func:`acpp_drake.diagrams.simulate`)."""
-    meshcat = None
-    if run.replay_html is not None:
-        from pydrake.geometry import Meshcat
+@dataclass(frozen=True)
+class OperationalSpaceRun:
+    """One task-space run on the planar arm: the circle of the AOSC paper and its null-space torque.
 
-        meshcat = Meshcat()
-    controller = make_controller(run)
-    controller.set_name(run.name)
-    loop = build_joint_space_loop(
-        controller,
-        np.array(run.q_d),
-        model=run.model,
-        actuator_set=run.actuator_set,
-        reflected_inertia_scale=run.reflected_inertia_scale,
-        meshcat=meshcat,
-    )
-    return simulate(loop, np.array(run.q0), run.duration, accuracy=run.accuracy, replay_html=run.replay_html)
+    ``controller``: ``"aosc"`` (adaptive law), ``"aosc_frozen"`` (the same with adaptation off), or
+    ``"osc"`` (Khatib's law with the model scaled by ``mass_scale``, ``inertia_scale``; 1, 1 is exact).
+    """
+
+    name: str
+    controller: str
+    q0: tuple[float, ...]
+    duration: float
+    period: float
+    kz: float
+    knu: float
+    gamma: float = 0.5
+    gamma_d: float = 0.1
+    gamma_n: float = 0.8
+    epsilon: float = 1.6
+    initial_beta: float = 0.01
+    initial_phi_d: float = 0.5
+    initial_phi_n: float = 0.0
+    phi_d_min: float = 0.01
+    mass_scale: float = 1.0
+    inertia_scale: float = 1.0
+    center: tuple[float, float] = (0.0, 2.0)
+    radius: float = 0.1
+    angular_frequency: float = 0.25
+    nullspace_amplitudes: tuple[float, ...] = (0.1, 0.1, 0.02)
+    nullspace_frequency: float = 1.0
+    nullspace_phases: tuple[float, ...] = (0.0, np.pi / 2, np.pi / 2)
+    model: str = "planar3"
+    frame: str = "planar3_tip"
+    task_rows: tuple[int, ...] = (0, 1)
+    log_period: float = 0.01
+    accuracy: float = 1e-8
+    replay_html: str | None = None
+
+    def make_controller(self) -> System:
+        """The controller of this run (raises on bad gains)."""
+        task = dict(frame=self.frame, task_rows=self.task_rows, kz=self.kz, knu=self.knu, period=self.period)
+        if self.controller == "osc":
+            plant = models.make_control_plant(self.model, mass_scale=self.mass_scale, inertia_scale=self.inertia_scale)
+            return OperationalSpaceController(plant, **task)
+        if self.controller in ("aosc", "aosc_frozen"):
+            return AdaptiveOperationalSpaceController(
+                models.make_control_plant(self.model),
+                gamma=self.gamma, gamma_d=self.gamma_d, gamma_n=self.gamma_n, epsilon=self.epsilon,
+                initial_beta=self.initial_beta, initial_phi_d=self.initial_phi_d,
+                initial_phi_n=self.initial_phi_n, phi_d_min=self.phi_d_min,
+                adapt=self.controller == "aosc", **task,
+            )  # fmt: skip
+        raise ValueError(f"controller: expected one of {TASK_CONTROLLERS}, got {self.controller!r}")
+
+    def execute(self) -> dict[str, np.ndarray]:
+        controller = self.make_controller()
+        controller.set_name(self.name)
+        torque = sinusoidal_torque(self.nullspace_amplitudes, self.nullspace_frequency, self.nullspace_phases)
+        trajectory = CircleTaskTrajectory(self.center, self.radius, self.angular_frequency)
+        loop = build_operational_space_loop(controller, trajectory, torque, model=self.model, log_period=self.log_period)
+        return simulate(loop, np.array(self.q0), self.duration, accuracy=self.accuracy, replay_html=self.replay_html)
+
+    def describe(self, logs) -> str:
+        m = len(self.task_rows)
+        return f"final |z| = {np.linalg.norm(logs['task_error'][-1, :m]):.3g} m"
 
 
-def _timed(run: JointSpaceRun):
+def _timed(run):
     start = time.perf_counter()
-    logs = execute(run)
+    logs = run.execute()
     return logs, time.perf_counter() - start
 
 
-def execute_all(
-    runs: list[JointSpaceRun], workers: int = 2, progress: Callable[[str], None] | None = print
-) -> dict[str, dict[str, np.ndarray]]:
-    """Runs every spec in ``workers`` processes (1: in this process); results keyed by name, in input order.
+def execute_all(runs: list, workers: int = 2, progress: Callable[[str], None] | None = print) -> dict[str, dict[str, np.ndarray]]:
+    """Runs every spec (a :class:`JointSpaceRun` or :class:`OperationalSpaceRun`) in ``workers`` processes
+    (1: in this process); returns the logs keyed by run name, in input order.
 
     ``progress`` gets one line per finished run. The first failing run cancels the rest and re-raises.
     """
@@ -121,8 +187,7 @@ def execute_all(
     def report(run, logs, wall):
         results[run.name] = logs
         if progress is not None:
-            error = np.linalg.norm(logs["q"][-1] - np.array(run.q_d))
-            progress(f"[{len(results)}/{len(runs)}] {run.name}: {wall:.2f} s wall, final |q - q_d| = {error:.3g} rad")
+            progress(f"[{len(results)}/{len(runs)}] {run.name}: {wall:.2f} s wall, {run.describe(logs)}")
 
     if workers <= 1:
         for run in runs:

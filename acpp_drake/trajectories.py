@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Demultiplexer, TrajectorySource
+from pydrake.systems.primitives import (
+    Adder,
+    ConstantVectorSource,
+    Demultiplexer,
+    Multiplexer,
+    Sine,
+    TrajectorySource,
+)
 from pydrake.trajectories import PiecewisePolynomial, Trajectory
 
 from acpp_drake import validation
@@ -50,3 +57,59 @@ class JointTrajectorySource(Diagram):
         builder.ExportOutput(split.get_output_port(1), "desired_acceleration")
         builder.BuildInto(self)
         self.set_name("joint_trajectory_source")
+
+
+class CircleTaskTrajectory(Diagram):
+    """A planar circle ``x_d(t) = c + r [cos(w t + p), sin(w t + p)]`` with its first two derivatives,
+    from Drake's ``Sine`` systems (the AOSC paper's section IV: ``c = (0, 2)``, ``r = 0.1``, ``w = 1/4``).
+
+    .. pydrake_system::
+
+        name: CircleTaskTrajectory
+        output_ports:
+        - desired_task_trajectory
+
+    The output is ``[x_d; xdot_d; xddot_d]`` (6 entries).
+    """
+
+    def __init__(self, center=(0.0, 2.0), radius: float = 0.1, angular_frequency: float = 0.25, phase: float = 0.0):
+        super().__init__()
+        center = validation.vector(center, 2, "center")
+        radius = validation.positive_scalar(radius, "radius")
+        frequency = validation.positive_scalar(angular_frequency, "angular_frequency")
+        phase = float(validation.vector(phase, 1, "phase")[0])
+        builder = DiagramBuilder()
+        # cos(w t + p) = sin(w t + p + pi/2); Sine's outputs are the value and its two time derivatives.
+        sine = builder.AddNamedSystem(
+            "circle",
+            Sine(
+                amplitudes=np.full(2, radius),
+                frequencies=np.full(2, frequency),
+                phases=np.array([phase + np.pi / 2, phase]),
+                is_time_based=True,
+            ),
+        )
+        offset = builder.AddNamedSystem("center", ConstantVectorSource(center))
+        position = builder.AddNamedSystem("position", Adder(2, 2))
+        builder.Connect(sine.get_output_port(0), position.get_input_port(0))
+        builder.Connect(offset.get_output_port(), position.get_input_port(1))
+        stack = builder.AddNamedSystem("stack", Multiplexer([2, 2, 2]))
+        builder.Connect(position.get_output_port(), stack.get_input_port(0))
+        builder.Connect(sine.get_output_port(1), stack.get_input_port(1))
+        builder.Connect(sine.get_output_port(2), stack.get_input_port(2))
+        builder.ExportOutput(stack.get_output_port(), "desired_task_trajectory")
+        builder.BuildInto(self)
+        self.set_name("circle_task_trajectory")
+
+
+def sinusoidal_torque(amplitudes, angular_frequencies, phases) -> Sine:
+    """Drake's ``Sine`` with ``tau_i(t) = a_i sin(w_i t + p_i)`` on output 0 (the AOSC paper's null-space
+    torque is ``a = (0.1, 0.1, 0.02)``, ``w = 1``, ``p = (0, pi/2, pi/2)``)."""
+    amplitudes = validation.vector(amplitudes, np.size(amplitudes), "amplitudes")
+    n = amplitudes.size
+    return Sine(
+        amplitudes=amplitudes,
+        frequencies=validation.positive_vector(angular_frequencies, n, "angular_frequencies"),
+        phases=validation.vector(phases, n, "phases"),
+        is_time_based=True,
+    )

@@ -130,7 +130,7 @@ def prepare(argv=None):
             name: plan.request(name, actuator_set=actuator_set, scale=scale) for name in SENSITIVITY_CONTROLLERS
         }
     for spec in plan.specs.values():
-        runs.make_controller(spec)  # every gain is checked before any process starts
+        spec.make_controller()  # every gain is checked before any process starts
     return config, out, plan, layout, variants
 
 

@@ -5,7 +5,6 @@ import re
 
 import numpy as np
 import pytest
-from pydrake.geometry import Meshcat
 from pydrake.trajectories import PiecewisePolynomial
 
 from acpp_drake import models
@@ -91,11 +90,11 @@ def test_adaptive_law_tracks_a_moving_trajectory():
     assert error.max() < 5e-3
 
 
-def test_meshcat_replay_is_written_and_self_contained(tmp_path):
-    meshcat = Meshcat()
-    loop = build_joint_space_loop(make("acpp"), QD, meshcat=meshcat)
+def test_meshcat_replay_is_written_self_contained_and_changes_nothing(tmp_path):
     path = tmp_path / "replay.html"
-    simulate(loop, Q0, 1.0, replay_html=path)
+    with_replay = simulate(build_joint_space_loop(make("acpp"), QD), Q0, 1.0, replay_html=path)
+    without = simulate(build_joint_space_loop(make("acpp"), QD), Q0, 1.0)
+    np.testing.assert_array_equal(with_replay["q"], without["q"])
     html = path.read_text()
     # The scene and the animation are embedded as base64 msgpack blobs.
     blobs = [base64.b64decode(b) for b in re.findall(r"[A-Za-z0-9+/]{1000,}={0,2}", html)]

@@ -75,3 +75,28 @@ def test_acpp_smoke_results_are_byte_identical_when_repeated(acpp_smoke, tmp_pat
     again = run("acpp_lbr4p.py", "--smoke", "--out", tmp_path / "again")  # no replay this time, one worker
     assert again.returncode == 0, again.stderr
     assert (tmp_path / "again" / "results.json").read_bytes() == (out / "results.json").read_bytes()
+
+
+def test_aosc_smoke_writes_every_output(tmp_path):
+    out = tmp_path / "aosc"
+    result = run("aosc_planar3.py", "--smoke", "--meshcat", "--out", out)
+    assert result.returncode == 0, result.stderr
+    assert "[4/4]" in result.stdout
+    for name in ["fig1_task_errors", "fig2_estimate_norms", "fig3_joint_velocities", "fig4_joint_torques",
+                 "fig5_d_hat", "comparison_task_error"]:  # fmt: skip
+        assert (out / f"{name}.png").stat().st_size > 10_000, name
+    results = json.loads((out / "results.json").read_text())
+    assert results["model"]["robust_regressor_columns"] == 27
+    assert set(results["runs"]) == {"aosc", "osc_exact", "osc_wrong", "aosc_frozen"}
+    for name, entry in results["runs"].items():
+        for key in ["max_abs_z_after_20s", "rms_z_after_20s", "max_norm_z_last_10s", "max_abs_torque", "max_abs_joint_velocity"]:
+            assert key in entry, (name, key)
+        assert (out / f"replay_{name}.html").stat().st_size > 100_000
+    for name in ["aosc", "aosc_frozen"]:
+        entry = results["runs"][name]
+        assert entry["min_psi_d_phi_d_hat"] > 0 and entry["samples_psi_d_phi_d_hat_not_positive"] == 0
+        assert set(entry["estimate_norms_final"]) == {"phi_d_hat", "phi_n_hat"} and entry["beta_hat_final"] > 0
+    assert "| paper's claim | ours | verdict |" in (out / "REPORT.md").read_text()
+    again = run("aosc_planar3.py", "--smoke", "--out", tmp_path / "again")
+    assert again.returncode == 0, again.stderr
+    assert (tmp_path / "again" / "results.json").read_bytes() == (out / "results.json").read_bytes()

@@ -5,11 +5,17 @@ from acpp_drake.controllers.adaptive import PROJECTIONS, AdaptiveActuatorInertia
 from acpp_drake.controllers.drake_idc import SampledInverseDynamicsController
 from acpp_drake.controllers.idfl import IDFLController
 from acpp_drake.controllers.joint_pd import PDController
+from acpp_drake.controllers.operational_space import (
+    AdaptiveOperationalSpaceController,
+    OperationalSpaceController,
+)
 
 __all__ = [
     "AdaptiveActuatorInertiaController",
+    "AdaptiveOperationalSpaceController",
     "IDFLController",
     "JointSpaceController",
+    "OperationalSpaceController",
     "PDController",
     "PROJECTIONS",
     "SampledController",

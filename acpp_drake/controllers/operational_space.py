@@ -1,0 +1,260 @@
+"""Operational-space control of a redundant arm: Tee & Yan's adaptive law and Khatib's classic law."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+
+from acpp_drake import validation
+from acpp_drake.controllers._base import SampledController
+from acpp_drake.projection import box_euler_step
+from acpp_drake.regressors import KNOWN_PARAMETER, OperationalSpaceRegressors, TaskKinematics, robust_regressor
+
+
+class _OperationalSpaceController(SampledController):
+    """Task-space ports shared by both laws; ``m`` is the task size, ``n`` the number of joints.
+
+    Inputs ``estimated_state`` ``[q; v]``, ``desired_task_trajectory`` ``[x_d; xdot_d; xddot_d]`` (3m) and
+    ``nullspace_torque`` ``tau_n`` (n, zero when unconnected); outputs ``actuation`` and ``task_error``
+    ``[z; nu]`` with ``z = x - x_d``, ``nu = xdot - alpha``, ``alpha = xdot_d - K_z z`` (eqs 18-19), both as
+    computed at the last sample. Sampling semantics: :class:`~acpp_drake.controllers.SampledController`.
+    """
+
+    def __init__(self, control_plant, period, m, kz, knu):
+        super().__init__(control_plant, period)
+        self._m = m
+        self._kz = validation.gain_matrix(kz, m, "kz")
+        self._knu = validation.gain_matrix(knu, m, "knu")
+        self._declare_input("estimated_state", 2 * self._n)
+        self._declare_input("desired_task_trajectory", 3 * m)
+        self._declare_input("nullspace_torque", self._n, optional=True)
+        self._task_error = self._declare_state(np.zeros(2 * m), output="task_error")
+
+    def _errors(self, x, xdot, trajectory):
+        m = self._m
+        x_d, xdot_d, xddot_d = trajectory[:m], trajectory[m : 2 * m], trajectory[2 * m :]
+        z = x - x_d
+        nu = xdot - (xdot_d - self._kz @ z)
+        alphadot = xddot_d - self._kz @ (xdot - xdot_d)
+        return z, nu, alphadot
+
+
+class OperationalSpaceController(_OperationalSpaceController):
+    """Khatib's operational-space law with the model of ``control_plant`` (exact, or deliberately wrong).
+
+    With ``Lambda = (J M^-1 J^T)^-1`` and ``Jbar = M^-1 J^T Lambda`` (eqs 5, 7) of the model,
+
+        f   = Lambda (alphadot - K_nu nu - z - Jdot qdot) + Jbar^T (C qdot + G)
+        tau = J^T f + (I - J^T Jbar^T) tau_n                                          (eq 4)
+
+    so that with an exact model the task closes as ``zdot = nu - K_z z``, ``nudot = -K_nu nu - z``: the
+    error dynamics the adaptive law aims at, with the same gains.
+
+    .. pydrake_system::
+
+        name: OperationalSpaceController
+        input_ports:
+        - estimated_state
+        - desired_task_trajectory
+        - nullspace_torque
+        output_ports:
+        - actuation
+        - task_error
+
+    Args:
+        control_plant: the model (finalized, fully actuated, ``n = m + 1`` not required).
+        frame: name of the task frame; ``task_rows``: world coordinates of its origin that form ``x``.
+        kz, knu: ``K_z``, ``K_nu`` (positive scalar, diagonal, or SPD matrix).
+        period: sampling period ``T`` [s].
+        singularity_tolerance: a sample with ``det(J J^T)`` below it raises ``RuntimeError``.
+    """
+
+    def __init__(
+        self,
+        control_plant: MultibodyPlant,
+        *,
+        frame: str,
+        task_rows: Sequence[int],
+        kz,
+        knu,
+        period: float = 1e-3,
+        singularity_tolerance: float = 1e-6,
+    ):
+        kinematics = TaskKinematics(control_plant, frame, task_rows)
+        super().__init__(control_plant, period, kinematics.num_task, kz, knu)
+        self._kinematics = kinematics
+        self._tolerance = validation.positive_scalar(singularity_tolerance, "singularity_tolerance")
+
+    def _control(self, context, state, trajectory, tau_n):
+        n, terms, kinematics = self._n, self._terms, self._kinematics
+        q, v = state[:n], state[n:]
+        terms.set_state(q, v)
+        J = kinematics.jacobian(terms.context)
+        det_JJt = np.linalg.det(J @ J.T)
+        if det_JJt < self._tolerance:
+            raise RuntimeError(
+                f"{self.get_name()}: kinematic singularity at t = {context.get_time():.6g} s "
+                f"(det(J J^T) = {det_JJt:.3g} < singularity_tolerance)"
+            )
+        z, nu, alphadot = self._errors(kinematics.position(terms.context), J @ v, trajectory)
+        Minv_Jt = np.linalg.solve(terms.mass_matrix(), J.T)
+        Lambda = np.linalg.inv(J @ Minv_Jt)
+        Jbar = Minv_Jt @ Lambda
+        f = Lambda @ (alphadot - self._knu @ nu - z - kinematics.bias_acceleration(terms.context))
+        f += Jbar.T @ terms.inverse_dynamics(np.zeros(n))  # C qdot + G
+        tau = J.T @ f + tau_n - J.T @ (Jbar.T @ tau_n)
+        return tau, [np.concatenate([z, nu])]
+
+
+class AdaptiveOperationalSpaceController(_OperationalSpaceController):
+    """Tee & Yan's adaptive operational-space law for an arm with one degree of redundancy (``n = m + 1``).
+
+    Per sample, with the regressors of :class:`~acpp_drake.regressors.OperationalSpaceRegressors`
+    (ERRATA B2: ``d = psi_d phi_d``, ``Jbar_n^T rho = psi_n(rho) phi_n``, both linear; B1: Property 4 and
+    eq 48 are not used) and ``psi = [psi_A psi_B psi_C](nu, qdot, alphadot)`` (eqs 29-30, B6):
+
+        f_u = (-K_nu nu - z - psi_ng phi_ng_hat - psi psi^T nu beta_hat^2 / (|nu^T psi| beta_hat + eps |nu|^2))
+              / (psi_d phi_d_hat)                                                                   (37)
+        tau = J^T f_u + tau_n                                                     (10) with (22), B4
+
+    (eq 10 with ``f = Jbar_hat^T tau_n + f_u`` collapses exactly: the estimated inverse never reaches the
+    motors), and the Euler steps at ``T`` of
+
+        beta_hat'  = gamma |nu^T psi|                                                              (41)
+        phi_d_hat' = Gamma_d psi_d^T (nu^T f_u), projected on phi_d_hat >= phi_d_min > 0      (42), B3, B5
+        phi_n_hat' = Gamma_n psi_n(tau_n)^T nu,   phi_g_hat' = Gamma_g psi_g^T nu                   (44), (43)
+
+    where ``psi_ng phi_ng = psi_n(tau_n) phi_n + psi_g phi_g`` and eq 25's ``psi_g phi_g = -Jbar_n^T G``.
+    ``phi_g`` (products of parameters, :meth:`OperationalSpaceRegressors.psi_g`) exists only when gravity
+    does work; on a horizontal arm it is empty. The coefficient of the ``"known"`` basis matrix (products
+    of inertia, rotor inertia), if any, is known to be 1 and is not adapted. The robust term is taken as 0
+    when its denominator is 0 (``nu = 0``), its limit along any direction being bounded by ``|psi|^2 beta``.
+
+    ``parameter_estimates`` is ``[beta_hat, phi_d_hat, phi_n_hat, phi_g_hat]`` (see :attr:`estimate_slices`).
+
+    .. pydrake_system::
+
+        name: AdaptiveOperationalSpaceController
+        input_ports:
+        - estimated_state
+        - desired_task_trajectory
+        - nullspace_torque
+        output_ports:
+        - actuation
+        - task_error
+        - parameter_estimates
+
+    Args:
+        control_plant: supplies the kinematics and the parameter basis only (its inertial values are not
+            used by the law).
+        frame, task_rows: the task point and the world coordinates that form ``x`` (``m = n - 1``).
+        kz, knu: ``K_z``, ``K_nu`` (positive scalar, diagonal, or SPD matrix).
+        gamma: ``gamma`` > 0 of (41). gamma_d, gamma_n, gamma_g: diagonals of ``Gamma_d``, ``Gamma_n``,
+            ``Gamma_g`` (positive scalar or vector).
+        epsilon: ``eps`` of (37), ``0 < eps < lambda_min(K_nu)`` (38).
+        initial_beta: ``beta_hat(0)`` > 0. initial_phi_d (>= phi_d_min), initial_phi_n, initial_phi_g: scalars
+            or vectors.
+        phi_d_min: the lower bound of the ``phi_d`` box (> 0, scalar or vector).
+        period: sampling period ``T`` [s] (default 1 ms).
+        adapt: False freezes every estimate at its initial value (the baseline of a non-adaptive law).
+        singularity_tolerance: a sample with ``det(J J^T)`` below it raises ``RuntimeError``: ``d`` vanishes
+            like ``det(J J^T)^2`` there and ``f_u`` would be unbounded.
+    """
+
+    def __init__(
+        self,
+        control_plant: MultibodyPlant,
+        *,
+        frame: str,
+        task_rows: Sequence[int],
+        kz,
+        knu,
+        gamma: float,
+        gamma_d,
+        gamma_n,
+        epsilon: float,
+        initial_beta: float,
+        initial_phi_d,
+        phi_d_min,
+        initial_phi_n=0.0,
+        gamma_g=1.0,
+        initial_phi_g=0.0,
+        period: float = 1e-3,
+        adapt: bool = True,
+        singularity_tolerance: float = 1e-6,
+    ):
+        regressors = OperationalSpaceRegressors(control_plant, frame, task_rows)
+        m, l = regressors.num_task, regressors.num_parameters
+        super().__init__(control_plant, period, m, kz, knu)
+        self._regressors = regressors
+        self._gamma = validation.positive_scalar(gamma, "gamma")
+        self._epsilon = validation.positive_scalar(epsilon, "epsilon")
+        lambda_min = float(np.linalg.eigvalsh(self._knu)[0])
+        if self._epsilon >= lambda_min:
+            raise ValueError(f"epsilon: must be < lambda_min(K_nu) = {lambda_min:g} (eq 38), got {self._epsilon:g}")
+        self._tolerance = validation.positive_scalar(singularity_tolerance, "singularity_tolerance")
+        if not isinstance(adapt, bool):
+            raise TypeError(f"adapt: expected a bool, got {type(adapt).__name__}")
+        adapted = np.array([name != KNOWN_PARAMETER for name in regressors.parameter_names])
+        self._gamma_d = np.where(adapted, validation.positive_vector(gamma_d, l, "gamma_d"), 0.0)
+        self._gamma_n = np.where(adapted, validation.positive_vector(gamma_n, l, "gamma_n"), 0.0)
+        lg = len(regressors.gravity_parameter_names)
+        self._gamma_g = validation.positive_vector(gamma_g, lg, "gamma_g")
+        self._phi_d_min = np.where(adapted, validation.positive_vector(phi_d_min, l, "phi_d_min"), -np.inf)
+        phi_d0 = np.where(adapted, validation.vector(initial_phi_d, l, "initial_phi_d"), 1.0)
+        if np.any(phi_d0 < self._phi_d_min):
+            raise ValueError(f"initial_phi_d: every entry must be >= phi_d_min, got {phi_d0.tolist()}")
+        phi_n0 = np.where(adapted, validation.vector(initial_phi_n, l, "initial_phi_n"), 1.0)
+        phi_g0 = validation.vector(initial_phi_g, lg, "initial_phi_g")
+        beta0 = validation.positive_scalar(initial_beta, "initial_beta")
+        self._adapt = adapt
+        self.estimate_slices = {
+            "beta_hat": slice(0, 1),
+            "phi_d_hat": slice(1, 1 + l),
+            "phi_n_hat": slice(1 + l, 1 + 2 * l),
+            "phi_g_hat": slice(1 + 2 * l, 1 + 2 * l + lg),
+        }
+        self._estimates = self._declare_state(np.concatenate([[beta0], phi_d0, phi_n0, phi_g0]), output="parameter_estimates")
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """Names of the entries of ``phi_d_hat`` and ``phi_n_hat`` (the inertial parameters)."""
+        return self._regressors.parameter_names
+
+    @property
+    def regressors(self) -> OperationalSpaceRegressors:
+        return self._regressors
+
+    def _control(self, context, state, trajectory, tau_n):
+        n, regressors, T = self._n, self._regressors, self._period
+        q, v = state[:n], state[n:]
+        regressors.set_state(q, v)
+        if regressors.det_JJt < self._tolerance:
+            raise RuntimeError(
+                f"{self.get_name()}: kinematic singularity at t = {context.get_time():.6g} s "
+                f"(det(J J^T) = {regressors.det_JJt:.3g} < singularity_tolerance)"
+            )
+        J = regressors.J
+        z, nu, alphadot = self._errors(regressors.x, J @ v, trajectory)
+        estimates = context.get_discrete_state(self._estimates).get_value()
+        s = self.estimate_slices
+        beta, phi_d, phi_n, phi_g = (estimates[s[key]] for key in ("beta_hat", "phi_d_hat", "phi_n_hat", "phi_g_hat"))
+        beta = float(beta[0])
+        psi_d = regressors.psi_d()
+        psi_n = regressors.psi_n(tau_n)
+        psi_g = -regressors.psi_g()  # eq 25: Jbar_n^T (tau_n - G) = psi_n phi_n + psi_g phi_g
+        psi = robust_regressor(nu, v, alphadot)
+        w = psi.T @ nu
+        w_norm = float(np.linalg.norm(w))
+        denominator = w_norm * beta + self._epsilon * float(nu @ nu)
+        robust = psi @ w * (beta * beta / denominator) if denominator > 0.0 else np.zeros(self._m)
+        f_u = (-self._knu @ nu - z - psi_n @ phi_n - psi_g @ phi_g - robust) / float(psi_d @ phi_d)
+        tau = J.T @ f_u + tau_n
+        if self._adapt:
+            beta = beta + T * self._gamma * w_norm
+            phi_d = box_euler_step(phi_d, self._gamma_d * psi_d * float(nu @ f_u), self._phi_d_min, T)
+            phi_n = phi_n + T * self._gamma_n * (psi_n.T @ nu)
+            phi_g = phi_g + T * self._gamma_g * (psi_g.T @ nu)
+        return tau, [np.concatenate([z, nu]), np.concatenate([[beta], phi_d, phi_n, phi_g])]

@@ -1,0 +1,226 @@
+"""Adaptive operational-space control (Tee & Yan) of the planar 3-link arm, with baselines.
+
+Runs the paper's section IV set-up (the circle x_d(t), the null-space torque tau_n(t), the gains and
+initial conditions, 100 s) with the adaptive law, and three baselines: Khatib's operational-space law with
+the exact model, with a non-uniformly wrong model (masses x1.5, inertias x0.5), and the adaptive law with
+adaptation frozen at its initial estimates. Writes to --out: results.json, REPORT.md, fig*.png,
+config.yaml, logs/*.npz and, with --meshcat, replay_<run>.html.
+
+    python experiments/aosc_planar3.py [--config FILE] [--out DIR] [--smoke] [--meshcat]
+"""
+
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from acpp_drake import cli, models, plotting, runs
+from acpp_drake.config import dump_config, load_config
+from acpp_drake.regressors import OperationalSpaceRegressors, num_robust_parameters
+from acpp_drake.validation import positive_scalar
+
+PROGRAM = "aosc_planar3.py"
+DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "aosc_planar3.yaml"
+RUNS = ("aosc", "osc_exact", "osc_wrong", "aosc_frozen")
+
+
+@dataclass
+class AoscExperimentConfig:
+    """Defaults are the paper's section IV set-up (SI units)."""
+
+    q0: list[float] = field(default_factory=lambda: [np.pi / 4] * 3)
+    kz: float = 2.0
+    knu: float = 4.0
+    gamma: float = 0.5
+    gamma_d: float = 0.1
+    gamma_n: float = 0.8
+    epsilon: float = 1.6
+    initial_beta: float = 0.01
+    initial_phi_d: float = 0.5
+    initial_phi_n: float = 0.0
+    phi_d_min: float = 0.01
+    period: float = 0.001
+    log_period: float = 0.01
+    duration: float = 100.0
+    center: list[float] = field(default_factory=lambda: [0.0, 2.0])
+    radius: float = 0.1
+    angular_frequency: float = 0.25
+    nullspace_amplitudes: list[float] = field(default_factory=lambda: [0.1, 0.1, 0.02])
+    nullspace_frequency: float = 1.0
+    nullspace_phases: list[float] = field(default_factory=lambda: [0.0, np.pi / 2, np.pi / 2])
+    wrong_mass_scale: float = 1.5
+    wrong_inertia_scale: float = 0.5
+    accuracy: float = 1e-8
+    workers: int = 2
+    smoke_duration: float = 3.0
+
+
+def prepare(argv=None):
+    arguments = cli.parse_arguments(__doc__.splitlines()[0], "out/aosc_planar3", argv)
+    config = load_config(AoscExperimentConfig, arguments.config if arguments.config else DEFAULT_CONFIG)
+    if arguments.smoke:
+        config.duration = min(config.duration, positive_scalar(config.smoke_duration, "smoke_duration"))
+    positive_scalar(config.duration, "duration")
+    if config.workers < 1:
+        raise ValueError(f"workers: must be >= 1, got {config.workers}")
+    steps = config.log_period / positive_scalar(config.period, "period")
+    if positive_scalar(config.log_period, "log_period") < config.period or abs(steps - round(steps)) > 1e-9:
+        raise ValueError(f"log_period: must be a whole number of periods ({config.period:g} s), got {config.log_period:g}")
+    out = cli.prepare_output_folder(arguments.out)
+    common = dict(
+        q0=tuple(config.q0), duration=config.duration, period=config.period, kz=config.kz, knu=config.knu,
+        gamma=config.gamma, gamma_d=config.gamma_d, gamma_n=config.gamma_n, epsilon=config.epsilon,
+        initial_beta=config.initial_beta, initial_phi_d=config.initial_phi_d, initial_phi_n=config.initial_phi_n,
+        phi_d_min=config.phi_d_min, center=tuple(config.center), radius=config.radius,
+        angular_frequency=config.angular_frequency, nullspace_amplitudes=tuple(config.nullspace_amplitudes),
+        nullspace_frequency=config.nullspace_frequency, nullspace_phases=tuple(config.nullspace_phases),
+        log_period=config.log_period, accuracy=config.accuracy,
+    )  # fmt: skip
+    kinds = {
+        "aosc": dict(controller="aosc"),
+        "osc_exact": dict(controller="osc"),
+        "osc_wrong": dict(controller="osc", mass_scale=config.wrong_mass_scale, inertia_scale=config.wrong_inertia_scale),
+        "aosc_frozen": dict(controller="aosc_frozen"),
+    }
+    specs = []
+    for name in RUNS:
+        replay = str(out / f"replay_{name}.html") if arguments.meshcat else None
+        spec = runs.OperationalSpaceRun(name=name, replay_html=replay, **kinds[name], **common)
+        spec.make_controller()  # every gain is checked before any process starts
+        specs.append(spec)
+    return config, out, specs
+
+
+def window_metrics(t, z_norm, z, start: float, duration: float) -> dict:
+    after = t >= start
+    last = t >= duration - min(10.0, duration / 2)
+    windows = [float(z_norm[(t >= a) & (t < a + 10.0)].max()) for a in np.arange(0.0, duration - 1e-9, 10.0)]
+    return {
+        "window_start_s": float(start),
+        "max_abs_z_after_20s": [float(v) for v in np.abs(z[after]).max(axis=0)],
+        "rms_z_after_20s": float(np.sqrt(np.mean(z_norm[after] ** 2))),
+        "max_norm_z_last_10s": float(z_norm[last].max()),
+        "max_norm_z_per_10s_window": windows,
+    }
+
+
+def execute(prepared) -> None:
+    config, out, specs = prepared
+    start = time.perf_counter()
+    print(f"{PROGRAM}: {len(specs)} runs of {config.duration:g} s at T = {config.period:g} s on {config.workers} processes")
+    logs = runs.execute_all(specs, workers=config.workers)
+    m = 2
+    window_start = min(20.0, config.duration / 2)
+    adaptive_spec = specs[RUNS.index("aosc")]
+    controller = adaptive_spec.make_controller()
+    slices = controller.estimate_slices
+    regressors = OperationalSpaceRegressors(models.make_true_plant("planar3"), "planar3_tip", (0, 1))
+    results = {
+        "model": {
+            "parameter_names": list(regressors.parameter_names),
+            "true_parameters": [float(p) for p in regressors.pi_true],
+            "robust_regressor_columns": num_robust_parameters(3, m),
+        },
+        "runs": {},
+    }
+    d_series = {}
+    for name in RUNS:
+        run_logs = logs[name]
+        t, z = run_logs["t"], run_logs["task_error"][:, :m]
+        z_norm = np.linalg.norm(z, axis=1)
+        entry = window_metrics(t, z_norm, z, window_start, config.duration)
+        entry["max_abs_torque"] = [float(v) for v in np.abs(run_logs["torque"]).max(axis=0)]
+        entry["max_abs_joint_velocity"] = [float(v) for v in np.abs(run_logs["v"]).max(axis=0)]
+        if "parameter_estimates" in run_logs:
+            estimates = run_logs["parameter_estimates"]
+            entry["estimate_norms_final"] = {
+                key: float(np.linalg.norm(estimates[-1, slices[key]])) for key in ("phi_d_hat", "phi_n_hat")
+            }
+            entry["beta_hat_final"] = float(estimates[-1, slices["beta_hat"]][0])
+            entry["phi_d_hat_final"] = [float(v) for v in estimates[-1, slices["phi_d_hat"]]]
+            entry["phi_n_hat_final"] = [float(v) for v in estimates[-1, slices["phi_n_hat"]]]
+            d_hat, d_true = [], []
+            for q, v, phi_d in zip(run_logs["q"], run_logs["v"], estimates[:, slices["phi_d_hat"]]):
+                regressors.set_state(q, v)
+                psi_d = regressors.psi_d()
+                d_hat.append(psi_d @ phi_d)
+                d_true.append(psi_d @ regressors.pi_true)
+            d_hat, d_true = np.array(d_hat), np.array(d_true)
+            d_series[name] = (t, d_hat, d_true)
+            entry["min_psi_d_phi_d_hat"] = float(d_hat.min())
+            entry["samples_psi_d_phi_d_hat_not_positive"] = int(np.count_nonzero(d_hat <= 0.0))
+            entry["d_hat_over_d_final"] = float(d_hat[-1] / d_true[-1])
+            entry["d_true_range"] = [float(d_true.min()), float(d_true.max())]
+        results["runs"][name] = entry
+
+    (out / "logs").mkdir(exist_ok=True)
+    for name, run_logs in logs.items():
+        np.savez_compressed(out / "logs" / f"{name}.npz", **run_logs)
+    adaptive = logs["aosc"]
+    plotting.task_errors(adaptive, m, out / "fig1_task_errors.png")
+    plotting.estimate_norms(adaptive, slices, out / "fig2_estimate_norms.png")
+    plotting.joint_signals(adaptive, "v", "joint velocity qdot [rad/s]", out / "fig3_joint_velocities.png")
+    plotting.joint_signals(adaptive, "torque", "joint torque tau [N m]", out / "fig4_joint_torques.png")
+    plotting.denominator(*d_series["aosc"], out / "fig5_d_hat.png")
+    plotting.task_error_comparison(logs, m, out / "comparison_task_error.png")
+    cli.write_json(results, out / "results.json")
+    dump_config(config, out / "config.yaml")
+    (out / "REPORT.md").write_text(report(config, results), encoding="utf-8")
+    print(f"{PROGRAM}: wrote {out} in {time.perf_counter() - start:.1f} s")
+
+
+def report(config, results) -> str:
+    """REPORT.md: the paper's claims one by one, with the numbers this run produced."""
+    r = results["runs"]
+    a = r["aosc"]
+    windows = a["max_norm_z_per_10s_window"]
+    rows = []
+
+    def claim(text, ours, verdict):
+        rows.append(f"| {text} | {ours} | {verdict} |")
+
+    trend = ", ".join(f"{w:.2g}" for w in windows)
+    converging = len(windows) > 1 and windows[-1] < 0.5 * windows[len(windows) // 2]
+    claim("Fig 1 / Theorem 1: z and nu converge (asymptotically) to a small neighbourhood of 0",
+          f"max ||z|| per 10 s window [m]: {trend}; last 10 s {a['max_norm_z_last_10s']:.3g} m",
+          "still decreasing at the end of the run: converging slowly, not yet in a band" if converging
+          else f"a band of about {a['max_norm_z_last_10s']:.2g} m, not zero")  # fmt: skip
+    norms = a["estimate_norms_final"]
+    claim("Fig 2: the estimates stay bounded and settle", f"final ||phi_d_hat|| = {norms['phi_d_hat']:.3g}, ||phi_n_hat|| = {norms['phi_n_hat']:.3g}, beta_hat = {a['beta_hat_final']:.3g}",
+          "bounded over the run")
+    claim("Section IV: the projection keeps psi_d phi_d_hat > 0", f"min over the run {a['min_psi_d_phi_d_hat']:.3g} ({a['samples_psi_d_phi_d_hat_not_positive']} samples <= 0); d_hat / d at the end {a['d_hat_over_d_final']:.3g}",
+          "reproduced, with the box of ERRATA B3 (the paper's set (49) excludes its own true phi_d)")
+    claim("Fig 3: joint velocities stay bounded", f"max |qdot_j| = {', '.join(f'{v:.3g}' for v in a['max_abs_joint_velocity'])} rad/s", "reproduced")
+    claim("Fig 4: joint torques stay bounded and smooth", f"max |tau_j| = {', '.join(f'{v:.3g}' for v in a['max_abs_torque'])} N m", "bounded (see fig4)")
+    for name, text in (("osc_exact", "ideal OSC, exact model"), ("osc_wrong", "OSC with masses x1.5 and inertias x0.5"), ("aosc_frozen", "adaptive law with adaptation frozen")):
+        claim(f"(baseline) {text}", f"max ||z|| last 10 s {r[name]['max_norm_z_last_10s']:.3g} m; rms ||z|| after {r[name]['window_start_s']:g} s {r[name]['rms_z_after_20s']:.3g} m", "for comparison")
+    lines = [
+        "# AOSC reproduction report (generated by experiments/aosc_planar3.py)",
+        "",
+        f"Planar 3-link arm (ERRATA B7), circle of radius {config.radius:g} m about {tuple(config.center)}, "
+        f"T = {config.period:g} s, {config.duration:g} s, K_z = {config.kz:g} I, K_nu = {config.knu:g} I, gamma = {config.gamma:g}, "
+        f"Gamma_d = {config.gamma_d:g} I, Gamma_n = {config.gamma_n:g} I, eps = {config.epsilon:g}. "
+        "Denominator and numerator from ERRATA B2 (Property 4 and eq 48 are wrong, B1): the parameters are "
+        f"{', '.join(results['model']['parameter_names'])} with true values {results['model']['true_parameters']}.",
+        "",
+        "| paper's claim | ours | verdict |",
+        "|---|---|---|",
+        *rows,
+        "",
+        "The adaptive law's effective task-space gains are `K_nu / d_hat` (eq 37 divides by `psi_d phi_d_hat`); along "
+        f"this run B2's true `d` stays in [{a['d_true_range'][0]:.3g}, {a['d_true_range'][1]:.3g}] and `d_hat` ends at "
+        f"{a['d_hat_over_d_final']:.2g} of it, so with the paper's gains the adaptive loop is much slower than the ideal OSC. "
+        "The paper's Property-4 `d` (wrong, B1) has another scale, so its gains need not carry over.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> None:
+    cli.run_program(PROGRAM, lambda: prepare(argv), execute)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

@@ -1,0 +1,200 @@
+"""One update of each operational-space controller against numpy written from Tee & Yan's equations,
+with the planar arm's kinematics and inertia written out by hand (ERRATA B7)."""
+
+import numpy as np
+import pytest
+
+from acpp_drake import models
+from acpp_drake.controllers import AdaptiveOperationalSpaceController, OperationalSpaceController
+from acpp_drake.diagrams import build_operational_space_loop, simulate
+from acpp_drake.trajectories import CircleTaskTrajectory, sinusoidal_torque
+from reference import christoffel_matrix
+
+T = 1e-3
+PAPER = dict(kz=2.0, knu=4.0, gamma=0.5, gamma_d=0.1, gamma_n=0.8, epsilon=1.6, initial_beta=0.01,
+             initial_phi_d=0.5, phi_d_min=0.01)  # fmt: skip
+TASK = dict(frame="planar3_tip", task_rows=(0, 1))
+
+
+def kinematics(q):
+    s1, s12, s123 = np.sin(np.cumsum(q))
+    c1, c12, c123 = np.cos(np.cumsum(q))
+    x = np.array([c1 + c12 + c123, s1 + s12 + s123])
+    J = np.array([[-s1 - s12 - s123, -s12 - s123, -s123], [c1 + c12 + c123, c12 + c123, c123]])
+    return x, J
+
+
+def jdot_v(q, v):
+    w = np.cumsum(v)
+    angles = np.cumsum(q)
+    return np.array([-(np.cos(angles) * w**2).sum(), -(np.sin(angles) * w**2).sum()])
+
+
+def basis(q):
+    """M = sum_k pi_k M_k with pi = (I1, m2, I2, m3, I3): CoM at each proximal joint, lengths 1."""
+    s1, s12 = np.sin(q[0]), np.sin(q[0] + q[1])
+    c1, c12 = np.cos(q[0]), np.cos(q[0] + q[1])
+    J2 = np.array([[-s1, 0, 0], [c1, 0, 0]])
+    J3 = np.array([[-s1 - s12, -s12, 0], [c1 + c12, c12, 0]])
+    e = np.array
+    return {
+        "planar3_link_1.Izz": np.outer(e([1, 0, 0]), e([1, 0, 0])),
+        "planar3_link_2.mass": J2.T @ J2,
+        "planar3_link_2.Izz": np.outer(e([1, 1, 0]), e([1, 1, 0])),
+        "planar3_link_3.mass": J3.T @ J3,
+        "planar3_link_3.Izz": np.ones((3, 3)),
+    }
+
+
+def robust_regressor(nu, qdot, alphadot):
+    """Eqs 29-30 with ERRATA B6, written out for m = 2, n = 3."""
+    a = np.kron(nu, qdot)
+    psi_A = np.block([[a, np.zeros(6)], [np.zeros(6), a]])
+    quad = np.concatenate([qdot**2, [qdot[0] * qdot[1], qdot[0] * qdot[2], qdot[1] * qdot[2]]])
+    psi_B = np.block([[quad, np.zeros(6)], [np.zeros(6), quad]])
+    psi_C = np.array([[alphadot[0], alphadot[1], 0.0], [0.0, alphadot[0], alphadot[1]]])
+    return np.hstack([psi_A, psi_B, psi_C])
+
+
+def fix_inputs(controller, q, v, trajectory, tau_n):
+    context = controller.CreateDefaultContext()
+    controller.GetInputPort("estimated_state").FixValue(context, np.concatenate([q, v]))
+    controller.GetInputPort("desired_task_trajectory").FixValue(context, trajectory)
+    controller.GetInputPort("nullspace_torque").FixValue(context, tau_n)
+    return context
+
+
+def random_case(seed):
+    rng = np.random.default_rng(seed)
+    q = np.array([0.6, 0.9, 0.7]) + rng.uniform(-0.3, 0.3, 3)
+    v = rng.uniform(-0.5, 0.5, 3)
+    trajectory = np.concatenate([[0.1, 2.0], rng.uniform(-0.1, 0.1, 4)])
+    tau_n = rng.uniform(-0.1, 0.1, 3)
+    return q, v, trajectory, tau_n
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_adaptive_update_is_equations_37_and_41_to_44(seed):
+    controller = AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), **TASK, **PAPER)
+    names = controller.parameter_names
+    assert sorted(names) == sorted(basis(np.zeros(3)))
+    q, v, trajectory, tau_n = random_case(seed)
+    context = fix_inputs(controller, q, v, trajectory, tau_n)
+    rng = np.random.default_rng(10 + seed)
+    l = len(names)
+    beta, phi_d, phi_n = 0.3, rng.uniform(0.2, 2.0, l), rng.uniform(-0.5, 0.5, l)
+    phi_d[0] = 0.0105  # next to the bound phi_d_min = 0.01
+    context.get_mutable_discrete_state(2).SetFromVector(np.concatenate([[beta], phi_d, phi_n]))
+    values = controller.EvalUniquePeriodicDiscreteUpdate(context)
+    torque, task_error, estimates = (values.get_vector(i).CopyToVector() for i in range(3))
+
+    x, J = kinematics(q)
+    M_k = [basis(q)[name] for name in names]
+    z = x - trajectory[:2]
+    xdot = J @ v
+    alpha = trajectory[2:4] - 2.0 * z  # (19)
+    nu = xdot - alpha
+    alphadot = trajectory[4:6] - 2.0 * (xdot - trajectory[2:4])
+    nv = np.cross(J[0], J[1])  # J nv = 0, |nv|^2 = det(J J^T)
+    JJt = J @ J.T
+    adj = np.array([[JJt[1, 1], -JJt[0, 1]], [-JJt[1, 0], JJt[0, 0]]])
+    psi_d = np.array([np.linalg.det(JJt) * nv @ Mk @ nv for Mk in M_k])  # (13), B2
+
+    def jbar_n(phi):
+        M = sum(p * Mk for p, Mk in zip(phi, M_k))
+        return ((nv @ M @ nv) * np.eye(3) - np.outer(nv, nv) @ M) @ J.T @ adj  # B2
+
+    psi_n = np.column_stack([jbar_n(e).T @ tau_n for e in np.eye(l)])  # (15)
+    psi = robust_regressor(nu, v, alphadot)
+    assert psi.shape == (2, 27)
+    w = psi.T @ nu
+    robust = psi @ psi.T @ nu * beta**2 / (np.linalg.norm(w) * beta + 1.6 * nu @ nu)
+    d_hat = psi_d @ phi_d
+    f_u = (-4.0 * nu - z - psi_n @ phi_n - robust) / d_hat  # (37), no gravity
+    tau = J.T @ f_u + tau_n
+    np.testing.assert_allclose(task_error, np.concatenate([z, nu]), atol=1e-12)
+    np.testing.assert_allclose(torque, tau, rtol=1e-9, atol=1e-12)
+    # ERRATA B4: eq (10) with f from (22) is the same torque; the estimated inverse cancels.
+    jbar_hat = jbar_n(phi_n) / d_hat
+    f = jbar_hat.T @ tau_n + f_u
+    np.testing.assert_allclose(J.T @ f + (np.eye(3) - J.T @ jbar_hat.T) @ tau_n, tau, rtol=1e-9, atol=1e-12)
+    beta_next = beta + T * 0.5 * np.linalg.norm(w)  # (41)
+    phi_d_next = np.maximum(phi_d + T * 0.1 * psi_d * (nu @ f_u), 0.01)  # (42) with the B3 box
+    phi_n_next = phi_n + T * 0.8 * psi_n.T @ nu  # (44)
+    np.testing.assert_allclose(estimates, np.concatenate([[beta_next], phi_d_next, phi_n_next]), rtol=1e-9, atol=1e-14)
+    slices = controller.estimate_slices
+    assert estimates[slices["phi_d_hat"]].min() >= 0.01
+
+
+def test_frozen_adaptation_keeps_the_initial_estimates():
+    controller = AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), adapt=False, **TASK, **PAPER)
+    q, v, trajectory, tau_n = random_case(3)
+    context = fix_inputs(controller, q, v, trajectory, tau_n)
+    initial = context.get_discrete_state(2).CopyToVector()
+    estimates = controller.EvalUniquePeriodicDiscreteUpdate(context).get_vector(2).CopyToVector()
+    np.testing.assert_array_equal(estimates, initial)
+    np.testing.assert_array_equal(initial, np.concatenate([[0.01], np.full(5, 0.5), np.zeros(5)]))
+
+
+@pytest.mark.parametrize("mass_scale, inertia_scale", [(1.0, 1.0), (1.5, 0.5)])
+def test_classic_osc_update_is_khatibs_law(mass_scale, inertia_scale):
+    model = models.make_control_plant("planar3", mass_scale=mass_scale, inertia_scale=inertia_scale)
+    controller = OperationalSpaceController(model, **TASK, kz=2.0, knu=4.0)
+    q, v, trajectory, tau_n = random_case(4)
+    context = fix_inputs(controller, q, v, trajectory, tau_n)
+    torque = controller.EvalUniquePeriodicDiscreteUpdate(context).get_vector(0).CopyToVector()
+    x, J = kinematics(q)
+    pi = {"planar3_link_1.Izz": 1.5, "planar3_link_2.mass": 0.5, "planar3_link_2.Izz": 1.0,
+          "planar3_link_3.mass": 0.5, "planar3_link_3.Izz": 0.5}  # fmt: skip
+    M = sum((mass_scale if "mass" in k else inertia_scale) * p * basis(q)[k] for k, p in pi.items())
+    Lambda = np.linalg.inv(J @ np.linalg.inv(M) @ J.T)  # (7)
+    Jbar = np.linalg.inv(M) @ J.T @ Lambda  # (5)
+    z = x - trajectory[:2]
+    nu = J @ v - (trajectory[2:4] - 2 * z)
+    alphadot = trajectory[4:6] - 2 * (J @ v - trajectory[2:4])
+    f = Lambda @ (alphadot - 4 * nu - z - jdot_v(q, v)) + Jbar.T @ christoffel_matrix(model, q, v) @ v
+    np.testing.assert_allclose(torque, J.T @ f + (np.eye(3) - J.T @ Jbar.T) @ tau_n, rtol=1e-6, atol=1e-9)
+
+
+def test_singular_jacobian_is_a_clear_error():
+    for controller in (
+        AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), **TASK, **PAPER),
+        OperationalSpaceController(models.make_control_plant("planar3"), **TASK, kz=2, knu=4),
+    ):
+        context = fix_inputs(controller, np.zeros(3), np.zeros(3), np.array([3.0, 0, 0, 0, 0, 0]), np.zeros(3))
+        with pytest.raises(RuntimeError, match=r"kinematic singularity at t = 0 s"):
+            controller.EvalUniquePeriodicDiscreteUpdate(context)
+
+
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        (dict(epsilon=4.0), "epsilon"),
+        (dict(knu=[[4.0, 0.0], [0.0, 1.0]]), "epsilon"),  # lambda_min(K_nu) = 1 < eps = 1.6
+        (dict(gamma=-0.5), "gamma"),
+        (dict(gamma_d=[0.1, 0.1]), "gamma_d"),
+        (dict(initial_beta=0.0), "initial_beta"),
+        (dict(initial_phi_d=0.001), "initial_phi_d"),
+        (dict(phi_d_min=0.0), "phi_d_min"),
+        (dict(kz=[[1.0, 2.0], [2.0, 1.0]]), "kz"),
+        (dict(period=-1e-3), "period"),
+        (dict(task_rows=(0, 1, 2)), "task_rows"),
+        (dict(frame="no_such_frame"), "frame"),
+    ],
+)
+def test_bad_adaptive_gains_are_rejected(change, match):
+    arguments = {**TASK, **PAPER, **change}
+    with pytest.raises((ValueError, TypeError), match=match):
+        AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), **arguments)
+
+
+def test_short_closed_loops_stay_bounded_and_osc_tracks():
+    torque = lambda: sinusoidal_torque([0.1, 0.1, 0.02], 1.0, [0.0, np.pi / 2, np.pi / 2])  # noqa: E731
+    adaptive = AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), **TASK, **PAPER)
+    logs = simulate(build_operational_space_loop(adaptive, CircleTaskTrajectory(), torque(), log_period=0.01), [np.pi / 4] * 3, 3.0)
+    z = np.linalg.norm(logs["task_error"][:, :2], axis=1)
+    assert z[-1] < z[1] and np.abs(logs["torque"]).max() < 5.0
+    assert logs["parameter_estimates"][:, 1:6].min() >= 0.01
+    osc = OperationalSpaceController(models.make_control_plant("planar3"), **TASK, kz=2, knu=4)
+    logs = simulate(build_operational_space_loop(osc, CircleTaskTrajectory(), torque(), log_period=0.01), [np.pi / 4] * 3, 6.0)
+    assert np.linalg.norm(logs["task_error"][-1, :2]) < 1e-4
