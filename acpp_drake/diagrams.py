@@ -9,7 +9,7 @@ import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import Diagram, DiagramBuilder, System
+from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, System
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from acpp_drake import models, validation
@@ -159,6 +159,7 @@ def simulate(
     *,
     v0=None,
     accuracy: float = 1e-8,
+    speed_limit_factor: float | None = 3.0,
     replay_html: str | Path | None = None,
 ) -> dict[str, np.ndarray]:
     """Simulates ``loop`` from ``[q0; v0]`` for ``duration`` seconds and returns the logs as numpy arrays.
@@ -170,8 +171,11 @@ def simulate(
     ``a_hat[k]``. With ``replay_html``, the logged motion is written there as a self-contained Meshcat page
     (:func:`write_replay`); the replay is drawn after the run, so it cannot change the run's numbers.
 
-    A failure inside the run (a non-finite input or torque, an integrator that gives up on a diverging
-    run) raises ``RuntimeError`` naming the controller and the simulated time.
+    A failure inside the run raises ``RuntimeError`` naming the controller and the simulated time: a
+    non-finite input or torque, an integrator that gives up, or a diverging run, detected at the end of
+    an integration step when a joint speed exceeds ``speed_limit_factor`` times that joint's velocity
+    limit in the model (joints without a finite limit are not checked; None disables the check). Every
+    run of the shipped experiments stays below 1x.
     """
     n = loop.plant.num_positions()
     q0 = validation.vector(q0, n, "q0")
@@ -182,6 +186,23 @@ def simulate(
     simulator = Simulator(loop.diagram)
     simulator.get_mutable_integrator().set_target_accuracy(accuracy)
     context = simulator.get_mutable_context()
+    if speed_limit_factor is not None:
+        factor = validation.positive_scalar(speed_limit_factor, "speed_limit_factor")
+        plant = loop.plant
+        bound = factor * plant.GetVelocityUpperLimits()
+
+        def monitor(root_context):
+            excess = np.abs(plant.GetVelocities(plant.GetMyContextFromRoot(root_context))) / bound
+            if excess.max() <= 1.0:
+                return EventStatus.Succeeded()
+            joint = int(np.argmax(excess))
+            return EventStatus.Failed(
+                plant,
+                f"diverging run: joint {joint + 1} speed {excess[joint] * bound[joint]:.3g} exceeds "
+                f"{factor:g} x its velocity limit {bound[joint] / factor:.3g}",
+            )
+
+        simulator.set_monitor(monitor)
     loop.plant.SetPositionsAndVelocities(loop.plant.GetMyMutableContextFromRoot(context), np.concatenate([q0, v0]))
     try:
         simulator.AdvanceTo(duration)

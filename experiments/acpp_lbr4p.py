@@ -25,7 +25,7 @@ import numpy as np
 from acpp_drake import cli, models, plotting, runs
 from acpp_drake.config import dump_config, load_config
 from acpp_drake.metrics import joint_space_summary
-from acpp_drake.validation import positive_scalar
+from acpp_drake.validation import positive_scalar, vector
 
 PROGRAM = "acpp_lbr4p.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "acpp_lbr4p.yaml"
@@ -100,6 +100,8 @@ def prepare(argv=None):
     if arguments.smoke:
         config.duration = min(config.duration, positive_scalar(config.smoke_duration, "smoke_duration"))
     positive_scalar(config.duration, "duration")
+    for name in ("q0", "q_d", "initial_estimate"):
+        vector(getattr(config, name), 7, name)
     if config.workers < 1:
         raise ValueError(f"workers: must be >= 1, got {config.workers}")
     if len(config.sweep_periods) == 0:

@@ -19,7 +19,7 @@ import numpy as np
 from acpp_drake import cli, models, plotting, runs
 from acpp_drake.config import dump_config, load_config
 from acpp_drake.regressors import OperationalSpaceRegressors, num_robust_parameters
-from acpp_drake.validation import positive_scalar
+from acpp_drake.validation import positive_scalar, vector
 
 PROGRAM = "aosc_planar3.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "aosc_planar3.yaml"
@@ -63,6 +63,8 @@ def prepare(argv=None):
     if arguments.smoke:
         config.duration = min(config.duration, positive_scalar(config.smoke_duration, "smoke_duration"))
     positive_scalar(config.duration, "duration")
+    vector(config.q0, 3, "q0")
+    vector(config.center, 2, "center")
     if config.workers < 1:
         raise ValueError(f"workers: must be >= 1, got {config.workers}")
     steps = config.log_period / positive_scalar(config.period, "period")

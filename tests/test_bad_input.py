@@ -1,0 +1,172 @@
+"""A catalogue of bad inputs: each is refused at once, with a ValueError/TypeError naming the parameter
+(library) or exit code 2 and one line on stderr (programs); and numerical faults are reported, not drawn."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.trajectories import PiecewisePolynomial
+
+from acpp_drake import models
+from acpp_drake.controllers import (
+    AdaptiveActuatorInertiaController,
+    AdaptiveOperationalSpaceController,
+    IDFLController,
+    PDController,
+    SampledInverseDynamicsController,
+)
+from acpp_drake.diagrams import build_joint_space_loop, simulate
+from acpp_drake.runs import JointSpaceRun
+from acpp_drake.trajectories import CircleTaskTrajectory, JointTrajectorySource, sinusoidal_torque
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "tests" / "data"
+
+
+def lbr4p():
+    return models.make_control_plant("lbr4p")
+
+
+def unfinalized():
+    plant = MultibodyPlant(0.0)
+    Parser(plant).AddModels(str(models.model_file("lbr4p")))
+    return plant
+
+
+def floating():
+    plant = MultibodyPlant(0.0)
+    Parser(plant).AddModelsFromString(
+        "<robot name='box'><link name='box'><inertial><mass value='1'/>"
+        "<inertia ixx='1' ixy='0' ixz='0' iyy='1' iyz='0' izz='1'/></inertial></link></robot>",
+        "urdf",
+    )
+    plant.Finalize()
+    return plant
+
+
+ADAPTIVE = dict(kp=9, kv=6, alpha=1.5, adaptation_gain=0.15, initial_estimate=0.05, period=0.025, beta=0.015)
+AOSC = dict(frame="planar3_tip", task_rows=(0, 1), kz=2, knu=4, gamma=0.5, gamma_d=0.1, gamma_n=0.8, epsilon=1.6,
+            initial_beta=0.01, initial_phi_d=0.5, phi_d_min=0.01)  # fmt: skip
+
+
+def adaptive(**change):
+    return lambda: AdaptiveActuatorInertiaController(lbr4p(), **{**ADAPTIVE, **change})
+
+
+def aosc(**change):
+    return lambda: AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), **{**AOSC, **change})
+
+
+LIBRARY = [
+    ("kp <= 0", lambda: IDFLController(lbr4p(), kp=0.0, kv=6, period=0.025), ValueError, "kp"),
+    ("kv of the wrong size", lambda: PDController(lbr4p(), kp=9, kv=np.ones(6), period=0.025), ValueError, "kv"),
+    ("non-symmetric kp", lambda: IDFLController(lbr4p(), kp=np.triu(np.ones((7, 7))) + 7 * np.eye(7), kv=6, period=0.025), ValueError, "kp"),
+    ("indefinite kv", lambda: PDController(lbr4p(), kp=9, kv=np.diag([1, 1, 1, 1, 1, 1, -1.0]), period=0.025), ValueError, "kv"),
+    ("kp as text", lambda: IDFLController(lbr4p(), kp="nine", kv=6, period=0.025), TypeError, "kp"),
+    ("T <= 0", lambda: IDFLController(lbr4p(), kp=9, kv=6, period=0.0), ValueError, "period"),
+    ("T not a number", lambda: PDController(lbr4p(), kp=9, kv=6, period="25 ms"), TypeError, "period"),
+    ("beta <= 0", adaptive(beta=-0.01), ValueError, "beta"),
+    ("beta missing for ACPP", adaptive(beta=None), ValueError, "beta"),
+    ("a_m_hat(0) < beta", adaptive(initial_estimate=[0.05] * 6 + [0.01]), ValueError, "initial_estimate"),
+    ("non-finite a_m_hat(0)", adaptive(initial_estimate=[np.inf] * 7), ValueError, "initial_estimate"),
+    ("unknown projection", adaptive(projection="clip"), ValueError, "projection"),
+    ("projection not a string", adaptive(projection=1), TypeError, "projection"),
+    ("alpha a bool", adaptive(alpha=True), TypeError, "alpha"),
+    ("plant not finalized", lambda: IDFLController(unfinalized(), kp=9, kv=6, period=0.025), ValueError, "control_plant"),
+    ("plant not fully actuated", lambda: PDController(models.make_control_plant(DATA / "no_actuators.urdf"), kp=9, kv=6, period=0.025), ValueError, "control_plant"),
+    ("floating base", lambda: IDFLController(floating(), kp=9, kv=6, period=0.025), ValueError, "control_plant"),
+    ("not a plant", lambda: IDFLController("lbr4p", kp=9, kv=6, period=0.025), TypeError, "control_plant"),
+    ("Drake IDC kp <= 0", lambda: SampledInverseDynamicsController(lbr4p(), kp=-9, kv=6, period=0.025), ValueError, "kp"),
+    ("missing model file", lambda: models.make_control_plant(ROOT / "models" / "missing.urdf"), ValueError, "model"),
+    ("unknown model name", lambda: models.make_true_plant("kuka"), ValueError, "model"),
+    ("unknown actuator set", lambda: models.make_true_plant("lbr4p", actuator_set="ott2009"), ValueError, "actuator_set"),
+    ("negative reflected-inertia scale", lambda: models.make_true_plant("lbr4p", reflected_inertia_scale=-2.0), ValueError, "reflected_inertia_scale"),
+    ("reflected inertia of the wrong size", lambda: models.make_control_plant("lbr4p", reflected_inertia=[0.1] * 6), ValueError, "reflected_inertia"),
+    ("set-point of the wrong size", lambda: JointTrajectorySource(np.zeros(6), 7), ValueError, "desired"),
+    ("trajectory of the wrong size", lambda: JointTrajectorySource(PiecewisePolynomial(np.zeros((3, 1))), 7), ValueError, "desired"),
+    ("eps >= lambda_min(K_nu)", aosc(epsilon=4.0), ValueError, "epsilon"),
+    ("phi_d(0) below its bound", aosc(initial_phi_d=0.0), ValueError, "initial_phi_d"),
+    ("beta_hat(0) <= 0", aosc(initial_beta=0.0), ValueError, "initial_beta"),
+    ("adapt not a bool", aosc(adapt="yes"), TypeError, "adapt"),
+    ("circle radius <= 0", lambda: CircleTaskTrajectory(radius=0.0), ValueError, "radius"),
+    ("null-space frequency <= 0", lambda: sinusoidal_torque([0.1] * 3, 0.0, 0.0), ValueError, "angular_frequencies"),
+    ("unknown run controller", lambda: JointSpaceRun("x", "lqr", (0,) * 7, (0,) * 7, 1.0, 0.025, 9, 6).make_controller(), ValueError, "controller"),
+]
+
+
+@pytest.mark.parametrize("build, error, name", [case[1:] for case in LIBRARY], ids=[case[0] for case in LIBRARY])
+def test_library_refuses_bad_input(build, error, name):
+    with pytest.raises(error, match=name):
+        build()
+
+
+def program(script, *arguments):
+    return subprocess.run(
+        [sys.executable, str(ROOT / "experiments" / script), *map(str, arguments)], capture_output=True, text=True, timeout=60
+    )
+
+
+PROGRAMS = [
+    ("unknown YAML key", "acpp_lbr4p.py", "kp: 9\nkq: 3\n", "kq"),
+    ("wrongly typed YAML key", "acpp_lbr4p.py", "kp: nine\n", "kp"),
+    ("list where a number goes", "acpp_lbr4p.py", "beta: [0.01]\n", "beta"),
+    ("negative T in YAML", "acpp_lbr4p.py", "period: -0.025\n", "period"),
+    ("a_m_hat(0) below beta in YAML", "acpp_lbr4p.py", "beta: 0.5\n", "initial_estimate"),
+    ("q_d of the wrong size", "acpp_lbr4p.py", "q_d: [0, 1, 2]\n", "q_d"),
+    ("unknown actuator set in YAML", "acpp_lbr4p.py", "sensitivity_actuator_sets: [ott2009]\n", "actuator_set"),
+    ("not a mapping", "acpp_lbr4p.py", "- 1\n- 2\n", "config"),
+    ("AOSC unknown key", "aosc_planar3.py", "Kz: 2\n", "Kz"),
+    ("AOSC eps >= lambda_min(K_nu)", "aosc_planar3.py", "epsilon: 5.0\n", "epsilon"),
+    ("AOSC log period not a multiple of T", "aosc_planar3.py", "log_period: 0.0015\n", "log_period"),
+]
+
+
+@pytest.mark.parametrize("script, text, name", [case[1:] for case in PROGRAMS], ids=[case[0] for case in PROGRAMS])
+def test_programs_exit_2_with_one_line(tmp_path, script, text, name):
+    config = tmp_path / "config.yaml"
+    config.write_text(text)
+    result = program(script, "--smoke", "--config", config, "--out", tmp_path / "out")
+    assert result.returncode == 2, result.stderr
+    assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    assert name in result.stderr
+
+
+def test_programs_refuse_a_missing_config_and_an_unwritable_output(tmp_path):
+    result = program("acpp_lbr4p.py", "--config", tmp_path / "missing.yaml")
+    assert result.returncode == 2 and "config" in result.stderr and "Traceback" not in result.stderr
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    result = program("aosc_planar3.py", "--smoke", "--out", blocker / "out")
+    assert result.returncode == 2 and "--out" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_diverging_run_stops_with_the_controller_and_the_time():
+    """ERRATA A8: with T = 0.2 s and the wrist's true inertia scaled down, the sampled PD loop goes unstable."""
+    run = JointSpaceRun(
+        name="pd_T0.2", controller="pd", q0=(0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0),
+        q_d=(0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0), duration=50.0, period=0.2, kp=9, kv=6,
+        reflected_inertia_scale=0.25,
+    )  # fmt: skip
+    with pytest.raises(RuntimeError, match=r"pd_T0\.2: simulation failed at t = [0-9.]+ s.*diverging run: joint 5"):
+        run.execute()
+
+
+def test_diverging_experiment_exits_1_with_one_line(tmp_path):
+    config = tmp_path / "config.yaml"
+    config.write_text("period: 0.2\nsweep_periods: [0.2]\nsensitivity_scales: [0.25]\nsensitivity_actuator_sets: []\nduration: 10.0\n")
+    result = program("acpp_lbr4p.py", "--config", config, "--out", tmp_path / "out")
+    assert result.returncode == 1
+    assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    assert "x0.25" in result.stderr and "diverging run" in result.stderr and "t = " in result.stderr
+    assert not (tmp_path / "out" / "results.json").exists()
+
+
+def test_nan_on_an_input_port_is_reported_at_that_sample():
+    controller = PDController(lbr4p(), kp=9, kv=6, period=0.025)
+    loop = build_joint_space_loop(controller, PiecewisePolynomial.FirstOrderHold([0.0, 0.1, 0.2], np.column_stack([np.zeros(7), np.zeros(7), np.full(7, np.nan)])))
+    with pytest.raises(RuntimeError, match=r"input port 'desired_state' holds a non-finite value at t = 0\.1"):
+        simulate(loop, np.zeros(7), 0.5)
