@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +29,6 @@ class ClosedLoop:
     loggers: dict[str, VectorLogSink]
     model: str
     monitor: InertiaConditioningMonitor | None = None
-    keep_alive: list = field(default_factory=list)
 
 
 def _check_controller(controller: System, inputs: tuple[str, ...], log_period) -> float:
@@ -99,11 +98,9 @@ def build_joint_space_loop(
         loggers["estimate"] = LogVectorOutput(controller.GetOutputPort(ESTIMATE_PORT), builder, log_period)
 
     monitor = None
-    keep_alive = []
     if monitor_plant is not False:
         if monitor_plant is None:
-            monitor_plant = models.make_control_plant(model)
-        keep_alive.append(monitor_plant)
+            monitor_plant = models.make_control_plant(model)  # the monitor keeps it alive
         monitor = builder.AddSystem(InertiaConditioningMonitor(monitor_plant, with_estimate=has_estimate))
         builder.Connect(plant.get_state_output_port(), monitor.GetInputPort("estimated_state"))
         outputs = ["singular_values", "condition_number"]
@@ -112,7 +109,7 @@ def build_joint_space_loop(
             outputs += ["estimated_condition_number", "estimated_min_eigenvalue"]
         for name in outputs:
             loggers[name] = LogVectorOutput(monitor.GetOutputPort(name), builder, log_period)
-    return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), monitor, keep_alive)
+    return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), monitor)
 
 
 def build_operational_space_loop(
@@ -132,7 +129,7 @@ def build_operational_space_loop(
     :func:`~acpp_drake.trajectories.sinusoidal_torque`), or None for zero.
 
     Loggers: ``state``, ``torque``, ``desired_task_trajectory``, and where present ``nullspace_torque``,
-    ``task_error`` and ``parameter_estimates`` (the controller's outputs of those names).
+    ``task_error``, ``parameter_estimates`` and ``denominator_estimate`` (the controller's outputs).
     """
     log_period = _check_controller(controller, ("estimated_state", "desired_task_trajectory"), log_period)
     builder = DiagramBuilder()
@@ -146,7 +143,7 @@ def build_operational_space_loop(
         builder.AddSystem(nullspace_torque)
         builder.Connect(nullspace_torque.get_output_port(0), controller.GetInputPort("nullspace_torque"))
         loggers["nullspace_torque"] = LogVectorOutput(nullspace_torque.get_output_port(0), builder, log_period)
-    for name in ("task_error", "parameter_estimates"):
+    for name in ("task_error", "parameter_estimates", "denominator_estimate"):
         if controller.HasOutputPort(name):
             loggers[name] = LogVectorOutput(controller.GetOutputPort(name), builder, log_period)
     return ClosedLoop(builder.Build(), plant, controller, loggers, str(model))
@@ -191,14 +188,16 @@ def simulate(
         plant = loop.plant
         bound = factor * plant.GetVelocityUpperLimits()
 
+        plant_context = plant.GetMyContextFromRoot(context)  # the monitor sees this same root context
+
         def monitor(root_context):
-            excess = np.abs(plant.GetVelocities(plant.GetMyContextFromRoot(root_context))) / bound
-            if excess.max() <= 1.0:
+            speed = np.abs(plant.GetVelocities(plant_context))
+            if not (speed > bound).any():
                 return EventStatus.Succeeded()
-            joint = int(np.argmax(excess))
+            joint = int(np.argmax(speed / bound))
             return EventStatus.Failed(
                 plant,
-                f"diverging run: joint {joint + 1} speed {excess[joint] * bound[joint]:.3g} exceeds "
+                f"diverging run: joint {joint + 1} speed {speed[joint]:.3g} exceeds "
                 f"{factor:g} x its velocity limit {bound[joint] / factor:.3g}",
             )
 

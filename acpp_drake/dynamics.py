@@ -66,6 +66,19 @@ class RigidBodyTerms:
         plant.SetVelocities(context, self._v)
         return 0.25 * (plus - minus)
 
+    def passivity_terms(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """``M(q) a + C(q, v) w + g(q)`` at the state ``(q, v)``, with the fewest Drake calls (five).
+
+        Same polarisation as :meth:`mass_times_plus_coriolis`; the context is left at ``(q, v - w)``, so
+        call :meth:`set_state` before using the other methods.
+        """
+        plant, context = self.plant, self._context
+        plant.SetPositionsAndVelocities(context, np.concatenate([q, v + w]))
+        plus = plant.CalcInverseDynamics(context, 2.0 * a, self._no_forces)
+        plant.SetVelocities(context, v - w)
+        minus = plant.CalcInverseDynamics(context, -2.0 * a, self._no_forces)
+        return 0.25 * (plus - minus) - plant.CalcGravityGeneralizedForces(context)
+
     def coriolis(self, w: np.ndarray) -> np.ndarray:
         """``C(q, v) w`` with the Christoffel-form ``C``."""
         return self.mass_times_plus_coriolis(np.zeros(self.num_velocities), w)

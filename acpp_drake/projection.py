@@ -12,8 +12,9 @@ def acpp_euler_step(a_hat: np.ndarray, nu: np.ndarray, beta: float, period: floa
     ``f_i >= 0`` (the estimate is at or below ``beta``) and ``nu_i grad f_i >= 0`` (``nu_i`` points further
     down). Then the rate is ``gamma_i lambda`` with ``lambda = (beta - a_hat_i[k]) / (gamma_i T)`` from (17),
     and the step lands exactly on ``beta`` (ERRATA A7): ``gamma_i`` cancels. In every other case the step is
-    the nominal one, so an estimate that starts above ``beta`` may end a step below it, and stays there for
-    one sample until the next step restores it (Remark 3). ``beta`` and ``period`` are assumed validated.
+    the nominal one, so an estimate that starts above ``beta`` may end a step below it (Remark 3); the next
+    step restores it to ``beta`` if its rate still points down, and otherwise lets it rise by its nominal
+    rate, possibly over several samples. ``beta`` and ``period`` are assumed validated.
     """
     restore = (a_hat <= beta) & (nu <= 0.0)
     return np.where(restore, beta, a_hat + period * nu)

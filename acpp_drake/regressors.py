@@ -50,6 +50,8 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import BodyIndex, Frame, FrameIndex, JacobianWrtVariable
 
+from acpp_drake import validation
+
 KNOWN_PARAMETER = "known"
 """Name of the coefficient of ``M_known`` (true value 1)."""
 
@@ -109,19 +111,8 @@ def adjugate(A: np.ndarray) -> np.ndarray:
 # --------------------------------------------------------------------------------------------------------
 
 
-def _check_plant(plant, name: str = "plant") -> MultibodyPlant:
-    if not isinstance(plant, MultibodyPlant):
-        raise TypeError(f"{name}: expected a pydrake MultibodyPlant, got {type(plant).__name__}")
-    if not plant.is_finalized():
-        raise ValueError(f"{name}: the MultibodyPlant must be finalized (call Finalize() first)")
-    if plant.num_positions() != plant.num_velocities():
-        raise ValueError(f"{name}: needs as many positions as velocities (no quaternion floating bases)")
-    if plant.num_velocities() == 0:
-        raise ValueError(f"{name}: the plant has no degrees of freedom")
-    return plant
-
-
 def _vector(value, size: int, name: str) -> np.ndarray:
+    """A shape-only check for the per-step hot path (the controllers check finiteness of their inputs)."""
     array = np.asarray(value, dtype=float)
     if array.shape != (size,):
         raise ValueError(f"{name}: expected a vector of length {size}, got shape {array.shape}")
@@ -158,7 +149,7 @@ class TaskKinematics:
     """
 
     def __init__(self, plant: MultibodyPlant, frame: str | Frame, task_rows: Sequence[int]):
-        self.plant = _check_plant(plant)
+        self.plant = validation.finalized_plant(plant)
         self.frame = self._resolve_frame(plant, frame)
         self.task_rows = self._check_task_rows(task_rows)
         self.num_task = len(self.task_rows)
@@ -228,7 +219,7 @@ class InertialParameterBasis:
     """
 
     def __init__(self, plant: MultibodyPlant, *, num_probes: int = 3, seed: int = 0):
-        self.plant = _check_plant(plant)
+        self.plant = validation.finalized_plant(plant)
         if isinstance(num_probes, bool) or not isinstance(num_probes, numbers.Integral) or num_probes < 1:
             raise ValueError(f"num_probes: must be an integer >= 1, got {num_probes!r}")
         n = plant.num_velocities()
@@ -327,20 +318,22 @@ class InertialParameterBasis:
             out[i] = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, frame, p, world, frame)
         return out
 
-    def _candidates(self, context) -> tuple[np.ndarray, np.ndarray]:
-        """All ``4B`` candidate matrices (mass, Ixx, Iyy, Izz per body) and ``M_known``."""
+    def _candidates(self, context, with_known: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+        """All ``4B`` candidate matrices (mass, Ixx, Iyy, Izz per body) and ``M_known`` (if asked for)."""
         J = self._jacobians(context)
         Jw, Jv = J[:, :3], J[:, 3:]
         n, count = self.num_velocities, len(self._bodies)
         out = np.empty((count, 4, n, n))
-        out[:, 0] = np.einsum("bin,bim->bnm", Jv, Jv)
+        out[:, 0] = np.matmul(Jv.transpose(0, 2, 1), Jv)
         out[:, 1:] = Jw[:, :, :, None] * Jw[:, :, None, :]
-        known = np.einsum("bin,bij,bjm->nm", Jw, self._products, Jw) + np.diag(self._reflected)
+        known = None
+        if with_known:
+            known = (Jw.transpose(0, 2, 1) @ self._products @ Jw).sum(axis=0) + np.diag(self._reflected)
         return out.reshape(4 * count, n, n), known
 
     def matrices(self, context) -> np.ndarray:
         """``(l, n, n)``: the ``M_k(q)`` at the context's positions, in the order of ``parameter_names``."""
-        candidates, known = self._candidates(context)
+        candidates, known = self._candidates(context, with_known=self._has_known)
         kept = candidates[self._kept]
         return np.concatenate([kept, known[None]]) if self._has_known else kept
 
@@ -394,7 +387,7 @@ class OperationalSpaceRegressors:
 
     One context is created here; ``set_state`` writes ``[q; v]`` into it once per step and evaluates the
     kinematics and the basis; every other method reads those cached values. After ``set_state`` the
-    attributes ``x``, ``J``, ``Jdot_v`` (task kinematics, eqs 2-3), ``M_k`` (``(l, n, n)`` basis), ``nv``
+    attributes ``x``, ``J`` (task kinematics, eq 2), ``M_k`` (``(l, n, n)`` basis), ``nv``
     and ``det_JJt`` (``= |nv|^2``) hold the values at that state.
 
     ``psi_d`` is ``>= 0`` in every mass / rotational-inertia entry; the entry of the ``"known"`` parameter
@@ -448,15 +441,18 @@ class OperationalSpaceRegressors:
         """The regressors' own plant context (holds the state of the last ``set_state``)."""
         return self._context
 
+    def jdot_v(self) -> np.ndarray:
+        """``Jdot v`` at the current state (eq 3)."""
+        return self.kinematics.bias_acceleration(self._context)
+
     def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
-        """Writes ``[q; v]`` (one call) and evaluates ``x``, ``J``, ``Jdot v``, the ``M_k`` and ``nv``."""
+        """Writes ``[q; v]`` (one call) and evaluates ``x``, ``J``, the ``M_k`` and ``nv``."""
         n = self.num_velocities
         q, v = _vector(q, n, "q"), _vector(v, n, "v")
         context, kinematics = self._context, self.kinematics
         self.plant.SetPositionsAndVelocities(context, np.concatenate([q, v]))
         self.x = kinematics.position(context)
         self.J = kinematics.jacobian(context)
-        self.Jdot_v = kinematics.bias_acceleration(context)
         self.M_k = self.basis.matrices(context)  # (l, n, n)
         self.nv = generalized_cross_product(self.J)
         self.det_JJt = float(self.nv @ self.nv)  # Cauchy-Binet: exactly >= 0, unlike det() near singularities
@@ -563,11 +559,18 @@ def _block_diagonal_rows(row: np.ndarray, m: int) -> np.ndarray:
     return out.reshape(m, m * row.size)
 
 
+@functools.lru_cache(maxsize=None)
+def _monomial_index(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs of ``[qdot_i^2]`` followed by ``[qdot_i qdot_j, i < j]``."""
+    i, j = np.triu_indices(n, 1)
+    return np.concatenate([np.arange(n), i]), np.concatenate([np.arange(n), j])
+
+
 def quadratic_monomials(qdot: np.ndarray) -> np.ndarray:
     """``([qdot_i^2], [qdot_i qdot_j, i < j])`` (below eq 30), pairs in the order (1,2), (1,3), ..., (n-1,n)."""
     qdot = _any_vector(qdot, "qdot")
-    i, j = np.triu_indices(qdot.size, 1)
-    return np.concatenate([qdot * qdot, qdot[i] * qdot[j]])
+    i, j = _monomial_index(qdot.size)
+    return qdot[i] * qdot[j]
 
 
 def psi_B(qdot: np.ndarray, m: int) -> np.ndarray:
@@ -598,14 +601,36 @@ def psi_C(alphadot: np.ndarray) -> np.ndarray:
     """
     alphadot = _any_vector(alphadot, "alphadot")
     m = alphadot.size
+    rows, columns, entries = _psi_c_index(m)
     out = np.zeros((m, m * (m + 1) // 2))
-    out[np.repeat(np.arange(m), m), _symmetric_index(m).ravel()] = np.tile(alphadot, m)
+    out[rows, columns] = alphadot[entries]
     return out
 
 
+@functools.lru_cache(maxsize=None)
+def _psi_c_index(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where :func:`psi_C` puts each ``alphadot_j``: row ``i``, the column of ``(i, j)``, and ``j``."""
+    return np.repeat(np.arange(m), m), _symmetric_index(m).ravel(), np.tile(np.arange(m), m)
+
+
 def robust_regressor(nu: np.ndarray, qdot: np.ndarray, alphadot: np.ndarray) -> np.ndarray:
-    """``psi = [psi_A(nu, qdot) psi_B(qdot) psi_C(alphadot)]`` (eqs 33-34), ``m x L`` (ERRATA B6)."""
-    nu, alphadot = _any_vector(nu, "nu"), _any_vector(alphadot, "alphadot")
-    if alphadot.size != nu.size:
-        raise ValueError(f"alphadot: expected length {nu.size} (the task dimension of nu), got {alphadot.size}")
-    return np.hstack([psi_A(nu, qdot), psi_B(qdot, nu.size), psi_C(alphadot)])
+    """``psi = [psi_A(nu, qdot) psi_B(qdot) psi_C(alphadot)]`` (eqs 33-34), ``m x L`` (ERRATA B6).
+
+    Filled in place, block by block (the same layout as :func:`psi_A`, :func:`psi_B`, :func:`psi_C`).
+    """
+    nu, qdot, alphadot = _any_vector(nu, "nu"), _any_vector(qdot, "qdot"), _any_vector(alphadot, "alphadot")
+    m, n = nu.size, qdot.size
+    if alphadot.size != m:
+        raise ValueError(f"alphadot: expected length {m} (the task dimension of nu), got {alphadot.size}")
+    a_width, b_width = m * n, n * (n + 1) // 2
+    out = np.zeros((m, num_robust_parameters(n, m)))
+    a_row = np.outer(nu, qdot).ravel()
+    i, j = _monomial_index(n)
+    b_row = qdot[i] * qdot[j]
+    c_start = m * a_width + m * b_width
+    for row in range(m):
+        out[row, row * a_width : (row + 1) * a_width] = a_row
+        out[row, m * a_width + row * b_width : m * a_width + (row + 1) * b_width] = b_row
+    rows, columns, entries = _psi_c_index(m)
+    out[rows, c_start + columns] = alphadot[entries]
+    return out

@@ -134,7 +134,7 @@ class OperationalSpaceRun:
     model: str = "planar3"
     frame: str = "planar3_tip"
     task_rows: tuple[int, ...] = (0, 1)
-    log_period: float = 0.01
+    log_period: float = 0.001
     accuracy: float = 1e-8
     replay_html: str | None = None
 
@@ -154,11 +154,17 @@ class OperationalSpaceRun:
             )  # fmt: skip
         raise ValueError(f"controller: expected one of {TASK_CONTROLLERS}, got {self.controller!r}")
 
+    def make_sources(self):
+        """``(task trajectory, null-space torque)`` systems of this run (raises on bad parameters)."""
+        return (
+            CircleTaskTrajectory(self.center, self.radius, self.angular_frequency),
+            sinusoidal_torque(self.nullspace_amplitudes, self.nullspace_frequency, self.nullspace_phases),
+        )
+
     def execute(self) -> dict[str, np.ndarray]:
         controller = self.make_controller()
         controller.set_name(self.name)
-        torque = sinusoidal_torque(self.nullspace_amplitudes, self.nullspace_frequency, self.nullspace_phases)
-        trajectory = CircleTaskTrajectory(self.center, self.radius, self.angular_frequency)
+        trajectory, torque = self.make_sources()
         loop = build_operational_space_loop(controller, trajectory, torque, model=self.model, log_period=self.log_period)
         return simulate(loop, np.array(self.q0), self.duration, accuracy=self.accuracy, replay_html=self.replay_html)
 

@@ -73,21 +73,26 @@ def gain_matrix(value, size: int, name: str) -> np.ndarray:
     return array.copy()
 
 
-def fully_actuated_plant(plant, name: str = "plant") -> np.ndarray:
-    """Checks that ``plant`` is a finalized, fully actuated MultibodyPlant with q and v of equal size.
-
-    Returns the transpose of the actuation matrix B (a permutation), which maps generalized forces to
-    the plant's actuation vector.
-    """
+def finalized_plant(plant, name: str = "plant") -> MultibodyPlant:
+    """Checks that ``plant`` is a finalized MultibodyPlant with q and v of equal, non-zero size."""
     if not isinstance(plant, MultibodyPlant):
         raise TypeError(f"{name}: expected a pydrake MultibodyPlant, got {type(plant).__name__}")
     if not plant.is_finalized():
         raise ValueError(f"{name}: the MultibodyPlant must be finalized (call Finalize() first)")
     if plant.num_positions() != plant.num_velocities():
         raise ValueError(f"{name}: needs as many positions as velocities (no quaternion floating bases)")
-    n = plant.num_velocities()
-    if n == 0:
+    if plant.num_velocities() == 0:
         raise ValueError(f"{name}: the plant has no degrees of freedom")
+    return plant
+
+
+def fully_actuated_plant(plant, name: str = "plant") -> np.ndarray:
+    """Checks that ``plant`` is a finalized (:func:`finalized_plant`), fully actuated MultibodyPlant.
+
+    Returns the transpose of the actuation matrix B (a permutation), which maps generalized forces to
+    the plant's actuation vector.
+    """
+    n = finalized_plant(plant, name).num_velocities()
     actuation_matrix = plant.MakeActuationMatrix()
     is_permutation = (
         actuation_matrix.shape == (n, n)

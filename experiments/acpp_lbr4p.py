@@ -58,6 +58,7 @@ class AcppExperimentConfig:
 
 
 SIM3 = ["idfl", "pd", "acpp", "adaptive", "drake_idc"]
+IDFL_LONG_FACTOR = 8  # ERRATA A6: IDFL once more, 8x longer, to tell slow convergence from a steady-state error
 SENSITIVITY_CONTROLLERS = ["idfl", "pd", "acpp", "adaptive"]
 
 
@@ -69,8 +70,9 @@ class Plan:
         self.specs: dict[str, runs.JointSpaceRun] = {}
 
     def request(self, controller, *, period=None, beta=None, initial_estimate=None, actuator_set=None,
-                scale=None, replay=False) -> str:  # fmt: skip
+                scale=None, duration=None, replay=False) -> str:  # fmt: skip
         c = self.config
+        duration = c.duration if duration is None else duration
         period = c.period if period is None else period
         beta = c.beta if beta is None else beta
         initial_estimate = tuple(c.initial_estimate if initial_estimate is None else initial_estimate)
@@ -78,13 +80,15 @@ class Plan:
         scale = c.reflected_inertia_scale if scale is None else scale
         adaptive = controller in ("acpp", "adaptive")
         name = f"{controller}_T{period:g}_{actuator_set}_x{scale:g}"
+        if duration != c.duration:
+            name += f"_{duration:g}s"
         if adaptive:
             name += f"_a0-{'-'.join(f'{a:g}' for a in initial_estimate)}"
         if controller == "acpp":
             name += f"_beta{beta:g}"
         if name not in self.specs:
             self.specs[name] = runs.JointSpaceRun(
-                name=name, controller=controller, q0=tuple(c.q0), q_d=tuple(c.q_d), duration=c.duration,
+                name=name, controller=controller, q0=tuple(c.q0), q_d=tuple(c.q_d), duration=duration,
                 period=period, kp=c.kp, kv=c.kv, alpha=c.alpha, adaptation_gain=c.adaptation_gain, beta=beta,
                 initial_estimate=initial_estimate, actuator_set=actuator_set, reflected_inertia_scale=scale,
                 accuracy=c.accuracy,
@@ -102,6 +106,7 @@ def prepare(argv=None):
     positive_scalar(config.duration, "duration")
     for name in ("q0", "q_d", "initial_estimate"):
         vector(getattr(config, name), 7, name)
+    positive_scalar(config.accuracy, "accuracy")
     if config.workers < 1:
         raise ValueError(f"workers: must be >= 1, got {config.workers}")
     if len(config.sweep_periods) == 0:
@@ -123,6 +128,7 @@ def prepare(argv=None):
             },
         },
         "simulation_3": {name: plan.request(name, replay=True) for name in SIM3},
+        "idfl_long": plan.request("idfl", duration=IDFL_LONG_FACTOR * config.duration),
         "sensitivity": {},
     }
     variants = [(f"x{s:g}", config.actuator_set, s) for s in config.sensitivity_scales]
@@ -214,12 +220,24 @@ def execute(prepared) -> None:
         results["simulation_3"][name] = summarize(config, run_logs, q_d, config.beta if name in ("acpp", "adaptive") else None)
     idfl = results["simulation_3"]["idfl"]
     idfl["predicted_time_constant_per_joint"] = idfl_time_constants(config, q_d)
-    tail = sim3["idfl"]["t"] >= sim3["idfl"]["t"][-1] - min(10.0, config.duration / 2)
-    error = np.linalg.norm(sim3["idfl"]["q"][tail] - q_d, axis=1)
-    idfl["error_norm_decay_rate_last_10s"] = float(np.log(error[-1] / error[0]) / (sim3["idfl"]["t"][tail][-1] - sim3["idfl"]["t"][tail][0]))
-    results["simulation_3"]["idfl_vs_drake_idc_max_abs_state_difference"] = float(
-        np.abs(np.hstack([sim3["idfl"]["q"] - sim3["drake_idc"]["q"], sim3["idfl"]["v"] - sim3["drake_idc"]["v"]])).max()
-    )
+    # ERRATA A6: does the IDFL error still decay? Its slowest oscillation (joint 5) lasts about 28 s, longer
+    # than any window of the paper's run, so the same run is repeated 8x longer and the error peaks of its
+    # second and fourth quarters are compared.
+    long = logs[layout["idfl_long"]]
+    error = np.linalg.norm(long["q"] - q_d, axis=1)
+    quarter = np.minimum((4 * long["t"] / long["t"][-1]).astype(int), 3)
+    idfl["long_run"] = {
+        "duration": float(long["t"][-1]),
+        "final_error_norm": float(error[-1]),
+        "final_joint_error": [float(e) for e in np.abs(long["q"][-1] - q_d)],
+        "error_norm_peak_quarter_4_over_quarter_2": float(error[quarter == 3].max() / error[quarter == 1].max()),
+    }
+    comparison = {
+        "idfl_vs_drake_idc_max_abs_state_difference": float(
+            np.abs(np.hstack([sim3["idfl"]["q"] - sim3["drake_idc"]["q"], sim3["idfl"]["v"] - sim3["drake_idc"]["v"]])).max()
+        )
+    }
+    results["comparisons"] = {"simulation_3": comparison}
     baseline = {name: results["simulation_3"][name] for name in SENSITIVITY_CONTROLLERS}
     table = {f"{config.actuator_set} x{config.reflected_inertia_scale:g} (default)": baseline}
     for (label, actuator_set, scale) in variants:
@@ -236,7 +254,7 @@ def execute(prepared) -> None:
         if label in results["sensitivity"]:
             results["sensitivity"][label]["ordering_by_settling_1e-3"] = ordering
         else:
-            results["simulation_3"]["ordering_by_settling_1e-3"] = ordering
+            comparison["ordering_by_settling_1e-3"] = ordering
 
     (out / "logs").mkdir(exist_ok=True)
     for name, run_logs in logs.items():
@@ -267,6 +285,7 @@ def _t(value) -> str:
 def report(config, results) -> str:
     """REPORT.md: the paper's claims one by one, with the numbers this run produced."""
     m, s1, s2, s3 = results["model"], results["simulation_1"], results["simulation_2"], results["simulation_3"]
+    comparison = results["comparisons"]["simulation_3"]
     rows = []
 
     def claim(text, ours, verdict):
@@ -286,10 +305,18 @@ def report(config, results) -> str:
             claim("Fig 2 with the fig-1 set-up (beta = 0.015, paper a_hat(0))", ours, "ERRATA A5: fig 1b and fig 2 cannot share a set-up; reported for completeness")
         else:
             expected = dict(zip([0.05, 0.025, 0.01, 0.005], paper))
-            match = all(expected.get(T) == c for T, c in zip(entry["T"], counts) if T in expected)
+            pairs = [(expected[T], c) for T, c in zip(entry["T"], counts) if T in expected]
+            if not pairs:
+                verdict = "not comparable: none of the paper's periods was run"
+            elif all(e == c for e, c in pairs):
+                verdict = "reproduced"
+            else:
+                verdict = f"not reproduced: {[c for _, c in pairs]} negative estimates against the paper's {[e for e, _ in pairs]}"
+                if pairs[-1][1] == 0:
+                    verdict += "; none at the shortest period, as in the paper"
             claim("Fig 2 (beta = 1e-3, a_hat(0) = 0.05, ERRATA A5): 2, 1, 0, 0 negative estimates for T = 50, 25, 10, 5 ms",
-                  ours, "reproduced" if match else "partly: negative estimates vanish as T shrinks, counts differ")
-    order = [n for n in s3["ordering_by_settling_1e-3"] if n in ("acpp", "pd", "idfl")]
+                  ours, verdict)
+    order = [n for n in comparison["ordering_by_settling_1e-3"] if n in ("acpp", "pd", "idfl")]
     settle = ", ".join(f"{n}: {_t(s3[n]['settling_time_1e-3'])}" for n in ("idfl", "pd", "acpp"))
     claim("Fig 3: ACPP reaches the equilibrium before PD; IDFL is slowest", f"settling to 1e-3: {settle}",
           "reproduced" if order == ["acpp", "pd", "idfl"] else f"not reproduced (order {order})")
@@ -302,13 +329,23 @@ def report(config, results) -> str:
     idfl = s3["idfl"]
     joints = ", ".join(f"{e:.1e}" for e in idfl["final_joint_error"])
     tau = ", ".join(f"{t:.3g}" for t in idfl["predicted_time_constant_per_joint"])
-    claim("Fig 4: IDFL leaves a steady-state error on the last joints", f"final |q~_j|: {joints}; error-norm decay rate over the last 10 s {idfl['error_norm_decay_rate_last_10s']:.3g} 1/s; predicted time constants [s] {tau}",
-          "ERRATA A6: a very slow convergence, not a steady-state error" if idfl["error_norm_decay_rate_last_10s"] < 0 else "a persistent error")
+    long = idfl["long_run"]
+    ratio = long["error_norm_peak_quarter_4_over_quarter_2"]
+    if ratio < 0.9:
+        verdict = "ERRATA A6: a slow convergence, not a steady-state error (the error keeps decaying in the long run)"
+    else:
+        verdict = "a persistent error (the long run does not decay)"
+    claim("Fig 4: IDFL leaves a steady-state error on the last joints",
+          f"final |q~_j|: {joints}; predicted time constants [s] {tau}; run {long['duration']:g} s long: final ||q~|| "
+          f"{long['final_error_norm']:.2g}, error peak of its last quarter / second quarter {ratio:.3g}",
+          verdict)
     claim("Fig 6: cond(M) is close to 8e3", f"cond M(q0) = {m['cond_M_q0']:.3g}, cond M(q_d) = {m['cond_M_qd']:.3g}", "ERRATA A4: the CAD link set gives about 2e4 (link 7's axial inertia)")
     claim("Fig 6: cond(M + M_m_hat) is close to 100", f"final {acpp['cond_M_plus_estimate_final']:.3g}; min eigenvalue of M + diag(a_hat) over the run {acpp['min_eig_M_plus_estimate']:.3g}, {acpp['samples_not_positive_definite']} samples not positive definite",
           "reproduced" if 30 <= acpp["cond_M_plus_estimate_final"] <= 300 else "not reproduced")
     claim("(beyond) the true plant's cond(M + M_m) at q_d", f"{m['cond_M_plus_true_Mm_qd']:.3g}", "the real arm is well conditioned: its rotors dominate")
-    claim("(beyond) our IDFL equals Drake's C++ InverseDynamicsController + ZeroOrderHold", f"max state difference over the run {s3['idfl_vs_drake_idc_max_abs_state_difference']:.2g}", "equal to integration accuracy")
+    difference = comparison["idfl_vs_drake_idc_max_abs_state_difference"]
+    claim("(beyond) our IDFL equals Drake's C++ InverseDynamicsController + ZeroOrderHold", f"max state difference over the run {difference:.2g}",
+          "equal to integration accuracy" if difference < 1e-9 else "they differ")
     lines = [
         "# ACPP reproduction report (generated by experiments/acpp_lbr4p.py)",
         "",
@@ -331,7 +368,7 @@ def report(config, results) -> str:
             f"| {label} | {' < '.join(entry['ordering_by_settling_1e-3'])} | {', '.join(_t(entry[n]['settling_time_1e-3']) for n in names)} | "
             f"{', '.join(format(entry[n]['final_error_norm'], '.1e') for n in names)} |"
         )
-    lines += ["", f"Default variant ordering: {' < '.join(s3['ordering_by_settling_1e-3'])}.", ""]
+    lines += ["", f"Default variant ordering: {' < '.join(comparison['ordering_by_settling_1e-3'])}.", ""]
     return "\n".join(lines)
 
 

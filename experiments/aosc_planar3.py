@@ -3,8 +3,10 @@
 Runs the paper's section IV set-up (the circle x_d(t), the null-space torque tau_n(t), the gains and
 initial conditions, 100 s) with the adaptive law, and three baselines: Khatib's operational-space law with
 the exact model, with a non-uniformly wrong model (masses x1.5, inertias x0.5), and the adaptive law with
-adaptation frozen at its initial estimates. Writes to --out: results.json, REPORT.md, fig*.png,
-config.yaml, logs/*.npz and, with --meshcat, replay_<run>.html.
+adaptation frozen at its initial estimates. Every number in results.json comes from logs at every
+``log_period`` (default: every control sample); the figures and logs/*.npz keep every
+``saved_log_stride``-th sample. Writes to --out: results.json, REPORT.md, fig*.png, config.yaml,
+logs/*.npz and, with --meshcat, replay_<run>.html.
 
     python experiments/aosc_planar3.py [--config FILE] [--out DIR] [--smoke] [--meshcat]
 """
@@ -42,7 +44,8 @@ class AoscExperimentConfig:
     initial_phi_n: float = 0.0
     phi_d_min: float = 0.01
     period: float = 0.001
-    log_period: float = 0.01
+    log_period: float = 0.001
+    saved_log_stride: int = 10
     duration: float = 100.0
     center: list[float] = field(default_factory=lambda: [0.0, 2.0])
     radius: float = 0.1
@@ -63,8 +66,13 @@ def prepare(argv=None):
     if arguments.smoke:
         config.duration = min(config.duration, positive_scalar(config.smoke_duration, "smoke_duration"))
     positive_scalar(config.duration, "duration")
+    positive_scalar(config.accuracy, "accuracy")
     vector(config.q0, 3, "q0")
     vector(config.center, 2, "center")
+    vector(config.nullspace_amplitudes, 3, "nullspace_amplitudes")
+    vector(config.nullspace_phases, 3, "nullspace_phases")
+    if config.saved_log_stride < 1:
+        raise ValueError(f"saved_log_stride: must be >= 1, got {config.saved_log_stride}")
     if config.workers < 1:
         raise ValueError(f"workers: must be >= 1, got {config.workers}")
     steps = config.log_period / positive_scalar(config.period, "period")
@@ -90,7 +98,8 @@ def prepare(argv=None):
     for name in RUNS:
         replay = str(out / f"replay_{name}.html") if arguments.meshcat else None
         spec = runs.OperationalSpaceRun(name=name, replay_html=replay, **kinds[name], **common)
-        spec.make_controller()  # every gain is checked before any process starts
+        spec.make_controller()  # every gain and source parameter is checked before any process starts
+        spec.make_sources()
         specs.append(spec)
     return config, out, specs
 
@@ -115,9 +124,7 @@ def execute(prepared) -> None:
     logs = runs.execute_all(specs, workers=config.workers)
     m = 2
     window_start = min(20.0, config.duration / 2)
-    adaptive_spec = specs[RUNS.index("aosc")]
-    controller = adaptive_spec.make_controller()
-    slices = controller.estimate_slices
+    slices = specs[RUNS.index("aosc")].make_controller().estimate_slices
     regressors = OperationalSpaceRegressors(models.make_true_plant("planar3"), "planar3_tip", (0, 1))
     results = {
         "model": {
@@ -127,10 +134,11 @@ def execute(prepared) -> None:
         },
         "runs": {},
     }
-    d_series = {}
+    saved = {name: {key: value[:: config.saved_log_stride] for key, value in run_logs.items()} for name, run_logs in logs.items()}
     for name in RUNS:
         run_logs = logs[name]
-        t, z = run_logs["t"], run_logs["task_error"][:, :m]
+        # Sample 0 holds the task error before the first update (zeros): leave it out.
+        t, z = run_logs["t"][1:], run_logs["task_error"][1:, :m]
         z_norm = np.linalg.norm(z, axis=1)
         entry = window_metrics(t, z_norm, z, window_start, config.duration)
         entry["max_abs_torque"] = [float(v) for v in np.abs(run_logs["torque"]).max(axis=0)]
@@ -143,30 +151,28 @@ def execute(prepared) -> None:
             entry["beta_hat_final"] = float(estimates[-1, slices["beta_hat"]][0])
             entry["phi_d_hat_final"] = [float(v) for v in estimates[-1, slices["phi_d_hat"]]]
             entry["phi_n_hat_final"] = [float(v) for v in estimates[-1, slices["phi_n_hat"]]]
-            d_hat, d_true = [], []
-            for q, v, phi_d in zip(run_logs["q"], run_logs["v"], estimates[:, slices["phi_d_hat"]]):
-                regressors.set_state(q, v)
-                psi_d = regressors.psi_d()
-                d_hat.append(psi_d @ phi_d)
-                d_true.append(psi_d @ regressors.pi_true)
-            d_hat, d_true = np.array(d_hat), np.array(d_true)
-            d_series[name] = (t, d_hat, d_true)
+            d_hat = run_logs["denominator_estimate"][1:]  # every sample's d_hat, as the torque used it
             entry["min_psi_d_phi_d_hat"] = float(d_hat.min())
             entry["samples_psi_d_phi_d_hat_not_positive"] = int(np.count_nonzero(d_hat <= 0.0))
-            entry["d_hat_over_d_final"] = float(d_hat[-1] / d_true[-1])
-            entry["d_true_range"] = [float(d_true.min()), float(d_true.max())]
+            d_true = []
+            for q, v in zip(saved[name]["q"], saved[name]["v"]):
+                regressors.set_state(q, v)
+                d_true.append(regressors.psi_d() @ regressors.pi_true)
+            saved[name]["d_true"] = np.array(d_true)
+            entry["d_hat_over_d_final"] = float(saved[name]["denominator_estimate"][-1] / d_true[-1])
+            entry["d_true_range"] = [float(min(d_true)), float(max(d_true))]
         results["runs"][name] = entry
 
     (out / "logs").mkdir(exist_ok=True)
-    for name, run_logs in logs.items():
+    for name, run_logs in saved.items():
         np.savez_compressed(out / "logs" / f"{name}.npz", **run_logs)
-    adaptive = logs["aosc"]
+    adaptive = saved["aosc"]
     plotting.task_errors(adaptive, m, out / "fig1_task_errors.png")
     plotting.estimate_norms(adaptive, slices, out / "fig2_estimate_norms.png")
     plotting.joint_signals(adaptive, "v", "joint velocity qdot [rad/s]", out / "fig3_joint_velocities.png")
     plotting.joint_signals(adaptive, "torque", "joint torque tau [N m]", out / "fig4_joint_torques.png")
-    plotting.denominator(*d_series["aosc"], out / "fig5_d_hat.png")
-    plotting.task_error_comparison(logs, m, out / "comparison_task_error.png")
+    plotting.denominator(adaptive["t"][1:], adaptive["denominator_estimate"][1:], adaptive["d_true"][1:], out / "fig5_d_hat.png")
+    plotting.task_error_comparison(saved, m, out / "comparison_task_error.png")
     cli.write_json(results, out / "results.json")
     dump_config(config, out / "config.yaml")
     (out / "REPORT.md").write_text(report(config, results), encoding="utf-8")
@@ -191,11 +197,12 @@ def report(config, results) -> str:
           else f"a band of about {a['max_norm_z_last_10s']:.2g} m, not zero")  # fmt: skip
     norms = a["estimate_norms_final"]
     claim("Fig 2: the estimates stay bounded and settle", f"final ||phi_d_hat|| = {norms['phi_d_hat']:.3g}, ||phi_n_hat|| = {norms['phi_n_hat']:.3g}, beta_hat = {a['beta_hat_final']:.3g}",
-          "bounded over the run")
-    claim("Section IV: the projection keeps psi_d phi_d_hat > 0", f"min over the run {a['min_psi_d_phi_d_hat']:.3g} ({a['samples_psi_d_phi_d_hat_not_positive']} samples <= 0); d_hat / d at the end {a['d_hat_over_d_final']:.3g}",
-          "reproduced, with the box of ERRATA B3 (the paper's set (49) excludes its own true phi_d)")
-    claim("Fig 3: joint velocities stay bounded", f"max |qdot_j| = {', '.join(f'{v:.3g}' for v in a['max_abs_joint_velocity'])} rad/s", "reproduced")
-    claim("Fig 4: joint torques stay bounded and smooth", f"max |tau_j| = {', '.join(f'{v:.3g}' for v in a['max_abs_torque'])} N m", "bounded (see fig4)")
+          "reported (see fig 2): a finite run cannot show boundedness")
+    positive = a["samples_psi_d_phi_d_hat_not_positive"] == 0
+    claim("Section IV: the projection keeps psi_d phi_d_hat > 0", f"min over every sample {a['min_psi_d_phi_d_hat']:.3g} ({a['samples_psi_d_phi_d_hat_not_positive']} samples <= 0); d_hat / d at the end {a['d_hat_over_d_final']:.3g}",
+          ("reproduced, with the box of ERRATA B3 (the paper's set (49) excludes its own true phi_d)" if positive else "not reproduced"))
+    claim("Fig 3: joint velocities stay bounded", f"max |qdot_j| = {', '.join(f'{v:.3g}' for v in a['max_abs_joint_velocity'])} rad/s", "reported (see fig 3)")
+    claim("Fig 4: joint torques stay bounded and smooth", f"max |tau_j| = {', '.join(f'{v:.3g}' for v in a['max_abs_torque'])} N m", "reported (see fig 4)")
     for name, text in (("osc_exact", "ideal OSC, exact model"), ("osc_wrong", "OSC with masses x1.5 and inertias x0.5"), ("aosc_frozen", "adaptive law with adaptation frozen")):
         claim(f"(baseline) {text}", f"max ||z|| last 10 s {r[name]['max_norm_z_last_10s']:.3g} m; rms ||z|| after {r[name]['window_start_s']:g} s {r[name]['rms_z_after_20s']:.3g} m", "for comparison")
     lines = [
@@ -215,6 +222,10 @@ def report(config, results) -> str:
         f"this run B2's true `d` stays in [{a['d_true_range'][0]:.3g}, {a['d_true_range'][1]:.3g}] and `d_hat` ends at "
         f"{a['d_hat_over_d_final']:.2g} of it, so with the paper's gains the adaptive loop is much slower than the ideal OSC. "
         "The paper's Property-4 `d` (wrong, B1) has another scale, so its gains need not carry over.",
+        "",
+        "The numerical basis is valid but not minimal on this arm: `planar3_link_1.Izz` and `planar3_link_2.mass` have "
+        "the same `M_k` (both add to `M_11` only), so only their sum is identifiable, and the two parameters of link 3 "
+        "give the same `psi_d` column; the law does not need identifiability, and their estimates move together.",
         "",
     ]
     return "\n".join(lines)

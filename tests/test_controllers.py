@@ -188,7 +188,7 @@ def test_non_finite_input_is_reported_at_that_sample():
     [
         (dict(kp=-1.0), "kp"),
         (dict(kv=np.ones(6)), "kv"),
-        (dict(kp=np.array([[1.0, 2.0], [0.0, 1.0]])), "kp"),
+        (dict(kp=np.eye(7) + np.triu(np.ones((7, 7)), 1)), "kp"),  # not symmetric
         (dict(period=0.0), "period"),
         (dict(alpha=0.0), "alpha"),
         (dict(adaptation_gain=[0.1] * 6 + [-0.1]), "adaptation_gain"),
@@ -204,5 +204,7 @@ def test_bad_gains_are_rejected_at_construction(kwargs, match):
         projection="positive", beta=0.015,
     )  # fmt: skip
     arguments.update(kwargs)
-    with pytest.raises((ValueError, TypeError), match=match):
+    with pytest.raises((ValueError, TypeError), match=match) as error:
         AdaptiveActuatorInertiaController(models.make_control_plant("lbr4p"), **arguments)
+    if "kp" in kwargs and np.ndim(kwargs["kp"]) == 2:
+        assert "symmetric" in str(error.value)

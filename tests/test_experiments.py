@@ -30,7 +30,7 @@ def acpp_smoke(tmp_path_factory):
 
 def test_acpp_smoke_writes_every_output(acpp_smoke):
     out, result = acpp_smoke
-    assert "[28/28]" in result.stdout  # one progress line per finished run
+    assert "[29/29]" in result.stdout  # one progress line per finished run
     for name in ["results.json", "REPORT.md", "sensitivity.png"] + [
         f"fig{i}_{s}.png"
         for i, s in [(1, "estimates"), (2, "sampling_sweep"), (3, "error_norm"), (4, "joint_configurations"),
@@ -45,7 +45,8 @@ def test_acpp_smoke_writes_every_output(acpp_smoke):
     resolved = load_config(AcppExperimentConfig, out / "config.yaml")
     assert resolved.duration == 2.0 and resolved.kp == 9.0 and resolved.period == 0.025
     results = json.loads((out / "results.json").read_text())
-    assert list(results) == ["model", "simulation_1", "simulation_2", "simulation_3", "sensitivity"]
+    assert list(results) == ["model", "simulation_1", "simulation_2", "simulation_3", "sensitivity", "comparisons"]
+    assert list(results["simulation_3"]) == ["idfl", "pd", "acpp", "adaptive", "drake_idc"]
     assert 2.0e4 < results["model"]["cond_M_qd"] < 2.3e4
     assert results["model"]["true_reflected_inertia"][0] == pytest.approx(1.836)
     for name in ["idfl", "pd", "acpp", "adaptive", "drake_idc"]:
@@ -72,7 +73,9 @@ def results_run_name(out):
 
 def test_acpp_smoke_results_are_byte_identical_when_repeated(acpp_smoke, tmp_path):
     out, _ = acpp_smoke
-    again = run("acpp_lbr4p.py", "--smoke", "--out", tmp_path / "again")  # no replay this time, one worker
+    serial = tmp_path / "serial.yaml"
+    serial.write_text("workers: 1\n")
+    again = run("acpp_lbr4p.py", "--smoke", "--config", serial, "--out", tmp_path / "again")  # no replay, one process
     assert again.returncode == 0, again.stderr
     assert (tmp_path / "again" / "results.json").read_bytes() == (out / "results.json").read_bytes()
 

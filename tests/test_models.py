@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
 import numpy as np
@@ -64,6 +65,13 @@ def test_true_minus_control_mass_matrix_is_reflected_inertia(actuator_set, scale
         assert np.all(difference[~np.eye(7, dtype=bool)] == 0.0)
     # The default set is the one written in the URDF (Ott 2008, r = 160): 1.836 ... 1.392 kg m^2.
     np.testing.assert_allclose(models.true_reflected_inertia()[[0, 1, 6]], [1.836, 4.447, 1.392], atol=1e-3)
+    root = ElementTree.parse(models.model_file("lbr4p")).getroot()
+    in_file = [
+        float(actuator.find("{http://drake.mit.edu}rotor_inertia").get("value"))
+        * float(actuator.find("{http://drake.mit.edu}gear_ratio").get("value")) ** 2
+        for actuator in root.iter("actuator")
+    ]
+    np.testing.assert_allclose(in_file, models.true_reflected_inertia(), rtol=1e-12)
 
 
 def test_control_plant_with_estimate_in_joint_order():

@@ -124,6 +124,23 @@ def test_adaptive_update_is_equations_37_and_41_to_44(seed):
     np.testing.assert_allclose(estimates, np.concatenate([[beta_next], phi_d_next, phi_n_next]), rtol=1e-9, atol=1e-14)
     slices = controller.estimate_slices
     assert estimates[slices["phi_d_hat"]].min() >= 0.01
+    np.testing.assert_allclose(values.get_vector(3).CopyToVector(), [d_hat], rtol=1e-12)  # denominator_estimate
+
+
+def test_phi_d_on_its_bound_stays_there_when_pushed_down():
+    """With z = 0, tau_n = 0 and phi_n_hat = 0, nu^T f_u = -(K_nu |nu|^2 + nu^T robust) / d_hat < 0, so every
+    phi_d rate points down (psi_d >= 0): entries on the bound stay exactly on it, the others step down."""
+    controller = AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), **TASK, **PAPER)
+    q, v = np.array([0.7, 0.8, 0.6]), np.array([0.2, -0.1, 0.3])
+    x, J = kinematics(q)
+    trajectory = np.concatenate([x, [0.0, 0.0, 0.0, 0.0]])
+    context = fix_inputs(controller, q, v, trajectory, np.zeros(3))
+    phi_d = np.array([0.01, 0.5, 0.01, 0.8, 0.3])
+    context.get_mutable_discrete_state(2).SetFromVector(np.concatenate([[0.2], phi_d, np.zeros(5)]))
+    estimates = controller.EvalUniquePeriodicDiscreteUpdate(context).get_vector(2).CopyToVector()
+    next_phi_d = estimates[controller.estimate_slices["phi_d_hat"]]
+    assert next_phi_d[0] == 0.01 and next_phi_d[2] == 0.01
+    assert np.all(next_phi_d[[1, 3, 4]] < phi_d[[1, 3, 4]])
 
 
 def test_frozen_adaptation_keeps_the_initial_estimates():
@@ -154,6 +171,14 @@ def test_classic_osc_update_is_khatibs_law(mass_scale, inertia_scale):
     alphadot = trajectory[4:6] - 2 * (J @ v - trajectory[2:4])
     f = Lambda @ (alphadot - 4 * nu - z - jdot_v(q, v)) + Jbar.T @ christoffel_matrix(model, q, v) @ v
     np.testing.assert_allclose(torque, J.T @ f + (np.eye(3) - J.T @ Jbar.T) @ tau_n, rtol=1e-6, atol=1e-9)
+
+
+def test_near_singular_denominator_is_a_clear_error_not_a_huge_torque():
+    """d vanishes like det(J J^T)^2: at det(J J^T) = 5e-4 the torque would reach 1e9 N m."""
+    controller = AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), **TASK, **PAPER)
+    context = fix_inputs(controller, np.array([0.4, 5e-3, 5e-3]), np.zeros(3), np.array([0.0, 2.0, 0, 0, 0, 0]), np.zeros(3))
+    with pytest.raises(RuntimeError, match=r"d_hat = psi_d phi_d_hat = .* < denominator_tolerance at t = 0 s"):
+        controller.EvalUniquePeriodicDiscreteUpdate(context)
 
 
 def test_singular_jacobian_is_a_clear_error():

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
@@ -34,6 +36,9 @@ class SampledController(LeafSystem):
         self._period = validation.positive_scalar(period, "period")
         self._inputs: list = []
         self._groups: list = []
+        # The actuation matrix B is a permutation (checked); None when it is the identity.
+        B_transpose = self._terms.actuation_from_generalized
+        self._to_actuation = None if np.array_equal(B_transpose, np.eye(self._n)) else B_transpose
         self._torque_index = self.DeclareDiscreteState(self._n)
         self.DeclareStateOutputPort("actuation", self._torque_index)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
@@ -69,22 +74,26 @@ class SampledController(LeafSystem):
                 values.append(default)
                 continue
             value = port.Eval(context)
-            if not np.all(np.isfinite(value)):
-                raise RuntimeError(
-                    f"{self.get_name()}: input port '{port.get_name()}' holds a non-finite value "
-                    f"at t = {context.get_time():.6g} s"
-                )
+            if not math.isfinite(value.sum()):  # NaN and inf propagate through the sum
+                self._raise_non_finite(context, port, value)
             values.append(value)
         generalized_force, next_values = self._control(context, *values)
-        if not np.all(np.isfinite(generalized_force)):
+        if not math.isfinite(generalized_force.sum()):
             raise RuntimeError(
                 f"{self.get_name()}: the torque became non-finite at t = {context.get_time():.6g} s (diverging run?)"
             )
-        discrete_state.get_mutable_vector(self._torque_index).SetFromVector(
-            self._terms.actuation_from_generalized @ generalized_force
-        )
+        if self._to_actuation is not None:
+            generalized_force = self._to_actuation @ generalized_force
+        discrete_state.get_mutable_vector(self._torque_index).SetFromVector(generalized_force)
         for index, value in zip(self._groups, next_values):
             discrete_state.get_mutable_vector(index).SetFromVector(value)
+
+    def _raise_non_finite(self, context, port, value):
+        if np.all(np.isfinite(value)):
+            return  # the sum overflowed on huge but finite entries
+        raise RuntimeError(
+            f"{self.get_name()}: input port '{port.get_name()}' holds a non-finite value at t = {context.get_time():.6g} s"
+        )
 
     def _control(self, context, *inputs):
         """Returns ``(tau, [next value of each declared state group])`` for one sample."""
@@ -95,8 +104,7 @@ class JointSpaceController(SampledController):
     """Joint-space ports: ``estimated_state`` ``[q; v]``, ``desired_state`` ``[q_d; v_d]`` and the optional
     ``desired_acceleration`` (zero when unconnected); output ``actuation``. Sampling: :class:`SampledController`.
 
-    Subclasses implement ``_joint_control(context, q, v, q_d, v_d, a_d) -> (tau, [next group values])``
-    with the state already written into the model (``self._terms``).
+    Subclasses implement ``_joint_control(context, q, v, q_d, v_d, a_d) -> (tau, [next group values])``.
     """
 
     def __init__(self, control_plant: MultibodyPlant, period: float):
@@ -108,9 +116,8 @@ class JointSpaceController(SampledController):
 
     def _control(self, context, x, x_d, a_d):
         n = self._n
-        q, v = x[:n], x[n:]
-        self._terms.set_state(q, v)
-        return self._joint_control(context, q, v, x_d[:n], x_d[n:], a_d)
+        return self._joint_control(context, x[:n], x[n:], x_d[:n], x_d[n:], a_d)
 
     def _joint_control(self, context, q, v, q_d, v_d, a_d):
+        """Returns ``(tau, [next group values])``; the subclass writes the state into ``self._terms``."""
         raise NotImplementedError

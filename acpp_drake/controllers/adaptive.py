@@ -111,8 +111,7 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
         qddot_r = a_d - self._alpha * v_err
         s = v_err + self._alpha * q_err
         tau = (
-            self._terms.mass_times_plus_coriolis(qddot_r, qdot_r)
-            + self._terms.gravity()
+            self._terms.passivity_terms(q, v, qddot_r, qdot_r)
             - self._kv @ v_err
             - self._kp @ q_err
             + qddot_r * a_hat

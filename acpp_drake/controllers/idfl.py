@@ -39,4 +39,5 @@ class IDFLController(JointSpaceController):
 
     def _joint_control(self, context, q, v, q_d, v_d, a_d):
         a_q = a_d - self._kv @ (v - v_d) - self._kp @ (q - q_d)
+        self._terms.set_state(q, v)
         return self._terms.inverse_dynamics(a_q), []

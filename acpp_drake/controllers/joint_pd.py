@@ -42,4 +42,5 @@ class PDController(JointSpaceController):
 
     def _joint_control(self, context, q, v, q_d, v_d, a_d):
         # inverse_dynamics(a_d) = M(q) qddot_d + C(q, qdot) qdot + g(q).
+        self._terms.set_state(q, v)
         return self._terms.inverse_dynamics(a_d) - self._kp @ (q - q_d) - self._kv @ (v - v_d), []

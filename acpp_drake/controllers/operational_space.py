@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -132,7 +133,8 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
     of inertia, rotor inertia), if any, is known to be 1 and is not adapted. The robust term is taken as 0
     when its denominator is 0 (``nu = 0``), its limit along any direction being bounded by ``|psi|^2 beta``.
 
-    ``parameter_estimates`` is ``[beta_hat, phi_d_hat, phi_n_hat, phi_g_hat]`` (see :attr:`estimate_slices`).
+    ``parameter_estimates`` is ``[beta_hat, phi_d_hat, phi_n_hat, phi_g_hat]`` (see :attr:`estimate_slices`);
+    ``denominator_estimate`` is the ``d_hat = psi_d phi_d_hat`` that the last torque was divided by.
 
     .. pydrake_system::
 
@@ -145,10 +147,13 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
         - actuation
         - task_error
         - parameter_estimates
+        - denominator_estimate
 
     Args:
-        control_plant: supplies the kinematics and the parameter basis only (its inertial values are not
-            used by the law).
+        control_plant: supplies the kinematics and the structure of the parameter basis: its centres of
+            mass, products of inertia and rotor inertias are taken as known (built into the ``M_k`` and the
+            ``"known"`` matrix); only its masses and principal rotational inertias are estimated, so their
+            values in this plant are not used.
         frame, task_rows: the task point and the world coordinates that form ``x`` (``m = n - 1``).
         kz, knu: ``K_z``, ``K_nu`` (positive scalar, diagonal, or SPD matrix).
         gamma: ``gamma`` > 0 of (41). gamma_d, gamma_n, gamma_g: diagonals of ``Gamma_d``, ``Gamma_n``,
@@ -159,8 +164,10 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
         phi_d_min: the lower bound of the ``phi_d`` box (> 0, scalar or vector).
         period: sampling period ``T`` [s] (default 1 ms).
         adapt: False freezes every estimate at its initial value (the baseline of a non-adaptive law).
-        singularity_tolerance: a sample with ``det(J J^T)`` below it raises ``RuntimeError``: ``d`` vanishes
-            like ``det(J J^T)^2`` there and ``f_u`` would be unbounded.
+        singularity_tolerance: a sample with ``det(J J^T)`` below it raises ``RuntimeError``.
+        denominator_tolerance: a sample with ``d_hat = psi_d phi_d_hat`` below it raises ``RuntimeError``.
+            ``d`` vanishes like ``det(J J^T)^2`` near a kinematic singularity and ``f_u`` grows like
+            ``1 / d_hat``: this bounds the torque instead of letting it reach 1e9 N m near a singularity.
     """
 
     def __init__(
@@ -184,6 +191,7 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
         period: float = 1e-3,
         adapt: bool = True,
         singularity_tolerance: float = 1e-6,
+        denominator_tolerance: float = 1e-3,
     ):
         regressors = OperationalSpaceRegressors(control_plant, frame, task_rows)
         m, l = regressors.num_task, regressors.num_parameters
@@ -195,6 +203,7 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
         if self._epsilon >= lambda_min:
             raise ValueError(f"epsilon: must be < lambda_min(K_nu) = {lambda_min:g} (eq 38), got {self._epsilon:g}")
         self._tolerance = validation.positive_scalar(singularity_tolerance, "singularity_tolerance")
+        self._d_tolerance = validation.positive_scalar(denominator_tolerance, "denominator_tolerance")
         if not isinstance(adapt, bool):
             raise TypeError(f"adapt: expected a bool, got {type(adapt).__name__}")
         adapted = np.array([name != KNOWN_PARAMETER for name in regressors.parameter_names])
@@ -217,6 +226,11 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
             "phi_g_hat": slice(1 + 2 * l, 1 + 2 * l + lg),
         }
         self._estimates = self._declare_state(np.concatenate([[beta0], phi_d0, phi_n0, phi_g0]), output="parameter_estimates")
+        self._phi_d_slice, self._phi_n_slice, self._phi_g_slice = (
+            self.estimate_slices[key] for key in ("phi_d_hat", "phi_n_hat", "phi_g_hat")
+        )
+        self._has_gravity = regressors.has_gravity
+        self._declare_state([0.0], output="denominator_estimate")
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
@@ -239,22 +253,31 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
         J = regressors.J
         z, nu, alphadot = self._errors(regressors.x, J @ v, trajectory)
         estimates = context.get_discrete_state(self._estimates).get_value()
-        s = self.estimate_slices
-        beta, phi_d, phi_n, phi_g = (estimates[s[key]] for key in ("beta_hat", "phi_d_hat", "phi_n_hat", "phi_g_hat"))
-        beta = float(beta[0])
+        beta = float(estimates[0])
+        phi_d, phi_n, phi_g = estimates[self._phi_d_slice], estimates[self._phi_n_slice], estimates[self._phi_g_slice]
         psi_d = regressors.psi_d()
         psi_n = regressors.psi_n(tau_n)
-        psi_g = -regressors.psi_g()  # eq 25: Jbar_n^T (tau_n - G) = psi_n phi_n + psi_g phi_g
+        compensation = psi_n @ phi_n
+        if self._has_gravity:
+            psi_g = -regressors.psi_g()  # eq 25: Jbar_n^T (tau_n - G) = psi_n phi_n + psi_g phi_g
+            compensation += psi_g @ phi_g
+        d_hat = float(psi_d @ phi_d)
+        if d_hat < self._d_tolerance:
+            raise RuntimeError(
+                f"{self.get_name()}: d_hat = psi_d phi_d_hat = {d_hat:.3g} < denominator_tolerance at "
+                f"t = {context.get_time():.6g} s (det(J J^T) = {regressors.det_JJt:.3g}: near a kinematic singularity)"
+            )
         psi = robust_regressor(nu, v, alphadot)
         w = psi.T @ nu
-        w_norm = float(np.linalg.norm(w))
+        w_norm = math.sqrt(float(w @ w))
         denominator = w_norm * beta + self._epsilon * float(nu @ nu)
-        robust = psi @ w * (beta * beta / denominator) if denominator > 0.0 else np.zeros(self._m)
-        f_u = (-self._knu @ nu - z - psi_n @ phi_n - psi_g @ phi_g - robust) / float(psi_d @ phi_d)
+        robust = psi @ w * (beta * beta / denominator) if denominator > 0.0 else 0.0
+        f_u = (-self._knu @ nu - z - compensation - robust) / d_hat
         tau = J.T @ f_u + tau_n
         if self._adapt:
             beta = beta + T * self._gamma * w_norm
             phi_d = box_euler_step(phi_d, self._gamma_d * psi_d * float(nu @ f_u), self._phi_d_min, T)
             phi_n = phi_n + T * self._gamma_n * (psi_n.T @ nu)
-            phi_g = phi_g + T * self._gamma_g * (psi_g.T @ nu)
-        return tau, [np.concatenate([z, nu]), np.concatenate([[beta], phi_d, phi_n, phi_g])]
+            if self._has_gravity:
+                phi_g = phi_g + T * self._gamma_g * (psi_g.T @ nu)
+        return tau, [np.concatenate([z, nu]), np.concatenate([[beta], phi_d, phi_n, phi_g]), [d_hat]]
