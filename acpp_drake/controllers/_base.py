@@ -11,6 +11,8 @@ from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 from acpp_drake import validation
 from acpp_drake.dynamics import RigidBodyTerms
 
+_sum = np.add.reduce  # ndarray.sum without its Python wrapper (this runs on every sample)
+
 
 class SampledController(LeafSystem):
     """A controller sampled at period ``T`` whose torque and estimates live in discrete state.
@@ -74,11 +76,11 @@ class SampledController(LeafSystem):
                 values.append(default)
                 continue
             value = port.Eval(context)
-            if not math.isfinite(value.sum()):  # NaN and inf propagate through the sum
+            if not math.isfinite(_sum(value)):  # NaN and inf propagate through the sum
                 self._raise_non_finite(context, port, value)
             values.append(value)
         generalized_force, next_values = self._control(context, *values)
-        if not math.isfinite(generalized_force.sum()):
+        if not math.isfinite(_sum(generalized_force)):
             raise RuntimeError(
                 f"{self.get_name()}: the torque became non-finite at t = {context.get_time():.6g} s (diverging run?)"
             )

@@ -92,7 +92,7 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
         self._kp = validation.gain_matrix(kp, n, "kp")
         self._kv = validation.gain_matrix(kv, n, "kv")
         self._alpha = validation.positive_scalar(alpha, "alpha")
-        self._gamma = validation.positive_vector(adaptation_gain, n, "adaptation_gain")
+        self._minus_gamma = -validation.positive_vector(adaptation_gain, n, "adaptation_gain")
         self._projection = projection
         self._beta = beta
 
@@ -106,17 +106,13 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
 
     def _joint_control(self, context, q, v, q_d, v_d, a_d):
         a_hat = context.get_discrete_state(self._estimate_index).get_value()
+        alpha = self._alpha
         q_err, v_err = q - q_d, v - v_d
-        qdot_r = v_d - self._alpha * q_err
-        qddot_r = a_d - self._alpha * v_err
-        s = v_err + self._alpha * q_err
-        tau = (
-            self._terms.passivity_terms(q, v, qddot_r, qdot_r)
-            - self._kv @ v_err
-            - self._kp @ q_err
-            + qddot_r * a_hat
-        )
-        nu = -self._gamma * qddot_r * s
+        qdot_r = v_d - alpha * q_err
+        qddot_r = a_d - alpha * v_err
+        s = v_err + alpha * q_err
+        tau = self._terms.passivity_terms(q, v, qddot_r, qdot_r) - self._kv @ v_err - self._kp @ q_err + qddot_r * a_hat
+        nu = self._minus_gamma * qddot_r * s
         if self._projection == "positive":
             return tau, [acpp_euler_step(a_hat, nu, self._beta, self._period)]
         return tau, [a_hat + self._period * nu]

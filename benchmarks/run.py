@@ -1,0 +1,203 @@
+"""Benchmarks: controller cost against Drake's C++ controllers, and how it grows with the number of joints.
+
+    python benchmarks/run.py [--json FILE] [--quick]
+
+1. Closed loop: LBR4+, control at 1 kHz, 10 s simulated; wall time of each controller's loop over the same
+   loop with Drake's C++ InverseDynamicsController (+ ZeroOrderHold, same control plant and gains), runs
+   interleaved, medians of repeats.
+2. Per-step update cost [us] of each controller (the discrete update as the Simulator calls it), including
+   the operational-space laws on the planar 3-link arm.
+3. Scaling with n-link chains (n = 3, 7, 14, 28): ACPP per-step cost against CalcMassMatrix.
+4. Wall time of the full experiment programs.
+
+Every ratio is measured inside this one process run. Not a test: it prints figures and asserts nothing.
+"""
+
+import argparse
+import json
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from acpp_drake import models
+from acpp_drake.controllers import AdaptiveOperationalSpaceController, OperationalSpaceController
+from acpp_drake.diagrams import build_joint_space_loop, simulate
+from acpp_drake.runs import CONTROLLERS, JointSpaceRun
+
+ROOT = Path(__file__).resolve().parents[1]
+Q0 = (0.0, np.pi / 6, 0.0, -5 * np.pi / 9, 0.0, 0.0, 0.0)
+QD = (0.0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0.0, 0.0, 0.0)
+A0 = (0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02)
+
+
+def joint_space_run(controller: str, period: float, model: str = "lbr4p", n: int = 7) -> JointSpaceRun:
+    q0 = Q0 if n == 7 else tuple(np.full(n, 0.1))
+    q_d = QD if n == 7 else tuple(np.full(n, 0.3))
+    estimate = A0 if n == 7 else tuple(np.full(n, 0.05))
+    return JointSpaceRun(name=controller, controller=controller, q0=q0, q_d=q_d, duration=1.0, period=period,
+                         kp=9.0, kv=6.0, initial_estimate=estimate, model=model)  # fmt: skip
+
+
+def closed_loop(duration: float, repeats: int) -> dict:
+    """Wall time of each controller's closed loop (no monitor), interleaved, median of ``repeats``."""
+    times = {name: [] for name in CONTROLLERS}
+    for _ in range(repeats):
+        for name in CONTROLLERS:
+            loop = build_joint_space_loop(joint_space_run(name, 1e-3).make_controller(), np.array(QD), monitor_plant=False)
+            start = time.perf_counter()
+            simulate(loop, np.array(Q0), duration)
+            times[name].append(time.perf_counter() - start)
+    wall = {name: statistics.median(values) for name, values in times.items()}
+    return {"wall_s": wall, "ratios": {f"{name}_over_drake_idc": wall[name] / wall["drake_idc"] for name in CONTROLLERS}}
+
+
+def update_cost(system, fix_inputs, samples: int) -> float:
+    """Median over 5 batches of the cost [us] of one periodic discrete update, as the Simulator computes it
+    (advancing the context time invalidates the cached result, so every call recomputes)."""
+    context = system.CreateDefaultContext()
+    fix_inputs(system, context)
+    batches = []
+    for batch in range(5):
+        start = time.perf_counter()
+        for i in range(samples):
+            context.SetTime((batch * samples + i) * 1e-3)
+            system.EvalUniquePeriodicDiscreteUpdate(context)
+        batches.append((time.perf_counter() - start) / samples * 1e6)
+    return statistics.median(batches)
+
+
+def fix_joint_inputs(n):
+    rng = np.random.default_rng(0)
+    state, desired = rng.uniform(-1, 1, 2 * n), rng.uniform(-1, 1, 2 * n)
+
+    def fix(system, context):
+        system.GetInputPort("estimated_state").FixValue(context, state)
+        system.GetInputPort("desired_state").FixValue(context, desired)
+        system.GetInputPort("desired_acceleration").FixValue(context, np.zeros(n))
+
+    return fix
+
+
+def fix_task_inputs(system, context):
+    system.GetInputPort("estimated_state").FixValue(context, np.array([0.7, 0.8, 0.7, 0.1, -0.1, 0.2]))
+    system.GetInputPort("desired_task_trajectory").FixValue(context, np.array([0.1, 2.0, 0.0, 0.025, -0.006, 0.0]))
+    system.GetInputPort("nullspace_torque").FixValue(context, np.array([0.1, 0.1, 0.02]))
+
+
+def update_costs(samples: int) -> dict:
+    costs = {name: update_cost(joint_space_run(name, 1e-3).make_controller(), fix_joint_inputs(7), samples) for name in CONTROLLERS}
+    task = dict(frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0)
+    costs["aosc_planar3"] = update_cost(
+        AdaptiveOperationalSpaceController(
+            models.make_control_plant("planar3"), gamma=0.5, gamma_d=0.1, gamma_n=0.8, epsilon=1.6,
+            initial_beta=0.01, initial_phi_d=0.5, phi_d_min=0.01, **task,
+        ),  # fmt: skip
+        fix_task_inputs,
+        samples,
+    )
+    costs["osc_planar3"] = update_cost(OperationalSpaceController(models.make_control_plant("planar3"), **task), fix_task_inputs, samples)
+    return costs
+
+
+def chain_urdf(n: int) -> str:
+    """An n-link serial chain (axes alternating z, y), one transmission with rotor inertia per joint."""
+    links, joints = ['<link name="world"/>', '<link name="chain_base"/>'], []
+    joints.append('<joint name="weld" type="fixed"><parent link="world"/><child link="chain_base"/></joint>')
+    parent = "chain_base"
+    for i in range(1, n + 1):
+        mass = 2.0 * 0.9**i
+        links.append(
+            f'<link name="chain_link_{i}"><inertial><origin xyz="0 0 0.1"/><mass value="{mass:.4f}"/>'
+            f'<inertia ixx="{0.01 * mass:.5f}" ixy="0" ixz="0" iyy="{0.01 * mass:.5f}" iyz="0" izz="{0.004 * mass:.5f}"/>'
+            "</inertial></link>"
+        )
+        axis = "0 0 1" if i % 2 else "0 1 0"
+        joints.append(
+            f'<joint name="chain_joint_{i}" type="revolute"><parent link="{parent}"/><child link="chain_link_{i}"/>'
+            f'<origin xyz="0 0 0.2"/><axis xyz="{axis}"/><limit effort="100" velocity="3"/></joint>'
+            f'<transmission name="chain_t{i}" type="SimpleTransmission"><joint name="chain_joint_{i}"/>'
+            f'<actuator name="chain_motor_{i}"><drake:rotor_inertia value="5e-5"/><drake:gear_ratio value="100"/>'
+            "</actuator></transmission>"
+        )
+        parent = f"chain_link_{i}"
+    return '<?xml version="1.0"?><robot name="chain" xmlns:drake="http://drake.mit.edu">' + "".join(links + joints) + "</robot>"
+
+
+def scaling(sizes, samples: int) -> list[dict]:
+    rows = []
+    with tempfile.TemporaryDirectory() as folder:
+        for n in sizes:
+            path = Path(folder) / f"chain{n}.urdf"
+            path.write_text(chain_urdf(n))
+            run = joint_space_run("acpp", 1e-3, model=str(path), n=n)
+            acpp_us = update_cost(run.make_controller(), fix_joint_inputs(n), samples)
+            plant = models.make_control_plant(path)
+            context = plant.CreateDefaultContext()
+            q = np.random.default_rng(0).uniform(-1, 1, n)
+            batches = []
+            for _ in range(5):
+                start = time.perf_counter()
+                for i in range(samples):
+                    plant.SetPositions(context, q + 1e-9 * i)
+                    plant.CalcMassMatrix(context)
+                batches.append((time.perf_counter() - start) / samples * 1e6)
+            rows.append({"n": n, "acpp_us": acpp_us, "mass_matrix_us": statistics.median(batches)})
+    return rows
+
+
+def experiment_wall(quick: bool) -> dict:
+    walls = {}
+    for script in ("acpp_lbr4p.py", "aosc_planar3.py"):
+        with tempfile.TemporaryDirectory() as folder:
+            start = time.perf_counter()
+            arguments = [sys.executable, str(ROOT / "experiments" / script), "--out", folder] + (["--smoke"] if quick else [])
+            subprocess.run(arguments, check=True, capture_output=True)
+            walls[script.removesuffix(".py")] = time.perf_counter() - start
+    return walls
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", type=Path, help="also write the figures to this JSON file")
+    parser.add_argument("--quick", action="store_true", help="shorter runs and fewer repeats (smoke experiments)")
+    arguments = parser.parse_args(argv)
+    quick = arguments.quick
+    samples = 300 if quick else 2000
+    print(f"machine: {platform.processor() or platform.machine()}, {platform.python_implementation()} {platform.python_version()}")
+    loop = closed_loop(2.0 if quick else 10.0, 3 if quick else 5)
+    print("\n1. closed loop, LBR4+, 1 kHz, median wall time [s] and ratio over Drake's InverseDynamicsController")
+    for name in CONTROLLERS:
+        print(f"   {name:10s} {loop['wall_s'][name]:7.3f} s   x{loop['ratios'][f'{name}_over_drake_idc']:.2f}")
+    costs = update_costs(samples)
+    print("\n2. per-step update cost [us]")
+    for name, value in costs.items():
+        print(f"   {name:14s} {value:7.1f}")
+    rows = scaling([3, 7, 14, 28], samples)
+    print("\n3. scaling: n, ACPP update [us], CalcMassMatrix [us], ratio")
+    for row in rows:
+        print(f"   {row['n']:3d} {row['acpp_us']:8.1f} {row['mass_matrix_us']:8.2f} {row['acpp_us'] / row['mass_matrix_us']:7.1f}")
+    growth = rows[-1]["acpp_us"] / rows[0]["acpp_us"], rows[-1]["mass_matrix_us"] / rows[0]["mass_matrix_us"]
+    print(f"   growth from n = {rows[0]['n']} to {rows[-1]['n']}: ACPP x{growth[0]:.2f}, CalcMassMatrix x{growth[1]:.2f}")
+    walls = experiment_wall(quick)
+    print(f"\n4. experiment wall time [s]{' (smoke)' if quick else ''}: " + ", ".join(f"{k} {v:.1f}" for k, v in walls.items()))
+    if arguments.json:
+        figures = {
+            **loop["ratios"],
+            "closed_loop_wall_s": loop["wall_s"],
+            "update_us": costs,
+            "scaling": rows,
+            "experiment_wall_s": walls,
+            "quick": quick,
+            "machine": {"processor": platform.processor() or platform.machine(), "python": platform.python_version()},
+        }
+        arguments.json.write_text(json.dumps(figures, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
