@@ -9,6 +9,9 @@ import sys
 from pathlib import Path
 from typing import Callable
 
+from acpp_drake.config import load_config
+from acpp_drake.validation import positive_scalar
+
 
 def parse_arguments(description: str, default_out: str, argv=None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=description)
@@ -17,6 +20,25 @@ def parse_arguments(description: str, default_out: str, argv=None) -> argparse.N
     parser.add_argument("--smoke", action="store_true", help="short horizons, for a quick check of the pipeline")
     parser.add_argument("--meshcat", action="store_true", help="also write self-contained Meshcat HTML replays")
     return parser.parse_args(argv)
+
+
+def load_experiment(schema: type, default_config: Path, default_out: str, description: str, argv=None):
+    """Parses the command line and loads the experiment's config: ``(arguments, config)``.
+
+    ``--config`` replaces ``default_config``; ``--smoke`` caps ``config.duration`` at ``config.smoke_duration``.
+    Checks the keys every experiment config has (``duration``, ``accuracy``, ``workers``) and that the
+    output folder can be written.
+    """
+    arguments = parse_arguments(description, default_out, argv)
+    config = load_config(schema, arguments.config if arguments.config else default_config)
+    if arguments.smoke:
+        config.duration = min(config.duration, positive_scalar(config.smoke_duration, "smoke_duration"))
+    positive_scalar(config.duration, "duration")
+    positive_scalar(config.accuracy, "accuracy")
+    if config.workers < 1:
+        raise ValueError(f"workers: must be >= 1, got {config.workers}")
+    prepare_output_folder(arguments.out)
+    return arguments, config
 
 
 def prepare_output_folder(path: Path) -> Path:

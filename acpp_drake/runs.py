@@ -102,7 +102,8 @@ class JointSpaceRun:
 
 @dataclass(frozen=True)
 class OperationalSpaceRun:
-    """One task-space run on the planar arm: the circle of the AOSC paper and its null-space torque.
+    """One task-space run on the planar arm: the circle of the AOSC paper and its null-space torque (the
+    paper's values are the defaults of ``experiments/aosc_planar3.py``).
 
     ``controller``: ``"aosc"`` (adaptive law), ``"aosc_frozen"`` (the same with adaptation off), or
     ``"osc"`` (Khatib's law with the model scaled by ``mass_scale``, ``inertia_scale``; 1, 1 is exact).
@@ -115,22 +116,22 @@ class OperationalSpaceRun:
     period: float
     kz: float
     knu: float
-    gamma: float = 0.5
-    gamma_d: float = 0.1
-    gamma_n: float = 0.8
-    epsilon: float = 1.6
-    initial_beta: float = 0.01
-    initial_phi_d: float = 0.5
-    initial_phi_n: float = 0.0
-    phi_d_min: float = 0.01
+    gamma: float
+    gamma_d: float
+    gamma_n: float
+    epsilon: float
+    initial_beta: float
+    initial_phi_d: float
+    initial_phi_n: float
+    phi_d_min: float
+    center: tuple[float, float]
+    radius: float
+    angular_frequency: float
+    nullspace_amplitudes: tuple[float, ...]
+    nullspace_frequency: float
+    nullspace_phases: tuple[float, ...]
     mass_scale: float = 1.0
     inertia_scale: float = 1.0
-    center: tuple[float, float] = (0.0, 2.0)
-    radius: float = 0.1
-    angular_frequency: float = 0.25
-    nullspace_amplitudes: tuple[float, ...] = (0.1, 0.1, 0.02)
-    nullspace_frequency: float = 1.0
-    nullspace_phases: tuple[float, ...] = (0.0, np.pi / 2, np.pi / 2)
     model: str = "planar3"
     frame: str = "planar3_tip"
     task_rows: tuple[int, ...] = (0, 1)

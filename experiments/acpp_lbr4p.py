@@ -23,9 +23,9 @@ from pathlib import Path
 import numpy as np
 
 from acpp_drake import cli, models, plotting, runs
-from acpp_drake.config import dump_config, load_config
+from acpp_drake.config import dump_config
 from acpp_drake.metrics import joint_space_summary
-from acpp_drake.validation import positive_scalar, vector
+from acpp_drake.validation import vector
 
 PROGRAM = "acpp_lbr4p.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "acpp_lbr4p.yaml"
@@ -99,16 +99,9 @@ class Plan:
 
 
 def prepare(argv=None):
-    arguments = cli.parse_arguments(__doc__.splitlines()[0], "out/acpp_lbr4p", argv)
-    config = load_config(AcppExperimentConfig, arguments.config if arguments.config else DEFAULT_CONFIG)
-    if arguments.smoke:
-        config.duration = min(config.duration, positive_scalar(config.smoke_duration, "smoke_duration"))
-    positive_scalar(config.duration, "duration")
+    arguments, config = cli.load_experiment(AcppExperimentConfig, DEFAULT_CONFIG, "out/acpp_lbr4p", __doc__.splitlines()[0], argv)
     for name in ("q0", "q_d", "initial_estimate"):
         vector(getattr(config, name), 7, name)
-    positive_scalar(config.accuracy, "accuracy")
-    if config.workers < 1:
-        raise ValueError(f"workers: must be >= 1, got {config.workers}")
     if len(config.sweep_periods) == 0:
         raise ValueError("sweep_periods: needs at least one period")
     models.true_reflected_inertia("lbr4p", config.actuator_set, config.reflected_inertia_scale)
@@ -116,7 +109,7 @@ def prepare(argv=None):
         models.true_reflected_inertia("lbr4p", config.actuator_set, scale)
     for name in config.sensitivity_actuator_sets:
         models.true_reflected_inertia("lbr4p", name)
-    out = cli.prepare_output_folder(arguments.out)
+    out = arguments.out
     plan = Plan(config, out, arguments.meshcat)
     layout = {
         "simulation_1": {name: plan.request(name) for name in ("adaptive", "acpp")},

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from acpp_drake import cli, models, plotting, runs
-from acpp_drake.config import dump_config, load_config
+from acpp_drake.config import dump_config
 from acpp_drake.regressors import OperationalSpaceRegressors, num_robust_parameters
 from acpp_drake.validation import positive_scalar, vector
 
@@ -61,24 +61,17 @@ class AoscExperimentConfig:
 
 
 def prepare(argv=None):
-    arguments = cli.parse_arguments(__doc__.splitlines()[0], "out/aosc_planar3", argv)
-    config = load_config(AoscExperimentConfig, arguments.config if arguments.config else DEFAULT_CONFIG)
-    if arguments.smoke:
-        config.duration = min(config.duration, positive_scalar(config.smoke_duration, "smoke_duration"))
-    positive_scalar(config.duration, "duration")
-    positive_scalar(config.accuracy, "accuracy")
+    arguments, config = cli.load_experiment(AoscExperimentConfig, DEFAULT_CONFIG, "out/aosc_planar3", __doc__.splitlines()[0], argv)
     vector(config.q0, 3, "q0")
     vector(config.center, 2, "center")
     vector(config.nullspace_amplitudes, 3, "nullspace_amplitudes")
     vector(config.nullspace_phases, 3, "nullspace_phases")
     if config.saved_log_stride < 1:
         raise ValueError(f"saved_log_stride: must be >= 1, got {config.saved_log_stride}")
-    if config.workers < 1:
-        raise ValueError(f"workers: must be >= 1, got {config.workers}")
     steps = config.log_period / positive_scalar(config.period, "period")
     if positive_scalar(config.log_period, "log_period") < config.period or abs(steps - round(steps)) > 1e-9:
         raise ValueError(f"log_period: must be a whole number of periods ({config.period:g} s), got {config.log_period:g}")
-    out = cli.prepare_output_folder(arguments.out)
+    out = arguments.out
     common = dict(
         q0=tuple(config.q0), duration=config.duration, period=config.period, kz=config.kz, knu=config.knu,
         gamma=config.gamma, gamma_d=config.gamma_d, gamma_n=config.gamma_n, epsilon=config.epsilon,
