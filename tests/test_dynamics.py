@@ -22,6 +22,8 @@ def test_polarised_coriolis_is_christoffel_form(model):
         M = terms.mass_matrix()
         np.testing.assert_allclose(terms.mass_times_plus_coriolis(a, w), M @ a + C @ w, atol=1e-7)
         np.testing.assert_allclose(terms.inverse_dynamics(a), M @ a + C @ v + gravity(plant, q), atol=1e-7)
+        np.testing.assert_allclose(terms.passivity_terms(q, v, a, w), M @ a + C @ w + gravity(plant, q), atol=1e-7)
+        terms.set_state(q, v)
         # C(q, v) w is not C(q, w) v: the two arguments are not interchangeable for a general C.
         C_columns = np.column_stack([terms.coriolis(e) for e in np.eye(n)])
         np.testing.assert_allclose(C_columns, C, atol=1e-7)
