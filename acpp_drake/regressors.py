@@ -253,6 +253,7 @@ class InertialParameterBasis:
 
         # Probe: which candidate matrices vanish identically?
         self._bodies, self._com, self._products = bodies, self._all_com, self._all_products
+        self._frames = [body.body_frame() for body in bodies]
         probes = _probe_positions(plant, int(num_probes), seed)
         samples = []
         for q in probes:
@@ -280,6 +281,7 @@ class InertialParameterBasis:
         active = sorted({int(k) // 4 for k in kept})
         remap = {body: i for i, body in enumerate(active)}
         self._bodies = [bodies[i] for i in active]
+        self._frames = [body.body_frame() for body in self._bodies]
         self._com = self._all_com[active]
         self._products = self._all_products[active]
         self._kept = np.array([4 * remap[int(k) // 4] + int(k) % 4 for k in kept], dtype=int)
@@ -311,11 +313,10 @@ class InertialParameterBasis:
 
     def _jacobians(self, context) -> np.ndarray:
         """``(B, 6, n)``: per body, ``[J_w; J_v]`` of its centre of mass, expressed in the body frame."""
-        plant, world = self.plant, self.plant.world_frame()
+        plant, world, kV = self.plant, self.plant.world_frame(), JacobianWrtVariable.kV
         out = np.empty((len(self._bodies), 6, self.num_velocities))
-        for i, (body, p) in enumerate(zip(self._bodies, self._com)):
-            frame = body.body_frame()
-            out[i] = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, frame, p, world, frame)
+        for i, (frame, p) in enumerate(zip(self._frames, self._com)):
+            out[i] = plant.CalcJacobianSpatialVelocity(context, kV, frame, p, world, frame)
         return out
 
     def _candidates(self, context, with_known: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
