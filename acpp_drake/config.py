@@ -7,6 +7,7 @@ import types
 import typing
 from pathlib import Path
 
+import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load
 
 
@@ -54,7 +55,10 @@ def load_config(schema: type, path: str | Path | None = None):
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"config: file {str(path)!r} does not exist")
-    data = yaml_load(filename=str(path))
+    try:
+        data = yaml_load(filename=str(path))
+    except yaml.YAMLError as error:
+        raise ValueError(f"config: {str(path)!r} is not valid YAML: {' '.join(str(error).split())}") from None
     if data is None:
         return config
     if not isinstance(data, dict):

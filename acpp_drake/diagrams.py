@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
@@ -49,6 +50,12 @@ def _check_controller(controller: System, inputs: tuple[str, ...], log_period) -
 def _plant_in_loop(builder, controller, model, log_period, **plant_options):
     """Adds the true plant and ``controller`` in feedback, and the state and torque loggers."""
     plant, _ = models.add_true_plant(builder, model, **plant_options)
+    size = controller.GetInputPort("estimated_state").size()
+    if size != plant.num_multibody_states():
+        raise ValueError(
+            f"controller: its estimated_state input has {size} entries but model {str(model)!r} has "
+            f"{plant.num_multibody_states()} states (was it built for another model?)"
+        )
     builder.AddSystem(controller)
     builder.Connect(plant.get_state_output_port(), controller.GetInputPort("estimated_state"))
     builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port())
@@ -66,7 +73,7 @@ def build_joint_space_loop(
     model: str = "lbr4p",
     actuator_set: str | None = None,
     reflected_inertia_scale: float = 1.0,
-    monitor_plant: MultibodyPlant | None = None,
+    monitor_plant: MultibodyPlant | Literal[False] | None = None,
     log_period: float | None = None,
 ) -> ClosedLoop:
     """Wires the true plant of ``model`` in closed loop with a joint-space ``controller``.

@@ -33,7 +33,6 @@ class RigidBodyTerms:
         self.num_velocities = plant.num_velocities()
         self._context = plant.CreateDefaultContext()
         self._no_forces = MultibodyForces(plant)
-        self._v = np.zeros(self.num_velocities)
 
     @property
     def context(self):
@@ -43,7 +42,6 @@ class RigidBodyTerms:
     def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
         """Writes ``[q; v]`` into the context (one call)."""
         self.plant.SetPositionsAndVelocities(self._context, np.concatenate([q, v]))
-        self._v = np.asarray(v, dtype=float)
 
     def mass_matrix(self) -> np.ndarray:
         return self.plant.CalcMassMatrix(self._context)
@@ -56,21 +54,11 @@ class RigidBodyTerms:
         """``M(q) vdot + C(q, v) v + g(q)`` at the current state."""
         return self.plant.CalcInverseDynamics(self._context, vdot, self._no_forces) + self.gravity()
 
-    def mass_times_plus_coriolis(self, a: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """``M(q) a + C(q, v) w`` with the Christoffel-form ``C`` (module docstring). Restores ``v``."""
-        plant, context = self.plant, self._context
-        plant.SetVelocities(context, self._v + w)
-        plus = plant.CalcInverseDynamics(context, 2.0 * a, self._no_forces)
-        plant.SetVelocities(context, self._v - w)
-        minus = plant.CalcInverseDynamics(context, -2.0 * a, self._no_forces)
-        plant.SetVelocities(context, self._v)
-        return 0.25 * (plus - minus)
-
     def passivity_terms(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, w: np.ndarray) -> np.ndarray:
         """``M(q) a + C(q, v) w + g(q)`` at the state ``(q, v)``, with the fewest Drake calls (five).
 
-        Same polarisation as :meth:`mass_times_plus_coriolis`; the context is left at ``(q, v - w)``, so
-        call :meth:`set_state` before using the other methods.
+        Polarisation (module docstring); the context is left at ``(q, v - w)``, so call :meth:`set_state`
+        before using the other methods.
         """
         plant, context = self.plant, self._context
         plant.SetPositionsAndVelocities(context, np.concatenate([q, v + w]))
@@ -78,7 +66,3 @@ class RigidBodyTerms:
         plant.SetVelocities(context, v - w)
         minus = plant.CalcInverseDynamics(context, -2.0 * a, self._no_forces)
         return 0.25 * (plus - minus) - plant.CalcGravityGeneralizedForces(context)
-
-    def coriolis(self, w: np.ndarray) -> np.ndarray:
-        """``C(q, v) w`` with the Christoffel-form ``C``."""
-        return self.mass_times_plus_coriolis(np.zeros(self.num_velocities), w)

@@ -442,10 +442,6 @@ class OperationalSpaceRegressors:
         """The regressors' own plant context (holds the state of the last ``set_state``)."""
         return self._context
 
-    def jdot_v(self) -> np.ndarray:
-        """``Jdot v`` at the current state (eq 3)."""
-        return self.kinematics.bias_acceleration(self._context)
-
     def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
         """Writes ``[q; v]`` (one call) and evaluates ``x``, ``J``, the ``M_k`` and ``nv``."""
         n = self.num_velocities

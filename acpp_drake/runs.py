@@ -186,6 +186,8 @@ def execute_all(runs: list, workers: int = 2, progress: Callable[[str], None] | 
 
     ``progress`` gets one line per finished run. The first failing run cancels the rest and re-raises.
     """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers: expected an integer >= 1, got {workers!r}")
     names = [run.name for run in runs]
     if len(set(names)) != len(names):
         raise ValueError("runs: every run needs a distinct name")

@@ -102,6 +102,8 @@ def prepare(argv=None):
     arguments, config = cli.load_experiment(AcppExperimentConfig, DEFAULT_CONFIG, "out/acpp_lbr4p", __doc__.splitlines()[0], argv)
     for name in ("q0", "q_d", "initial_estimate"):
         vector(getattr(config, name), 7, name)
+    if config.duration < 10 * max([config.period, *config.sweep_periods]):
+        raise ValueError(f"duration: must be at least 10 sampling periods, got {config.duration:g} s")
     if len(config.sweep_periods) == 0:
         raise ValueError("sweep_periods: needs at least one period")
     models.true_reflected_inertia("lbr4p", config.actuator_set, config.reflected_inertia_scale)
@@ -165,7 +167,10 @@ def smoothness(logs, q_d) -> float:
     return float(np.abs(np.diff(error)).sum() / max(error[0] - error[-1], 1e-300))
 
 
-def summarize(config, logs, q_d, beta):
+def summarize(config, logs, q_d, controller, beta=None):
+    """The results.json fields of one run; adaptive runs count the samples below ``beta`` (default the config's)."""
+    if controller in ("acpp", "adaptive") and beta is None:
+        beta = config.beta
     summary = joint_space_summary(logs, q_d, beta)
     summary["final_joint_error"] = [float(e) for e in np.abs(logs["q"][-1] - q_d)]
     summary["error_norm_variation_ratio"] = smoothness(logs, q_d)
@@ -189,14 +194,14 @@ def execute(prepared) -> None:
             "actuator_set": config.actuator_set,
             "reflected_inertia_scale": config.reflected_inertia_scale,
         },
-        "simulation_1": {name: summarize(config, logs[run], q_d, config.beta) for name, run in layout["simulation_1"].items()},
+        "simulation_1": {name: summarize(config, logs[run], q_d, name) for name, run in layout["simulation_1"].items()},
         "simulation_2": {},
         "simulation_3": {},
         "sensitivity": {},
     }
     for setup, by_period in layout["simulation_2"].items():
         beta = config.beta if setup == "paper_setup" else config.sweep_beta
-        entries = [summarize(config, logs[run], q_d, beta) for run in by_period.values()]
+        entries = [summarize(config, logs[run], q_d, "acpp", beta) for run in by_period.values()]
         results["simulation_2"][setup] = {
             "beta": beta,
             "initial_estimate": list(plan.specs[next(iter(by_period.values()))].initial_estimate),
@@ -210,7 +215,7 @@ def execute(prepared) -> None:
         }
     sim3 = {name: logs[run] for name, run in layout["simulation_3"].items()}
     for name, run_logs in sim3.items():
-        results["simulation_3"][name] = summarize(config, run_logs, q_d, config.beta if name in ("acpp", "adaptive") else None)
+        results["simulation_3"][name] = summarize(config, run_logs, q_d, name)
     idfl = results["simulation_3"]["idfl"]
     idfl["predicted_time_constant_per_joint"] = idfl_time_constants(config, q_d)
     # ERRATA A6: does the IDFL error still decay? Its slowest oscillation (joint 5) lasts about 28 s, longer
@@ -223,7 +228,9 @@ def execute(prepared) -> None:
         "duration": float(long["t"][-1]),
         "final_error_norm": float(error[-1]),
         "final_joint_error": [float(e) for e in np.abs(long["q"][-1] - q_d)],
-        "error_norm_peak_quarter_4_over_quarter_2": float(error[quarter == 3].max() / error[quarter == 1].max()),
+        "error_norm_peak_quarter_4_over_quarter_2": (
+            float(error[quarter == 3].max() / error[quarter == 1].max()) if error[quarter == 1].max() > 0 else None
+        ),
     }
     comparison = {
         "idfl_vs_drake_idc_max_abs_state_difference": float(
@@ -234,7 +241,7 @@ def execute(prepared) -> None:
     baseline = {name: results["simulation_3"][name] for name in SENSITIVITY_CONTROLLERS}
     table = {f"{config.actuator_set} x{config.reflected_inertia_scale:g} (default)": baseline}
     for (label, actuator_set, scale) in variants:
-        entry = {name: summarize(config, logs[run], q_d, config.beta if name in ("acpp", "adaptive") else None) for name, run in layout["sensitivity"][label].items()}
+        entry = {name: summarize(config, logs[run], q_d, name) for name, run in layout["sensitivity"][label].items()}
         table[label] = entry
         results["sensitivity"][label] = {
             "actuator_set": actuator_set,
@@ -324,7 +331,10 @@ def report(config, results) -> str:
     tau = ", ".join(f"{t:.3g}" for t in idfl["predicted_time_constant_per_joint"])
     long = idfl["long_run"]
     ratio = long["error_norm_peak_quarter_4_over_quarter_2"]
-    if ratio < 0.9:
+    if ratio is None:
+        verdict = "no error to decay (q0 = q_d)"
+        ratio = float("nan")
+    elif ratio < 0.9:
         verdict = "ERRATA A6: a slow convergence, not a steady-state error (the error keeps decaying in the long run)"
     else:
         verdict = "a persistent error (the long run does not decay)"

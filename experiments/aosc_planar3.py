@@ -68,6 +68,8 @@ def prepare(argv=None):
     vector(config.nullspace_phases, 3, "nullspace_phases")
     if config.saved_log_stride < 1:
         raise ValueError(f"saved_log_stride: must be >= 1, got {config.saved_log_stride}")
+    if config.duration < 10 * config.period or config.duration < 10 * config.log_period:
+        raise ValueError(f"duration: must be at least 10 control and logging periods, got {config.duration:g} s")
     steps = config.log_period / positive_scalar(config.period, "period")
     if positive_scalar(config.log_period, "log_period") < config.period or abs(steps - round(steps)) > 1e-9:
         raise ValueError(f"log_period: must be a whole number of periods ({config.period:g} s), got {config.log_period:g}")
@@ -152,8 +154,16 @@ def execute(prepared) -> None:
                 regressors.set_state(q, v)
                 d_true.append(regressors.psi_d() @ regressors.pi_true)
             saved[name]["d_true"] = np.array(d_true)
-            entry["d_hat_over_d_final"] = float(saved[name]["denominator_estimate"][-1] / d_true[-1])
-            entry["d_true_range"] = [float(min(d_true)), float(max(d_true))]
+            regressors.set_state(run_logs["q"][-1], run_logs["v"][-1])
+            entry["d_hat_over_d_final"] = float(d_hat[-1] / (regressors.psi_d() @ regressors.pi_true))
+            entry["d_true_range_saved_samples"] = [float(min(d_true)), float(max(d_true))]
+            entry["note"] = (
+                "samples_psi_d_phi_d_hat_not_positive is 0 by construction: the controller stops with an "
+                "error when d_hat < denominator_tolerance (1e-3); min_psi_d_phi_d_hat is the informative number"
+            )
+        else:
+            entry["estimate_norms_final"] = None
+            entry["beta_hat_final"] = None
         results["runs"][name] = entry
 
     (out / "logs").mkdir(exist_ok=True)
@@ -192,7 +202,7 @@ def report(config, results) -> str:
     claim("Fig 2: the estimates stay bounded and settle", f"final ||phi_d_hat|| = {norms['phi_d_hat']:.3g}, ||phi_n_hat|| = {norms['phi_n_hat']:.3g}, beta_hat = {a['beta_hat_final']:.3g}",
           "reported (see fig 2): a finite run cannot show boundedness")
     positive = a["samples_psi_d_phi_d_hat_not_positive"] == 0
-    claim("Section IV: the projection keeps psi_d phi_d_hat > 0", f"min over every sample {a['min_psi_d_phi_d_hat']:.3g} ({a['samples_psi_d_phi_d_hat_not_positive']} samples <= 0); d_hat / d at the end {a['d_hat_over_d_final']:.3g}",
+    claim("Section IV: the projection keeps psi_d phi_d_hat > 0", f"min over every sample {a['min_psi_d_phi_d_hat']:.3g} (the controller stops if it falls below 1e-3, so 'samples <= 0' is 0 by construction); d_hat / d at the end {a['d_hat_over_d_final']:.3g}",
           ("reproduced, with the box of ERRATA B3 (the paper's set (49) excludes its own true phi_d)" if positive else "not reproduced"))
     claim("Fig 3: joint velocities stay bounded", f"max |qdot_j| = {', '.join(f'{v:.3g}' for v in a['max_abs_joint_velocity'])} rad/s", "reported (see fig 3)")
     claim("Fig 4: joint torques stay bounded and smooth", f"max |tau_j| = {', '.join(f'{v:.3g}' for v in a['max_abs_torque'])} N m", "reported (see fig 4)")
@@ -212,7 +222,7 @@ def report(config, results) -> str:
         *rows,
         "",
         "The adaptive law's effective task-space gains are `K_nu / d_hat` (eq 37 divides by `psi_d phi_d_hat`); along "
-        f"this run B2's true `d` stays in [{a['d_true_range'][0]:.3g}, {a['d_true_range'][1]:.3g}] and `d_hat` ends at "
+        f"this run B2's true `d` stays in [{a['d_true_range_saved_samples'][0]:.3g}, {a['d_true_range_saved_samples'][1]:.3g}] and `d_hat` ends at "
         f"{a['d_hat_over_d_final']:.2g} of it, so with the paper's gains the adaptive loop is much slower than the ideal OSC. "
         "The paper's Property-4 `d` (wrong, B1) has another scale, so its gains need not carry over.",
         "",

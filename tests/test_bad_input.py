@@ -1,6 +1,7 @@
 """A catalogue of bad inputs: each is refused at once, with a ValueError/TypeError naming the parameter
 (library) or exit code 2 and one line on stderr (programs); and numerical faults are reported, not drawn."""
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -16,11 +17,12 @@ from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
     AdaptiveOperationalSpaceController,
     IDFLController,
+    OperationalSpaceController,
     PDController,
     SampledInverseDynamicsController,
 )
 from acpp_drake.diagrams import build_joint_space_loop, simulate
-from acpp_drake.runs import JointSpaceRun
+from acpp_drake.runs import JointSpaceRun, execute_all
 from acpp_drake.trajectories import CircleTaskTrajectory, JointTrajectorySource, sinusoidal_torque
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -95,12 +97,15 @@ LIBRARY = [
     ("circle radius <= 0", lambda: CircleTaskTrajectory(radius=0.0), ValueError, "radius"),
     ("null-space frequency <= 0", lambda: sinusoidal_torque([0.1] * 3, 0.0, 0.0), ValueError, "angular_frequencies"),
     ("unknown run controller", lambda: JointSpaceRun("x", "lqr", (0,) * 7, (0,) * 7, 1.0, 0.025, 9, 6).make_controller(), ValueError, "controller"),
+    ("controller for another model", lambda: build_joint_space_loop(PDController(models.make_control_plant("planar3"), kp=9, kv=6, period=0.025), np.zeros(7)), ValueError, "controller"),
+    ("uncontrollable task rows", lambda: OperationalSpaceController(models.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1, 2), kz=2, knu=4), ValueError, "task_rows"),
+    ("workers not an integer", lambda: execute_all([], workers="2"), ValueError, "workers"),
 ]
 
 
 @pytest.mark.parametrize("build, error, name", [case[1:] for case in LIBRARY], ids=[case[0] for case in LIBRARY])
 def test_library_refuses_bad_input(build, error, name):
-    with pytest.raises(error, match=name):
+    with pytest.raises(error, match=rf"^{re.escape(name)}:"):  # the message starts with the parameter
         build()
 
 
@@ -111,37 +116,41 @@ def program(script, *arguments):
 
 
 PROGRAMS = [
-    ("unknown YAML key", "acpp_lbr4p.py", "kp: 9\nkq: 3\n", "kq"),
-    ("wrongly typed YAML key", "acpp_lbr4p.py", "kp: nine\n", "kp"),
-    ("list where a number goes", "acpp_lbr4p.py", "beta: [0.01]\n", "beta"),
-    ("negative T in YAML", "acpp_lbr4p.py", "period: -0.025\n", "period"),
-    ("a_m_hat(0) below beta in YAML", "acpp_lbr4p.py", "beta: 0.5\n", "initial_estimate"),
-    ("q_d of the wrong size", "acpp_lbr4p.py", "q_d: [0, 1, 2]\n", "q_d"),
-    ("unknown actuator set in YAML", "acpp_lbr4p.py", "sensitivity_actuator_sets: [ott2009]\n", "actuator_set"),
-    ("not a mapping", "acpp_lbr4p.py", "- 1\n- 2\n", "config"),
-    ("AOSC unknown key", "aosc_planar3.py", "Kz: 2\n", "Kz"),
-    ("AOSC eps >= lambda_min(K_nu)", "aosc_planar3.py", "epsilon: 5.0\n", "epsilon"),
-    ("AOSC log period not a multiple of T", "aosc_planar3.py", "log_period: 0.0015\n", "log_period"),
+    ("unknown YAML key", "acpp_lbr4p.py", "kp: 9\nkq: 3\n", "config: unknown key(s) ['kq']"),
+    ("wrongly typed YAML key", "acpp_lbr4p.py", "kp: nine\n", "config key 'kp': expected a number"),
+    ("list where a number goes", "acpp_lbr4p.py", "beta: [0.01]\n", "config key 'beta': expected a number"),
+    ("YAML syntax error", "acpp_lbr4p.py", "kp: [1, 2\n", "config: "),
+    ("negative T in YAML", "acpp_lbr4p.py", "period: -0.025\n", "period: "),
+    ("a_m_hat(0) below beta in YAML", "acpp_lbr4p.py", "beta: 0.5\n", "initial_estimate: "),
+    ("q_d of the wrong size", "acpp_lbr4p.py", "q_d: [0, 1, 2]\n", "q_d: "),
+    ("run shorter than 10 periods", "acpp_lbr4p.py", "duration: 0.1\n", "duration: "),
+    ("unknown actuator set in YAML", "acpp_lbr4p.py", "sensitivity_actuator_sets: [ott2009]\n", "actuator_set: "),
+    ("not a mapping", "acpp_lbr4p.py", "- 1\n- 2\n", "config: "),
+    ("AOSC unknown key", "aosc_planar3.py", "Kz: 2\n", "config: unknown key(s) ['Kz']"),
+    ("AOSC eps >= lambda_min(K_nu)", "aosc_planar3.py", "epsilon: 5.0\n", "epsilon: "),
+    ("AOSC log period not a multiple of T", "aosc_planar3.py", "log_period: 0.0015\n", "log_period: "),
+    ("AOSC circle radius 0", "aosc_planar3.py", "radius: 0.0\n", "radius: "),
+    ("AOSC null-space amplitudes of the wrong size", "aosc_planar3.py", "nullspace_amplitudes: [0.1]\n", "nullspace_amplitudes: "),
 ]
 
 
-@pytest.mark.parametrize("script, text, name", [case[1:] for case in PROGRAMS], ids=[case[0] for case in PROGRAMS])
-def test_programs_exit_2_with_one_line(tmp_path, script, text, name):
+@pytest.mark.parametrize("script, text, message", [case[1:] for case in PROGRAMS], ids=[case[0] for case in PROGRAMS])
+def test_programs_exit_2_with_one_line(tmp_path, script, text, message):
     config = tmp_path / "config.yaml"
     config.write_text(text)
     result = program(script, "--smoke", "--config", config, "--out", tmp_path / "out")
     assert result.returncode == 2, result.stderr
     assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
-    assert name in result.stderr
+    assert f"{script}: error: {message}" in result.stderr
 
 
 def test_programs_refuse_a_missing_config_and_an_unwritable_output(tmp_path):
     result = program("acpp_lbr4p.py", "--config", tmp_path / "missing.yaml")
-    assert result.returncode == 2 and "config" in result.stderr and "Traceback" not in result.stderr
+    assert result.returncode == 2 and "error: config: file" in result.stderr and "Traceback" not in result.stderr
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
     result = program("aosc_planar3.py", "--smoke", "--out", blocker / "out")
-    assert result.returncode == 2 and "--out" in result.stderr and "Traceback" not in result.stderr
+    assert result.returncode == 2 and "error: --out: " in result.stderr and "Traceback" not in result.stderr
 
 
 def test_diverging_run_stops_with_the_controller_and_the_time():

@@ -29,8 +29,10 @@ def spd(n, seed):
     return A @ A.T + n * np.eye(n)
 
 
-def one_update(system, q, v, q_d, v_d, a_d=None):
+def one_update(system, q, v, q_d, v_d, a_d=None, estimate=None):
     context = system.CreateDefaultContext()
+    if estimate is not None:
+        context.get_mutable_discrete_state(1).SetFromVector(estimate)
     system.GetInputPort("estimated_state").FixValue(context, np.concatenate([q, v]))
     system.GetInputPort("desired_state").FixValue(context, np.concatenate([q_d, v_d]))
     if a_d is not None:
@@ -108,16 +110,21 @@ def test_adaptive_law_is_equations_9_and_10_with_errata_a1_a2(model, projection)
         qdot_r = v_d - alpha * q_t  # (6)
         qddot_r = a_d - alpha * qd_t
         s = v - qdot_r
-        u = -Kv @ qd_t - Kp @ q_t + M @ qddot_r + C @ qdot_r + g + np.diag(qddot_r) @ a_hat  # (9), A1
-        rate = -np.diag(gamma) @ np.diag(qddot_r) @ s  # (10)
-        expected = a_hat + PERIOD * rate
+        rate = -np.diag(gamma) @ np.diag(qddot_r) @ s  # (10); it does not depend on a_hat
+        estimate = a_hat.copy()
+        down, up = np.flatnonzero(rate <= 0), np.flatnonzero(rate > 0)
+        estimate[down[0]] = 0.015  # on beta, pushed down: (16)-(17) restore it exactly
+        estimate[up[0]] = 0.5 * 0.015  # below beta but rising: the nominal step
+        u = -Kv @ qd_t - Kp @ q_t + M @ qddot_r + C @ qdot_r + g + np.diag(qddot_r) @ estimate  # (9), A1
+        expected = estimate + PERIOD * rate
         if projection == "positive":
             expected = np.array(
-                [beta if (a <= beta and r <= 0) else a + PERIOD * r for a, r in zip(a_hat, rate)]
+                [beta if (a <= beta and r <= 0) else a + PERIOD * r for a, r in zip(estimate, rate)]
             )  # (16)-(17)
-        torque, estimate = one_update(controller, q, v, q_d, v_d, a_d)
+            assert expected[down[0]] == beta  # the projection branch is exercised
+        torque, next_estimate = one_update(controller, q, v, q_d, v_d, a_d, estimate=estimate)
         np.testing.assert_allclose(B @ torque, u, atol=1e-6)
-        np.testing.assert_allclose(estimate, expected, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(next_estimate, expected, rtol=1e-12, atol=1e-15)
         # ERRATA A1: the printed -K_v qdot differs from -K_v qtilde_dot when tracking (v_d != 0).
         printed = u + Kv @ qd_t - Kv @ v
         assert np.abs(B @ torque - printed).max() > 1e-2

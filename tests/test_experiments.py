@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -14,10 +15,13 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def run(script, *arguments, timeout=120):
-    return subprocess.run(
+    start = time.perf_counter()
+    result = subprocess.run(
         [sys.executable, str(ROOT / "experiments" / script), *map(str, arguments)],
         capture_output=True, text=True, timeout=timeout,
     )  # fmt: skip
+    result.wall = time.perf_counter() - start
+    return result
 
 
 @pytest.fixture(scope="module")
@@ -30,6 +34,7 @@ def acpp_smoke(tmp_path_factory):
 
 def test_acpp_smoke_writes_every_output(acpp_smoke):
     out, result = acpp_smoke
+    assert result.wall < 60.0  # issue 3: --smoke under 60 s
     assert "[29/29]" in result.stdout  # one progress line per finished run
     for name in ["results.json", "REPORT.md", "sensitivity.png"] + [
         f"fig{i}_{s}.png"
@@ -84,6 +89,7 @@ def test_aosc_smoke_writes_every_output(tmp_path):
     out = tmp_path / "aosc"
     result = run("aosc_planar3.py", "--smoke", "--meshcat", "--out", out)
     assert result.returncode == 0, result.stderr
+    assert result.wall < 60.0  # issue 4: --smoke under 60 s
     assert "[4/4]" in result.stdout
     for name in ["fig1_task_errors", "fig2_estimate_norms", "fig3_joint_velocities", "fig4_joint_torques",
                  "fig5_d_hat", "comparison_task_error"]:  # fmt: skip
@@ -95,6 +101,8 @@ def test_aosc_smoke_writes_every_output(tmp_path):
         for key in ["max_abs_z_after_20s", "rms_z_after_20s", "max_norm_z_last_10s", "max_abs_torque", "max_abs_joint_velocity"]:
             assert key in entry, (name, key)
         assert (out / f"replay_{name}.html").stat().st_size > 100_000
+    for name in ["osc_exact", "osc_wrong"]:
+        assert results["runs"][name]["estimate_norms_final"] is None and results["runs"][name]["beta_hat_final"] is None
     for name in ["aosc", "aosc_frozen"]:
         entry = results["runs"][name]
         assert entry["min_psi_d_phi_d_hat"] > 0 and entry["samples_psi_d_phi_d_hat_not_positive"] == 0

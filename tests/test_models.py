@@ -1,5 +1,6 @@
 """The shipped models: kinematics against the DH chain, reflected inertia, conditioning, packaging."""
 
+import shutil
 import subprocess
 import sys
 import xml.etree.ElementTree as ElementTree
@@ -133,9 +134,12 @@ def test_unknown_model_is_a_value_error():
 
 def test_models_found_from_a_non_editable_install(tmp_path):
     """``pip install .`` (not editable) ships the URDFs inside the package."""
-    target = tmp_path / "site"
+    source, target = tmp_path / "source", tmp_path / "site"
+    source.mkdir()
+    for name in ("pyproject.toml", "README.md", "acpp_drake", "models"):  # a copy: the build writes next to it
+        (shutil.copytree if (ROOT / name).is_dir() else shutil.copy)(ROOT / name, source / name)
     subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", str(target), str(ROOT)],
+        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", str(target), str(source)],
         check=True,
         capture_output=True,
     )

@@ -201,7 +201,7 @@ def test_task_kinematics_equal_analytic_planar_arm(planar3_regressors):
         x, J, Jdot_v = planar_kinematics(q, v)
         np.testing.assert_allclose(planar3_regressors.x, x, atol=1e-13)
         np.testing.assert_allclose(planar3_regressors.J, J, atol=1e-13)
-        np.testing.assert_allclose(planar3_regressors.jdot_v(), Jdot_v, atol=1e-12)
+        np.testing.assert_allclose(planar3_regressors.kinematics.bias_acceleration(planar3_regressors.context), Jdot_v, atol=1e-12)
 
 
 def test_null_vector_spans_ker_J_with_norm_det_JJt(planar3_regressors):

@@ -10,7 +10,7 @@ initial_phi_d: 0.5
 initial_phi_n: 0.0
 phi_d_min: 0.01
 period: 0.001
-log_period: 0.01
+log_period: 0.001
 saved_log_stride: 10
 duration: 100.0
 center: [0.0, 2.0]

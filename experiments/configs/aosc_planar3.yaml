@@ -12,7 +12,8 @@ initial_phi_d: 0.5
 initial_phi_n: 0.0
 phi_d_min: 0.01        # lower bound of the phi_d box (ERRATA B3); not in the paper
 period: 0.001
-log_period: 0.01
+log_period: 0.001      # every number in results.json uses every control sample
+saved_log_stride: 10   # figures and logs/*.npz keep every 10th sample
 duration: 100.0
 center: [0.0, 2.0]
 radius: 0.1
