@@ -11,7 +11,22 @@ from pydrake.multibody.plant import MultibodyPlant
 from acpp_drake import validation
 from acpp_drake.controllers._base import SampledController
 from acpp_drake.projection import box_euler_step
-from acpp_drake.regressors import KNOWN_PARAMETER, OperationalSpaceRegressors, TaskKinematics, robust_regressor
+from acpp_drake.regressors import (
+    KNOWN_PARAMETER,
+    OperationalSpaceRegressors,
+    TaskKinematics,
+    adjugate,
+    robust_regressor,
+)
+
+
+def _determinant(A: np.ndarray) -> float:
+    """``det(A)``, written out for the 1x1 and 2x2 matrices of planar tasks (numpy is slow on those)."""
+    if A.shape == (1, 1):
+        return float(A[0, 0])
+    if A.shape == (2, 2):
+        return float(A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0])
+    return float(np.linalg.det(A))
 
 
 class _OperationalSpaceController(SampledController):
@@ -103,7 +118,7 @@ class OperationalSpaceController(_OperationalSpaceController):
         q, v = state[:n], state[n:]
         terms.set_state(q, v)
         J = kinematics.jacobian(terms.context)
-        det_JJt = np.linalg.det(J @ J.T)
+        det_JJt = _determinant(J @ J.T)
         if det_JJt < self._tolerance:
             raise RuntimeError(
                 f"{self.get_name()}: kinematic singularity at t = {context.get_time():.6g} s "
@@ -111,7 +126,8 @@ class OperationalSpaceController(_OperationalSpaceController):
             )
         z, nu, alphadot = self._errors(kinematics.position(terms.context), J @ v, trajectory)
         Minv_Jt = np.linalg.solve(terms.mass_matrix(), J.T)
-        Lambda = np.linalg.inv(J @ Minv_Jt)
+        JMinvJt = J @ Minv_Jt
+        Lambda = adjugate(JMinvJt) / _determinant(JMinvJt)  # (7), explicit for the small m of a task
         Jbar = Minv_Jt @ Lambda
         f = Lambda @ (alphadot - self._knu @ nu - z - kinematics.bias_acceleration(terms.context))
         f += Jbar.T @ terms.inverse_dynamics(np.zeros(n))  # C qdot + G
