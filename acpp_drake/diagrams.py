@@ -119,6 +119,17 @@ def build_joint_space_loop(
     return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), monitor)
 
 
+def _named_output(system: System, name: str, parameter: str):
+    """The output ``name`` of ``system``, or its only output."""
+    if not isinstance(system, System):
+        raise TypeError(f"{parameter}: expected a Drake System, got {type(system).__name__}")
+    if system.HasOutputPort(name):
+        return system.GetOutputPort(name)
+    if system.num_output_ports() == 1:
+        return system.get_output_port()
+    raise ValueError(f"{parameter}: needs an output named '{name}' or a single output")
+
+
 def build_operational_space_loop(
     controller: System,
     task_trajectory: System,
@@ -130,10 +141,11 @@ def build_operational_space_loop(
     """Wires the true plant of ``model`` in closed loop with a task-space ``controller``.
 
     ``controller`` has inputs ``estimated_state``, ``desired_task_trajectory`` (and optionally
-    ``nullspace_torque``) and output ``actuation``. ``task_trajectory`` is a System whose first output is
-    ``[x_d; xdot_d; xddot_d]`` (e.g. :class:`~acpp_drake.trajectories.CircleTaskTrajectory`);
-    ``nullspace_torque`` one whose first output is ``tau_n(t)`` (e.g.
-    :func:`~acpp_drake.trajectories.sinusoidal_torque`), or None for zero.
+    ``nullspace_torque``) and output ``actuation``. ``task_trajectory`` is a System with an output
+    ``desired_task_trajectory`` = ``[x_d; xdot_d; xddot_d]`` (e.g.
+    :class:`~acpp_drake.trajectories.CircleTaskTrajectory`) or a single output; ``nullspace_torque`` one
+    with an output ``nullspace_torque`` = ``tau_n(t)`` (e.g.
+    :class:`~acpp_drake.trajectories.SinusoidalTorque`) or a single output, or None for zero.
 
     Loggers: ``state``, ``torque``, ``desired_task_trajectory``, and where present ``nullspace_torque``,
     ``task_error``, ``parameter_estimates`` and ``denominator_estimate`` (the controller's outputs).
@@ -142,14 +154,16 @@ def build_operational_space_loop(
     builder = DiagramBuilder()
     plant, loggers = _plant_in_loop(builder, controller, model, log_period)
     builder.AddSystem(task_trajectory)
-    builder.Connect(task_trajectory.get_output_port(0), controller.GetInputPort("desired_task_trajectory"))
-    loggers["desired_task_trajectory"] = LogVectorOutput(task_trajectory.get_output_port(0), builder, log_period)
+    desired = _named_output(task_trajectory, "desired_task_trajectory", "task_trajectory")
+    builder.Connect(desired, controller.GetInputPort("desired_task_trajectory"))
+    loggers["desired_task_trajectory"] = LogVectorOutput(desired, builder, log_period)
     if nullspace_torque is not None:
         if not controller.HasInputPort("nullspace_torque"):
             raise ValueError("nullspace_torque: the controller has no 'nullspace_torque' input")
         builder.AddSystem(nullspace_torque)
-        builder.Connect(nullspace_torque.get_output_port(0), controller.GetInputPort("nullspace_torque"))
-        loggers["nullspace_torque"] = LogVectorOutput(nullspace_torque.get_output_port(0), builder, log_period)
+        torque = _named_output(nullspace_torque, "nullspace_torque", "nullspace_torque")
+        builder.Connect(torque, controller.GetInputPort("nullspace_torque"))
+        loggers["nullspace_torque"] = LogVectorOutput(torque, builder, log_period)
     for name in ("task_error", "parameter_estimates", "denominator_estimate"):
         if controller.HasOutputPort(name):
             loggers[name] = LogVectorOutput(controller.GetOutputPort(name), builder, log_period)

@@ -26,7 +26,7 @@ from acpp_drake.controllers import (
     SampledInverseDynamicsController,
 )
 from acpp_drake.diagrams import build_joint_space_loop, build_operational_space_loop, simulate
-from acpp_drake.trajectories import CircleTaskTrajectory, sinusoidal_torque
+from acpp_drake.trajectories import CircleTaskTrajectory, SinusoidalTorque
 
 CONTROLLERS = ("idfl", "pd", "acpp", "adaptive", "drake_idc")
 TASK_CONTROLLERS = ("aosc", "aosc_frozen", "osc")
@@ -159,7 +159,7 @@ class OperationalSpaceRun:
         """``(task trajectory, null-space torque)`` systems of this run (raises on bad parameters)."""
         return (
             CircleTaskTrajectory(self.center, self.radius, self.angular_frequency),
-            sinusoidal_torque(self.nullspace_amplitudes, self.nullspace_frequency, self.nullspace_phases),
+            SinusoidalTorque(self.nullspace_amplitudes, self.nullspace_frequency, self.nullspace_phases),
         )
 
     def execute(self) -> dict[str, np.ndarray]:

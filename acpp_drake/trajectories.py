@@ -53,8 +53,8 @@ class JointTrajectorySource(Diagram):
         source = builder.AddNamedSystem("q_d", TrajectorySource(self.trajectory, output_derivative_order=2))
         split = builder.AddNamedSystem("split", Demultiplexer([2 * n, n]))
         builder.Connect(source.get_output_port(), split.get_input_port())
-        builder.ExportOutput(split.get_output_port(0), "desired_state")
-        builder.ExportOutput(split.get_output_port(1), "desired_acceleration")
+        builder.ExportOutput(split.GetOutputPort("y0"), "desired_state")
+        builder.ExportOutput(split.GetOutputPort("y1"), "desired_acceleration")
         builder.BuildInto(self)
         self.set_name("joint_trajectory_source")
 
@@ -91,25 +91,42 @@ class CircleTaskTrajectory(Diagram):
         )
         offset = builder.AddNamedSystem("center", ConstantVectorSource(center))
         position = builder.AddNamedSystem("position", Adder(2, 2))
-        builder.Connect(sine.get_output_port(0), position.get_input_port(0))
-        builder.Connect(offset.get_output_port(), position.get_input_port(1))
+        builder.Connect(sine.GetOutputPort("y0"), position.GetInputPort("u0"))
+        builder.Connect(offset.get_output_port(), position.GetInputPort("u1"))
         stack = builder.AddNamedSystem("stack", Multiplexer([2, 2, 2]))
-        builder.Connect(position.get_output_port(), stack.get_input_port(0))
-        builder.Connect(sine.get_output_port(1), stack.get_input_port(1))
-        builder.Connect(sine.get_output_port(2), stack.get_input_port(2))
+        builder.Connect(position.get_output_port(), stack.GetInputPort("u0"))
+        builder.Connect(sine.GetOutputPort("y1"), stack.GetInputPort("u1"))  # the first time derivative
+        builder.Connect(sine.GetOutputPort("y2"), stack.GetInputPort("u2"))  # the second
         builder.ExportOutput(stack.get_output_port(), "desired_task_trajectory")
         builder.BuildInto(self)
         self.set_name("circle_task_trajectory")
 
 
-def sinusoidal_torque(amplitudes, angular_frequencies, phases) -> Sine:
-    """Drake's ``Sine`` with ``tau_i(t) = a_i sin(w_i t + p_i)`` on output 0 (the AOSC paper's null-space
-    torque is ``a = (0.1, 0.1, 0.02)``, ``w = 1``, ``p = (0, pi/2, pi/2)``)."""
-    amplitudes = validation.vector(amplitudes, np.size(amplitudes), "amplitudes")
-    n = amplitudes.size
-    return Sine(
-        amplitudes=amplitudes,
-        frequencies=validation.positive_vector(angular_frequencies, n, "angular_frequencies"),
-        phases=validation.vector(phases, n, "phases"),
-        is_time_based=True,
-    )
+class SinusoidalTorque(Diagram):
+    """``tau_i(t) = a_i sin(w_i t + p_i)`` from Drake's ``Sine`` (the AOSC paper's null-space torque is
+    ``a = (0.1, 0.1, 0.02)``, ``w = 1``, ``p = (0, pi/2, pi/2)``).
+
+    .. pydrake_system::
+
+        name: SinusoidalTorque
+        output_ports:
+        - nullspace_torque
+    """
+
+    def __init__(self, amplitudes, angular_frequencies, phases):
+        super().__init__()
+        amplitudes = validation.vector(amplitudes, np.size(amplitudes), "amplitudes")
+        n = amplitudes.size
+        builder = DiagramBuilder()
+        sine = builder.AddNamedSystem(
+            "sine",
+            Sine(
+                amplitudes=amplitudes,
+                frequencies=validation.positive_vector(angular_frequencies, n, "angular_frequencies"),
+                phases=validation.vector(phases, n, "phases"),
+                is_time_based=True,
+            ),
+        )
+        builder.ExportOutput(sine.GetOutputPort("y0"), "nullspace_torque")
+        builder.BuildInto(self)
+        self.set_name("sinusoidal_torque")

@@ -23,7 +23,7 @@ from acpp_drake.controllers import (
 )
 from acpp_drake.diagrams import build_joint_space_loop, simulate
 from acpp_drake.runs import JointSpaceRun, execute_all
-from acpp_drake.trajectories import CircleTaskTrajectory, JointTrajectorySource, sinusoidal_torque
+from acpp_drake.trajectories import CircleTaskTrajectory, JointTrajectorySource, SinusoidalTorque
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data"
@@ -95,7 +95,7 @@ LIBRARY = [
     ("beta_hat(0) <= 0", aosc(initial_beta=0.0), ValueError, "initial_beta"),
     ("adapt not a bool", aosc(adapt="yes"), TypeError, "adapt"),
     ("circle radius <= 0", lambda: CircleTaskTrajectory(radius=0.0), ValueError, "radius"),
-    ("null-space frequency <= 0", lambda: sinusoidal_torque([0.1] * 3, 0.0, 0.0), ValueError, "angular_frequencies"),
+    ("null-space frequency <= 0", lambda: SinusoidalTorque([0.1] * 3, 0.0, 0.0), ValueError, "angular_frequencies"),
     ("unknown run controller", lambda: JointSpaceRun("x", "lqr", (0,) * 7, (0,) * 7, 1.0, 0.025, 9, 6).make_controller(), ValueError, "controller"),
     ("controller for another model", lambda: build_joint_space_loop(PDController(models.make_control_plant("planar3"), kp=9, kv=6, period=0.025), np.zeros(7)), ValueError, "controller"),
     ("uncontrollable task rows", lambda: OperationalSpaceController(models.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1, 2), kz=2, knu=4), ValueError, "task_rows"),

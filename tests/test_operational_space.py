@@ -7,7 +7,7 @@ import pytest
 from acpp_drake import models
 from acpp_drake.controllers import AdaptiveOperationalSpaceController, OperationalSpaceController
 from acpp_drake.diagrams import build_operational_space_loop, simulate
-from acpp_drake.trajectories import CircleTaskTrajectory, sinusoidal_torque
+from acpp_drake.trajectories import CircleTaskTrajectory, SinusoidalTorque
 from reference import christoffel_matrix
 
 T = 1e-3
@@ -214,7 +214,7 @@ def test_bad_adaptive_gains_are_rejected(change, match):
 
 
 def test_short_closed_loops_stay_bounded_and_osc_tracks():
-    torque = lambda: sinusoidal_torque([0.1, 0.1, 0.02], 1.0, [0.0, np.pi / 2, np.pi / 2])  # noqa: E731
+    torque = lambda: SinusoidalTorque([0.1, 0.1, 0.02], 1.0, [0.0, np.pi / 2, np.pi / 2])  # noqa: E731
     adaptive = AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), **TASK, **PAPER)
     logs = simulate(build_operational_space_loop(adaptive, CircleTaskTrajectory(), torque(), log_period=0.01), [np.pi / 4] * 3, 3.0)
     z = np.linalg.norm(logs["task_error"][:, :2], axis=1)
