@@ -54,15 +54,22 @@ class RigidBodyTerms:
         """``M(q) vdot + C(q, v) v + g(q)`` at the current state."""
         return self.plant.CalcInverseDynamics(self._context, vdot, self._no_forces) + self.gravity()
 
-    def passivity_terms(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """``M(q) a + C(q, v) w + g(q)`` at the state ``(q, v)``, with the fewest Drake calls (five).
+    def set_full_state(self, x: np.ndarray) -> None:
+        """Writes ``x = [q; v]`` into the context (one call)."""
+        self.plant.SetPositionsAndVelocities(self._context, x)
+
+    def passivity_terms(self, x: np.ndarray, a: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """``M(q) a + C(q, v) w + g(q)`` at the state ``x = [q; v]``, with the fewest Drake calls (five).
 
         Polarisation (module docstring); the context is left at ``(q, v - w)``, so call :meth:`set_state`
         before using the other methods.
         """
-        plant, context = self.plant, self._context
-        plant.SetPositionsAndVelocities(context, np.concatenate([q, v + w]))
+        plant, context, n = self.plant, self._context, self.num_velocities
+        shifted = x.copy()
+        shifted[n:] += w
+        plant.SetPositionsAndVelocities(context, shifted)
         plus = plant.CalcInverseDynamics(context, 2.0 * a, self._no_forces)
-        plant.SetVelocities(context, v - w)
+        shifted[n:] -= 2.0 * w
+        plant.SetVelocities(context, shifted[n:])
         minus = plant.CalcInverseDynamics(context, -2.0 * a, self._no_forces)
         return 0.25 * (plus - minus) - plant.CalcGravityGeneralizedForces(context)

@@ -106,7 +106,7 @@ class JointSpaceController(SampledController):
     """Joint-space ports: ``estimated_state`` ``[q; v]``, ``desired_state`` ``[q_d; v_d]`` and the optional
     ``desired_acceleration`` (zero when unconnected); output ``actuation``. Sampling: :class:`SampledController`.
 
-    Subclasses implement ``_joint_control(context, q, v, q_d, v_d, a_d) -> (tau, [next group values])``.
+    Subclasses implement ``_control(context, x, x_d, a_d) -> (tau, [next group values])``.
     """
 
     def __init__(self, control_plant: MultibodyPlant, period: float):
@@ -117,9 +117,6 @@ class JointSpaceController(SampledController):
         self._declare_input("desired_acceleration", n, optional=True)
 
     def _control(self, context, x, x_d, a_d):
-        n = self._n
-        return self._joint_control(context, x[:n], x[n:], x_d[:n], x_d[n:], a_d)
-
-    def _joint_control(self, context, q, v, q_d, v_d, a_d):
-        """Returns ``(tau, [next group values])``; the subclass writes the state into ``self._terms``."""
+        """Returns ``(tau, [next group values])`` from ``x = [q; v]``, ``x_d = [q_d; v_d]`` and ``a_d``;
+        the subclass writes the state into ``self._terms``."""
         raise NotImplementedError

@@ -89,8 +89,7 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
             raise ValueError("beta: only the 'positive' projection uses beta; pass beta=None with 'none'")
         super().__init__(control_plant, period)
         self._estimate_index = self._declare_state(a0, output="actuator_inertia_estimate")
-        self._kp = validation.gain_matrix(kp, n, "kp")
-        self._kv = validation.gain_matrix(kv, n, "kv")
+        self._gains = np.hstack([validation.gain_matrix(kp, n, "kp"), validation.gain_matrix(kv, n, "kv")])
         self._alpha = validation.positive_scalar(alpha, "alpha")
         self._minus_gamma = -validation.positive_vector(adaptation_gain, n, "adaptation_gain")
         self._projection = projection
@@ -104,14 +103,16 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
     def beta(self) -> float | None:
         return self._beta
 
-    def _joint_control(self, context, q, v, q_d, v_d, a_d):
+    def _control(self, context, x, x_d, a_d):
+        n, alpha = self._n, self._alpha
         a_hat = context.get_discrete_state(self._estimate_index).get_value()
-        alpha = self._alpha
-        q_err, v_err = q - q_d, v - v_d
-        qdot_r = v_d - alpha * q_err
+        error = x - x_d  # [qtilde; qtilde_dot]
+        q_err, v_err = error[:n], error[n:]
+        qdot_r = x_d[n:] - alpha * q_err
         qddot_r = a_d - alpha * v_err
         s = v_err + alpha * q_err
-        tau = self._terms.passivity_terms(q, v, qddot_r, qdot_r) - self._kv @ v_err - self._kp @ q_err + qddot_r * a_hat
+        # K_v qtilde_dot + K_p qtilde in one product with [K_p K_v].
+        tau = self._terms.passivity_terms(x, qddot_r, qdot_r) - self._gains @ error + qddot_r * a_hat
         nu = self._minus_gamma * qddot_r * s
         if self._projection == "positive":
             return tau, [acpp_euler_step(a_hat, nu, self._beta, self._period)]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
 from acpp_drake import validation
@@ -37,10 +38,9 @@ class PDController(JointSpaceController):
 
     def __init__(self, control_plant: MultibodyPlant, *, kp, kv, period: float):
         super().__init__(control_plant, period)
-        self._kp = validation.gain_matrix(kp, self._n, "kp")
-        self._kv = validation.gain_matrix(kv, self._n, "kv")
+        self._gains = np.hstack([validation.gain_matrix(kp, self._n, "kp"), validation.gain_matrix(kv, self._n, "kv")])
 
-    def _joint_control(self, context, q, v, q_d, v_d, a_d):
+    def _control(self, context, x, x_d, a_d):
         # inverse_dynamics(a_d) = M(q) qddot_d + C(q, qdot) qdot + g(q).
-        self._terms.set_state(q, v)
-        return self._terms.inverse_dynamics(a_d) - self._kp @ (q - q_d) - self._kv @ (v - v_d), []
+        self._terms.set_full_state(x)
+        return self._terms.inverse_dynamics(a_d) - self._gains @ (x - x_d), []
