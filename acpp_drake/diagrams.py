@@ -153,15 +153,15 @@ def build_operational_space_loop(
     log_period = _check_controller(controller, ("estimated_state", "desired_task_trajectory"), log_period)
     builder = DiagramBuilder()
     plant, loggers = _plant_in_loop(builder, controller, model, log_period)
-    builder.AddSystem(task_trajectory)
     desired = _named_output(task_trajectory, "desired_task_trajectory", "task_trajectory")
+    builder.AddSystem(task_trajectory)
     builder.Connect(desired, controller.GetInputPort("desired_task_trajectory"))
     loggers["desired_task_trajectory"] = LogVectorOutput(desired, builder, log_period)
     if nullspace_torque is not None:
         if not controller.HasInputPort("nullspace_torque"):
             raise ValueError("nullspace_torque: the controller has no 'nullspace_torque' input")
-        builder.AddSystem(nullspace_torque)
         torque = _named_output(nullspace_torque, "nullspace_torque", "nullspace_torque")
+        builder.AddSystem(nullspace_torque)
         builder.Connect(torque, controller.GetInputPort("nullspace_torque"))
         loggers["nullspace_torque"] = LogVectorOutput(torque, builder, log_period)
     for name in ("task_error", "parameter_estimates", "denominator_estimate"):

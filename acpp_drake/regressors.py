@@ -157,6 +157,16 @@ class TaskKinematics:
         self._rows = np.array(self.task_rows, dtype=int)
         self._origin = np.zeros(3)
         self._world = plant.world_frame()
+        context = plant.CreateDefaultContext()
+        ranks = []
+        for q in _probe_positions(plant, 3, 0):
+            plant.SetPositions(context, q)
+            ranks.append(int(np.linalg.matrix_rank(self.jacobian(context))))
+        if max(ranks) < self.num_task:
+            raise ValueError(
+                f"task_rows: the task Jacobian has rank {max(ranks)} < m = {self.num_task} at every probed "
+                "configuration: some task rows cannot be controlled"
+            )
 
     @staticmethod
     def _resolve_frame(plant: MultibodyPlant, frame) -> Frame:

@@ -9,6 +9,8 @@
    the operational-space laws on the planar 3-link arm.
 3. Scaling with n-link chains (n = 3, 7, 14, 28): ACPP per-step cost against CalcMassMatrix.
 4. Wall time of the full experiment programs.
+5. The floor of a Python controller: a discrete update that only reads its ports and writes its state, and
+   ACPP's five Drake calls alone, against the budget that a 1.2x closed loop would leave.
 
 Every ratio is measured inside this one process run. Not a test: it prints figures and asserts nothing.
 """
@@ -21,12 +23,14 @@ import subprocess
 import sys
 import tempfile
 import time
+from importlib.metadata import version
 from pathlib import Path
 
 import numpy as np
 
 from acpp_drake import models
-from acpp_drake.controllers import AdaptiveOperationalSpaceController, OperationalSpaceController
+from acpp_drake.controllers import AdaptiveOperationalSpaceController, JointSpaceController, OperationalSpaceController
+from acpp_drake.dynamics import RigidBodyTerms
 from acpp_drake.diagrams import build_joint_space_loop, simulate
 from acpp_drake.runs import CONTROLLERS, JointSpaceRun
 
@@ -54,7 +58,8 @@ def closed_loop(duration: float, repeats: int) -> dict:
             simulate(loop, np.array(Q0), duration)
             times[name].append(time.perf_counter() - start)
     wall = {name: statistics.median(values) for name, values in times.items()}
-    return {"wall_s": wall, "ratios": {f"{name}_over_drake_idc": wall[name] / wall["drake_idc"] for name in CONTROLLERS}}
+    ratios = {f"{name}_over_drake_idc": wall[name] / wall["drake_idc"] for name in CONTROLLERS}
+    return {"wall_s": wall, "ratios": ratios, "steps": round(duration / 1e-3)}
 
 
 def update_cost(system, fix_inputs, samples: int) -> float:
@@ -151,6 +156,34 @@ def scaling(sizes, samples: int) -> list[dict]:
     return rows
 
 
+class _NoOpController(JointSpaceController):
+    """Reads its three ports and writes a zero torque: the cost of any Python discrete update."""
+
+    def _control(self, context, x, x_d, a_d):
+        return np.zeros(self._n), []
+
+
+def floor(samples: int, loop: dict) -> dict:
+    python_update = update_cost(_NoOpController(models.make_control_plant("lbr4p"), 1e-3), fix_joint_inputs(7), samples)
+    terms = RigidBodyTerms(models.make_control_plant("lbr4p"))
+    x, a, w = np.random.default_rng(1).uniform(-1, 1, (3, 14))
+    batches = []
+    for _ in range(5):
+        start = time.perf_counter()
+        for i in range(samples):
+            x[0] += 1e-9  # a new state each time, as in a simulation
+            terms.passivity_terms(x, a[:7], w[:7])
+        batches.append((time.perf_counter() - start) / samples * 1e6)
+    drake_update = update_cost(joint_space_run("drake_idc", 1e-3).make_controller(), fix_joint_inputs(7), samples)
+    step_us = loop["wall_s"]["drake_idc"] / loop["steps"] * 1e6
+    return {
+        "python_update_us": python_update,
+        "acpp_drake_calls_us": statistics.median(batches),
+        "drake_idc_loop_step_us": step_us,
+        "budget_1.2x_us": drake_update + 0.2 * step_us,
+    }
+
+
 def experiment_wall(quick: bool) -> dict:
     walls = {}
     for script in ("acpp_lbr4p.py", "aosc_planar3.py"):
@@ -186,6 +219,8 @@ def main(argv=None) -> None:
     print(f"   growth from n = {rows[0]['n']} to {rows[-1]['n']}: ACPP x{growth[0]:.2f}, CalcMassMatrix x{growth[1]:.2f}")
     walls = experiment_wall(quick)
     print(f"\n4. experiment wall time [s]{' (smoke)' if quick else ''}: " + ", ".join(f"{k} {v:.1f}" for k, v in walls.items()))
+    limits = floor(samples, loop)
+    print("\n5. floor [us]: " + ", ".join(f"{k.removesuffix('_us')} {v:.1f}" for k, v in limits.items()))
     if arguments.json:
         figures = {
             **loop["ratios"],
@@ -193,8 +228,13 @@ def main(argv=None) -> None:
             "update_us": costs,
             "scaling": rows,
             "experiment_wall_s": walls,
+            "floor": limits,
             "quick": quick,
-            "machine": {"processor": platform.processor() or platform.machine(), "python": platform.python_version()},
+            "machine": {
+                "processor": platform.processor() or platform.machine(),
+                "python": platform.python_version(),
+                "drake": version("drake"),
+            },
         }
         arguments.json.write_text(json.dumps(figures, indent=2) + "\n")
 

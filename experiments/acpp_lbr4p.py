@@ -278,6 +278,16 @@ def execute(prepared) -> None:
     print(f"{PROGRAM}: wrote {out} in {time.perf_counter() - start:.1f} s")
 
 
+def ordering_text(entry: dict) -> str:
+    """Controllers by settling time to 1e-3, ``a < b`` or ``a = b`` for a tie, those that never settle last."""
+    key = lambda n: (entry[n]["settling_time_1e-3"] is None, entry[n]["settling_time_1e-3"] or 0.0)  # noqa: E731
+    order = sorted((n for n in entry if isinstance(entry[n], dict) and "settling_time_1e-3" in entry[n]), key=key)
+    text = order[0]
+    for previous, name in zip(order, order[1:]):
+        text += (" = " if key(previous) == key(name) else " < ") + name
+    return text
+
+
 def _t(value) -> str:
     return "never" if value is None else f"{value:.2f} s"
 
@@ -368,10 +378,10 @@ def report(config, results) -> str:
     for label, entry in results["sensitivity"].items():
         names = SENSITIVITY_CONTROLLERS
         lines.append(
-            f"| {label} | {' < '.join(entry['ordering_by_settling_1e-3'])} | {', '.join(_t(entry[n]['settling_time_1e-3']) for n in names)} | "
+            f"| {label} | {ordering_text(entry)} | {', '.join(_t(entry[n]['settling_time_1e-3']) for n in names)} | "
             f"{', '.join(format(entry[n]['final_error_norm'], '.1e') for n in names)} |"
         )
-    lines += ["", f"Default variant ordering: {' < '.join(comparison['ordering_by_settling_1e-3'])}.", ""]
+    lines += ["", f"Default variant ordering: {ordering_text({n: s3[n] for n in comparison['ordering_by_settling_1e-3']})}.", ""]
     return "\n".join(lines)
 
 

@@ -194,10 +194,11 @@ def report(config, results) -> str:
 
     trend = ", ".join(f"{w:.2g}" for w in windows)
     converging = len(windows) > 1 and windows[-1] < 0.5 * windows[len(windows) // 2]
+    second_half = windows[len(windows) // 2 :]
     claim("Fig 1 / Theorem 1: z and nu converge (asymptotically) to a small neighbourhood of 0",
           f"max ||z|| per 10 s window [m]: {trend}; last 10 s {a['max_norm_z_last_10s']:.3g} m",
           "still decreasing at the end of the run: converging slowly, not yet in a band" if converging
-          else f"a band of about {a['max_norm_z_last_10s']:.2g} m, not zero")  # fmt: skip
+          else f"a band of {min(second_half):.2g} to {max(second_half):.2g} m over the second half, not zero")  # fmt: skip
     norms = a["estimate_norms_final"]
     claim("Fig 2: the estimates stay bounded and settle", f"final ||phi_d_hat|| = {norms['phi_d_hat']:.3g}, ||phi_n_hat|| = {norms['phi_n_hat']:.3g}, beta_hat = {a['beta_hat_final']:.3g}",
           "reported (see fig 2): a finite run cannot show boundedness")
@@ -222,7 +223,7 @@ def report(config, results) -> str:
         *rows,
         "",
         "The adaptive law's effective task-space gains are `K_nu / d_hat` (eq 37 divides by `psi_d phi_d_hat`); along "
-        f"this run B2's true `d` stays in [{a['d_true_range_saved_samples'][0]:.3g}, {a['d_true_range_saved_samples'][1]:.3g}] and `d_hat` ends at "
+        f"this run (every {config.saved_log_stride}th sample) B2's true `d` stays in [{a['d_true_range_saved_samples'][0]:.3g}, {a['d_true_range_saved_samples'][1]:.3g}] and `d_hat` ends at "
         f"{a['d_hat_over_d_final']:.2g} of it, so with the paper's gains the adaptive loop is much slower than the ideal OSC. "
         "The paper's Property-4 `d` (wrong, B1) has another scale, so its gains need not carry over.",
         "",

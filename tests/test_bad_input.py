@@ -99,6 +99,7 @@ LIBRARY = [
     ("unknown run controller", lambda: JointSpaceRun("x", "lqr", (0,) * 7, (0,) * 7, 1.0, 0.025, 9, 6).make_controller(), ValueError, "controller"),
     ("controller for another model", lambda: build_joint_space_loop(PDController(models.make_control_plant("planar3"), kp=9, kv=6, period=0.025), np.zeros(7)), ValueError, "controller"),
     ("uncontrollable task rows", lambda: OperationalSpaceController(models.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1, 2), kz=2, knu=4), ValueError, "task_rows"),
+    ("uncontrollable task rows, adaptive", aosc(task_rows=(0, 2)), ValueError, "task_rows"),
     ("workers not an integer", lambda: execute_all([], workers="2"), ValueError, "workers"),
 ]
 

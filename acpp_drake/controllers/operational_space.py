@@ -101,16 +101,6 @@ class OperationalSpaceController(_OperationalSpaceController):
         kinematics = TaskKinematics(control_plant, frame, task_rows)
         super().__init__(control_plant, period, kinematics.num_task, kz, knu)
         self._kinematics = kinematics
-        rng = np.random.default_rng(0)
-        ranks = []
-        for _ in range(3):
-            self._terms.set_state(rng.uniform(-np.pi, np.pi, self._n), np.zeros(self._n))
-            ranks.append(np.linalg.matrix_rank(kinematics.jacobian(self._terms.context)))
-        if max(ranks) < kinematics.num_task:
-            raise ValueError(
-                f"task_rows: the task Jacobian has rank {max(ranks)} < m = {kinematics.num_task} at every probed "
-                "configuration: some task rows cannot be controlled"
-            )
         self._tolerance = validation.positive_scalar(singularity_tolerance, "singularity_tolerance")
 
     def _control(self, context, state, trajectory, tau_n):
