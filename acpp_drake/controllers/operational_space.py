@@ -38,8 +38,9 @@ class _OperationalSpaceController(SampledController):
     computed at the last sample. Sampling semantics: :class:`~acpp_drake.controllers.SampledController`.
     """
 
-    def __init__(self, control_plant, period, m, kz, knu):
+    def __init__(self, control_plant, period, m, kz, knu, singularity_tolerance):
         super().__init__(control_plant, period)
+        self._tolerance = validation.positive_scalar(singularity_tolerance, "singularity_tolerance")
         self._m = m
         self._kz = validation.gain_matrix(kz, m, "kz")
         self._knu = validation.gain_matrix(knu, m, "knu")
@@ -47,6 +48,13 @@ class _OperationalSpaceController(SampledController):
         self._declare_input("desired_task_trajectory", 3 * m)
         self._declare_input("nullspace_torque", self._n, optional=True)
         self._task_error = self._declare_state(np.zeros(2 * m), output="task_error")
+
+    def _check_singularity(self, context, det_JJt: float) -> None:
+        if det_JJt < self._tolerance:
+            raise RuntimeError(
+                f"{self.get_name()}: kinematic singularity at t = {context.get_time():.6g} s "
+                f"(det(J J^T) = {det_JJt:.3g} < singularity_tolerance)"
+            )
 
     def _errors(self, x, xdot, trajectory):
         m = self._m
@@ -99,21 +107,15 @@ class OperationalSpaceController(_OperationalSpaceController):
         singularity_tolerance: float = 1e-6,
     ):
         kinematics = TaskKinematics(control_plant, frame, task_rows)
-        super().__init__(control_plant, period, kinematics.num_task, kz, knu)
+        super().__init__(control_plant, period, kinematics.num_task, kz, knu, singularity_tolerance)
         self._kinematics = kinematics
-        self._tolerance = validation.positive_scalar(singularity_tolerance, "singularity_tolerance")
 
     def _control(self, context, state, trajectory, tau_n):
         n, terms, kinematics = self._n, self._terms, self._kinematics
         q, v = state[:n], state[n:]
         terms.set_state(q, v)
         J = kinematics.jacobian(terms.context)
-        det_JJt = _determinant(J @ J.T)
-        if det_JJt < self._tolerance:
-            raise RuntimeError(
-                f"{self.get_name()}: kinematic singularity at t = {context.get_time():.6g} s "
-                f"(det(J J^T) = {det_JJt:.3g} < singularity_tolerance)"
-            )
+        self._check_singularity(context, _determinant(J @ J.T))
         z, nu, alphadot = self._errors(kinematics.position(terms.context), J @ v, trajectory)
         Minv_Jt = np.linalg.solve(terms.mass_matrix(), J.T)
         JMinvJt = J @ Minv_Jt
@@ -211,14 +213,13 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
     ):
         regressors = OperationalSpaceRegressors(control_plant, frame, task_rows)
         m, l = regressors.num_task, regressors.num_parameters
-        super().__init__(control_plant, period, m, kz, knu)
+        super().__init__(control_plant, period, m, kz, knu, singularity_tolerance)
         self._regressors = regressors
         self._gamma = validation.positive_scalar(gamma, "gamma")
         self._epsilon = validation.positive_scalar(epsilon, "epsilon")
         lambda_min = float(np.linalg.eigvalsh(self._knu)[0])
         if self._epsilon >= lambda_min:
             raise ValueError(f"epsilon: must be < lambda_min(K_nu) = {lambda_min:g} (eq 38), got {self._epsilon:g}")
-        self._tolerance = validation.positive_scalar(singularity_tolerance, "singularity_tolerance")
         self._d_tolerance = validation.positive_scalar(denominator_tolerance, "denominator_tolerance")
         if not isinstance(adapt, bool):
             raise TypeError(f"adapt: expected a bool, got {type(adapt).__name__}")
@@ -261,11 +262,7 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
         n, regressors, T = self._n, self._regressors, self._period
         q, v = state[:n], state[n:]
         regressors.set_state(q, v)
-        if regressors.det_JJt < self._tolerance:
-            raise RuntimeError(
-                f"{self.get_name()}: kinematic singularity at t = {context.get_time():.6g} s "
-                f"(det(J J^T) = {regressors.det_JJt:.3g} < singularity_tolerance)"
-            )
+        self._check_singularity(context, regressors.det_JJt)
         J = regressors.J
         z, nu, alphadot = self._errors(regressors.x, J @ v, trajectory)
         estimates = context.get_discrete_state(self._estimates).get_value()
