@@ -7,9 +7,10 @@ it exactly (ERRATA A2):
 
     C(q, v) w = [h(v + w) - h(v - w)] / 4,        h(v) = C(q, v) v.
 
-The mass-matrix product is folded into the same two inverse-dynamics calls (no O(n^2) mass matrix):
+Since ``h`` is quadratic, ``h(u / 2) = h(u) / 4``, and the mass-matrix product is folded into the same two
+inverse-dynamics calls (no O(n^2) mass matrix):
 
-    ID(2a, v + w) - ID(-2a, v - w) = 4 M(q) a + 4 C(q, v) w,      ID(a, v) = M(q) a + C(q, v) v.
+    ID(a, (v + w) / 2) - ID(0, (v - w) / 2) = M(q) a + C(q, v) w,      ID(a, v) = M(q) a + C(q, v) v.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ class RigidBodyTerms:
         self.num_velocities = plant.num_velocities()
         self._context = plant.CreateDefaultContext()
         self._no_forces = MultibodyForces(plant)
+        self._zero = np.zeros(self.num_velocities)
 
     @property
     def context(self):
@@ -59,17 +61,23 @@ class RigidBodyTerms:
         self.plant.SetPositionsAndVelocities(self._context, x)
 
     def passivity_terms(self, x: np.ndarray, a: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """``M(q) a + C(q, v) w + g(q)`` at the state ``x = [q; v]``, with the fewest Drake calls (five).
+        """``M(q) a + C(q, v) w + g(q)`` at the state ``x = [q; v]`` (:meth:`polarised_terms` does the work).
 
-        Polarisation (module docstring); the context is left at ``(q, v - w)``, so call :meth:`set_state`
-        before using the other methods.
+        The context is left at ``(q, (v - w) / 2)``, so call :meth:`set_state` before the other methods.
         """
-        plant, context, n = self.plant, self._context, self.num_velocities
-        shifted = x.copy()
-        shifted[n:] += w
-        plant.SetPositionsAndVelocities(context, shifted)
-        plus = plant.CalcInverseDynamics(context, 2.0 * a, self._no_forces)
-        shifted[n:] -= 2.0 * w
-        plant.SetVelocities(context, shifted[n:])
-        minus = plant.CalcInverseDynamics(context, -2.0 * a, self._no_forces)
-        return 0.25 * (plus - minus) - plant.CalcGravityGeneralizedForces(context)
+        n = self.num_velocities
+        v = x[n:]
+        return self.polarised_terms(np.concatenate([x[:n], 0.5 * (v + w)]), 0.5 * (v - w), a)
+
+    def polarised_terms(self, mean_state: np.ndarray, half_difference: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """``M(q) a + C(q, v) w + g(q)`` from ``mean_state = [q; (v + w) / 2]`` and ``half_difference =
+        (v - w) / 2``, in five Drake calls (module docstring); a law that forms those vectors in one product
+        with its inputs calls this directly. The context is left at ``(q, (v - w) / 2)``.
+        """
+        plant, context = self.plant, self._context
+        plant.SetPositionsAndVelocities(context, mean_state)
+        terms = plant.CalcInverseDynamics(context, a, self._no_forces)
+        plant.SetVelocities(context, half_difference)
+        terms -= plant.CalcInverseDynamics(context, self._zero, self._no_forces)
+        terms -= plant.CalcGravityGeneralizedForces(context)
+        return terms

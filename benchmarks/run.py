@@ -159,7 +159,7 @@ def scaling(sizes, samples: int) -> list[dict]:
 class _NoOpController(JointSpaceController):
     """Reads its three ports and writes a zero torque: the cost of any Python discrete update."""
 
-    def _control(self, context, x, x_d, a_d):
+    def _control(self, context, u):
         return np.zeros(self._n), []
 
 

@@ -26,8 +26,11 @@ class SampledController(LeafSystem):
     ``RuntimeError`` naming the controller, the port and the sample time.
 
     Subclasses declare their inputs (:meth:`_declare_input`) and extra state groups
-    (:meth:`_declare_state`) and implement ``_control(context, *inputs) -> (tau, [next value per group])``
-    with ``tau`` in generalized forces; it is mapped to the plant's actuator order here.
+    (:meth:`_declare_state`) and implement ``_control(context, inputs) -> (tau, [next value per group])``
+    with ``inputs`` every input port's value stacked in declaration order (an unconnected optional port
+    reads as zeros) and ``tau`` in generalized forces; it is mapped to the plant's actuator order here.
+    Stacking costs one copy and buys one finiteness check for all ports and, for the laws that are linear
+    in their inputs, one matrix product for every linear quantity of the law.
     """
 
     def __init__(self, control_plant: MultibodyPlant, period: float):
@@ -70,35 +73,36 @@ class SampledController(LeafSystem):
         return index
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
-        values = []
-        for port, default in self._inputs:
-            if default is not None and not port.HasValue(context):
-                values.append(default)
-                continue
-            value = port.Eval(context)
-            if not math.isfinite(_sum(value)):  # NaN and inf propagate through the sum
-                self._raise_non_finite(context, port, value)
-            values.append(value)
-        generalized_force, next_values = self._control(context, *values)
+        inputs = np.concatenate(
+            [default if default is not None and not port.HasValue(context) else port.Eval(context) for port, default in self._inputs]
+        )
+        if not math.isfinite(_sum(inputs)):  # NaN and inf propagate through the sum: one check for every port
+            self._raise_non_finite(context, inputs)
+        generalized_force, next_values = self._control(context, inputs)
         if not math.isfinite(_sum(generalized_force)):
             raise RuntimeError(
                 f"{self.get_name()}: the torque became non-finite at t = {context.get_time():.6g} s (diverging run?)"
             )
         if self._to_actuation is not None:
             generalized_force = self._to_actuation @ generalized_force
-        discrete_state.get_mutable_vector(self._torque_index).SetFromVector(generalized_force)
+        discrete_state.set_value(self._torque_index, generalized_force)
         for index, value in zip(self._groups, next_values):
-            discrete_state.get_mutable_vector(index).SetFromVector(value)
+            discrete_state.set_value(index, value)
 
-    def _raise_non_finite(self, context, port, value):
-        if np.all(np.isfinite(value)):
-            return  # the sum overflowed on huge but finite entries
-        raise RuntimeError(
-            f"{self.get_name()}: input port '{port.get_name()}' holds a non-finite value at t = {context.get_time():.6g} s"
-        )
+    def _raise_non_finite(self, context, inputs):
+        start = 0
+        for port, _ in self._inputs:
+            stop = start + port.size()
+            if not np.all(np.isfinite(inputs[start:stop])):
+                raise RuntimeError(
+                    f"{self.get_name()}: input port '{port.get_name()}' holds a non-finite value at t = {context.get_time():.6g} s"
+                )
+            start = stop
+        # Every entry is finite: the sum overflowed on huge values, which the torque check judges.
 
-    def _control(self, context, *inputs):
-        """Returns ``(tau, [next value of each declared state group])`` for one sample."""
+    def _control(self, context, inputs):
+        """Returns ``(tau, [next value of each declared state group])`` for one sample; ``inputs`` is every
+        input port's value stacked in declaration order."""
         raise NotImplementedError
 
 
@@ -106,7 +110,8 @@ class JointSpaceController(SampledController):
     """Joint-space ports: ``estimated_state`` ``[q; v]``, ``desired_state`` ``[q_d; v_d]`` and the optional
     ``desired_acceleration`` (zero when unconnected); output ``actuation``. Sampling: :class:`SampledController`.
 
-    Subclasses implement ``_control(context, x, x_d, a_d) -> (tau, [next group values])``.
+    Subclasses implement ``_control(context, u) -> (tau, [next group values])`` with the stacked inputs
+    ``u = [q; v; q_d; v_d; qddot_d]`` (``5 n``); :meth:`_input_map` builds the matrices that act on it.
     """
 
     def __init__(self, control_plant: MultibodyPlant, period: float):
@@ -116,7 +121,8 @@ class JointSpaceController(SampledController):
         self._declare_input("desired_state", 2 * n)
         self._declare_input("desired_acceleration", n, optional=True)
 
-    def _control(self, context, x, x_d, a_d):
-        """Returns ``(tau, [next group values])`` from ``x = [q; v]``, ``x_d = [q_d; v_d]`` and ``a_d``;
-        the subclass writes the state into ``self._terms``."""
-        raise NotImplementedError
+    def _input_map(self, q, v, q_d, v_d, a_d) -> np.ndarray:
+        """The ``(rows, 5 n)`` matrix ``[q, v, q_d, v_d, a_d]`` acting on ``u = [q; v; q_d; v_d; qddot_d]``;
+        each block is a scalar (times the identity) or an ``(rows, n)`` matrix."""
+        blocks = [block * np.eye(self._n) if np.ndim(block) == 0 else np.asarray(block, dtype=float) for block in (q, v, q_d, v_d, a_d)]
+        return np.hstack(blocks)

@@ -89,9 +89,22 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
             raise ValueError("beta: only the 'positive' projection uses beta; pass beta=None with 'none'")
         super().__init__(control_plant, period)
         self._estimate_index = self._declare_state(a0, output="actuator_inertia_estimate")
-        self._gains = np.hstack([validation.gain_matrix(kp, n, "kp"), validation.gain_matrix(kv, n, "kv")])
-        self._alpha = validation.positive_scalar(alpha, "alpha")
-        self._minus_gamma = -validation.positive_vector(adaptation_gain, n, "adaptation_gain")
+        Kp, Kv = validation.gain_matrix(kp, n, "kp"), validation.gain_matrix(kv, n, "kv")
+        alpha = validation.positive_scalar(alpha, "alpha")
+        minus_gamma = -np.diag(validation.positive_vector(adaptation_gain, n, "adaptation_gain"))
+        # Every quantity of the law that is linear in u = [q; v; q_d; v_d; qddot_d], in one product per
+        # sample: [q; (v + qdot_r) / 2], (v - qdot_r) / 2 (the polarisation of C(q, v) qdot_r),
+        # qddot_r = qddot_d - alpha qtilde_dot, -(K_p qtilde + K_v qtilde_dot) and -L_m s.
+        self._linear = np.vstack(
+            [
+                self._input_map(1.0, 0.0, 0.0, 0.0, 0.0),
+                self._input_map(-alpha / 2, 0.5, alpha / 2, 0.5, 0.0),
+                self._input_map(alpha / 2, 0.5, -alpha / 2, -0.5, 0.0),
+                self._input_map(0.0, -alpha, 0.0, alpha, 1.0),
+                self._input_map(-Kp, -Kv, Kp, Kv, 0.0),
+                self._input_map(alpha * minus_gamma, minus_gamma, -alpha * minus_gamma, -minus_gamma, 0.0),
+            ]
+        )
         self._projection = projection
         self._beta = beta
 
@@ -103,17 +116,16 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
     def beta(self) -> float | None:
         return self._beta
 
-    def _control(self, context, x, x_d, a_d):
-        n, alpha = self._n, self._alpha
+    def _control(self, context, u):
         a_hat = context.get_discrete_state(self._estimate_index).get_value()
-        error = x - x_d  # [qtilde; qtilde_dot]
-        q_err, v_err = error[:n], error[n:]
-        qdot_r = x_d[n:] - alpha * q_err
-        qddot_r = a_d - alpha * v_err
-        s = v_err + alpha * q_err
-        # K_v qtilde_dot + K_p qtilde in one product with [K_p K_v].
-        tau = self._terms.passivity_terms(x, qddot_r, qdot_r) - self._gains @ error + qddot_r * a_hat
-        nu = self._minus_gamma * qddot_r * s
+        n = self._n
+        y = self._linear @ u
+        mean_state, half_difference, qddot_r = y[: 2 * n], y[2 * n : 3 * n], y[3 * n : 4 * n]
+        feedback, minus_gamma_s = y[4 * n : 5 * n], y[5 * n :]
+        tau = self._terms.polarised_terms(mean_state, half_difference, qddot_r)  # M qddot_r + C qdot_r + g
+        tau += feedback
+        tau += qddot_r * a_hat
+        nu = qddot_r * minus_gamma_s  # eq (10): -L_m diag(qddot_r) s
         if self._projection == "positive":
             return tau, [acpp_euler_step(a_hat, nu, self._beta, self._period)]
         return tau, [a_hat + self._period * nu]

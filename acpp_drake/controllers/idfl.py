@@ -35,9 +35,9 @@ class IDFLController(JointSpaceController):
 
     def __init__(self, control_plant: MultibodyPlant, *, kp, kv, period: float):
         super().__init__(control_plant, period)
-        self._gains = np.hstack([validation.gain_matrix(kp, self._n, "kp"), validation.gain_matrix(kv, self._n, "kv")])
+        Kp, Kv = validation.gain_matrix(kp, self._n, "kp"), validation.gain_matrix(kv, self._n, "kv")
+        self._outer_loop = self._input_map(-Kp, -Kv, Kp, Kv, 1.0)  # qddot_d - K_p qtilde - K_v qtilde_dot
 
-    def _control(self, context, x, x_d, a_d):
-        a_q = a_d - self._gains @ (x - x_d)  # K_p qtilde + K_v qtilde_dot in one product
-        self._terms.set_full_state(x)
-        return self._terms.inverse_dynamics(a_q), []
+    def _control(self, context, u):
+        self._terms.set_full_state(u[: 2 * self._n])
+        return self._terms.inverse_dynamics(self._outer_loop @ u), []

@@ -38,9 +38,11 @@ class PDController(JointSpaceController):
 
     def __init__(self, control_plant: MultibodyPlant, *, kp, kv, period: float):
         super().__init__(control_plant, period)
-        self._gains = np.hstack([validation.gain_matrix(kp, self._n, "kp"), validation.gain_matrix(kv, self._n, "kv")])
+        Kp, Kv = validation.gain_matrix(kp, self._n, "kp"), validation.gain_matrix(kv, self._n, "kv")
+        self._feedback = self._input_map(-Kp, -Kv, Kp, Kv, 0.0)  # -K_p qtilde - K_v qtilde_dot
 
-    def _control(self, context, x, x_d, a_d):
-        # inverse_dynamics(a_d) = M(q) qddot_d + C(q, qdot) qdot + g(q).
-        self._terms.set_full_state(x)
-        return self._terms.inverse_dynamics(a_d) - self._gains @ (x - x_d), []
+    def _control(self, context, u):
+        n = self._n
+        # inverse_dynamics(qddot_d) = M(q) qddot_d + C(q, qdot) qdot + g(q).
+        self._terms.set_full_state(u[: 2 * n])
+        return self._terms.inverse_dynamics(u[4 * n :]) + self._feedback @ u, []

@@ -33,9 +33,10 @@ class _OperationalSpaceController(SampledController):
     """Task-space ports shared by both laws; ``m`` is the task size, ``n`` the number of joints.
 
     Inputs ``estimated_state`` ``[q; v]``, ``desired_task_trajectory`` ``[x_d; xdot_d; xddot_d]`` (3m) and
-    ``nullspace_torque`` ``tau_n`` (n, zero when unconnected); outputs ``actuation`` and ``task_error``
-    ``[z; nu]`` with ``z = x - x_d``, ``nu = xdot - alpha``, ``alpha = xdot_d - K_z z`` (eqs 18-19), both as
-    computed at the last sample. Sampling semantics: :class:`~acpp_drake.controllers.SampledController`.
+    ``nullspace_torque`` ``tau_n`` (n, zero when unconnected), stacked for ``_control(context, u)``; outputs
+    ``actuation`` and ``task_error`` ``[z; nu]`` with ``z = x - x_d``, ``nu = xdot - alpha``,
+    ``alpha = xdot_d - K_z z`` (eqs 18-19), both as computed at the last sample. Sampling semantics:
+    :class:`~acpp_drake.controllers.SampledController`.
     """
 
     def __init__(self, control_plant, period, m, kz, knu, singularity_tolerance):
@@ -48,6 +49,8 @@ class _OperationalSpaceController(SampledController):
         self._declare_input("desired_task_trajectory", 3 * m)
         self._declare_input("nullspace_torque", self._n, optional=True)
         self._task_error = self._declare_state(np.zeros(2 * m), output="task_error")
+        n = self._n
+        self._slices = (slice(0, n), slice(n, 2 * n), slice(2 * n, 2 * n + 3 * m), slice(2 * n + 3 * m, 3 * n + 3 * m))
 
     def _check_singularity(self, context, det_JJt: float) -> None:
         if det_JJt < self._tolerance:
@@ -110,9 +113,9 @@ class OperationalSpaceController(_OperationalSpaceController):
         super().__init__(control_plant, period, kinematics.num_task, kz, knu, singularity_tolerance)
         self._kinematics = kinematics
 
-    def _control(self, context, state, trajectory, tau_n):
+    def _control(self, context, u):
         n, terms, kinematics = self._n, self._terms, self._kinematics
-        q, v = state[:n], state[n:]
+        q, v, trajectory, tau_n = (u[part] for part in self._slices)
         terms.set_state(q, v)
         J = kinematics.jacobian(terms.context)
         self._check_singularity(context, _determinant(J @ J.T))
@@ -258,9 +261,9 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
     def regressors(self) -> OperationalSpaceRegressors:
         return self._regressors
 
-    def _control(self, context, state, trajectory, tau_n):
+    def _control(self, context, u):
         n, regressors, T = self._n, self._regressors, self._period
-        q, v = state[:n], state[n:]
+        q, v, trajectory, tau_n = (u[part] for part in self._slices)
         regressors.set_state(q, v)
         self._check_singularity(context, regressors.det_JJt)
         J = regressors.J
