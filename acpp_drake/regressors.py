@@ -43,6 +43,7 @@ Robust regressor (eqs 28-30, ERRATA B5, B6): ``psi = [psi_A psi_B psi_C]`` has
 from __future__ import annotations
 
 import functools
+import math
 import numbers
 from collections.abc import Sequence
 
@@ -82,8 +83,8 @@ def generalized_cross_product(J: np.ndarray) -> np.ndarray:
     m, n = J.shape
     if m == 1:
         return np.array([J[0, 1], -J[0, 0]])
-    if m == 2:  # J[0] x J[1], written out (np.cross is slow on tiny vectors)
-        (a1, a2, a3), (b1, b2, b3) = J
+    if m == 2:  # J[0] x J[1], written out in floats (np.cross is slow on tiny vectors)
+        (a1, a2, a3), (b1, b2, b3) = J.tolist()
         return np.array([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1])
     minors = np.transpose(J[:, _minor_columns(n)], (1, 0, 2))  # (n, m, m)
     signs = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
@@ -99,7 +100,8 @@ def adjugate(A: np.ndarray) -> np.ndarray:
     if m == 1:
         return np.ones((1, 1))
     if m == 2:
-        return np.array([[A[1, 1], -A[0, 1]], [-A[1, 0], A[0, 0]]])
+        (a, b), (c, d) = A.tolist()
+        return np.array([[d, -b], [-c, a]])
     keep = _minor_columns(m)
     minors = A[keep[:, None, :, None], keep[None, :, None, :]]  # (m, m, m-1, m-1): minor (i, j)
     cofactors = np.linalg.det(minors) * np.where(np.add.outer(np.arange(m), np.arange(m)) % 2 == 0, 1.0, -1.0)
@@ -296,6 +298,15 @@ class InertialParameterBasis:
         self._products = self._all_products[active]
         self._kept = np.array([4 * remap[int(k) // 4] + int(k) % 4 for k in kept], dtype=int)
         self._has_known = has_known
+        # For products(): row k of the selection picks the rows of the stacked body Jacobians [J_w; J_v]
+        # whose squares make M_k (a mass: the 3 translational rows of its body; Iii: angular row i).
+        self._selection = np.zeros((self._kept.size, 6 * len(active)))
+        for row, candidate in enumerate(self._kept):
+            body, kind = divmod(int(candidate), 4)
+            self._selection[row, 6 * body + (np.arange(3, 6) if kind == 0 else kind - 1)] = 1.0
+        self._angular_products = np.zeros((6 * len(active), 6 * len(active)))  # block-diag I_products
+        for body, products in enumerate(self._products):
+            self._angular_products[6 * body : 6 * body + 3, 6 * body : 6 * body + 3] = products
         self._mass_parameters = np.array([i for i, k in enumerate(kept) if k % 4 == 0], dtype=int)
 
         # Check that the basis is the plant's mass matrix, and find the masses on which gravity does work.
@@ -341,6 +352,22 @@ class InertialParameterBasis:
         if with_known:
             known = (Jw.transpose(0, 2, 1) @ self._products @ Jw).sum(axis=0) + np.diag(self._reflected)
         return out.reshape(4 * count, n, n), known
+
+    def products(self, context, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(l, n)`` rows ``M_k(q) u`` and ``(l,)`` entries ``u^T M_k(q) u``, in the order of ``parameter_names``.
+
+        From the body Jacobians, without forming any ``M_k``: with ``J_b u = [omega_b; v_b]`` (the CoM's
+        angular velocity in the body frame and translational velocity for the joint velocity ``u``),
+        ``M_mass u = J_v^T v_b``, ``u^T M_mass u = |v_b|^2``, ``M_Iii u = (e_i^T J_w^B)^T omega_b,i`` and
+        ``u^T M_Iii u = omega_b,i^2``: sums of squares, so exactly ``>= 0`` (B3).
+        """
+        J = self._jacobians(context).reshape(-1, self.num_velocities)  # (6B, n): [J_w; J_v] of each body
+        Ju = J @ u
+        rows, values = self._selection @ (J * Ju[:, None]), self._selection @ (Ju * Ju)
+        if self._has_known:  # M_known u = sum_b J_w^T I_products J_w u + diag(reflected) u
+            known = (self._angular_products @ Ju) @ J + self._reflected * u
+            rows, values = np.vstack([rows, known]), np.append(values, known @ u)
+        return rows, values
 
     def matrices(self, context) -> np.ndarray:
         """``(l, n, n)``: the ``M_k(q)`` at the context's positions, in the order of ``parameter_names``."""
@@ -397,9 +424,9 @@ class OperationalSpaceRegressors:
     (ERRATA B1). Every ``M_k`` is PSD, so ``psi_d >= 0`` elementwise (B3).
 
     One context is created here; ``set_state`` writes ``[q; v]`` into it once per step and evaluates the
-    kinematics and the basis; every other method reads those cached values. After ``set_state`` the
-    attributes ``x``, ``J`` (task kinematics, eq 2), ``M_k`` (``(l, n, n)`` basis), ``nv``
-    and ``det_JJt`` (``= |nv|^2``) hold the values at that state.
+    kinematics and the products of the basis with ``nv``; every other method reads those cached values.
+    After ``set_state`` the attributes ``x``, ``J`` (task kinematics, eq 2), ``nv``, ``det_JJt``
+    (``= |nv|^2``) and ``M_k`` (``(l, n, n)`` basis, evaluated when first read) hold the values at that state.
 
     ``psi_d`` is ``>= 0`` in every mass / rotational-inertia entry; the entry of the ``"known"`` parameter
     (products of inertia, reflected rotor inertia) may have either sign, but ``d = psi_d pi`` is ``> 0``
@@ -433,7 +460,6 @@ class OperationalSpaceRegressors:
         self.num_parameters = basis.num_parameters
         self.parameter_names = basis.parameter_names
         self.pi_true = basis.pi_true
-        self._psd = np.array([name != KNOWN_PARAMETER for name in self.parameter_names])
         self._context = plant.CreateDefaultContext()
 
         # Unordered pairs {k, l}, k <= l, that involve at least one mass on which gravity does work.
@@ -460,14 +486,19 @@ class OperationalSpaceRegressors:
         self.plant.SetPositionsAndVelocities(context, np.concatenate([q, v]))
         self.x = kinematics.position(context)
         self.J = kinematics.jacobian(context)
-        self.M_k = self.basis.matrices(context)  # (l, n, n)
         self.nv = generalized_cross_product(self.J)
         self.det_JJt = float(self.nv @ self.nv)  # Cauchy-Binet: exactly >= 0, unlike det() near singularities
         self._P = self.J.T @ adjugate(self.J @ self.J.T)  # (n, m): J^T adj(J J^T)
-        self._W = self.M_k @ self.nv  # (l, n): M_k nv
-        self._s = self._W @ self.nv  # (l,): nv^T M_k nv
-        self._s[self._psd] = np.maximum(self._s[self._psd], 0.0)  # PSD M_k: remove rounding below zero (B3)
-        self._gravity = None
+        self._W, self._s = self.basis.products(context, self.nv)  # (l, n) M_k nv and (l,) nv^T M_k nv (>= 0, B3)
+        self._M_k = self._gravity = None  # evaluated on first use at this state
+
+    @property
+    def M_k(self) -> np.ndarray:
+        """``(l, n, n)``: the basis matrices at the state of the last ``set_state`` (the law itself only
+        needs their products with ``nv``)."""
+        if self._M_k is None:
+            self._M_k = self.basis.matrices(self._context)
+        return self._M_k
 
     # -- d, eq (13) ----------------------------------------------------------------------------------------
     def psi_d(self) -> np.ndarray:
@@ -484,6 +515,17 @@ class OperationalSpaceRegressors:
         rho = _vector(rho, self.num_velocities, "rho")
         # Jbar_{n,k}^T rho = P^T [(nv^T M_k nv) rho - M_k nv (nv . rho)]
         return self._P.T @ (np.outer(rho, self._s) - float(self.nv @ rho) * self._W.T)
+
+    def psi_n_times(self, rho: np.ndarray, phi_n: np.ndarray) -> np.ndarray:
+        """``(m,)``: ``psi_n(q, rho) phi_n = Jbar_n(q, phi_n)^T rho`` without forming ``psi_n``:
+        ``(s . phi_n) P^T rho - (nv . rho) P^T W^T phi_n`` with ``P = J^T adj(J J^T)``, ``W_k = M_k nv``."""
+        P = self._P
+        return float(self._s @ phi_n) * (rho @ P) - float(self.nv @ rho) * ((phi_n @ self._W) @ P)
+
+    def psi_n_transpose_times(self, rho: np.ndarray, nu: np.ndarray) -> np.ndarray:
+        """``(l,)``: ``psi_n(q, rho)^T nu = s (rho . P nu) - (nv . rho) W P nu`` without forming ``psi_n``."""
+        P_nu = self._P @ nu
+        return float(rho @ P_nu) * self._s - float(self.nv @ rho) * (self._W @ P_nu)
 
     def jbar_n(self, phi_n: np.ndarray) -> np.ndarray:
         """``(n, m)``: ``Jbar_n = [(nv^T M nv) I - nv nv^T M] J^T adj(J J^T)`` with ``M = M(q, phi_n)`` (B2)."""
@@ -641,3 +683,22 @@ def robust_regressor(nu: np.ndarray, qdot: np.ndarray, alphadot: np.ndarray) -> 
     rows, columns, entries = _psi_c_index(m)
     out[rows, c_start + columns] = alphadot[entries]
     return out
+
+
+def robust_products(nu: np.ndarray, qdot: np.ndarray, alphadot: np.ndarray) -> tuple[float, np.ndarray]:
+    """``(|psi^T nu|, psi psi^T nu)`` for ``psi = robust_regressor(nu, qdot, alphadot)``, in closed form.
+
+    The robust term of eq (37) and the rate (41) need only these two; from the block structure of
+    ``psi`` (each row of ``psi_A`` and ``psi_B`` repeats one row, ``psi_C theta_C = Mbar alphadot``):
+
+        |psi^T nu|^2   = |nu|^2 c + |nu|^2 |alphadot|^2 + (nu . alphadot)^2 - |nu o alphadot|^2
+        psi psi^T nu   = nu (c + |alphadot|^2) + alphadot (nu . alphadot) - nu o alphadot o alphadot
+
+    with ``c = |nu|^2 |qdot|^2 + (|qdot|^4 + sum qdot_i^4) / 2`` (``|psi_A row|^2 + |psi_B row|^2``) and
+    ``o`` the elementwise product: O(m + n) work, no ``m x L`` matrix. No shape checks (the hot path).
+    """
+    nn, qq, aa, na = float(nu @ nu), float(qdot @ qdot), float(alphadot @ alphadot), float(nu @ alphadot)
+    qdot_squared, nu_alphadot = qdot * qdot, nu * alphadot
+    c = nn * qq + 0.5 * (qq * qq + float(qdot_squared @ qdot_squared))
+    w_squared = nn * (c + aa) + na * na - float(nu_alphadot @ nu_alphadot)
+    return math.sqrt(max(w_squared, 0.0)), nu * (c + aa) + na * alphadot - nu_alphadot * alphadot

@@ -166,6 +166,28 @@ def test_basis_sums_to_mass_matrix_and_is_psd(make):
         assert np.linalg.eigvalsh(M_k[inertial]).min() > -1e-12
 
 
+@pytest.mark.parametrize(
+    "make",
+    [lambda: models.make_control_plant("planar3"), lambda: models.make_true_plant("lbr4p"), lambda: models.make_true_plant(ARM3_SPATIAL)],
+    ids=["planar3", "lbr4p-true", "arm3-spatial"],
+)
+def test_basis_products_equal_the_matrices_times_u(make):
+    """``products`` never forms an M_k: compare with the matrices (incl. the "known" one of the LBR4+)."""
+    plant = make()
+    basis = regressors.InertialParameterBasis(plant)
+    context = plant.CreateDefaultContext()
+    n = plant.num_velocities()
+    for q, u in random_states(5, 17, n):
+        plant.SetPositions(context, q)
+        M_k = basis.matrices(context)
+        rows, values = basis.products(context, u)
+        scale = np.abs(M_k).max() * (u @ u)
+        np.testing.assert_allclose(rows, M_k @ u, rtol=0, atol=1e-13 * scale)
+        np.testing.assert_allclose(values, M_k @ u @ u, rtol=0, atol=1e-13 * scale)
+        inertial = [k for k, name in enumerate(basis.parameter_names) if name != regressors.KNOWN_PARAMETER]
+        assert np.all(values[inertial] >= 0.0)  # sums of squares (B3)
+
+
 def test_planar3_basis_equals_analytic_matrices(planar3):
     basis = regressors.InertialParameterBasis(planar3)
     context = planar3.CreateDefaultContext()
@@ -273,6 +295,10 @@ def test_jbar_rebuilt_from_psi_n_and_psi_d_equals_eq5(arm):
         # An arbitrary rho: psi_n(q, rho) pi = Jbar_n^T rho.
         rho = np.random.default_rng(1).normal(size=n)
         np.testing.assert_allclose(arm.psi_n(rho) @ pi, jbar_n.T @ rho, rtol=1e-12, atol=1e-13)
+        # The matrix-free products the controller uses.
+        nu = np.random.default_rng(3).normal(size=m)
+        np.testing.assert_allclose(arm.psi_n_times(rho, pi), arm.psi_n(rho) @ pi, rtol=1e-12, atol=1e-13)
+        np.testing.assert_allclose(arm.psi_n_transpose_times(rho, nu), arm.psi_n(rho).T @ nu, rtol=1e-12, atol=1e-13)
         # psi_n is linear in pi: another parameter vector gives d * Jbar of its own mass matrix.
         pi_other = pi * np.random.default_rng(2).uniform(0.5, 1.5, pi.size)
         M_other = arm.mass_matrix(pi_other)
@@ -394,6 +420,19 @@ def test_robust_regressor_reproduces_eq28_forms(n, m):
 
     theta = np.concatenate([a.reshape(-1), theta_B, theta_C])
     np.testing.assert_allclose(psi @ theta, A @ nu + B @ qdot + Mbar @ alphadot, rtol=1e-12)
+
+
+@pytest.mark.parametrize("n, m", [(3, 2), (4, 3), (2, 1), (7, 6)])
+def test_robust_products_equal_the_explicit_regressor(n, m):
+    rng = np.random.default_rng(50 + n)
+    for scale in (1.0, 1e-3, 30.0):
+        qdot, nu, alphadot = scale * rng.normal(size=n), scale * rng.normal(size=m), scale * rng.normal(size=m)
+        psi = regressors.robust_regressor(nu, qdot, alphadot)
+        w = psi.T @ nu
+        w_norm, psi_w = regressors.robust_products(nu, qdot, alphadot)
+        np.testing.assert_allclose(w_norm, np.linalg.norm(w), rtol=1e-12)
+        np.testing.assert_allclose(psi_w, psi @ w, rtol=1e-12, atol=1e-14 * np.abs(psi @ w).max())
+    assert regressors.robust_products(np.zeros(m), qdot, alphadot)[0] == 0.0
 
 
 def test_psi_C_layout_matches_eq30():

@@ -16,7 +16,7 @@ from acpp_drake.regressors import (
     OperationalSpaceRegressors,
     TaskKinematics,
     adjugate,
-    robust_regressor,
+    robust_products,
 )
 
 
@@ -43,8 +43,11 @@ class _OperationalSpaceController(SampledController):
         super().__init__(control_plant, period)
         self._tolerance = validation.positive_scalar(singularity_tolerance, "singularity_tolerance")
         self._m = m
-        self._kz = validation.gain_matrix(kz, m, "kz")
+        Kz = validation.gain_matrix(kz, m, "kz")
         self._knu = validation.gain_matrix(knu, m, "knu")
+        # [z; nu; alphadot] in one product with [x; xdot; x_d; xdot_d; xddot_d] (eqs 18-19, 21).
+        I, O = np.eye(m), np.zeros((m, m))
+        self._error_map = np.block([[I, O, -I, O, O], [Kz, I, -Kz, -I, O], [O, -Kz, O, Kz, I]])
         self._declare_input("estimated_state", 2 * self._n)
         self._declare_input("desired_task_trajectory", 3 * m)
         self._declare_input("nullspace_torque", self._n, optional=True)
@@ -60,12 +63,11 @@ class _OperationalSpaceController(SampledController):
             )
 
     def _errors(self, x, xdot, trajectory):
+        """``(z, nu, alphadot, [z; nu])`` with ``z = x - x_d``, ``nu = xdot - xdot_d + K_z z`` and
+        ``alphadot = xddot_d - K_z (xdot - xdot_d)``; the last is a view (the ``task_error`` state)."""
         m = self._m
-        x_d, xdot_d, xddot_d = trajectory[:m], trajectory[m : 2 * m], trajectory[2 * m :]
-        z = x - x_d
-        nu = xdot - (xdot_d - self._kz @ z)
-        alphadot = xddot_d - self._kz @ (xdot - xdot_d)
-        return z, nu, alphadot
+        errors = self._error_map @ np.concatenate([x, xdot, trajectory])
+        return errors[:m], errors[m : 2 * m], errors[2 * m :], errors[: 2 * m]
 
 
 class OperationalSpaceController(_OperationalSpaceController):
@@ -112,22 +114,24 @@ class OperationalSpaceController(_OperationalSpaceController):
         kinematics = TaskKinematics(control_plant, frame, task_rows)
         super().__init__(control_plant, period, kinematics.num_task, kz, knu, singularity_tolerance)
         self._kinematics = kinematics
+        self._zero = np.zeros(self._n)
 
     def _control(self, context, u):
         n, terms, kinematics = self._n, self._terms, self._kinematics
-        q, v, trajectory, tau_n = (u[part] for part in self._slices)
-        terms.set_state(q, v)
+        trajectory, tau_n = u[self._slices[2]], u[self._slices[3]]
+        terms.set_full_state(u[: 2 * n])
         J = kinematics.jacobian(terms.context)
         self._check_singularity(context, _determinant(J @ J.T))
-        z, nu, alphadot = self._errors(kinematics.position(terms.context), J @ v, trajectory)
+        z, nu, alphadot, task_error = self._errors(kinematics.position(terms.context), J @ u[n : 2 * n], trajectory)
         Minv_Jt = np.linalg.solve(terms.mass_matrix(), J.T)
-        JMinvJt = J @ Minv_Jt
-        Lambda = adjugate(JMinvJt) / _determinant(JMinvJt)  # (7), explicit for the small m of a task
-        Jbar = Minv_Jt @ Lambda
-        f = Lambda @ (alphadot - self._knu @ nu - z - kinematics.bias_acceleration(terms.context))
-        f += Jbar.T @ terms.inverse_dynamics(np.zeros(n))  # C qdot + G
-        tau = J.T @ f + tau_n - J.T @ (Jbar.T @ tau_n)
-        return tau, [np.concatenate([z, nu])]
+        Lambda_inverse = J @ Minv_Jt
+        # With Jbar^T = Lambda (M^-1 J^T)^T, eq (4) is tau = J^T f' + tau_n with one product by Lambda:
+        # f' = f - Jbar^T tau_n = Lambda [alphadot - K_nu nu - z - Jdot qdot + (M^-1 J^T)^T (C qdot + G - tau_n)].
+        r = alphadot - self._knu @ nu - z - kinematics.bias_acceleration(terms.context)
+        r += Minv_Jt.T @ (terms.inverse_dynamics(self._zero) - tau_n)  # inverse_dynamics(0) = C qdot + G
+        f = adjugate(Lambda_inverse) @ r  # Lambda (7), explicit for the small m of a task
+        f /= _determinant(Lambda_inverse)
+        return J.T @ f + tau_n, [task_error]
 
 
 class AdaptiveOperationalSpaceController(_OperationalSpaceController):
@@ -251,6 +255,9 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
         )
         self._has_gravity = regressors.has_gravity
         self._declare_state([0.0], output="denominator_estimate")
+        # One box Euler step for the whole estimate vector: its rate gains and lower bounds.
+        self._rate_gains = np.concatenate([[self._gamma], self._gamma_d, self._gamma_n, self._gamma_g])
+        self._lower = np.concatenate([[-np.inf], self._phi_d_min, np.full(l + lg, -np.inf)])
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
@@ -267,13 +274,12 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
         regressors.set_state(q, v)
         self._check_singularity(context, regressors.det_JJt)
         J = regressors.J
-        z, nu, alphadot = self._errors(regressors.x, J @ v, trajectory)
+        z, nu, alphadot, task_error = self._errors(regressors.x, J @ v, trajectory)
         estimates = context.get_discrete_state(self._estimates).get_value()
         beta = float(estimates[0])
         phi_d, phi_n, phi_g = estimates[self._phi_d_slice], estimates[self._phi_n_slice], estimates[self._phi_g_slice]
         psi_d = regressors.psi_d()
-        psi_n = regressors.psi_n(tau_n)
-        compensation = psi_n @ phi_n
+        compensation = regressors.psi_n_times(tau_n, phi_n)  # psi_n(tau_n) phi_n_hat, eq (15)
         if self._has_gravity:
             psi_g = -regressors.psi_g()  # eq 25: Jbar_n^T (tau_n - G) = psi_n phi_n + psi_g phi_g
             compensation += psi_g @ phi_g
@@ -283,17 +289,20 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
                 f"{self.get_name()}: d_hat = psi_d phi_d_hat = {d_hat:.3g} < denominator_tolerance at "
                 f"t = {context.get_time():.6g} s (det(J J^T) = {regressors.det_JJt:.3g}: near a kinematic singularity)"
             )
-        psi = robust_regressor(nu, v, alphadot)
-        w = psi.T @ nu
-        w_norm = math.sqrt(float(w @ w))
+        w_norm, psi_w = robust_products(nu, v, alphadot)  # |psi^T nu| and psi psi^T nu
         denominator = w_norm * beta + self._epsilon * float(nu @ nu)
-        robust = psi @ w * (beta * beta / denominator) if denominator > 0.0 else 0.0
-        f_u = (-self._knu @ nu - z - compensation - robust) / d_hat
+        f_u = self._knu @ nu
+        f_u += z
+        f_u += compensation
+        if denominator > 0.0:  # the robust term is 0 at nu = 0 (class docstring)
+            f_u += psi_w * (beta * beta / denominator)
+        f_u *= -1.0 / d_hat  # eq (37)
         tau = J.T @ f_u + tau_n
-        if self._adapt:
-            beta = beta + T * self._gamma * w_norm
-            phi_d = box_euler_step(phi_d, self._gamma_d * psi_d * float(nu @ f_u), self._phi_d_min, T)
-            phi_n = phi_n + T * self._gamma_n * (psi_n.T @ nu)
+        if self._adapt:  # eqs (41), (42) with the box, (44), (43)
+            rates = [[w_norm], psi_d * float(nu @ f_u), regressors.psi_n_transpose_times(tau_n, nu)]
             if self._has_gravity:
-                phi_g = phi_g + T * self._gamma_g * (psi_g.T @ nu)
-        return tau, [np.concatenate([z, nu]), np.concatenate([[beta], phi_d, phi_n, phi_g]), [d_hat]]
+                rates.append(psi_g.T @ nu)
+            rate = np.concatenate(rates)
+            rate *= self._rate_gains
+            estimates = box_euler_step(estimates, rate, self._lower, T)
+        return tau, [task_error, estimates, [d_hat]]
