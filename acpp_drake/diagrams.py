@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -18,6 +19,8 @@ from acpp_drake.monitors import InertiaConditioningMonitor
 from acpp_drake.trajectories import JointTrajectorySource
 
 ESTIMATE_PORT = "actuator_inertia_estimate"
+SPEED_CHECK_STRIDE = 10
+"""``simulate`` checks the joint speeds after every this many integration steps."""
 
 
 @dataclass
@@ -191,9 +194,10 @@ def simulate(
 
     A failure inside the run raises ``RuntimeError`` naming the controller and the simulated time: a
     non-finite input or torque, an integrator that gives up, or a diverging run, detected at the end of
-    an integration step when a joint speed exceeds ``speed_limit_factor`` times that joint's velocity
-    limit in the model (joints without a finite limit are not checked; None disables the check). Every
-    run of the shipped experiments stays below 1x.
+    an integration step (every ``SPEED_CHECK_STRIDE``-th step: the check costs more than the rest of the
+    monitor call) when a joint speed exceeds ``speed_limit_factor`` times that joint's velocity limit in
+    the model (joints without a finite limit are not checked; None disables the check). Every run of the
+    shipped experiments stays below 1x.
     """
     n = loop.plant.num_positions()
     q0 = validation.vector(q0, n, "q0")
@@ -210,11 +214,14 @@ def simulate(
         bound = factor * plant.GetVelocityUpperLimits()
 
         plant_context = plant.GetMyContextFromRoot(context)  # the monitor sees this same root context
+        succeeded, steps = EventStatus.Succeeded(), itertools.count(1)
 
         def monitor(root_context):
+            if next(steps) % SPEED_CHECK_STRIDE:
+                return succeeded
             speed = np.abs(plant.GetVelocities(plant_context))
             if not (speed > bound).any():
-                return EventStatus.Succeeded()
+                return succeeded
             joint = int(np.argmax(speed / bound))
             return EventStatus.Failed(
                 plant,

@@ -32,5 +32,6 @@ def box_euler_step(phi: np.ndarray, rate: np.ndarray, lower: np.ndarray, period:
     a diagonal adaptation gain is the discrete form of the projection (42): components at the bound whose
     rate points out stay on the bound, every other component takes the nominal step. The box contains the
     true parameters when ``lower`` is below them, so the projection cannot increase the distance to them.
+    An entry with ``lower = -inf`` takes the plain Euler step (the adaptive OSC steps all its estimates at once).
     """
     return np.maximum(phi + period * rate, lower)

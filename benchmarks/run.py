@@ -166,13 +166,13 @@ class _NoOpController(JointSpaceController):
 def floor(samples: int, loop: dict) -> dict:
     python_update = update_cost(_NoOpController(models.make_control_plant("lbr4p"), 1e-3), fix_joint_inputs(7), samples)
     terms = RigidBodyTerms(models.make_control_plant("lbr4p"))
-    x, a, w = np.random.default_rng(1).uniform(-1, 1, (3, 14))
+    mean_state, half_difference, a = np.random.default_rng(1).uniform(-1, 1, (3, 14))
     batches = []
     for _ in range(5):
         start = time.perf_counter()
         for i in range(samples):
-            x[0] += 1e-9  # a new state each time, as in a simulation
-            terms.passivity_terms(x, a[:7], w[:7])
+            mean_state[0] += 1e-9  # a new state each time, as in a simulation
+            terms.polarised_terms(mean_state, half_difference[:7], a[:7])
         batches.append((time.perf_counter() - start) / samples * 1e6)
     drake_update = update_cost(joint_space_run("drake_idc", 1e-3).make_controller(), fix_joint_inputs(7), samples)
     step_us = loop["wall_s"]["drake_idc"] / loop["steps"] * 1e6

@@ -25,7 +25,9 @@ from acpp_drake.validation import positive_scalar, vector
 
 PROGRAM = "aosc_planar3.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "aosc_planar3.yaml"
-RUNS = ("aosc", "osc_exact", "osc_wrong", "aosc_frozen")
+# Also the order the runs are handed to the workers: the adaptive law costs ~1.5x Khatib's per step, so
+# its two runs go first (longest first keeps both workers busy until the end).
+RUNS = ("aosc", "aosc_frozen", "osc_exact", "osc_wrong")
 
 
 @dataclass
