@@ -193,11 +193,11 @@ def simulate(
     (:func:`write_replay`); the replay is drawn after the run, so it cannot change the run's numbers.
 
     A failure inside the run raises ``RuntimeError`` naming the controller and the simulated time: a
-    non-finite input or torque, an integrator that gives up, or a diverging run, detected at the end of
-    an integration step (every ``SPEED_CHECK_STRIDE``-th step: the check costs more than the rest of the
-    monitor call) when a joint speed exceeds ``speed_limit_factor`` times that joint's velocity limit in
-    the model (joints without a finite limit are not checked; None disables the check). Every run of the
-    shipped experiments stays below 1x.
+    non-finite input or torque, an integrator that gives up, or a diverging run: a joint speed above
+    ``speed_limit_factor`` times that joint's velocity limit in the model (joints without a finite limit
+    are not checked; None disables the check), checked at the initial state, at the end of every
+    ``SPEED_CHECK_STRIDE``-th integration step (the check costs more than the rest of the monitor call)
+    and at the final state. Every run of the shipped experiments stays below 1x.
     """
     n = loop.plant.num_positions()
     q0 = validation.vector(q0, n, "q0")
@@ -208,31 +208,38 @@ def simulate(
     simulator = Simulator(loop.diagram)
     simulator.get_mutable_integrator().set_target_accuracy(accuracy)
     context = simulator.get_mutable_context()
+    speeding = None
     if speed_limit_factor is not None:
         factor = validation.positive_scalar(speed_limit_factor, "speed_limit_factor")
         plant = loop.plant
         bound = factor * plant.GetVelocityUpperLimits()
-
         plant_context = plant.GetMyContextFromRoot(context)  # the monitor sees this same root context
-        succeeded, steps = EventStatus.Succeeded(), itertools.count(1)
+        succeeded, calls = EventStatus.Succeeded(), itertools.count()
 
-        def monitor(root_context):
-            if next(steps) % SPEED_CHECK_STRIDE:
-                return succeeded
+        def speeding():
+            """The divergence message if a joint is too fast now, else None."""
             speed = np.abs(plant.GetVelocities(plant_context))
             if not (speed > bound).any():
-                return succeeded
+                return None
             joint = int(np.argmax(speed / bound))
-            return EventStatus.Failed(
-                plant,
+            return (
                 f"diverging run: joint {joint + 1} speed {speed[joint]:.3g} exceeds "
-                f"{factor:g} x its velocity limit {bound[joint] / factor:.3g}",
+                f"{factor:g} x its velocity limit {bound[joint] / factor:.3g}"
             )
+
+        def monitor(root_context):
+            if next(calls) % SPEED_CHECK_STRIDE:  # call 0 is the initial state: it is checked
+                return succeeded
+            message = speeding()
+            return succeeded if message is None else EventStatus.Failed(plant, message)
 
         simulator.set_monitor(monitor)
     loop.plant.SetPositionsAndVelocities(loop.plant.GetMyMutableContextFromRoot(context), np.concatenate([q0, v0]))
     try:
         simulator.AdvanceTo(duration)
+        message = speeding() if speeding is not None else None  # the last steps may fall between checks
+        if message is not None:
+            raise RuntimeError(message)
     except RuntimeError as error:
         raise RuntimeError(
             f"{loop.controller.get_name()}: simulation failed at t = {context.get_time():.6g} s: {error}"

@@ -67,12 +67,13 @@ class RigidBodyTerms:
         """
         n = self.num_velocities
         v = x[n:]
-        return self.polarised_terms(np.concatenate([x[:n], 0.5 * (v + w)]), 0.5 * (v - w), a)
+        return self.polarised_terms(np.concatenate([x[:n], 0.5 * (v + w)]), a, 0.5 * (v - w))
 
-    def polarised_terms(self, mean_state: np.ndarray, half_difference: np.ndarray, a: np.ndarray) -> np.ndarray:
+    def polarised_terms(self, mean_state: np.ndarray, a: np.ndarray, half_difference: np.ndarray) -> np.ndarray:
         """``M(q) a + C(q, v) w + g(q)`` from ``mean_state = [q; (v + w) / 2]`` and ``half_difference =
-        (v - w) / 2``, in five Drake calls (module docstring); a law that forms those vectors in one product
-        with its inputs calls this directly. The context is left at ``(q, (v - w) / 2)``.
+        (v - w) / 2`` (state, acceleration, velocity: the order of :meth:`passivity_terms`), in five Drake
+        calls (module docstring); a law that forms those vectors in one product with its inputs calls this
+        directly. The context is left at ``(q, (v - w) / 2)``.
         """
         plant, context = self.plant, self._context
         plant.SetPositionsAndVelocities(context, mean_state)

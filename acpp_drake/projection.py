@@ -17,10 +17,7 @@ def acpp_euler_step(a_hat: np.ndarray, nu: np.ndarray, beta: float, period: floa
     rate, possibly over several samples. ``beta`` and ``period`` are assumed validated.
     """
     restore = (a_hat <= beta) & (nu <= 0.0)
-    step = period * nu
-    step += a_hat
-    step[restore] = beta
-    return step
+    return np.where(restore, beta, a_hat + period * nu)
 
 
 def box_euler_step(phi: np.ndarray, rate: np.ndarray, lower: np.ndarray, period: float) -> np.ndarray:

@@ -479,7 +479,7 @@ class OperationalSpaceRegressors:
         return self._context
 
     def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
-        """Writes ``[q; v]`` (one call) and evaluates ``x``, ``J``, the ``M_k`` and ``nv``."""
+        """Writes ``[q; v]`` (one call) and evaluates ``x``, ``J``, ``nv`` and the products ``M_k nv``."""
         n = self.num_velocities
         q, v = _vector(q, n, "q"), _vector(v, n, "v")
         context, kinematics = self._context, self.kinematics
@@ -494,8 +494,9 @@ class OperationalSpaceRegressors:
 
     @property
     def M_k(self) -> np.ndarray:
-        """``(l, n, n)``: the basis matrices at the state of the last ``set_state`` (the law itself only
-        needs their products with ``nv``)."""
+        """``(l, n, n)``: the basis matrices at the state of the last ``set_state``, evaluated from
+        :attr:`context` when first read (so leave that context at that state); the law itself only needs
+        their products with ``nv``."""
         if self._M_k is None:
             self._M_k = self.basis.matrices(self._context)
         return self._M_k

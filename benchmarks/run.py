@@ -172,7 +172,7 @@ def floor(samples: int, loop: dict) -> dict:
         start = time.perf_counter()
         for i in range(samples):
             mean_state[0] += 1e-9  # a new state each time, as in a simulation
-            terms.polarised_terms(mean_state, half_difference[:7], a[:7])
+            terms.polarised_terms(mean_state, a[:7], half_difference[:7])
         batches.append((time.perf_counter() - start) / samples * 1e6)
     drake_update = update_cost(joint_space_run("drake_idc", 1e-3).make_controller(), fix_joint_inputs(7), samples)
     step_us = loop["wall_s"]["drake_idc"] / loop["steps"] * 1e6

@@ -12,7 +12,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.trajectories import PiecewisePolynomial
 
-from acpp_drake import models
+from acpp_drake import diagrams, models
 from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
     AdaptiveOperationalSpaceController,
@@ -163,6 +163,24 @@ def test_diverging_run_stops_with_the_controller_and_the_time():
     )  # fmt: skip
     with pytest.raises(RuntimeError, match=r"pd_T0\.2: simulation failed at t = [0-9.]+ s.*diverging run: joint 5"):
         run.execute()
+
+
+def test_the_speed_check_covers_the_initial_and_the_final_state(monkeypatch):
+    """Between the initial and the final state the speed is checked every SPEED_CHECK_STRIDE steps only."""
+    plant = models.make_control_plant("lbr4p")
+    limit = plant.GetVelocityUpperLimits()[4]
+    push = np.zeros(7)
+    push[4] = 3.0  # the set-point drives joint 5 faster
+    loop = build_joint_space_loop(PDController(plant, kp=1e4, kv=1.0, period=1e-3), push, monitor_plant=False)
+    v0 = np.zeros(7)
+    v0[4] = 5 * limit  # the check's factor is 3
+    with pytest.raises(RuntimeError, match=r"PDController: simulation failed at t = 0 s: .*diverging run: joint 5"):
+        simulate(loop, np.zeros(7), 0.0005, v0=v0)  # one step: never reaches a periodic check
+    monkeypatch.setattr(diagrams, "SPEED_CHECK_STRIDE", 10**9)  # only the initial and the final check remain
+    v0[4] = 2.99 * limit  # below 3x at the start, 3.09x after 5 ms
+    with pytest.raises(RuntimeError, match=r"simulation failed at t = 0\.005 s: diverging run: joint 5 speed"):
+        simulate(loop, np.zeros(7), 0.005, v0=v0)
+    simulate(loop, np.zeros(7), 0.005, v0=v0, speed_limit_factor=3.2)  # stays below 3.2x: no error
 
 
 def test_diverging_experiment_exits_1_with_one_line(tmp_path):

@@ -1,12 +1,16 @@
 """One update of each operational-space controller against numpy written from Tee & Yan's equations,
 with the planar arm's kinematics and inertia written out by hand (ERRATA B7)."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+from pydrake.multibody.tree import JacobianWrtVariable
 
-from acpp_drake import models
+from acpp_drake import models, regressors
 from acpp_drake.controllers import AdaptiveOperationalSpaceController, OperationalSpaceController
 from acpp_drake.diagrams import build_operational_space_loop, simulate
+from acpp_drake.regressors import OperationalSpaceRegressors
 from acpp_drake.trajectories import CircleTaskTrajectory, SinusoidalTorque
 from reference import christoffel_matrix
 
@@ -14,6 +18,7 @@ T = 1e-3
 PAPER = dict(kz=2.0, knu=4.0, gamma=0.5, gamma_d=0.1, gamma_n=0.8, epsilon=1.6, initial_beta=0.01,
              initial_phi_d=0.5, phi_d_min=0.01)  # fmt: skip
 TASK = dict(frame="planar3_tip", task_rows=(0, 1))
+ARM3_SPATIAL = Path(__file__).resolve().parent / "data" / "arm3_spatial.urdf"
 
 
 def kinematics(q):
@@ -223,3 +228,96 @@ def test_short_closed_loops_stay_bounded_and_osc_tracks():
     osc = OperationalSpaceController(models.make_control_plant("planar3"), **TASK, kz=2, knu=4)
     logs = simulate(build_operational_space_loop(osc, CircleTaskTrajectory(), torque(), log_period=0.01), [np.pi / 4] * 3, 6.0)
     assert np.linalg.norm(logs["task_error"][-1, :2]) < 1e-4
+
+
+# A 3-DoF spatial arm with gravity doing work, products of inertia, rotor inertia (the "known" parameter)
+# and an actuator order that is not the joint order; matrix gains. Built from Drake's own M, J, Jdot v,
+# C qdot, G and the library's explicit (separately tested) psi_n, psi_g and robust regressor matrices.
+ARM3 = dict(frame="arm3_link_3", task_rows=(0, 2))
+KZ, KNU = np.array([[2.0, 0.3], [0.3, 1.5]]), np.array([[4.0, 0.5], [0.5, 3.0]])
+
+
+def arm3_case(seed):
+    rng = np.random.default_rng(seed)
+    q = np.array([0.3, 0.8, 0.6]) + rng.uniform(-0.3, 0.3, 3)
+    return q, rng.uniform(-0.5, 0.5, 3), rng.uniform(-0.5, 0.5, 6), rng.uniform(-0.3, 0.3, 3)
+
+
+def arm3_drake_terms(plant, q, v):
+    context = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(context, np.concatenate([q, v]))
+    frame, world = plant.GetFrameByName(ARM3["frame"]), plant.world_frame()
+    rows = list(ARM3["task_rows"])
+    x = plant.CalcPointsPositions(context, frame, np.zeros(3), world)[rows, 0]
+    J = plant.CalcJacobianTranslationalVelocity(context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world)[rows]
+    Jdot_v = plant.CalcBiasTranslationalAcceleration(context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world)[rows, 0]
+    h = plant.CalcBiasTerm(context) - plant.CalcGravityGeneralizedForces(context)  # C qdot + G
+    return x, J, Jdot_v, plant.CalcMassMatrix(context), h
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_adaptive_update_on_a_spatial_arm_with_gravity(seed):
+    plant = models.make_true_plant(ARM3_SPATIAL)
+    controller = AdaptiveOperationalSpaceController(
+        plant, **ARM3, kz=KZ, knu=KNU, gamma=0.5, gamma_d=0.15, gamma_n=0.8, gamma_g=0.3, epsilon=1.0,
+        initial_beta=0.3, initial_phi_d=0.5, phi_d_min=0.01, period=1e-2, denominator_tolerance=1e-9,
+    )  # fmt: skip
+    names, slices = controller.parameter_names, controller.estimate_slices
+    assert "known" in names and slices["phi_g_hat"].stop > slices["phi_g_hat"].start  # gravity does work
+    reference = OperationalSpaceRegressors(models.make_true_plant(ARM3_SPATIAL), ARM3["frame"], ARM3["task_rows"])
+    q, v, trajectory, tau_n = arm3_case(seed)
+    context = fix_inputs(controller, q, v, trajectory, tau_n)
+    rng = np.random.default_rng(20 + seed)
+    estimates = rng.uniform(0.05, 1.0, slices["phi_g_hat"].stop)
+    adapted = np.array([name != "known" for name in names])
+    for key in ("phi_d_hat", "phi_n_hat"):
+        estimates[slices[key]][~adapted] = 1.0  # the known coefficient
+    estimates[slices["phi_d_hat"].start] = 0.0100001  # next to the bound
+    context.get_mutable_discrete_state(2).SetFromVector(estimates)
+    values = controller.EvalUniquePeriodicDiscreteUpdate(context)
+    torque, task_error, next_estimates, d_hat_out = (values.get_vector(i).CopyToVector() for i in range(4))
+
+    x, J, _, _, _ = arm3_drake_terms(plant, q, v)
+    beta, phi_d, phi_n, phi_g = (estimates[slices[key]] for key in ("beta_hat", "phi_d_hat", "phi_n_hat", "phi_g_hat"))
+    beta = float(beta[0])
+    z = x - trajectory[:2]
+    nu = J @ v - (trajectory[2:4] - KZ @ z)  # (18)-(19)
+    alphadot = trajectory[4:] - KZ @ (J @ v - trajectory[2:4])
+    reference.set_state(q, v)
+    nv = np.cross(J[0], J[1])
+    psi_d = np.array([np.linalg.det(J @ J.T) * nv @ Mk @ nv for Mk in reference.M_k])  # (13), B2
+    psi_n, psi_g = reference.psi_n(tau_n), -reference.psi_g()
+    psi = regressors.robust_regressor(nu, v, alphadot)
+    w = psi.T @ nu
+    d_hat = psi_d @ phi_d
+    robust = psi @ w * beta**2 / (np.linalg.norm(w) * beta + 1.0 * nu @ nu)
+    f_u = (-KNU @ nu - z - psi_n @ phi_n - psi_g @ phi_g - robust) / d_hat  # (37) with eq 25's gravity
+    np.testing.assert_allclose(plant.MakeActuationMatrix() @ torque, J.T @ f_u + tau_n, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(task_error, np.concatenate([z, nu]), atol=1e-12)
+    np.testing.assert_allclose(d_hat_out, [d_hat], rtol=1e-12)
+    gamma_d, gamma_n = np.where(adapted, 0.15, 0.0), np.where(adapted, 0.8, 0.0)  # the known coefficient stays 1
+    expected = np.concatenate([
+        [beta + 1e-2 * 0.5 * np.linalg.norm(w)],  # (41)
+        np.maximum(phi_d + 1e-2 * gamma_d * psi_d * (nu @ f_u), np.where(adapted, 0.01, -np.inf)),  # (42), box
+        phi_n + 1e-2 * gamma_n * (psi_n.T @ nu),  # (44)
+        phi_g + 1e-2 * 0.3 * (psi_g.T @ nu),  # (43)
+    ])  # fmt: skip
+    np.testing.assert_allclose(next_estimates - estimates, expected - estimates, rtol=1e-9, atol=1e-15)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_classic_osc_on_a_spatial_arm_with_gravity(seed):
+    plant = models.make_true_plant(ARM3_SPATIAL)
+    controller = OperationalSpaceController(plant, **ARM3, kz=KZ, knu=KNU)
+    q, v, trajectory, tau_n = arm3_case(seed)
+    context = fix_inputs(controller, q, v, trajectory, tau_n)
+    torque = controller.EvalUniquePeriodicDiscreteUpdate(context).get_vector(0).CopyToVector()
+    x, J, Jdot_v, M, h = arm3_drake_terms(plant, q, v)
+    Lambda = np.linalg.inv(J @ np.linalg.inv(M) @ J.T)  # (7)
+    Jbar = np.linalg.inv(M) @ J.T @ Lambda  # (5)
+    z = x - trajectory[:2]
+    nu = J @ v - (trajectory[2:4] - KZ @ z)
+    alphadot = trajectory[4:] - KZ @ (J @ v - trajectory[2:4])
+    f = Lambda @ (alphadot - KNU @ nu - z - Jdot_v) + Jbar.T @ h
+    expected = J.T @ f + (np.eye(3) - J.T @ Jbar.T) @ tau_n  # (4)
+    np.testing.assert_allclose(plant.MakeActuationMatrix() @ torque, expected, rtol=1e-9, atol=1e-12)

@@ -19,6 +19,8 @@ def test_acpp_step_properties():
         assert np.all(step[restore] == beta)  # exactly on the bound, in one step
         np.testing.assert_array_equal(step[~restore], a[~restore] + T * nu[~restore])  # nominal otherwise
         assert np.all(step >= np.minimum(a + T * nu, beta))  # never below what the nominal law gives
+    assert acpp_euler_step(0.01, -1.0, 0.015, 1e-3) == 0.015  # scalars work too
+    assert acpp_euler_step(0.02, -1.0, 0.015, 1e-3) == 0.02 - 1e-3
 
 
 def test_acpp_estimates_below_beta_never_persist_while_pushed_down():

@@ -122,7 +122,7 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
         y = self._linear @ u
         mean_state, half_difference, qddot_r = y[: 2 * n], y[2 * n : 3 * n], y[3 * n : 4 * n]
         feedback, minus_gamma_s = y[4 * n : 5 * n], y[5 * n :]
-        tau = self._terms.polarised_terms(mean_state, half_difference, qddot_r)  # M qddot_r + C qdot_r + g
+        tau = self._terms.polarised_terms(mean_state, qddot_r, half_difference)  # M qddot_r + C qdot_r + g
         tau += feedback
         tau += qddot_r * a_hat
         nu = qddot_r * minus_gamma_s  # eq (10): -L_m diag(qddot_r) s

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -64,7 +63,7 @@ class _OperationalSpaceController(SampledController):
 
     def _errors(self, x, xdot, trajectory):
         """``(z, nu, alphadot, [z; nu])`` with ``z = x - x_d``, ``nu = xdot - xdot_d + K_z z`` and
-        ``alphadot = xddot_d - K_z (xdot - xdot_d)``; the last is a view (the ``task_error`` state)."""
+        ``alphadot = xddot_d - K_z (xdot - xdot_d)``; all four are views of one new array."""
         m = self._m
         errors = self._error_map @ np.concatenate([x, xdot, trajectory])
         return errors[:m], errors[m : 2 * m], errors[2 * m :], errors[: 2 * m]
