@@ -8,6 +8,7 @@ from acpp_drake import models
 from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
     IDFLController,
+    JointSpaceController,
     PDController,
     SampledInverseDynamicsController,
 )
@@ -216,3 +217,33 @@ def test_bad_gains_are_rejected_at_construction(kwargs, match):
         AdaptiveActuatorInertiaController(models.make_control_plant("lbr4p"), **arguments)
     if "kp" in kwargs and np.ndim(kwargs["kp"]) == 2:
         assert "symmetric" in str(error.value)
+
+
+class _GravityCompensatedPD(JointSpaceController):
+    """A law written the way the README says: u = g(q) - K_p qtilde - K_v qtilde_dot + qddot_d, with a
+    state group counting samples."""
+
+    def __init__(self, plant, Kp, Kv):
+        super().__init__(plant, PERIOD)
+        self._map = self._input_map(-Kp, -Kv, Kp, Kv, 1.0)
+        self._count = self._declare_state([0.0], output="samples")
+
+    def _control(self, context, u):
+        self._terms.set_full_state(u[: 2 * self._n])
+        count = context.get_discrete_state(self._count).get_value()
+        return self._map @ u + self._terms.gravity(), [count + 1.0]
+
+
+def test_a_user_law_on_the_base_class():
+    """The extension point: stacked inputs, _input_map, an extra state group, the actuator order."""
+    plant = models.make_control_plant(ROOT_ARM3)
+    n = plant.num_velocities()
+    Kp, Kv = spd(n, 1), spd(n, 2)
+    law = _GravityCompensatedPD(plant, Kp, Kv)
+    q, v, q_d, v_d, a_d = random_inputs(n, 3)
+    torque, samples = one_update(law, q, v, q_d, v_d, a_d)
+    expected = gravity(plant, q) - Kp @ (q - q_d) - Kv @ (v - v_d) + a_d
+    np.testing.assert_allclose(plant.MakeActuationMatrix() @ torque, expected, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(samples, [1.0])
+    torque, _ = one_update(law, q, v, q_d, v_d)  # desired_acceleration unconnected reads as zero
+    np.testing.assert_allclose(plant.MakeActuationMatrix() @ torque, expected - a_d, rtol=1e-12, atol=1e-12)
