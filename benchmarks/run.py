@@ -12,7 +12,8 @@
 5. The floor of a Python controller: a discrete update that only reads its ports and writes its state, and
    ACPP's five Drake calls alone, against the budget that a 1.2x closed loop would leave.
 
-Every ratio is measured inside this one process run. Not a test: it prints figures and asserts nothing.
+Every ratio is measured inside this one process run; the per-step figures (2, 3, 5) are medians over
+rounds in which every compared batch runs once, in turn. Not a test: it prints figures and asserts nothing.
 """
 
 import argparse
@@ -62,19 +63,42 @@ def closed_loop(duration: float, repeats: int) -> dict:
     return {"wall_s": wall, "ratios": ratios, "steps": round(duration / 1e-3)}
 
 
-def update_cost(system, fix_inputs, samples: int) -> float:
-    """Median over 5 batches of the cost [us] of one periodic discrete update, as the Simulator computes it
-    (advancing the context time invalidates the cached result, so every call recomputes)."""
+def interleaved(batches: dict, rounds: int) -> dict:
+    """Median over ``rounds`` of each batch's cost [us per call]; every round runs every batch once, in
+    turn, so a slow spell of this shared machine hits all of them alike."""
+    costs = {name: [] for name in batches}
+    for round_index in range(rounds):
+        for name, batch in batches.items():
+            costs[name].append(batch(round_index))
+    return {name: statistics.median(values) for name, values in costs.items()}
+
+
+def update_batch(system, fix_inputs, samples: int):
+    """A batch of ``samples`` periodic discrete updates, as the Simulator computes them (advancing the
+    context time invalidates the cached result, so every call recomputes); returns us per update."""
     context = system.CreateDefaultContext()
     fix_inputs(system, context)
-    batches = []
-    for batch in range(5):
+
+    def batch(round_index: int) -> float:
         start = time.perf_counter()
         for i in range(samples):
-            context.SetTime((batch * samples + i) * 1e-3)
+            context.SetTime((round_index * samples + i) * 1e-3)
             system.EvalUniquePeriodicDiscreteUpdate(context)
-        batches.append((time.perf_counter() - start) / samples * 1e6)
-    return statistics.median(batches)
+        return (time.perf_counter() - start) / samples * 1e6
+
+    return batch
+
+
+def call_batch(function, samples: int):
+    """A batch of ``samples`` calls ``function(i)``; returns us per call."""
+
+    def batch(round_index: int) -> float:
+        start = time.perf_counter()
+        for i in range(samples):
+            function(round_index * samples + i)
+        return (time.perf_counter() - start) / samples * 1e6
+
+    return batch
 
 
 def fix_joint_inputs(n):
@@ -95,10 +119,10 @@ def fix_task_inputs(system, context):
     system.GetInputPort("nullspace_torque").FixValue(context, np.array([0.1, 0.1, 0.02]))
 
 
-def update_costs(samples: int) -> dict:
-    costs = {name: update_cost(joint_space_run(name, 1e-3).make_controller(), fix_joint_inputs(7), samples) for name in CONTROLLERS}
+def update_costs(samples: int, rounds: int) -> dict:
+    batches = {name: update_batch(joint_space_run(name, 1e-3).make_controller(), fix_joint_inputs(7), samples) for name in CONTROLLERS}
     task = dict(frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0)
-    costs["aosc_planar3"] = update_cost(
+    batches["aosc_planar3"] = update_batch(
         AdaptiveOperationalSpaceController(
             models.make_control_plant("planar3"), gamma=0.5, gamma_d=0.1, gamma_n=0.8, epsilon=1.6,
             initial_beta=0.01, initial_phi_d=0.5, phi_d_min=0.01, **task,
@@ -106,8 +130,8 @@ def update_costs(samples: int) -> dict:
         fix_task_inputs,
         samples,
     )
-    costs["osc_planar3"] = update_cost(OperationalSpaceController(models.make_control_plant("planar3"), **task), fix_task_inputs, samples)
-    return costs
+    batches["osc_planar3"] = update_batch(OperationalSpaceController(models.make_control_plant("planar3"), **task), fix_task_inputs, samples)
+    return interleaved(batches, rounds)
 
 
 def chain_urdf(n: int) -> str:
@@ -134,26 +158,25 @@ def chain_urdf(n: int) -> str:
     return '<?xml version="1.0"?><robot name="chain" xmlns:drake="http://drake.mit.edu">' + "".join(links + joints) + "</robot>"
 
 
-def scaling(sizes, samples: int) -> list[dict]:
-    rows = []
+def scaling(sizes, samples: int, rounds: int) -> list[dict]:
+    batches = {}
     with tempfile.TemporaryDirectory() as folder:
         for n in sizes:
             path = Path(folder) / f"chain{n}.urdf"
             path.write_text(chain_urdf(n))
             run = joint_space_run("acpp", 1e-3, model=str(path), n=n)
-            acpp_us = update_cost(run.make_controller(), fix_joint_inputs(n), samples)
+            batches[("acpp", n)] = update_batch(run.make_controller(), fix_joint_inputs(n), samples)
             plant = models.make_control_plant(path)
             context = plant.CreateDefaultContext()
             q = np.random.default_rng(0).uniform(-1, 1, n)
-            batches = []
-            for _ in range(5):
-                start = time.perf_counter()
-                for i in range(samples):
-                    plant.SetPositions(context, q + 1e-9 * i)
-                    plant.CalcMassMatrix(context)
-                batches.append((time.perf_counter() - start) / samples * 1e6)
-            rows.append({"n": n, "acpp_us": acpp_us, "mass_matrix_us": statistics.median(batches)})
-    return rows
+
+            def mass_matrix(i, plant=plant, context=context, q=q):
+                plant.SetPositions(context, q + 1e-9 * i)  # a new state each time
+                plant.CalcMassMatrix(context)
+
+            batches[("mass_matrix", n)] = call_batch(mass_matrix, samples)
+        costs = interleaved(batches, rounds)
+    return [{"n": n, "acpp_us": costs[("acpp", n)], "mass_matrix_us": costs[("mass_matrix", n)]} for n in sizes]
 
 
 class _NoOpController(JointSpaceController):
@@ -163,24 +186,28 @@ class _NoOpController(JointSpaceController):
         return np.zeros(self._n), []
 
 
-def floor(samples: int, loop: dict) -> dict:
-    python_update = update_cost(_NoOpController(models.make_control_plant("lbr4p"), 1e-3), fix_joint_inputs(7), samples)
+def floor(samples: int, rounds: int, loop: dict) -> dict:
     terms = RigidBodyTerms(models.make_control_plant("lbr4p"))
     mean_state, half_difference, a = np.random.default_rng(1).uniform(-1, 1, (3, 14))
-    batches = []
-    for _ in range(5):
-        start = time.perf_counter()
-        for i in range(samples):
-            mean_state[0] += 1e-9  # a new state each time, as in a simulation
-            terms.polarised_terms(mean_state, a[:7], half_difference[:7])
-        batches.append((time.perf_counter() - start) / samples * 1e6)
-    drake_update = update_cost(joint_space_run("drake_idc", 1e-3).make_controller(), fix_joint_inputs(7), samples)
+
+    def drake_calls(i):
+        mean_state[0] = 1e-9 * i  # a new state each time, as in a simulation
+        terms.polarised_terms(mean_state, a[:7], half_difference[:7])
+
+    costs = interleaved(
+        {
+            "python_update": update_batch(_NoOpController(models.make_control_plant("lbr4p"), 1e-3), fix_joint_inputs(7), samples),
+            "acpp_drake_calls": call_batch(drake_calls, samples),
+            "drake_update": update_batch(joint_space_run("drake_idc", 1e-3).make_controller(), fix_joint_inputs(7), samples),
+        },
+        rounds,
+    )
     step_us = loop["wall_s"]["drake_idc"] / loop["steps"] * 1e6
     return {
-        "python_update_us": python_update,
-        "acpp_drake_calls_us": statistics.median(batches),
+        "python_update_us": costs["python_update"],
+        "acpp_drake_calls_us": costs["acpp_drake_calls"],
         "drake_idc_loop_step_us": step_us,
-        "budget_1.2x_us": drake_update + 0.2 * step_us,
+        "budget_1.2x_us": costs["drake_update"] + 0.2 * step_us,
     }
 
 
@@ -201,17 +228,17 @@ def main(argv=None) -> None:
     parser.add_argument("--quick", action="store_true", help="shorter runs and fewer repeats (smoke experiments)")
     arguments = parser.parse_args(argv)
     quick = arguments.quick
-    samples = 300 if quick else 2000
+    samples, rounds = (300, 3) if quick else (500, 15)
     print(f"machine: {platform.processor() or platform.machine()}, {platform.python_implementation()} {platform.python_version()}")
-    loop = closed_loop(2.0 if quick else 10.0, 3 if quick else 5)
+    loop = closed_loop(2.0 if quick else 10.0, 3 if quick else 9)
     print("\n1. closed loop, LBR4+, 1 kHz, median wall time [s] and ratio over Drake's InverseDynamicsController")
     for name in CONTROLLERS:
         print(f"   {name:10s} {loop['wall_s'][name]:7.3f} s   x{loop['ratios'][f'{name}_over_drake_idc']:.2f}")
-    costs = update_costs(samples)
+    costs = update_costs(samples, rounds)
     print("\n2. per-step update cost [us]")
     for name, value in costs.items():
         print(f"   {name:14s} {value:7.1f}")
-    rows = scaling([3, 7, 14, 28], samples)
+    rows = scaling([3, 7, 14, 28], samples, rounds)
     print("\n3. scaling: n, ACPP update [us], CalcMassMatrix [us], ratio")
     for row in rows:
         print(f"   {row['n']:3d} {row['acpp_us']:8.1f} {row['mass_matrix_us']:8.2f} {row['acpp_us'] / row['mass_matrix_us']:7.1f}")
@@ -219,7 +246,7 @@ def main(argv=None) -> None:
     print(f"   growth from n = {rows[0]['n']} to {rows[-1]['n']}: ACPP x{growth[0]:.2f}, CalcMassMatrix x{growth[1]:.2f}")
     walls = experiment_wall(quick)
     print(f"\n4. experiment wall time [s]{' (smoke)' if quick else ''}: " + ", ".join(f"{k} {v:.1f}" for k, v in walls.items()))
-    limits = floor(samples, loop)
+    limits = floor(samples, rounds, loop)
     print("\n5. floor [us]: " + ", ".join(f"{k.removesuffix('_us')} {v:.1f}" for k, v in limits.items()))
     if arguments.json:
         figures = {

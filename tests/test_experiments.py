@@ -111,3 +111,20 @@ def test_aosc_smoke_writes_every_output(tmp_path):
     again = run("aosc_planar3.py", "--smoke", "--out", tmp_path / "again")
     assert again.returncode == 0, again.stderr
     assert (tmp_path / "again" / "results.json").read_bytes() == (out / "results.json").read_bytes()
+
+
+def test_benchmark_program_runs_and_writes_every_figure(tmp_path):
+    """Benchmarks are not tests: this keeps benchmarks/run.py working and asserts no timing."""
+    figures = tmp_path / "benchmarks.json"
+    result = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "run.py"), "--quick", "--json", str(figures)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    data = json.loads(figures.read_text())
+    controllers = {"idfl", "pd", "acpp", "adaptive", "drake_idc"}
+    assert all(data[f"{name}_over_drake_idc"] > 0 for name in controllers) and data["quick"] is True
+    assert set(data["update_us"]) == controllers | {"aosc_planar3", "osc_planar3"}
+    assert [row["n"] for row in data["scaling"]] == [3, 7, 14, 28]
+    assert set(data["experiment_wall_s"]) == {"acpp_lbr4p", "aosc_planar3"}
+    assert set(data["floor"]) == {"python_update_us", "acpp_drake_calls_us", "drake_idc_loop_step_us", "budget_1.2x_us"}
