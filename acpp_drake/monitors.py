@@ -38,7 +38,6 @@ class InertiaConditioningMonitor(LeafSystem):
         self.set_name("inertia_conditioning_monitor")
         self._terms = RigidBodyTerms(plant)
         n = self._terms.num_velocities
-        self._n = n
         self._state = self.DeclareVectorInputPort("estimated_state", 2 * n)
         self.DeclareVectorOutputPort("singular_values", n, self._calc_singular_values)
         self.DeclareVectorOutputPort("condition_number", 1, self._calc_condition_number)
@@ -48,8 +47,7 @@ class InertiaConditioningMonitor(LeafSystem):
             self.DeclareVectorOutputPort("estimated_min_eigenvalue", 1, self._calc_estimated_min_eigenvalue)
 
     def _mass_matrix(self, context: Context) -> np.ndarray:
-        x = self._state.Eval(context)
-        self._terms.set_state(x[: self._n], x[self._n :])
+        self._terms.set_full_state(self._state.Eval(context))
         return self._terms.mass_matrix()
 
     def _estimated_mass_matrix(self, context: Context) -> np.ndarray:

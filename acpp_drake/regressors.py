@@ -481,9 +481,12 @@ class OperationalSpaceRegressors:
     def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
         """Writes ``[q; v]`` (one call) and evaluates ``x``, ``J``, ``nv`` and the products ``M_k nv``."""
         n = self.num_velocities
-        q, v = _vector(q, n, "q"), _vector(v, n, "v")
+        self.set_full_state(np.concatenate([_vector(q, n, "q"), _vector(v, n, "v")]))
+
+    def set_full_state(self, state: np.ndarray) -> None:
+        """:meth:`set_state` from ``state = [q; v]`` in one vector."""
         context, kinematics = self._context, self.kinematics
-        self.plant.SetPositionsAndVelocities(context, np.concatenate([q, v]))
+        self.plant.SetPositionsAndVelocities(context, _vector(state, 2 * self.num_velocities, "state"))
         self.x = kinematics.position(context)
         self.J = kinematics.jacobian(context)
         self.nv = generalized_cross_product(self.J)

@@ -52,7 +52,8 @@ class _OperationalSpaceController(SampledController):
         self._declare_input("nullspace_torque", self._n, optional=True)
         self._task_error = self._declare_state(np.zeros(2 * m), output="task_error")
         n = self._n
-        self._slices = (slice(0, n), slice(n, 2 * n), slice(2 * n, 2 * n + 3 * m), slice(2 * n + 3 * m, 3 * n + 3 * m))
+        # Where v, the task trajectory and tau_n sit in the stacked inputs (the state [q; v] is u[:2n]).
+        self._parts = (slice(n, 2 * n), slice(2 * n, 2 * n + 3 * m), slice(2 * n + 3 * m, 3 * n + 3 * m))
 
     def _check_singularity(self, context, det_JJt: float) -> None:
         if det_JJt < self._tolerance:
@@ -117,11 +118,11 @@ class OperationalSpaceController(_OperationalSpaceController):
 
     def _control(self, context, u):
         n, terms, kinematics = self._n, self._terms, self._kinematics
-        trajectory, tau_n = u[self._slices[2]], u[self._slices[3]]
+        v, trajectory, tau_n = (u[part] for part in self._parts)
         terms.set_full_state(u[: 2 * n])
         J = kinematics.jacobian(terms.context)
         self._check_singularity(context, _determinant(J @ J.T))
-        z, nu, alphadot, task_error = self._errors(kinematics.position(terms.context), J @ u[n : 2 * n], trajectory)
+        z, nu, alphadot, task_error = self._errors(kinematics.position(terms.context), J @ v, trajectory)
         Minv_Jt = np.linalg.solve(terms.mass_matrix(), J.T)
         Lambda_inverse = J @ Minv_Jt
         # With Jbar^T = Lambda (M^-1 J^T)^T, eq (4) is tau = J^T f' + tau_n with one product by Lambda:
@@ -269,8 +270,8 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
 
     def _control(self, context, u):
         n, regressors, T = self._n, self._regressors, self._period
-        q, v, trajectory, tau_n = (u[part] for part in self._slices)
-        regressors.set_state(q, v)
+        v, trajectory, tau_n = (u[part] for part in self._parts)
+        regressors.set_full_state(u[: 2 * n])
         self._check_singularity(context, regressors.det_JJt)
         J = regressors.J
         z, nu, alphadot, task_error = self._errors(regressors.x, J @ v, trajectory)
