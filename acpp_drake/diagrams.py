@@ -73,7 +73,7 @@ def build_joint_space_loop(
     controller: System,
     desired,
     *,
-    model: str = "lbr4p",
+    model: models.ModelSource = "lbr4p",
     actuator_set: str | None = None,
     reflected_inertia_scale: float = 1.0,
     monitor_plant: MultibodyPlant | Literal[False] | None = None,
@@ -138,7 +138,7 @@ def build_operational_space_loop(
     task_trajectory: System,
     nullspace_torque: System | None = None,
     *,
-    model: str = "planar3",
+    model: models.ModelSource = "planar3",
     log_period: float | None = None,
 ) -> ClosedLoop:
     """Wires the true plant of ``model`` in closed loop with a task-space ``controller``.
@@ -264,7 +264,7 @@ def simulate(
     return logs
 
 
-def write_replay(model: str, t: np.ndarray, q: np.ndarray, path: str | Path, frames_per_second: float = 32.0) -> Path:
+def write_replay(model: models.ModelSource, t: np.ndarray, q: np.ndarray, path: str | Path, frames_per_second: float = 32.0) -> Path:
     """Writes the motion ``q(t)`` of ``model`` as a self-contained Meshcat HTML replay (headless).
 
     The frames are drawn from the samples nearest to a ``frames_per_second`` grid, through a visualizer of

@@ -24,6 +24,8 @@ from pydrake.systems.framework import DiagramBuilder
 from acpp_drake import validation
 
 MODEL_FILES = {"lbr4p": "lbr4p.urdf", "planar3": "planar3.urdf"}
+ModelSource = str | Path
+"""A shipped model's name (``"lbr4p"``, ``"planar3"``) or the path of a URDF/SDFormat file."""
 
 
 @dataclass(frozen=True)
@@ -71,7 +73,7 @@ def models_directory() -> Path:
     raise FileNotFoundError(f"acpp_drake model files not found next to {package}")
 
 
-def model_file(model: str) -> Path:
+def model_file(model: ModelSource) -> Path:
     """Path of a shipped model (``"lbr4p"`` or ``"planar3"``) or of a URDF/SDF file given by path."""
     if not isinstance(model, (str, Path)):
         raise TypeError(f"model: expected a model name or a file path, got {type(model).__name__}")
@@ -85,17 +87,48 @@ def model_file(model: str) -> Path:
     return path
 
 
-def true_reflected_inertia(model: str = "lbr4p", actuator_set: str | None = None, scale: float = 1.0) -> np.ndarray:
-    """The diagonal of the true ``M_m`` [kg m^2] for a shipped model: ``scale * eta_i r_i^2``."""
-    sets = ACTUATOR_SETS.get(str(model))
+def file_reflected_inertia(model: ModelSource) -> np.ndarray:
+    """The reflected inertia ``rotor_inertia * gear_ratio^2`` [kg m^2] that a model file declares, in joint
+    (generalized-velocity) order, whatever order its actuators are declared in; zero for a joint whose
+    actuator declares none. Drake reads both values only inside ``<transmission><actuator>`` of a URDF
+    (``drake:rotor_inertia``, ``drake:gear_ratio``; under ``<joint>`` they are silently ignored) and from
+    ``<drake:rotor_inertia>`` / ``<drake:gear_ratio>`` of an SDFormat joint."""
+    plant = MultibodyPlant(0.0)
+    Parser(plant).AddModels(str(model_file(model)))
+    plant.Finalize()
+    values = np.zeros(plant.num_velocities())
+    for index in plant.GetJointActuatorIndices():
+        actuator = plant.get_joint_actuator(index)
+        values[actuator.joint().velocity_start()] = actuator.default_reflected_inertia()
+    return values
+
+
+def _check_scale(scale) -> float:
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not np.isfinite(scale) or scale < 0:
+        raise ValueError(f"reflected_inertia_scale: must be a finite number >= 0, got {scale!r}")
+    return float(scale)
+
+
+def true_reflected_inertia(model: ModelSource = "lbr4p", actuator_set: str | None = None, scale: float = 1.0) -> np.ndarray:
+    """The diagonal of the true ``M_m`` [kg m^2], ``scale * eta_i r_i^2``, in joint order.
+
+    For a shipped model the values come from ``actuator_set`` (default: the model's default set, see
+    :data:`ACTUATOR_SETS`); for a model file given by path, from the file itself
+    (:func:`file_reflected_inertia`), and ``actuator_set`` must be None.
+    """
+    scale = _check_scale(scale)
+    sets = ACTUATOR_SETS.get(str(model)) if isinstance(model, str) else None
     if sets is None:
-        raise ValueError(f"model: actuator sets are known only for {sorted(ACTUATOR_SETS)}, got {model!r}")
+        if actuator_set is not None:
+            raise ValueError(
+                f"actuator_set: named actuator sets exist only for the shipped models {sorted(ACTUATOR_SETS)}; "
+                f"a model file ({str(model)!r}) carries its own rotor inertias and gear ratios: leave actuator_set=None"
+            )
+        return scale * file_reflected_inertia(model)
     name = DEFAULT_ACTUATOR_SET[str(model)] if actuator_set is None else actuator_set
     if name not in sets:
         raise ValueError(f"actuator_set: expected one of {sorted(sets)} for {model!r}, got {name!r}")
-    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not np.isfinite(scale) or scale < 0:
-        raise ValueError(f"reflected_inertia_scale: must be a finite number >= 0, got {scale!r}")
-    return float(scale) * sets[name].reflected_inertia
+    return scale * sets[name].reflected_inertia
 
 
 def _scaled_urdf(path: Path, mass_scale: float, inertia_scale: float) -> str:
@@ -110,7 +143,7 @@ def _scaled_urdf(path: Path, mass_scale: float, inertia_scale: float) -> str:
     return ElementTree.tostring(root, encoding="unicode")
 
 
-def _load(plant: MultibodyPlant, model: str, reflected_inertia, mass_scale: float = 1.0, inertia_scale: float = 1.0):
+def _load(plant: MultibodyPlant, model: ModelSource, reflected_inertia, mass_scale: float = 1.0, inertia_scale: float = 1.0):
     """Parses the model into ``plant``, finalizes it, and sets every actuator's default reflected inertia.
 
     ``reflected_inertia`` is None (keep the file's values), a scalar for every actuator, or one value per
@@ -137,12 +170,12 @@ def _load(plant: MultibodyPlant, model: str, reflected_inertia, mass_scale: floa
         actuator.set_default_rotor_inertia(float(values[actuator.joint().velocity_start()]))
 
 
-def _true_plant_reflected_inertia(model: str, actuator_set: str | None, reflected_inertia_scale: float):
-    if str(model) in ACTUATOR_SETS:
-        return true_reflected_inertia(model, actuator_set, reflected_inertia_scale)
-    if actuator_set is not None or reflected_inertia_scale != 1.0:
-        raise ValueError("actuator_set: the actuator options apply to the shipped models only")
-    return None
+def _true_plant_reflected_inertia(model: ModelSource, actuator_set: str | None, reflected_inertia_scale: float):
+    """The reflected inertia the true plant gets, or None to keep a model file's own values unchanged."""
+    if not (isinstance(model, str) and model in ACTUATOR_SETS) and actuator_set is None:
+        if _check_scale(reflected_inertia_scale) == 1.0:
+            return None
+    return true_reflected_inertia(model, actuator_set, reflected_inertia_scale)
 
 
 def _check_time_step(time_step) -> float:
@@ -153,7 +186,7 @@ def _check_time_step(time_step) -> float:
 
 def add_true_plant(
     builder: DiagramBuilder,
-    model: str = "lbr4p",
+    model: ModelSource = "lbr4p",
     *,
     time_step: float = 0.0,
     actuator_set: str | None = None,
@@ -161,9 +194,10 @@ def add_true_plant(
 ):
     """Adds the true plant (links + reflected rotor inertia) and a SceneGraph to ``builder``.
 
-    Returns ``(plant, scene_graph)``. ``time_step = 0`` gives a continuous-time plant. For a model file
-    given by path the reflected inertia is the file's own and the actuator options must stay at their
-    defaults.
+    Returns ``(plant, scene_graph)``. ``time_step = 0`` gives a continuous-time plant. ``model`` is a
+    shipped model's name or the path of your own URDF/SDFormat file; for a file, the reflected inertia is
+    the file's own (:func:`file_reflected_inertia`) times ``reflected_inertia_scale``, and ``actuator_set``
+    must stay None.
     """
     reflected = _true_plant_reflected_inertia(model, actuator_set, reflected_inertia_scale)
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=_check_time_step(time_step))
@@ -172,7 +206,7 @@ def add_true_plant(
 
 
 def make_true_plant(
-    model: str = "lbr4p",
+    model: ModelSource = "lbr4p",
     *,
     time_step: float = 0.0,
     actuator_set: str | None = None,
@@ -186,7 +220,7 @@ def make_true_plant(
 
 
 def make_control_plant(
-    model: str = "lbr4p",
+    model: ModelSource = "lbr4p",
     *,
     reflected_inertia=None,
     mass_scale: float = 1.0,

@@ -150,3 +150,27 @@ def test_models_found_from_a_non_editable_install(tmp_path):
     assert result.returncode == 0, result.stderr
     for line in result.stdout.split():
         assert Path(line).is_file() and Path(line).is_relative_to(target)
+
+
+ARM3 = ROOT / "tests" / "data" / "arm3_spatial.urdf"
+# tests/data/arm3_spatial.urdf declares its transmissions in the order 3, 1, 2 (rotor inertia, gear ratio 100).
+ARM3_REFLECTED = np.array([5e-5, 4e-5, 2e-5]) * 100.0**2
+
+
+def test_true_reflected_inertia_of_a_file_is_read_from_the_file_in_joint_order():
+    np.testing.assert_allclose(models.true_reflected_inertia(ARM3), ARM3_REFLECTED, rtol=1e-15)
+    np.testing.assert_allclose(models.true_reflected_inertia(str(ARM3), scale=0.5), 0.5 * ARM3_REFLECTED, rtol=1e-15)
+    with pytest.raises(ValueError, match="^actuator_set: named actuator sets exist only for the shipped models"):
+        models.true_reflected_inertia(ARM3, actuator_set="ott2008")
+
+
+@pytest.mark.parametrize("scale", [1.0, 0.5, 3.0])
+def test_true_plant_of_a_file_adds_the_scaled_reflected_inertia(scale):
+    true = models.make_true_plant(ARM3, reflected_inertia_scale=scale)
+    control = models.make_control_plant(ARM3)
+    true_context, control_context = true.CreateDefaultContext(), control.CreateDefaultContext()
+    q = np.array([0.3, -0.7, 1.1])
+    true.SetPositions(true_context, q)
+    control.SetPositions(control_context, q)
+    difference = true.CalcMassMatrix(true_context) - control.CalcMassMatrix(control_context)
+    np.testing.assert_allclose(difference, np.diag(scale * ARM3_REFLECTED), atol=1e-14)
