@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
+import re
 import sys
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterator
 
 from acpp_drake.config import load_config
 from acpp_drake.validation import positive_scalar
@@ -27,7 +29,8 @@ def load_experiment(schema: type, default_config: Path, default_out: str, descri
 
     ``--config`` replaces ``default_config``; ``--smoke`` caps ``config.duration`` at ``config.smoke_duration``.
     Checks the keys every experiment config has (``duration``, ``accuracy``, ``workers``) and that the
-    output folder can be written.
+    output folder could be created; nothing is written: the program creates the folder
+    (:func:`prepare_output_folder`) once every check has passed, so a rejected command line leaves nothing.
     """
     arguments = parse_arguments(description, default_out, argv)
     config = load_config(schema, arguments.config if arguments.config else default_config)
@@ -37,8 +40,41 @@ def load_experiment(schema: type, default_config: Path, default_out: str, descri
     positive_scalar(config.accuracy, "accuracy")
     if config.workers < 1:
         raise ValueError(f"workers: must be >= 1, got {config.workers}")
-    prepare_output_folder(arguments.out)
+    check_output_folder(arguments.out)
     return arguments, config
+
+
+@contextlib.contextmanager
+def config_keys(keys: dict[str, str]) -> Iterator[None]:
+    """Reports bad values under the config key they came from.
+
+    Inside the block, a ``ValueError``/``TypeError`` whose message starts with a library parameter of
+    ``keys`` (``{"period": "sweep_periods[1]"}``) is raised again starting with the config key instead:
+    ``sweep_periods[1]: must be finite and > 0, got -1.0``, not ``period: ...``.
+    """
+    try:
+        yield
+    except (ValueError, TypeError) as error:
+        match = re.match(r"([A-Za-z_][A-Za-z0-9_]*): ", str(error))
+        if match is None or match.group(1) not in keys:
+            raise
+        raise type(error)(f"{keys[match.group(1)]}: {str(error)[match.end():]}") from None
+
+
+def check_output_folder(path: Path) -> Path:
+    """Checks, without creating anything, that ``path`` is a writable folder or could be created as one."""
+    existing = path
+    while not existing.exists():
+        if existing.parent == existing:
+            break
+        existing = existing.parent
+    if existing != path and existing.is_dir() and os.access(existing, os.W_OK | os.X_OK):
+        return path
+    if not existing.is_dir():
+        raise ValueError(f"--out: cannot create {str(path)!r}: {str(existing)!r} is not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise ValueError(f"--out: {str(existing)!r} is not a writable folder")
+    return path
 
 
 def prepare_output_folder(path: Path) -> Path:

@@ -25,7 +25,7 @@ import numpy as np
 from acpp_drake import cli, models, plotting, runs
 from acpp_drake.config import dump_config
 from acpp_drake.metrics import joint_space_summary
-from acpp_drake.validation import vector
+from acpp_drake.validation import positive_scalar, vector
 
 PROGRAM = "acpp_lbr4p.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "acpp_lbr4p.yaml"
@@ -70,7 +70,9 @@ class Plan:
         self.specs: dict[str, runs.JointSpaceRun] = {}
 
     def request(self, controller, *, period=None, beta=None, initial_estimate=None, actuator_set=None,
-                scale=None, duration=None, replay=False) -> str:  # fmt: skip
+                scale=None, duration=None, replay=False, keys=None) -> str:  # fmt: skip
+        """The name of the run with these settings (the config's where None), added if new. ``keys`` maps
+        the library parameters that come from other config keys to those keys, for error messages."""
         c = self.config
         duration = c.duration if duration is None else duration
         period = c.period if period is None else period
@@ -87,12 +89,15 @@ class Plan:
         if controller == "acpp":
             name += f"_beta{beta:g}"
         if name not in self.specs:
-            self.specs[name] = runs.JointSpaceRun(
+            spec = runs.JointSpaceRun(
                 name=name, controller=controller, q0=tuple(c.q0), q_d=tuple(c.q_d), duration=duration,
                 period=period, kp=c.kp, kv=c.kv, alpha=c.alpha, adaptation_gain=c.adaptation_gain, beta=beta,
                 initial_estimate=initial_estimate, actuator_set=actuator_set, reflected_inertia_scale=scale,
                 accuracy=c.accuracy,
             )  # fmt: skip
+            with cli.config_keys(keys or {}):
+                spec.make_controller()  # every gain is checked before any process starts
+            self.specs[name] = spec
         if replay and self.meshcat:
             self.specs[name] = dataclasses.replace(self.specs[name], replay_html=str(self.out / f"replay_{controller}.html"))
         return name
@@ -102,15 +107,19 @@ def prepare(argv=None):
     arguments, config = cli.load_experiment(AcppExperimentConfig, DEFAULT_CONFIG, "out/acpp_lbr4p", __doc__.splitlines()[0], argv)
     for name in ("q0", "q_d", "initial_estimate"):
         vector(getattr(config, name), 7, name)
-    if config.duration < 10 * max([config.period, *config.sweep_periods]):
-        raise ValueError(f"duration: must be at least 10 sampling periods, got {config.duration:g} s")
     if len(config.sweep_periods) == 0:
         raise ValueError("sweep_periods: needs at least one period")
+    for i, period in enumerate(config.sweep_periods):
+        positive_scalar(period, f"sweep_periods[{i}]")
+    if config.duration < 10 * max([positive_scalar(config.period, "period"), *config.sweep_periods]):
+        raise ValueError(f"duration: must be at least 10 sampling periods, got {config.duration:g} s")
     models.true_reflected_inertia("lbr4p", config.actuator_set, config.reflected_inertia_scale)
-    for scale in config.sensitivity_scales:
-        models.true_reflected_inertia("lbr4p", config.actuator_set, scale)
-    for name in config.sensitivity_actuator_sets:
-        models.true_reflected_inertia("lbr4p", name)
+    for i, scale in enumerate(config.sensitivity_scales):
+        with cli.config_keys({"reflected_inertia_scale": f"sensitivity_scales[{i}]"}):
+            models.true_reflected_inertia("lbr4p", config.actuator_set, scale)
+    for i, name in enumerate(config.sensitivity_actuator_sets):
+        with cli.config_keys({"actuator_set": f"sensitivity_actuator_sets[{i}]"}):
+            models.true_reflected_inertia("lbr4p", name)
     out = arguments.out
     plan = Plan(config, out, arguments.meshcat)
     layout = {
@@ -118,7 +127,8 @@ def prepare(argv=None):
         "simulation_2": {
             "paper_setup": {T: plan.request("acpp", period=T) for T in config.sweep_periods},
             "beta_1e-3": {
-                T: plan.request("acpp", period=T, beta=config.sweep_beta, initial_estimate=[config.sweep_initial_estimate] * 7)
+                T: plan.request("acpp", period=T, beta=config.sweep_beta, initial_estimate=[config.sweep_initial_estimate] * 7,
+                                keys={"beta": "sweep_beta", "initial_estimate": "sweep_initial_estimate"})
                 for T in config.sweep_periods
             },
         },
@@ -132,8 +142,6 @@ def prepare(argv=None):
         layout["sensitivity"][label] = {
             name: plan.request(name, actuator_set=actuator_set, scale=scale) for name in SENSITIVITY_CONTROLLERS
         }
-    for spec in plan.specs.values():
-        spec.make_controller()  # every gain is checked before any process starts
     return config, out, plan, layout, variants
 
 
@@ -179,6 +187,7 @@ def summarize(config, logs, q_d, controller, beta=None):
 
 def execute(prepared) -> None:
     config, out, plan, layout, variants = prepared
+    cli.prepare_output_folder(out)
     start = time.perf_counter()
     print(f"{PROGRAM}: {len(plan.specs)} distinct runs of {config.duration:g} s on {config.workers} processes")
     logs = runs.execute_all(list(plan.specs.values()), workers=config.workers)

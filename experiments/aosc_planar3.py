@@ -28,6 +28,11 @@ DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "aosc_planar3.yam
 # Also the order the runs are handed to the workers: the adaptive law costs ~1.5x Khatib's per step, so
 # its two runs go first (longest first keeps both workers busy until the end).
 RUNS = ("aosc", "aosc_frozen", "osc_exact", "osc_wrong")
+# Library parameters whose config key has another name (the others share the name).
+CONFIG_KEYS = {
+    "mass_scale": "wrong_mass_scale", "inertia_scale": "wrong_inertia_scale", "amplitudes": "nullspace_amplitudes",
+    "angular_frequencies": "nullspace_frequency", "phases": "nullspace_phases",
+}  # fmt: skip
 
 
 @dataclass
@@ -95,8 +100,9 @@ def prepare(argv=None):
     for name in RUNS:
         replay = str(out / f"replay_{name}.html") if arguments.meshcat else None
         spec = runs.OperationalSpaceRun(name=name, replay_html=replay, **kinds[name], **common)
-        spec.make_controller()  # every gain and source parameter is checked before any process starts
-        spec.make_sources()
+        with cli.config_keys(CONFIG_KEYS):
+            spec.make_controller()  # every gain and source parameter is checked before any process starts
+            spec.make_sources()
         specs.append(spec)
     return config, out, specs
 
@@ -116,6 +122,7 @@ def window_metrics(t, z_norm, z, start: float, duration: float) -> dict:
 
 def execute(prepared) -> None:
     config, out, specs = prepared
+    cli.prepare_output_folder(out)
     start = time.perf_counter()
     print(f"{PROGRAM}: {len(specs)} runs of {config.duration:g} s at T = {config.period:g} s on {config.workers} processes")
     logs = runs.execute_all(specs, workers=config.workers)

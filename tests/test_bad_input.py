@@ -1,6 +1,8 @@
 """A catalogue of bad inputs: each is refused at once, with a ValueError/TypeError naming the parameter
 (library) or exit code 2 and one line on stderr (programs); and numerical faults are reported, not drawn."""
 
+import dataclasses
+import importlib
 import re
 import subprocess
 import sys
@@ -8,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.trajectories import PiecewisePolynomial
@@ -125,7 +128,7 @@ PROGRAMS = [
     ("a_m_hat(0) below beta in YAML", "acpp_lbr4p.py", "beta: 0.5\n", "initial_estimate: "),
     ("q_d of the wrong size", "acpp_lbr4p.py", "q_d: [0, 1, 2]\n", "q_d: "),
     ("run shorter than 10 periods", "acpp_lbr4p.py", "duration: 0.1\n", "duration: "),
-    ("unknown actuator set in YAML", "acpp_lbr4p.py", "sensitivity_actuator_sets: [ott2009]\n", "actuator_set: "),
+    ("unknown actuator set in YAML", "acpp_lbr4p.py", "sensitivity_actuator_sets: [ott2009]\n", "sensitivity_actuator_sets[0]: expected one of"),
     ("not a mapping", "acpp_lbr4p.py", "- 1\n- 2\n", "config: "),
     ("AOSC unknown key", "aosc_planar3.py", "Kz: 2\n", "config: unknown key(s) ['Kz']"),
     ("AOSC eps >= lambda_min(K_nu)", "aosc_planar3.py", "epsilon: 5.0\n", "epsilon: "),
@@ -198,3 +201,52 @@ def test_nan_on_an_input_port_is_reported_at_that_sample():
     loop = build_joint_space_loop(controller, PiecewisePolynomial.FirstOrderHold([0.0, 0.1, 0.2], np.column_stack([np.zeros(7), np.zeros(7), np.full(7, np.nan)])))
     with pytest.raises(RuntimeError, match=r"input port 'desired_state' holds a non-finite value at t = 0\.1"):
         simulate(loop, np.zeros(7), 0.5)
+
+
+def _bad_values(schema):
+    """``(config key, bad value, key the message must start with)`` for every key of an experiment config:
+    NaN for numbers (the last entry of a list), 0 for integers, an unknown name for strings."""
+    for field in dataclasses.fields(schema):
+        value = getattr(schema(), field.name)
+        if isinstance(value, list) and value and isinstance(value[0], float):
+            yield field.name, value[:-1] + [float("nan")], (f"{field.name}[{len(value) - 1}]:", f"{field.name}:")
+        elif isinstance(value, list):
+            yield field.name, ["bogus"], (f"{field.name}[0]:",)
+        elif isinstance(value, float):
+            yield field.name, float("nan"), (f"{field.name}:",)
+        elif isinstance(value, int):
+            yield field.name, 0, (f"{field.name}:",)
+        else:
+            yield field.name, "bogus", (f"{field.name}:",)
+
+
+def _experiment(script):
+    sys.path.insert(0, str(ROOT / "experiments"))
+    module = importlib.import_module(script)
+    return module, next(v for k, v in vars(module).items() if k.endswith("ExperimentConfig"))
+
+
+@pytest.mark.parametrize("script", ["acpp_lbr4p", "aosc_planar3"])
+def test_every_config_key_is_named_in_its_own_error_and_nothing_is_written(tmp_path, script):
+    """A bad value is reported under the config key it was given as (``sweep_periods[1]``, not the
+    library's ``period``), and a rejected command line leaves no output folder behind."""
+    module, schema = _experiment(script)
+    out = tmp_path / "out"
+    checked = 0
+    for key, value, prefixes in _bad_values(schema):
+        config = tmp_path / f"{key}.yaml"
+        config.write_text(yaml.safe_dump({key: value}))
+        with pytest.raises((ValueError, TypeError)) as error:
+            module.prepare(["--smoke", "--config", str(config), "--out", str(out)])
+        assert str(error.value).startswith(prefixes), (key, value, str(error.value))
+        assert not out.exists(), key
+        checked += 1
+    assert checked == len(dataclasses.fields(schema))
+
+
+def test_a_rejected_program_run_creates_no_folder(tmp_path):
+    config = tmp_path / "config.yaml"
+    config.write_text("sweep_periods: [0.05, -1]\n")
+    result = program("acpp_lbr4p.py", "--smoke", "--config", config, "--out", tmp_path / "new" / "out")
+    assert result.returncode == 2 and "error: sweep_periods[1]: must be finite and > 0" in result.stderr
+    assert not (tmp_path / "new").exists()
