@@ -166,7 +166,7 @@ AOSC_LABELS = {
 def task_errors(logs: dict, m: int, path: Path) -> Path:
     """AOSC fig 1: the components of z = x - x_d and nu = xdot - alpha."""
     figure, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    t, error = logs["t"][1:], logs["task_error"][1:]  # sample 0 is the state before the first update
+    t, error = logs["t"], logs["task_error"]
     for i in range(m):
         axes[0].plot(t, error[:, i], label=f"z_{i + 1}")
         axes[1].plot(t, error[:, m + i], label=f"nu_{i + 1}")
@@ -223,7 +223,7 @@ def task_error_comparison(runs: dict[str, dict], m: int, path: Path) -> Path:
     figure, axis = plt.subplots(figsize=(8, 4))
     for name, logs in runs.items():
         # Sample 0 is the state before the first update.
-        axis.semilogy(logs["t"][1:], np.linalg.norm(logs["task_error"][1:, :m], axis=1), label=AOSC_LABELS.get(name, name))
+        axis.semilogy(logs["t"], np.linalg.norm(logs["task_error"][:, :m], axis=1), label=AOSC_LABELS.get(name, name))
     axis.set_xlabel("time [s]")
     axis.set_ylabel("||z|| = ||x - x_d|| [m]")
     axis.grid(alpha=0.3, which="both")

@@ -141,8 +141,7 @@ def execute(prepared) -> None:
     saved = {name: {key: value[:: config.saved_log_stride] for key, value in run_logs.items()} for name, run_logs in logs.items()}
     for name in RUNS:
         run_logs = logs[name]
-        # Sample 0 holds the task error before the first update (zeros): leave it out.
-        t, z = run_logs["t"][1:], run_logs["task_error"][1:, :m]
+        t, z = run_logs["t"], run_logs["task_error"][:, :m]
         z_norm = np.linalg.norm(z, axis=1)
         entry = window_metrics(t, z_norm, z, window_start, config.duration)
         entry["max_abs_torque"] = [float(v) for v in np.abs(run_logs["torque"]).max(axis=0)]
@@ -155,7 +154,7 @@ def execute(prepared) -> None:
             entry["beta_hat_final"] = float(estimates[-1, slices["beta_hat"]][0])
             entry["phi_d_hat_final"] = [float(v) for v in estimates[-1, slices["phi_d_hat"]]]
             entry["phi_n_hat_final"] = [float(v) for v in estimates[-1, slices["phi_n_hat"]]]
-            d_hat = run_logs["denominator_estimate"][1:]  # every sample's d_hat, as the torque used it
+            d_hat = run_logs["denominator_estimate"]  # every sample's d_hat, as the torque used it
             entry["min_psi_d_phi_d_hat"] = float(d_hat.min())
             entry["samples_psi_d_phi_d_hat_not_positive"] = int(np.count_nonzero(d_hat <= 0.0))
             d_true = []
@@ -183,7 +182,7 @@ def execute(prepared) -> None:
     plotting.estimate_norms(adaptive, slices, out / "fig2_estimate_norms.png")
     plotting.joint_signals(adaptive, "v", "joint velocity qdot [rad/s]", out / "fig3_joint_velocities.png")
     plotting.joint_signals(adaptive, "torque", "joint torque tau [N m]", out / "fig4_joint_torques.png")
-    plotting.denominator(adaptive["t"][1:], adaptive["denominator_estimate"][1:], adaptive["d_true"][1:], out / "fig5_d_hat.png")
+    plotting.denominator(adaptive["t"], adaptive["denominator_estimate"], adaptive["d_true"], out / "fig5_d_hat.png")
     plotting.task_error_comparison(saved, m, out / "comparison_task_error.png")
     cli.write_json(results, out / "results.json")
     dump_config(config, out / "config.yaml")

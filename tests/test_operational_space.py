@@ -321,3 +321,26 @@ def test_classic_osc_on_a_spatial_arm_with_gravity(seed):
     f = Lambda @ (alphadot - KNU @ nu - z - Jdot_v) + Jbar.T @ h
     expected = J.T @ f + (np.eye(3) - J.T @ Jbar.T) @ tau_n  # (4)
     np.testing.assert_allclose(plant.MakeActuationMatrix() @ torque, expected, rtol=1e-9, atol=1e-12)
+
+
+def test_logs_read_the_initial_state_at_sample_0():
+    """An initialization event stores the reported outputs at t = 0: the first logged d_hat is the one
+    the first torque divides by, the first task error that of q0 (no placeholder zeros); the torque held
+    before t_0 is zero, as with Drake's ZeroOrderHold, and the estimates are the initial ones."""
+    q0 = np.array([np.pi / 4] * 3)
+    controller = AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), **TASK, **PAPER)
+    loop = build_operational_space_loop(controller, CircleTaskTrajectory(center=(0.0, 2.0), radius=0.1), log_period=T)
+    logs = simulate(loop, q0, 5 * T)
+    x, J = kinematics(q0)
+    names = controller.parameter_names
+    nv = np.cross(J[0], J[1])
+    JJt = J @ J.T
+    d0 = sum(0.5 * np.linalg.det(JJt) * nv @ basis(q0)[name] @ nv for name in names)  # phi_d_hat(0) = 0.5
+    z0 = x - np.array([0.1, 2.0])  # the circle starts at centre + (radius, 0)
+    nu0 = J @ np.zeros(3) - (np.array([0.0, 0.1 * 0.25]) - 2.0 * z0)  # xdot_d(0) = radius * omega along y
+    assert logs["denominator_estimate"][0] == pytest.approx(d0, rel=1e-12)
+    assert logs["denominator_estimate"].min() > 0.5 * d0
+    np.testing.assert_allclose(logs["task_error"][0], np.concatenate([z0, nu0]), atol=1e-12)
+    np.testing.assert_array_equal(logs["task_error"][1], logs["task_error"][0])  # the update at t_0
+    np.testing.assert_array_equal(logs["torque"][0], np.zeros(3))
+    np.testing.assert_array_equal(logs["parameter_estimates"][0], controller.GetOutputPort("parameter_estimates").Eval(controller.CreateDefaultContext()))

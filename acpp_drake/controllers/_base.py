@@ -25,6 +25,15 @@ class SampledController(LeafSystem):
     and ``u_k`` uses ``a[k]``. A non-finite value on an input port, or a non-finite torque, raises a
     ``RuntimeError`` naming the controller, the port and the sample time.
 
+    What a logger sees at ``t_k`` (Drake publishes before the discrete update at the same time): the
+    ``actuation`` held over ``[t_k-1, t_k)`` (zero at ``t_0``: nothing was held before, as with Drake's
+    ``ZeroOrderHold``), the estimates ``a[k]`` that ``u_k`` uses, and each *reported* quantity (a value
+    the law computes for its outputs only, e.g. a task error) as computed at ``t_k-1``. At ``t_0`` there is
+    no earlier sample, so an initialization event (Drake's convention) evaluates the law once at the
+    initial state and stores its reported quantities only: a log reads truthful values from sample 0 on
+    (the reported values at ``t_0`` and ``t_1`` are then both those of ``t_0``), and the torque and the
+    estimates are not touched.
+
     Subclasses declare their inputs (:meth:`_declare_input`) and extra state groups
     (:meth:`_declare_state`) and implement ``_control(context, inputs) -> (tau, [next value per group])``
     with ``inputs`` every input port's value stacked in declaration order (an unconnected optional port
@@ -47,6 +56,7 @@ class SampledController(LeafSystem):
         self._torque_index = self.DeclareDiscreteState(self._n)
         self.DeclareStateOutputPort("actuation", self._torque_index)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
+        self._reported: list = []
 
     @property
     def period(self) -> float:
@@ -64,15 +74,34 @@ class SampledController(LeafSystem):
         self._inputs.append((port, np.zeros(size) if optional else None))
         return port
 
-    def _declare_state(self, initial, output: str | None = None):
-        """Declares a discrete state group updated by ``_control`` (and an output port showing it)."""
+    def _declare_state(self, initial, output: str | None = None, reported: bool = False):
+        """Declares a discrete state group updated by ``_control`` (and an output port showing it).
+
+        A ``reported`` group holds a quantity computed for the outputs only (not fed back into the law);
+        it is also set at initialization (class docstring)."""
         index = self.DeclareDiscreteState(np.asarray(initial, dtype=float))
         self._groups.append(index)
         if output is not None:
             self.DeclareStateOutputPort(output, index)
+        if reported:
+            if not self._reported:
+                self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+            self._reported.append(len(self._groups) - 1)
         return index
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
+        generalized_force, next_values = self._evaluate(context)
+        discrete_state.set_value(self._torque_index, generalized_force)
+        for index, value in zip(self._groups, next_values):
+            discrete_state.set_value(index, value)
+
+    def _initialize(self, context: Context, discrete_state: DiscreteValues) -> None:
+        _, next_values = self._evaluate(context)
+        for group in self._reported:
+            discrete_state.set_value(self._groups[group], next_values[group])
+
+    def _evaluate(self, context: Context):
+        """``(torque in actuator order, [next value of each state group])`` from the inputs at this sample."""
         inputs = np.concatenate(
             [default if default is not None and not port.HasValue(context) else port.Eval(context) for port, default in self._inputs]
         )
@@ -85,9 +114,7 @@ class SampledController(LeafSystem):
             )
         if self._to_actuation is not None:
             generalized_force = self._to_actuation @ generalized_force
-        discrete_state.set_value(self._torque_index, generalized_force)
-        for index, value in zip(self._groups, next_values):
-            discrete_state.set_value(index, value)
+        return generalized_force, next_values
 
     def _raise_non_finite(self, context, inputs):
         start = 0

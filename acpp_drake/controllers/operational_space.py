@@ -34,8 +34,8 @@ class _OperationalSpaceController(SampledController):
     Inputs ``estimated_state`` ``[q; v]``, ``desired_task_trajectory`` ``[x_d; xdot_d; xddot_d]`` (3m) and
     ``nullspace_torque`` ``tau_n`` (n, zero when unconnected), stacked for ``_control(context, u)``; outputs
     ``actuation`` and ``task_error`` ``[z; nu]`` with ``z = x - x_d``, ``nu = xdot - alpha``,
-    ``alpha = xdot_d - K_z z`` (eqs 18-19), both as computed at the last sample. Sampling semantics:
-    :class:`~acpp_drake.controllers.SampledController`.
+    ``alpha = xdot_d - K_z z`` (eqs 18-19), both as computed at the last sample (at ``t = 0``, at the initial
+    state). Sampling semantics and what a log reads: :class:`~acpp_drake.controllers.SampledController`.
     """
 
     def __init__(self, control_plant, period, m, kz, knu, singularity_tolerance):
@@ -50,7 +50,7 @@ class _OperationalSpaceController(SampledController):
         self._declare_input("estimated_state", 2 * self._n)
         self._declare_input("desired_task_trajectory", 3 * m)
         self._declare_input("nullspace_torque", self._n, optional=True)
-        self._task_error = self._declare_state(np.zeros(2 * m), output="task_error")
+        self._task_error = self._declare_state(np.zeros(2 * m), output="task_error", reported=True)
         n = self._n
         # Where v, the task trajectory and tau_n sit in the stacked inputs (the state [q; v] is u[:2n]).
         self._parts = (slice(n, 2 * n), slice(2 * n, 2 * n + 3 * m), slice(2 * n + 3 * m, 3 * n + 3 * m))
@@ -159,7 +159,8 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
     when its denominator is 0 (``nu = 0``), its limit along any direction being bounded by ``|psi|^2 beta``.
 
     ``parameter_estimates`` is ``[beta_hat, phi_d_hat, phi_n_hat, phi_g_hat]`` (see :attr:`estimate_slices`);
-    ``denominator_estimate`` is the ``d_hat = psi_d phi_d_hat`` that the last torque was divided by.
+    ``denominator_estimate`` is the ``d_hat = psi_d phi_d_hat`` that the last torque was divided by (at
+    ``t = 0``, the one the first torque divides by).
 
     .. pydrake_system::
 
@@ -254,7 +255,7 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
             self.estimate_slices[key] for key in ("phi_d_hat", "phi_n_hat", "phi_g_hat")
         )
         self._has_gravity = regressors.has_gravity
-        self._declare_state([0.0], output="denominator_estimate")
+        self._declare_state([0.0], output="denominator_estimate", reported=True)
         # One box Euler step for the whole estimate vector: its rate gains and lower bounds.
         self._rate_gains = np.concatenate([[self._gamma], self._gamma_d, self._gamma_n, self._gamma_g])
         self._lower = np.concatenate([[-np.inf], self._phi_d_min, np.full(l + lg, -np.inf)])
