@@ -20,7 +20,11 @@ def parse_arguments(description: str, default_out: str, argv=None) -> argparse.N
     parser.add_argument("--config", type=Path, help="YAML file overriding the paper's defaults (unknown keys rejected)")
     parser.add_argument("--out", type=Path, default=Path(default_out), help=f"output folder (default {default_out})")
     parser.add_argument("--smoke", action="store_true", help="short horizons, for a quick check of the pipeline")
-    parser.add_argument("--meshcat", action="store_true", help="also write self-contained Meshcat HTML replays")
+    parser.add_argument(
+        "--meshcat", action="store_true",
+        help="also write Meshcat replays (replay_<run>.html): self-contained web pages that play the logged motion "
+        "in any browser, offline; drawn from the logs after the runs, so they do not change any result",
+    )  # fmt: skip
     return parser.parse_args(argv)
 
 

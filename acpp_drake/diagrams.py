@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -268,11 +269,18 @@ def write_replay(model: models.ModelSource, t: np.ndarray, q: np.ndarray, path: 
     """Writes the motion ``q(t)`` of ``model`` as a self-contained Meshcat HTML replay (headless).
 
     The frames are drawn from the samples nearest to a ``frames_per_second`` grid, through a visualizer of
-    the model's geometry outside any simulated diagram.
+    the model's geometry outside any simulated diagram. The page needs no server: the Meshcat server this
+    starts on localhost only builds it, and its "listening for connections" message is not shown.
     """
     builder = DiagramBuilder()
     plant, scene_graph = models.add_true_plant(builder, model)
-    meshcat = Meshcat()
+    drake_logger = logging.getLogger("drake")  # pydrake routes Drake's C++ log messages here
+    level = drake_logger.level
+    drake_logger.setLevel(max(level, logging.WARNING))
+    try:
+        meshcat = Meshcat()
+    finally:
+        drake_logger.setLevel(level)
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, MeshcatVisualizerParams())
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()

@@ -60,8 +60,9 @@ ACTUATOR_SETS: dict[str, dict[str, ActuatorSet]] = {
     },
 }
 DEFAULT_ACTUATOR_SET = {"lbr4p": "ott2008", "planar3": "none"}
-# Meshcat camera (position, target) in world coordinates [m] that frames each shipped arm.
-CAMERA_POSES = {"lbr4p": ((1.1, -1.1, 1.0), (0.0, 0.0, 0.5)), "planar3": ((0.0, 1.2, 6.0), (0.0, 1.2, 0.0))}
+# Meshcat camera (position, target) in world coordinates [m] that frames each shipped arm (checked on
+# screenshots of the replays; a camera straight above its target is degenerate for Meshcat, hence the tilt).
+CAMERA_POSES = {"lbr4p": ((0.65, -0.85, 0.8), (0.05, 0.0, 0.5)), "planar3": ((0.0, 0.0, 3.6), (0.0, 1.2, 0.0))}
 
 
 def models_directory() -> Path:

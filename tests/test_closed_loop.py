@@ -2,6 +2,9 @@
 
 import base64
 import re
+import struct
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -102,3 +105,29 @@ def test_meshcat_replay_is_written_self_contained_and_changes_nothing(tmp_path):
     assert any(b"animation" in blob or b"clip" in blob for blob in blobs)
     loaded = re.findall(r"<(?:script|link|img|iframe)\b[^>]*\b(?:src|href)\s*=\s*[\"']\s*(?:https?:)?//", html)
     assert loaded == []
+
+
+@pytest.mark.parametrize("model, q", [("lbr4p", Q0), ("planar3", np.full(3, np.pi / 4))])
+def test_replay_frames_the_arm_and_starts_quietly(tmp_path, model, q):
+    """The replay carries the model's camera (position and target, in Meshcat's y-up frame), and building
+    it prints nothing (the localhost server's "listening" message is silenced)."""
+    code = (
+        "import numpy as np, sys; from acpp_drake.diagrams import write_replay; "
+        f"write_replay({model!r}, np.array([0.0, 1.0]), np.array([{list(q)}] * 2), sys.argv[1])"
+    )
+    result = subprocess.run([sys.executable, "-c", code, str(tmp_path / "r.html")], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout == "" and "listening" not in result.stderr
+    blobs = [base64.b64decode(b) for b in re.findall(r"base64,([A-Za-z0-9+/=]+)", (tmp_path / "r.html").read_text())]
+    position, target = models.CAMERA_POSES[model]
+    (camera,) = [b for b in blobs if b"/Cameras/default/rotated/<object>" in b and b"position" in b]
+    (set_target,) = [b for b in blobs if b"set_target" in b]
+    assert _command_value(camera) == pytest.approx([position[0], position[2], -position[1]])
+    assert _command_value(set_target) == pytest.approx([target[0], target[2], -target[1]])
+
+
+def _command_value(blob: bytes) -> list[float]:
+    """The 3-vector ``value`` of a msgpack-encoded Meshcat command (an array of three float64)."""
+    start = blob.index(b"value\x93") + len(b"value\x93")
+    assert blob[start : start + 27 : 9] == b"\xcb\xcb\xcb"
+    return list(struct.unpack(">xdxdxd", blob[start : start + 27]))
