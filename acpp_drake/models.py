@@ -5,9 +5,14 @@ inertia ``eta_i r_i^2`` that Drake adds to the mass-matrix diagonal from ``drake
 ``drake:gear_ratio``. The control plant is the controller's model: the same links with the reflected
 inertia set to zero (the paper's nominal model, eq 1) or to a given estimate.
 
-The true reflected inertia of the LBR4+ is not given by the ACPP paper (ERRATA A3). The default is the
-Ott 2008 set that Drake ships for the iiwa7 (set A of LBR4P_PARAMETERS.md); ``actuator_set`` selects the
-alternative iiwa14 estimate (set B) and ``reflected_inertia_scale`` scales whichever set is chosen.
+The true reflected inertia of the LBR4+ is not given by the ACPP paper (ERRATA A3, ``docs/ERRATA.md``).
+The default is the Ott 2008 set that Drake ships for the iiwa7 (``ACTUATOR_SETS["lbr4p"]["ott2008"]``, the
+URDF's own values); ``actuator_set`` selects the alternative iiwa14 estimate and ``reflected_inertia_scale``
+scales whichever set is chosen. Every sourced value is in :data:`ACTUATOR_SETS` with its source.
+
+Your own arm: every function here takes the path of a URDF/SDFormat file in place of a shipped model's
+name. Its true plant's reflected inertia is the file's own (:func:`file_reflected_inertia`); in a URDF,
+``drake:rotor_inertia`` and ``drake:gear_ratio`` count only inside ``<transmission><actuator>``.
 """
 
 from __future__ import annotations

@@ -1,8 +1,9 @@
 <?xml version="1.0"?>
 <!-- KUKA LBR4+ (LWR 4+). Kinematics: rtt_lwr frame layout with the A2 offset 0.208 m, identical to the
      DQ Robotics KukaLwr4Robot standard-DH chain (joint signs included). Link inertias: kuka-isir/rtt_lwr
-     SolidWorks values before commit 7b97bd5. Rotor inertia and gear ratio: Ott 2008 Tab. A.2 via Drake iiwa7
-     (set A of LBR4P_PARAMETERS.md). Visual geometry is a simple cylinder per link. -->
+     SolidWorks values before commit 7b97bd5. Rotor inertia and gear ratio: Ott 2008 Tab. A.2 via Drake's
+     iiwa7_no_collision.sdf (acpp_drake.models.ACTUATOR_SETS["lbr4p"]["ott2008"]). Visual geometry is a simple
+     cylinder per link. -->
 <robot name="lbr4p" xmlns:drake="http://drake.mit.edu">
   <link name="world"/>
   <joint name="lbr4p_base_weld" type="fixed">

@@ -14,7 +14,7 @@ from acpp_drake import models
 ROOT = Path(__file__).resolve().parents[1]
 Q_D = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
 
-# DQ Robotics KukaLwr4Robot, standard DH (LBR4P_PARAMETERS.md section 1): theta offsets 0, a = 0.
+# DQ Robotics KukaLwr4Robot, standard DH (the chain models/lbr4p.urdf reproduces): theta offsets 0, a = 0.
 DH_D = [0.310, 0, 0.4, 0, 0.39, 0, 0]
 DH_ALPHA = [np.pi / 2, -np.pi / 2, -np.pi / 2, np.pi / 2, np.pi / 2, -np.pi / 2, 0]
 
