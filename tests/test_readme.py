@@ -1,9 +1,13 @@
-"""The README's promises: its example runs, and CI runs its test command."""
+"""The README's promises: its example runs and prints what the text says, its URDF snippet means what the
+text says, and CI runs its test command."""
 
 import re
 from pathlib import Path
 
 import numpy as np
+import pytest
+
+from acpp_drake import models
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
@@ -18,7 +22,39 @@ def test_quick_start_has_two_commands_and_ci_runs_the_second():
 
 def test_example_composes_acpp_into_a_diagram(capsys):
     example = re.search(r"## Use it in your own diagram\n\n```python\n(.*?)```", README, re.S).group(1)
-    assert len(example.splitlines()) <= 20
+    assert len(example.splitlines()) <= 21
     exec(compile(example, "README example", "exec"), {})
     estimate = np.array(capsys.readouterr().out.strip(" []\n").split(), dtype=float)
     assert estimate.shape == (7,) and np.all(estimate >= 0.015)
+    # The text quotes the estimate and how far below the truth it is.
+    quoted = re.search(r"it\nreads `\[([0-9. ]+)\]` kg m², ([0-9]+) to ([0-9]+) times below", README)
+    np.testing.assert_allclose(estimate, np.array(quoted.group(1).split(), dtype=float), atol=5e-4)
+    ratio = models.true_reflected_inertia("lbr4p") / estimate
+    assert (round(ratio.min()), round(ratio.max())) == (int(quoted.group(2)), int(quoted.group(3)))
+
+
+ARM = """<?xml version="1.0"?>
+<robot name="one_joint" xmlns:drake="http://drake.mit.edu">
+  <link name="base"/>
+  <link name="link_1"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="weld" type="fixed"><parent link="world"/><child link="base"/></joint>
+  <joint name="joint_1" type="revolute"><parent link="base"/><child link="link_1"/><axis xyz="0 0 1"/>
+    <limit effort="10" velocity="2" lower="-3" upper="3"/>{under_joint}</joint>
+  {transmission}
+</robot>
+"""
+
+
+@pytest.mark.parametrize("placement", ["transmission", "under_joint"])
+def test_the_urdf_snippet_counts_inside_the_transmission_only(tmp_path, placement):
+    snippet = re.search(r"## Your own arm\n.*?```xml\n(.*?)```", README, re.S).group(1)
+    tags = "\n".join(line for line in snippet.splitlines() if "drake:" in line)
+    path = tmp_path / "arm.urdf"
+    if placement == "transmission":
+        path.write_text(ARM.format(under_joint="", transmission=snippet))
+        expected = 7.17e-5 * 160**2  # the snippet's comment: 1.84 kg m^2
+    else:
+        bare = re.sub(r"<actuator name=\"joint_1_motor\">.*?</actuator>", '<actuator name="joint_1_motor"/>', snippet, flags=re.S)
+        path.write_text(ARM.format(under_joint=tags, transmission=bare))
+        expected = 0.0  # silently ignored
+    assert models.true_reflected_inertia(path) == pytest.approx([expected], rel=1e-12, abs=0.0)
