@@ -11,6 +11,7 @@ from typing import Literal
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, System
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
@@ -89,7 +90,7 @@ def build_joint_space_loop(
     ``Trajectory`` of ``q_d(t)``.
 
     Loggers (period ``log_period``, default the controller's ``period``): ``state`` ([q; v] of the true
-    plant), ``torque`` (the held actuation), ``estimate``, and the monitor's ``singular_values``,
+    plant), ``torque`` (the held actuation), ``desired_state`` ([q_d; v_d]), ``estimate``, and the monitor's ``singular_values``,
     ``condition_number``, ``estimated_condition_number``, ``estimated_min_eigenvalue``. The monitor reports
     ``M`` of ``monitor_plant`` (default: the link-only control plant of ``model``); ``monitor_plant=False``
     leaves it out.
@@ -102,6 +103,7 @@ def build_joint_space_loop(
     n = plant.num_positions()
     source = builder.AddSystem(JointTrajectorySource(desired, n))
     builder.Connect(source.GetOutputPort("desired_state"), controller.GetInputPort("desired_state"))
+    loggers["desired_state"] = LogVectorOutput(source.GetOutputPort("desired_state"), builder, log_period)
     if controller.HasInputPort("desired_acceleration"):
         builder.Connect(source.GetOutputPort("desired_acceleration"), controller.GetInputPort("desired_acceleration"))
     has_estimate = controller.HasOutputPort(ESTIMATE_PORT)
@@ -269,7 +271,8 @@ def write_replay(model: models.ModelSource, t: np.ndarray, q: np.ndarray, path: 
     """Writes the motion ``q(t)`` of ``model`` as a self-contained Meshcat HTML replay (headless).
 
     The frames are drawn from the samples nearest to a ``frames_per_second`` grid, through a visualizer of
-    the model's geometry outside any simulated diagram. The page needs no server: the Meshcat server this
+    the model's geometry outside any simulated diagram. The camera is the shipped model's
+    (:data:`models.CAMERA_POSES`); for a model file it frames the body origins over the whole motion. The page needs no server: the Meshcat server this
     starts on localhost only builds it, and its "listening for connections" message is not shown.
     """
     builder = DiagramBuilder()
@@ -286,13 +289,16 @@ def write_replay(model: models.ModelSource, t: np.ndarray, q: np.ndarray, path: 
     context = diagram.CreateDefaultContext()
     plant_context = plant.GetMyMutableContextFromRoot(context)
     visualizer_context = visualizer.GetMyContextFromRoot(context)
+    frames = np.arange(t[0], t[-1] + 0.5 / frames_per_second, 1.0 / frames_per_second)
+    samples = [q[min(np.searchsorted(t, time), len(t) - 1)] for time in frames]
     if str(model) in models.CAMERA_POSES:
         position, target = models.CAMERA_POSES[str(model)]
-        meshcat.SetCameraPose(np.array(position), np.array(target))
+    else:
+        position, target = _framing_camera(plant, plant_context, samples)
+    meshcat.SetCameraPose(np.array(position), np.array(target))
     meshcat.StartRecording(frames_per_second, set_visualizations_while_recording=False)
-    frames = np.arange(t[0], t[-1] + 0.5 / frames_per_second, 1.0 / frames_per_second)
-    for time in frames:
-        plant.SetPositions(plant_context, q[min(np.searchsorted(t, time), len(t) - 1)])
+    for time, sample in zip(frames, samples):
+        plant.SetPositions(plant_context, sample)
         context.SetTime(time)
         visualizer.ForcedPublish(visualizer_context)
     meshcat.StopRecording()
@@ -300,3 +306,18 @@ def write_replay(model: models.ModelSource, t: np.ndarray, q: np.ndarray, path: 
     path = Path(path)
     path.write_text(meshcat.StaticHtml(), encoding="utf-8")
     return path
+
+
+def _framing_camera(plant: MultibodyPlant, context, samples) -> tuple[np.ndarray, np.ndarray]:
+    """A camera (position, target) that sees every body origin of ``plant`` at the configurations in
+    ``samples`` (at most about 50 of them; Meshcat's 75-degree field of view; from the front right, above)."""
+    bodies = [plant.get_body(BodyIndex(i)) for i in range(plant.num_bodies())]
+    points = []
+    for sample in samples[:: max(1, len(samples) // 50)] + samples[-1:]:
+        plant.SetPositions(context, sample)
+        points += [plant.EvalBodyPoseInWorld(context, body).translation() for body in bodies]
+    points = np.array(points)
+    target = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    radius = max(float(np.linalg.norm(points - target, axis=1).max()), 0.1)
+    direction = np.array([0.6, -0.75, 0.3]) / np.linalg.norm([0.6, -0.75, 0.3])
+    return target + 2.2 * radius * direction, target

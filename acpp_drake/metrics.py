@@ -22,6 +22,10 @@ def _floats(values) -> list[float]:
 def joint_space_summary(logs: dict[str, np.ndarray], q_d: np.ndarray, beta: float | None = None) -> dict:
     """The per-run fields of results.json (see experiments/acpp_lbr4p.py) from :func:`diagrams.simulate` logs.
 
+    ``cond_M_final`` (and ``cond_M_plus_estimate_final``, ``min_eig_M_plus_estimate``,
+    ``samples_not_positive_definite``) come from the monitor's logs and are left out when the loop had no
+    monitor (``build_joint_space_loop(..., monitor_plant=False)``).
+
     With an ``estimate`` log: ``negative_joints`` (1-based joints whose estimate was below 0 at any
     sample), ``min_estimate`` per joint, ``samples_below_beta`` (samples where some estimate < ``beta``),
     and the invariant of the ACPP claim, ``min_eig_M_plus_estimate`` (over all samples, of the nominal
@@ -33,16 +37,20 @@ def joint_space_summary(logs: dict[str, np.ndarray], q_d: np.ndarray, beta: floa
         "settling_time_1e-3": settling_time(logs["t"], error, 1e-3),
         "settling_time_1e-6": settling_time(logs["t"], error, 1e-6),
         "max_abs_torque": _floats(np.abs(logs["torque"]).max(axis=0)),
-        "cond_M_final": float(logs["condition_number"][-1]),
     }
+    if "condition_number" in logs:
+        summary["cond_M_final"] = float(logs["condition_number"][-1])
     if "estimate" in logs:
         estimate = logs["estimate"]
-        summary["cond_M_plus_estimate_final"] = float(logs["estimated_condition_number"][-1])
+        if "estimated_condition_number" in logs:
+            summary["cond_M_plus_estimate_final"] = float(logs["estimated_condition_number"][-1])
         summary["negative_joints"] = [int(j) + 1 for j in np.flatnonzero(estimate.min(axis=0) < 0.0)]
         summary["min_estimate"] = _floats(estimate.min(axis=0))
         summary["final_estimate"] = _floats(estimate[-1])
         if beta is not None:
             summary["samples_below_beta"] = int(np.count_nonzero(estimate.min(axis=1) < beta))
-        summary["min_eig_M_plus_estimate"] = float(logs["estimated_min_eigenvalue"].min())
-        summary["samples_not_positive_definite"] = int(np.count_nonzero(logs["estimated_min_eigenvalue"] <= 0.0))
+        if "estimated_min_eigenvalue" in logs:
+            minimum = logs["estimated_min_eigenvalue"]
+            summary["min_eig_M_plus_estimate"] = float(minimum.min())
+            summary["samples_not_positive_definite"] = int(np.count_nonzero(minimum <= 0.0))
     return summary

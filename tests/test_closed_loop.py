@@ -5,12 +5,14 @@ import re
 import struct
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
+from pydrake.multibody.tree import BodyIndex
 from pydrake.trajectories import PiecewisePolynomial
 
-from acpp_drake import models
+from acpp_drake import diagrams, models
 from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
     IDFLController,
@@ -18,6 +20,7 @@ from acpp_drake.controllers import (
     SampledInverseDynamicsController,
 )
 from acpp_drake.diagrams import build_joint_space_loop, simulate
+from acpp_drake.metrics import joint_space_summary
 
 Q0 = np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0])
 QD = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
@@ -88,6 +91,8 @@ def test_adaptive_law_tracks_a_moving_trajectory():
     loop = build_joint_space_loop(controller, trajectory)
     logs = simulate(loop, trajectory.value(0.0).ravel(), 5.0, v0=trajectory.EvalDerivative(0.0, 1).ravel())
     desired = np.array([trajectory.value(t).ravel() for t in logs["t"]])
+    np.testing.assert_allclose(logs["desired_state"][:, :7], desired, atol=1e-15)  # the loop logs q_d(t), v_d(t)
+    np.testing.assert_allclose(logs["desired_state"][:, 7:], [trajectory.EvalDerivative(t, 1).ravel() for t in logs["t"]], atol=1e-15)
     error = np.linalg.norm(logs["q"] - desired, axis=1)
     assert error[0] == 0.0
     assert error.max() < 5e-3
@@ -131,3 +136,36 @@ def _command_value(blob: bytes) -> list[float]:
     start = blob.index(b"value\x93") + len(b"value\x93")
     assert blob[start : start + 27 : 9] == b"\xcb\xcb\xcb"
     return list(struct.unpack(">xdxdxd", blob[start : start + 27]))
+
+
+def test_summary_of_a_loop_without_monitor_leaves_the_monitor_fields_out():
+    loop = build_joint_space_loop(make("acpp"), QD, monitor_plant=False)
+    logs = simulate(loop, Q0, 0.5)
+    summary = joint_space_summary(logs, QD, beta=0.015)
+    assert "cond_M_final" not in summary and "min_eig_M_plus_estimate" not in summary
+    assert summary["final_estimate"] == pytest.approx(list(logs["estimate"][-1]))
+    with_monitor = joint_space_summary(simulate(build_joint_space_loop(make("acpp"), QD), Q0, 0.5), QD, beta=0.015)
+    assert with_monitor["final_error_norm"] == summary["final_error_norm"]
+    assert with_monitor["cond_M_final"] > 1e4
+
+
+def test_replay_of_a_model_file_frames_every_body_over_the_motion(tmp_path):
+    """A model without a shipped camera gets one that sees every body origin of every frame inside
+    Meshcat's 75-degree field of view."""
+    arm = Path(__file__).resolve().parent / "data" / "arm3_spatial.urdf"
+    t = np.linspace(0.0, 2.0, 41)
+    q = np.column_stack([np.sin(2 * t), 0.8 * np.cos(t), 1.5 * t - 1.0])
+    path = diagrams.write_replay(arm, t, q, tmp_path / "r.html")
+    blobs = [base64.b64decode(b) for b in re.findall(r"base64,([A-Za-z0-9+/=]+)", path.read_text())]
+    (camera,) = [b for b in blobs if b"/Cameras/default/rotated/<object>" in b and b"position" in b]
+    (set_target,) = [b for b in blobs if b"set_target" in b]
+    from_y_up = lambda p: np.array([p[0], -p[2], p[1]])  # noqa: E731
+    position, target = from_y_up(_command_value(camera)), from_y_up(_command_value(set_target))
+    plant = models.make_control_plant(arm)
+    context = plant.CreateDefaultContext()
+    axis = (target - position) / np.linalg.norm(target - position)
+    for sample in q:
+        plant.SetPositions(context, sample)
+        for index in range(plant.num_bodies()):
+            p = plant.EvalBodyPoseInWorld(context, plant.get_body(BodyIndex(index))).translation() - position
+            assert np.degrees(np.arccos(p @ axis / np.linalg.norm(p))) < 30.0
