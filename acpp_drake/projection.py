@@ -24,8 +24,10 @@ def box_euler_step(phi: np.ndarray, rate: np.ndarray, lower: np.ndarray, period:
     """One Euler step of ``phi' = rate`` projected onto the box ``phi >= lower`` (AOSC eq 42, ERRATA B3, B5).
 
     The paper's set (49) excludes its own true ``phi_d`` and its eq (42) lacks the "otherwise" branch.
-    Because every ``psi_d`` entry is >= 0 (B3), the box ``phi_d >= lower > 0`` keeps ``psi_d phi_d > 0``
-    wherever ``psi_d != 0``. The step is the Euclidean projection of the Euler step onto the box, which for
+    Every ``psi_d`` entry of an estimated parameter is >= 0 (B3), so the box ``phi_d >= lower > 0`` keeps
+    ``psi_d phi_d > 0`` wherever ``psi_d != 0``, as long as the model's fixed ``"known"`` term (products of
+    inertia, rotor inertia; its ``psi_d`` entry may have either sign) does not outweigh it; the adaptive
+    OSC law guards that case with its ``denominator_tolerance``. The step is the Euclidean projection of the Euler step onto the box, which for
     a diagonal adaptation gain is the discrete form of the projection (42): components at the bound whose
     rate points out stay on the bound, every other component takes the nominal step. The box contains the
     true parameters when ``lower`` is below them, so the projection cannot increase the distance to them.

@@ -158,7 +158,8 @@ def test_programs_refuse_a_missing_config_and_an_unwritable_output(tmp_path):
 
 
 def test_diverging_run_stops_with_the_controller_and_the_time():
-    """ERRATA A8: with T = 0.2 s and the wrist's true inertia scaled down, the sampled PD loop goes unstable."""
+    """ERRATA A8: with T = 0.2 s and every true reflected inertia scaled by 0.25, the sampled PD loop goes
+    unstable (at the wrist)."""
     run = JointSpaceRun(
         name="pd_T0.2", controller="pd", q0=(0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0),
         q_d=(0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0), duration=50.0, period=0.2, kp=9, kv=6,

@@ -11,7 +11,9 @@ from acpp_drake.controllers._base import JointSpaceController
 class PDController(JointSpaceController):
     """``u = -K_p qtilde - K_v qtilde_dot + M(q) qddot_d + C(q, qdot) qdot + g(q)``.
 
-    For a set-point (``qddot_d = 0``) this is eq (5) of the ACPP paper exactly (Shen & Featherstone's law):
+    For a set-point (``qddot_d = 0``) this is eq (5) of the ACPP paper (Shen & Featherstone's law), whose
+    second term is printed ``-K_v qtilde``, without the dot: a typo, since with two position terms there is
+    no damping and the set-point loop does not converge (ERRATA A9, ``docs/ERRATA.md``):
     the PD feedback reaches the motors unscaled by ``M``, which is why it is insensitive to the
     ill-conditioning of ``M``. The paper's law is for regulation only; to track a moving ``q_d(t)`` the
     feedforward ``M(q) qddot_d`` is added, which gives the nominal closed loop
