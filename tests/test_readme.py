@@ -58,3 +58,31 @@ def test_the_urdf_snippet_counts_inside_the_transmission_only(tmp_path, placemen
         path.write_text(ARM.format(under_joint=tags, transmission=bare))
         expected = 0.0  # silently ignored
     assert models.true_reflected_inertia(path) == pytest.approx([expected], rel=1e-12, abs=0.0)
+
+
+def test_every_cited_erratum_is_explained_in_the_shipped_errata():
+    """Docstrings cite ``ERRATA A1`` ... ; docs/ERRATA.md (in the project, not outside it) explains each."""
+    errata = (ROOT / "docs" / "ERRATA.md").read_text()
+    explained = set(re.findall(r"^## ([AB][0-9]+) — ", errata, re.M))
+    cited = set()
+    for path in [*ROOT.glob("acpp_drake/**/*.py"), *ROOT.glob("experiments/*.py"), ROOT / "README.md"]:
+        for group in re.findall(r"ERRATA((?:,? ?(?:and )?[AB][0-9]+(?:-[AB]?[0-9]+)?)+)", path.read_text()):
+            cited.update(re.findall(r"[AB][0-9]+", group))
+    assert {"A1", "A9", "B1", "B8"} <= explained
+    assert cited and cited <= explained, sorted(cited - explained)
+
+
+def test_nothing_links_outside_the_project():
+    """README, docs and docstrings never point into the developers' reference folder."""
+    for path in [ROOT / "README.md", *ROOT.glob("docs/**/*.md"), *ROOT.glob("acpp_drake/**/*.py"), *ROOT.glob("examples/*.py")]:
+        assert "../shared" not in path.read_text(), path
+
+
+def test_version_is_the_package_metadata_and_the_changelog_has_it():
+    import importlib.metadata
+
+    import acpp_drake
+
+    assert importlib.metadata.version("acpp_drake") == acpp_drake.__version__
+    changelog = (ROOT / "CHANGELOG.md").read_text()
+    assert "## [Unreleased]" in changelog and re.search(r"^## \[0\.1\.0\] - \d{4}-\d{2}-\d{2}$", changelog, re.M)
