@@ -49,9 +49,10 @@ from collections.abc import Sequence
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import BodyIndex, Frame, FrameIndex, JacobianWrtVariable
+from pydrake.multibody.tree import Frame, FrameIndex, JacobianWrtVariable
 
 from acpp_drake import validation
+from acpp_drake.inertial import body_jacobians, moving_bodies
 
 KNOWN_PARAMETER = "known"
 """Name of the coefficient of ``M_known`` (true value 1)."""
@@ -223,6 +224,13 @@ class TaskKinematics:
 class InertialParameterBasis:
     """``M(q) = sum_k pi_k M_k(q)`` exactly, with ``M_k`` from body Jacobians (module docstring; ERRATA B2, B3, B8).
 
+    A reduced form of the full parameters of :mod:`acpp_drake.inertial` (``[m, m c, I_Bo]`` per body, whose
+    regressor also gives ``C`` and ``g``): here a body's ``mass`` parameter scales ``(m, m c, m (|c|^2 1 -
+    c c^T))`` together with ``c`` held at the model's, and ``Ixx``, ``Iyy``, ``Izz`` are its principal moments
+    about the centre of mass; the products of inertia and the rotor inertia form the fixed ``"known"`` term.
+    Both take their bodies from :func:`~acpp_drake.inertial.moving_bodies` and their Jacobians from
+    :func:`~acpp_drake.inertial.body_jacobians`.
+
     The structure (which bodies, their centres of mass, products of inertia, reflected rotor inertia) and
     ``pi_true`` are read once, from the plant's default context. Construction checks at ``num_probes``
     random configurations which ``M_k`` vanish (those parameters are dropped) and that the basis
@@ -237,13 +245,9 @@ class InertialParameterBasis:
         n = plant.num_velocities()
         self.num_velocities = n
         context = plant.CreateDefaultContext()
-        world = plant.world_body().index()
 
         bodies, com, true_values, products = [], [], [], []
-        for index in range(plant.num_bodies()):
-            body = plant.get_body(BodyIndex(index))
-            if body.index() == world:
-                continue
+        for body in moving_bodies(plant):  # the bodies of the full regressor (acpp_drake.inertial)
             inertia = body.CalcSpatialInertiaInBodyFrame(context)
             mass, p = inertia.get_mass(), np.asarray(inertia.get_com()).reshape(3)
             I_Bo = inertia.CalcRotationalInertia().CopyToFullMatrix3()
@@ -334,11 +338,7 @@ class InertialParameterBasis:
 
     def _jacobians(self, context) -> np.ndarray:
         """``(B, 6, n)``: per body, ``[J_w; J_v]`` of its centre of mass, expressed in the body frame."""
-        plant, world, kV = self.plant, self.plant.world_frame(), JacobianWrtVariable.kV
-        out = np.empty((len(self._bodies), 6, self.num_velocities))
-        for i, (frame, p) in enumerate(zip(self._frames, self._com)):
-            out[i] = plant.CalcJacobianSpatialVelocity(context, kV, frame, p, world, frame)
-        return out
+        return body_jacobians(self.plant, context, self._frames, self._com)
 
     def _candidates(self, context, with_known: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
         """All ``4B`` candidate matrices (mass, Ixx, Iyy, Izz per body) and ``M_known`` (if asked for)."""

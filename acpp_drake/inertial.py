@@ -1,0 +1,337 @@
+"""Every inertial parameter of a manipulator: the Slotine-Li regressor from Drake, pseudo-inertias, physical
+consistency, and the natural (log-det) adaptation steps that keep the estimates physically consistent.
+
+Parameters. For each body that a joint moves (bodies welded to the world are left out), in
+``plant.GetBodyIndices`` order, the 10 values
+
+    pi_i = [m, m c_x, m c_y, m c_z, I_xx, I_yy, I_zz, I_xy, I_xz, I_yz]
+
+with ``c`` the centre of mass and ``I`` the rotational inertia about the body frame's origin ``Bo``, both
+expressed in the body frame ``B`` (Drake's ``SpatialInertia`` about ``Bo`` in ``B``; ``I_xy`` is the matrix
+entry, i.e. ``-integral(x y dm)``). The dynamics are linear in them: with ``V_B = [w; v]`` the spatial
+velocity of ``Bo`` and ``A_B = [alpha; a]`` its spatial acceleration (in the world, expressed in ``B``),
+``h = m c`` and ``g`` gravity in ``B``, Newton-Euler about ``Bo`` gives the wrench the joints must supply,
+
+    F_B = [ I alpha + w x (I w) + h x (a - g) ;  m (a - g) + alpha x h + w x (w x h) ],
+
+linear in ``pi_i``, and the body's share of the generalized force is ``J_B^T F_B`` (``J_B`` the Jacobian of
+``V_B`` with respect to ``v``). Summing bodies gives the one-velocity regressor ``Yrnea(q, v, a) pi =
+M(q) a + C(q, v) v + g(q)``.
+
+Slotine-Li form. ``C(q, v) w`` with the Christoffel ``C`` (the one for which ``Mdot - 2C`` is skew, as the
+Lyapunov argument needs) is a symmetric bilinear form in ``(v, w)``, so polarisation gives it from two
+one-velocity evaluations (as in :mod:`acpp_drake.dynamics`, ERRATA A2):
+
+    Y(q, v, w, a) = Yrnea(q, (v + w)/2, a) - Yrnea(q, (v - w)/2, 0) + Yrnea(q, 0, 0),
+    Y(q, v, w, a) pi = M(q) a + C(q, v) w + g(q).
+
+Everything is numeric from Drake (body Jacobians and spatial accelerations), exact to rounding; no
+symbolic expansion (Drake has no regressor API; a symbolic regressor of a 7-DoF arm is impractical).
+Reflected rotor inertias are not in ``pi``: they enter through the separate column block
+``diag(qddot_r)``, as in the ACPP law.
+
+Physical consistency. A body's pseudo-inertia (the second moments of its mass distribution)
+
+    P_i = [[Sigma, h], [h^T, m]],    Sigma = 0.5 tr(I) 1 - I    (= integral of r r^T dm about Bo)
+
+is positive definite for every physical body with a non-degenerate mass distribution, and conversely
+(Wensing, Kim & Slotine 2017); :func:`is_physically_consistent` checks it.
+
+Relation to :class:`acpp_drake.regressors.InertialParameterBasis` (the AOSC law's ``M = sum_k pi_k M_k``).
+That basis is a reduced form of these parameters: a body's mass with its centre of mass held at the
+model's (so ``m c`` moves with ``m``), and its principal inertias ``Ixx, Iyy, Izz`` *about the centre of
+mass*; products of inertia and rotor inertia go into one fixed ``"known"`` term. In this module's terms,
+the basis' ``mass`` of body i multiplies ``[1, c, I_cm -> I_Bo shift]``, i.e. ``(m, m c, m (|c|^2 1 - c c^T))``,
+and its ``Izz`` multiplies ``e_z e_z^T`` of the rotational inertia. Both take the bodies from
+:func:`moving_bodies` and their Jacobians from :func:`body_jacobians`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable, SpatialInertia, UnitInertia
+
+from acpp_drake import validation
+
+PARAMETER_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
+"""The 10 inertial parameters of one body, in order."""
+
+
+# --------------------------------------------------------------------------------------------------------
+# Bodies and their Jacobians (shared with regressors.InertialParameterBasis)
+# --------------------------------------------------------------------------------------------------------
+
+
+def moving_bodies(plant: MultibodyPlant) -> list:
+    """The bodies that some joint moves, in ``plant.GetBodyIndices`` order (the world and every body welded
+    to it are left out; a body welded to a moving body, e.g. a payload, counts)."""
+    validation.finalized_plant(plant)
+    joints = [index for index in plant.GetJointIndices() if plant.get_joint(index).num_velocities() > 0]
+    moved = plant.GetBodiesKinematicallyAffectedBy(joints) if joints else []
+    return [plant.get_body(index) for index in sorted(moved, key=int)]
+
+
+def body_jacobians(plant: MultibodyPlant, context, frames, points) -> np.ndarray:
+    """``(B, 6, n)``: for each body frame ``F`` and point ``p`` (in ``F``), the Jacobian of
+    ``[w_WF; v_WP]`` with respect to ``v``, expressed in ``F`` (angular rows first)."""
+    world, kV = plant.world_frame(), JacobianWrtVariable.kV
+    out = np.empty((len(frames), 6, plant.num_velocities()))
+    for i, (frame, p) in enumerate(zip(frames, points)):
+        out[i] = plant.CalcJacobianSpatialVelocity(context, kV, frame, p, world, frame)
+    return out
+
+
+# --------------------------------------------------------------------------------------------------------
+# One body's parameters: pseudo-inertia and SpatialInertia
+# --------------------------------------------------------------------------------------------------------
+
+
+def _body_vector(pi_i, name: str = "pi_i") -> np.ndarray:
+    array = np.asarray(pi_i, dtype=float)
+    if array.shape != (10,):
+        raise ValueError(f"{name}: expected the 10 parameters {PARAMETER_NAMES}, got shape {array.shape}")
+    return array
+
+
+def rotational_inertia_matrix(pi_i) -> np.ndarray:
+    """The 3x3 rotational inertia about ``Bo`` of a body's parameters."""
+    _, _, _, _, xx, yy, zz, xy, xz, yz = _body_vector(pi_i)
+    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+
+
+def pseudo_inertia(pi_i) -> np.ndarray:
+    """``P = [[0.5 tr(I) 1 - I, h], [h^T, m]]`` (4x4, symmetric) of a body's parameters."""
+    pi_i = _body_vector(pi_i)
+    I = rotational_inertia_matrix(pi_i)
+    P = np.empty((4, 4))
+    P[:3, :3] = 0.5 * np.trace(I) * np.eye(3) - I
+    P[:3, 3] = P[3, :3] = pi_i[1:4]
+    P[3, 3] = pi_i[0]
+    return P
+
+
+def parameters_from_pseudo_inertia(P) -> np.ndarray:
+    """The inverse of :func:`pseudo_inertia`: ``I = tr(Sigma) 1 - Sigma``, ``h``, ``m``."""
+    P = np.asarray(P, dtype=float)
+    if P.shape != (4, 4):
+        raise ValueError(f"P: expected a 4x4 pseudo-inertia, got shape {P.shape}")
+    P = 0.5 * (P + P.T)
+    Sigma = P[:3, :3]
+    I = np.trace(Sigma) * np.eye(3) - Sigma
+    return np.array([P[3, 3], *P[:3, 3], I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])
+
+
+def parameters_from_spatial_inertia(M: SpatialInertia) -> np.ndarray:
+    """A body's 10 parameters from Drake's ``SpatialInertia`` about ``Bo``, expressed in ``B``."""
+    m = M.get_mass()
+    h = m * np.asarray(M.get_com()).reshape(3)
+    I = M.CalcRotationalInertia().CopyToFullMatrix3()
+    return np.array([m, *h, I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])
+
+
+def spatial_inertia(pi_i) -> SpatialInertia:
+    """Drake's ``SpatialInertia`` about ``Bo`` (expressed in ``B``) of a body's parameters (mass > 0)."""
+    pi_i = _body_vector(pi_i)
+    m = pi_i[0]
+    if not m > 0:
+        raise ValueError(f"pi_i: the mass must be > 0 for a SpatialInertia, got {m!r}")
+    G = rotational_inertia_matrix(pi_i) / m
+    unit = UnitInertia(G[0, 0], G[1, 1], G[2, 2], G[0, 1], G[0, 2], G[1, 2])
+    try:
+        return SpatialInertia(m, pi_i[1:4] / m, unit)
+    except RuntimeError as error:  # Drake's own validity check
+        raise ValueError(f"pi_i: not a physically valid spatial inertia ({' '.join(str(error).split())[:200]})") from None
+
+
+def is_physically_consistent(pi_i, tolerance: float = 0.0) -> bool:
+    """True when the body's pseudo-inertia is positive definite (its smallest eigenvalue > ``tolerance``)."""
+    return bool(np.linalg.eigvalsh(pseudo_inertia(pi_i))[0] > tolerance)
+
+
+# The pseudo-inertia is linear in pi: P = sum_k pi_k V_k. A symmetric S with <S, V_k> = y_k for all k is
+# S = sum_k (W^-1 y)_k E_k, where E_k runs over the symmetric unit matrices of the 10 upper-triangle entries.
+_BASIS = np.array([pseudo_inertia(e) for e in np.eye(10)])  # V_k
+_UPPER = np.triu_indices(4)
+_UNITS = []
+for _i, _j in zip(*_UPPER):
+    _E = np.zeros((4, 4))
+    _E[_i, _j] = _E[_j, _i] = 1.0
+    _UNITS.append(_E)
+_UNITS = np.array(_UNITS)
+_DUAL = np.linalg.inv(np.einsum("kab,lab->kl", _BASIS, _UNITS))  # <V_k, E_l>, inverted
+
+
+def dual_matrix(y) -> np.ndarray:
+    """The symmetric 4x4 ``S`` with ``<S, V_k> = tr(S V_k) = y_k`` for the 10 unit pseudo-inertias ``V_k``:
+    the gradient ``y = Y_i^T s`` of a body, in the space of pseudo-inertias."""
+    return np.einsum("l,lab->ab", _DUAL @ np.asarray(y, dtype=float), _UNITS)
+
+
+# --------------------------------------------------------------------------------------------------------
+# Natural (log-det) adaptation steps
+# --------------------------------------------------------------------------------------------------------
+
+
+def natural_pseudo_inertia_step(P: np.ndarray, S: np.ndarray, step: float, max_step: float) -> tuple[np.ndarray, bool]:
+    """One sample of ``dP/dt = -gamma P S P`` on the cone of positive-definite pseudo-inertias.
+
+    ``step = gamma T``. The step is the Riemannian exponential map of the log-det (affine-invariant)
+    geometry along the natural gradient,
+
+        P+ = P^1/2 expm(E) P^1/2,    E = -gamma T P^1/2 S P^1/2,
+
+    which agrees with the continuous law to first order in ``T`` (``dP+/dT = -gamma P S P`` at ``T = 0``)
+    and is positive definite for every ``P`` positive definite and every ``S``, ``gamma``, ``T``: a
+    congruence of the positive-definite ``expm(E)``. Its eigenvalues are those of ``P`` scaled by at most
+    ``exp(+-|E|_2)``. Step-size control: when the spectral radius of ``E`` (the geodesic step, in nepers
+    per eigen-direction) exceeds ``max_step``, ``E`` is scaled down to it, so no sample changes the
+    estimate by more than a factor ``exp(max_step)`` in any direction (no overflow, no collapse to 0).
+    Returns ``(P+, limited)``.
+    """
+    w, U = np.linalg.eigh(P)
+    root = (U * np.sqrt(w)) @ U.T
+    E = -step * (root @ S @ root)
+    mu, V = np.linalg.eigh(0.5 * (E + E.T))
+    radius = float(np.abs(mu).max())
+    limited = radius > max_step
+    if limited:
+        mu *= max_step / radius
+    X = (V * np.exp(mu)) @ V.T
+    P_next = root @ X @ root
+    return 0.5 * (P_next + P_next.T), limited
+
+
+def natural_positive_step(a: np.ndarray, gradient: np.ndarray, step, max_step: float) -> tuple[np.ndarray, np.ndarray]:
+    """One sample of ``da/dt = -gamma a^2 gradient`` for positive scalars (the log-det geometry of one
+    number): ``a+ = a exp(-gamma T a gradient)``, positive for every ``a > 0``; each exponent is limited to
+    ``+-max_step`` (the step-size control of :func:`natural_pseudo_inertia_step`). ``step = gamma T``
+    (scalar or per entry). Returns ``(a+, limited)`` with ``limited`` per entry."""
+    exponent = -step * a * gradient
+    limited = np.abs(exponent) > max_step
+    return a * np.exp(np.clip(exponent, -max_step, max_step)), limited
+
+
+# --------------------------------------------------------------------------------------------------------
+# The regressor
+# --------------------------------------------------------------------------------------------------------
+
+
+_LEVI_CIVITA = np.zeros((3, 3, 3))
+for _i, _j, _k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+    _LEVI_CIVITA[_i, _j, _k], _LEVI_CIVITA[_i, _k, _j] = 1.0, -1.0
+_PAIRS = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))  # the 6 entries of a symmetric 3x3 matrix
+
+
+def _wrench_map(b: np.ndarray, alpha: np.ndarray, O: np.ndarray) -> np.ndarray:
+    """``(6, 10)`` K with ``F_B = K pi_i`` for ``b = a - g``, ``alpha`` and ``O = w w^T`` (module docstring):
+
+        F_B = [ I alpha + w x (I w) + h x b ;  m b + alpha x h + w x (w x h) ],
+
+    using ``w x (w x h) = (O - tr(O) 1) h`` and ``(w x (I w))_i = eps_ijk I_kl O_jl``: linear in
+    ``(b, alpha, O)``, so that a polarised ``O+ - O-`` gives the Christoffel form."""
+    K = np.zeros((6, 10))
+    K[3:, 0] = b
+    K[:3, 1:4] = np.cross(np.eye(3), b).T  # column c: e_c x b = h x b for h = e_c
+    K[3:, 1:4] = -np.cross(np.eye(3), alpha).T + O - np.trace(O) * np.eye(3)  # alpha x e_c, w x (w x e_c)
+    for column, (k, l) in enumerate(_PAIRS):
+        unit = np.zeros((3, 3))
+        unit[k, l] = unit[l, k] = 1.0  # the rotational inertia with I_kl = I_lk = 1
+        K[:3, 4 + column] = unit @ alpha + np.einsum("ijk,kl,jl->i", _LEVI_CIVITA, unit, O)
+    return K
+
+
+def _wrench_tensor() -> np.ndarray:
+    """``(12, 60)`` T with ``K = z T`` for ``z = [alpha; b; O_11, O_22, O_33, O_12, O_13, O_23]`` (the order
+    of Drake's spatial accelerations, rotational part first)."""
+    rows = []
+    for k in range(12):
+        z = np.zeros(12)
+        z[k] = 1.0
+        O = np.zeros((3, 3))
+        if k >= 6:
+            i, j = _PAIRS[k - 6]
+            O[i, j] = O[j, i] = 1.0  # the symmetric unit: O_ij = O_ji = z_k
+        rows.append(_wrench_map(z[3:6], z[:3], O).reshape(60))
+    return np.array(rows)
+
+
+_WRENCH = _wrench_tensor()
+_FIRST, _SECOND = [pair[0] for pair in _PAIRS], [pair[1] for pair in _PAIRS]
+
+
+class InertialRegressor:
+    """The Slotine-Li regressor ``Y(q, v, qdot_r, qddot_r)`` of a finalized MultibodyPlant (module docstring).
+
+    ``Y pi = M(q) qddot_r + C(q, v) qdot_r + g(q)`` with the Christoffel ``C`` and ``pi`` the 10 parameters
+    of every body of :meth:`body_names`; ``Y`` is ``n x 10 B``. The plant is kept referenced and one
+    context is created here; each evaluation writes the state into it. Bodies' parameters in the plant are
+    used only by :meth:`parameters` (the structure of ``Y`` depends on the kinematics alone).
+    """
+
+    def __init__(self, plant: MultibodyPlant):
+        self.plant = validation.finalized_plant(plant)
+        self._bodies = moving_bodies(plant)
+        if not self._bodies:
+            raise ValueError("plant: no body is moved by a joint")
+        self._context = plant.CreateDefaultContext()
+        self._frames = [body.body_frame() for body in self._bodies]
+        self._indices = [int(body.index()) for body in self._bodies]
+        self._origins = [np.zeros(3)] * len(self._bodies)
+        self._zero = np.zeros(plant.num_velocities())
+        self._gravity = np.asarray(plant.gravity_field().gravity_vector(), dtype=float)
+        self.num_velocities = plant.num_velocities()
+        self.num_bodies = len(self._bodies)
+        self.num_parameters = 10 * self.num_bodies
+
+    def body_names(self) -> tuple[str, ...]:
+        """The bodies whose parameters ``pi`` holds, in order (model instance prefixed where names repeat)."""
+        plant = self.plant
+        names = []
+        for body in self._bodies:
+            if plant.NumBodiesWithName(body.name()) > 1:
+                names.append(f"{plant.GetModelInstanceName(body.model_instance())}::{body.name()}")
+            else:
+                names.append(body.name())
+        return tuple(names)
+
+    def parameter_names(self) -> tuple[str, ...]:
+        """``"<body>.<parameter>"`` for every entry of ``pi``."""
+        return tuple(f"{body}.{name}" for body in self.body_names() for name in PARAMETER_NAMES)
+
+    def parameters(self, context=None) -> np.ndarray:
+        """The plant's own ``pi`` (from ``context``, default the plant's default parameters)."""
+        context = self.plant.CreateDefaultContext() if context is None else context
+        return np.concatenate([parameters_from_spatial_inertia(b.CalcSpatialInertiaInBodyFrame(context)) for b in self._bodies])
+
+    def regressor_at(self, x: np.ndarray, w: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """``Y`` (``n x 10 B``) at the state ``x = [q; v]``, reference velocity ``w = qdot_r`` and
+        acceleration ``a = qddot_r``.
+
+        Per body, in its own frame: ``z = [alpha; b; O+ - O-]`` with ``alpha``, ``b = a_Bo - g`` the
+        differences of the spatial accelerations at ``((v + w)/2, a)`` and ``((v - w)/2, 0)`` (gravity
+        once) and ``O = w_B w_B^T`` at the two velocities; the wrench map is ``z`` times a constant tensor
+        (:func:`_wrench_map`), and ``Y = sum_b J_B^T K_b``.
+        """
+        plant, context, n, count = self.plant, self._context, self.num_velocities, self.num_bodies
+        plus, minus = 0.5 * (x[n:] + w), 0.5 * (x[n:] - w)
+        plant.SetPositionsAndVelocities(context, np.concatenate([x[:n], plus]))
+        J = body_jacobians(plant, context, self._frames, self._origins)
+        rotations = np.array([plant.EvalBodyPoseInWorld(context, body).GetAsMatrix34()[:, :3] for body in self._bodies])
+        accelerations_plus = plant.CalcSpatialAccelerationsFromVdot(context, a)
+        plant.SetVelocities(context, minus)
+        accelerations_minus = plant.CalcSpatialAccelerationsFromVdot(context, self._zero)
+        difference = np.array([accelerations_plus[i].get_coeffs() - accelerations_minus[i].get_coeffs() for i in self._indices])
+        difference[:, 3:] -= self._gravity
+        z = np.empty((count, 12))
+        z[:, :6] = np.matmul(difference.reshape(count, 2, 3), rotations).reshape(count, 6)  # R^T [alpha, b]: in B
+        w_plus, w_minus = J[:, :3] @ plus, J[:, :3] @ minus
+        z[:, 6:] = w_plus[:, _FIRST] * w_plus[:, _SECOND] - w_minus[:, _FIRST] * w_minus[:, _SECOND]
+        K = (z @ _WRENCH).reshape(count, 6, 10)
+        return np.matmul(J.transpose(0, 2, 1), K).transpose(1, 0, 2).reshape(n, self.num_parameters)
+
+    def regressor(self, q, v, qdot_r, qddot_r) -> np.ndarray:
+        """``Y(q, v, qdot_r, qddot_r)`` (``n x 10 B``) with ``Y pi = M(q) qddot_r + C(q, v) qdot_r + g(q)``."""
+        n = self.num_velocities
+        q, v, w, a = (validation.vector(value, n, name) for value, name in ((q, "q"), (v, "v"), (qdot_r, "qdot_r"), (qddot_r, "qddot_r")))
+        return self.regressor_at(np.concatenate([q, v]), w, a)
