@@ -28,7 +28,8 @@ from acpp_drake.controllers import (
 from acpp_drake.diagrams import build_joint_space_loop, build_operational_space_loop, simulate
 from acpp_drake.trajectories import CircleTaskTrajectory, SinusoidalTorque
 
-CONTROLLERS = ("idfl", "pd", "acpp", "adaptive", "drake_idc")
+CONTROLLERS = ("idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "drake_idc")
+_PROJECTIONS = {"acpp": "positive", "acpp_box": "box", "acpp_natural": "natural", "adaptive": "none"}
 TASK_CONTROLLERS = ("aosc", "aosc_frozen", "osc")
 
 
@@ -37,7 +38,8 @@ class JointSpaceRun:
     """One closed-loop run: controller kind and gains, true plant, set-point, horizon.
 
     ``controller`` is one of :data:`CONTROLLERS`: ``"acpp"`` is the adaptive law with the positive
-    projection (``beta``), ``"adaptive"`` the plain law (9)-(10), ``"drake_idc"`` Drake's C++
+    projection (``beta``), ``"acpp_box"`` with the box ``[beta, beta_max]``, ``"acpp_natural"`` with the
+    natural (log-det) step, ``"adaptive"`` the plain law (9)-(10), ``"drake_idc"`` Drake's C++
     InverseDynamicsController sampled through a ZeroOrderHold.
     """
 
@@ -52,6 +54,7 @@ class JointSpaceRun:
     alpha: float = 1.5
     adaptation_gain: float = 0.15
     beta: float = 0.015
+    beta_max: float = 5.0
     initial_estimate: tuple[float, ...] = ()
     model: str = "lbr4p"
     actuator_set: str | None = None
@@ -70,15 +73,16 @@ class JointSpaceRun:
             return PDController(plant, **gains)
         if self.controller == "drake_idc":
             return SampledInverseDynamicsController(plant, **gains)
-        if self.controller in ("acpp", "adaptive"):
-            positive = self.controller == "acpp"
+        if self.controller in _PROJECTIONS:
+            projection = _PROJECTIONS[self.controller]
             return AdaptiveActuatorInertiaController(
                 plant,
                 alpha=self.alpha,
                 adaptation_gain=self.adaptation_gain,
                 initial_estimate=np.array(self.initial_estimate),
-                projection="positive" if positive else "none",
-                beta=self.beta if positive else None,
+                projection=projection,
+                beta=self.beta if projection in ("positive", "box") else None,
+                beta_max=self.beta_max if projection == "box" else None,
                 **gains,
             )
         raise ValueError(f"controller: expected one of {CONTROLLERS}, got {self.controller!r}")

@@ -90,7 +90,7 @@ def test_pd_is_equation_5_plus_acceleration_feedforward(model):
 
 
 @pytest.mark.parametrize("model", MODELS)
-@pytest.mark.parametrize("projection", ["none", "positive"])
+@pytest.mark.parametrize("projection", ["none", "positive", "box", "natural"])
 def test_adaptive_law_is_equations_9_and_10_with_errata_a1_a2(model, projection):
     plant, terms = reference_model(model)
     n = plant.num_velocities()
@@ -98,11 +98,13 @@ def test_adaptive_law_is_equations_9_and_10_with_errata_a1_a2(model, projection)
     Kp, Kv, alpha = spd(n, 4), spd(n, 5), 1.5
     gamma = np.linspace(0.1, 0.3, n)
     a_hat = np.linspace(0.02, 0.2, n)
-    beta = 0.015 if projection == "positive" else None
+    beta = 0.015 if projection in ("positive", "box") else None
+    beta_max = 0.21 if projection == "box" else None
+    max_step = 0.05 if projection == "natural" else None
     controller = AdaptiveActuatorInertiaController(
         models.make_control_plant(model),
         kp=Kp, kv=Kv, alpha=alpha, adaptation_gain=gamma, initial_estimate=a_hat,
-        period=PERIOD, projection=projection, beta=beta,
+        period=PERIOD, projection=projection, beta=beta, beta_max=beta_max, max_step=max_step,
     )  # fmt: skip
     for seed in range(3):
         q, v, q_d, v_d, a_d = random_inputs(n, seed)
@@ -116,6 +118,8 @@ def test_adaptive_law_is_equations_9_and_10_with_errata_a1_a2(model, projection)
         down, up = np.flatnonzero(rate <= 0), np.flatnonzero(rate > 0)
         estimate[down[0]] = 0.015  # on beta, pushed down: (16)-(17) restore it exactly
         estimate[up[0]] = 0.5 * 0.015  # below beta but rising: the nominal step
+        if projection == "box":
+            estimate[up[0]] = 0.2099  # near beta_max, rising: clipped to it if the step is large enough
         u = -Kv @ qd_t - Kp @ q_t + M @ qddot_r + C @ qdot_r + g + np.diag(qddot_r) @ estimate  # (9), A1
         expected = estimate + PERIOD * rate
         if projection == "positive":
@@ -124,6 +128,13 @@ def test_adaptive_law_is_equations_9_and_10_with_errata_a1_a2(model, projection)
             )  # (16)-(17)
             # The projected and the nominal step differ by far more than the tolerance below.
             assert PERIOD * abs(rate[down[0]]) > 1e-9
+        if projection == "box":
+            expected = np.minimum(np.maximum(estimate + PERIOD * rate, beta), beta_max)
+            assert expected[down[0]] == beta and expected[up[0]] == beta_max  # both bounds are exercised
+        if projection == "natural":  # da/dt = (a / a0)^2 rate, exponential step, exponent within +-0.05
+            exponent = PERIOD * estimate * rate / a_hat**2
+            expected = estimate * np.exp(np.clip(exponent, -0.05, 0.05))
+            assert np.all(expected > 0)
         torque, next_estimate = one_update(controller, q, v, q_d, v_d, a_d, estimate=estimate)
         np.testing.assert_allclose(B @ torque, u, atol=1e-6)
         np.testing.assert_allclose(next_estimate, expected, rtol=1e-12, atol=1e-15)
@@ -204,7 +215,15 @@ def test_non_finite_input_is_reported_at_that_sample():
         (dict(beta=0.0), "beta"),
         (dict(initial_estimate=0.01), "initial_estimate"),
         (dict(initial_estimate=[np.nan] * 7), "initial_estimate"),
-        (dict(projection="box"), "projection"),
+        (dict(projection="bogus"), "projection"),
+        (dict(projection="box"), "beta_max"),
+        (dict(projection="box", beta_max=0.01), "beta_max"),
+        (dict(projection="box", beta_max=0.04), "initial_estimate"),
+        (dict(beta_max=1.0), "beta_max"),
+        (dict(projection="natural"), "beta"),
+        (dict(projection="natural", beta=None, initial_estimate=[0.1] * 6 + [0.0]), "initial_estimate"),
+        (dict(projection="natural", beta=None, max_step=0.0), "max_step"),
+        (dict(max_step=0.1), "max_step"),
     ],
 )
 def test_bad_gains_are_rejected_at_construction(kwargs, match):

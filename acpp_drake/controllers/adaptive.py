@@ -1,4 +1,5 @@
-"""The adaptive actuator-inertia controller, ACPP paper eqs (6)-(10), with or without the ACPP projection."""
+"""The adaptive actuator-inertia controller, ACPP paper eqs (6)-(10), with the ACPP projection, a box, the
+natural (log-det) step, or none."""
 
 from __future__ import annotations
 
@@ -7,9 +8,10 @@ from pydrake.multibody.plant import MultibodyPlant
 
 from acpp_drake import validation
 from acpp_drake.controllers._base import JointSpaceController
+from acpp_drake.inertial import natural_positive_step
 from acpp_drake.projection import acpp_euler_step
 
-PROJECTIONS = ("none", "positive")
+PROJECTIONS = ("none", "positive", "box", "natural")
 
 
 class AdaptiveActuatorInertiaController(JointSpaceController):
@@ -28,7 +30,20 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
     - ``projection="none"``: ``a_hat[k+1] = a_hat[k] + T nu[k]``, the paper's plain law (9)-(10), which
       lets estimates go negative;
     - ``projection="positive"``: ACPP, eqs (15)-(17) (ERRATA A7, :func:`acpp_drake.projection.acpp_euler_step`):
-      an estimate at or below ``beta`` whose rate points further down lands exactly on ``beta``.
+      an estimate at or below ``beta`` whose rate points further down lands exactly on ``beta``; one from
+      above may end a step below ``beta``, and even below zero (Remark 3);
+    - ``projection="box"``: the Euler step projected onto ``[beta, beta_max]``, ``a_hat[k+1] =
+      clip(a_hat[k] + T nu[k], beta, beta_max)``: every sample lies in the box, so
+      ``M(q) + diag(a_hat) >= beta`` and :func:`acpp_drake.monitors.condition_number_bound` bounds its
+      condition number at every sample. The projection onto a convex set containing the true ``a_m`` does
+      not increase the distance to it, so the Lyapunov argument (11)-(14) holds for the sampled law too;
+    - ``projection="natural"``: the log-det geometry of a positive number, ``da/dt = (a / a_hat[0])^2 nu``
+      (the plain law's rate at the initial estimate, scaled by ``(a / a_hat[0])^2``; its Lyapunov function
+      uses the Bregman divergence of ``-log a`` instead of ``(a - a_m)^2 / 2``), stepped exactly along the
+      exponential map, ``a[k+1] = a[k] exp(T a[k] nu[k] / a_hat[0]^2)``
+      (:func:`acpp_drake.inertial.natural_positive_step`): positive at every sample without any
+      projection; each exponent is limited to ``+-max_step`` so that no sample changes an estimate by
+      more than a factor ``exp(max_step)``.
 
     ``M``, ``C`` and ``g`` come from the control plant (the paper's nominal model, links only; a control
     plant that already carries some reflected inertia makes ``a_hat`` estimate the remainder).
@@ -55,9 +70,12 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
         adaptation_gain: diagonal of ``L_m`` (a positive scalar or vector).
         initial_estimate: ``a_hat[0]`` [kg m^2], a scalar or one per joint.
         period: sampling period ``T`` [s].
-        projection: ``"none"`` or ``"positive"``.
-        beta: the lower bound ``beta`` > 0 of the ``"positive"`` projection; must be None for ``"none"``.
-            With ``"positive"`` every initial estimate must be >= ``beta``.
+        projection: ``"none"``, ``"positive"``, ``"box"`` or ``"natural"``.
+        beta: the lower bound ``beta`` > 0 of ``"positive"`` and ``"box"``; must be None otherwise. Every
+            initial estimate must be >= ``beta``.
+        beta_max: the upper bound of ``"box"`` (> ``beta``); None for the other projections.
+        max_step: the largest exponent of one ``"natural"`` step (default 0.2); only for ``"natural"``,
+            whose initial estimates must be > 0.
     """
 
     def __init__(
@@ -72,6 +90,8 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
         period: float,
         projection: str = "positive",
         beta: float | None = None,
+        beta_max: float | None = None,
+        max_step: float | None = None,
     ):
         if not isinstance(projection, str):
             raise TypeError(f"projection: expected one of {PROJECTIONS}, got {type(projection).__name__}")
@@ -79,14 +99,31 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
             raise ValueError(f"projection: expected one of {PROJECTIONS}, got {projection!r}")
         n = validation.fully_actuated_plant(control_plant, "control_plant").shape[0]
         a0 = validation.vector(initial_estimate, n, "initial_estimate")
-        if projection == "positive":
+        if projection in ("positive", "box"):
             if beta is None:
-                raise ValueError("beta: the 'positive' projection needs a lower bound beta > 0")
+                raise ValueError(f"beta: the {projection!r} projection needs a lower bound beta > 0")
             beta = validation.positive_scalar(beta, "beta")
             if np.any(a0 < beta):
                 raise ValueError(f"initial_estimate: every entry must be >= beta = {beta}, got {a0.tolist()}")
         elif beta is not None:
-            raise ValueError("beta: only the 'positive' projection uses beta; pass beta=None with 'none'")
+            raise ValueError(f"beta: only the 'positive' and 'box' projections use beta; pass beta=None with {projection!r}")
+        if projection == "box":
+            if beta_max is None:
+                raise ValueError("beta_max: the 'box' projection needs an upper bound beta_max > beta")
+            beta_max = validation.positive_scalar(beta_max, "beta_max")
+            if beta_max <= beta:
+                raise ValueError(f"beta_max: must be > beta = {beta}, got {beta_max}")
+            if np.any(a0 > beta_max):
+                raise ValueError(f"initial_estimate: every entry must be <= beta_max = {beta_max}, got {a0.tolist()}")
+        elif beta_max is not None:
+            raise ValueError(f"beta_max: only the 'box' projection uses beta_max; pass beta_max=None with {projection!r}")
+        if projection == "natural":
+            if np.any(a0 <= 0.0):
+                raise ValueError(f"initial_estimate: the 'natural' law needs every entry > 0, got {a0.tolist()}")
+            self._max_step = validation.positive_scalar(0.2 if max_step is None else max_step, "max_step")
+            self._natural_scale = 1.0 / (a0 * a0)
+        elif max_step is not None:
+            raise ValueError(f"max_step: only the 'natural' law uses max_step; pass max_step=None with {projection!r}")
         super().__init__(control_plant, period)
         self._estimate_index = self._declare_state(a0, output="actuator_inertia_estimate")
         Kp, Kv = validation.gain_matrix(kp, n, "kp"), validation.gain_matrix(kv, n, "kv")
@@ -107,6 +144,7 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
         )
         self._projection = projection
         self._beta = beta
+        self._beta_max = beta_max
 
     @property
     def projection(self) -> str:
@@ -115,6 +153,10 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
     @property
     def beta(self) -> float | None:
         return self._beta
+
+    @property
+    def beta_max(self) -> float | None:
+        return self._beta_max
 
     def _control(self, context, u):
         a_hat = context.get_discrete_state(self._estimate_index).get_value()
@@ -128,4 +170,9 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
         nu = qddot_r * minus_gamma_s  # eq (10): -L_m diag(qddot_r) s
         if self._projection == "positive":
             return tau, [acpp_euler_step(a_hat, nu, self._beta, self._period)]
+        if self._projection == "box":
+            return tau, [np.clip(a_hat + self._period * nu, self._beta, self._beta_max)]
+        if self._projection == "natural":  # da/dt = -gamma a^2 (qddot_r s) with gamma = L_m / a_hat[0]^2
+            gradient = -nu * self._natural_scale
+            return tau, [natural_positive_step(a_hat, gradient, self._period, self._max_step)[0]]
         return tau, [a_hat + self._period * nu]
