@@ -122,7 +122,7 @@ def test_benchmark_program_runs_and_writes_every_figure(tmp_path):
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
     data = json.loads(figures.read_text())
-    controllers = {"idfl", "pd", "acpp", "adaptive", "drake_idc"}
+    controllers = {"idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "drake_idc"}
     assert all(data[f"{name}_over_drake_idc"] > 0 for name in controllers) and data["quick"] is True
     assert set(data["update_us"]) == controllers | {"aosc_planar3", "osc_planar3"}
     assert [row["n"] for row in data["scaling"]] == [3, 7, 14, 28]
