@@ -13,7 +13,7 @@ from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, System
+from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, PortDataType, System
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from acpp_drake import models, validation
@@ -90,7 +90,9 @@ def build_joint_space_loop(
     ``Trajectory`` of ``q_d(t)``.
 
     Loggers (period ``log_period``, default the controller's ``period``): ``state`` ([q; v] of the true
-    plant), ``torque`` (the held actuation), ``desired_state`` ([q_d; v_d]), ``estimate``, and the monitor's ``singular_values``,
+    plant), ``torque`` (the held actuation), ``desired_state`` ([q_d; v_d]), ``estimate`` (the
+    ``actuator_inertia_estimate``), every other vector output of the controller under its port's name (e.g.
+    ``inertial_parameter_estimate``), and the monitor's ``singular_values``,
     ``condition_number``, ``estimated_condition_number``, ``estimated_min_eigenvalue``. The monitor reports
     ``M`` of ``monitor_plant`` (default: the link-only control plant of ``model``); ``monitor_plant=False``
     leaves it out.
@@ -109,6 +111,10 @@ def build_joint_space_loop(
     has_estimate = controller.HasOutputPort(ESTIMATE_PORT)
     if has_estimate:
         loggers["estimate"] = LogVectorOutput(controller.GetOutputPort(ESTIMATE_PORT), builder, log_period)
+    for index in range(controller.num_output_ports()):  # every other output, under its own name
+        port = controller.get_output_port(index)
+        if port.get_name() not in ("actuation", ESTIMATE_PORT) and port.get_data_type() == PortDataType.kVectorValued:
+            loggers[port.get_name()] = LogVectorOutput(port, builder, log_period)
 
     monitor = None
     if monitor_plant is not False:

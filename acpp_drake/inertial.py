@@ -160,6 +160,8 @@ for _i, _j in zip(*_UPPER):
     _UNITS.append(_E)
 _UNITS = np.array(_UNITS)
 _DUAL = np.linalg.inv(np.einsum("kab,lab->kl", _BASIS, _UNITS))  # <V_k, E_l>, inverted
+_BASIS_FLAT = _BASIS.reshape(10, 16)
+_BASIS_INVERSE = np.linalg.pinv(_BASIS_FLAT)  # exact on symmetric matrices: P -> pi
 
 
 def dual_matrix(y) -> np.ndarray:
@@ -173,7 +175,23 @@ def dual_matrix(y) -> np.ndarray:
 # --------------------------------------------------------------------------------------------------------
 
 
-def natural_pseudo_inertia_step(P: np.ndarray, S: np.ndarray, step: float, max_step: float) -> tuple[np.ndarray, bool]:
+def pseudo_inertias(pi) -> np.ndarray:
+    """``(B, 4, 4)`` pseudo-inertias of ``B`` bodies' parameters ``pi`` (``10 B``, or ``(B, 10)``)."""
+    return (np.reshape(pi, (-1, 10)) @ _BASIS_FLAT).reshape(-1, 4, 4)
+
+
+def parameters_from_pseudo_inertias(P) -> np.ndarray:
+    """``(B, 10)`` parameters of ``(B, 4, 4)`` pseudo-inertias (the inverse of :func:`pseudo_inertias`)."""
+    P = np.asarray(P, dtype=float)
+    return 0.5 * (P + np.swapaxes(P, -1, -2)).reshape(-1, 16) @ _BASIS_INVERSE
+
+
+def dual_matrices(y) -> np.ndarray:
+    """``(B, 4, 4)``: :func:`dual_matrix` of each row of ``y`` (``(B, 10)``)."""
+    return (np.reshape(y, (-1, 10)) @ _DUAL.T @ _UNITS.reshape(10, 16)).reshape(-1, 4, 4)
+
+
+def natural_pseudo_inertia_step(P: np.ndarray, S: np.ndarray, step, max_step: float):
     """One sample of ``dP/dt = -gamma P S P`` on the cone of positive-definite pseudo-inertias.
 
     ``step = gamma T``. The step is the Riemannian exponential map of the log-det (affine-invariant)
@@ -181,25 +199,29 @@ def natural_pseudo_inertia_step(P: np.ndarray, S: np.ndarray, step: float, max_s
 
         P+ = P^1/2 expm(E) P^1/2,    E = -gamma T P^1/2 S P^1/2,
 
+    computed with the Cholesky factor ``L`` of ``P`` in place of ``P^1/2`` (``L = P^1/2 Q``, ``Q``
+    orthogonal, gives the same ``P+``: ``P+ = L expm(-gamma T L^T S L) L^T``),
+
     which agrees with the continuous law to first order in ``T`` (``dP+/dT = -gamma P S P`` at ``T = 0``)
     and is positive definite for every ``P`` positive definite and every ``S``, ``gamma``, ``T``: a
     congruence of the positive-definite ``expm(E)``. Its eigenvalues are those of ``P`` scaled by at most
     ``exp(+-|E|_2)``. Step-size control: when the spectral radius of ``E`` (the geodesic step, in nepers
     per eigen-direction) exceeds ``max_step``, ``E`` is scaled down to it, so no sample changes the
     estimate by more than a factor ``exp(max_step)`` in any direction (no overflow, no collapse to 0).
-    Returns ``(P+, limited)``.
+    ``P`` and ``S`` may be stacks ``(B, 4, 4)`` with ``step`` a scalar or one per body. Returns
+    ``(P+, limited)`` (``limited`` a bool, or one per body).
     """
-    w, U = np.linalg.eigh(P)
-    root = (U * np.sqrt(w)) @ U.T
-    E = -step * (root @ S @ root)
-    mu, V = np.linalg.eigh(0.5 * (E + E.T))
-    radius = float(np.abs(mu).max())
+    L = np.linalg.cholesky(P)  # any factor P = L L^T gives the same step: L = P^1/2 Q with Q orthogonal
+    Lt = np.swapaxes(L, -1, -2)
+    E = -np.asarray(step, dtype=float)[..., None, None] * (Lt @ S @ L)
+    mu, V = np.linalg.eigh(E)
+    radius = np.abs(mu).max(axis=-1)
     limited = radius > max_step
-    if limited:
-        mu *= max_step / radius
-    X = (V * np.exp(mu)) @ V.T
-    P_next = root @ X @ root
-    return 0.5 * (P_next + P_next.T), limited
+    if np.any(limited):
+        mu = mu * np.where(limited, max_step / np.maximum(radius, max_step), 1.0)[..., None]
+    LV = L @ V
+    P_next = (LV * np.exp(mu)[..., None, :]) @ np.swapaxes(LV, -1, -2)
+    return 0.5 * (P_next + np.swapaxes(P_next, -1, -2)), limited
 
 
 def natural_positive_step(a: np.ndarray, gradient: np.ndarray, step, max_step: float) -> tuple[np.ndarray, np.ndarray]:
@@ -257,6 +279,30 @@ def _wrench_tensor() -> np.ndarray:
 
 
 _WRENCH = _wrench_tensor()
+
+
+def _spatial_inertia_tensor() -> np.ndarray:
+    """``(10, 36)``: the 6x6 spatial inertia about ``Bo`` (angular first) is ``pi_i`` times it."""
+    rows = []
+    for e in np.eye(10):
+        Phi = np.zeros((6, 6))
+        Phi[:3, :3] = rotational_inertia_matrix(e)
+        hx, hy, hz = e[1:4]
+        Phi[:3, 3:] = [[0.0, -hz, hy], [hz, 0.0, -hx], [-hy, hx, 0.0]]  # [h]x: [h]x v = h x v
+        Phi[3:, :3] = Phi[:3, 3:].T
+        Phi[3:, 3:] = e[0] * np.eye(3)
+        rows.append(Phi.reshape(36))
+    return np.array(rows)
+
+
+_SPATIAL_INERTIA = _spatial_inertia_tensor()
+
+
+def _vector_of(value, size: int, name: str) -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if array.shape != (size,):
+        raise ValueError(f"{name}: expected a vector of length {size}, got shape {array.shape}")
+    return array
 _FIRST, _SECOND = [pair[0] for pair in _PAIRS], [pair[1] for pair in _PAIRS]
 
 
@@ -329,6 +375,16 @@ class InertialRegressor:
         z[:, 6:] = w_plus[:, _FIRST] * w_plus[:, _SECOND] - w_minus[:, _FIRST] * w_minus[:, _SECOND]
         K = (z @ _WRENCH).reshape(count, 6, 10)
         return np.matmul(J.transpose(0, 2, 1), K).transpose(1, 0, 2).reshape(n, self.num_parameters)
+
+    def mass_matrix(self, q, pi) -> np.ndarray:
+        """``M(q, pi) = sum_b J_b^T Phi_b J_b`` with ``Phi_b = [[I, [h]x], [[h]x^T, m 1]]`` the spatial inertia
+        of body b's parameters about ``Bo`` (the estimated mass matrix of an adaptive law, rotors not included)."""
+        n, count = self.num_velocities, self.num_bodies
+        pi = np.reshape(_vector_of(pi, self.num_parameters, "pi"), (count, 10))
+        self.plant.SetPositions(self._context, validation.vector(q, n, "q"))
+        J = body_jacobians(self.plant, self._context, self._frames, self._origins)
+        Phi = (pi @ _SPATIAL_INERTIA).reshape(count, 6, 6)
+        return np.einsum("bsn,bst,btm->nm", J, Phi, J)
 
     def regressor(self, q, v, qdot_r, qddot_r) -> np.ndarray:
         """``Y(q, v, qdot_r, qddot_r)`` (``n x 10 B``) with ``Y pi = M(q) qddot_r + C(q, v) qdot_r + g(q)``."""

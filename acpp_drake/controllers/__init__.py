@@ -4,6 +4,7 @@ from acpp_drake.controllers._base import JointSpaceController, SampledController
 from acpp_drake.controllers.adaptive import PROJECTIONS, AdaptiveActuatorInertiaController
 from acpp_drake.controllers.drake_idc import SampledInverseDynamicsController
 from acpp_drake.controllers.idfl import IDFLController
+from acpp_drake.controllers.inertial_adaptive import RULES, InertialParameterAdaptiveController
 from acpp_drake.controllers.joint_pd import PDController
 from acpp_drake.controllers.operational_space import (
     AdaptiveOperationalSpaceController,
@@ -14,10 +15,12 @@ __all__ = [
     "AdaptiveActuatorInertiaController",
     "AdaptiveOperationalSpaceController",
     "IDFLController",
+    "InertialParameterAdaptiveController",
     "JointSpaceController",
     "OperationalSpaceController",
     "PDController",
     "PROJECTIONS",
+    "RULES",
     "SampledController",
     "SampledInverseDynamicsController",
 ]

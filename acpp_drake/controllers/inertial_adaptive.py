@@ -1,0 +1,228 @@
+"""Adaptation of every inertial parameter: Slotine-Li with the full regressor, by the gradient or the
+natural (physically consistent) rule."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+
+from acpp_drake import validation
+from acpp_drake.controllers._base import JointSpaceController
+from acpp_drake.inertial import (
+    InertialRegressor,
+    dual_matrices,
+    natural_positive_step,
+    natural_pseudo_inertia_step,
+    parameters_from_pseudo_inertias,
+    pseudo_inertias,
+)
+
+RULES = ("gradient", "natural")
+
+
+class InertialParameterAdaptiveController(JointSpaceController):
+    """Slotine-Li adaptive control with every inertial parameter of the chosen bodies and the rotor inertias.
+
+    With ``qtilde = q - q_d``, ``qdot_r = qdot_d - alpha qtilde``, ``qddot_r = qddot_d - alpha qtilde_dot``
+    and ``s = qdot - qdot_r`` (the ACPP law's, eq 6), and ``Y`` the regressor of
+    :class:`~acpp_drake.inertial.InertialRegressor` (``Y pi = M qddot_r + C(q, qdot) qdot_r + g``),
+
+        u = Y(q, qdot, qdot_r, qddot_r) pi_hat + diag(qddot_r) a_hat - K_v qtilde_dot - K_p qtilde,
+
+    where ``pi_hat`` holds the estimates of the adapted bodies and the control plant's own values for the
+    others, and ``a_hat`` the reflected rotor inertias (adapted or held). The estimates follow, per sample,
+
+    - ``rule="gradient"``: ``pi_hat[k+1] = pi_hat[k] - T Gamma Y^T s`` and ``a_hat[k+1] = a_hat[k] - T L_m
+      diag(qddot_r) s``: the textbook law; nothing keeps the estimates physical (masses may go negative,
+      inertias violate the triangle inequality, the estimated mass matrix may lose definiteness);
+    - ``rule="natural"``: the log-det (Bregman) geometry (Lee, Kwon & Park 2018; Wensing & Slotine 2020):
+      for each adapted body ``dP_i/dt = -gamma_i P_i S_i P_i`` with ``P_i`` its pseudo-inertia and ``S_i``
+      the symmetric matrix with ``<S_i, V_k> = (Y_i^T s)_k``, stepped along the exponential map
+      (:func:`~acpp_drake.inertial.natural_pseudo_inertia_step`), so that every ``P_i`` is positive
+      definite at EVERY sample, not only in continuous time; rotor inertias by the scalar form
+      ``da/dt = -(L_m / a_hat[0]^2) a^2 qddot_r s`` (the gradient law's rate at the initial estimate), stepped
+      as ``a exp(.)`` (positive without projection). Both limit one sample's geodesic step to ``max_step``
+      (nepers per eigen-direction): a trust region that prevents overflow and collapse to zero; how often it
+      acted is the ``limited_steps`` output.
+
+    Lyapunov argument (continuous time, symmetric gains, ``H = M + M_m`` the true inertia). With
+    ``V = s^T H s / 2 + qtilde^T (K_p + alpha K_v) qtilde / 2 + W``, the closed loop
+    ``H sdot + C s = Y pi_tilde + diag(qddot_r) a_tilde - K_v qtilde_dot - K_p qtilde`` (``pi_tilde = pi_hat -
+    pi``) and ``Hdot - 2C`` skew give ``Vdot = -qtilde_dot^T K_v qtilde_dot - alpha qtilde^T K_p qtilde +
+    s^T (Y pi_tilde + diag(qddot_r) a_tilde) + Wdot``. The gradient rule with ``W = pi_tilde^T Gamma^-1
+    pi_tilde / 2 + ...`` and the natural rule with ``W = sum_i D(P_i || P_hat_i) / gamma_i + sum_j (a_j^0)^2 /
+    L_j d(a_j || a_hat_j)`` (``D`` the log-det Bregman divergence ``log det(P_hat P^-1) + tr(P_hat^-1 P) - 4``,
+    ``d`` the scalar one; ``dD/dt = -gamma <S, P_hat - P> = -gamma (Y_i^T s)^T pi_tilde_i``) both cancel the
+    cross term: ``Vdot = -qtilde_dot^T K_v qtilde_dot - alpha qtilde^T K_p qtilde <= 0``, so ``qtilde`` and
+    ``qtilde_dot`` converge to zero along a bounded smooth reference (Barbalat). ``W`` bounded keeps the
+    natural estimates inside the cone (``D`` grows without bound at its boundary). The estimates converge
+    to the truth only under persistent excitation, and then only in the identifiable combinations (the
+    regressor along a trajectory is rank deficient for a serial arm). At ``T > 0`` the argument holds up to
+    ``O(T)`` terms; the exponential steps keep every sample physically consistent regardless.
+
+    .. pydrake_system::
+
+        name: InertialParameterAdaptiveController
+        input_ports:
+        - estimated_state
+        - desired_state
+        - desired_acceleration
+        output_ports:
+        - actuation
+        - inertial_parameter_estimate
+        - actuator_inertia_estimate
+        - limited_steps
+
+    ``inertial_parameter_estimate`` lines up one to one with :attr:`parameter_names` (10 per adapted
+    body, ``[m, m c, I_Bo]`` in the body frame: :data:`acpp_drake.inertial.PARAMETER_NAMES`); it and
+    ``actuator_inertia_estimate`` are the estimates the next torque uses. ``limited_steps`` counts the
+    natural steps that the trust region shortened so far (per body or rotor and sample). Sampling
+    semantics: :class:`~acpp_drake.controllers.SampledController`.
+
+    Args:
+        control_plant: finalized, fully actuated model; it supplies the kinematics, the values of the bodies
+            that are not adapted and the default initial estimates of those that are.
+        kp, kv: ``K_p``, ``K_v`` (positive scalar, diagonal, or SPD matrix). alpha: ``alpha`` > 0.
+        period: sampling period ``T`` [s].
+        bodies: ``"all"`` (every body a joint moves), a sequence of body names, or ``()`` (none: with
+            ``adapt_rotor_inertia`` this is ACPP's structure with the full regressor's model terms).
+        rule: ``"gradient"`` or ``"natural"``.
+        parameter_gain: gradient: the diagonal of ``Gamma`` (scalar, or one per adapted parameter);
+            natural: ``gamma_i`` (scalar, or one per adapted body).
+        initial_parameters: the adapted bodies' initial ``pi_hat`` (``10 x`` adapted bodies); default the
+            control plant's. Natural: every body's pseudo-inertia must be positive definite.
+        adapt_rotor_inertia: adapt ``a_hat`` (else it is held at ``initial_rotor_inertia``).
+        rotor_gain: ``L_m`` (scalar or per joint). initial_rotor_inertia: ``a_hat[0]`` [kg m^2] (> 0 for the
+            natural rule, >= 0 otherwise).
+        max_step: the natural rule's largest step per sample (> 0).
+    """
+
+    def __init__(
+        self,
+        control_plant: MultibodyPlant,
+        *,
+        kp,
+        kv,
+        alpha: float,
+        period: float,
+        bodies: str | Sequence[str] = "all",
+        rule: str = "natural",
+        parameter_gain=1.0,
+        initial_parameters=None,
+        adapt_rotor_inertia: bool = True,
+        rotor_gain=0.15,
+        initial_rotor_inertia=0.05,
+        max_step: float = 0.2,
+    ):
+        if not isinstance(rule, str) or rule not in RULES:
+            raise ValueError(f"rule: expected one of {RULES}, got {rule!r}")
+        if not isinstance(adapt_rotor_inertia, bool):
+            raise TypeError(f"adapt_rotor_inertia: expected a bool, got {type(adapt_rotor_inertia).__name__}")
+        n = validation.fully_actuated_plant(control_plant, "control_plant").shape[0]
+        super().__init__(control_plant, period)
+        self._regressor = InertialRegressor(control_plant)
+        self._rule = rule
+        self._adapted = self._adapted_bodies(bodies)
+        count = len(self._adapted)
+        self._columns = np.array([10 * b + k for b in self._adapted for k in range(10)], dtype=int)
+        self._pi = self._regressor.parameters()
+        names = self._regressor.parameter_names()
+        self.parameter_names: tuple[str, ...] = tuple(names[c] for c in self._columns)
+        """Names of the entries of ``inertial_parameter_estimate``, one to one."""
+        pi0 = self._pi[self._columns]
+        if initial_parameters is not None:
+            pi0 = validation.vector(initial_parameters, 10 * count, "initial_parameters")
+        if rule == "gradient":
+            self._gain = validation.positive_vector(parameter_gain, 10 * count, "parameter_gain") if count else np.zeros(0)
+        else:
+            self._gain = validation.positive_vector(parameter_gain, count, "parameter_gain") if count else np.zeros(0)
+            if count and np.linalg.eigvalsh(pseudo_inertias(pi0))[:, 0].min() <= 0.0:
+                raise ValueError("initial_parameters: the natural rule needs every adapted body's pseudo-inertia positive definite")
+        a0 = validation.vector(initial_rotor_inertia, n, "initial_rotor_inertia")
+        if rule == "natural" and adapt_rotor_inertia and np.any(a0 <= 0.0):
+            raise ValueError(f"initial_rotor_inertia: the natural rule needs every entry > 0, got {a0.tolist()}")
+        if rule == "gradient" and np.any(a0 < 0.0):
+            raise ValueError(f"initial_rotor_inertia: every entry must be >= 0, got {a0.tolist()}")
+        self._adapt_rotor = adapt_rotor_inertia
+        self._rotor_gain = validation.positive_vector(rotor_gain, n, "rotor_gain")
+        self._rotor_scale = 1.0 / np.where(a0 > 0.0, a0 * a0, 1.0)
+        self._max_step = validation.positive_scalar(max_step, "max_step")
+        Kp, Kv = validation.gain_matrix(kp, n, "kp"), validation.gain_matrix(kv, n, "kv")
+        alpha = validation.positive_scalar(alpha, "alpha")
+        # [q; v], qdot_r, qddot_r, -(K_p qtilde + K_v qtilde_dot) and s in one product with the stacked inputs.
+        self._linear = np.vstack(
+            [
+                self._input_map(1.0, 0.0, 0.0, 0.0, 0.0),
+                self._input_map(0.0, 1.0, 0.0, 0.0, 0.0),
+                self._input_map(-alpha, 0.0, alpha, 1.0, 0.0),
+                self._input_map(0.0, -alpha, 0.0, alpha, 1.0),
+                self._input_map(-Kp, -Kv, Kp, Kv, 0.0),
+                self._input_map(alpha, 1.0, -alpha, -1.0, 0.0),
+            ]
+        )
+        self._parameters = self._declare_state(pi0, output="inertial_parameter_estimate")
+        self._rotor = self._declare_state(a0, output="actuator_inertia_estimate")
+        self._limited = self._declare_state([0.0], output="limited_steps")
+
+    def _adapted_bodies(self, bodies) -> list[int]:
+        names = self._regressor.body_names()
+        if isinstance(bodies, str):
+            if bodies != "all":
+                raise ValueError(f"bodies: expected 'all' or a sequence of body names, got {bodies!r}")
+            return list(range(len(names)))
+        if not isinstance(bodies, Sequence):
+            raise TypeError(f"bodies: expected 'all' or a sequence of body names, got {type(bodies).__name__}")
+        unknown = [name for name in bodies if name not in names]
+        if unknown or len(set(bodies)) != len(bodies):
+            raise ValueError(f"bodies: expected distinct names among {list(names)}, got {list(bodies)}")
+        return sorted(names.index(name) for name in bodies)
+
+    @property
+    def rule(self) -> str:
+        return self._rule
+
+    @property
+    def regressor(self) -> InertialRegressor:
+        return self._regressor
+
+    @property
+    def adapted_bodies(self) -> tuple[str, ...]:
+        """Names of the adapted bodies, in the order of ``inertial_parameter_estimate``."""
+        names = self._regressor.body_names()
+        return tuple(names[b] for b in self._adapted)
+
+    def _control(self, context, u):
+        n, T = self._n, self._period
+        pi_hat = context.get_discrete_state(self._parameters).get_value()
+        a_hat = context.get_discrete_state(self._rotor).get_value()
+        limited = context.get_discrete_state(self._limited).get_value()[0]
+        y = self._linear @ u
+        x, qdot_r, qddot_r, feedback, s = y[: 2 * n], y[2 * n : 3 * n], y[3 * n : 4 * n], y[4 * n : 5 * n], y[5 * n :]
+        Y = self._regressor.regressor_at(x, qdot_r, qddot_r)
+        pi = self._pi.copy()
+        pi[self._columns] = pi_hat
+        tau = Y @ pi
+        tau += qddot_r * a_hat
+        tau += feedback
+        gradient = (s @ Y)[self._columns]  # Y_i^T s for the adapted parameters
+        rotor_gradient = qddot_r * s
+        if self._rule == "gradient":
+            pi_next = pi_hat - T * self._gain * gradient
+            a_next = a_hat - T * self._rotor_gain * rotor_gradient if self._adapt_rotor else a_hat
+            return tau, [pi_next, a_next, [limited]]
+        pi_next = pi_hat
+        if self._columns.size:
+            P, bodies_limited = natural_pseudo_inertia_step(
+                pseudo_inertias(pi_hat), dual_matrices(gradient), T * self._gain, self._max_step
+            )
+            pi_next = parameters_from_pseudo_inertias(P).reshape(-1)
+            limited += np.count_nonzero(bodies_limited)
+        a_next = a_hat
+        if self._adapt_rotor:
+            a_next, rotors_limited = natural_positive_step(
+                a_hat, rotor_gradient, T * self._rotor_gain * self._rotor_scale, self._max_step
+            )
+            limited += np.count_nonzero(rotors_limited)
+        return tau, [pi_next, a_next, [limited]]
