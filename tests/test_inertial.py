@@ -200,3 +200,30 @@ def test_natural_positive_step():
     a_next, limited = inertial.natural_positive_step(a, gradient, 0.01, 0.2)
     np.testing.assert_allclose(a_next[:2], a[:2] * np.exp(-0.01 * a[:2] * gradient[:2]))
     assert list(limited) == [False, False, True] and a_next[2] == pytest.approx(1e-3 * np.exp(-0.2))
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_mass_matrix_of_the_parameters_is_drakes(model):
+    plant = models.make_control_plant(model)
+    regressor = InertialRegressor(plant)
+    context = plant.CreateDefaultContext()
+    for seed in range(3):
+        q, _, _, _ = random_state(plant.num_velocities(), seed)
+        plant.SetPositions(context, q)
+        np.testing.assert_allclose(regressor.mass_matrix(q, regressor.parameters()), plant.CalcMassMatrix(context), atol=1e-13)
+
+
+def test_batched_conversions_equal_the_single_ones():
+    rng = np.random.default_rng(8)
+    pi = rng.normal(size=(5, 10))
+    P = inertial.pseudo_inertias(pi.reshape(-1))
+    np.testing.assert_allclose(P, [inertial.pseudo_inertia(row) for row in pi], atol=1e-15)
+    np.testing.assert_allclose(inertial.parameters_from_pseudo_inertias(P), pi, atol=1e-14)
+    np.testing.assert_allclose(inertial.dual_matrices(pi), [inertial.dual_matrix(row) for row in pi], atol=1e-14)
+    A = rng.normal(size=(5, 4, 4))
+    S = rng.normal(size=(5, 4, 4))
+    stacked, limited = inertial.natural_pseudo_inertia_step(A @ np.swapaxes(A, 1, 2) + np.eye(4), S + np.swapaxes(S, 1, 2), np.linspace(0.1, 2, 5), 0.8)
+    for i in range(5):
+        one, one_limited = inertial.natural_pseudo_inertia_step(A[i] @ A[i].T + np.eye(4), S[i] + S[i].T, np.linspace(0.1, 2, 5)[i], 0.8)
+        np.testing.assert_allclose(stacked[i], one, atol=1e-13)
+        assert limited[i] == one_limited
