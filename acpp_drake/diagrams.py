@@ -79,6 +79,7 @@ def build_joint_space_loop(
     actuator_set: str | None = None,
     reflected_inertia_scale: float = 1.0,
     monitor_plant: MultibodyPlant | Literal[False] | None = None,
+    condition_bound=None,
     log_period: float | None = None,
 ) -> ClosedLoop:
     """Wires the true plant of ``model`` in closed loop with a joint-space ``controller``.
@@ -95,7 +96,9 @@ def build_joint_space_loop(
     ``inertial_parameter_estimate``), and the monitor's ``singular_values``,
     ``condition_number``, ``estimated_condition_number``, ``estimated_min_eigenvalue``. The monitor reports
     ``M`` of ``monitor_plant`` (default: the link-only control plant of ``model``); ``monitor_plant=False``
-    leaves it out.
+    leaves it out. ``condition_bound`` (a number or a :class:`~acpp_drake.monitors.ConditionBound`, e.g.
+    from :func:`~acpp_drake.monitors.condition_number_bound` for a ``"box"`` law) is logged beside the
+    measured condition number as ``estimated_condition_number_bound``.
     """
     log_period = _check_controller(controller, ("estimated_state", "desired_state"), log_period)
     builder = DiagramBuilder()
@@ -120,12 +123,18 @@ def build_joint_space_loop(
     if monitor_plant is not False:
         if monitor_plant is None:
             monitor_plant = models.make_control_plant(model)  # the monitor keeps it alive
-        monitor = builder.AddSystem(InertiaConditioningMonitor(monitor_plant, with_estimate=has_estimate))
+        if condition_bound is not None and not has_estimate:
+            raise ValueError("condition_bound: the controller has no actuator_inertia_estimate to bound")
+        monitor = builder.AddSystem(
+            InertiaConditioningMonitor(monitor_plant, with_estimate=has_estimate, condition_bound=condition_bound)
+        )
         builder.Connect(plant.get_state_output_port(), monitor.GetInputPort("estimated_state"))
         outputs = ["singular_values", "condition_number"]
         if has_estimate:
             builder.Connect(controller.GetOutputPort(ESTIMATE_PORT), monitor.GetInputPort(ESTIMATE_PORT))
             outputs += ["estimated_condition_number", "estimated_min_eigenvalue"]
+            if condition_bound is not None:
+                outputs.append("estimated_condition_number_bound")
         for name in outputs:
             loggers[name] = LogVectorOutput(monitor.GetOutputPort(name), builder, log_period)
     return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), monitor)
