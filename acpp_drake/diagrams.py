@@ -35,6 +35,7 @@ class ClosedLoop:
     loggers: dict[str, VectorLogSink]
     model: str
     monitor: InertiaConditioningMonitor | None = None
+    payload: models.Payload | None = None
 
 
 def _check_controller(controller: System, inputs: tuple[str, ...], log_period) -> float:
@@ -78,6 +79,7 @@ def build_joint_space_loop(
     model: models.ModelSource = "lbr4p",
     actuator_set: str | None = None,
     reflected_inertia_scale: float = 1.0,
+    payload: models.Payload | None = None,
     monitor_plant: MultibodyPlant | Literal[False] | None = None,
     condition_bound=None,
     log_period: float | None = None,
@@ -87,8 +89,10 @@ def build_joint_space_loop(
     ``controller`` is any System with inputs ``estimated_state``, ``desired_state`` (and optionally
     ``desired_acceleration``) and output ``actuation``: the library's controllers,
     :class:`SampledInverseDynamicsController`, or a user's own. If it has an ``actuator_inertia_estimate``
-    output, the estimate is logged and fed to the monitor. ``desired`` is a set-point vector or a Drake
-    ``Trajectory`` of ``q_d(t)``.
+    output, the estimate is logged and fed to the monitor. ``desired`` is a set-point vector, a Drake
+    ``Trajectory`` of ``q_d(t)``, or a System with outputs ``desired_state`` and ``desired_acceleration``
+    (e.g. :class:`~acpp_drake.trajectories.SinusoidalJointTrajectory`). ``payload``
+    (:class:`~acpp_drake.models.Payload`) is welded into the true plant only.
 
     Loggers (period ``log_period``, default the controller's ``period``): ``state`` ([q; v] of the true
     plant), ``torque`` (the held actuation), ``desired_state`` ([q_d; v_d]), ``estimate`` (the
@@ -103,10 +107,19 @@ def build_joint_space_loop(
     log_period = _check_controller(controller, ("estimated_state", "desired_state"), log_period)
     builder = DiagramBuilder()
     plant, loggers = _plant_in_loop(
-        builder, controller, model, log_period, actuator_set=actuator_set, reflected_inertia_scale=reflected_inertia_scale
-    )
+        builder, controller, model, log_period, actuator_set=actuator_set,
+        reflected_inertia_scale=reflected_inertia_scale, payload=payload,
+    )  # fmt: skip
     n = plant.num_positions()
-    source = builder.AddSystem(JointTrajectorySource(desired, n))
+    if isinstance(desired, System):
+        for name in ("desired_state", "desired_acceleration"):
+            if not desired.HasOutputPort(name):
+                raise ValueError(f"desired: a source System needs an output named '{name}'")
+        if desired.GetOutputPort("desired_state").size() != 2 * n:
+            raise ValueError(f"desired: its desired_state has {desired.GetOutputPort('desired_state').size()} entries, expected {2 * n}")
+        source = builder.AddSystem(desired)
+    else:
+        source = builder.AddSystem(JointTrajectorySource(desired, n))
     builder.Connect(source.GetOutputPort("desired_state"), controller.GetInputPort("desired_state"))
     loggers["desired_state"] = LogVectorOutput(source.GetOutputPort("desired_state"), builder, log_period)
     if controller.HasInputPort("desired_acceleration"):
@@ -137,7 +150,7 @@ def build_joint_space_loop(
                 outputs.append("estimated_condition_number_bound")
         for name in outputs:
             loggers[name] = LogVectorOutput(monitor.GetOutputPort(name), builder, log_period)
-    return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), monitor)
+    return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), monitor, payload)
 
 
 def _named_output(system: System, name: str, parameter: str):
@@ -278,11 +291,14 @@ def simulate(
         if not np.all(np.isfinite(values)):
             raise RuntimeError(f"{loop.controller.get_name()}: the log '{name}' holds non-finite values")
     if replay_html is not None:
-        write_replay(loop.model, logs["t"], logs["q"], replay_html)
+        write_replay(loop.model, logs["t"], logs["q"], replay_html, payload=loop.payload)
     return logs
 
 
-def write_replay(model: models.ModelSource, t: np.ndarray, q: np.ndarray, path: str | Path, frames_per_second: float = 32.0) -> Path:
+def write_replay(
+    model: models.ModelSource, t: np.ndarray, q: np.ndarray, path: str | Path, frames_per_second: float = 32.0,
+    payload: models.Payload | None = None,
+) -> Path:  # fmt: skip
     """Writes the motion ``q(t)`` of ``model`` as a self-contained Meshcat HTML replay (headless).
 
     The frames are drawn from the samples nearest to a ``frames_per_second`` grid, through a visualizer of
@@ -291,7 +307,7 @@ def write_replay(model: models.ModelSource, t: np.ndarray, q: np.ndarray, path: 
     starts on localhost only builds it, and its "listening for connections" message is not shown.
     """
     builder = DiagramBuilder()
-    plant, scene_graph = models.add_true_plant(builder, model)
+    plant, scene_graph = models.add_true_plant(builder, model, payload=payload)
     drake_logger = logging.getLogger("drake")  # pydrake routes Drake's C++ log messages here
     level = drake_logger.level
     drake_logger.setLevel(max(level, logging.WARNING))

@@ -22,8 +22,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from pydrake.geometry import Sphere
+from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
+from pydrake.multibody.tree import BodyIndex, RotationalInertia, SpatialInertia
 from pydrake.systems.framework import DiagramBuilder
 
 from acpp_drake import validation
@@ -68,6 +71,51 @@ DEFAULT_ACTUATOR_SET = {"lbr4p": "ott2008", "planar3": "none"}
 # Meshcat camera (position, target) in world coordinates [m] that frames each shipped arm (checked on
 # screenshots of the replays; a camera straight above its target is degenerate for Meshcat, hence the tilt).
 CAMERA_POSES = {"lbr4p": ((0.65, -0.85, 0.8), (0.05, 0.0, 0.5)), "planar3": ((0.0, 0.0, 3.6), (0.0, 1.2, 0.0))}
+
+
+@dataclass(frozen=True)
+class Payload:
+    """A rigid payload welded to a body of the true plant (an unknown the controller's model lacks).
+
+    ``mass`` [kg], ``center_of_mass`` [m] in the frame of ``body`` (default: the model's last body),
+    ``inertia`` the principal moments [kg m^2] about its centre of mass along that frame's axes (default: a
+    solid sphere of radius ``radius``, ``2/5 m r^2``); ``radius`` also sizes its visual sphere. Its body,
+    ``"payload"``, has its frame at ``body``'s origin, so its 10 inertial parameters
+    (:mod:`acpp_drake.inertial`) add to ``body``'s.
+    """
+
+    mass: float
+    center_of_mass: tuple[float, float, float]
+    inertia: tuple[float, float, float] | None = None
+    body: str | None = None
+    radius: float = 0.05
+
+    def spatial_inertia(self) -> SpatialInertia:
+        """About the payload's frame origin (``body``'s origin), expressed in ``body``'s frame."""
+        mass = validation.positive_scalar(self.mass, "payload.mass")
+        com = validation.vector(self.center_of_mass, 3, "payload.center_of_mass")
+        radius = validation.positive_scalar(self.radius, "payload.radius")
+        moments = np.full(3, 0.4 * mass * radius**2) if self.inertia is None else validation.vector(self.inertia, 3, "payload.inertia")
+        if np.any(moments < 0) or np.any(2 * moments.max() > moments.sum() * (1 + 1e-12)):
+            raise ValueError(f"payload.inertia: principal moments must be >= 0 and satisfy the triangle inequality, got {moments.tolist()}")
+        return SpatialInertia.MakeFromCentralInertia(mass, com, RotationalInertia(*moments))
+
+
+def _add_payload(plant: MultibodyPlant, payload: Payload) -> None:
+    """Welds ``payload`` to its body (before ``Finalize``), with a visual sphere if the plant has geometry."""
+    if not isinstance(payload, Payload):
+        raise TypeError(f"payload: expected a models.Payload, got {type(payload).__name__}")
+    name = payload.body
+    if name is None:
+        name = plant.get_body(BodyIndex(plant.num_bodies() - 1)).name()
+    if not plant.HasBodyNamed(name):
+        raise ValueError(f"payload: the model has no body named {name!r}")
+    parent = plant.GetBodyByName(name)
+    body = plant.AddRigidBody("payload", parent.model_instance(), payload.spatial_inertia())
+    plant.WeldFrames(parent.body_frame(), body.body_frame(), RigidTransform())
+    if plant.geometry_source_is_registered():
+        X = RigidTransform(np.asarray(payload.center_of_mass, dtype=float))
+        plant.RegisterVisualGeometry(body, X, Sphere(payload.radius), "payload_visual", np.array([0.85, 0.1, 0.1, 1.0]))
 
 
 def models_directory() -> Path:
@@ -149,7 +197,7 @@ def _scaled_urdf(path: Path, mass_scale: float, inertia_scale: float) -> str:
     return ElementTree.tostring(root, encoding="unicode")
 
 
-def _load(plant: MultibodyPlant, model: ModelSource, reflected_inertia, mass_scale: float = 1.0, inertia_scale: float = 1.0):
+def _load(plant: MultibodyPlant, model: ModelSource, reflected_inertia, mass_scale: float = 1.0, inertia_scale: float = 1.0, payload: Payload | None = None):
     """Parses the model into ``plant``, finalizes it, and sets every actuator's default reflected inertia.
 
     ``reflected_inertia`` is None (keep the file's values), a scalar for every actuator, or one value per
@@ -165,6 +213,8 @@ def _load(plant: MultibodyPlant, model: ModelSource, reflected_inertia, mass_sca
         Parser(plant).AddModelsFromString(_scaled_urdf(path, mass_scale, inertia_scale), "urdf")
     else:
         raise ValueError("mass_scale: scaling the inertial parameters needs a URDF model")
+    if payload is not None:
+        _add_payload(plant, payload)
     plant.Finalize()
     if reflected_inertia is None:
         return
@@ -197,8 +247,10 @@ def add_true_plant(
     time_step: float = 0.0,
     actuator_set: str | None = None,
     reflected_inertia_scale: float = 1.0,
+    payload: Payload | None = None,
 ):
-    """Adds the true plant (links + reflected rotor inertia) and a SceneGraph to ``builder``.
+    """Adds the true plant (links + reflected rotor inertia, and ``payload`` if given) and a SceneGraph to
+    ``builder``.
 
     Returns ``(plant, scene_graph)``. ``time_step = 0`` gives a continuous-time plant. ``model`` is a
     shipped model's name or the path of your own URDF/SDFormat file; for a file, the reflected inertia is
@@ -207,7 +259,7 @@ def add_true_plant(
     """
     reflected = _true_plant_reflected_inertia(model, actuator_set, reflected_inertia_scale)
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=_check_time_step(time_step))
-    _load(plant, model, reflected)
+    _load(plant, model, reflected, payload=payload)
     return plant, scene_graph
 
 
@@ -217,11 +269,12 @@ def make_true_plant(
     time_step: float = 0.0,
     actuator_set: str | None = None,
     reflected_inertia_scale: float = 1.0,
+    payload: Payload | None = None,
 ) -> MultibodyPlant:
     """A standalone finalized true plant, without geometry (the options are those of :func:`add_true_plant`)."""
     reflected = _true_plant_reflected_inertia(model, actuator_set, reflected_inertia_scale)
     plant = MultibodyPlant(_check_time_step(time_step))
-    _load(plant, model, reflected)
+    _load(plant, model, reflected, payload=payload)
     return plant
 
 

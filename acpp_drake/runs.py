@@ -21,14 +21,16 @@ from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
     AdaptiveOperationalSpaceController,
     IDFLController,
+    InertialParameterAdaptiveController,
     OperationalSpaceController,
     PDController,
     SampledInverseDynamicsController,
 )
 from acpp_drake.diagrams import build_joint_space_loop, build_operational_space_loop, simulate
-from acpp_drake.trajectories import CircleTaskTrajectory, SinusoidalTorque
+from acpp_drake.trajectories import CircleTaskTrajectory, SinusoidalJointTrajectory, SinusoidalTorque
 
 CONTROLLERS = ("idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "drake_idc")
+FULL_PARAMETER_CONTROLLERS = ("slotine_li_gradient", "slotine_li_natural")
 _PROJECTIONS = {"acpp": "positive", "acpp_box": "box", "acpp_natural": "natural", "adaptive": "none"}
 TASK_CONTROLLERS = ("aosc", "aosc_frozen", "osc")
 
@@ -40,7 +42,15 @@ class JointSpaceRun:
     ``controller`` is one of :data:`CONTROLLERS`: ``"acpp"`` is the adaptive law with the positive
     projection (``beta``), ``"acpp_box"`` with the box ``[beta, beta_max]``, ``"acpp_natural"`` with the
     natural (log-det) step, ``"adaptive"`` the plain law (9)-(10), ``"drake_idc"`` Drake's C++
-    InverseDynamicsController sampled through a ZeroOrderHold.
+    InverseDynamicsController sampled through a ZeroOrderHold; or one of :data:`FULL_PARAMETER_CONTROLLERS`,
+    :class:`~acpp_drake.controllers.InertialParameterAdaptiveController` by the gradient or the natural rule
+    on ``bodies`` (``"all"`` or names) with ``parameter_gain``, the rotor inertias (if
+    ``adapt_rotor_inertia``) from ``initial_estimate`` with ``adaptation_gain``.
+
+    The desired motion is the set-point ``q_d``, or, with ``amplitudes`` (``n`` rows of ``K``), the
+    :class:`~acpp_drake.trajectories.SinusoidalJointTrajectory` about ``q_d`` with ``frequencies`` (``K``) and
+    ``phases``. The run starts from ``[q0; v0]`` (``v0`` empty: at rest). ``payload`` is welded into the
+    true plant.
     """
 
     name: str
@@ -61,7 +71,15 @@ class JointSpaceRun:
     reflected_inertia_scale: float = 1.0
     accuracy: float = 1e-8
     replay_html: str | None = None
-
+    v0: tuple[float, ...] = ()
+    amplitudes: tuple[tuple[float, ...], ...] = ()
+    frequencies: tuple[float, ...] = ()
+    phases: tuple[tuple[float, ...], ...] = ()
+    payload: models.Payload | None = None
+    bodies: str | tuple[str, ...] = "all"
+    parameter_gain: float = 1.0
+    adapt_rotor_inertia: bool = True
+    max_step: float = 0.2
 
     def make_controller(self) -> System:
         """The controller of this run on a fresh link-only control plant (raises on bad gains)."""
@@ -85,7 +103,20 @@ class JointSpaceRun:
                 beta_max=self.beta_max if projection == "box" else None,
                 **gains,
             )
-        raise ValueError(f"controller: expected one of {CONTROLLERS}, got {self.controller!r}")
+        if self.controller in FULL_PARAMETER_CONTROLLERS:
+            return InertialParameterAdaptiveController(
+                plant, alpha=self.alpha, bodies=self.bodies, rule=self.controller.removeprefix("slotine_li_"),
+                parameter_gain=self.parameter_gain, adapt_rotor_inertia=self.adapt_rotor_inertia,
+                rotor_gain=self.adaptation_gain, initial_rotor_inertia=np.array(self.initial_estimate),
+                max_step=self.max_step, **gains,
+            )  # fmt: skip
+        raise ValueError(f"controller: expected one of {CONTROLLERS + FULL_PARAMETER_CONTROLLERS}, got {self.controller!r}")
+
+    def make_desired(self):
+        """The desired motion: the set-point ``q_d`` or the sinusoidal trajectory about it."""
+        if not self.amplitudes:
+            return np.array(self.q_d)
+        return SinusoidalJointTrajectory(np.array(self.q_d), np.array(self.amplitudes), np.array(self.frequencies), np.array(self.phases))
 
     def execute(self) -> dict[str, np.ndarray]:
         """Builds and simulates the run; returns its logs (see :func:`acpp_drake.diagrams.simulate`)."""
@@ -93,15 +124,18 @@ class JointSpaceRun:
         controller.set_name(self.name)
         loop = build_joint_space_loop(
             controller,
-            np.array(self.q_d),
+            self.make_desired(),
             model=self.model,
             actuator_set=self.actuator_set,
             reflected_inertia_scale=self.reflected_inertia_scale,
+            payload=self.payload,
         )
-        return simulate(loop, np.array(self.q0), self.duration, accuracy=self.accuracy, replay_html=self.replay_html)
+        v0 = np.array(self.v0) if self.v0 else None
+        return simulate(loop, np.array(self.q0), self.duration, v0=v0, accuracy=self.accuracy, replay_html=self.replay_html)
 
     def describe(self, logs) -> str:
-        return f"final |q - q_d| = {np.linalg.norm(logs['q'][-1] - np.array(self.q_d)):.3g} rad"
+        n = len(self.q_d)
+        return f"final |q - q_d| = {np.linalg.norm(logs['q'][-1] - logs['desired_state'][-1, :n]):.3g} rad"
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,7 @@ from pydrake.systems.primitives import (
     Adder,
     ConstantVectorSource,
     Demultiplexer,
+    MatrixGain,
     Multiplexer,
     Sine,
     TrajectorySource,
@@ -57,6 +58,60 @@ class JointTrajectorySource(Diagram):
         builder.ExportOutput(split.GetOutputPort("y1"), "desired_acceleration")
         builder.BuildInto(self)
         self.set_name("joint_trajectory_source")
+
+
+class SinusoidalJointTrajectory(Diagram):
+    """``q_d,j(t) = c_j + sum_k A_jk sin(w_k t + p_jk)`` with its exact derivatives, from Drake's ``Sine``: a
+    persistently exciting joint trajectory (``K`` frequencies per joint).
+
+    .. pydrake_system::
+
+        name: SinusoidalJointTrajectory
+        output_ports:
+        - desired_state
+        - desired_acceleration
+
+    Args:
+        center: ``c`` (``n``). amplitudes: ``A`` (``n x K``). angular_frequencies: ``w`` (``K``, > 0, shared by
+            the joints, or ``n x K``). phases: ``p`` (``n x K``).
+
+    Every ``q_d,j`` stays within ``c_j +- sum_k |A_jk|`` (:attr:`reach`).
+    """
+
+    def __init__(self, center, amplitudes, angular_frequencies, phases):
+        super().__init__()
+        center = validation.vector(center, np.size(center), "center")
+        n = center.size
+        amplitudes = validation.vector(np.ravel(amplitudes), np.size(amplitudes), "amplitudes")
+        if amplitudes.size == 0 or amplitudes.size % n:
+            raise ValueError(f"amplitudes: expected an n x K array with n = {n}, got {amplitudes.size} entries")
+        K = amplitudes.size // n
+        frequencies = np.asarray(angular_frequencies, dtype=float)
+        if frequencies.shape == (K,):
+            frequencies = np.tile(frequencies, (n, 1))
+        frequencies = validation.positive_vector(np.ravel(frequencies), n * K, "angular_frequencies")
+        phases = validation.vector(np.ravel(phases), n * K, "phases")
+        self.reach = np.abs(amplitudes.reshape(n, K)).sum(axis=1)
+        """``sum_k |A_jk|`` per joint: ``|q_d,j - c_j|`` never exceeds it."""
+        builder = DiagramBuilder()
+        sine = builder.AddNamedSystem(
+            "sines", Sine(amplitudes=amplitudes, frequencies=frequencies, phases=phases, is_time_based=True)
+        )
+        total = np.kron(np.eye(n), np.ones((1, K)))  # sums the K sinusoids of each joint
+        sums = [builder.AddNamedSystem(f"sum_{order}", MatrixGain(total)) for order in range(3)]
+        for order, gain in enumerate(sums):
+            builder.Connect(sine.GetOutputPort(f"y{order}"), gain.get_input_port())
+        offset = builder.AddNamedSystem("center", ConstantVectorSource(center))
+        position = builder.AddNamedSystem("position", Adder(2, n))
+        builder.Connect(sums[0].get_output_port(), position.GetInputPort("u0"))
+        builder.Connect(offset.get_output_port(), position.GetInputPort("u1"))
+        state = builder.AddNamedSystem("state", Multiplexer([n, n]))
+        builder.Connect(position.get_output_port(), state.GetInputPort("u0"))
+        builder.Connect(sums[1].get_output_port(), state.GetInputPort("u1"))
+        builder.ExportOutput(state.get_output_port(), "desired_state")
+        builder.ExportOutput(sums[2].get_output_port(), "desired_acceleration")
+        builder.BuildInto(self)
+        self.set_name("sinusoidal_joint_trajectory")
 
 
 class CircleTaskTrajectory(Diagram):

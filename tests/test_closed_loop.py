@@ -169,3 +169,36 @@ def test_replay_of_a_model_file_frames_every_body_over_the_motion(tmp_path):
         for index in range(plant.num_bodies()):
             p = plant.EvalBodyPoseInWorld(context, plant.get_body(BodyIndex(index))).translation() - position
             assert np.degrees(np.arccos(p @ axis / np.linalg.norm(p))) < 30.0
+
+
+def test_sinusoidal_joint_trajectory_is_the_sum_with_exact_derivatives():
+    from acpp_drake.trajectories import SinusoidalJointTrajectory
+
+    A = np.array([[0.3, 0.1], [0.2, -0.05]])
+    w, p = np.array([0.7, 2.1]), np.array([[0.0, 1.0], [0.5, -0.3]])
+    source = SinusoidalJointTrajectory([0.1, -0.2], A, w, p)
+    context = source.CreateDefaultContext()
+    for t in (0.0, 0.37, 5.2):
+        context.SetTime(t)
+        phase = w * t + p
+        expected_q = np.array([0.1, -0.2]) + (A * np.sin(phase)).sum(axis=1)
+        np.testing.assert_allclose(source.GetOutputPort("desired_state").Eval(context), np.concatenate([expected_q, (A * w * np.cos(phase)).sum(axis=1)]), atol=1e-15)
+        np.testing.assert_allclose(source.GetOutputPort("desired_acceleration").Eval(context), -(A * w**2 * np.sin(phase)).sum(axis=1), atol=1e-15)
+    np.testing.assert_allclose(source.reach, [0.4, 0.25])
+
+
+def test_a_run_with_a_payload_and_an_exciting_trajectory_keeps_the_natural_estimates_physical():
+    from acpp_drake import inertial
+    from acpp_drake.runs import JointSpaceRun
+
+    amplitudes = tuple(tuple(row) for row in 0.2 * np.ones((7, 2)))
+    run = JointSpaceRun(
+        name="natural", controller="slotine_li_natural", q0=tuple(QD), q_d=tuple(QD), duration=1.0, period=0.005,
+        kp=100.0, kv=20.0, alpha=2.0, initial_estimate=tuple(np.full(7, 0.5)), amplitudes=amplitudes,
+        frequencies=(0.5, 1.3), phases=tuple(tuple(row) for row in np.zeros((7, 2))), parameter_gain=2.0,
+        payload=models.Payload(3.0, (0.08, 0.0, 0.05)), v0=tuple((amplitudes * np.array([0.5, 1.3])).sum(axis=1)),
+    )  # fmt: skip
+    logs = run.execute()
+    estimates = logs["inertial_parameter_estimate"].reshape(-1, 10)
+    assert np.linalg.eigvalsh(inertial.pseudo_inertias(estimates))[:, 0].min() > 0
+    assert np.linalg.norm(logs["q"][-1] - logs["desired_state"][-1, :7]) < 0.1

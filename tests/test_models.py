@@ -174,3 +174,29 @@ def test_true_plant_of_a_file_adds_the_scaled_reflected_inertia(scale):
     control.SetPositions(control_context, q)
     difference = true.CalcMassMatrix(true_context) - control.CalcMassMatrix(control_context)
     np.testing.assert_allclose(difference, np.diag(scale * ARM3_REFLECTED), atol=1e-14)
+
+
+def test_a_payload_adds_its_parameters_to_the_body_it_is_welded_to():
+    """The payload (welded at link 7's origin) moves with link 7: the true plant's dynamics are those of the
+    plain arm whose link 7 carries both sets of inertial parameters (acpp_drake.inertial)."""
+    from acpp_drake.dynamics import RigidBodyTerms
+    from acpp_drake.inertial import InertialRegressor, parameters_from_spatial_inertia
+
+    payload = models.Payload(mass=3.0, center_of_mass=(0.08, 0.0, 0.05))
+    loaded = models.make_true_plant("lbr4p", payload=payload, reflected_inertia_scale=0.0)
+    assert loaded.HasBodyNamed("payload") and loaded.num_velocities() == 7
+    regressor = InertialRegressor(models.make_control_plant("lbr4p"))
+    pi = regressor.parameters()
+    pi[60:70] += parameters_from_spatial_inertia(payload.spatial_inertia())
+    np.testing.assert_allclose(parameters_from_spatial_inertia(payload.spatial_inertia())[:4], [3.0, 0.24, 0.0, 0.15])
+    terms = RigidBodyTerms(loaded)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        q, v, w, a = (rng.uniform(-1, 1, 7) for _ in range(4))
+        np.testing.assert_allclose(regressor.regressor(q, v, w, a) @ pi, terms.passivity_terms(np.concatenate([q, v]), a, w), atol=1e-11)
+    with pytest.raises(ValueError, match="^payload: the model has no body named 'hand'"):
+        models.make_true_plant("lbr4p", payload=models.Payload(1.0, (0, 0, 0), body="hand"))
+    with pytest.raises(ValueError, match="^payload.mass:"):
+        models.make_true_plant("lbr4p", payload=models.Payload(-1.0, (0, 0, 0)))
+    with pytest.raises(ValueError, match="^payload.inertia:"):
+        models.make_true_plant("lbr4p", payload=models.Payload(1.0, (0, 0, 0), inertia=(1.0, 0.1, 0.1)))
