@@ -212,37 +212,56 @@ class OperationalSpaceRun:
         return f"final |z| = {np.linalg.norm(logs['task_error'][-1, :m]):.3g} m"
 
 
-def _timed(run):
+@dataclass(frozen=True)
+class RunFailure:
+    """A run whose simulation failed (``RuntimeError``: a diverging run, a non-finite torque, an integrator
+    that gave up): its name and the message, in place of its logs."""
+
+    name: str
+    message: str
+
+
+def _timed(run, record_failures: bool = False):
     start = time.perf_counter()
-    logs = run.execute()
+    try:
+        logs = run.execute()
+    except RuntimeError as error:
+        if not record_failures:
+            raise
+        logs = RunFailure(run.name, " ".join(str(error).split()))
     return logs, time.perf_counter() - start
 
 
-def execute_all(runs: list, workers: int = 2, progress: Callable[[str], None] | None = print) -> dict[str, dict[str, np.ndarray]]:
+def execute_all(
+    runs: list, workers: int = 2, progress: Callable[[str], None] | None = print, record_failures: bool = False
+) -> dict[str, dict[str, np.ndarray] | RunFailure]:
     """Runs every spec (a :class:`JointSpaceRun` or :class:`OperationalSpaceRun`) in ``workers`` processes
     (1: in this process); returns the logs keyed by run name, in input order.
 
-    ``progress`` gets one line per finished run. The first failing run cancels the rest and re-raises.
+    ``progress`` gets one line per finished run. A run whose simulation fails raises, and cancels the rest;
+    with ``record_failures`` it is returned as a :class:`RunFailure` instead and the others go on (any other
+    exception is a bug and still raises).
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers: expected an integer >= 1, got {workers!r}")
     names = [run.name for run in runs]
     if len(set(names)) != len(names):
         raise ValueError("runs: every run needs a distinct name")
-    results: dict[str, dict[str, np.ndarray]] = {}
+    results: dict = {}
 
     def report(run, logs, wall):
         results[run.name] = logs
         if progress is not None:
-            progress(f"[{len(results)}/{len(runs)}] {run.name}: {wall:.2f} s wall, {run.describe(logs)}")
+            outcome = f"FAILED: {logs.message}" if isinstance(logs, RunFailure) else run.describe(logs)
+            progress(f"[{len(results)}/{len(runs)}] {run.name}: {wall:.2f} s wall, {outcome}")
 
     if workers <= 1:
         for run in runs:
-            report(run, *_timed(run))
+            report(run, *_timed(run, record_failures))
     else:
         context = multiprocessing.get_context("spawn")
         with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            futures = {pool.submit(_timed, run): run for run in runs}
+            futures = {pool.submit(_timed, run, record_failures): run for run in runs}
             try:
                 for future in concurrent.futures.as_completed(futures):
                     report(futures[future], *future.result())

@@ -251,3 +251,21 @@ def test_a_rejected_program_run_creates_no_folder(tmp_path):
     result = program("acpp_lbr4p.py", "--smoke", "--config", config, "--out", tmp_path / "new" / "out")
     assert result.returncode == 2 and "error: sweep_periods[1]: must be finite and > 0" in result.stderr
     assert not (tmp_path / "new").exists()
+
+
+def test_a_failing_run_is_recorded_and_the_others_complete():
+    from acpp_drake.runs import RunFailure
+
+    diverging = JointSpaceRun(
+        name="pd_T0.2", controller="pd", q0=(0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0),
+        q_d=(0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0), duration=50.0, period=0.2, kp=9, kv=6,
+        reflected_inertia_scale=0.25,
+    )  # fmt: skip
+    fine = dataclasses.replace(diverging, name="pd_T0.025", period=0.025, duration=1.0, reflected_inertia_scale=1.0)
+    lines = []
+    results = execute_all([diverging, fine], workers=1, progress=lines.append, record_failures=True)
+    assert isinstance(results["pd_T0.2"], RunFailure) and "diverging run: joint 5" in results["pd_T0.2"].message
+    assert results["pd_T0.025"]["q"].shape[1] == 7
+    assert "FAILED: pd_T0.2: simulation failed at t = " in lines[0]
+    with pytest.raises(RuntimeError, match="diverging run"):
+        execute_all([diverging], workers=1, progress=None)
