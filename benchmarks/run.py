@@ -17,6 +17,7 @@ rounds in which every compared batch runs once, in turn. Not a test: it prints f
 """
 
 import argparse
+import dataclasses
 import json
 import platform
 import statistics
@@ -33,7 +34,7 @@ from acpp_drake import models
 from acpp_drake.controllers import AdaptiveOperationalSpaceController, JointSpaceController, OperationalSpaceController
 from acpp_drake.dynamics import RigidBodyTerms
 from acpp_drake.diagrams import build_joint_space_loop, simulate
-from acpp_drake.runs import CONTROLLERS, JointSpaceRun
+from acpp_drake.runs import CONTROLLERS, FULL_PARAMETER_CONTROLLERS, JointSpaceRun
 
 ROOT = Path(__file__).resolve().parents[1]
 Q0 = (0.0, np.pi / 6, 0.0, -5 * np.pi / 9, 0.0, 0.0, 0.0)
@@ -131,6 +132,9 @@ def update_costs(samples: int, rounds: int) -> dict:
         samples,
     )
     batches["osc_planar3"] = update_batch(OperationalSpaceController(models.make_control_plant("planar3"), **task), fix_task_inputs, samples)
+    for name in FULL_PARAMETER_CONTROLLERS:  # every body (70 parameters) and the 7 rotor inertias
+        run = dataclasses.replace(joint_space_run(name, 5e-3), initial_estimate=tuple(np.full(7, 0.5)))
+        batches[f"{name}_77"] = update_batch(run.make_controller(), fix_joint_inputs(7), samples)
     return interleaved(batches, rounds)
 
 
@@ -213,7 +217,7 @@ def floor(samples: int, rounds: int, loop: dict) -> dict:
 
 def experiment_wall(quick: bool) -> dict:
     walls = {}
-    for script in ("acpp_lbr4p.py", "aosc_planar3.py"):
+    for script in ("acpp_lbr4p.py", "aosc_planar3.py", "payload_lbr4p.py"):
         with tempfile.TemporaryDirectory() as folder:
             start = time.perf_counter()
             arguments = [sys.executable, str(ROOT / "experiments" / script), "--out", folder] + (["--smoke"] if quick else [])

@@ -124,7 +124,31 @@ def test_benchmark_program_runs_and_writes_every_figure(tmp_path):
     data = json.loads(figures.read_text())
     controllers = {"idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "drake_idc"}
     assert all(data[f"{name}_over_drake_idc"] > 0 for name in controllers) and data["quick"] is True
-    assert set(data["update_us"]) == controllers | {"aosc_planar3", "osc_planar3"}
+    assert set(data["update_us"]) == controllers | {"aosc_planar3", "osc_planar3", "slotine_li_gradient_77", "slotine_li_natural_77"}
     assert [row["n"] for row in data["scaling"]] == [3, 7, 14, 28]
-    assert set(data["experiment_wall_s"]) == {"acpp_lbr4p", "aosc_planar3"}
+    assert set(data["experiment_wall_s"]) == {"acpp_lbr4p", "aosc_planar3", "payload_lbr4p"}
     assert set(data["floor"]) == {"python_update_us", "acpp_drake_calls_us", "drake_idc_loop_step_us", "budget_1.2x_us"}
+
+
+def test_payload_smoke_writes_every_output_and_the_natural_law_stays_physical(tmp_path):
+    out = tmp_path / "out"
+    result = run("payload_lbr4p.py", "--smoke", "--meshcat", "--out", out)
+    assert result.returncode == 0, result.stderr
+    assert result.wall < 60.0  # --smoke under 60 s
+    for name in ["results.json", "REPORT.md", "config.yaml", "fig1_tracking_error.png", "fig2_payload_mass.png",
+                 "fig3_pseudo_inertia_eigenvalues.png", "fig4_min_eig_M_hat.png"]:  # fmt: skip
+        assert (out / name).stat().st_size > 500, name
+    for name in ("natural_link7", "pd"):
+        assert (out / f"replay_{name}.html").stat().st_size > 100_000
+    results = json.loads((out / "results.json").read_text())
+    assert results["payload"]["mass"] == 3.0 and results["payload"]["center_of_mass_in_link7"] == [0.08, 0.0, 0.04]
+    runs = results["runs"]
+    assert set(runs) == {"idfl", "pd", "acpp", "gradient_all", "natural_all", "natural_link7", "gradient_all_high_gain",
+                         "natural_all_high_gain", "natural_all_high_gain_wide_step"}  # fmt: skip
+    for name in ("natural_all", "natural_link7", "natural_all_high_gain"):
+        assert runs[name]["samples_physically_inconsistent"] == 0 and runs[name]["min_eig_M_hat"] > 0
+    assert runs["gradient_all"]["samples_physically_inconsistent"] > 0
+    assert runs["pd"]["samples_physically_inconsistent"] is None and runs["pd"]["payload_mass_estimate_final"] is None
+    assert runs["natural_all"]["rms_joint_error_last_20s"] < runs["acpp"]["rms_joint_error_last_20s"]
+    identifiability = results["identifiability"]
+    assert identifiability["link7_and_rotors"]["rank"] == 17 and identifiability["all_bodies_and_rotors"]["rank"] < 77

@@ -1,0 +1,467 @@
+"""An unknown payload on the KUKA LBR4+: physically consistent adaptation of every inertial parameter.
+
+True plant: the LBR4+ links + reflected rotor inertia + a rigid payload welded to link 7 (default 3 kg, its
+centre of mass 0.08 m off the flange axis). Every controller's model: the links only. The desired motion is
+a persistently exciting sum of sinusoids per joint inside the joint limits, T = 5 ms. Runs: IDFL, PD +
+C qdot + g, ACPP (rotor inertias only), Slotine-Li with every body + rotors by the gradient rule and by the
+natural (log-det) rule, the natural rule on link 7 (which carries the payload) + rotors, and both
+full-parameter rules again with ``high_gain_factor`` times the gain, the natural one also with the wider
+step limit ``wide_max_step`` (to show what the trust region of the exponential step does).
+
+Writes to --out: results.json, REPORT.md, fig1_tracking_error.png, fig2_payload_mass.png,
+fig3_pseudo_inertia_eigenvalues.png, fig4_min_eig_M_hat.png, config.yaml, logs/*.npz and, with --meshcat,
+replay_<run>.html for the natural link-7 run and PD.
+
+    python experiments/payload_lbr4p.py [--config FILE] [--out DIR] [--smoke] [--meshcat]
+"""
+
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from acpp_drake import cli, inertial, models, runs  # noqa: E402
+from acpp_drake.config import dump_config  # noqa: E402
+from acpp_drake.validation import positive_scalar, vector  # noqa: E402
+
+PROGRAM = "payload_lbr4p.py"
+DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "payload_lbr4p.yaml"
+LINK7 = "lbr4p_link_7"
+# Name -> (controller, bodies, gain key, high gain?, wide natural step?); the slow full-parameter runs go to
+# the workers first.
+RUNS = {
+    "natural_all": ("slotine_li_natural", "all", "natural_gain", False, False),
+    "gradient_all": ("slotine_li_gradient", "all", "gradient_gain", False, False),
+    "natural_link7": ("slotine_li_natural", (LINK7,), "natural_gain", False, False),
+    "natural_all_high_gain": ("slotine_li_natural", "all", "natural_gain", True, False),
+    "natural_all_high_gain_wide_step": ("slotine_li_natural", "all", "natural_gain", True, True),
+    "gradient_all_high_gain": ("slotine_li_gradient", "all", "gradient_gain", True, False),
+    "acpp": ("acpp", None, None, False, False),
+    "pd": ("pd", None, None, False, False),
+    "idfl": ("idfl", None, None, False, False),
+}
+REPLAYS = ("natural_link7", "pd")
+METRICS = (
+    "rms_joint_error_last_20s", "max_joint_error_last_20s", "max_abs_torque", "samples_physically_inconsistent",
+    "limited_steps", "payload_mass_estimate_final", "min_eig_M_hat", "samples_M_hat_not_positive_definite",
+)  # fmt: skip
+
+
+@dataclass
+class PayloadExperimentConfig:
+    """SI units; the joint trajectory is ``center + sum_k A_j sin(w_jk t + p_jk)`` with ``w_jk =
+    base_frequencies_k (1 + joint_frequency_step j)`` (j = 0..6) and ``A_j = reach_j / K``,
+    ``reach_j = min(reach_fraction x distance of center_j to its nearer joint limit, max_reach)``."""
+
+    center: list[float] = field(default_factory=lambda: [0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0])
+    base_frequencies: list[float] = field(default_factory=lambda: [0.31, 0.73, 1.19])
+    joint_frequency_step: float = 0.11
+    reach_fraction: float = 0.8
+    max_reach: float = 1.2
+    payload_mass: float = 3.0
+    payload_center_of_mass: list[float] = field(default_factory=lambda: [0.08, 0.0, 0.04])
+    payload_radius: float = 0.05
+    kp: float = 100.0
+    kv: float = 20.0
+    alpha: float = 2.0
+    period: float = 0.005
+    duration: float = 120.0
+    initial_rotor_inertia: float = 0.5
+    rotor_gain: float = 0.15
+    acpp_beta: float = 0.015
+    gradient_gain: float = 0.5
+    natural_gain: float = 1.0
+    high_gain_factor: float = 10.0
+    max_step: float = 0.02
+    wide_max_step: float = 0.2
+    accuracy: float = 1e-8
+    workers: int = 2
+    smoke_duration: float = 5.0
+    saved_log_stride: int = 4
+
+
+def trajectory(config: PayloadExperimentConfig) -> dict:
+    """The sinusoids' amplitudes, frequencies, phases, the start ``[q0; v0]`` on the trajectory, and its reach."""
+    plant = models.make_control_plant("lbr4p")
+    center = vector(config.center, 7, "center")
+    lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+    margin = np.minimum(upper - center, center - lower)
+    if np.any(margin <= 0):
+        raise ValueError(f"center: every joint must lie strictly inside its limits, got {center.tolist()}")
+    base = vector(config.base_frequencies, len(config.base_frequencies), "base_frequencies")
+    if base.size == 0 or np.any(base <= 0):
+        raise ValueError(f"base_frequencies: expected positive frequencies, got {base.tolist()}")
+    K = base.size
+    reach = np.minimum(positive_scalar(config.reach_fraction, "reach_fraction") * margin, positive_scalar(config.max_reach, "max_reach"))
+    if config.reach_fraction >= 1.0:
+        raise ValueError(f"reach_fraction: must be < 1 to stay inside the joint limits, got {config.reach_fraction}")
+    amplitudes = np.outer(reach / K, np.ones(K))
+    frequencies = np.outer(1.0 + config.joint_frequency_step * np.arange(7), base)
+    if np.any(frequencies <= 0):
+        raise ValueError(f"joint_frequency_step: makes a frequency <= 0, got {config.joint_frequency_step}")
+    phases = np.array([[2 * np.pi * ((0.37 * j + 0.61 * k) % 1.0) for k in range(K)] for j in range(7)])
+    return {
+        "amplitudes": amplitudes,
+        "frequencies": frequencies,
+        "phases": phases,
+        "q0": center + (amplitudes * np.sin(phases)).sum(axis=1),
+        "v0": (amplitudes * frequencies * np.cos(phases)).sum(axis=1),
+        "reach": reach,
+    }
+
+
+def prepare(argv=None):
+    arguments, config = cli.load_experiment(PayloadExperimentConfig, DEFAULT_CONFIG, "out/payload_lbr4p", __doc__.splitlines()[0], argv)
+    motion = trajectory(config)
+    positive_scalar(config.period, "period")
+    if config.duration < 40 * config.period:
+        raise ValueError(f"duration: must be at least 40 sampling periods, got {config.duration:g} s")
+    if config.saved_log_stride < 1:
+        raise ValueError(f"saved_log_stride: must be >= 1, got {config.saved_log_stride}")
+    positive_scalar(config.high_gain_factor, "high_gain_factor")
+    payload = models.Payload(config.payload_mass, tuple(config.payload_center_of_mass), radius=config.payload_radius)
+    with cli.config_keys({"payload.mass": "payload_mass", "payload.center_of_mass": "payload_center_of_mass", "payload.radius": "payload_radius"}):
+        payload.spatial_inertia()
+    common = dict(
+        q0=tuple(motion["q0"]), v0=tuple(motion["v0"]), q_d=tuple(config.center), duration=config.duration,
+        period=config.period, kp=config.kp, kv=config.kv, alpha=config.alpha, accuracy=config.accuracy,
+        amplitudes=tuple(map(tuple, motion["amplitudes"])), frequencies=tuple(motion["frequencies"].ravel()),
+        phases=tuple(map(tuple, motion["phases"])), payload=payload, adaptation_gain=config.rotor_gain,
+        initial_estimate=tuple(np.full(7, config.initial_rotor_inertia)), beta=config.acpp_beta,
+    )  # fmt: skip
+    keys = {"adaptation_gain": "rotor_gain", "initial_estimate": "initial_rotor_inertia", "initial_rotor_inertia": "initial_rotor_inertia",
+            "rotor_gain": "rotor_gain", "beta": "acpp_beta"}  # fmt: skip
+    specs = []
+    for name, (controller, bodies, gain_key, high, wide) in RUNS.items():
+        extra = {}
+        if bodies is not None:
+            gain = getattr(config, gain_key) * (config.high_gain_factor if high else 1.0)
+            extra = dict(bodies=bodies, parameter_gain=gain, max_step=config.wide_max_step if wide else config.max_step)
+            keys["parameter_gain"] = gain_key
+            keys["max_step"] = "wide_max_step" if wide else "max_step"
+        replay = str(arguments.out / f"replay_{name}.html") if arguments.meshcat and name in REPLAYS else None
+        spec = runs.JointSpaceRun(name=name, controller=controller, replay_html=replay, **common, **extra)
+        with cli.config_keys(keys):
+            spec.make_controller()  # every gain is checked before any process starts
+        specs.append(spec)
+    return config, arguments.out, specs, motion, payload
+
+
+def stacked_regressor(config, motion, step: float = 0.25) -> np.ndarray:
+    """``Y(q_d, qdot_d, qdot_d, qddot_d)`` with the rotor columns ``diag(qddot_d)``, stacked every ``step``
+    seconds along the desired motion (what the trajectory excites; 77 columns)."""
+    regressor = inertial.InertialRegressor(models.make_control_plant("lbr4p"))
+    A, w, p, c = motion["amplitudes"], motion["frequencies"], motion["phases"], np.array(config.center)
+    rows = []
+    for t in np.arange(0.0, config.duration, step):
+        phase = w * t + p
+        q, v, a = c + (A * np.sin(phase)).sum(axis=1), (A * w * np.cos(phase)).sum(axis=1), -(A * w**2 * np.sin(phase)).sum(axis=1)
+        rows.append(np.hstack([regressor.regressor(q, v, v, a), np.diag(a)]))
+    return np.vstack(rows)
+
+
+def identifiability(W: np.ndarray, columns: np.ndarray, parameter: int) -> dict:
+    """Rank of the stacked regressor restricted to ``columns``, and whether ``parameter`` (an index into
+    ``columns``) is identifiable: its unit vector's distance from the row space (0: identifiable)."""
+    sub = W[:, columns]
+    _, sigma, Vt = np.linalg.svd(sub, full_matrices=False)
+    tolerance = sigma[0] * max(sub.shape) * np.finfo(float).eps
+    rank = int(np.count_nonzero(sigma > tolerance))
+    basis = Vt[:rank]
+    unit = np.zeros(len(columns))
+    unit[parameter] = 1.0
+    residual = float(np.linalg.norm(unit - basis.T @ (basis @ unit)))
+    return {"columns": int(len(columns)), "rank": rank, "payload_mass_unidentifiable_residual": residual}
+
+
+def run_metrics(config, spec, logs, regressor, nominal) -> dict:
+    t, q, v = logs["t"], logs["q"], logs["v"]
+    error = np.linalg.norm(q - logs["desired_state"][:, :7], axis=1)
+    last = t >= config.duration - min(20.0, config.duration / 2)
+    entry = {
+        "rms_joint_error_last_20s": float(np.sqrt(np.mean(error[last] ** 2))),
+        "max_joint_error_last_20s": float(error[last].max()),
+        "max_abs_torque": [float(x) for x in np.abs(logs["torque"]).max(axis=0)],
+    }
+    samples = len(t)
+    pi = np.tile(nominal, (samples, 1))
+    columns = None
+    if "inertial_parameter_estimate" in logs:
+        controller = spec.make_controller()
+        names = regressor.body_names()
+        columns = np.array([10 * names.index(b) + k for b in controller.adapted_bodies for k in range(10)])
+        estimates = logs["inertial_parameter_estimate"]
+        pi[:, columns] = estimates
+        smallest = np.linalg.eigvalsh(inertial.pseudo_inertias(estimates.reshape(-1, 10)))[:, 0].reshape(samples, -1)
+        logs["smallest_pseudo_inertia_eigenvalue"] = smallest
+        entry["samples_physically_inconsistent"] = int(np.count_nonzero(smallest.min(axis=1) <= 0.0))
+        entry["limited_steps"] = int(logs["limited_steps"][-1])
+        entry["payload_mass_estimate_final"] = (
+            float(estimates[-1, list(controller.adapted_bodies).index(LINK7) * 10] - nominal[60]) if LINK7 in controller.adapted_bodies else None
+        )
+        entry["estimated_mass_change_per_body_final"] = {
+            body: float(estimates[-1, 10 * i] - nominal[names.index(body) * 10]) for i, body in enumerate(controller.adapted_bodies)
+        }
+    else:
+        entry["samples_physically_inconsistent"] = None
+        entry["limited_steps"] = None
+        entry["payload_mass_estimate_final"] = None
+    rotors = logs["estimate"] if "estimate" in logs else np.zeros((samples, 7))
+    if "estimate" in logs:
+        entry["rotor_inertia_estimate_final"] = [float(x) for x in rotors[-1]]
+    minimum = np.empty(samples)
+    for k in range(samples):
+        minimum[k] = np.linalg.eigvalsh(regressor.mass_matrix(q[k], pi[k]) + np.diag(rotors[k]))[0]
+    logs["min_eig_M_hat"] = minimum
+    entry["min_eig_M_hat"] = float(minimum.min())
+    entry["samples_M_hat_not_positive_definite"] = int(np.count_nonzero(minimum <= 0.0))
+    return entry
+
+
+def execute(prepared) -> None:
+    config, out, specs, motion, payload = prepared
+    cli.prepare_output_folder(out)
+    start = time.perf_counter()
+    print(f"{PROGRAM}: {len(specs)} runs of {config.duration:g} s at T = {config.period:g} s on {config.workers} processes")
+    logs = runs.execute_all(specs, workers=config.workers, record_failures=True)
+    regressor = inertial.InertialRegressor(models.make_control_plant("lbr4p"))
+    nominal = regressor.parameters()
+    payload_parameters = inertial.parameters_from_spatial_inertia(payload.spatial_inertia())
+    W = stacked_regressor(config, motion)
+    link7 = np.concatenate([np.arange(60, 70), np.arange(70, 77)])
+    results = {
+        "payload": {
+            "mass": float(payload.mass),
+            "center_of_mass_in_link7": [float(x) for x in payload.center_of_mass],
+            "link7_nominal_mass": float(nominal[60]),
+            "true_link7_parameters": [float(x) for x in nominal[60:70] + payload_parameters],
+        },
+        "trajectory": {
+            "center": [float(x) for x in config.center],
+            "reach": [float(x) for x in motion["reach"]],
+            "frequencies": [[float(x) for x in row] for row in motion["frequencies"]],
+        },
+        "identifiability": {
+            "all_bodies_and_rotors": identifiability(W, np.arange(77), 60),
+            "link7_and_rotors": identifiability(W, link7, 0),
+            "regressor_samples": int(W.shape[0] // 7),
+        },
+        "runs": {},
+    }
+    by_name = {spec.name: spec for spec in specs}
+    for name in RUNS:
+        if isinstance(logs[name], runs.RunFailure):
+            results["runs"][name] = dict.fromkeys(METRICS) | {"failed": logs[name].message}
+        else:
+            results["runs"][name] = run_metrics(config, by_name[name], logs[name], regressor, nominal) | {"failed": None}
+    logs = {name: run_logs for name, run_logs in logs.items() if not isinstance(run_logs, runs.RunFailure)}
+    saved = {name: {key: value[:: config.saved_log_stride] for key, value in run_logs.items()} for name, run_logs in logs.items()}
+    (out / "logs").mkdir(exist_ok=True)
+    for name, run_logs in saved.items():
+        np.savez_compressed(out / "logs" / f"{name}.npz", **run_logs)
+    figures(saved, results, config, out)
+    cli.write_json(results, out / "results.json")
+    dump_config(config, out / "config.yaml")
+    (out / "REPORT.md").write_text(report(config, results), encoding="utf-8")
+    print(f"{PROGRAM}: wrote {out} in {time.perf_counter() - start:.1f} s")
+
+
+LABELS = {
+    "idfl": "IDFL (links-only model)",
+    "pd": "PD + C qdot + g (links only)",
+    "acpp": "ACPP (rotor inertias only)",
+    "gradient_all": "Slotine-Li gradient, all bodies + rotors",
+    "natural_all": "Slotine-Li natural, all bodies + rotors",
+    "natural_link7": "Slotine-Li natural, link 7 + rotors",
+    "gradient_all_high_gain": "gradient, all bodies, high gain",
+    "natural_all_high_gain": "natural, all bodies, high gain",
+    "natural_all_high_gain_wide_step": "natural, all bodies, high gain, wide step limit",
+}
+
+
+def figures(saved, results, config, out: Path) -> None:
+    figure, axis = plt.subplots(figsize=(9, 4.5))
+    for name in (name for name in RUNS if name in saved):
+        logs = saved[name]
+        axis.semilogy(logs["t"], np.linalg.norm(logs["q"] - logs["desired_state"][:, :7], axis=1), label=LABELS[name], linewidth=1)
+    axis.set(xlabel="time [s]", ylabel="||q - q_d|| [rad]", title=f"Tracking with an unknown {config.payload_mass:g} kg payload (T = {config.period * 1e3:g} ms)")
+    axis.set_ylim(bottom=1e-4)  # the run starts on the trajectory: the error is 0 at t = 0
+    axis.grid(alpha=0.3, which="both")
+    axis.legend(fontsize=7, ncol=2)
+    figure.tight_layout()
+    figure.savefig(out / "fig1_tracking_error.png", dpi=110)
+    plt.close(figure)
+
+    figure, axis = plt.subplots(figsize=(9, 4.5))
+    nominal = results["payload"]["link7_nominal_mass"]
+    for name in (name for name in ("natural_link7", "natural_all", "gradient_all") if name in saved):
+        logs = saved[name]
+        estimates = logs["inertial_parameter_estimate"]
+        column = 0 if name == "natural_link7" else 60
+        axis.plot(logs["t"], estimates[:, column] - nominal, label=LABELS[name])
+    axis.axhline(config.payload_mass, color="k", linestyle="--", label=f"true payload {config.payload_mass:g} kg")
+    axis.set(xlabel="time [s]", ylabel="estimated mass of link 7 - nominal [kg]", title="Payload mass estimate")
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=8)
+    figure.tight_layout()
+    figure.savefig(out / "fig2_payload_mass.png", dpi=110)
+    plt.close(figure)
+
+    figure, axes = plt.subplots(1, 2, figsize=(12, 4.5), sharey=True)
+    for axis, name in zip(axes, ("natural_all", "gradient_all")):
+        if name not in saved:
+            axis.set_title(f"{LABELS[name]}: failed")
+            continue
+        logs = saved[name]
+        smallest = logs["smallest_pseudo_inertia_eigenvalue"]
+        for body in range(smallest.shape[1]):
+            axis.plot(logs["t"], smallest[:, body], label=f"link {body + 1}", linewidth=1)
+        axis.axhline(0.0, color="k", linewidth=0.8)
+        axis.set_yscale("symlog", linthresh=1e-5)
+        axis.set(xlabel="time [s]", title=f"{LABELS[name]}\n{results['runs'][name]['samples_physically_inconsistent']} inconsistent samples")
+        axis.grid(alpha=0.3)
+    axes[0].set_ylabel("smallest eigenvalue of each P_i (symlog)")
+    axes[0].legend(fontsize=7)
+    figure.tight_layout()
+    figure.savefig(out / "fig3_pseudo_inertia_eigenvalues.png", dpi=110)
+    plt.close(figure)
+
+    figure, axis = plt.subplots(figsize=(9, 4.5))
+    for name in (name for name in RUNS if name in saved):
+        axis.plot(saved[name]["t"], saved[name]["min_eig_M_hat"], label=LABELS[name], linewidth=1)
+    axis.axhline(0.0, color="k", linewidth=0.8)
+    axis.set_yscale("symlog", linthresh=1e-4)
+    axis.set(xlabel="time [s]", ylabel="lambda_min(M_hat(q) + diag(a_hat)) (symlog)", title="Smallest eigenvalue of the estimated mass matrix")
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=7, ncol=2)
+    figure.tight_layout()
+    figure.savefig(out / "fig4_min_eig_M_hat.png", dpi=110)
+    plt.close(figure)
+
+
+def _g(value) -> str:
+    return "–" if value is None else f"{value:.3g}"
+
+
+def report(config, results) -> str:
+    """REPORT.md: every run's numbers, the issue's bars checked, and what the identifiability says."""
+    r = results["runs"]
+    rows = [
+        f"| {LABELS[name]} | failed: {e['failed']} | | | | | | |" if e["failed"] else
+        f"| {LABELS[name]} | {_g(e['rms_joint_error_last_20s'])} | {_g(e['max_joint_error_last_20s'])} | {max(e['max_abs_torque']):.3g} | "
+        f"{'–' if e['samples_physically_inconsistent'] is None else e['samples_physically_inconsistent']} | {_g(e['min_eig_M_hat'])} | "
+        f"{_g(e['payload_mass_estimate_final'])} | {'–' if e['limited_steps'] is None else e['limited_steps']} |"
+        for name, e in r.items()
+    ]
+    ident = results["identifiability"]
+    samples = round(config.duration / config.period) + 1
+    natural_ratio = r["natural_all"]["rms_joint_error_last_20s"] / r["acpp"]["rms_joint_error_last_20s"]
+    mass = r["natural_link7"]["payload_mass_estimate_final"]
+    done = {name: e for name, e in r.items() if not e["failed"]}
+    natural = [n for n in ("natural_all", "natural_link7", "natural_all_high_gain", "natural_all_high_gain_wide_step") if n in done]
+    gradient = [n for n in ("gradient_all", "gradient_all_high_gain") if n in done]
+    bars = [
+        (f"natural runs ({', '.join(natural)}): 0 physically inconsistent samples, min eig M_hat > 0",
+         all(r[n]["samples_physically_inconsistent"] == 0 and r[n]["min_eig_M_hat"] > 0 for n in natural)),
+        (f"gradient runs ({', '.join(gradient)}) show inconsistent samples", all(r[n]["samples_physically_inconsistent"] > 0 for n in gradient)),
+        (f"natural (all bodies) rms error <= 1/3 of ACPP's (ratio {natural_ratio:.3g})", natural_ratio <= 1 / 3),
+        (f"link 7 alone: payload mass within 25 % ({mass:.3g} kg against {config.payload_mass:g} kg)", abs(mass - config.payload_mass) <= 0.25 * config.payload_mass),
+    ]  # fmt: skip
+    failures = [f"- {name} failed (see below): {e['failed']}" for name, e in r.items() if e["failed"]]
+    all_bodies, link7 = ident["all_bodies_and_rotors"], ident["link7_and_rotors"]
+    lines = [
+        "# Unknown payload on the LBR4+ (generated by experiments/payload_lbr4p.py)",
+        "",
+        f"True plant: LBR4+ links + reflected rotor inertia + a {config.payload_mass:g} kg payload welded to link 7, centre "
+        f"of mass {tuple(config.payload_center_of_mass)} m in link 7's frame. Every model: links only. Desired motion: "
+        f"{len(config.base_frequencies)} sinusoids per joint about {tuple(round(c, 3) for c in config.center)} (reach "
+        f"{', '.join(f'{x:.2f}' for x in results['trajectory']['reach'])} rad, inside the limits), T = {config.period:g} s, "
+        f"{config.duration:g} s ({samples} samples). Gains K_p = {config.kp:g}, K_v = {config.kv:g}, alpha = {config.alpha:g} "
+        f"(IDFL takes the same numbers as its outer-loop gains, in 1/s^2 and 1/s); rotor estimates start at "
+        f"{config.initial_rotor_inertia:g} kg m^2 with L_m = {config.rotor_gain:g}; gradient Gamma = {config.gradient_gain:g}, "
+        f"natural gamma = {config.natural_gain:g} per body, high gain x{config.high_gain_factor:g}; natural steps limited to "
+        f"{config.max_step:g} nepers per sample ({config.wide_max_step:g} in the wide-step run).",
+        "",
+        "| run | rms error, last 20 s [rad] | max error, last 20 s [rad] | max abs torque [N m] | inconsistent samples | min eig M_hat | payload mass estimate [kg] | limited natural steps |",
+        "|---|---|---|---|---|---|---|---|",
+        *rows,
+        "",
+        "Bars of the issue:",
+        "",
+        *[f"- {'met' if ok else 'NOT met'}: {text}" for text, ok in bars],
+        *(["", "Runs that failed:", "", *failures] if failures else []),
+        "",
+        "## Robustness of the natural law, and its trust region",
+        "",
+        robustness(config, r),
+        "",
+        "## IDFL",
+        "",
+        "IDFL multiplies its outer loop by the links-only mass matrix, whose diagonal is 10 to 100 times smaller than the "
+        "true one with the reflected rotor inertia (ERRATA A4, A6), and it does not know the payload's gravity: its "
+        f"effective feedback is far too weak, the arm falls away from the trajectory (rms error {_g(r['idfl']['rms_joint_error_last_20s'])} "
+        "rad; the simulated plant has no joint stops, so joints may turn past their limits). Its numbers are reported, not tuned.",
+        "",
+        "## Identifiability",
+        "",
+        f"The regressor stacked along the desired motion ({ident['regressor_samples']} samples, every 0.25 s) has rank "
+        f"{all_bodies['rank']} of {all_bodies['columns']} columns with every body and the rotors, and {link7['rank']} of "
+        f"{link7['columns']} with link 7 and the rotors. The distance of link 7's mass direction from the row space "
+        f"is {all_bodies['payload_mass_unidentifiable_residual']:.3g} in the first case and "
+        f"{link7['payload_mass_unidentifiable_residual']:.3g} in the second (0: identifiable). With every body adapted, "
+        "the mass of link 7 is not identifiable: link 7 turns about joint 7's axis, which is fixed in link 6, so mass "
+        "placed on that axis moves exactly as if it belonged to link 6, and only the combination of link 7's mass "
+        "with link 6's parameters enters the dynamics (the usual lumping of a serial chain's parameters); the "
+        "all-body law puts the payload where its gradient leads, not on link 7. With link 7 alone its mass is "
+        "identifiable, and the exciting motion drives the estimate towards it.",
+        "",
+        "Mass changes at the end of the all-body natural run: "
+        + ", ".join(f"{body.removeprefix('lbr4p_')} {change:+.2f} kg" for body, change in r["natural_all"]["estimated_mass_change_per_body_final"].items())
+        + ".",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def robustness(config, r) -> str:
+    """A paragraph on the high-gain natural runs: what the trust region did, and what happened without it."""
+    samples = round(config.duration / config.period) + 1
+    steps = samples * 14  # the trust region acts per body (7) and per rotor (7) at every sample
+    high, wide = r["natural_all_high_gain"], r["natural_all_high_gain_wide_step"]
+    text = (
+        "The log-det law's effective gain is `gamma P S P`: it grows with the square of the estimate, so a large gain, "
+        "or estimates that grow, can make the sampled adaptation loop unstable even though every sample stays physically "
+        "consistent (the exponential step guarantees that at any step size). The trust region bounds one sample's "
+        f"geodesic step to {config.max_step:g} nepers per eigen-direction (a change of at most {100 * np.expm1(config.max_step):.1f} % "
+        f"per sample, {config.max_step / config.period:g} nepers per second at T = {config.period:g} s). "
+    )
+    if high["failed"]:
+        text += f"With {config.high_gain_factor:g}x the gain the run still failed: {high['failed']}. "
+    else:
+        text += (
+            f"With {config.high_gain_factor:g}x the gain it shortened {high['limited_steps']} steps (of {steps} body and "
+            f"rotor steps) and the run completed: rms error {_g(high['rms_joint_error_last_20s'])} rad, peak torque "
+            f"{max(high['max_abs_torque']):.3g} N m, {high['samples_physically_inconsistent']} inconsistent samples. "
+        )
+    if wide["failed"]:
+        text += f"With the {config.wide_max_step:g}-neper limit the same law diverged: {wide['failed']}."
+    else:
+        text += (
+            f"With the {config.wide_max_step:g}-neper limit it completed too (rms error {_g(wide['rms_joint_error_last_20s'])} rad, "
+            f"peak torque {max(wide['max_abs_torque']):.3g} N m, {wide['limited_steps']} shortened steps)."
+        )
+    return text
+
+
+def main(argv=None) -> None:
+    cli.run_program(PROGRAM, lambda: prepare(argv), execute)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
