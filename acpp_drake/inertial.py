@@ -161,7 +161,8 @@ for _i, _j in zip(*_UPPER):
 _UNITS = np.array(_UNITS)
 _DUAL = np.linalg.inv(np.einsum("kab,lab->kl", _BASIS, _UNITS))  # <V_k, E_l>, inverted
 _BASIS_FLAT = _BASIS.reshape(10, 16)
-_BASIS_INVERSE = np.linalg.pinv(_BASIS_FLAT)  # exact on symmetric matrices: P -> pi
+_BASIS_INVERSE = np.linalg.pinv(_BASIS_FLAT)  # exact on symmetric matrices: P -> pi (and symmetrizes)
+_DUAL_FLAT = _DUAL.T @ _UNITS.reshape(10, 16)  # y -> S, flattened
 
 
 def dual_matrix(y) -> np.ndarray:
@@ -188,7 +189,7 @@ def parameters_from_pseudo_inertias(P) -> np.ndarray:
 
 def dual_matrices(y) -> np.ndarray:
     """``(B, 4, 4)``: :func:`dual_matrix` of each row of ``y`` (``(B, 10)``)."""
-    return (np.reshape(y, (-1, 10)) @ _DUAL.T @ _UNITS.reshape(10, 16)).reshape(-1, 4, 4)
+    return (np.reshape(y, (-1, 10)) @ _DUAL_FLAT).reshape(-1, 4, 4)
 
 
 def natural_pseudo_inertia_step(P: np.ndarray, S: np.ndarray, step, max_step: float):
@@ -222,6 +223,25 @@ def natural_pseudo_inertia_step(P: np.ndarray, S: np.ndarray, step, max_step: fl
     LV = L @ V
     P_next = (LV * np.exp(mu)[..., None, :]) @ np.swapaxes(LV, -1, -2)
     return 0.5 * (P_next + np.swapaxes(P_next, -1, -2)), limited
+
+
+def natural_parameter_step(pi: np.ndarray, y: np.ndarray, step: np.ndarray, max_step: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`natural_pseudo_inertia_step` from and to parameters: ``(B, 10)`` ``pi`` and gradients ``y``
+    (``<S_b, V_k> = y_bk``), ``step`` ``(B,)`` = ``gamma_b T``. Returns ``(pi+, limited)``; the same
+    arithmetic in fewer array operations (the controllers' hot path)."""
+    count = pi.shape[0]
+    P = (pi @ _BASIS_FLAT).reshape(count, 4, 4)
+    S = (y @ _DUAL_FLAT).reshape(count, 4, 4)
+    L = np.linalg.cholesky(P)
+    Lt = L.transpose(0, 2, 1)
+    mu, V = np.linalg.eigh((Lt @ S @ L) * (-step)[:, None, None])
+    radius = np.maximum(-mu[:, 0], mu[:, -1])  # eigh sorts ascending
+    limited = radius > max_step
+    if limited.any():
+        mu *= np.where(limited, max_step / np.maximum(radius, max_step), 1.0)[:, None]
+    LV = L @ V
+    P_next = (LV * np.exp(mu)[:, None, :]) @ LV.transpose(0, 2, 1)
+    return P_next.reshape(count, 16) @ _BASIS_INVERSE, limited
 
 
 def natural_positive_step(a: np.ndarray, gradient: np.ndarray, step, max_step: float) -> tuple[np.ndarray, np.ndarray]:
@@ -303,7 +323,7 @@ def _vector_of(value, size: int, name: str) -> np.ndarray:
     if array.shape != (size,):
         raise ValueError(f"{name}: expected a vector of length {size}, got shape {array.shape}")
     return array
-_FIRST, _SECOND = [pair[0] for pair in _PAIRS], [pair[1] for pair in _PAIRS]
+_FIRST, _SECOND = np.array([pair[0] for pair in _PAIRS]), np.array([pair[1] for pair in _PAIRS])
 
 
 class InertialRegressor:
@@ -352,12 +372,19 @@ class InertialRegressor:
 
     def regressor_at(self, x: np.ndarray, w: np.ndarray, a: np.ndarray) -> np.ndarray:
         """``Y`` (``n x 10 B``) at the state ``x = [q; v]``, reference velocity ``w = qdot_r`` and
-        acceleration ``a = qddot_r``.
+        acceleration ``a = qddot_r``: ``Y = sum_b J_B^T K_b`` from :meth:`wrench_maps_at`."""
+        J, K = self.wrench_maps_at(x, w, a)
+        return np.matmul(J.transpose(0, 2, 1), K).transpose(1, 0, 2).reshape(self.num_velocities, self.num_parameters)
+
+    def wrench_maps_at(self, x: np.ndarray, w: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(J, K)``: the body Jacobians ``(B, 6, n)`` at ``Bo`` in ``B`` and the wrench maps ``(B, 6, 10)``
+        (``F_B = K_b pi_b``), so that ``Y pi = sum_b J_b^T K_b pi_b`` and ``Y^T s`` is ``K_b^T (J_b s)`` per
+        body: a law that needs only those two products never forms ``Y``.
 
         Per body, in its own frame: ``z = [alpha; b; O+ - O-]`` with ``alpha``, ``b = a_Bo - g`` the
         differences of the spatial accelerations at ``((v + w)/2, a)`` and ``((v - w)/2, 0)`` (gravity
         once) and ``O = w_B w_B^T`` at the two velocities; the wrench map is ``z`` times a constant tensor
-        (:func:`_wrench_map`), and ``Y = sum_b J_B^T K_b``.
+        (:func:`_wrench_map`).
         """
         plant, context, n, count = self.plant, self._context, self.num_velocities, self.num_bodies
         plus, minus = 0.5 * (x[n:] + w), 0.5 * (x[n:] - w)
@@ -367,14 +394,15 @@ class InertialRegressor:
         accelerations_plus = plant.CalcSpatialAccelerationsFromVdot(context, a)
         plant.SetVelocities(context, minus)
         accelerations_minus = plant.CalcSpatialAccelerationsFromVdot(context, self._zero)
-        difference = np.array([accelerations_plus[i].get_coeffs() - accelerations_minus[i].get_coeffs() for i in self._indices])
+        difference = np.array([accelerations_plus[i].get_coeffs() for i in self._indices])
+        difference -= [accelerations_minus[i].get_coeffs() for i in self._indices]
         difference[:, 3:] -= self._gravity
         z = np.empty((count, 12))
         z[:, :6] = np.matmul(difference.reshape(count, 2, 3), rotations).reshape(count, 6)  # R^T [alpha, b]: in B
-        w_plus, w_minus = J[:, :3] @ plus, J[:, :3] @ minus
-        z[:, 6:] = w_plus[:, _FIRST] * w_plus[:, _SECOND] - w_minus[:, _FIRST] * w_minus[:, _SECOND]
-        K = (z @ _WRENCH).reshape(count, 6, 10)
-        return np.matmul(J.transpose(0, 2, 1), K).transpose(1, 0, 2).reshape(n, self.num_parameters)
+        omega = J[:, :3] @ np.stack([plus, minus], axis=1)  # (B, 3, 2): w_B at the two velocities
+        products = omega[:, _FIRST] * omega[:, _SECOND]  # (B, 6, 2): O_kl at both
+        z[:, 6:] = products[:, :, 0] - products[:, :, 1]
+        return J, (z @ _WRENCH).reshape(count, 6, 10)
 
     def mass_matrix(self, q, pi) -> np.ndarray:
         """``M(q, pi) = sum_b J_b^T Phi_b J_b`` with ``Phi_b = [[I, [h]x], [[h]x^T, m 1]]`` the spatial inertia

@@ -10,14 +10,7 @@ from pydrake.multibody.plant import MultibodyPlant
 
 from acpp_drake import validation
 from acpp_drake.controllers._base import JointSpaceController
-from acpp_drake.inertial import (
-    InertialRegressor,
-    dual_matrices,
-    natural_positive_step,
-    natural_pseudo_inertia_step,
-    parameters_from_pseudo_inertias,
-    pseudo_inertias,
-)
+from acpp_drake.inertial import InertialRegressor, natural_parameter_step, natural_positive_step, pseudo_inertias
 
 RULES = ("gradient", "natural")
 
@@ -200,24 +193,24 @@ class InertialParameterAdaptiveController(JointSpaceController):
         limited = context.get_discrete_state(self._limited).get_value()[0]
         y = self._linear @ u
         x, qdot_r, qddot_r, feedback, s = y[: 2 * n], y[2 * n : 3 * n], y[3 * n : 4 * n], y[4 * n : 5 * n], y[5 * n :]
-        Y = self._regressor.regressor_at(x, qdot_r, qddot_r)
+        J, K = self._regressor.wrench_maps_at(x, qdot_r, qddot_r)  # Y = sum_b J_b^T K_b, never formed
         pi = self._pi.copy()
         pi[self._columns] = pi_hat
-        tau = Y @ pi
+        wrenches = np.matmul(K, pi.reshape(-1, 10, 1))  # (B, 6, 1): F_b = K_b pi_b
+        tau = J.reshape(-1, n).T @ wrenches.reshape(-1)  # Y pi = sum_b J_b^T F_b
         tau += qddot_r * a_hat
         tau += feedback
-        gradient = (s @ Y)[self._columns]  # Y_i^T s for the adapted parameters
+        # Y^T s per body: K_b^T (J_b s), for the adapted bodies only.
+        gradient = np.matmul((J[self._adapted] @ s)[:, None, :], K[self._adapted])[:, 0, :]
         rotor_gradient = qddot_r * s
         if self._rule == "gradient":
-            pi_next = pi_hat - T * self._gain * gradient
+            pi_next = pi_hat - T * self._gain * gradient.reshape(-1)
             a_next = a_hat - T * self._rotor_gain * rotor_gradient if self._adapt_rotor else a_hat
             return tau, [pi_next, a_next, [limited]]
         pi_next = pi_hat
-        if self._columns.size:
-            P, bodies_limited = natural_pseudo_inertia_step(
-                pseudo_inertias(pi_hat), dual_matrices(gradient), T * self._gain, self._max_step
-            )
-            pi_next = parameters_from_pseudo_inertias(P).reshape(-1)
+        if self._adapted:
+            pi_next, bodies_limited = natural_parameter_step(pi_hat.reshape(-1, 10), gradient, T * self._gain, self._max_step)
+            pi_next = pi_next.reshape(-1)
             limited += np.count_nonzero(bodies_limited)
         a_next = a_hat
         if self._adapt_rotor:
