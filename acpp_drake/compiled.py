@@ -1,0 +1,277 @@
+"""Every joint-space law of the library as a Diagram of Drake's C++ systems: no Python per sample, and the
+whole closed loop converts to ``AutoDiffXd`` and ``Expression`` (:mod:`acpp_drake.analysis` uses that).
+
+:func:`compile_controller` reads a built Python controller (the readable reference) and wires the same law
+from Drake primitives, with the controller's own gains, control plant and the matrices it applies to its
+stacked inputs ``u = [q; v; q_d; v_d; qddot_d]`` (so each law's linear algebra is written once):
+
+- IDFL (3)-(4): ``MatrixGain`` (``a_q``) -> ``InverseDynamics`` (``M a_q + C qdot + g``) -> ``ZeroOrderHold``.
+- PD (5): ``MatrixGain`` (``qddot_d`` and the feedback) -> ``InverseDynamics`` + ``Adder`` -> ``ZeroOrderHold``.
+- The adaptive law (9) with every projection: one ``MatrixGain`` forms the inputs of one ``InverseDynamics``
+  of a *doubled* plant (two copies of the control plant, gravity off in the second) whose output is
+  ``ID(qddot_r, (v + qdot_r)/2) + g`` and ``C((v - qdot_r)/2) (v - qdot_r)/2``, so their difference is
+  ``M qddot_r + C(q, v) qdot_r + g`` (the polarisation of :mod:`acpp_drake.dynamics`, ERRATA A2); the
+  elementwise products, the projection and the held state ``[tau; a_hat - a_hat[0]]`` are one discrete
+  ``SymbolicVectorSystem`` (period T; its state is the register, so there is no algebraic loop and no
+  continuous state). The positive projection is a nested ``if_then_else`` of single conditions (an AND is
+  not differentiable under AutoDiff); the box is ``min``/``max``; the natural step ``a exp(.)``.
+
+Sampling semantics are those of :class:`~acpp_drake.controllers.SampledController`: the update at
+``t_k`` reads the inputs at ``t_k``, the torque acts over ``[t_k, t_k+1)``, zero before ``t_0``. Differences
+from the Python laws: Drake's C++ systems have no optional inputs, so ``desired_acceleration`` must be
+connected (``build_joint_space_loop`` does), or compile with ``has_desired_acceleration=False`` (no such port,
+zero; Drake's ``InverseDynamicsController`` has the same flag); a non-finite input is not reported at its
+sample (``simulate``'s divergence check still stops the run).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import BodyIndex, FixedOffsetFrame, PrismaticJoint, RevoluteJoint, WeldJoint
+from pydrake.symbolic import Variable, if_then_else, max as symbolic_max, min as symbolic_min
+from pydrake.symbolic import exp as symbolic_exp
+from pydrake.systems.controllers import InverseDynamics
+from pydrake.systems.framework import Diagram, DiagramBuilder, System
+from pydrake.systems.primitives import (
+    Adder,
+    AffineSystem,
+    ConstantVectorSource,
+    Demultiplexer,
+    MatrixGain,
+    Multiplexer,
+    SymbolicVectorSystem,
+    ZeroOrderHold,
+)
+
+from acpp_drake.controllers import AdaptiveActuatorInertiaController, IDFLController, PDController
+
+COMPILABLE = (IDFLController, PDController, AdaptiveActuatorInertiaController)
+
+
+class CompiledController(Diagram):
+    """A law of the library as a Diagram of Drake's C++ systems (see :func:`compile_controller`).
+
+    .. pydrake_system::
+
+        name: CompiledController
+        input_ports:
+        - estimated_state
+        - desired_state
+        - desired_acceleration (unless compiled without it)
+        output_ports:
+        - actuation
+        - actuator_inertia_estimate (the adaptive law)
+
+    Keeps its plants referenced (Drake's ``InverseDynamics`` does not keep its plant alive). ``period`` and
+    ``source`` (the Python controller it was compiled from) are attributes.
+    """
+
+    def __init__(self, source: System, has_desired_acceleration: bool):
+        super().__init__()
+        self.period = source.period
+        self.source = source
+        self._plants = [source.control_plant]
+        builder = DiagramBuilder()
+        n = source.control_plant.num_velocities()
+        stack = builder.AddNamedSystem("stacked_inputs", Multiplexer([2 * n, 2 * n, n]))
+        builder.ExportInput(stack.get_input_port(0), "estimated_state")
+        builder.ExportInput(stack.get_input_port(1), "desired_state")
+        if has_desired_acceleration:
+            builder.ExportInput(stack.get_input_port(2), "desired_acceleration")
+        else:
+            zero = builder.AddNamedSystem("zero_desired_acceleration", ConstantVectorSource(np.zeros(n)))
+            builder.Connect(zero.get_output_port(), stack.get_input_port(2))
+        u = stack.get_output_port()
+        to_actuation = source._to_actuation
+        if isinstance(source, AdaptiveActuatorInertiaController):
+            self._adaptive(builder, source, u, n, to_actuation)
+        else:
+            self._model_based(builder, source, u, n, to_actuation)
+        builder.BuildInto(self)
+        self.set_name(f"compiled_{source.get_name()}")
+
+    def _model_based(self, builder, source, u, n, to_actuation) -> None:
+        plant = source.control_plant
+        dynamics = builder.AddNamedSystem("inverse_dynamics", InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics))
+        builder.ConnectInput("estimated_state", dynamics.get_input_port_estimated_state())
+        if isinstance(source, IDFLController):  # u = ID(q, v, a_q), a_q = qddot_d - K_v qtilde_dot - K_p qtilde (4)
+            outer = builder.AddNamedSystem("outer_loop", MatrixGain(source._outer_loop))
+            builder.Connect(u, outer.get_input_port())
+            builder.Connect(outer.get_output_port(), dynamics.get_input_port_desired_acceleration())
+            torque = dynamics.get_output_port_generalized_force()
+        else:  # PD (5) with the feedforward: ID(q, v, qddot_d) - K_p qtilde - K_v qtilde_dot
+            maps = builder.AddNamedSystem("linear_maps", MatrixGain(np.vstack([source._input_map(0.0, 0.0, 0.0, 0.0, 1.0), source._feedback])))
+            split = builder.AddNamedSystem("split", Demultiplexer([n, n]))
+            builder.Connect(u, maps.get_input_port())
+            builder.Connect(maps.get_output_port(), split.get_input_port())
+            builder.Connect(split.get_output_port(0), dynamics.get_input_port_desired_acceleration())
+            total = builder.AddNamedSystem("sum", Adder(2, n))
+            builder.Connect(dynamics.get_output_port_generalized_force(), total.get_input_port(0))
+            builder.Connect(split.get_output_port(1), total.get_input_port(1))
+            torque = total.get_output_port()
+        if to_actuation is not None:
+            order = builder.AddNamedSystem("actuator_order", MatrixGain(to_actuation))
+            builder.Connect(torque, order.get_input_port())
+            torque = order.get_output_port()
+        hold = builder.AddNamedSystem("zero_order_hold", ZeroOrderHold(source.period, n))
+        builder.Connect(torque, hold.get_input_port())
+        builder.ExportOutput(hold.get_output_port(), "actuation")
+
+    def _adaptive(self, builder, source, u, n, to_actuation) -> None:
+        doubled, position_map, velocity_map, force_map = _doubled_plant(source.control_plant)
+        self._plants.append(doubled)
+        L = source._linear  # rows: [q; (v + w)/2] (2n), (v - w)/2, qddot_r, feedback, -L_m s (n each)
+        mean, half, qddot_r, rest = L[: 2 * n], L[2 * n : 3 * n], L[3 * n : 4 * n], L[4 * n :]
+        # The doubled plant's state [q1; q2; v1; v2] = [q; q; (v + w)/2; (v - w)/2], acceleration [qddot_r; 0].
+        state = np.vstack([position_map @ np.vstack([mean[:n], mean[:n]]), velocity_map @ np.vstack([mean[n:], half])])
+        acceleration = velocity_map @ np.vstack([qddot_r, np.zeros_like(qddot_r)])
+        maps = builder.AddNamedSystem("linear_maps", MatrixGain(np.vstack([state, acceleration, qddot_r, rest])))
+        split = builder.AddNamedSystem("split", Demultiplexer([4 * n, 2 * n, 3 * n]))
+        builder.Connect(u, maps.get_input_port())
+        builder.Connect(maps.get_output_port(), split.get_input_port())
+        dynamics = builder.AddNamedSystem("doubled_inverse_dynamics", InverseDynamics(doubled, InverseDynamics.InverseDynamicsMode.kInverseDynamics))
+        builder.Connect(split.get_output_port(0), dynamics.get_input_port_estimated_state())
+        builder.Connect(split.get_output_port(1), dynamics.get_input_port_desired_acceleration())
+        # The register [tau; a_hat - a_hat[0]] is a discrete AffineSystem (x+ = input, y = x + [0; a_hat[0]]);
+        # the law's nonlinear update is a SymbolicVectorSystem of [f; qddot_r; feedback; -L_m s; tau; a_hat].
+        a0 = source.GetOutputPort("actuator_inertia_estimate").Eval(source.CreateDefaultContext())
+        register = builder.AddNamedSystem(
+            "register",
+            AffineSystem(
+                A=np.zeros((2 * n, 2 * n)), B=np.eye(2 * n), f0=np.zeros(2 * n), C=np.eye(2 * n), D=np.zeros((2 * n, 2 * n)),
+                y0=np.concatenate([np.zeros(n), a0]), time_period=source.period,
+            ),
+        )  # fmt: skip
+        update_inputs = builder.AddNamedSystem("update_inputs", Multiplexer([2 * n, 3 * n, 2 * n]))
+        builder.Connect(dynamics.get_output_port_generalized_force(), update_inputs.get_input_port(0))
+        builder.Connect(split.get_output_port(2), update_inputs.get_input_port(1))
+        builder.Connect(register.get_output_port(), update_inputs.get_input_port(2))
+        update = builder.AddNamedSystem("update", _adaptive_update(source, n, force_map, to_actuation, a0))
+        builder.Connect(update_inputs.get_output_port(), update.get_input_port())
+        builder.Connect(update.get_output_port(), register.get_input_port())
+        outputs = builder.AddNamedSystem("outputs", Demultiplexer([n, n]))
+        builder.Connect(register.get_output_port(), outputs.get_input_port())
+        builder.ExportOutput(outputs.get_output_port(0), "actuation")
+        builder.ExportOutput(outputs.get_output_port(1), "actuator_inertia_estimate")
+
+
+def _adaptive_update(source: AdaptiveActuatorInertiaController, n: int, force_map: np.ndarray, to_actuation, a0) -> SymbolicVectorSystem:
+    """The law's next register value ``[tau; a_hat[k+1] - a_hat[0]]`` from the doubled plant's generalized
+    force ``f``, ``[qddot_r; feedback; -L_m s]`` and the register's output ``[tau; a_hat[k]]``.
+
+    Drake's ``SymbolicVectorSystem`` aborts an integration step when it has no continuous state (its
+    ``DoCalcTimeDerivatives`` demands dynamics), so it carries one constant continuous state ``c``
+    (``cdot = 0``), which never enters the output."""
+    constant = Variable("c")
+    force = np.array([Variable(f"f_{i}") for i in range(2 * n)])
+    qddot_r = np.array([Variable(f"qddot_r_{i}") for i in range(n)])
+    feedback = np.array([Variable(f"feedback_{i}") for i in range(n)])
+    minus_gamma_s = np.array([Variable(f"mgs_{i}") for i in range(n)])
+    held = np.array([Variable(f"tau_{i}") for i in range(n)])
+    a_hat = np.array([Variable(f"a_{i}") for i in range(n)])
+    rigid = _sparse_product(force_map, force)  # M qddot_r + C(q, v) qdot_r + g, in joint order
+    generalized = [r + f + qr * a for r, f, qr, a in zip(rigid, feedback, qddot_r, a_hat)]  # eq (9) with A1, A2
+    torque = generalized if to_actuation is None else _sparse_product(to_actuation, generalized)
+    nu = [qr * g for qr, g in zip(qddot_r, minus_gamma_s)]  # eq (10)
+    T, projection = source.period, source.projection
+    nominal = [a + T * r for a, r in zip(a_hat, nu)]
+    if projection == "none":
+        a_next = nominal
+    elif projection == "positive":  # (16)-(17), A7: at or below beta and pushed down -> exactly beta
+        beta = source.beta
+        a_next = np.array([if_then_else(a <= beta, if_then_else(r <= 0.0, beta, x), x) for a, r, x in zip(a_hat, nu, nominal)])
+    elif projection == "box":
+        a_next = np.array([symbolic_min(symbolic_max(x, source.beta), source.beta_max) for x in nominal])
+    else:  # natural: a exp(T a nu / a0^2), exponent within +-max_step
+        limit = source._max_step
+        exponent = [T * scale * a * r for a, r, scale in zip(a_hat, nu, source._natural_scale)]
+        a_next = np.array([a * symbolic_exp(symbolic_min(symbolic_max(e, -limit), limit)) for a, e in zip(a_hat, exponent)])
+    return SymbolicVectorSystem(
+        state=[constant],
+        input=np.concatenate([force, qddot_r, feedback, minus_gamma_s, held, a_hat]),  # held: unused, the register's layout
+        dynamics=[0.0 * constant],
+        output=np.concatenate([torque, [x - a for x, a in zip(a_next, a0)]]),
+    )
+
+
+def _sparse_product(matrix: np.ndarray, expressions) -> list:
+    """``matrix @ expressions`` for symbolic entries, summing only the non-zero terms."""
+    return [sum((float(c) * expressions[j] for j, c in enumerate(row) if c != 0.0), start=0.0 * expressions[0]) for row in matrix]
+
+
+def _doubled_plant(plant: MultibodyPlant):
+    """Two copies of ``plant`` in one finalized plant, gravity off in the second, and the maps between its
+    ordering and the original's: ``(doubled, P, V, F)`` with ``q_doubled = P [q1; q2]``, ``v_doubled = V [v1;
+    v2]`` and ``F f_doubled = f1 - f2`` (generalized forces, in the original's joint order)."""
+    n = plant.num_velocities()
+    if plant.num_positions() != n:
+        raise ValueError("controller: compiling needs a plant with as many positions as velocities")
+    doubled = MultibodyPlant(0.0)
+    copies = [_copy_into(plant, doubled, f"copy_{k}") for k in range(2)]
+    doubled.set_gravity_enabled(copies[1][0], False)
+    doubled.Finalize()
+    P, V = np.zeros((2 * n, 2 * n)), np.zeros((2 * n, 2 * n))
+    F = np.zeros((n, 2 * n))
+    for k, (instance, joints) in enumerate(copies):
+        for original, copy in joints:
+            i, j = original.velocity_start(), doubled.get_joint(copy).velocity_start()
+            P[doubled.get_joint(copy).position_start(), k * n + original.position_start()] = 1.0
+            V[j, k * n + i] = 1.0
+            F[i, j] = 1.0 if k == 0 else -1.0
+    return doubled, P, V, F
+
+
+def _copy_into(plant: MultibodyPlant, target: MultibodyPlant, name: str):
+    """Re-adds every body, joint and actuator of ``plant`` to ``target`` as model instance ``name``; returns
+    ``(instance, [(original joint, copied joint index), ...])`` for the joints with velocities."""
+    instance = target.AddModelInstance(name)
+    bodies = {int(plant.world_body().index()): target.world_body()}
+    for index in range(plant.num_bodies()):
+        body = plant.get_body(BodyIndex(index))
+        if int(body.index()) not in bodies:
+            bodies[int(body.index())] = target.AddRigidBody(body.name(), instance, body.default_spatial_inertia())
+
+    def frame(original):
+        body = bodies[int(original.body().index())]
+        X = original.GetFixedPoseInBodyFrame()
+        if original.is_body_frame():
+            return body.body_frame()
+        return target.AddFrame(FixedOffsetFrame(f"{original.name()}_{name}", body.body_frame(), X))
+
+    moving = []
+    for index in plant.GetJointIndices():
+        joint = plant.get_joint(index)
+        parent, child = frame(joint.frame_on_parent()), frame(joint.frame_on_child())
+        kind = joint.type_name()
+        if kind == "revolute":
+            copy = target.AddJoint(RevoluteJoint(joint.name(), parent, child, joint.revolute_axis(), 0.0))
+        elif kind == "prismatic":
+            copy = target.AddJoint(PrismaticJoint(joint.name(), parent, child, joint.translation_axis()))
+        elif kind == "weld":
+            copy = target.AddJoint(WeldJoint(joint.name(), parent, child, joint.X_FM()))
+        else:
+            raise ValueError(f"controller: its plant has a {kind!r} joint ({joint.name()!r}); compiling supports revolute, prismatic and weld joints")
+        if joint.num_velocities() > 0:
+            moving.append((joint, copy.index()))
+    for index in plant.GetJointActuatorIndices():
+        actuator = plant.get_joint_actuator(index)
+        copied = target.AddJointActuator(actuator.name(), target.GetJointByName(actuator.joint().name(), instance))
+        copied.set_default_rotor_inertia(actuator.default_rotor_inertia())
+        copied.set_default_gear_ratio(actuator.default_gear_ratio())
+    return instance, moving
+
+
+def compile_controller(controller: System, *, has_desired_acceleration: bool = True) -> CompiledController:
+    """The same law as ``controller`` (an :class:`~acpp_drake.controllers.IDFLController`,
+    :class:`~acpp_drake.controllers.PDController` or :class:`~acpp_drake.controllers.AdaptiveActuatorInertiaController`
+    with any projection) as a Diagram of Drake's C++ systems, with the same ports, names and sampling
+    semantics (module docstring). Other laws raise ``TypeError``: the full-parameter and operational-space
+    laws use numpy linear algebra (regressors, eigendecompositions) that Drake has no system for.
+    """
+    if not isinstance(controller, COMPILABLE):
+        names = ", ".join(kind.__name__ for kind in COMPILABLE)
+        raise TypeError(f"controller: only {names} can be compiled, got {type(controller).__name__}")
+    if not isinstance(has_desired_acceleration, bool):
+        raise TypeError(f"has_desired_acceleration: expected a bool, got {type(has_desired_acceleration).__name__}")
+    return CompiledController(controller, has_desired_acceleration)

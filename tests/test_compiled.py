@@ -1,0 +1,109 @@
+"""Compiled laws (Drake C++ systems only) against the Python LeafSystems they are compiled from, and their
+AutoDiff and symbolic forms."""
+
+import numpy as np
+import pytest
+from pydrake.autodiffutils import InitializeAutoDiff, ExtractGradient
+from pydrake.systems.framework import DiagramBuilder
+
+from acpp_drake import models
+from acpp_drake.compiled import compile_controller
+from acpp_drake.controllers import AdaptiveOperationalSpaceController, InertialParameterAdaptiveController
+from acpp_drake.diagrams import build_joint_space_loop, simulate
+from acpp_drake.runs import JointSpaceRun
+from reference import ROOT_ARM3
+
+LAWS = ["idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive"]
+CASES = {  # model: (q0, q_d)
+    "lbr4p": ((0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0), (0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0)),
+    "planar3": ((0.3, 0.5, -0.4), (0.9, -0.2, 0.6)),
+    str(ROOT_ARM3): ((0.1, 0.2, -0.3), (0.6, -0.5, 0.4)),
+}
+
+
+def run_spec(law, model, period, duration):
+    q0, q_d = CASES[model]
+    n = len(q0)
+    return JointSpaceRun(name=law, controller=law, q0=q0, q_d=q_d, duration=duration, period=period, kp=9.0, kv=6.0,
+                         initial_estimate=tuple(np.linspace(0.05, 0.1, n)), model=model, beta=0.015, beta_max=3.0)  # fmt: skip
+
+
+@pytest.mark.parametrize("model", list(CASES))
+@pytest.mark.parametrize("period, duration", [(1e-3, 1.0), (0.025, 3.0)])
+def test_compiled_law_equals_the_python_law(model, period, duration):
+    for law in LAWS:
+        spec = run_spec(law, model, period, duration)
+        python = simulate(build_joint_space_loop(spec.make_controller(), np.array(spec.q_d), model=model, monitor_plant=False), np.array(spec.q0), duration)
+        compiled = compile_controller(spec.make_controller())
+        logs = simulate(build_joint_space_loop(compiled, np.array(spec.q_d), model=model, monitor_plant=False), np.array(spec.q0), duration)
+        assert np.abs(python["q"] - python["q"][0]).max() > 1e-2  # the arm moves
+        for key in ("q", "v", "torque") + (("estimate",) if "estimate" in python else ()):
+            np.testing.assert_allclose(logs[key], python[key], rtol=0, atol=1e-10 * max(1.0, np.abs(python[key]).max()), err_msg=f"{law} {key}")
+
+
+def test_ports_names_and_the_optional_acceleration():
+    spec = run_spec("acpp", "lbr4p", 0.025, 1.0)
+    compiled = compile_controller(spec.make_controller())
+    assert [compiled.get_input_port(i).get_name() for i in range(compiled.num_input_ports())] == ["estimated_state", "desired_state", "desired_acceleration"]
+    assert [compiled.get_output_port(i).get_name() for i in range(compiled.num_output_ports())] == ["actuation", "actuator_inertia_estimate"]
+    assert compiled.period == 0.025
+    without = compile_controller(spec.make_controller(), has_desired_acceleration=False)
+    assert not without.HasInputPort("desired_acceleration")
+    a = simulate(build_joint_space_loop(spec.make_controller(), np.array(spec.q_d), monitor_plant=False), np.array(spec.q0), 1.0)
+    b = simulate(build_joint_space_loop(without, np.array(spec.q_d), monitor_plant=False), np.array(spec.q0), 1.0)
+    np.testing.assert_allclose(b["torque"], a["torque"], atol=1e-10)  # a set-point: the Python law reads zero there
+
+
+def test_laws_that_cannot_be_compiled_are_refused():
+    plant = models.make_control_plant("lbr4p")
+    with pytest.raises(TypeError, match="^controller: only IDFLController, PDController, AdaptiveActuatorInertiaController"):
+        compile_controller(InertialParameterAdaptiveController(plant, kp=9, kv=6, alpha=1.5, period=0.01))
+    with pytest.raises(TypeError, match="^controller: "):
+        compile_controller(AdaptiveOperationalSpaceController(
+            models.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1), kz=2, knu=4, gamma=0.5,
+            gamma_d=0.1, gamma_n=0.8, epsilon=1.6, initial_beta=0.01, initial_phi_d=0.5, phi_d_min=0.01))  # fmt: skip
+
+
+@pytest.mark.parametrize("law", ["idfl", "pd", "acpp", "acpp_box", "acpp_natural"])
+def test_autodiff_torque_derivative_equals_finite_differences(law):
+    spec = run_spec(law, "lbr4p", 0.025, 1.0)
+    compiled = compile_controller(spec.make_controller())
+    n = 7
+    rng = np.random.default_rng(3)
+    x, desired, a_d = rng.uniform(-1, 1, 2 * n), rng.uniform(-1, 1, 2 * n), rng.uniform(-1, 1, n)
+
+    def torque(state):
+        context = compiled.CreateDefaultContext()
+        compiled.GetInputPort("estimated_state").FixValue(context, state)
+        compiled.GetInputPort("desired_state").FixValue(context, desired)
+        compiled.GetInputPort("desired_acceleration").FixValue(context, a_d)
+        values = compiled.EvalUniquePeriodicDiscreteUpdate(context)
+        return np.concatenate([values.get_vector(i).CopyToVector() for i in range(values.num_groups())])
+
+    step = 1e-6
+    finite = np.column_stack([(torque(x + step * e) - torque(x - step * e)) / (2 * step) for e in np.eye(2 * n)])
+    autodiff = compiled.ToAutoDiffXd()
+    context = autodiff.CreateDefaultContext()
+    autodiff.GetInputPort("estimated_state").FixValue(context, InitializeAutoDiff(x))
+    autodiff.GetInputPort("desired_state").FixValue(context, InitializeAutoDiff(desired, np.zeros((2 * n, 2 * n))))
+    autodiff.GetInputPort("desired_acceleration").FixValue(context, InitializeAutoDiff(a_d, np.zeros((n, 2 * n))))
+    values = autodiff.EvalUniquePeriodicDiscreteUpdate(context)
+    exact = np.vstack([ExtractGradient(values.get_vector(i).CopyToVector()) for i in range(values.num_groups())])
+    rows = finite.shape[0]
+    np.testing.assert_allclose(exact[:rows], finite, atol=1e-5 * max(1.0, np.abs(finite).max()))
+    assert np.abs(exact[:n]).max() > 1.0  # the torque does depend on the state
+
+
+def test_the_closed_loop_converts_to_autodiff_and_symbolic():
+    spec = run_spec("acpp", "lbr4p", 0.025, 1.0)
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(models.make_true_plant("lbr4p"))
+    controller = builder.AddSystem(compile_controller(spec.make_controller(), has_desired_acceleration=False))
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    target = builder.AddSystem(ConstantVectorSource(np.concatenate([spec.q_d, np.zeros(7)])))
+    builder.Connect(plant.get_state_output_port(), controller.GetInputPort("estimated_state"))
+    builder.Connect(target.get_output_port(), controller.GetInputPort("desired_state"))
+    builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port())
+    diagram = builder.Build()
+    assert diagram.ToAutoDiffXd() is not None and diagram.ToSymbolic() is not None
