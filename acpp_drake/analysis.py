@@ -1,0 +1,158 @@
+"""Stability of the sampled closed loop: the exact one-period map's Jacobian, by AutoDiff through one period.
+
+The loop is the true plant (continuous) and a compiled law (:mod:`acpp_drake.compiled`) at a set-point.
+Its state just before the update at ``t_k`` is ``z_k = [q; v; tau_held; a_hat]``; one period maps ``z_k``
+to ``z_k+1``: the update computes the torque from ``z_k`` and holds it while the plant is integrated over
+``[t_k, t_k+1)``. Drake's ``Linearize`` cannot do this for a mixed discrete/continuous diagram (it aborts);
+here the whole loop is converted to ``AutoDiffXd`` and simulated over one period from ``z*`` seeded with
+the identity, so the gradient of ``z_1`` is the Jacobian ``Phi = dz_1/dz_0`` (as exact as the integration,
+whose accuracy is set here).
+
+At a set-point ``z* = [q_d; 0; g(q_d); a_hat]`` is a fixed point for every ``a_hat``: the adaptation rate
+``diag(qddot_r) s`` is a product of two quantities that vanish there, so ``Phi`` is block triangular with
+an identity block for the estimates (eigenvalue 1: neutral, the estimates may sit anywhere). Stability is
+therefore judged on the arm's block ``[q; v; tau_held]``: the loop is locally asymptotically stable when
+its spectral radius is below 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.systems.analysis import Simulator_
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from acpp_drake import models, validation
+from acpp_drake.compiled import CompiledController, compile_controller
+
+
+@dataclass(frozen=True)
+class OnePeriodMap:
+    """``Phi = dz_1/dz_0`` at the fixed point ``z*`` (layout ``[q; v; tau_held; a_hat]``; ``a_hat`` only for an
+    adaptive law), its arm block (``[q; v; tau_held]``), the arm block's eigenvalues and spectral radius, and
+    ``residual = |z_1 - z*|`` (0 at an exact fixed point, up to the integration error)."""
+
+    period: float
+    jacobian: np.ndarray
+    arm_block: np.ndarray
+    eigenvalues: np.ndarray
+    spectral_radius: float
+    residual: float
+
+
+def _loop(controller, model, q_d):
+    builder = DiagramBuilder()
+    plant = builder.AddNamedSystem("plant", models.make_true_plant(model))
+    compiled = controller if isinstance(controller, CompiledController) else compile_controller(controller, has_desired_acceleration=False)
+    law = builder.AddNamedSystem("controller", compiled)
+    target = builder.AddNamedSystem("target", ConstantVectorSource(np.concatenate([q_d, np.zeros(len(q_d))])))
+    builder.Connect(plant.get_state_output_port(), law.GetInputPort("estimated_state"))
+    builder.Connect(target.get_output_port(), law.GetInputPort("desired_state"))
+    builder.Connect(law.GetOutputPort("actuation"), plant.get_actuation_input_port())
+    return builder.Build(), compiled
+
+
+def _advance_one_period(diagram, z, n: int, held: int, adaptive: bool, a0, period: float, accuracy: float,
+                        steps_per_period: int, scalar):  # fmt: skip
+    """Sets ``z = [q; v; tau_held; a_hat]`` into a (double or AutoDiff) loop, advances one period, returns z_1."""
+    root = diagram.CreateDefaultContext()
+    plant = diagram.GetSubsystemByName("plant")
+    plant.SetPositionsAndVelocities(plant.GetMyMutableContextFromRoot(root), z[: 2 * n])
+    register = diagram.GetSubsystemByName("controller").GetSubsystemByName("register" if adaptive else "zero_order_hold")
+    register_context = register.GetMyMutableContextFromRoot(root)
+    if adaptive:  # the register holds [tau; a_hat - a_hat[0]]
+        register_context.SetDiscreteState(np.concatenate([z[2 * n : 2 * n + held], z[2 * n + held :] - a0]))
+    else:
+        register_context.SetDiscreteState(z[2 * n : 2 * n + held])
+    simulator = Simulator_[scalar](diagram, root)
+    integrator = simulator.get_mutable_integrator()
+    integrator.set_target_accuracy(accuracy)
+    # At the fixed point the values do not move, so error control alone would take one step per period and
+    # leave the derivatives to that one step: bound the step.
+    integrator.set_maximum_step_size(period / steps_per_period)
+    simulator.AdvanceTo(period)
+    discrete = register.GetMyContextFromRoot(root).get_discrete_state_vector().CopyToVector()
+    if adaptive:
+        discrete = np.concatenate([discrete[:held], discrete[held:] + a0])
+    return np.concatenate([plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(root)), discrete])
+
+
+class SampledLoop:
+    """The true plant of ``model`` and a compiled law (``controller``: a Python law it compiles, or a
+    compiled one) at the set-point ``q_d``, with the fixed point ``z_star`` (module docstring)."""
+
+    def __init__(self, controller, q_d, *, model: models.ModelSource = "lbr4p"):
+        self.diagram, self.compiled = _loop(controller, model, validation.vector(q_d, np.size(q_d), "q_d"))
+        plant = self.diagram.GetSubsystemByName("plant")
+        self.n = n = plant.num_velocities()
+        self.period = self.compiled.period
+        self.adaptive = self.compiled.HasOutputPort("actuator_inertia_estimate")
+        context = plant.CreateDefaultContext()
+        plant.SetPositions(context, validation.vector(q_d, n, "q_d"))
+        self.held = plant.get_actuation_input_port().size()
+        gravity = np.linalg.solve(plant.MakeActuationMatrix(), -plant.CalcGravityGeneralizedForces(context))
+        source = self.compiled.source
+        self.a0 = source.GetOutputPort("actuator_inertia_estimate").Eval(source.CreateDefaultContext()) if self.adaptive else np.zeros(0)
+        self.z_star = np.concatenate([q_d, np.zeros(n), gravity, self.a0])
+        self._autodiff = None
+
+    def step(self, z, *, accuracy: float = 1e-10, steps_per_period: int = 200) -> np.ndarray:
+        """``z_1`` from ``z_0 = z`` (doubles): one period of the loop."""
+        return _advance_one_period(self.diagram, np.asarray(z, dtype=float), self.n, self.held, self.adaptive, self.a0,
+                                   self.period, accuracy, steps_per_period, float)  # fmt: skip
+
+    def one_period_map(self, *, accuracy: float = 1e-10, steps_per_period: int = 200) -> OnePeriodMap:
+        """``Phi = dz_1/dz_0`` at ``z_star`` by AutoDiff through one period (at least ``steps_per_period``
+        integration steps)."""
+        accuracy = validation.positive_scalar(accuracy, "accuracy")
+        if isinstance(steps_per_period, bool) or not isinstance(steps_per_period, int) or steps_per_period < 1:
+            raise ValueError(f"steps_per_period: expected an integer >= 1, got {steps_per_period!r}")
+        if self._autodiff is None:
+            self._autodiff = self.diagram.ToAutoDiffXd()
+        seeds = InitializeAutoDiff(self.z_star).reshape(-1)
+        z1 = _advance_one_period(self._autodiff, seeds, self.n, self.held, self.adaptive, self.a0, self.period,
+                                 accuracy, steps_per_period, AutoDiffXd)  # fmt: skip
+        N = self.z_star.size
+        jacobian = ExtractGradient(z1).reshape(N, N)
+        arm = slice(0, 2 * self.n + self.held)
+        block = jacobian[arm, arm]
+        eigenvalues = np.linalg.eigvals(block)
+        return OnePeriodMap(
+            period=self.period, jacobian=jacobian, arm_block=block, eigenvalues=eigenvalues,
+            spectral_radius=float(np.abs(eigenvalues).max()),
+            residual=float(np.abs(ExtractValue(z1).reshape(-1) - self.z_star).max()),
+        )  # fmt: skip
+
+
+def one_period_map(controller, q_d, *, model: models.ModelSource = "lbr4p", **options) -> OnePeriodMap:
+    """:meth:`SampledLoop.one_period_map` of ``controller`` at ``q_d`` on the true plant of ``model``."""
+    return SampledLoop(controller, q_d, model=model).one_period_map(**options)
+
+
+def spectral_radius_curve(make_controller, periods, q_d, *, model: models.ModelSource = "lbr4p") -> list[float]:
+    """The arm block's spectral radius for each period; ``make_controller(T)`` builds the law at ``T``."""
+    return [one_period_map(make_controller(float(T)), q_d, model=model).spectral_radius for T in periods]
+
+
+def largest_stable_period(make_controller, q_d, lower: float, upper: float, *, model: models.ModelSource = "lbr4p",
+                          tolerance: float = 1e-3) -> float:  # fmt: skip
+    """Bisection on ``[lower, upper]`` for the period where the spectral radius crosses 1 (stable at
+    ``lower``, unstable at ``upper``, checked); relative ``tolerance``."""
+
+    def radius(T):
+        return one_period_map(make_controller(T), q_d, model=model).spectral_radius
+
+    if not radius(lower) < 1.0:
+        raise ValueError(f"lower: the loop is not stable at T = {lower:g} s")
+    if not radius(upper) >= 1.0:
+        raise ValueError(f"upper: the loop is still stable at T = {upper:g} s")
+    while upper - lower > tolerance * upper:
+        middle = 0.5 * (lower + upper)
+        if radius(middle) < 1.0:
+            lower = middle
+        else:
+            upper = middle
+    return lower
