@@ -73,6 +73,7 @@ def _advance_one_period(diagram, z, n: int, held: int, adaptive: bool, a0, perio
     # At the fixed point the values do not move, so error control alone would take one step per period and
     # leave the derivatives to that one step: bound the step.
     integrator.set_maximum_step_size(period / steps_per_period)
+    integrator.request_initial_step_size_target(period / steps_per_period)
     simulator.AdvanceTo(period)
     discrete = register.GetMyContextFromRoot(root).get_discrete_state_vector().CopyToVector()
     if adaptive:

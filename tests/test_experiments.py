@@ -152,3 +152,17 @@ def test_payload_smoke_writes_every_output_and_the_natural_law_stays_physical(tm
     assert runs["natural_all"]["rms_joint_error_last_20s"] < runs["acpp"]["rms_joint_error_last_20s"]
     identifiability = results["identifiability"]
     assert identifiability["link7_and_rotors"]["rank"] == 17 and identifiability["all_bodies_and_rotors"]["rank"] < 77
+
+
+def test_stability_smoke_predicts_and_checks_the_largest_stable_periods(tmp_path):
+    out = tmp_path / "out"
+    result = run("stability_lbr4p.py", "--smoke", "--out", out)
+    assert result.returncode == 0, result.stderr
+    assert result.wall < 60.0
+    results = json.loads((out / "results.json").read_text())
+    assert set(results["laws"]) == {"idfl", "pd", "acpp"}
+    for law in ("pd", "acpp"):
+        entry = results["laws"][law]
+        assert 0.3 < entry["largest_stable_period"] < 0.6
+        assert entry["simulation_below"]["stable"] and not entry["simulation_above"]["stable"]
+    assert (out / "spectral_radius.png").stat().st_size > 1000 and "| law | largest stable T [s] |" in (out / "REPORT.md").read_text()
