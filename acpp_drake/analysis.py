@@ -55,18 +55,14 @@ def _loop(controller, model, q_d):
     return builder.Build(), compiled
 
 
-def _advance_one_period(diagram, z, n: int, held: int, adaptive: bool, a0, period: float, accuracy: float,
-                        steps_per_period: int, scalar):  # fmt: skip
+def _advance_one_period(diagram, z, n: int, adaptive: bool, period: float, accuracy: float, steps_per_period: int, scalar):
     """Sets ``z = [q; v; tau_held; a_hat]`` into a (double or AutoDiff) loop, advances one period, returns z_1."""
     root = diagram.CreateDefaultContext()
     plant = diagram.GetSubsystemByName("plant")
     plant.SetPositionsAndVelocities(plant.GetMyMutableContextFromRoot(root), z[: 2 * n])
     register = diagram.GetSubsystemByName("controller").GetSubsystemByName("register" if adaptive else "zero_order_hold")
     register_context = register.GetMyMutableContextFromRoot(root)
-    if adaptive:  # the register holds [tau; a_hat - a_hat[0]]
-        register_context.SetDiscreteState(np.concatenate([z[2 * n : 2 * n + held], z[2 * n + held :] - a0]))
-    else:
-        register_context.SetDiscreteState(z[2 * n : 2 * n + held])
+    register_context.SetDiscreteState(z[2 * n :])  # [tau_held] or the adaptive register [tau; a_hat]
     simulator = Simulator_[scalar](diagram, root)
     integrator = simulator.get_mutable_integrator()
     integrator.set_target_accuracy(accuracy)
@@ -76,8 +72,6 @@ def _advance_one_period(diagram, z, n: int, held: int, adaptive: bool, a0, perio
     integrator.request_initial_step_size_target(period / steps_per_period)
     simulator.AdvanceTo(period)
     discrete = register.GetMyContextFromRoot(root).get_discrete_state_vector().CopyToVector()
-    if adaptive:
-        discrete = np.concatenate([discrete[:held], discrete[held:] + a0])
     return np.concatenate([plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(root)), discrete])
 
 
@@ -102,8 +96,8 @@ class SampledLoop:
 
     def step(self, z, *, accuracy: float = 1e-10, steps_per_period: int = 200) -> np.ndarray:
         """``z_1`` from ``z_0 = z`` (doubles): one period of the loop."""
-        return _advance_one_period(self.diagram, np.asarray(z, dtype=float), self.n, self.held, self.adaptive, self.a0,
-                                   self.period, accuracy, steps_per_period, float)  # fmt: skip
+        return _advance_one_period(self.diagram, np.asarray(z, dtype=float), self.n, self.adaptive, self.period, accuracy,
+                                   steps_per_period, float)  # fmt: skip
 
     def one_period_map(self, *, accuracy: float = 1e-10, steps_per_period: int = 200) -> OnePeriodMap:
         """``Phi = dz_1/dz_0`` at ``z_star`` by AutoDiff through one period (at least ``steps_per_period``
@@ -114,8 +108,7 @@ class SampledLoop:
         if self._autodiff is None:
             self._autodiff = self.diagram.ToAutoDiffXd()
         seeds = InitializeAutoDiff(self.z_star).reshape(-1)
-        z1 = _advance_one_period(self._autodiff, seeds, self.n, self.held, self.adaptive, self.a0, self.period,
-                                 accuracy, steps_per_period, AutoDiffXd)  # fmt: skip
+        z1 = _advance_one_period(self._autodiff, seeds, self.n, self.adaptive, self.period, accuracy, steps_per_period, AutoDiffXd)
         N = self.z_star.size
         jacobian = ExtractGradient(z1).reshape(N, N)
         arm = slice(0, 2 * self.n + self.held)

@@ -11,9 +11,10 @@ stacked inputs ``u = [q; v; q_d; v_d; qddot_d]`` (so each law's linear algebra i
   of a *doubled* plant (two copies of the control plant, gravity off in the second) whose output is
   ``ID(qddot_r, (v + qdot_r)/2) + g`` and ``C((v - qdot_r)/2) (v - qdot_r)/2``, so their difference is
   ``M qddot_r + C(q, v) qdot_r + g`` (the polarisation of :mod:`acpp_drake.dynamics`, ERRATA A2); the
-  elementwise products, the projection and the held state ``[tau; a_hat - a_hat[0]]`` are one discrete
-  ``SymbolicVectorSystem`` (period T; its state is the register, so there is no algebraic loop and no
-  continuous state). The positive projection is a nested ``if_then_else`` of single conditions (an AND is
+  elementwise products and the projection are one ``SymbolicVectorSystem`` feeding a discrete
+  ``AffineSystem`` register ``[tau; a_hat]`` (period T: ``x+ = input``, no algebraic loop); the register
+  holds ``a_hat`` itself, so the positive projection's "exactly beta" survives (a deviation from
+  ``a_hat[0]`` would round it). The positive projection is a nested ``if_then_else`` of single conditions (an AND is
   not differentiable under AutoDiff); the box is ``min``/``max``; the natural step ``a exp(.)``.
 
 Sampling semantics are those of :class:`~acpp_drake.controllers.SampledController`: the update at
@@ -133,21 +134,22 @@ class CompiledController(Diagram):
         dynamics = builder.AddNamedSystem("doubled_inverse_dynamics", InverseDynamics(doubled, InverseDynamics.InverseDynamicsMode.kInverseDynamics))
         builder.Connect(split.get_output_port(0), dynamics.get_input_port_estimated_state())
         builder.Connect(split.get_output_port(1), dynamics.get_input_port_desired_acceleration())
-        # The register [tau; a_hat - a_hat[0]] is a discrete AffineSystem (x+ = input, y = x + [0; a_hat[0]]);
-        # the law's nonlinear update is a SymbolicVectorSystem of [f; qddot_r; feedback; -L_m s; tau; a_hat].
+        # The register [tau; a_hat] is a discrete AffineSystem (x+ = input, y = x, x(0) = [0; a_hat[0]]); the
+        # law's nonlinear update is a SymbolicVectorSystem of [f; qddot_r; feedback; -L_m s; tau; a_hat].
         a0 = source.GetOutputPort("actuator_inertia_estimate").Eval(source.CreateDefaultContext())
         register = builder.AddNamedSystem(
             "register",
             AffineSystem(
                 A=np.zeros((2 * n, 2 * n)), B=np.eye(2 * n), f0=np.zeros(2 * n), C=np.eye(2 * n), D=np.zeros((2 * n, 2 * n)),
-                y0=np.concatenate([np.zeros(n), a0]), time_period=source.period,
+                y0=np.zeros(2 * n), time_period=source.period,
             ),
         )  # fmt: skip
+        register.configure_default_state(np.concatenate([np.zeros(n), a0]))  # a_hat itself: its projection is exact
         update_inputs = builder.AddNamedSystem("update_inputs", Multiplexer([2 * n, 3 * n, 2 * n]))
         builder.Connect(dynamics.get_output_port_generalized_force(), update_inputs.get_input_port(0))
         builder.Connect(split.get_output_port(2), update_inputs.get_input_port(1))
         builder.Connect(register.get_output_port(), update_inputs.get_input_port(2))
-        update = builder.AddNamedSystem("update", _adaptive_update(source, n, force_map, to_actuation, a0))
+        update = builder.AddNamedSystem("update", _adaptive_update(source, n, force_map, to_actuation))
         builder.Connect(update_inputs.get_output_port(), update.get_input_port())
         builder.Connect(update.get_output_port(), register.get_input_port())
         outputs = builder.AddNamedSystem("outputs", Demultiplexer([n, n]))
@@ -156,8 +158,8 @@ class CompiledController(Diagram):
         builder.ExportOutput(outputs.get_output_port(1), "actuator_inertia_estimate")
 
 
-def _adaptive_update(source: AdaptiveActuatorInertiaController, n: int, force_map: np.ndarray, to_actuation, a0) -> SymbolicVectorSystem:
-    """The law's next register value ``[tau; a_hat[k+1] - a_hat[0]]`` from the doubled plant's generalized
+def _adaptive_update(source: AdaptiveActuatorInertiaController, n: int, force_map: np.ndarray, to_actuation) -> SymbolicVectorSystem:
+    """The law's next register value ``[tau; a_hat[k+1]]`` from the doubled plant's generalized
     force ``f``, ``[qddot_r; feedback; -L_m s]`` and the register's output ``[tau; a_hat[k]]``.
 
     Drake's ``SymbolicVectorSystem`` aborts an integration step when it has no continuous state (its
@@ -191,7 +193,7 @@ def _adaptive_update(source: AdaptiveActuatorInertiaController, n: int, force_ma
         state=[constant],
         input=np.concatenate([force, qddot_r, feedback, minus_gamma_s, held, a_hat]),  # held: unused, the register's layout
         dynamics=[0.0 * constant],
-        output=np.concatenate([torque, [x - a for x, a in zip(a_next, a0)]]),
+        output=np.concatenate([torque, a_next]),
     )
 
 

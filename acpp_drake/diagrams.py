@@ -83,6 +83,7 @@ def build_joint_space_loop(
     monitor_plant: MultibodyPlant | Literal[False] | None = None,
     condition_bound=None,
     log_period: float | None = None,
+    compiled: bool = False,
 ) -> ClosedLoop:
     """Wires the true plant of ``model`` in closed loop with a joint-space ``controller``.
 
@@ -102,8 +103,21 @@ def build_joint_space_loop(
     ``M`` of ``monitor_plant`` (default: the link-only control plant of ``model``); ``monitor_plant=False``
     leaves it out. ``condition_bound`` (a number or a :class:`~acpp_drake.monitors.ConditionBound`, e.g.
     from :func:`~acpp_drake.monitors.condition_number_bound` for a ``"box"`` law) is logged beside the
-    measured condition number as ``estimated_condition_number_bound``.
+    measured condition number as ``estimated_condition_number_bound``. With ``compiled``, the controller (a
+    law :func:`~acpp_drake.compiled.compile_controller` accepts) runs as a Diagram of Drake's C++ systems;
+    ``loop.controller`` is then that Diagram.
     """
+    if not isinstance(compiled, bool):
+        raise TypeError(f"compiled: expected a bool, got {type(compiled).__name__}")
+    if compiled:
+        from acpp_drake.compiled import CompiledController, compile_controller
+        from acpp_drake.controllers import SampledInverseDynamicsController
+
+        if not isinstance(controller, (CompiledController, SampledInverseDynamicsController)):  # those are C++ already
+            name = controller.get_name() if isinstance(controller, System) else None
+            controller = compile_controller(controller)
+            if name is not None:
+                controller.set_name(name)
     log_period = _check_controller(controller, ("estimated_state", "desired_state"), log_period)
     builder = DiagramBuilder()
     plant, loggers = _plant_in_loop(

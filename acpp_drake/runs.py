@@ -50,7 +50,8 @@ class JointSpaceRun:
     The desired motion is the set-point ``q_d``, or, with ``amplitudes`` (``n`` rows of ``K``), the
     :class:`~acpp_drake.trajectories.SinusoidalJointTrajectory` about ``q_d`` with ``frequencies`` (``K``) and
     ``phases``. The run starts from ``[q0; v0]`` (``v0`` empty: at rest). ``payload`` is welded into the
-    true plant.
+    true plant. ``compiled`` runs the law as Drake C++ systems (:mod:`acpp_drake.compiled`; IDFL, PD and
+    the adaptive laws), equal to the Python law to round-off.
     """
 
     name: str
@@ -80,6 +81,7 @@ class JointSpaceRun:
     parameter_gain: float = 1.0
     adapt_rotor_inertia: bool = True
     max_step: float = 0.2
+    compiled: bool = False
 
     def make_controller(self) -> System:
         """The controller of this run on a fresh link-only control plant (raises on bad gains)."""
@@ -129,6 +131,7 @@ class JointSpaceRun:
             actuator_set=self.actuator_set,
             reflected_inertia_scale=self.reflected_inertia_scale,
             payload=self.payload,
+            compiled=self.compiled,
         )
         v0 = np.array(self.v0) if self.v0 else None
         return simulate(loop, np.array(self.q0), self.duration, v0=v0, accuracy=self.accuracy, replay_html=self.replay_html)

@@ -50,18 +50,27 @@ def joint_space_run(controller: str, period: float, model: str = "lbr4p", n: int
                          kp=9.0, kv=6.0, initial_estimate=estimate, model=model)  # fmt: skip
 
 
+COMPILED = ("idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive")
+
+
 def closed_loop(duration: float, repeats: int) -> dict:
-    """Wall time of each controller's closed loop (no monitor), interleaved, median of ``repeats``."""
-    times = {name: [] for name in CONTROLLERS}
+    """Wall time of each controller's closed loop (no monitor), Python and compiled (acpp_drake.compiled),
+    interleaved, median of ``repeats``."""
+    variants = [(name, False) for name in CONTROLLERS] + [(name, True) for name in COMPILED]
+    times = {variant: [] for variant in variants}
     for _ in range(repeats):
-        for name in CONTROLLERS:
-            loop = build_joint_space_loop(joint_space_run(name, 1e-3).make_controller(), np.array(QD), monitor_plant=False)
+        for name, compiled in variants:
+            loop = build_joint_space_loop(joint_space_run(name, 1e-3).make_controller(), np.array(QD), monitor_plant=False, compiled=compiled)
             start = time.perf_counter()
             simulate(loop, np.array(Q0), duration)
-            times[name].append(time.perf_counter() - start)
-    wall = {name: statistics.median(values) for name, values in times.items()}
-    ratios = {f"{name}_over_drake_idc": wall[name] / wall["drake_idc"] for name in CONTROLLERS}
-    return {"wall_s": wall, "ratios": ratios, "steps": round(duration / 1e-3)}
+            times[name, compiled].append(time.perf_counter() - start)
+    median = {variant: statistics.median(values) for variant, values in times.items()}
+    wall = {name: median[name, False] for name in CONTROLLERS}
+    base = wall["drake_idc"]
+    ratios = {f"{name}_over_drake_idc": wall[name] / base for name in CONTROLLERS}
+    compiled = {name: median[name, True] / base for name in COMPILED}
+    return {"wall_s": wall, "ratios": ratios, "compiled_over_drake_idc": compiled,
+            "compiled_wall_s": {name: median[name, True] for name in COMPILED}, "steps": round(duration / 1e-3)}  # fmt: skip
 
 
 def interleaved(batches: dict, rounds: int) -> dict:
@@ -75,16 +84,42 @@ def interleaved(batches: dict, rounds: int) -> dict:
 
 
 def update_batch(system, fix_inputs, samples: int):
-    """A batch of ``samples`` periodic discrete updates, as the Simulator computes them (advancing the
-    context time invalidates the cached result, so every call recomputes); returns us per update."""
+    """A batch of ``samples`` periodic discrete updates, each at a new time and a new ``estimated_state``
+    (with fixed inputs and only the time advanced, Drake's C++ controllers keep their inverse dynamics
+    cached); returns us per update, less the cost of writing the new state (:func:`state_write_batch`)."""
     context = system.CreateDefaultContext()
     fix_inputs(system, context)
+    port = system.GetInputPort("estimated_state")
+    states = _new_states(port.size(), samples)
+    write = state_write_batch(system, fix_inputs, samples)
 
     def batch(round_index: int) -> float:
         start = time.perf_counter()
         for i in range(samples):
             context.SetTime((round_index * samples + i) * 1e-3)
+            port.FixValue(context, states[i])
             system.EvalUniquePeriodicDiscreteUpdate(context)
+        return (time.perf_counter() - start) / samples * 1e6 - write(round_index)
+
+    return batch
+
+
+def _new_states(size: int, samples: int) -> np.ndarray:
+    return np.random.default_rng(0).uniform(-1, 1, (samples, size))
+
+
+def state_write_batch(system, fix_inputs, samples: int):
+    """The cost [us] of the new time and ``estimated_state`` that :func:`update_batch` writes per update."""
+    context = system.CreateDefaultContext()
+    fix_inputs(system, context)
+    port = system.GetInputPort("estimated_state")
+    states = _new_states(port.size(), samples)
+
+    def batch(round_index: int) -> float:
+        start = time.perf_counter()
+        for i in range(samples):
+            context.SetTime((round_index * samples + i) * 1e-3)
+            port.FixValue(context, states[i])
         return (time.perf_counter() - start) / samples * 1e6
 
     return batch
@@ -238,6 +273,8 @@ def main(argv=None) -> None:
     print("\n1. closed loop, LBR4+, 1 kHz, median wall time [s] and ratio over Drake's InverseDynamicsController")
     for name in CONTROLLERS:
         print(f"   {name:10s} {loop['wall_s'][name]:7.3f} s   x{loop['ratios'][f'{name}_over_drake_idc']:.2f}")
+    for name in COMPILED:
+        print(f"   compiled {name:10s} {loop['compiled_wall_s'][name]:7.3f} s   x{loop['compiled_over_drake_idc'][name]:.2f}")
     costs = update_costs(samples, rounds)
     print("\n2. per-step update cost [us]")
     for name, value in costs.items():
@@ -255,7 +292,9 @@ def main(argv=None) -> None:
     if arguments.json:
         figures = {
             **loop["ratios"],
+            "compiled_over_drake_idc": loop["compiled_over_drake_idc"],
             "closed_loop_wall_s": loop["wall_s"],
+            "compiled_closed_loop_wall_s": loop["compiled_wall_s"],
             "update_us": costs,
             "scaling": rows,
             "experiment_wall_s": walls,

@@ -55,6 +55,7 @@ class AcppExperimentConfig:
     accuracy: float = 1e-8
     workers: int = 2
     smoke_duration: float = 2.0
+    compiled: bool = False
 
 
 SIM3 = ["idfl", "pd", "acpp", "adaptive", "drake_idc"]
@@ -93,7 +94,7 @@ class Plan:
                 name=name, controller=controller, q0=tuple(c.q0), q_d=tuple(c.q_d), duration=duration,
                 period=period, kp=c.kp, kv=c.kv, alpha=c.alpha, adaptation_gain=c.adaptation_gain, beta=beta,
                 initial_estimate=initial_estimate, actuator_set=actuator_set, reflected_inertia_scale=scale,
-                accuracy=c.accuracy,
+                accuracy=c.accuracy, compiled=c.compiled,
             )  # fmt: skip
             with cli.config_keys(keys or {}):
                 spec.make_controller()  # every gain is checked before any process starts

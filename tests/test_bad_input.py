@@ -215,6 +215,8 @@ def _bad_values(schema):
             yield field.name, ["bogus"], (f"{field.name}[0]:",)
         elif isinstance(value, float):
             yield field.name, float("nan"), (f"{field.name}:",)
+        elif isinstance(value, bool):
+            yield field.name, "bogus", (f"config key '{field.name}': expected bool",)
         elif isinstance(value, int):
             yield field.name, 0, (f"{field.name}:",)
         else:
