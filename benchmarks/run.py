@@ -90,7 +90,7 @@ def update_batch(system, fix_inputs, samples: int):
     context = system.CreateDefaultContext()
     fix_inputs(system, context)
     port = system.GetInputPort("estimated_state")
-    states = _new_states(port.size(), samples)
+    states = _new_states(port.Eval(context), samples)
     write = state_write_batch(system, fix_inputs, samples)
 
     def batch(round_index: int) -> float:
@@ -104,8 +104,9 @@ def update_batch(system, fix_inputs, samples: int):
     return batch
 
 
-def _new_states(size: int, samples: int) -> np.ndarray:
-    return np.random.default_rng(0).uniform(-1, 1, (samples, size))
+def _new_states(state: np.ndarray, samples: int) -> np.ndarray:
+    """``samples`` states within 1e-3 of the fixed one (far from any singularity it avoids)."""
+    return state + 1e-3 * np.random.default_rng(0).uniform(-1, 1, (samples, state.size))
 
 
 def state_write_batch(system, fix_inputs, samples: int):
@@ -113,7 +114,7 @@ def state_write_batch(system, fix_inputs, samples: int):
     context = system.CreateDefaultContext()
     fix_inputs(system, context)
     port = system.GetInputPort("estimated_state")
-    states = _new_states(port.size(), samples)
+    states = _new_states(port.Eval(context), samples)
 
     def batch(round_index: int) -> float:
         start = time.perf_counter()
