@@ -14,10 +14,11 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, PortDataType, System
-from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+from pydrake.systems.primitives import LogVectorOutput, Saturation, VectorLogSink
 
 from acpp_drake import models, validation
 from acpp_drake.monitors import InertiaConditioningMonitor
+from acpp_drake.plant_effects import MeasuredState, PlantEffects, apply_damping, effort_limits
 from acpp_drake.trajectories import JointTrajectorySource
 
 ESTIMATE_PORT = "actuator_inertia_estimate"
@@ -36,6 +37,8 @@ class ClosedLoop:
     model: str
     monitor: InertiaConditioningMonitor | None = None
     payload: models.Payload | None = None
+    effort_limits: np.ndarray | None = None
+    damping: np.ndarray | None = None
 
 
 def _check_controller(controller: System, inputs: tuple[str, ...], log_period) -> float:
@@ -53,8 +56,9 @@ def _check_controller(controller: System, inputs: tuple[str, ...], log_period) -
     return validation.positive_scalar(log_period, "log_period")
 
 
-def _plant_in_loop(builder, controller, model, log_period, **plant_options):
-    """Adds the true plant and ``controller`` in feedback, and the state and torque loggers."""
+def _plant_in_loop(builder, controller, model, log_period, effects: PlantEffects | None = None, **plant_options):
+    """Adds the true plant and ``controller`` in feedback (through the imperfections of ``effects``, if
+    any), and the state and torque loggers. Returns ``(plant, loggers, effort limits or None)``."""
     plant, _ = models.add_true_plant(builder, model, **plant_options)
     size = controller.GetInputPort("estimated_state").size()
     if size != plant.num_multibody_states():
@@ -63,13 +67,34 @@ def _plant_in_loop(builder, controller, model, log_period, **plant_options):
             f"{plant.num_multibody_states()} states (was it built for another model?)"
         )
     builder.AddSystem(controller)
-    builder.Connect(plant.get_state_output_port(), controller.GetInputPort("estimated_state"))
-    builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port())
+    limits = None
+    if effects is None:
+        builder.Connect(plant.get_state_output_port(), controller.GetInputPort("estimated_state"))
+        builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port())
+    else:
+        if not isinstance(effects, PlantEffects):
+            raise TypeError(f"effects: expected a PlantEffects, got {type(effects).__name__}")
+        effects.check(plant.num_velocities())
+        measured = plant.get_state_output_port()
+        if effects.measures:
+            sensor = builder.AddSystem(MeasuredState(plant.num_positions(), plant.num_velocities(), log_period, effects))
+            builder.Connect(measured, sensor.get_input_port())
+            measured = sensor.get_output_port()
+        builder.Connect(measured, controller.GetInputPort("estimated_state"))
+        actuation = controller.GetOutputPort("actuation")
+        if effects.effort_limits is not False:
+            limits = effort_limits(plant, effects)
+            saturation = builder.AddNamedSystem("effort_limits", Saturation(-limits, limits))
+            builder.Connect(actuation, saturation.get_input_port())
+            actuation = saturation.get_output_port()
+        builder.Connect(actuation, plant.get_actuation_input_port())
     loggers = {
         "state": LogVectorOutput(plant.get_state_output_port(), builder, log_period),
         "torque": LogVectorOutput(controller.GetOutputPort("actuation"), builder, log_period),
     }
-    return plant, loggers
+    if limits is not None:
+        loggers["applied_torque"] = LogVectorOutput(saturation.get_output_port(), builder, log_period)
+    return plant, loggers, limits
 
 
 def build_joint_space_loop(
@@ -80,6 +105,7 @@ def build_joint_space_loop(
     actuator_set: str | None = None,
     reflected_inertia_scale: float = 1.0,
     payload: models.Payload | None = None,
+    effects: PlantEffects | None = None,
     monitor_plant: MultibodyPlant | Literal[False] | None = None,
     condition_bound=None,
     log_period: float | None = None,
@@ -93,7 +119,9 @@ def build_joint_space_loop(
     output, the estimate is logged and fed to the monitor. ``desired`` is a set-point vector, a Drake
     ``Trajectory`` of ``q_d(t)``, or a System with outputs ``desired_state`` and ``desired_acceleration``
     (e.g. :class:`~acpp_drake.trajectories.SinusoidalJointTrajectory`). ``payload``
-    (:class:`~acpp_drake.models.Payload`) is welded into the true plant only.
+    (:class:`~acpp_drake.models.Payload`) is welded into the true plant only; ``effects``
+    (:class:`~acpp_drake.plant_effects.PlantEffects`) adds effort limits (logged ``applied_torque``, counted
+    in ``saturated_samples`` per actuator), damping and an imperfect measurement.
 
     Loggers (period ``log_period``, default the controller's ``period``): ``state`` ([q; v] of the true
     plant), ``torque`` (the held actuation), ``desired_state`` ([q_d; v_d]), ``estimate`` (the
@@ -120,8 +148,8 @@ def build_joint_space_loop(
                 controller.set_name(name)
     log_period = _check_controller(controller, ("estimated_state", "desired_state"), log_period)
     builder = DiagramBuilder()
-    plant, loggers = _plant_in_loop(
-        builder, controller, model, log_period, actuator_set=actuator_set,
+    plant, loggers, limits = _plant_in_loop(
+        builder, controller, model, log_period, effects, actuator_set=actuator_set,
         reflected_inertia_scale=reflected_inertia_scale, payload=payload,
     )  # fmt: skip
     n = plant.num_positions()
@@ -164,7 +192,8 @@ def build_joint_space_loop(
                 outputs.append("estimated_condition_number_bound")
         for name in outputs:
             loggers[name] = LogVectorOutput(monitor.GetOutputPort(name), builder, log_period)
-    return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), monitor, payload)
+    damping = None if effects is None or effects.damping is None else np.array(effects.damping, dtype=float)
+    return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), monitor, payload, limits, damping)
 
 
 def _named_output(system: System, name: str, parameter: str):
@@ -185,6 +214,7 @@ def build_operational_space_loop(
     *,
     model: models.ModelSource = "planar3",
     log_period: float | None = None,
+    effects: PlantEffects | None = None,
 ) -> ClosedLoop:
     """Wires the true plant of ``model`` in closed loop with a task-space ``controller``.
 
@@ -200,7 +230,7 @@ def build_operational_space_loop(
     """
     log_period = _check_controller(controller, ("estimated_state", "desired_task_trajectory"), log_period)
     builder = DiagramBuilder()
-    plant, loggers = _plant_in_loop(builder, controller, model, log_period)
+    plant, loggers, limits = _plant_in_loop(builder, controller, model, log_period, effects)
     desired = _named_output(task_trajectory, "desired_task_trajectory", "task_trajectory")
     builder.AddSystem(task_trajectory)
     builder.Connect(desired, controller.GetInputPort("desired_task_trajectory"))
@@ -215,7 +245,8 @@ def build_operational_space_loop(
     for name in ("task_error", "parameter_estimates", "denominator_estimate"):
         if controller.HasOutputPort(name):
             loggers[name] = LogVectorOutput(controller.GetOutputPort(name), builder, log_period)
-    return ClosedLoop(builder.Build(), plant, controller, loggers, str(model))
+    damping = None if effects is None or effects.damping is None else np.array(effects.damping, dtype=float)
+    return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), effort_limits=limits, damping=damping)
 
 
 def simulate(
@@ -279,7 +310,10 @@ def simulate(
             return succeeded if message is None else EventStatus.Failed(plant, message)
 
         simulator.set_monitor(monitor)
-    loop.plant.SetPositionsAndVelocities(loop.plant.GetMyMutableContextFromRoot(context), np.concatenate([q0, v0]))
+    plant_context = loop.plant.GetMyMutableContextFromRoot(context)
+    if loop.damping is not None:
+        apply_damping(loop.plant, plant_context, loop.damping)
+    loop.plant.SetPositionsAndVelocities(plant_context, np.concatenate([q0, v0]))
     try:
         simulator.AdvanceTo(duration)
         message = speeding() if speeding is not None else None  # the last steps may fall between checks
@@ -301,6 +335,8 @@ def simulate(
             logs[name] = data[:, 0]
         else:
             logs[name] = data
+    if loop.effort_limits is not None:  # samples at which each actuator's applied torque is at its limit
+        logs["saturated_samples"] = np.count_nonzero(np.abs(logs["applied_torque"]) >= loop.effort_limits * (1 - 1e-12), axis=0)
     for name, values in logs.items():
         if not np.all(np.isfinite(values)):
             raise RuntimeError(f"{loop.controller.get_name()}: the log '{name}' holds non-finite values")

@@ -27,6 +27,7 @@ from acpp_drake.controllers import (
     SampledInverseDynamicsController,
 )
 from acpp_drake.diagrams import build_joint_space_loop, build_operational_space_loop, simulate
+from acpp_drake.plant_effects import PlantEffects
 from acpp_drake.trajectories import CircleTaskTrajectory, SinusoidalJointTrajectory, SinusoidalTorque
 
 CONTROLLERS = ("idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "drake_idc")
@@ -50,7 +51,7 @@ class JointSpaceRun:
     The desired motion is the set-point ``q_d``, or, with ``amplitudes`` (``n`` rows of ``K``), the
     :class:`~acpp_drake.trajectories.SinusoidalJointTrajectory` about ``q_d`` with ``frequencies`` (``K``) and
     ``phases``. The run starts from ``[q0; v0]`` (``v0`` empty: at rest). ``payload`` is welded into the
-    true plant. ``compiled`` runs the law as Drake C++ systems (:mod:`acpp_drake.compiled`; IDFL, PD and
+    true plant, ``effects`` (:class:`~acpp_drake.plant_effects.PlantEffects`) its imperfections. ``compiled`` runs the law as Drake C++ systems (:mod:`acpp_drake.compiled`; IDFL, PD and
     the adaptive laws), equal to the Python law to round-off.
     """
 
@@ -82,6 +83,7 @@ class JointSpaceRun:
     adapt_rotor_inertia: bool = True
     max_step: float = 0.2
     compiled: bool = False
+    effects: PlantEffects | None = None
 
     def make_controller(self) -> System:
         """The controller of this run on a fresh link-only control plant (raises on bad gains)."""
@@ -132,13 +134,17 @@ class JointSpaceRun:
             reflected_inertia_scale=self.reflected_inertia_scale,
             payload=self.payload,
             compiled=self.compiled,
+            effects=self.effects,
         )
         v0 = np.array(self.v0) if self.v0 else None
         return simulate(loop, np.array(self.q0), self.duration, v0=v0, accuracy=self.accuracy, replay_html=self.replay_html)
 
     def describe(self, logs) -> str:
         n = len(self.q_d)
-        return f"final |q - q_d| = {np.linalg.norm(logs['q'][-1] - logs['desired_state'][-1, :n]):.3g} rad"
+        text = f"final |q - q_d| = {np.linalg.norm(logs['q'][-1] - logs['desired_state'][-1, :n]):.3g} rad"
+        if "saturated_samples" in logs and logs["saturated_samples"].any():
+            text += f", SATURATED: {int(logs['saturated_samples'].sum())} actuator-samples at the effort limit"
+        return text
 
 
 @dataclass(frozen=True)

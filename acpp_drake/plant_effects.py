@@ -1,0 +1,138 @@
+"""Imperfections of a real arm, as options of the loop builders (all off by default, so the papers' results
+stay): actuator effort limits, joint viscous damping in the true plant, and an imperfect measurement of the
+state (encoder quantisation of q, white noise on q and v, a one-sample computation delay)."""
+
+from __future__ import annotations
+
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
+
+from acpp_drake import validation
+
+
+@dataclass(frozen=True)
+class PlantEffects:
+    """What the true plant and its sensors do that the papers' ideal plant does not.
+
+    - ``effort_limits``: True saturates each actuator at its model file's ``effort`` (Drake's
+      ``Saturation`` between controller and plant), or give one limit per actuator [N m]; the applied torque
+      is logged as ``applied_torque``.
+    - ``damping``: one viscous coefficient per joint [N m s/rad], set in the true plant only (None keeps
+      the model file's ``<dynamics damping>``; the shipped models have none).
+    - ``position_noise``, ``velocity_noise``: standard deviations [rad, rad/s] of white Gaussian noise on the
+      measured q and v, drawn per control sample ``k`` from ``numpy.random.default_rng([seed, k])``: the same
+      seed gives the same noise bit for bit, whatever else the diagram holds; 0 adds exactly nothing.
+    - ``encoder_counts``: q is measured as ``round(q / d) d`` with ``d = 2 pi / encoder_counts``.
+    - ``delay``: the controller receives the measurement of the previous sample (one period of computation
+      delay); without it, the measurement of the current sample.
+    """
+
+    effort_limits: bool | tuple[float, ...] = False
+    damping: tuple[float, ...] | None = None
+    position_noise: float = 0.0
+    velocity_noise: float = 0.0
+    encoder_counts: int | None = None
+    delay: bool = False
+    seed: int = 0
+
+    @property
+    def measures(self) -> bool:
+        """True when the controller does not see the plant's exact state."""
+        return self.position_noise > 0 or self.velocity_noise > 0 or self.encoder_counts is not None or self.delay
+
+    def check(self, plant_size: int) -> None:
+        """Raises ``ValueError``/``TypeError`` naming the option for a bad value."""
+        if not isinstance(self.effort_limits, bool):
+            validation.positive_vector(self.effort_limits, plant_size, "effort_limits")
+        if self.damping is not None and np.any(validation.vector(self.damping, plant_size, "damping") < 0):
+            raise ValueError(f"damping: every entry must be >= 0, got {list(self.damping)}")
+        for name in ("position_noise", "velocity_noise"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value) or value < 0:
+                raise ValueError(f"{name}: must be a finite number >= 0, got {value!r}")
+        if self.encoder_counts is not None and (
+            isinstance(self.encoder_counts, bool) or not isinstance(self.encoder_counts, numbers.Integral) or self.encoder_counts < 1
+        ):
+            raise ValueError(f"encoder_counts: must be an integer >= 1 or None, got {self.encoder_counts!r}")
+        if not isinstance(self.delay, bool):
+            raise TypeError(f"delay: expected a bool, got {type(self.delay).__name__}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, numbers.Integral) or self.seed < 0:
+            raise ValueError(f"seed: must be an integer >= 0, got {self.seed!r}")
+
+
+def effort_limits(plant: MultibodyPlant, effects: PlantEffects) -> np.ndarray:
+    """The per-actuator limits of ``effects`` (actuator order), from the model file when True."""
+    if effects.effort_limits is True:
+        limits = np.array([plant.get_joint_actuator(i).effort_limit() for i in plant.GetJointActuatorIndices()])
+        if not np.all(np.isfinite(limits)) or np.any(limits <= 0):
+            raise ValueError(f"effort_limits: the model file gives no finite positive effort for every actuator, got {limits.tolist()}")
+        return limits
+    return validation.positive_vector(effects.effort_limits, plant.num_actuators(), "effort_limits")
+
+
+def apply_damping(plant: MultibodyPlant, plant_context, damping) -> None:
+    """Sets each one-velocity joint's viscous damping (a parameter of the plant's context; Drake fixes the
+    default at ``Finalize``) from ``damping``, one value per generalized velocity."""
+    values = validation.vector(damping, plant.num_velocities(), "damping")
+    for index in plant.GetJointIndices():
+        joint = plant.get_joint(index)
+        if joint.num_velocities() == 1:
+            joint.SetDamping(plant_context, float(values[joint.velocity_start()]))
+
+
+class MeasuredState(LeafSystem):
+    """The state a controller measures: ``estimated_state`` = ``[quantise(q) + n_q; v + n_v]`` (options of
+    :class:`PlantEffects`), the noise drawn for the control sample ``k = round(t / T)``.
+
+    .. pydrake_system::
+
+        name: MeasuredState
+        input_ports:
+        - state
+        output_ports:
+        - estimated_state
+
+    Without ``delay`` the output is computed from the current state (direct feedthrough), so the controller
+    sampling it at ``t_k`` sees the measurement of ``t_k``. With ``delay`` the measurement is stored by a
+    periodic update at ``t_k`` and the output is the stored one: at ``t_k`` the controller sees that of
+    ``t_k-1`` (the exact state before ``t_0``).
+    """
+
+    def __init__(self, num_positions: int, num_velocities: int, period: float, effects: PlantEffects):
+        super().__init__()
+        self.set_name("measured_state")
+        self._n, self._period, self._effects = num_positions, validation.positive_scalar(period, "period"), effects
+        size = num_positions + num_velocities
+        self._sigma = np.concatenate([np.full(num_positions, effects.position_noise), np.full(num_velocities, effects.velocity_noise)])
+        self._resolution = None if effects.encoder_counts is None else 2 * np.pi / effects.encoder_counts
+        self._state = self.DeclareVectorInputPort("state", size)
+        if effects.delay:
+            self._stored = self.DeclareDiscreteState(size)
+            self.DeclareStateOutputPort("estimated_state", self._stored)
+            self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._store)
+            self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        else:
+            self.DeclareVectorOutputPort("estimated_state", size, self._output)
+
+    def measure(self, x: np.ndarray, time: float) -> np.ndarray:
+        """The measurement of the exact state ``x`` at ``time``."""
+        measured = np.array(x, dtype=float)
+        if self._resolution is not None:
+            measured[: self._n] = np.round(measured[: self._n] / self._resolution) * self._resolution
+        if np.any(self._sigma > 0):
+            sample = int(round(time / self._period))
+            measured += self._sigma * np.random.default_rng([self._effects.seed, sample]).standard_normal(measured.size)
+        return measured
+
+    def _output(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(self.measure(self._state.Eval(context), context.get_time()))
+
+    def _store(self, context: Context, discrete_state) -> None:
+        discrete_state.set_value(self._stored, self.measure(self._state.Eval(context), context.get_time()))
+
+    def _initialize(self, context: Context, discrete_state) -> None:
+        discrete_state.set_value(self._stored, self._state.Eval(context))
