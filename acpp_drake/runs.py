@@ -8,15 +8,22 @@ as a serial run.
 from __future__ import annotations
 
 import concurrent.futures
+import dataclasses
+import hashlib
+import json
 import multiprocessing
+import os
+import tempfile
 import time
 from dataclasses import dataclass
+from pathlib import Path
+from concurrent.futures.process import BrokenProcessPool
 from typing import Callable
 
 import numpy as np
 from pydrake.systems.framework import System
 
-from acpp_drake import models
+from acpp_drake import __version__, models
 from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
     AdaptiveOperationalSpaceController,
@@ -238,21 +245,106 @@ def _timed(run, record_failures: bool = False):
         if not record_failures:
             raise
         logs = RunFailure(run.name, " ".join(str(error).split()))
+    except Exception as error:  # a bug: keep it, and say which run met it
+        error.add_note(f"in run {run.name!r}")
+        raise
     return logs, time.perf_counter() - start
 
 
-def execute_all(
-    runs: list, workers: int = 2, progress: Callable[[str], None] | None = print, record_failures: bool = False
-) -> dict[str, dict[str, np.ndarray] | RunFailure]:
-    """Runs every spec (a :class:`JointSpaceRun` or :class:`OperationalSpaceRun`) in ``workers`` processes
-    (1: in this process); returns the logs keyed by run name, in input order.
+def run_key(run) -> str:
+    """A hash of the run's full specification and the library version: the run's file name in a
+    :class:`RunStore` (the same spec under another library version is another run)."""
+    fields = json.dumps({"type": type(run).__name__, "version": __version__, "spec": _plain(dataclasses.asdict(run))}, sort_keys=True)
+    return hashlib.sha256(fields.encode()).hexdigest()[:20]
 
+
+def _plain(value):
+    """``value`` with tuples as lists and numpy scalars as floats (a JSON-stable form of a spec)."""
+    if isinstance(value, dict):
+        return {key: _plain(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(item) for item in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+class RunStore:
+    """Every finished run written at once to ``folder/<key>.npz`` (its logs) and ``folder/<key>.json`` (its
+    spec, outcome and wall time), each atomically (a temporary file renamed into place), so an interrupted
+    study loses no finished run and never leaves a half-written one. ``computed`` and ``reused`` list the
+    run names of this session."""
+
+    def __init__(self, folder: str | Path):
+        self.folder = Path(folder)
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+        except OSError as error:
+            raise ValueError(f"folder: cannot create {str(self.folder)!r}: {error.strerror}") from None
+        self.computed: list[str] = []
+        self.reused: list[str] = []
+
+    def _paths(self, run) -> tuple[Path, Path]:
+        key = run_key(run)
+        return self.folder / f"{key}.npz", self.folder / f"{key}.json"
+
+    def has(self, run) -> bool:
+        logs, meta = self._paths(run)
+        return meta.is_file() and (logs.is_file() or json.loads(meta.read_text())["failed"] is not None)
+
+    def save(self, run, logs, wall: float) -> None:
+        logs_path, meta_path = self._paths(run)
+        failed = logs.message if isinstance(logs, RunFailure) else None
+        if failed is None:
+            with tempfile.NamedTemporaryFile(dir=self.folder, suffix=".npz", delete=False) as handle:
+                np.savez_compressed(handle, **logs)
+            os.replace(handle.name, logs_path)
+        meta = {"name": run.name, "type": type(run).__name__, "spec": _plain(dataclasses.asdict(run)),
+                "version": __version__, "failed": failed, "wall_s": wall}  # fmt: skip
+        with tempfile.NamedTemporaryFile("w", dir=self.folder, suffix=".json", delete=False, encoding="utf-8") as handle:
+            json.dump(meta, handle, indent=1, sort_keys=True)
+        os.replace(handle.name, meta_path)
+
+    def load(self, run):
+        logs_path, meta_path = self._paths(run)
+        failed = json.loads(meta_path.read_text())["failed"]
+        if failed is not None:
+            return RunFailure(run.name, failed)
+        with np.load(logs_path) as data:
+            return {key: data[key] for key in data.files}
+
+
+def execute_all(
+    runs: list,
+    workers: int = 2,
+    progress: Callable[[str], None] | None = print,
+    record_failures: bool = False,
+    *,
+    executor: concurrent.futures.Executor | None = None,
+    store: RunStore | None = None,
+    resume: bool = False,
+    retries: int = 2,
+) -> dict[str, dict[str, np.ndarray] | RunFailure]:
+    """Runs every spec (a :class:`JointSpaceRun` or :class:`OperationalSpaceRun`); returns the logs keyed by
+    run name, in input order.
+
+    Where: ``executor`` (any ``concurrent.futures.Executor``, e.g. a Dask cluster's
+    ``Client(address).get_executor(pure=False)``), else ``workers`` local processes (1: in this process).
     ``progress`` gets one line per finished run. A run whose simulation fails raises, and cancels the rest;
-    with ``record_failures`` it is returned as a :class:`RunFailure` instead and the others go on (any other
-    exception is a bug and still raises).
+    with ``record_failures`` it is returned as a :class:`RunFailure` and the others go on (any other exception
+    is a bug and still raises). With ``store`` every finished run is written at once (:class:`RunStore`),
+    and with ``resume`` the runs already in it are read instead of computed. When a local worker process
+    dies, its unfinished runs are submitted again to a new pool, up to ``retries`` times (a Dask cluster
+    retries them itself). Ctrl-C cancels what has not started; every finished run is already stored.
     """
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+    if executor is None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers: expected an integer >= 1, got {workers!r}")
+    if executor is not None and not isinstance(executor, concurrent.futures.Executor):
+        raise TypeError(f"executor: expected a concurrent.futures.Executor, got {type(executor).__name__}")
+    if store is not None and not isinstance(store, RunStore):
+        raise TypeError(f"store: expected a RunStore, got {type(store).__name__}")
+    if resume and store is None:
+        raise ValueError("resume: needs a store to resume from")
     names = [run.name for run in runs]
     if len(set(names)) != len(names):
         raise ValueError("runs: every run needs a distinct name")
@@ -260,22 +352,46 @@ def execute_all(
 
     def report(run, logs, wall):
         results[run.name] = logs
+        if store is not None:
+            store.save(run, logs, wall)
+            store.computed.append(run.name)
         if progress is not None:
             outcome = f"FAILED: {logs.message}" if isinstance(logs, RunFailure) else run.describe(logs)
             progress(f"[{len(results)}/{len(runs)}] {run.name}: {wall:.2f} s wall, {outcome}")
 
-    if workers <= 1:
-        for run in runs:
+    pending = []
+    for run in runs:
+        if resume and store.has(run):
+            results[run.name] = store.load(run)
+            store.reused.append(run.name)
+        else:
+            pending.append(run)
+    if executor is not None:
+        _gather(executor, pending, record_failures, report)
+    elif workers <= 1:
+        for run in pending:
             report(run, *_timed(run, record_failures))
     else:
         context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            futures = {pool.submit(_timed, run, record_failures): run for run in runs}
-            try:
-                for future in concurrent.futures.as_completed(futures):
-                    report(futures[future], *future.result())
-            except BaseException:
-                for future in futures:
-                    future.cancel()
-                raise
+        for attempt in range(retries + 1):
+            with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+                try:
+                    _gather(pool, pending, record_failures, report)
+                    break
+                except BrokenProcessPool:
+                    pending = [run for run in pending if run.name not in results]
+                    if attempt == retries:
+                        raise
     return {name: results[name] for name in names}
+
+
+def _gather(executor, runs, record_failures, report) -> None:
+    """Submits ``runs`` to ``executor`` and reports each as it finishes; cancels the rest on any exception."""
+    futures = {executor.submit(_timed, run, record_failures): run for run in runs}
+    try:
+        for future in concurrent.futures.as_completed(futures):
+            report(futures[future], *future.result())
+    except BaseException:
+        for future in futures:
+            future.cancel()
+        raise

@@ -1,0 +1,70 @@
+"""Sweeps on any executor: every finished run stored at once, resumed studies compute only what is
+missing, a dead worker's runs are retried, and a Dask cluster gives the same bytes as local processes."""
+
+import dataclasses
+import os
+
+import numpy as np
+import pytest
+
+from acpp_drake.runs import JointSpaceRun, RunStore, execute_all, run_key
+from runs_helpers import DiesOnce
+
+Q0 = (0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0)
+QD = (0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0)
+
+
+def specs(count=3):
+    base = JointSpaceRun(name="pd", controller="pd", q0=Q0, q_d=QD, duration=0.3, period=0.01, kp=9.0, kv=6.0)
+    return [dataclasses.replace(base, name=f"pd_{k}", kp=9.0 + k) for k in range(count)]
+
+
+def same_logs(a, b):
+    return set(a) == set(b) and all(np.array_equal(a[key], b[key]) for key in a)
+
+
+def test_a_resumed_study_computes_only_the_missing_runs(tmp_path):
+    runs = specs()
+    store = RunStore(tmp_path / "runs")
+    first = execute_all(runs, workers=1, progress=None, store=store)
+    assert store.computed == ["pd_0", "pd_1", "pd_2"] and len(list((tmp_path / "runs").glob("*.npz"))) == 3
+    (tmp_path / "runs" / f"{run_key(runs[1])}.json").unlink()  # as if the study had stopped before it
+    again = RunStore(tmp_path / "runs")
+    resumed = execute_all(runs, workers=1, progress=None, store=again, resume=True)
+    assert again.computed == ["pd_1"] and again.reused == ["pd_0", "pd_2"]
+    assert all(same_logs(first[name], resumed[name]) for name in first)  # identical to the uninterrupted study
+    assert not list((tmp_path / "runs").glob("*.tmp*"))  # atomic writes leave no temporary file
+    other = dataclasses.replace(runs[0], kv=7.0)
+    assert run_key(other) != run_key(runs[0]) and run_key(dataclasses.replace(runs[0])) == run_key(runs[0])
+
+
+def test_a_killed_worker_process_still_yields_every_run(tmp_path):
+    runs = specs(3)
+    dying = DiesOnce(name="dies_once", run=dataclasses.replace(runs[0], name="dies_once"), flag=str(tmp_path / "flag"))
+    store = RunStore(tmp_path / "runs")
+    results = execute_all([dying, *runs[1:]], workers=2, progress=None, store=store)
+    assert (tmp_path / "flag").exists()  # the worker did die once
+    assert set(results) == {"dies_once", "pd_1", "pd_2"} and all("q" in logs for logs in results.values())
+    assert sorted(store.computed) == ["dies_once", "pd_1", "pd_2"]
+
+
+def test_processes_and_a_dask_cluster_give_the_same_bytes(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    os.environ.setdefault("DASK_TEMPORARY_DIRECTORY", str(tmp_path / "dask"))
+    runs = specs(4)
+    local = execute_all(runs, workers=2, progress=None)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            remote = execute_all(runs, progress=None, executor=client.get_executor(pure=False))
+    assert all(same_logs(local[name], remote[name]) for name in local)
+
+
+def test_an_error_names_its_run_and_bad_arguments_are_refused(tmp_path):
+    broken = dataclasses.replace(specs(1)[0], name="no_such_law", controller="bogus")
+    with pytest.raises(ValueError, match="controller") as error:
+        execute_all([broken], workers=1, progress=None)
+    assert "in run 'no_such_law'" in error.value.__notes__[0]
+    with pytest.raises(ValueError, match="^resume: needs a store"):
+        execute_all(specs(1), workers=1, resume=True)
+    with pytest.raises(TypeError, match="^executor: "):
+        execute_all(specs(1), executor="cluster")
