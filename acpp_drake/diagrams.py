@@ -105,6 +105,8 @@ def build_joint_space_loop(
     actuator_set: str | None = None,
     reflected_inertia_scale: float = 1.0,
     payload: models.Payload | None = None,
+    true_mass_scale: float = 1.0,
+    true_inertia_scale: float = 1.0,
     effects: PlantEffects | None = None,
     monitor_plant: MultibodyPlant | Literal[False] | None = None,
     condition_bound=None,
@@ -119,7 +121,8 @@ def build_joint_space_loop(
     output, the estimate is logged and fed to the monitor. ``desired`` is a set-point vector, a Drake
     ``Trajectory`` of ``q_d(t)``, or a System with outputs ``desired_state`` and ``desired_acceleration``
     (e.g. :class:`~acpp_drake.trajectories.SinusoidalJointTrajectory`). ``payload``
-    (:class:`~acpp_drake.models.Payload`) is welded into the true plant only; ``effects``
+    (:class:`~acpp_drake.models.Payload`) is welded into the true plant only, ``true_mass_scale`` and
+    ``true_inertia_scale`` scale its links (:func:`~acpp_drake.models.add_true_plant`); ``effects``
     (:class:`~acpp_drake.plant_effects.PlantEffects`) adds effort limits (logged ``applied_torque``, counted
     in ``saturated_samples`` per actuator), damping and an imperfect measurement.
 
@@ -150,7 +153,8 @@ def build_joint_space_loop(
     builder = DiagramBuilder()
     plant, loggers, limits = _plant_in_loop(
         builder, controller, model, log_period, effects, actuator_set=actuator_set,
-        reflected_inertia_scale=reflected_inertia_scale, payload=payload,
+        reflected_inertia_scale=reflected_inertia_scale, payload=payload, mass_scale=true_mass_scale,
+        inertia_scale=true_inertia_scale,
     )  # fmt: skip
     n = plant.num_positions()
     if isinstance(desired, System):

@@ -157,7 +157,13 @@ def file_reflected_inertia(model: ModelSource) -> np.ndarray:
     return values
 
 
-def _check_scale(scale) -> float:
+def _check_scale(scale):
+    """A finite scale >= 0: a number, or one per joint (a tuple or array)."""
+    if isinstance(scale, (tuple, list, np.ndarray)):
+        values = np.asarray(scale, dtype=float)
+        if values.ndim != 1 or not np.all(np.isfinite(values)) or np.any(values < 0):
+            raise ValueError(f"reflected_inertia_scale: every entry must be a finite number >= 0, got {list(scale)!r}")
+        return values
     if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not np.isfinite(scale) or scale < 0:
         raise ValueError(f"reflected_inertia_scale: must be a finite number >= 0, got {scale!r}")
     return float(scale)
@@ -229,7 +235,7 @@ def _load(plant: MultibodyPlant, model: ModelSource, reflected_inertia, mass_sca
 def _true_plant_reflected_inertia(model: ModelSource, actuator_set: str | None, reflected_inertia_scale: float):
     """The reflected inertia the true plant gets, or None to keep a model file's own values unchanged."""
     if not (isinstance(model, str) and model in ACTUATOR_SETS) and actuator_set is None:
-        if _check_scale(reflected_inertia_scale) == 1.0:
+        if np.all(_check_scale(reflected_inertia_scale) == 1.0):
             return None
     return true_reflected_inertia(model, actuator_set, reflected_inertia_scale)
 
@@ -248,9 +254,13 @@ def add_true_plant(
     actuator_set: str | None = None,
     reflected_inertia_scale: float = 1.0,
     payload: Payload | None = None,
+    mass_scale: float = 1.0,
+    inertia_scale: float = 1.0,
 ):
     """Adds the true plant (links + reflected rotor inertia, and ``payload`` if given) and a SceneGraph to
-    ``builder``.
+    ``builder``. ``reflected_inertia_scale`` is a number or one per joint; ``mass_scale`` and
+    ``inertia_scale`` make the true links differ from the file's (every link mass, and every rotational
+    inertia about the centre of mass, scaled; URDF only), as a robustness study needs.
 
     Returns ``(plant, scene_graph)``. ``time_step = 0`` gives a continuous-time plant. ``model`` is a
     shipped model's name or the path of your own URDF/SDFormat file; for a file, the reflected inertia is
@@ -259,7 +269,7 @@ def add_true_plant(
     """
     reflected = _true_plant_reflected_inertia(model, actuator_set, reflected_inertia_scale)
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=_check_time_step(time_step))
-    _load(plant, model, reflected, payload=payload)
+    _load(plant, model, reflected, mass_scale, inertia_scale, payload=payload)
     return plant, scene_graph
 
 

@@ -77,7 +77,7 @@ class JointSpaceRun:
     initial_estimate: tuple[float, ...] = ()
     model: str = "lbr4p"
     actuator_set: str | None = None
-    reflected_inertia_scale: float = 1.0
+    reflected_inertia_scale: float | tuple[float, ...] = 1.0
     accuracy: float = 1e-8
     replay_html: str | None = None
     v0: tuple[float, ...] = ()
@@ -91,6 +91,8 @@ class JointSpaceRun:
     max_step: float = 0.2
     compiled: bool = False
     effects: PlantEffects | None = None
+    true_mass_scale: float = 1.0
+    true_inertia_scale: float = 1.0
 
     def make_controller(self) -> System:
         """The controller of this run on a fresh link-only control plant (raises on bad gains)."""
@@ -142,6 +144,8 @@ class JointSpaceRun:
             payload=self.payload,
             compiled=self.compiled,
             effects=self.effects,
+            true_mass_scale=self.true_mass_scale,
+            true_inertia_scale=self.true_inertia_scale,
         )
         v0 = np.array(self.v0) if self.v0 else None
         return simulate(loop, np.array(self.q0), self.duration, v0=v0, accuracy=self.accuracy, replay_html=self.replay_html)

@@ -200,3 +200,26 @@ def test_a_payload_adds_its_parameters_to_the_body_it_is_welded_to():
         models.make_true_plant("lbr4p", payload=models.Payload(-1.0, (0, 0, 0)))
     with pytest.raises(ValueError, match="^payload.inertia:"):
         models.make_true_plant("lbr4p", payload=models.Payload(1.0, (0, 0, 0), inertia=(1.0, 0.1, 0.1)))
+
+
+def test_true_plant_scales_per_joint_and_its_links():
+    scales = np.array([0.25, 0.5, 1.0, 2.0, 4.0, 1.5, 0.75])
+    true = models.make_true_plant("lbr4p", reflected_inertia_scale=tuple(scales))
+    control = models.make_control_plant("lbr4p")
+    q = np.linspace(-1, 1, 7)
+    a, b = true.CreateDefaultContext(), control.CreateDefaultContext()
+    true.SetPositions(a, q)
+    control.SetPositions(b, q)
+    difference = true.CalcMassMatrix(a) - control.CalcMassMatrix(b)
+    np.testing.assert_allclose(difference, np.diag(scales * models.true_reflected_inertia("lbr4p")), atol=1e-13)
+    from pydrake.systems.framework import DiagramBuilder
+
+    builder = DiagramBuilder()
+    heavy, _ = models.add_true_plant(builder, "lbr4p", reflected_inertia_scale=0.0, mass_scale=1.2, inertia_scale=0.9)
+    reference = models.make_control_plant("lbr4p", mass_scale=1.2, inertia_scale=0.9)
+    c, d = heavy.CreateDefaultContext(), reference.CreateDefaultContext()
+    heavy.SetPositions(c, q)
+    reference.SetPositions(d, q)
+    np.testing.assert_allclose(heavy.CalcMassMatrix(c), reference.CalcMassMatrix(d), atol=1e-14)
+    with pytest.raises(ValueError, match="^reflected_inertia_scale: every entry"):
+        models.make_true_plant("lbr4p", reflected_inertia_scale=(1.0, -1.0, 1, 1, 1, 1, 1))
