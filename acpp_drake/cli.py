@@ -15,7 +15,8 @@ from acpp_drake.config import load_config
 from acpp_drake.validation import positive_scalar
 
 
-def parse_arguments(description: str, default_out: str, argv=None) -> argparse.Namespace:
+def parse_arguments(description: str, default_out: str, argv=None, extra: Callable | None = None) -> argparse.Namespace:
+    """The common options; ``extra(parser)`` may add a program's own."""
     parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--config", type=Path, help="YAML file overriding the paper's defaults (unknown keys rejected)")
     parser.add_argument("--out", type=Path, default=Path(default_out), help=f"output folder (default {default_out})")
@@ -25,10 +26,12 @@ def parse_arguments(description: str, default_out: str, argv=None) -> argparse.N
         help="also write Meshcat replays (replay_<run>.html): self-contained web pages that play the logged motion "
         "in any browser, offline; drawn from the logs after the runs, so they do not change any result",
     )  # fmt: skip
+    if extra is not None:
+        extra(parser)
     return parser.parse_args(argv)
 
 
-def load_experiment(schema: type, default_config: Path, default_out: str, description: str, argv=None):
+def load_experiment(schema: type, default_config: Path, default_out: str, description: str, argv=None, extra: Callable | None = None):
     """Parses the command line and loads the experiment's config: ``(arguments, config)``.
 
     ``--config`` replaces ``default_config``; ``--smoke`` caps ``config.duration`` at ``config.smoke_duration``.
@@ -36,7 +39,7 @@ def load_experiment(schema: type, default_config: Path, default_out: str, descri
     output folder could be created; nothing is written: the program creates the folder
     (:func:`prepare_output_folder`) once every check has passed, so a rejected command line leaves nothing.
     """
-    arguments = parse_arguments(description, default_out, argv)
+    arguments = parse_arguments(description, default_out, argv, extra)
     config = load_config(schema, arguments.config if arguments.config else default_config)
     if arguments.smoke:
         config.duration = min(config.duration, positive_scalar(config.smoke_duration, "smoke_duration"))

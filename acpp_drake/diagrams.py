@@ -74,10 +74,13 @@ def _plant_in_loop(builder, controller, model, log_period, effects: PlantEffects
     else:
         if not isinstance(effects, PlantEffects):
             raise TypeError(f"effects: expected a PlantEffects, got {type(effects).__name__}")
-        effects.check(plant.num_velocities())
+        effects.check(plant.num_velocities(), plant.num_actuators())
         measured = plant.get_state_output_port()
         if effects.measures:
-            sensor = builder.AddSystem(MeasuredState(plant.num_positions(), plant.num_velocities(), log_period, effects))
+            period = getattr(controller, "period", None)  # noise per control sample, delay of one control sample
+            if period is None:
+                raise ValueError("effects: noise, quantisation and delay need a controller with a 'period'")
+            sensor = builder.AddSystem(MeasuredState(plant.num_positions(), plant.num_velocities(), period, effects))
             builder.Connect(measured, sensor.get_input_port())
             measured = sensor.get_output_port()
         builder.Connect(measured, controller.GetInputPort("estimated_state"))

@@ -22,7 +22,10 @@ class PlantEffects:
       ``Saturation`` between controller and plant), or give one limit per actuator [N m]; the applied torque
       is logged as ``applied_torque``.
     - ``damping``: one viscous coefficient per joint [N m s/rad], set in the true plant only (None keeps
-      the model file's ``<dynamics damping>``; the shipped models have none).
+      the model file's ``<dynamics damping>``; the shipped models have none). Drake fixes a joint's default
+      damping at ``Finalize``, so it is a parameter of the plant's context that
+      :func:`~acpp_drake.diagrams.simulate` sets; a loop's diagram simulated otherwise needs
+      :func:`apply_damping` on its context.
     - ``position_noise``, ``velocity_noise``: standard deviations [rad, rad/s] of white Gaussian noise on the
       measured q and v, drawn per control sample ``k`` from ``numpy.random.default_rng([seed, k])``: the same
       seed gives the same noise bit for bit, whatever else the diagram holds; 0 adds exactly nothing.
@@ -44,10 +47,11 @@ class PlantEffects:
         """True when the controller does not see the plant's exact state."""
         return self.position_noise > 0 or self.velocity_noise > 0 or self.encoder_counts is not None or self.delay
 
-    def check(self, plant_size: int) -> None:
-        """Raises ``ValueError``/``TypeError`` naming the option for a bad value."""
+    def check(self, plant_size: int, num_actuators: int) -> None:
+        """Raises ``ValueError``/``TypeError`` naming the option for a bad value (``plant_size``: the number
+        of generalized velocities)."""
         if not isinstance(self.effort_limits, bool):
-            validation.positive_vector(self.effort_limits, plant_size, "effort_limits")
+            validation.positive_vector(self.effort_limits, num_actuators, "effort_limits")
         if self.damping is not None and np.any(validation.vector(self.damping, plant_size, "damping") < 0):
             raise ValueError(f"damping: every entry must be >= 0, got {list(self.damping)}")
         for name in ("position_noise", "velocity_noise"):

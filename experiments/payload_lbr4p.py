@@ -49,7 +49,8 @@ RUNS = {
 REPLAYS = ("natural_link7", "pd")
 METRICS = (
     "rms_joint_error_last_20s", "max_joint_error_last_20s", "max_abs_torque", "samples_physically_inconsistent",
-    "limited_steps", "payload_mass_estimate_final", "min_eig_M_hat", "samples_M_hat_not_positive_definite",
+    "limited_steps", "payload_mass_estimate_final", "payload_mass_estimate_range_after_20s", "min_eig_M_hat",
+    "samples_M_hat_not_positive_definite",
 )  # fmt: skip
 
 
@@ -202,9 +203,12 @@ def run_metrics(config, spec, logs, regressor, nominal) -> dict:
         logs["smallest_pseudo_inertia_eigenvalue"] = smallest
         entry["samples_physically_inconsistent"] = int(np.count_nonzero(smallest.min(axis=1) <= 0.0))
         entry["limited_steps"] = int(logs["limited_steps"][-1])
-        entry["payload_mass_estimate_final"] = (
-            float(estimates[-1, list(controller.adapted_bodies).index(LINK7) * 10] - nominal[60]) if LINK7 in controller.adapted_bodies else None
-        )
+        entry["payload_mass_estimate_final"] = None
+        entry["payload_mass_estimate_range_after_20s"] = None
+        if LINK7 in controller.adapted_bodies:
+            mass = estimates[:, list(controller.adapted_bodies).index(LINK7) * 10] - nominal[60]
+            entry["payload_mass_estimate_final"] = float(mass[-1])
+            entry["payload_mass_estimate_range_after_20s"] = [float(mass[t >= 20.0].min()), float(mass[t >= 20.0].max())] if t[-1] >= 20.0 else None
         entry["estimated_mass_change_per_body_final"] = {
             body: float(estimates[-1, 10 * i] - nominal[names.index(body) * 10]) for i, body in enumerate(controller.adapted_bodies)
         }
@@ -431,8 +435,8 @@ def report(config, results) -> str:
 
 def robustness(config, r) -> str:
     """A paragraph on the high-gain natural runs: what the trust region did, and what happened without it."""
-    samples = round(config.duration / config.period) + 1
-    steps = samples * 14  # the trust region acts per body (7) and per rotor (7) at every sample
+    updates = round(config.duration / config.period)  # the last logged sample precedes the last update
+    steps = updates * 14  # the trust region acts per body (7) and per rotor (7) at every update
     high, wide = r["natural_all_high_gain"], r["natural_all_high_gain_wide_step"]
     text = (
         "The log-det law's effective gain is `gamma P S P`: it grows with the square of the estimate, so a large gain, "

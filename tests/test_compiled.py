@@ -41,6 +41,22 @@ def test_compiled_law_equals_the_python_law(model, period, duration):
             np.testing.assert_allclose(logs[key], python[key], rtol=0, atol=1e-10 * max(1.0, np.abs(python[key]).max()), err_msg=f"{law} {key}")
 
 
+@pytest.mark.parametrize("model", list(CASES))
+def test_compiled_law_equals_the_python_law_along_a_moving_reference(model):
+    """v_d and qddot_d enter every law: a cubic trajectory exercises those columns of the input maps."""
+    from pydrake.trajectories import PiecewisePolynomial
+
+    q0, q_d = (np.array(x) for x in CASES[model])
+    times = np.linspace(0.0, 1.0, 6)
+    samples = np.outer(q0, 1 - times) + np.outer(q_d, times) + 0.1 * np.sin(3 * times)
+    trajectory = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, samples, np.zeros(len(q0)), np.zeros(len(q0)))
+    for law in LAWS:
+        spec = run_spec(law, model, 0.005, 1.0)
+        python = simulate(build_joint_space_loop(spec.make_controller(), trajectory, model=model, monitor_plant=False), q0, 1.0)
+        compiled = simulate(build_joint_space_loop(spec.make_controller(), trajectory, model=model, monitor_plant=False, compiled=True), q0, 1.0)
+        np.testing.assert_allclose(compiled["torque"], python["torque"], rtol=0, atol=1e-10 * max(1.0, np.abs(python["torque"]).max()), err_msg=law)
+
+
 def test_ports_names_and_the_optional_acceleration():
     spec = run_spec("acpp", "lbr4p", 0.025, 1.0)
     compiled = compile_controller(spec.make_controller())

@@ -28,6 +28,11 @@ def test_a_saturated_torque_equals_the_limit_and_the_run_says_so():
     assert "SATURATED" in run.describe(run.execute())
 
 
+def test_the_delay_is_one_control_sample_whatever_the_log_period():
+    fine = build_joint_space_loop(pd(period=0.01), QD, effects=PlantEffects(delay=True), monitor_plant=False, log_period=0.001)
+    assert fine.diagram.GetSubsystemByName("measured_state")._period == 0.01
+
+
 def test_a_delay_shifts_the_torque_by_one_sample():
     """With the delay, the torque computed at t_k is the law applied to the state of t_k-1."""
     period = 0.01
@@ -61,8 +66,16 @@ def test_noise_is_seeded_reproducible_and_zero_noise_is_exact():
     two = simulate(build_joint_space_loop(pd(), QD, effects=effects, monitor_plant=False), Q0, 0.5)
     clean = simulate(build_joint_space_loop(pd(), QD, monitor_plant=False), Q0, 0.5)
     assert np.array_equal(one["q"], two["q"]) and not np.array_equal(one["q"], clean["q"])
-    exact = simulate(build_joint_space_loop(pd(), QD, effects=PlantEffects(position_noise=0.0), monitor_plant=False), Q0, 0.5)
-    assert np.array_equal(exact["q"], clean["q"]) and np.array_equal(exact["torque"], clean["torque"])
+    # Through a live sensor: noise on v only leaves the measured q exactly the plant's.
+    law = pd()
+    loop = build_joint_space_loop(law, QD, effects=PlantEffects(velocity_noise=1e-3, seed=2), monitor_plant=False)
+    sensor = loop.diagram.GetSubsystemByName("measured_state")
+    context = loop.diagram.CreateDefaultContext()
+    loop.plant.SetPositionsAndVelocities(loop.plant.GetMyMutableContextFromRoot(context), np.concatenate([Q0, np.zeros(7)]))
+    context.SetTime(0.05)
+    measured = sensor.get_output_port().Eval(sensor.GetMyContextFromRoot(context))
+    assert np.array_equal(measured[:7], Q0) and np.abs(measured[7:]).max() > 0
+    assert sensor._period == law.period  # noise per control sample, whatever the log period
 
 
 def test_encoder_quantisation_rounds_q_to_its_counts():

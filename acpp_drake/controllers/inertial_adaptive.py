@@ -209,7 +209,16 @@ class InertialParameterAdaptiveController(JointSpaceController):
             return tau, [pi_next, a_next, [limited]]
         pi_next = pi_hat
         if self._adapted:
-            pi_next, bodies_limited = natural_parameter_step(pi_hat.reshape(-1, 10), gradient, T * self._gain, self._max_step)
+            try:
+                pi_next, bodies_limited = natural_parameter_step(pi_hat.reshape(-1, 10), gradient, T * self._gain, self._max_step)
+            except np.linalg.LinAlgError:  # exact arithmetic keeps P positive definite; rounding cannot past cond ~1e16
+                smallest = np.linalg.eigvalsh(pseudo_inertias(pi_hat))
+                body = int(np.argmin(smallest[:, 0] / smallest[:, -1]))
+                raise RuntimeError(
+                    f"{self.get_name()}: the pseudo-inertia of {self.adapted_bodies[body]} is no longer numerically positive "
+                    f"definite at t = {context.get_time():.6g} s (eigenvalues {smallest[body].tolist()}): the estimate has "
+                    "collapsed along one direction; lower parameter_gain or max_step"
+                ) from None
             pi_next = pi_next.reshape(-1)
             limited += np.count_nonzero(bodies_limited)
         a_next = a_hat
