@@ -167,3 +167,30 @@ def test_stability_smoke_predicts_and_checks_the_largest_stable_periods(tmp_path
         assert 0.3 < entry["largest_stable_period"] < 0.6
         assert entry["simulation_below"]["stable"] and not entry["simulation_above"]["stable"]
     assert (out / "spectral_radius.png").stat().st_size > 1000 and "| law | largest stable T [s] |" in (out / "REPORT.md").read_text()
+
+
+def test_robustness_smoke_on_processes_and_dask_gives_the_same_results_and_resumes(tmp_path):
+    pytest.importorskip("distributed")
+    local, cluster = tmp_path / "local", tmp_path / "dask"
+    result = run("robustness_lbr4p.py", "--smoke", "--out", local)
+    assert result.returncode == 0, result.stderr
+    assert result.wall < 60.0
+    result = run("robustness_lbr4p.py", "--smoke", "--dask", "local:2", "--out", cluster)
+    assert result.returncode == 0, result.stderr
+    assert (local / "results.json").read_bytes() == (cluster / "results.json").read_bytes()
+    for stored in (local / "runs").glob("*.npz"):  # per-run logs byte-identical too
+        a, b = np.load(stored), np.load(cluster / "runs" / stored.name)
+        assert all(np.array_equal(a[key], b[key]) for key in a.files)
+    results = json.loads((local / "results.json").read_text())
+    assert results["study"] == {"draws": 2, "computed": 12, "reused": 0, "failed": results["study"]["failed"]}
+    assert set(results["per_controller"]) == {"idfl", "pd", "acpp", "acpp_box", "adaptive", "slotine_li_natural"}
+    for entry in results["per_controller"].values():
+        assert 0.0 <= entry["success_rate_ci95"][0] <= entry["success_rate"] <= entry["success_rate_ci95"][1] <= 1.0
+    assert results["per_period"]["T"] == [0.001, 0.005, 0.01, 0.025, 0.05]
+    for name in ("success_rate.png", "settling_times.png", "min_eigenvalue_cdf.png", "REPORT.md"):
+        assert (local / name).stat().st_size > 500
+    resumed = run("robustness_lbr4p.py", "--smoke", "--resume", "--out", local)
+    assert resumed.returncode == 0, resumed.stderr
+    again = json.loads((local / "results.json").read_text())
+    assert again["study"]["computed"] == 0 and again["study"]["reused"] == 12
+    assert again["runs"] == results["runs"] and again["per_controller"] == results["per_controller"]
