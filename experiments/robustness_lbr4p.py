@@ -237,6 +237,7 @@ def summarize(config, draws, outcomes, store) -> dict:
             "success_rate_ci95": wilson(successes, len(entries)),
             "settling_time_median": float(np.median(times)) if times else None,
             "settling_time_p90": float(np.percentile(times, 90)) if times else None,
+            "final_error_median": float(np.median(finals)) if (finals := [e["final_error"] for e in entries if e["final_error"] is not None]) else None,
             "failed_runs": sum(e["failed"] is not None for e in entries),
             "runs_saturated": sum((e["saturated_samples"] or 0) > 0 for e in entries),
         }
@@ -292,8 +293,15 @@ def figures(config, draws, outcomes, results, out: Path) -> None:
         if values:
             axis.step(values, np.arange(1, len(values) + 1) / len(values), where="post", label=controller)
     axis.axvline(0.0, color="k", linewidth=0.8)
-    axis.set(xscale="symlog", xlabel="min over the run of lambda_min(M(q) + diag(a_hat)) (symlog)", ylabel="fraction of draws",
-             title="Definiteness of the estimated mass matrix")  # fmt: skip
+    axis.set_xscale("symlog", linthresh=1e-3)
+    left = -1.0  # values below are numerically meaningless blow-ups; counted in the title
+    outside = sum(
+        1 for c in config.controllers for d in draws
+        if (e := outcomes[f"draw{d['draw']:04d}_{c}"]["min_eig_M_plus_estimate"]) is not None and e < left
+    )  # fmt: skip
+    axis.set_xlim(left, 1.0)
+    axis.set(xlabel="min over the run of lambda_min(M(q) + diag(a_hat)) [kg m^2] (symlog)", ylabel="fraction of draws",
+             title=f"Definiteness of the estimated mass matrix ({outside} run(s) below {left:g}, off the left edge)")  # fmt: skip
     axis.grid(alpha=0.3)
     axis.legend(fontsize=8)
     figure.tight_layout()
@@ -304,7 +312,7 @@ def figures(config, draws, outcomes, results, out: Path) -> None:
 def report(config, results) -> str:
     rows = [
         f"| {c} | {e['success_rate']:.2f} [{e['success_rate_ci95'][0]:.2f}, {e['success_rate_ci95'][1]:.2f}] | "
-        f"{_g(e['settling_time_median'])} | {_g(e['settling_time_p90'])} | {e['failed_runs']} | {e['runs_saturated']} |"
+        f"{_g(e['settling_time_median'])} | {_g(e['settling_time_p90'])} | {_g(e['final_error_median'])} | {e['failed_runs']} | {e['runs_saturated']} |"
         for c, e in results["per_controller"].items()
     ]
     periods = " | ".join(f"T = {T:g}" for T in config.periods)
@@ -326,8 +334,8 @@ def report(config, results) -> str:
         f"{'on' if config.effort_limits else 'off'}, {config.duration:g} s of the ACPP paper's set-point task. Runs computed "
         f"{study['computed']}, reused {study['reused']}, failed (diverged or raised) {study['failed']}.",
         "",
-        "| controller | success rate [95 % CI] | settling median [s] | settling p90 [s] | failed runs | runs that saturated |",
-        "|---|---|---|---|---|---|",
+        "| controller | success rate [95 % CI] | settling median [s] | settling p90 [s] | final error median [rad] | failed runs | runs that saturated |",
+        "|---|---|---|---|---|---|---|",
         *rows,
         "",
         f"| success rate | {periods} |",
