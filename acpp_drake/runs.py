@@ -89,6 +89,7 @@ class JointSpaceRun:
     parameter_gain: float = 1.0
     adapt_rotor_inertia: bool = True
     max_step: float = 0.2
+    max_rate: float | None = None
     compiled: bool = False
     effects: PlantEffects | None = None
     true_mass_scale: float = 1.0
@@ -121,7 +122,7 @@ class JointSpaceRun:
                 plant, alpha=self.alpha, bodies=self.bodies, rule=self.controller.removeprefix("slotine_li_"),
                 parameter_gain=self.parameter_gain, adapt_rotor_inertia=self.adapt_rotor_inertia,
                 rotor_gain=self.adaptation_gain, initial_rotor_inertia=np.array(self.initial_estimate),
-                max_step=self.max_step, **gains,
+                max_step=self.max_step, max_rate=self.max_rate, **gains,
             )  # fmt: skip
         raise ValueError(f"controller: expected one of {CONTROLLERS + FULL_PARAMETER_CONTROLLERS}, got {self.controller!r}")
 

@@ -159,3 +159,12 @@ def test_natural_rule_keeps_every_sample_physically_consistent_where_the_gradien
     smallest = lambda estimates: np.linalg.eigvalsh(inertial.pseudo_inertias(estimates.reshape(-1, 10)))[:, 0]  # noqa: E731
     assert smallest(natural).min() > 0
     assert np.count_nonzero(smallest(gradient) <= 0) > 0
+
+
+def test_a_trust_region_per_second_scales_with_the_period():
+    plant = models.make_control_plant("lbr4p")
+    for period in (1e-3, 5e-3):
+        controller = InertialParameterAdaptiveController(plant, **{**GAINS, "period": period}, max_rate=4.0)
+        assert controller._max_step == pytest.approx(4.0 * period)
+    with pytest.raises(ValueError, match="^max_rate:"):
+        InertialParameterAdaptiveController(plant, **GAINS, max_rate=0.0)

@@ -89,7 +89,9 @@ class InertialParameterAdaptiveController(JointSpaceController):
         adapt_rotor_inertia: adapt ``a_hat`` (else it is held at ``initial_rotor_inertia``).
         rotor_gain: ``L_m`` (scalar or per joint). initial_rotor_inertia: ``a_hat[0]`` [kg m^2] (> 0 for the
             natural rule, >= 0 otherwise).
-        max_step: the natural rule's largest step per sample (> 0).
+        max_step: the natural rule's largest step per sample (> 0) [nepers].
+        max_rate: the same limit per second instead (> 0) [nepers/s]: ``max_step = max_rate T``, so that the
+            trust region allows the same change per second at every period; it replaces ``max_step``.
     """
 
     def __init__(
@@ -108,6 +110,7 @@ class InertialParameterAdaptiveController(JointSpaceController):
         rotor_gain=0.15,
         initial_rotor_inertia=0.05,
         max_step: float = 0.2,
+        max_rate: float | None = None,
     ):
         if not isinstance(rule, str) or rule not in RULES:
             raise ValueError(f"rule: expected one of {RULES}, got {rule!r}")
@@ -142,6 +145,8 @@ class InertialParameterAdaptiveController(JointSpaceController):
         self._rotor_gain = validation.positive_vector(rotor_gain, n, "rotor_gain")
         self._rotor_scale = 1.0 / np.where(a0 > 0.0, a0 * a0, 1.0)
         self._max_step = validation.positive_scalar(max_step, "max_step")
+        if max_rate is not None:  # the same trust region in nepers per second, whatever the period
+            self._max_step = validation.positive_scalar(max_rate, "max_rate") * self._period
         Kp, Kv = validation.gain_matrix(kp, n, "kp"), validation.gain_matrix(kv, n, "kv")
         alpha = validation.positive_scalar(alpha, "alpha")
         # [q; v], qdot_r, qddot_r, -(K_p qtilde + K_v qtilde_dot) and s in one product with the stacked inputs.
