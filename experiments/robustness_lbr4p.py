@@ -64,7 +64,7 @@ class RobustnessExperimentConfig:
     beta_max: float = 5.0
     initial_estimate: list[float] = field(default_factory=lambda: [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02])
     parameter_gain: float = 1.0
-    max_rate: float = 4.0
+    max_step: float = 0.02
     compiled: bool = True
     accuracy: float = 1.0e-8
     workers: int = 2
@@ -111,7 +111,7 @@ def make_run(config, draw: dict, controller: str) -> runs.JointSpaceRun:
         adaptation_gain=config.adaptation_gain, beta=config.beta, beta_max=config.beta_max,
         initial_estimate=tuple(config.initial_estimate), reflected_inertia_scale=tuple(draw["reflected_inertia_scale"]),
         true_mass_scale=draw["mass_scale"], true_inertia_scale=draw["inertia_scale"], payload=payload, effects=effects,
-        parameter_gain=config.parameter_gain, max_rate=config.max_rate, accuracy=config.accuracy, compiled=config.compiled and controller in COMPILABLE,
+        parameter_gain=config.parameter_gain, max_step=config.max_step, accuracy=config.accuracy, compiled=config.compiled and controller in COMPILABLE,
     )  # fmt: skip
 
 

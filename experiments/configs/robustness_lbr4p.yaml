@@ -20,7 +20,8 @@ beta: 0.015
 beta_max: 5.0
 initial_estimate: [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02]
 parameter_gain: 1.0                   # the natural full-parameter law's gamma
-max_rate: 4.0                         # its trust region per second: 0.02 per sample at 5 ms, as in the payload experiment
+max_step: 0.02                        # its trust region per sample, as in the payload experiment (max_rate: 4 per
+                                      # second was tried: fewer failures at 1 ms, many more at 10-50 ms)
 compiled: true                        # IDFL, PD and the ACPP laws as Drake C++ systems (equal to round-off)
 accuracy: 1.0e-8
 workers: 2
