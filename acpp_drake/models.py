@@ -150,10 +150,16 @@ def file_reflected_inertia(model: ModelSource) -> np.ndarray:
     plant = MultibodyPlant(0.0)
     Parser(plant).AddModels(str(model_file(model)))
     plant.Finalize()
+    return plant_reflected_inertia(plant)
+
+
+def plant_reflected_inertia(plant: MultibodyPlant) -> np.ndarray:
+    """The reflected rotor inertia that ``CalcMassMatrix`` of a finalized ``plant`` adds to its diagonal
+    (the actuators' defaults), per generalized velocity."""
     values = np.zeros(plant.num_velocities())
     for index in plant.GetJointActuatorIndices():
         actuator = plant.get_joint_actuator(index)
-        values[actuator.joint().velocity_start()] = actuator.default_reflected_inertia()
+        values[actuator.joint().velocity_start()] += actuator.default_reflected_inertia()
     return values
 
 

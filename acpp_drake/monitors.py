@@ -17,6 +17,7 @@ from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from acpp_drake import validation
+from acpp_drake.models import plant_reflected_inertia
 from acpp_drake.dynamics import RigidBodyTerms
 
 ROUNDING_MARGIN = 1e-9
@@ -82,15 +83,6 @@ def _check_count(value, name: str, minimum: int) -> int:
     if value < minimum:
         raise ValueError(f"{name}: must be >= {minimum}, got {value}")
     return int(value)
-
-
-def _plant_reflected_inertia(plant: MultibodyPlant) -> np.ndarray:
-    """The reflected rotor inertia that ``CalcMassMatrix`` adds to the diagonal, per generalized velocity."""
-    values = np.zeros(plant.num_velocities())
-    for index in plant.GetJointActuatorIndices():
-        actuator = plant.get_joint_actuator(index)
-        values[actuator.joint().velocity_start()] += actuator.default_reflected_inertia()
-    return values
 
 
 def _central_inertia(body) -> tuple[float, np.ndarray, float, float]:
@@ -349,7 +341,7 @@ def condition_number_bound(
     num_samples = _check_count(num_samples, "num_samples", 1)
     seed = _check_count(seed, "seed", 0)
     n = plant.num_velocities()
-    reflected = _plant_reflected_inertia(plant)
+    reflected = plant_reflected_inertia(plant)
 
     K, mu = _link_inertia_bounds(plant)
     K = K + np.diag(np.maximum(reflected, 0.0)) + beta_max * np.eye(n)  # diag(R) <= diag(max(R, 0))
