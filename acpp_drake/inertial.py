@@ -212,36 +212,32 @@ def natural_pseudo_inertia_step(P: np.ndarray, S: np.ndarray, step, max_step: fl
     ``P`` and ``S`` may be stacks ``(B, 4, 4)`` with ``step`` a scalar or one per body. Returns
     ``(P+, limited)`` (``limited`` a bool, or one per body).
     """
+    P_next, limited = _exponential_step(P, S, step, max_step)
+    return 0.5 * (P_next + np.swapaxes(P_next, -1, -2)), limited
+
+
+def _exponential_step(P, S, step, max_step):
+    """``(L expm(E) L^T, limited)`` with ``P = L L^T`` and ``E = -step L^T S L`` scaled to spectral radius
+    ``max_step`` where it exceeds it (:func:`natural_pseudo_inertia_step`); ``P`` ``(..., 4, 4)``."""
     L = np.linalg.cholesky(P)  # any factor P = L L^T gives the same step: L = P^1/2 Q with Q orthogonal
     Lt = np.swapaxes(L, -1, -2)
-    E = -np.asarray(step, dtype=float)[..., None, None] * (Lt @ S @ L)
-    mu, V = np.linalg.eigh(E)
-    radius = np.abs(mu).max(axis=-1)
+    mu, V = np.linalg.eigh((Lt @ S @ L) * -np.asarray(step, dtype=float)[..., None, None])
+    radius = np.maximum(-mu[..., 0], mu[..., -1])  # eigh sorts ascending
     limited = radius > max_step
     if np.any(limited):
         mu = mu * np.where(limited, max_step / np.maximum(radius, max_step), 1.0)[..., None]
     LV = L @ V
-    P_next = (LV * np.exp(mu)[..., None, :]) @ np.swapaxes(LV, -1, -2)
-    return 0.5 * (P_next + np.swapaxes(P_next, -1, -2)), limited
+    return (LV * np.exp(mu)[..., None, :]) @ np.swapaxes(LV, -1, -2), limited
 
 
 def natural_parameter_step(pi: np.ndarray, y: np.ndarray, step: np.ndarray, max_step: float) -> tuple[np.ndarray, np.ndarray]:
     """:func:`natural_pseudo_inertia_step` from and to parameters: ``(B, 10)`` ``pi`` and gradients ``y``
-    (``<S_b, V_k> = y_bk``), ``step`` ``(B,)`` = ``gamma_b T``. Returns ``(pi+, limited)``; the same
-    arithmetic in fewer array operations (the controllers' hot path)."""
+    (``<S_b, V_k> = y_bk``), ``step`` ``(B,)`` = ``gamma_b T``. Returns ``(pi+, limited)``."""
     count = pi.shape[0]
     P = (pi @ _BASIS_FLAT).reshape(count, 4, 4)
     S = (y @ _DUAL_FLAT).reshape(count, 4, 4)
-    L = np.linalg.cholesky(P)
-    Lt = L.transpose(0, 2, 1)
-    mu, V = np.linalg.eigh((Lt @ S @ L) * (-step)[:, None, None])
-    radius = np.maximum(-mu[:, 0], mu[:, -1])  # eigh sorts ascending
-    limited = radius > max_step
-    if limited.any():
-        mu *= np.where(limited, max_step / np.maximum(radius, max_step), 1.0)[:, None]
-    LV = L @ V
-    P_next = (LV * np.exp(mu)[:, None, :]) @ LV.transpose(0, 2, 1)
-    return P_next.reshape(count, 16) @ _BASIS_INVERSE, limited
+    P_next, limited = _exponential_step(P, S, step, max_step)
+    return P_next.reshape(count, 16) @ _BASIS_INVERSE, limited  # the basis inverse also symmetrizes
 
 
 def natural_positive_step(a: np.ndarray, gradient: np.ndarray, step, max_step: float) -> tuple[np.ndarray, np.ndarray]:
