@@ -89,8 +89,7 @@ class SampledLoop:
         plant.SetPositions(context, validation.vector(q_d, n, "q_d"))
         self.held = plant.get_actuation_input_port().size()
         gravity = np.linalg.solve(plant.MakeActuationMatrix(), -plant.CalcGravityGeneralizedForces(context))
-        source = self.compiled.source
-        self.a0 = source.GetOutputPort("actuator_inertia_estimate").Eval(source.CreateDefaultContext()) if self.adaptive else np.zeros(0)
+        self.a0 = self.compiled.initial_estimate if self.adaptive else np.zeros(0)
         self.z_star = np.concatenate([q_d, np.zeros(n), gravity, self.a0])
         self._autodiff = None
 

@@ -64,14 +64,16 @@ class CompiledController(Diagram):
         - actuation
         - actuator_inertia_estimate (the adaptive law)
 
-    Keeps its plants referenced (Drake's ``InverseDynamics`` does not keep its plant alive). ``period`` and
-    ``source`` (the Python controller it was compiled from) are attributes.
+    Keeps its plants referenced (Drake's ``InverseDynamics`` does not keep its plant alive). ``period``,
+    ``source`` (the Python controller it was compiled from) and, for the adaptive law, ``initial_estimate``
+    (``a_hat[0]``, the register's default) are attributes.
     """
 
     def __init__(self, source: System, has_desired_acceleration: bool):
         super().__init__()
         self.period = source.period
         self.source = source
+        self.initial_estimate = None
         self._plants = [source.control_plant]
         builder = DiagramBuilder()
         n = source.control_plant.num_velocities()
@@ -136,7 +138,7 @@ class CompiledController(Diagram):
         builder.Connect(split.get_output_port(1), dynamics.get_input_port_desired_acceleration())
         # The register [tau; a_hat] is a discrete AffineSystem (x+ = input, y = x, x(0) = [0; a_hat[0]]); the
         # law's nonlinear update is a SymbolicVectorSystem of [f; qddot_r; feedback; -L_m s; tau; a_hat].
-        a0 = source.GetOutputPort("actuator_inertia_estimate").Eval(source.CreateDefaultContext())
+        a0 = self.initial_estimate = source.GetOutputPort("actuator_inertia_estimate").Eval(source.CreateDefaultContext())
         register = builder.AddNamedSystem(
             "register",
             AffineSystem(

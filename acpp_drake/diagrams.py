@@ -17,6 +17,8 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, Port
 from pydrake.systems.primitives import LogVectorOutput, Saturation, VectorLogSink
 
 from acpp_drake import models, validation
+from acpp_drake.compiled import CompiledController, compile_controller
+from acpp_drake.controllers import SampledInverseDynamicsController
 from acpp_drake.monitors import InertiaConditioningMonitor
 from acpp_drake.plant_effects import MeasuredState, PlantEffects, apply_damping, effort_limits
 from acpp_drake.trajectories import JointTrajectorySource
@@ -58,7 +60,7 @@ def _check_controller(controller: System, inputs: tuple[str, ...], log_period) -
 
 def _plant_in_loop(builder, controller, model, log_period, effects: PlantEffects | None = None, **plant_options):
     """Adds the true plant and ``controller`` in feedback (through the imperfections of ``effects``, if
-    any), and the state and torque loggers. Returns ``(plant, loggers, effort limits or None)``."""
+    any), and the state and torque loggers. Returns ``(plant, loggers, effort limits or None, damping or None)``."""
     plant, _ = models.add_true_plant(builder, model, **plant_options)
     size = controller.GetInputPort("estimated_state").size()
     if size != plant.num_multibody_states():
@@ -97,7 +99,8 @@ def _plant_in_loop(builder, controller, model, log_period, effects: PlantEffects
     }
     if limits is not None:
         loggers["applied_torque"] = LogVectorOutput(saturation.get_output_port(), builder, log_period)
-    return plant, loggers, limits
+    damping = None if effects is None or effects.damping is None else np.array(effects.damping, dtype=float)
+    return plant, loggers, limits, damping
 
 
 def build_joint_space_loop(
@@ -144,9 +147,6 @@ def build_joint_space_loop(
     if not isinstance(compiled, bool):
         raise TypeError(f"compiled: expected a bool, got {type(compiled).__name__}")
     if compiled:
-        from acpp_drake.compiled import CompiledController, compile_controller
-        from acpp_drake.controllers import SampledInverseDynamicsController
-
         if not isinstance(controller, (CompiledController, SampledInverseDynamicsController)):  # those are C++ already
             name = controller.get_name() if isinstance(controller, System) else None
             controller = compile_controller(controller)
@@ -154,7 +154,7 @@ def build_joint_space_loop(
                 controller.set_name(name)
     log_period = _check_controller(controller, ("estimated_state", "desired_state"), log_period)
     builder = DiagramBuilder()
-    plant, loggers, limits = _plant_in_loop(
+    plant, loggers, limits, damping = _plant_in_loop(
         builder, controller, model, log_period, effects, actuator_set=actuator_set,
         reflected_inertia_scale=reflected_inertia_scale, payload=payload, mass_scale=true_mass_scale,
         inertia_scale=true_inertia_scale,
@@ -199,7 +199,6 @@ def build_joint_space_loop(
                 outputs.append("estimated_condition_number_bound")
         for name in outputs:
             loggers[name] = LogVectorOutput(monitor.GetOutputPort(name), builder, log_period)
-    damping = None if effects is None or effects.damping is None else np.array(effects.damping, dtype=float)
     return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), monitor, payload, limits, damping)
 
 
@@ -237,7 +236,7 @@ def build_operational_space_loop(
     """
     log_period = _check_controller(controller, ("estimated_state", "desired_task_trajectory"), log_period)
     builder = DiagramBuilder()
-    plant, loggers, limits = _plant_in_loop(builder, controller, model, log_period, effects)
+    plant, loggers, limits, damping = _plant_in_loop(builder, controller, model, log_period, effects)
     desired = _named_output(task_trajectory, "desired_task_trajectory", "task_trajectory")
     builder.AddSystem(task_trajectory)
     builder.Connect(desired, controller.GetInputPort("desired_task_trajectory"))
@@ -252,7 +251,6 @@ def build_operational_space_loop(
     for name in ("task_error", "parameter_estimates", "denominator_estimate"):
         if controller.HasOutputPort(name):
             loggers[name] = LogVectorOutput(controller.GetOutputPort(name), builder, log_period)
-    damping = None if effects is None or effects.damping is None else np.array(effects.damping, dtype=float)
     return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), effort_limits=limits, damping=damping)
 
 
