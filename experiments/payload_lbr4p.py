@@ -28,6 +28,7 @@ import numpy as np  # noqa: E402
 
 from acpp_drake import cli, inertial, models, runs  # noqa: E402
 from acpp_drake.config import dump_config  # noqa: E402
+from acpp_drake.trajectories import SinusoidalJointTrajectory  # noqa: E402
 from acpp_drake.validation import positive_scalar, vector  # noqa: E402
 
 PROGRAM = "payload_lbr4p.py"
@@ -107,14 +108,17 @@ def trajectory(config: PayloadExperimentConfig) -> dict:
     if np.any(frequencies <= 0):
         raise ValueError(f"joint_frequency_step: makes a frequency <= 0, got {config.joint_frequency_step}")
     phases = np.array([[2 * np.pi * ((0.37 * j + 0.61 * k) % 1.0) for k in range(K)] for j in range(7)])
-    return {
-        "amplitudes": amplitudes,
-        "frequencies": frequencies,
-        "phases": phases,
-        "q0": center + (amplitudes * np.sin(phases)).sum(axis=1),
-        "v0": (amplitudes * frequencies * np.cos(phases)).sum(axis=1),
-        "reach": reach,
-    }
+    q0, v0, _ = desired_at(SinusoidalJointTrajectory(center, amplitudes, frequencies, phases), 0.0)
+    return {"amplitudes": amplitudes, "frequencies": frequencies, "phases": phases, "q0": q0, "v0": v0, "reach": reach}
+
+
+def desired_at(source: SinusoidalJointTrajectory, t: float):
+    """``(q_d, qdot_d, qddot_d)`` of the trajectory source at time ``t``."""
+    context = source.CreateDefaultContext()
+    context.SetTime(t)
+    state = source.GetOutputPort("desired_state").Eval(context)
+    n = state.size // 2
+    return state[:n], state[n:], source.GetOutputPort("desired_acceleration").Eval(context)
 
 
 def prepare(argv=None):
@@ -158,11 +162,10 @@ def stacked_regressor(config, motion, step: float = 0.25) -> np.ndarray:
     """``Y(q_d, qdot_d, qdot_d, qddot_d)`` with the rotor columns ``diag(qddot_d)``, stacked every ``step``
     seconds along the desired motion (what the trajectory excites; 77 columns)."""
     regressor = inertial.InertialRegressor(models.make_control_plant("lbr4p"))
-    A, w, p, c = motion["amplitudes"], motion["frequencies"], motion["phases"], np.array(config.center)
+    source = SinusoidalJointTrajectory(np.array(config.center), motion["amplitudes"], motion["frequencies"], motion["phases"])
     rows = []
     for t in np.arange(0.0, config.duration, step):
-        phase = w * t + p
-        q, v, a = c + (A * np.sin(phase)).sum(axis=1), (A * w * np.cos(phase)).sum(axis=1), -(A * w**2 * np.sin(phase)).sum(axis=1)
+        q, v, a = desired_at(source, t)
         rows.append(np.hstack([regressor.regressor(q, v, v, a), np.diag(a)]))
     return np.vstack(rows)
 
