@@ -483,3 +483,26 @@ class InertiaConditioningMonitor(LeafSystem):
 
     def _calc_condition_bound(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector([self._condition_bound])
+
+
+def estimated_min_eigenvalues(plant: MultibodyPlant, q, estimate) -> np.ndarray:
+    """The smallest eigenvalue of ``M(q_k) + diag(a_hat_k)`` at every sample ``k`` (rows of ``q`` and
+    ``estimate``), with ``M`` of ``plant``: the :class:`InertiaConditioningMonitor`'s
+    ``estimated_min_eigenvalue`` computed after a run from its ``q`` and ``estimate`` logs, equal to it bit for
+    bit (the same matrices, the same ``eigvalsh``). A loop run without the monitor (whose Python outputs cost
+    ~50-100 us per logged sample) gets the same number this way, for ~5 us per sample."""
+    validation.finalized_plant(plant)
+    n = plant.num_positions()
+    q, estimate = np.asarray(q, dtype=float), np.asarray(estimate, dtype=float)
+    if q.ndim != 2 or q.shape[1] != n:
+        raise ValueError(f"q: expected shape (samples, {n}), got {q.shape}")
+    if estimate.shape != (q.shape[0], plant.num_velocities()):
+        raise ValueError(f"estimate: expected shape ({q.shape[0]}, {plant.num_velocities()}), got {estimate.shape}")
+    context = plant.CreateDefaultContext()
+    matrices = np.empty((q.shape[0], n, n))
+    for k, row in enumerate(q):
+        plant.SetPositions(context, row)
+        matrices[k] = plant.CalcMassMatrix(context)
+    index = np.arange(n)
+    matrices[:, index, index] += estimate
+    return np.linalg.eigvalsh(matrices)[:, 0]

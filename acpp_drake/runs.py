@@ -61,7 +61,11 @@ class JointSpaceRun:
     :class:`~acpp_drake.trajectories.SinusoidalJointTrajectory` about ``q_d`` with ``frequencies`` (``K``) and
     ``phases``. The run starts from ``[q0; v0]`` (``v0`` empty: at rest). ``payload`` is welded into the
     true plant, ``effects`` (:class:`~acpp_drake.plant_effects.PlantEffects`) its imperfections. ``compiled`` runs the law as Drake C++ systems (:mod:`acpp_drake.compiled`; IDFL, PD and
-    the adaptive laws), equal to the Python law to round-off.
+    the adaptive laws), equal to the Python law to round-off. ``monitor`` logs the
+    :class:`~acpp_drake.monitors.InertiaConditioningMonitor` (conditioning of ``M``, in Python at every
+    logged sample: at 1 kHz more than half of a compiled run's time); a study that needs only the smallest
+    eigenvalue of ``M + diag(a_hat)`` leaves it out and computes that from the logs
+    (:func:`~acpp_drake.monitors.estimated_min_eigenvalues`, the same numbers).
     """
 
     name: str
@@ -96,6 +100,7 @@ class JointSpaceRun:
     effects: PlantEffects | None = None
     true_mass_scale: float = 1.0
     true_inertia_scale: float = 1.0
+    monitor: bool = True
 
     def make_controller(self) -> System:
         """The controller of this run on a fresh link-only control plant (raises on bad gains)."""
@@ -149,6 +154,7 @@ class JointSpaceRun:
             effects=self.effects,
             true_mass_scale=self.true_mass_scale,
             true_inertia_scale=self.true_inertia_scale,
+            monitor_plant=None if self.monitor else False,
         )
         v0 = np.array(self.v0) if self.v0 else None
         return simulate(loop, np.array(self.q0), self.duration, v0=v0, accuracy=self.accuracy, replay_html=self.replay_html)

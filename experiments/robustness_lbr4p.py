@@ -31,6 +31,7 @@ import numpy as np  # noqa: E402
 from acpp_drake import cli, models, runs  # noqa: E402
 from acpp_drake.config import dump_config  # noqa: E402
 from acpp_drake.metrics import joint_space_summary  # noqa: E402
+from acpp_drake.monitors import estimated_min_eigenvalues  # noqa: E402
 from acpp_drake.plant_effects import PlantEffects  # noqa: E402
 from acpp_drake.validation import positive_scalar, vector  # noqa: E402
 
@@ -113,6 +114,7 @@ def make_run(config, draw: dict, controller: str) -> runs.JointSpaceRun:
         initial_estimate=tuple(config.initial_estimate), reflected_inertia_scale=tuple(draw["reflected_inertia_scale"]),
         true_mass_scale=draw["mass_scale"], true_inertia_scale=draw["inertia_scale"], payload=payload, effects=effects,
         parameter_gain=config.parameter_gain, max_step=config.max_step, accuracy=config.accuracy, compiled=config.compiled and controller in COMPILABLE,
+        monitor=False,
     )  # fmt: skip
 
 
@@ -178,7 +180,10 @@ def wilson(successes: int, total: int) -> list[float]:
 
 def outcome_arrays(q_d, logs) -> dict[str, np.ndarray]:
     """What the study keeps of one run, computed where the run ran (``execute_all``'s ``reduce``): NaN
-    stands for "none" (no settling, no estimate)."""
+    stands for "none" (no settling, no estimate). The runs have no monitor (:func:`make_run`): the smallest
+    eigenvalue of ``M + diag(a_hat)`` (the link-only model's ``M``, as the monitor's) comes from the logs."""
+    if "estimate" in logs:
+        logs = {**logs, "estimated_min_eigenvalue": estimated_min_eigenvalues(_control_plant(), logs["q"], logs["estimate"])}
     summary = joint_space_summary(logs, np.asarray(q_d))
     settling, eig = summary["settling_time_1e-3"], summary.get("min_eig_M_plus_estimate")
     return {
@@ -188,6 +193,11 @@ def outcome_arrays(q_d, logs) -> dict[str, np.ndarray]:
         "min_estimate": np.array(float(logs["estimate"].min()) if "estimate" in logs else np.nan),
         "min_eig_M_plus_estimate": np.array(np.nan if eig is None else eig),
     }
+
+
+@functools.cache
+def _control_plant():
+    return models.make_control_plant("lbr4p")
 
 
 def run_outcome(kept) -> dict:

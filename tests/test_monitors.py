@@ -383,3 +383,27 @@ def test_the_joint_space_loop_logs_the_bound_beside_the_measured_condition_numbe
     logs = simulate(build_joint_space_loop(controller, q_d, condition_bound=bound), np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0]), 3.0)
     np.testing.assert_array_equal(logs["estimated_condition_number_bound"], bound.bound)
     assert np.all(logs["estimated_condition_number"] <= bound.bound) and logs["estimate"].min() >= 0.015
+
+
+def test_estimated_min_eigenvalues_from_the_logs_equal_the_monitor_bit_for_bit_and_the_eigenvalues_of_the_matrix():
+    from acpp_drake.controllers import AdaptiveActuatorInertiaController
+    from acpp_drake.diagrams import build_joint_space_loop, simulate
+
+    controller = AdaptiveActuatorInertiaController(
+        models.make_control_plant("lbr4p"), kp=9, kv=6, alpha=1.5, adaptation_gain=0.15,
+        initial_estimate=[0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02], period=0.01, projection="none",
+    )  # fmt: skip
+    q_d = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
+    logs = simulate(build_joint_space_loop(controller, q_d), np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0]), 1.0)
+    plant = models.make_control_plant("lbr4p")
+    minimum = monitors.estimated_min_eigenvalues(plant, logs["q"], logs["estimate"])
+    np.testing.assert_array_equal(minimum, logs["estimated_min_eigenvalue"])
+    context = plant.CreateDefaultContext()
+    for k in (0, 37, len(minimum) - 1):  # the definition, one sample at a time: lambda_min(M(q_k) + diag(a_k))
+        plant.SetPositions(context, logs["q"][k])
+        eigenvalues = np.linalg.eigvals(plant.CalcMassMatrix(context) + np.diag(logs["estimate"][k])).real
+        assert minimum[k] == pytest.approx(eigenvalues.min(), rel=1e-12)
+    with pytest.raises(ValueError, match="estimate"):
+        monitors.estimated_min_eigenvalues(plant, logs["q"], logs["estimate"][:-1])
+    with pytest.raises(ValueError, match="q"):
+        monitors.estimated_min_eigenvalues(plant, logs["q"][:, :6], logs["estimate"])
