@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import BodyIndex, FixedOffsetFrame, PrismaticJoint, RevoluteJoint, WeldJoint
-from pydrake.symbolic import Variable, if_then_else, max as symbolic_max, min as symbolic_min
+from pydrake.symbolic import Expression, Variable, if_then_else, max as symbolic_max, min as symbolic_min
 from pydrake.symbolic import exp as symbolic_exp
 from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import Diagram, DiagramBuilder, System
@@ -137,7 +137,7 @@ class CompiledController(Diagram):
         builder.Connect(split.get_output_port(0), dynamics.get_input_port_estimated_state())
         builder.Connect(split.get_output_port(1), dynamics.get_input_port_desired_acceleration())
         # The register [tau; a_hat] is a discrete AffineSystem (x+ = input, y = x, x(0) = [0; a_hat[0]]); the
-        # law's nonlinear update is a SymbolicVectorSystem of [f; qddot_r; feedback; -L_m s; tau; a_hat].
+        # law's nonlinear update is a SymbolicVectorSystem of [f; qddot_r; feedback; -L_m s; a_hat].
         a0 = self.initial_estimate = source.GetOutputPort("actuator_inertia_estimate").Eval(source.CreateDefaultContext())
         register = builder.AddNamedSystem(
             "register",
@@ -147,32 +147,32 @@ class CompiledController(Diagram):
             ),
         )  # fmt: skip
         register.configure_default_state(np.concatenate([np.zeros(n), a0]))  # a_hat itself: its projection is exact
-        update_inputs = builder.AddNamedSystem("update_inputs", Multiplexer([2 * n, 3 * n, 2 * n]))
+        outputs = builder.AddNamedSystem("outputs", Demultiplexer([n, n]))
+        builder.Connect(register.get_output_port(), outputs.get_input_port())
+        update_inputs = builder.AddNamedSystem("update_inputs", Multiplexer([2 * n, 3 * n, n]))
         builder.Connect(dynamics.get_output_port_generalized_force(), update_inputs.get_input_port(0))
         builder.Connect(split.get_output_port(2), update_inputs.get_input_port(1))
-        builder.Connect(register.get_output_port(), update_inputs.get_input_port(2))
+        builder.Connect(outputs.get_output_port(1), update_inputs.get_input_port(2))
         update = builder.AddNamedSystem("update", _adaptive_update(source, n, force_map, to_actuation))
         builder.Connect(update_inputs.get_output_port(), update.get_input_port())
         builder.Connect(update.get_output_port(), register.get_input_port())
-        outputs = builder.AddNamedSystem("outputs", Demultiplexer([n, n]))
-        builder.Connect(register.get_output_port(), outputs.get_input_port())
         builder.ExportOutput(outputs.get_output_port(0), "actuation")
         builder.ExportOutput(outputs.get_output_port(1), "actuator_inertia_estimate")
 
 
 def _adaptive_update(source: AdaptiveActuatorInertiaController, n: int, force_map: np.ndarray, to_actuation) -> SymbolicVectorSystem:
     """The law's next register value ``[tau; a_hat[k+1]]`` from the doubled plant's generalized
-    force ``f``, ``[qddot_r; feedback; -L_m s]`` and the register's output ``[tau; a_hat[k]]``.
+    force ``f``, ``[qddot_r; feedback; -L_m s]`` and the register's ``a_hat[k]``.
 
-    Drake's ``SymbolicVectorSystem`` aborts an integration step when it has no continuous state (its
-    ``DoCalcTimeDerivatives`` demands dynamics), so it carries one constant continuous state ``c``
-    (``cdot = 0``), which never enters the output."""
-    constant = Variable("c")
+    A Diagram asks every subsystem for its time derivatives, and Drake's ``SymbolicVectorSystem`` aborts
+    there unless it has ``dynamics`` (``DoCalcTimeDerivatives`` demands a non-empty list, even for a system
+    without state). So the system has no state and one constant dynamics expression, which writes nothing
+    (there is no derivative to write): no continuous state is added to the loop (a dummy one would be
+    integrated at every step and would block ``Linearize``), and the dynamics never evaluate the input."""
     force = np.array([Variable(f"f_{i}") for i in range(2 * n)])
     qddot_r = np.array([Variable(f"qddot_r_{i}") for i in range(n)])
     feedback = np.array([Variable(f"feedback_{i}") for i in range(n)])
     minus_gamma_s = np.array([Variable(f"mgs_{i}") for i in range(n)])
-    held = np.array([Variable(f"tau_{i}") for i in range(n)])
     a_hat = np.array([Variable(f"a_{i}") for i in range(n)])
     rigid = _sparse_product(force_map, force)  # M qddot_r + C(q, v) qdot_r + g, in joint order
     generalized = [r + f + qr * a for r, f, qr, a in zip(rigid, feedback, qddot_r, a_hat)]  # eq (9) with A1, A2
@@ -192,9 +192,9 @@ def _adaptive_update(source: AdaptiveActuatorInertiaController, n: int, force_ma
         exponent = [T * scale * a * r for a, r, scale in zip(a_hat, nu, source._natural_scale)]
         a_next = np.array([a * symbolic_exp(symbolic_min(symbolic_max(e, -limit), limit)) for a, e in zip(a_hat, exponent)])
     return SymbolicVectorSystem(
-        state=[constant],
-        input=np.concatenate([force, qddot_r, feedback, minus_gamma_s, held, a_hat]),  # held: unused, the register's layout
-        dynamics=[0.0 * constant],
+        state=[],
+        input=np.concatenate([force, qddot_r, feedback, minus_gamma_s, a_hat]),
+        dynamics=[Expression(0.0)],
         output=np.concatenate([torque, a_next]),
     )
 

@@ -123,3 +123,6 @@ def test_the_closed_loop_converts_to_autodiff_and_symbolic():
     builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port())
     diagram = builder.Build()
     assert diagram.ToAutoDiffXd() is not None and diagram.ToSymbolic() is not None
+    # The law adds no continuous state to the loop (its symbolic update is stateless): only the arm's.
+    assert diagram.CreateDefaultContext().num_continuous_states() == 14
+    assert controller.CreateDefaultContext().num_continuous_states() == 0
