@@ -38,6 +38,9 @@ from acpp_drake.validation import positive_scalar, vector  # noqa: E402
 PROGRAM = "robustness_lbr4p.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "robustness_lbr4p.yaml"
 COMPILABLE = {"idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive"}
+LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+"""Dask settings of a ``--dask local:N`` cluster: no statistical profiler (it samples each task's stack every
+10 ms, and on 2 cores that is CPU the runs lose)."""
 
 
 @dataclass
@@ -156,11 +159,13 @@ def executor_for(address: str | None):
         yield None
         return
     try:
+        import dask
         import distributed
     except ImportError:
         raise ValueError("--dask: needs Dask: pip install '.[cluster]'") from None
     with contextlib.ExitStack() as stack:
         if address.startswith("local:"):
+            stack.enter_context(dask.config.set(LOCAL_WORKER_CONFIG))  # the worker processes inherit it
             cluster = stack.enter_context(distributed.LocalCluster(n_workers=int(address[6:]), threads_per_worker=1, processes=True, dashboard_address=None))
             client = stack.enter_context(distributed.Client(cluster))
         else:
