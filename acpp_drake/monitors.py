@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import BodyIndex
-from pydrake.systems.framework import BasicVector, Context, LeafSystem
+from pydrake.common.value import Value
+from pydrake.systems.framework import BasicVector, Context, LeafSystem, ValueProducer
 
 from acpp_drake import validation
 from acpp_drake.models import plant_reflected_inertia
@@ -407,7 +408,8 @@ class InertiaConditioningMonitor(LeafSystem):
     ``with_estimate``, the condition number and smallest eigenvalue of ``M(q) + diag(a_m_hat)``.
 
     ``plant`` is the model whose ``M`` is reported (for the ACPP paper's figs 5-6: the nominal, link-only
-    model). Outputs are computed when evaluated (e.g. by a logger), with direct feedthrough.
+    model). Outputs are computed when evaluated (e.g. by a logger), with direct feedthrough; all of one sample
+    share one evaluation of ``M`` and one SVD of each matrix (cache entries on the inputs).
 
     .. pydrake_system::
 
@@ -442,10 +444,15 @@ class InertiaConditioningMonitor(LeafSystem):
         self._terms = RigidBodyTerms(plant)
         n = self._terms.num_velocities
         self._state = self.DeclareVectorInputPort("estimated_state", 2 * n)
+        self._M = self._declare_cached("mass_matrix", self._calc_mass_matrix, [self._state])
+        self._sigma = self._declare_cached("singular_values", self._calc_sigma, [self._state])
         self.DeclareVectorOutputPort("singular_values", n, self._calc_singular_values)
         self.DeclareVectorOutputPort("condition_number", 1, self._calc_condition_number)
         if with_estimate:
             self._estimate = self.DeclareVectorInputPort("actuator_inertia_estimate", n)
+            inputs = [self._state, self._estimate]
+            self._M_hat = self._declare_cached("estimated_mass_matrix", self._calc_estimated_mass_matrix, inputs)
+            self._sigma_hat = self._declare_cached("estimated_singular_values", self._calc_sigma_hat, inputs)
             self.DeclareVectorOutputPort("estimated_condition_number", 1, self._calc_estimated_condition_number)
             self.DeclareVectorOutputPort("estimated_min_eigenvalue", 1, self._calc_estimated_min_eigenvalue)
         self._condition_bound = condition_bound
@@ -457,32 +464,52 @@ class InertiaConditioningMonitor(LeafSystem):
                 prerequisites_of_calc={self.nothing_ticket()},
             )
 
+    def _declare_cached(self, description: str, calc, ports):
+        """A cache entry holding ``calc(context)``, recomputed only when one of ``ports`` changes: every output
+        of one sample shares one ``M`` and one SVD of each matrix."""
+        producer = ValueProducer(allocate=lambda: Value[object](None), calc=lambda context, value: value.set_value(calc(context)))
+        return self.DeclareCacheEntry(description, producer, {self.input_port_ticket(port.get_index()) for port in ports})
+
     @property
     def condition_bound(self) -> float | None:
         """The constant of ``estimated_condition_number_bound``, or None without that output."""
         return self._condition_bound
 
-    def _mass_matrix(self, context: Context) -> np.ndarray:
+    def _calc_mass_matrix(self, context: Context) -> np.ndarray:
         self._terms.set_full_state(self._state.Eval(context))
         return self._terms.mass_matrix()
 
-    def _estimated_mass_matrix(self, context: Context) -> np.ndarray:
-        return self._mass_matrix(context) + np.diag(self._estimate.Eval(context))
+    def _calc_sigma(self, context: Context) -> np.ndarray:
+        return np.linalg.svd(self._M.Eval(context), compute_uv=False)
+
+    def _calc_estimated_mass_matrix(self, context: Context) -> np.ndarray:
+        return self._M.Eval(context) + np.diag(self._estimate.Eval(context))
+
+    def _calc_sigma_hat(self, context: Context) -> np.ndarray:
+        return np.linalg.svd(self._M_hat.Eval(context), compute_uv=False)
 
     def _calc_singular_values(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector(np.linalg.svd(self._mass_matrix(context), compute_uv=False))
+        output.SetFromVector(self._sigma.Eval(context))
 
     def _calc_condition_number(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector([np.linalg.cond(self._mass_matrix(context))])
+        output.SetFromVector([_condition(self._sigma.Eval(context), self._M.Eval(context))])
 
     def _calc_estimated_condition_number(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector([np.linalg.cond(self._estimated_mass_matrix(context))])
+        output.SetFromVector([_condition(self._sigma_hat.Eval(context), self._M_hat.Eval(context))])
 
     def _calc_estimated_min_eigenvalue(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector([np.linalg.eigvalsh(self._estimated_mass_matrix(context))[0]])
+        output.SetFromVector([np.linalg.eigvalsh(self._M_hat.Eval(context))[0]])
 
     def _calc_condition_bound(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector([self._condition_bound])
+
+
+def _condition(singular_values: np.ndarray, matrix: np.ndarray) -> float:
+    """``numpy.linalg.cond(matrix)`` from its singular values (the same division, the same inf for a
+    singular matrix): the monitor computes the SVD once for both outputs."""
+    with np.errstate(all="ignore"):
+        ratio = singular_values[0] / singular_values[-1]
+    return float("inf") if np.isnan(ratio) and not np.isnan(matrix).any() else float(ratio)
 
 
 def estimated_min_eigenvalues(plant: MultibodyPlant, q, estimate) -> np.ndarray:

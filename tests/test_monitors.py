@@ -407,3 +407,35 @@ def test_estimated_min_eigenvalues_from_the_logs_equal_the_monitor_bit_for_bit_a
         monitors.estimated_min_eigenvalues(plant, logs["q"], logs["estimate"][:-1])
     with pytest.raises(ValueError, match="q"):
         monitors.estimated_min_eigenvalues(plant, logs["q"][:, :6], logs["estimate"])
+
+
+def test_monitor_outputs_equal_numpy_on_drakes_mass_matrix_and_follow_each_input():
+    plant = models.make_control_plant("lbr4p")
+    monitor = InertiaConditioningMonitor(plant)
+    context = monitor.CreateDefaultContext()
+    rng = np.random.default_rng(3)
+    reference = plant.CreateDefaultContext()
+
+    def expect(x, a):
+        plant.SetPositionsAndVelocities(reference, x)
+        M = plant.CalcMassMatrix(reference)
+        outputs = {name: monitor.GetOutputPort(name).Eval(context) for name in
+                   ("singular_values", "condition_number", "estimated_condition_number", "estimated_min_eigenvalue")}  # fmt: skip
+        np.testing.assert_array_equal(outputs["singular_values"], np.linalg.svd(M, compute_uv=False))
+        assert outputs["condition_number"][0] == np.linalg.cond(M)
+        assert outputs["estimated_condition_number"][0] == np.linalg.cond(M + np.diag(a))
+        assert outputs["estimated_min_eigenvalue"][0] == np.linalg.eigvalsh(M + np.diag(a))[0]
+
+    for _ in range(3):  # a new state, then a new estimate alone: every output follows the input it depends on
+        x, a = rng.uniform(-1, 1, 14), rng.uniform(-0.5, 0.5, 7)
+        monitor.GetInputPort("estimated_state").FixValue(context, x)
+        monitor.GetInputPort("actuator_inertia_estimate").FixValue(context, a)
+        expect(x, a)
+        a = rng.uniform(0.0, 0.5, 7)
+        monitor.GetInputPort("actuator_inertia_estimate").FixValue(context, a)
+        expect(x, a)
+    M = plant.CalcMassMatrix(reference)
+    indefinite = np.full(7, -np.linalg.eigvalsh(M)[3])  # M + diag(a) indefinite: cond is still sigma_max / sigma_min
+    monitor.GetInputPort("actuator_inertia_estimate").FixValue(context, indefinite)
+    expect(x, indefinite)
+    assert monitor.GetOutputPort("estimated_min_eigenvalue").Eval(context)[0] < 0
