@@ -409,7 +409,7 @@ class InertiaConditioningMonitor(LeafSystem):
 
     ``plant`` is the model whose ``M`` is reported (for the ACPP paper's figs 5-6: the nominal, link-only
     model). Outputs are computed when evaluated (e.g. by a logger), with direct feedthrough; all of one sample
-    share one evaluation of ``M`` and one SVD of each matrix (cache entries on the inputs).
+    come from one evaluation of ``M`` and one SVD of each matrix (a cache entry on the inputs).
 
     .. pydrake_system::
 
@@ -444,17 +444,15 @@ class InertiaConditioningMonitor(LeafSystem):
         self._terms = RigidBodyTerms(plant)
         n = self._terms.num_velocities
         self._state = self.DeclareVectorInputPort("estimated_state", 2 * n)
-        self._M = self._declare_cached("mass_matrix", self._calc_mass_matrix, [self._state])
-        self._sigma = self._declare_cached("singular_values", self._calc_sigma, [self._state])
-        self.DeclareVectorOutputPort("singular_values", n, self._calc_singular_values)
-        self.DeclareVectorOutputPort("condition_number", 1, self._calc_condition_number)
+        self._estimate = self.DeclareVectorInputPort("actuator_inertia_estimate", n) if with_estimate else None
+        inputs = {self.input_port_ticket(port.get_index()) for port in (self._state, self._estimate) if port is not None}
+        producer = ValueProducer(allocate=lambda: Value[object](None), calc=lambda context, value: value.set_value(self._calc_spectra(context)))
+        self._spectra = self.DeclareCacheEntry("spectra", producer, inputs)
+        self.DeclareVectorOutputPort("singular_values", n, self._output("singular_values"))
+        self.DeclareVectorOutputPort("condition_number", 1, self._output("condition_number"))
         if with_estimate:
-            self._estimate = self.DeclareVectorInputPort("actuator_inertia_estimate", n)
-            inputs = [self._state, self._estimate]
-            self._M_hat = self._declare_cached("estimated_mass_matrix", self._calc_estimated_mass_matrix, inputs)
-            self._sigma_hat = self._declare_cached("estimated_singular_values", self._calc_sigma_hat, inputs)
-            self.DeclareVectorOutputPort("estimated_condition_number", 1, self._calc_estimated_condition_number)
-            self.DeclareVectorOutputPort("estimated_min_eigenvalue", 1, self._calc_estimated_min_eigenvalue)
+            self.DeclareVectorOutputPort("estimated_condition_number", 1, self._output("estimated_condition_number"))
+            self.DeclareVectorOutputPort("estimated_min_eigenvalue", 1, self._output("estimated_min_eigenvalue"))
         self._condition_bound = condition_bound
         if condition_bound is not None:
             self.DeclareVectorOutputPort(
@@ -464,41 +462,28 @@ class InertiaConditioningMonitor(LeafSystem):
                 prerequisites_of_calc={self.nothing_ticket()},
             )
 
-    def _declare_cached(self, description: str, calc, ports):
-        """A cache entry holding ``calc(context)``, recomputed only when one of ``ports`` changes: every output
-        of one sample shares one ``M`` and one SVD of each matrix."""
-        producer = ValueProducer(allocate=lambda: Value[object](None), calc=lambda context, value: value.set_value(calc(context)))
-        return self.DeclareCacheEntry(description, producer, {self.input_port_ticket(port.get_index()) for port in ports})
-
     @property
     def condition_bound(self) -> float | None:
         """The constant of ``estimated_condition_number_bound``, or None without that output."""
         return self._condition_bound
 
-    def _calc_mass_matrix(self, context: Context) -> np.ndarray:
+    def _calc_spectra(self, context: Context) -> dict:
+        """Every output of one sample from one ``M`` and one SVD of each matrix (a cache entry on the inputs)."""
         self._terms.set_full_state(self._state.Eval(context))
-        return self._terms.mass_matrix()
+        M = self._terms.mass_matrix()
+        sigma = np.linalg.svd(M, compute_uv=False)
+        spectra = {"singular_values": sigma, "condition_number": [_condition(sigma, M)]}
+        if self._estimate is not None:
+            M_hat = M + np.diag(self._estimate.Eval(context))
+            spectra["estimated_condition_number"] = [_condition(np.linalg.svd(M_hat, compute_uv=False), M_hat)]
+            spectra["estimated_min_eigenvalue"] = [np.linalg.eigvalsh(M_hat)[0]]
+        return spectra
 
-    def _calc_sigma(self, context: Context) -> np.ndarray:
-        return np.linalg.svd(self._M.Eval(context), compute_uv=False)
+    def _output(self, name: str):
+        def calc(context: Context, output: BasicVector) -> None:
+            output.SetFromVector(self._spectra.Eval(context)[name])
 
-    def _calc_estimated_mass_matrix(self, context: Context) -> np.ndarray:
-        return self._M.Eval(context) + np.diag(self._estimate.Eval(context))
-
-    def _calc_sigma_hat(self, context: Context) -> np.ndarray:
-        return np.linalg.svd(self._M_hat.Eval(context), compute_uv=False)
-
-    def _calc_singular_values(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector(self._sigma.Eval(context))
-
-    def _calc_condition_number(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector([_condition(self._sigma.Eval(context), self._M.Eval(context))])
-
-    def _calc_estimated_condition_number(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector([_condition(self._sigma_hat.Eval(context), self._M_hat.Eval(context))])
-
-    def _calc_estimated_min_eigenvalue(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector([np.linalg.eigvalsh(self._M_hat.Eval(context))[0]])
+        return calc
 
     def _calc_condition_bound(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector([self._condition_bound])

@@ -141,6 +141,8 @@ class JointSpaceRun:
 
     def execute(self) -> dict[str, np.ndarray]:
         """Builds and simulates the run; returns its logs (see :func:`acpp_drake.diagrams.simulate`)."""
+        if not isinstance(self.monitor, bool):
+            raise TypeError(f"monitor: expected a bool, got {type(self.monitor).__name__}")
         controller = self.make_controller()
         controller.set_name(self.name)
         loop = build_joint_space_loop(

@@ -68,6 +68,8 @@ def test_an_error_names_its_run_and_bad_arguments_are_refused(tmp_path):
         execute_all(specs(1), workers=1, resume=True)
     with pytest.raises(TypeError, match="^executor: "):
         execute_all(specs(1), executor="cluster")
+    with pytest.raises(TypeError, match="^monitor: expected a bool"):
+        dataclasses.replace(specs(1)[0], monitor="no").execute()
 
 
 def final_state(scale, logs):
@@ -101,3 +103,12 @@ def test_a_reducer_that_cannot_be_keyed_by_its_code_is_refused_before_any_run(tm
     with pytest.raises(TypeError, match="^reduce: expected a module-level function"):
         execute_all(specs(1), workers=1, progress=None, reduce=lambda logs: logs, store=store)
     assert store.computed == [] and not list((tmp_path / "runs").iterdir())
+
+
+def test_a_run_without_the_monitor_logs_the_same_motion_and_estimates_and_no_conditioning():
+    spec = dataclasses.replace(specs(1)[0], name="acpp", controller="acpp", initial_estimate=(0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02))
+    watched, bare = spec.execute(), dataclasses.replace(spec, monitor=False).execute()
+    assert "estimated_min_eigenvalue" in watched and "condition_number" in watched
+    assert not {"estimated_min_eigenvalue", "condition_number", "singular_values"} & set(bare)
+    for key in ("q", "v", "torque", "estimate"):
+        np.testing.assert_array_equal(bare[key], watched[key])
