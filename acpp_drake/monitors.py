@@ -502,7 +502,7 @@ def estimated_min_eigenvalues(plant: MultibodyPlant, q, estimate) -> np.ndarray:
     ``estimate``), with ``M`` of ``plant``: the :class:`InertiaConditioningMonitor`'s
     ``estimated_min_eigenvalue`` computed after a run from its ``q`` and ``estimate`` logs, equal to it bit for
     bit (the same matrices, the same ``eigvalsh``). A loop run without the monitor (whose Python outputs cost
-    ~50-100 us per logged sample) gets the same number this way, for ~5 us per sample."""
+    ~60 us per logged sample) gets the same number this way, for ~5 us per sample."""
     validation.finalized_plant(plant)
     n = plant.num_positions()
     q, estimate = np.asarray(q, dtype=float), np.asarray(estimate, dtype=float)
