@@ -12,9 +12,9 @@ import numbers
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.common.value import Value
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import BodyIndex
-from pydrake.common.value import Value
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, ValueProducer
 
 from acpp_drake import validation
@@ -502,7 +502,7 @@ def estimated_min_eigenvalues(plant: MultibodyPlant, q, estimate) -> np.ndarray:
     ``estimate``), with ``M`` of ``plant``: the :class:`InertiaConditioningMonitor`'s
     ``estimated_min_eigenvalue`` computed after a run from its ``q`` and ``estimate`` logs, equal to it bit for
     bit (the same matrices, the same ``eigvalsh``). A loop run without the monitor (whose Python outputs cost
-    ~60 us per logged sample) gets the same number this way, for ~5 us per sample."""
+    ~60 us per logged sample) gets the same number this way, for ~5-10 us per sample."""
     validation.finalized_plant(plant)
     n = plant.num_positions()
     q, estimate = np.asarray(q, dtype=float), np.asarray(estimate, dtype=float)
@@ -512,9 +512,7 @@ def estimated_min_eigenvalues(plant: MultibodyPlant, q, estimate) -> np.ndarray:
         raise ValueError(f"estimate: expected shape ({q.shape[0]}, {plant.num_velocities()}), got {estimate.shape}")
     context = plant.CreateDefaultContext()
     matrices = np.empty((q.shape[0], n, n))
-    for k, row in enumerate(q):
+    for k, (row, a_hat) in enumerate(zip(q, estimate)):
         plant.SetPositions(context, row)
-        matrices[k] = plant.CalcMassMatrix(context)
-    index = np.arange(n)
-    matrices[:, index, index] += estimate
+        matrices[k] = plant.CalcMassMatrix(context) + np.diag(a_hat)  # as the monitor forms M_hat
     return np.linalg.eigvalsh(matrices)[:, 0]

@@ -63,7 +63,7 @@ class JointSpaceRun:
     true plant, ``effects`` (:class:`~acpp_drake.plant_effects.PlantEffects`) its imperfections. ``compiled`` runs the law as Drake C++ systems (:mod:`acpp_drake.compiled`; IDFL, PD and
     the adaptive laws), equal to the Python law to round-off. ``monitor`` logs the
     :class:`~acpp_drake.monitors.InertiaConditioningMonitor` (conditioning of ``M``, in Python at every
-    logged sample: ~60 us, about a third of a compiled 1 kHz run); a study that needs only the smallest
+    logged sample: ~60 us, close to half of a compiled 1 kHz run); a study that needs only the smallest
     eigenvalue of ``M + diag(a_hat)`` leaves it out and computes that from the logs
     (:func:`~acpp_drake.monitors.estimated_min_eigenvalues`, the same numbers).
     """

@@ -58,7 +58,7 @@ class RobustnessExperimentConfig:
     max_position_noise: float = 1.0e-4
     max_velocity_noise: float = 1.0e-3
     effort_limits: bool = True
-    controllers: list[str] = field(default_factory=lambda: ["idfl", "pd", "acpp", "acpp_box", "adaptive", "slotine_li_natural"])
+    controllers: list[str] = field(default_factory=lambda: ["idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "slotine_li_gradient", "slotine_li_natural"])
     q0: list[float] = field(default_factory=lambda: [0.0, np.pi / 6, 0.0, -5 * np.pi / 9, 0.0, 0.0, 0.0])
     q_d: list[float] = field(default_factory=lambda: [0.0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0.0, 0.0, 0.0])
     kp: float = 9.0
@@ -183,12 +183,15 @@ def wilson(successes: int, total: int) -> list[float]:
     return [float(max(0.0, centre - half)), float(min(1.0, centre + half))]
 
 
-def outcome_arrays(q_d, logs) -> dict[str, np.ndarray]:
+def outcome_arrays(q_d, model, logs) -> dict[str, np.ndarray]:
     """What the study keeps of one run, computed where the run ran (``execute_all``'s ``reduce``): NaN
     stands for "none" (no settling, no estimate). The runs have no monitor (:func:`make_run`): the smallest
-    eigenvalue of ``M + diag(a_hat)`` (the link-only model's ``M``, as the monitor's) comes from the logs."""
-    if "estimate" in logs:
-        logs = {**logs, "estimated_min_eigenvalue": estimated_min_eigenvalues(_control_plant(), logs["q"], logs["estimate"])}
+    eigenvalue of ``M + diag(a_hat)`` (``M`` of the link-only model of ``model``, as the monitor's) comes from
+    the logs. Everything it calls is importable by name: a remote Dask worker unpickles it from this script
+    (run as ``__main__``) by value (a plant cached in a module global here would not travel)."""
+    if "estimate" in logs and "estimated_min_eigenvalue" not in logs:
+        plant = models.make_control_plant(model)
+        logs = {**logs, "estimated_min_eigenvalue": estimated_min_eigenvalues(plant, logs["q"], logs["estimate"])}
     summary = joint_space_summary(logs, np.asarray(q_d))
     settling, eig = summary["settling_time_1e-3"], summary.get("min_eig_M_plus_estimate")
     return {
@@ -198,11 +201,6 @@ def outcome_arrays(q_d, logs) -> dict[str, np.ndarray]:
         "min_estimate": np.array(float(logs["estimate"].min()) if "estimate" in logs else np.nan),
         "min_eig_M_plus_estimate": np.array(np.nan if eig is None else eig),
     }
-
-
-@functools.cache
-def _control_plant():
-    return models.make_control_plant("lbr4p")
 
 
 def run_outcome(kept) -> dict:
@@ -236,7 +234,7 @@ def execute(prepared) -> None:
     with executor_for(arguments.dask) as executor:
         kept = runs.execute_all(specs, workers=config.workers, executor=executor, store=store, resume=arguments.resume,
                                 record_failures=True, progress=progress_printer(len(specs)),
-                                reduce=functools.partial(outcome_arrays, tuple(config.q_d)))  # fmt: skip
+                                reduce=functools.partial(outcome_arrays, tuple(config.q_d), specs[0].model))  # fmt: skip
     outcomes = {spec.name: run_outcome(kept[spec.name]) for spec in specs}
     results = summarize(config, draws, outcomes, store)
     figures(config, draws, outcomes, results, out)

@@ -186,8 +186,8 @@ def test_robustness_smoke_on_processes_and_dask_gives_the_same_results_and_resum
         assert set(a.files) == {"settling_time", "final_error", "saturated_samples", "min_estimate", "min_eig_M_plus_estimate"}
         assert all(np.array_equal(a[key], b[key], equal_nan=True) for key in a.files)
     results = json.loads((local / "results.json").read_text())
-    assert results["study"] == {"draws": 2, "computed": 12, "reused": 0, "failed": results["study"]["failed"]}
-    assert set(results["per_controller"]) == {"idfl", "pd", "acpp", "acpp_box", "adaptive", "slotine_li_natural"}
+    assert results["study"] == {"draws": 2, "computed": 16, "reused": 0, "failed": results["study"]["failed"]}
+    assert set(results["per_controller"]) == {"idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "slotine_li_gradient", "slotine_li_natural"}
     for entry in results["per_controller"].values():
         assert 0.0 <= entry["success_rate_ci95"][0] <= entry["success_rate"] <= entry["success_rate_ci95"][1] <= 1.0
     assert results["per_period"]["T"] == [0.001, 0.005, 0.01, 0.025, 0.05]
@@ -196,7 +196,7 @@ def test_robustness_smoke_on_processes_and_dask_gives_the_same_results_and_resum
     resumed = run("robustness_lbr4p.py", "--smoke", "--resume", "--out", local)
     assert resumed.returncode == 0, resumed.stderr
     again = json.loads((local / "results.json").read_text())
-    assert again["study"]["computed"] == 0 and again["study"]["reused"] == 12
+    assert again["study"]["computed"] == 0 and again["study"]["reused"] == 16
     assert again["runs"] == results["runs"] and again["per_controller"] == results["per_controller"]
 
 
@@ -220,3 +220,35 @@ def test_task_space_smoke_writes_every_output_and_the_natural_law_stays_physical
     assert runs["khatib_exact"]["rms_task_error_last_5s"] < runs["khatib_wrong"]["rms_task_error_last_5s"]
     assert runs["slotine_li_frozen"]["relative_model_error_final"] == runs["slotine_li_frozen"]["relative_model_error_initial"] > 0.3
     assert runs["slotine_li_exact"]["relative_model_error_final"] == 0.0
+
+
+def test_robustness_smoke_on_a_separate_dask_scheduler_and_worker(tmp_path):
+    """The README's cluster recipe: a worker that has not imported the experiment script unpickles its
+    reducer by value (a module-level cache in the script once broke every run there)."""
+    pytest.importorskip("distributed")
+    scheduler_file = tmp_path / "scheduler.json"
+    scheduler = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--scheduler-file", str(scheduler_file), "--port", "0", "--no-dashboard"],
+        cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    worker = None
+    try:
+        deadline = time.perf_counter() + 60.0
+        while not scheduler_file.exists() and time.perf_counter() < deadline:
+            time.sleep(0.2)
+        address = json.loads(scheduler_file.read_text())["address"]
+        worker = subprocess.Popen(
+            [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1", "--no-dashboard"],
+            cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        result = run("robustness_lbr4p.py", "--smoke", "--dask", address, "--out", tmp_path / "out")
+        assert result.returncode == 0, result.stderr
+        results = json.loads((tmp_path / "out" / "results.json").read_text())
+        assert results["study"]["computed"] == 16
+        assert not [name for name, entry in results["runs"].items() if entry["failed"] and "serializ" in entry["failed"]]
+        assert any(entry["min_eig_M_plus_estimate"] is not None for entry in results["runs"].values())
+    finally:
+        for process in (worker, scheduler):
+            if process is not None:
+                process.terminate()
+                process.wait(timeout=30)

@@ -403,9 +403,9 @@ def test_estimated_min_eigenvalues_from_the_logs_equal_the_monitor_bit_for_bit_a
         plant.SetPositions(context, logs["q"][k])
         eigenvalues = np.linalg.eigvals(plant.CalcMassMatrix(context) + np.diag(logs["estimate"][k])).real
         assert minimum[k] == pytest.approx(eigenvalues.min(), rel=1e-12)
-    with pytest.raises(ValueError, match="estimate"):
+    with pytest.raises(ValueError, match="^estimate: "):
         monitors.estimated_min_eigenvalues(plant, logs["q"], logs["estimate"][:-1])
-    with pytest.raises(ValueError, match="q"):
+    with pytest.raises(ValueError, match="^q: "):
         monitors.estimated_min_eigenvalues(plant, logs["q"][:, :6], logs["estimate"])
 
 
@@ -426,7 +426,7 @@ def test_monitor_outputs_equal_numpy_on_drakes_mass_matrix_and_follow_each_input
         assert outputs["estimated_condition_number"][0] == np.linalg.cond(M + np.diag(a))
         assert outputs["estimated_min_eigenvalue"][0] == np.linalg.eigvalsh(M + np.diag(a))[0]
 
-    for _ in range(3):  # a new state, then a new estimate alone: every output follows the input it depends on
+    for _ in range(3):  # both inputs, the estimate alone, the state alone: every output follows each input
         x, a = rng.uniform(-1, 1, 14), rng.uniform(-0.5, 0.5, 7)
         monitor.GetInputPort("estimated_state").FixValue(context, x)
         monitor.GetInputPort("actuator_inertia_estimate").FixValue(context, a)
@@ -434,8 +434,23 @@ def test_monitor_outputs_equal_numpy_on_drakes_mass_matrix_and_follow_each_input
         a = rng.uniform(0.0, 0.5, 7)
         monitor.GetInputPort("actuator_inertia_estimate").FixValue(context, a)
         expect(x, a)
+        x = rng.uniform(-1, 1, 14)
+        monitor.GetInputPort("estimated_state").FixValue(context, x)
+        expect(x, a)
     M = plant.CalcMassMatrix(reference)
     indefinite = np.full(7, -np.linalg.eigvalsh(M)[3])  # M + diag(a) indefinite: cond is still sigma_max / sigma_min
     monitor.GetInputPort("actuator_inertia_estimate").FixValue(context, indefinite)
     expect(x, indefinite)
     assert monitor.GetOutputPort("estimated_min_eigenvalue").Eval(context)[0] < 0
+
+
+@pytest.mark.parametrize(
+    "matrix",
+    [np.diag([3.0, 2.0, 0.0]), np.zeros((3, 3)), np.ones((3, 3)), np.array([[1e-310]]), np.diag([1.0, np.inf, 2.0]), np.diag([5.0, 1.0, 1e-300])],
+    ids=["singular", "zero", "rank_one", "denormal_1x1", "infinite", "tiny"],
+)
+def test_condition_from_singular_values_equals_numpys_cond(matrix):
+    with np.errstate(all="ignore"):
+        expected = np.linalg.cond(matrix)
+        got = monitors._condition(np.linalg.svd(matrix, compute_uv=False), matrix)
+    assert got == expected or (np.isnan(got) and np.isnan(expected))

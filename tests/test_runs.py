@@ -108,7 +108,7 @@ def test_a_reducer_that_cannot_be_keyed_by_its_code_is_refused_before_any_run(tm
 def test_a_run_without_the_monitor_logs_the_same_motion_and_estimates_and_no_conditioning():
     spec = dataclasses.replace(specs(1)[0], name="acpp", controller="acpp", initial_estimate=(0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02))
     watched, bare = spec.execute(), dataclasses.replace(spec, monitor=False).execute()
-    assert "estimated_min_eigenvalue" in watched and "condition_number" in watched
-    assert not {"estimated_min_eigenvalue", "condition_number", "singular_values"} & set(bare)
+    assert set(watched) - set(bare) == {"singular_values", "condition_number", "estimated_condition_number", "estimated_min_eigenvalue"}
+    assert set(bare) <= set(watched)
     for key in ("q", "v", "torque", "estimate"):
         np.testing.assert_array_equal(bare[key], watched[key])

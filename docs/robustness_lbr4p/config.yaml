@@ -9,7 +9,8 @@ payload_center_of_mass: [0.0, 0.0, 0.05]
 max_position_noise: 0.0001
 max_velocity_noise: 0.001
 effort_limits: true
-controllers: [idfl, pd, acpp, acpp_box, adaptive, slotine_li_natural]
+controllers: [idfl, pd, acpp, acpp_box, acpp_natural, adaptive, slotine_li_gradient,
+  slotine_li_natural]
 q0: [0.0, 0.5235987755982988, 0.0, -1.7453292519943295, 0.0, 0.0, 0.0]
 q_d: [0.0, 1.5707963267948966, -1.5707963267948966, -1.7453292519943295, 0.0, 0.0,
   0.0]

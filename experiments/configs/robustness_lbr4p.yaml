@@ -11,7 +11,7 @@ payload_center_of_mass: [0.0, 0.0, 0.05]
 max_position_noise: 1.0e-4            # rad; each draw takes a fraction of both maxima
 max_velocity_noise: 1.0e-3            # rad/s
 effort_limits: true
-controllers: [idfl, pd, acpp, acpp_box, adaptive, slotine_li_natural]
+controllers: [idfl, pd, acpp, acpp_box, acpp_natural, adaptive, slotine_li_gradient, slotine_li_natural]
 kp: 9.0
 kv: 6.0
 alpha: 1.5
