@@ -314,7 +314,7 @@ def figures(config, draws, outcomes, results, out: Path) -> None:
     positions = [i for i, values in enumerate(data) if len(values) > 1]
     if positions:
         axis.violinplot([data[i] for i in positions], positions=positions, showmedians=True)
-    axis.set_xticks(range(len(config.controllers)), config.controllers)
+    axis.set_xticks(range(len(config.controllers)), config.controllers, rotation=30, ha="right")
     axis.set(ylabel="settling time to 1e-3 rad [s] (successful runs)", title="Settling-time distributions")
     axis.grid(alpha=0.3)
     figure.tight_layout()
