@@ -20,7 +20,7 @@ from acpp_drake import models, validation
 from acpp_drake.compiled import CompiledController, compile_controller
 from acpp_drake.controllers import SampledInverseDynamicsController
 from acpp_drake.monitors import InertiaConditioningMonitor
-from acpp_drake.plant_effects import MeasuredState, PlantEffects, apply_damping, effort_limits
+from acpp_drake.plant_effects import MeasuredState, PlantEffects, apply_damping, effort_limits, saturated_samples
 from acpp_drake.trajectories import JointTrajectorySource
 
 ESTIMATE_PORT = "actuator_inertia_estimate"
@@ -365,7 +365,7 @@ def simulate(
 
     logs = read_logs(loop.loggers, context, n)
     if loop.effort_limits is not None:  # samples at which each actuator's applied torque is at its limit
-        logs["saturated_samples"] = np.count_nonzero(np.abs(logs["applied_torque"]) >= loop.effort_limits * (1 - 1e-12), axis=0)
+        logs["saturated_samples"] = saturated_samples(logs["applied_torque"], loop.effort_limits)
     for name, values in logs.items():
         if not np.all(np.isfinite(values)):
             raise RuntimeError(f"{loop.controller.get_name()}: the log '{name}' holds non-finite values")

@@ -78,6 +78,12 @@ def effort_limits(plant: MultibodyPlant, effects: PlantEffects) -> np.ndarray:
     return validation.positive_vector(effects.effort_limits, plant.num_actuators(), "effort_limits")
 
 
+def saturated_samples(applied_torque: np.ndarray, limits: np.ndarray) -> np.ndarray:
+    """Per actuator, the number of samples (rows of ``applied_torque``) at which the applied torque is at its
+    effort limit (to 1e-12 relative: the saturation returns the limit itself)."""
+    return np.count_nonzero(np.abs(applied_torque) >= limits * (1 - 1e-12), axis=0)
+
+
 def apply_damping(plant: MultibodyPlant, plant_context, damping) -> None:
     """Sets each one-velocity joint's viscous damping (a parameter of the plant's context; Drake fixes the
     default at ``Finalize``) from ``damping``, one value per generalized velocity."""

@@ -21,6 +21,7 @@ from pydrake.systems.framework import DiagramBuilder
 from acpp_drake import cli, lcm, models
 from acpp_drake.config import dump_config
 from acpp_drake.diagrams import log_outputs, read_logs, write_replay
+from acpp_drake.plant_effects import saturated_samples
 from lcm_loop import DEFAULT_CONFIG, LcmLoopConfig, check_config, lcm_url_option, make_lcm  # this folder's shared config
 
 PROGRAM = "lcm_station.py"
@@ -73,7 +74,7 @@ def execute(prepared) -> None:
         "wall_time_s": wall,
         "final_q": [float(x) for x in logs["q"][-1]],
         "final_error_norm": float(np.linalg.norm(logs["q"][-1] - np.array(config.q_d))),
-        "samples_at_effort_limit": [int(c) for c in np.count_nonzero(np.abs(logs["applied_torque"]) >= limits * (1 - 1e-12), axis=0)],
+        "samples_at_effort_limit": [int(c) for c in saturated_samples(logs["applied_torque"], limits)],
     }
     (out / "logs").mkdir(exist_ok=True)
     np.savez_compressed(out / "logs" / "station.npz", **logs)
