@@ -1,14 +1,27 @@
 """Experiment configs: flat dataclasses read from YAML with every key checked by name and type."""
 
-from __future__ import annotations
-
 import dataclasses
 import types
 import typing
 from pathlib import Path
 
+import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load
+
+
+@dataclasses.dataclass
+class AcppSetPointGains:
+    """The ACPP paper's section 4 set-point and gains (angles in rad, inertias in kg m^2): the keys every
+    experiment on that task shares; each experiment's config dataclass derives from it and adds its own."""
+
+    q_d: list[float] = dataclasses.field(default_factory=lambda: [0.0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0.0, 0.0, 0.0])
+    kp: float = 9.0
+    kv: float = 6.0
+    alpha: float = 1.5
+    adaptation_gain: float = 0.15
+    beta: float = 0.015
+    initial_estimate: list[float] = dataclasses.field(default_factory=lambda: [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02])
 
 
 def _describe(value) -> str:

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from acpp_drake import cli, models, plotting, runs
-from acpp_drake.config import dump_config
+from acpp_drake.config import AcppSetPointGains, dump_config
 from acpp_drake.metrics import joint_space_summary
 from acpp_drake.validation import positive_scalar, vector
 
@@ -32,17 +32,10 @@ DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "acpp_lbr4p.yaml"
 
 
 @dataclass
-class AcppExperimentConfig:
+class AcppExperimentConfig(AcppSetPointGains):
     """Defaults are the paper's section 4 set-up (angles in rad, inertias in kg m^2, times in s)."""
 
     q0: list[float] = field(default_factory=lambda: [0.0, np.pi / 6, 0.0, -5 * np.pi / 9, 0.0, 0.0, 0.0])
-    q_d: list[float] = field(default_factory=lambda: [0.0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0.0, 0.0, 0.0])
-    kp: float = 9.0
-    kv: float = 6.0
-    alpha: float = 1.5
-    adaptation_gain: float = 0.15
-    beta: float = 0.015
-    initial_estimate: list[float] = field(default_factory=lambda: [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02])
     period: float = 0.025
     duration: float = 50.0
     actuator_set: str = "ott2008"

@@ -31,7 +31,7 @@ from pydrake.systems.analysis import Simulator  # noqa: E402
 
 from acpp_drake import cli, lcm, runs  # noqa: E402
 from acpp_drake.compiled import COMPILABLE, compile_controller  # noqa: E402
-from acpp_drake.config import dump_config  # noqa: E402
+from acpp_drake.config import AcppSetPointGains, dump_config  # noqa: E402
 from acpp_drake.diagrams import write_replay  # noqa: E402
 from acpp_drake.metrics import joint_space_summary  # noqa: E402
 from acpp_drake.plant_effects import PlantEffects  # noqa: E402
@@ -42,19 +42,12 @@ DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_loop.yaml"
 
 
 @dataclass
-class LcmLoopConfig:
+class LcmLoopConfig(AcppSetPointGains):
     """The ACPP paper's section 4 set-up at T = 5 ms (angles in rad, inertias in kg m^2, times in s); read
     by lcm_loop.py, lcm_station.py and lcm_controller.py alike."""
 
     q0: list[float] = field(default_factory=lambda: [0.0, np.pi / 6, 0.0, -5 * np.pi / 9, 0.0, 0.0, 0.0])
-    q_d: list[float] = field(default_factory=lambda: [0.0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0.0, 0.0, 0.0])
     controller: str = "acpp"
-    kp: float = 9.0
-    kv: float = 6.0
-    alpha: float = 1.5
-    adaptation_gain: float = 0.15
-    beta: float = 0.015
-    initial_estimate: list[float] = field(default_factory=lambda: [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02])
     period: float = 0.005
     duration: float = 20.0
     actuator_set: str = "ott2008"

@@ -29,7 +29,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from acpp_drake import cli, models, runs  # noqa: E402
-from acpp_drake.config import dump_config  # noqa: E402
+from acpp_drake.config import AcppSetPointGains, dump_config  # noqa: E402
 from acpp_drake.metrics import joint_space_summary  # noqa: E402
 from acpp_drake.monitors import estimated_min_eigenvalues  # noqa: E402
 from acpp_drake.plant_effects import PlantEffects  # noqa: E402
@@ -44,7 +44,7 @@ LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
 
 
 @dataclass
-class RobustnessExperimentConfig:
+class RobustnessExperimentConfig(AcppSetPointGains):
     """SI units; the task and gains are the ACPP paper's."""
 
     draws: int = 100
@@ -60,14 +60,7 @@ class RobustnessExperimentConfig:
     effort_limits: bool = True
     controllers: list[str] = field(default_factory=lambda: ["idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "slotine_li_gradient", "slotine_li_natural"])
     q0: list[float] = field(default_factory=lambda: [0.0, np.pi / 6, 0.0, -5 * np.pi / 9, 0.0, 0.0, 0.0])
-    q_d: list[float] = field(default_factory=lambda: [0.0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0.0, 0.0, 0.0])
-    kp: float = 9.0
-    kv: float = 6.0
-    alpha: float = 1.5
-    adaptation_gain: float = 0.15
-    beta: float = 0.015
     beta_max: float = 5.0
-    initial_estimate: list[float] = field(default_factory=lambda: [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02])
     parameter_gain: float = 1.0
     max_step: float = 0.02
     compiled: bool = True

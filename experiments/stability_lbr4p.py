@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from acpp_drake import analysis, cli, runs  # noqa: E402
-from acpp_drake.config import dump_config  # noqa: E402
+from acpp_drake.config import AcppSetPointGains, dump_config  # noqa: E402
 from acpp_drake.validation import positive_scalar, vector  # noqa: E402
 
 PROGRAM = "stability_lbr4p.py"
@@ -31,16 +31,9 @@ LAWS = ("idfl", "pd", "acpp")
 
 
 @dataclass
-class StabilityExperimentConfig:
+class StabilityExperimentConfig(AcppSetPointGains):
     """The ACPP paper's set-point and gains; periods in s."""
 
-    q_d: list[float] = field(default_factory=lambda: [0.0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0.0, 0.0, 0.0])
-    kp: float = 9.0
-    kv: float = 6.0
-    alpha: float = 1.5
-    adaptation_gain: float = 0.15
-    beta: float = 0.015
-    initial_estimate: list[float] = field(default_factory=lambda: [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02])
     periods: list[float] = field(default_factory=lambda: [0.005, 0.025, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8])
     search_lower: float = 0.1
     search_upper: float = 0.8
