@@ -10,12 +10,15 @@ stacked inputs ``u = [q; v; q_d; v_d; qddot_d]`` (so each law's linear algebra i
 - The adaptive law (9) with every projection: one ``MatrixGain`` forms the inputs of one ``InverseDynamics``
   of a *doubled* plant (two copies of the control plant, gravity off in the second) whose output is
   ``ID(qddot_r, (v + qdot_r)/2) + g`` and ``C((v - qdot_r)/2) (v - qdot_r)/2``, so their difference is
-  ``M qddot_r + C(q, v) qdot_r + g`` (the polarisation of :mod:`acpp_drake.dynamics`, ERRATA A2); the
-  elementwise products and the projection are one ``SymbolicVectorSystem`` feeding a discrete
-  ``AffineSystem`` register ``[tau; a_hat]`` (period T: ``x+ = input``, no algebraic loop); the register
-  holds ``a_hat`` itself, so the positive projection's "exactly beta" survives (a deviation from
-  ``a_hat[0]`` would round it). The positive projection is a nested ``if_then_else`` of single conditions (an AND is
-  not differentiable under AutoDiff); the box is ``min``/``max``; the natural step ``a exp(.)``.
+  ``M qddot_r + C(q, v) qdot_r + g`` (the polarisation of :mod:`acpp_drake.dynamics`, ERRATA A2). A
+  ``SymbolicVectorSystem`` computes only the nonlinear part, ``qddot_r a_hat`` (elementwise) and the next
+  ``a_hat``, from ``[qddot_r; -L_m s; a_hat]``; a discrete ``AffineSystem`` register ``[tau; a_hat]`` (period
+  T, ``x+ = B input``, no algebraic loop) adds the linear rest as its ``B``. The register holds ``a_hat``
+  itself, so the positive projection's "exactly beta" survives (a deviation from ``a_hat[0]`` would round
+  it), and feeds it back as the last block of the stacked inputs, so that one output of the ``MatrixGain``
+  is the symbolic system's whole input. The positive projection is a nested ``if_then_else`` of single
+  conditions (an AND is not differentiable under AutoDiff); the box is ``min``/``max``; the natural step
+  ``a exp(.)``.
 
 Sampling semantics are those of :class:`~acpp_drake.controllers.SampledController`: the update at
 ``t_k`` reads the inputs at ``t_k``, the torque acts over ``[t_k, t_k+1)``, zero before ``t_0``. Differences
@@ -77,7 +80,8 @@ class CompiledController(Diagram):
         self._plants = [source.control_plant]
         builder = DiagramBuilder()
         n = source.control_plant.num_velocities()
-        stack = builder.AddNamedSystem("stacked_inputs", Multiplexer([2 * n, 2 * n, n]))
+        adaptive = isinstance(source, AdaptiveActuatorInertiaController)  # its stack ends with a_hat, fed back
+        stack = builder.AddNamedSystem("stacked_inputs", Multiplexer([2 * n, 2 * n, n] + ([n] if adaptive else [])))
         builder.ExportInput(stack.get_input_port(0), "estimated_state")
         builder.ExportInput(stack.get_input_port(1), "desired_state")
         if has_desired_acceleration:
@@ -85,12 +89,11 @@ class CompiledController(Diagram):
         else:
             zero = builder.AddNamedSystem("zero_desired_acceleration", ConstantVectorSource(np.zeros(n)))
             builder.Connect(zero.get_output_port(), stack.get_input_port(2))
-        u = stack.get_output_port()
         to_actuation = source._to_actuation
-        if isinstance(source, AdaptiveActuatorInertiaController):
-            self._adaptive(builder, source, u, n, to_actuation)
+        if adaptive:
+            self._adaptive(builder, source, stack, n, to_actuation)
         else:
-            self._model_based(builder, source, u, n, to_actuation)
+            self._model_based(builder, source, stack.get_output_port(), n, to_actuation)
         builder.BuildInto(self)
         self.set_name(f"compiled_{source.get_name()}")
 
@@ -121,62 +124,70 @@ class CompiledController(Diagram):
         builder.Connect(torque, hold.get_input_port())
         builder.ExportOutput(hold.get_output_port(), "actuation")
 
-    def _adaptive(self, builder, source, u, n, to_actuation) -> None:
+    def _adaptive(self, builder, source, stack, n, to_actuation) -> None:
         doubled, position_map, velocity_map, force_map = _doubled_plant(source.control_plant)
         self._plants.append(doubled)
         L = source._linear  # rows: [q; (v + w)/2] (2n), (v - w)/2, qddot_r, feedback, -L_m s (n each)
-        mean, half, qddot_r, rest = L[: 2 * n], L[2 * n : 3 * n], L[3 * n : 4 * n], L[4 * n :]
+        mean, half, qddot_r, feedback, minus_gamma_s = L[: 2 * n], L[2 * n : 3 * n], L[3 * n : 4 * n], L[4 * n : 5 * n], L[5 * n :]
         # The doubled plant's state [q1; q2; v1; v2] = [q; q; (v + w)/2; (v - w)/2], acceleration [qddot_r; 0].
         state = np.vstack([position_map @ np.vstack([mean[:n], mean[:n]]), velocity_map @ np.vstack([mean[n:], half])])
         acceleration = velocity_map @ np.vstack([qddot_r, np.zeros_like(qddot_r)])
-        maps = builder.AddNamedSystem("linear_maps", MatrixGain(np.vstack([state, acceleration, qddot_r, rest])))
-        split = builder.AddNamedSystem("split", Demultiplexer([4 * n, 2 * n, 3 * n]))
-        builder.Connect(u, maps.get_input_port())
+        # The stacked inputs end with the register's a_hat, so that one split port is the update's whole input.
+        on_u = np.vstack([state, acceleration, qddot_r, minus_gamma_s, np.zeros((n, L.shape[1])), feedback])
+        on_a_hat = np.zeros((on_u.shape[0], n))
+        on_a_hat[8 * n : 9 * n] = np.eye(n)
+        maps = builder.AddNamedSystem("linear_maps", MatrixGain(np.hstack([on_u, on_a_hat])))
+        split = builder.AddNamedSystem("split", Demultiplexer([4 * n, 2 * n, 3 * n, n]))
+        builder.Connect(stack.get_output_port(), maps.get_input_port())
         builder.Connect(maps.get_output_port(), split.get_input_port())
         dynamics = builder.AddNamedSystem("doubled_inverse_dynamics", InverseDynamics(doubled, InverseDynamics.InverseDynamicsMode.kInverseDynamics))
         builder.Connect(split.get_output_port(0), dynamics.get_input_port_estimated_state())
         builder.Connect(split.get_output_port(1), dynamics.get_input_port_desired_acceleration())
-        # The register [tau; a_hat] is a discrete AffineSystem (x+ = input, y = x, x(0) = [0; a_hat[0]]); the
-        # law's nonlinear update is a SymbolicVectorSystem of [f; qddot_r; feedback; -L_m s; a_hat].
+        update = builder.AddNamedSystem("update", _adaptive_update(source, n))
+        builder.Connect(split.get_output_port(2), update.get_input_port())
+        # The register [tau; a_hat] is a discrete AffineSystem: x+ = B [f; feedback; qddot_r a_hat; a_hat[k+1]]
+        # with tau = F f + feedback + qddot_r a_hat (in actuator order), y = x, x(0) = [0; a_hat[0]].
+        order = np.eye(n) if to_actuation is None else to_actuation
+        B = np.zeros((2 * n, 5 * n))
+        B[:n, : 2 * n] = order @ force_map
+        B[:n, 2 * n : 3 * n] = B[:n, 3 * n : 4 * n] = order
+        B[n:, 4 * n :] = np.eye(n)
+        register_inputs = builder.AddNamedSystem("register_inputs", Multiplexer([2 * n, n, 2 * n]))
+        builder.Connect(dynamics.get_output_port_generalized_force(), register_inputs.get_input_port(0))
+        builder.Connect(split.get_output_port(3), register_inputs.get_input_port(1))
+        builder.Connect(update.get_output_port(), register_inputs.get_input_port(2))
         a0 = self.initial_estimate = source.GetOutputPort("actuator_inertia_estimate").Eval(source.CreateDefaultContext())
         register = builder.AddNamedSystem(
             "register",
             AffineSystem(
-                A=np.zeros((2 * n, 2 * n)), B=np.eye(2 * n), f0=np.zeros(2 * n), C=np.eye(2 * n), D=np.zeros((2 * n, 2 * n)),
+                A=np.zeros((2 * n, 2 * n)), B=B, f0=np.zeros(2 * n), C=np.eye(2 * n), D=np.zeros((2 * n, 5 * n)),
                 y0=np.zeros(2 * n), time_period=source.period,
             ),
         )  # fmt: skip
         register.configure_default_state(np.concatenate([np.zeros(n), a0]))  # a_hat itself: its projection is exact
+        builder.Connect(register_inputs.get_output_port(), register.get_input_port())
         outputs = builder.AddNamedSystem("outputs", Demultiplexer([n, n]))
         builder.Connect(register.get_output_port(), outputs.get_input_port())
-        update_inputs = builder.AddNamedSystem("update_inputs", Multiplexer([2 * n, 3 * n, n]))
-        builder.Connect(dynamics.get_output_port_generalized_force(), update_inputs.get_input_port(0))
-        builder.Connect(split.get_output_port(2), update_inputs.get_input_port(1))
-        builder.Connect(outputs.get_output_port(1), update_inputs.get_input_port(2))
-        update = builder.AddNamedSystem("update", _adaptive_update(source, n, force_map, to_actuation))
-        builder.Connect(update_inputs.get_output_port(), update.get_input_port())
-        builder.Connect(update.get_output_port(), register.get_input_port())
+        builder.Connect(outputs.get_output_port(1), stack.get_input_port(3))
         builder.ExportOutput(outputs.get_output_port(0), "actuation")
         builder.ExportOutput(outputs.get_output_port(1), "actuator_inertia_estimate")
 
 
-def _adaptive_update(source: AdaptiveActuatorInertiaController, n: int, force_map: np.ndarray, to_actuation) -> SymbolicVectorSystem:
-    """The law's next register value ``[tau; a_hat[k+1]]`` from the doubled plant's generalized
-    force ``f``, ``[qddot_r; feedback; -L_m s]`` and the register's ``a_hat[k]``.
+def _adaptive_update(source: AdaptiveActuatorInertiaController, n: int) -> SymbolicVectorSystem:
+    """The law's nonlinear part, ``[qddot_r a_hat; a_hat[k+1]]`` (elementwise) from ``[qddot_r; -L_m s;
+    a_hat[k]]``; the register adds the linear rest. Only these ``3 n`` variables enter: Drake's
+    ``SymbolicVectorSystem`` copies its whole variable environment at every evaluation, also for the time
+    derivatives that a Diagram asks every subsystem for (measured in a 1 kHz loop with 3 derivative evaluations
+    per sample: ~0.25 us per variable and sample; the earlier 42-variable form cost ~6 us more per sample).
 
-    A Diagram asks every subsystem for its time derivatives, and Drake's ``SymbolicVectorSystem`` aborts
-    there unless it has ``dynamics`` (``DoCalcTimeDerivatives`` demands a non-empty list, even for a system
-    without state). So the system has no state and one constant dynamics expression, which writes nothing
-    (there is no derivative to write): no continuous state is added to the loop (a dummy one would be
-    integrated at every step and would block ``Linearize``), and the dynamics never evaluate the input."""
-    force = np.array([Variable(f"f_{i}") for i in range(2 * n)])
+    ``DoCalcTimeDerivatives`` demands a non-empty ``dynamics`` list, even for a system without state. So
+    the system has no state and one constant dynamics expression, which writes nothing (there is no
+    derivative to write): no continuous state is added to the loop (a dummy one would be integrated at
+    every step and would block ``Linearize``), and the dynamics never evaluate the input."""
     qddot_r = np.array([Variable(f"qddot_r_{i}") for i in range(n)])
-    feedback = np.array([Variable(f"feedback_{i}") for i in range(n)])
     minus_gamma_s = np.array([Variable(f"mgs_{i}") for i in range(n)])
     a_hat = np.array([Variable(f"a_{i}") for i in range(n)])
-    rigid = _sparse_product(force_map, force)  # M qddot_r + C(q, v) qdot_r + g, in joint order
-    generalized = [r + f + qr * a for r, f, qr, a in zip(rigid, feedback, qddot_r, a_hat)]  # eq (9) with A1, A2
-    torque = generalized if to_actuation is None else _sparse_product(to_actuation, generalized)
+    products = [qr * a for qr, a in zip(qddot_r, a_hat)]  # diag(qddot_r) a_hat of eq (9)
     nu = [qr * g for qr, g in zip(qddot_r, minus_gamma_s)]  # eq (10)
     T, projection = source.period, source.projection
     nominal = [a + T * r for a, r in zip(a_hat, nu)]
@@ -184,24 +195,19 @@ def _adaptive_update(source: AdaptiveActuatorInertiaController, n: int, force_ma
         a_next = nominal
     elif projection == "positive":  # (16)-(17), A7: at or below beta and pushed down -> exactly beta
         beta = source.beta
-        a_next = np.array([if_then_else(a <= beta, if_then_else(r <= 0.0, beta, x), x) for a, r, x in zip(a_hat, nu, nominal)])
+        a_next = [if_then_else(a <= beta, if_then_else(r <= 0.0, beta, x), x) for a, r, x in zip(a_hat, nu, nominal)]
     elif projection == "box":
-        a_next = np.array([symbolic_min(symbolic_max(x, source.beta), source.beta_max) for x in nominal])
+        a_next = [symbolic_min(symbolic_max(x, source.beta), source.beta_max) for x in nominal]
     else:  # natural: a exp(T a nu / a0^2), exponent within +-max_step
         limit = source._max_step
         exponent = [T * scale * a * r for a, r, scale in zip(a_hat, nu, source._natural_scale)]
-        a_next = np.array([a * symbolic_exp(symbolic_min(symbolic_max(e, -limit), limit)) for a, e in zip(a_hat, exponent)])
+        a_next = [a * symbolic_exp(symbolic_min(symbolic_max(e, -limit), limit)) for a, e in zip(a_hat, exponent)]
     return SymbolicVectorSystem(
         state=[],
-        input=np.concatenate([force, qddot_r, feedback, minus_gamma_s, a_hat]),
+        input=np.concatenate([qddot_r, minus_gamma_s, a_hat]),
         dynamics=[Expression(0.0)],
-        output=np.concatenate([torque, a_next]),
+        output=np.concatenate([products, a_next]),
     )
-
-
-def _sparse_product(matrix: np.ndarray, expressions) -> list:
-    """``matrix @ expressions`` for symbolic entries, summing only the non-zero terms."""
-    return [sum((float(c) * expressions[j] for j, c in enumerate(row) if c != 0.0), start=0.0 * expressions[0]) for row in matrix]
 
 
 def _doubled_plant(plant: MultibodyPlant):
