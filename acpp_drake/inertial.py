@@ -320,6 +320,7 @@ def _vector_of(value, size: int, name: str) -> np.ndarray:
         raise ValueError(f"{name}: expected a vector of length {size}, got shape {array.shape}")
     return array
 _FIRST, _SECOND = np.array([pair[0] for pair in _PAIRS]), np.array([pair[1] for pair in _PAIRS])
+_PLUS_MINUS = np.array([1.0, -1.0])
 
 
 class InertialRegressor:
@@ -341,6 +342,7 @@ class InertialRegressor:
         self._indices = [int(body.index()) for body in self._bodies]
         self._origins = [np.zeros(3)] * len(self._bodies)
         self._zero = np.zeros(plant.num_velocities())
+        self._state = np.empty(2 * plant.num_velocities())  # written at each evaluation (Drake copies it)
         self._gravity = np.asarray(plant.gravity_field().gravity_vector(), dtype=float)
         self.num_velocities = plant.num_velocities()
         self.num_bodies = len(self._bodies)
@@ -383,19 +385,21 @@ class InertialRegressor:
         (:func:`_wrench_map`).
         """
         plant, context, n, count = self.plant, self._context, self.num_velocities, self.num_bodies
-        plus, minus = 0.5 * (x[n:] + w), 0.5 * (x[n:] - w)
-        plant.SetPositionsAndVelocities(context, np.concatenate([x[:n], plus]))
+        velocities = 0.5 * (x[n:, None] + w[:, None] * _PLUS_MINUS)  # (n, 2): [(v + w)/2, (v - w)/2]
+        state = self._state
+        state[:n], state[n:] = x[:n], velocities[:, 0]
+        plant.SetPositionsAndVelocities(context, state)
         J = body_jacobians(plant, context, self._frames, self._origins)
         rotations = np.array([plant.EvalBodyPoseInWorld(context, body).GetAsMatrix34()[:, :3] for body in self._bodies])
         accelerations_plus = plant.CalcSpatialAccelerationsFromVdot(context, a)
-        plant.SetVelocities(context, minus)
+        plant.SetVelocities(context, velocities[:, 1])
         accelerations_minus = plant.CalcSpatialAccelerationsFromVdot(context, self._zero)
-        difference = np.array([accelerations_plus[i].get_coeffs() for i in self._indices])
-        difference -= [accelerations_minus[i].get_coeffs() for i in self._indices]
+        coefficients = np.array([accelerations_plus[i].get_coeffs() for i in self._indices] + [accelerations_minus[i].get_coeffs() for i in self._indices])
+        difference = coefficients[:count] - coefficients[count:]
         difference[:, 3:] -= self._gravity
         z = np.empty((count, 12))
         z[:, :6] = np.matmul(difference.reshape(count, 2, 3), rotations).reshape(count, 6)  # R^T [alpha, b]: in B
-        omega = J[:, :3] @ np.stack([plus, minus], axis=1)  # (B, 3, 2): w_B at the two velocities
+        omega = J[:, :3] @ velocities  # (B, 3, 2): w_B at the two velocities
         products = omega[:, _FIRST] * omega[:, _SECOND]  # (B, 6, 2): O_kl at both
         z[:, 6:] = products[:, :, 0] - products[:, :, 1]
         return J, (z @ _WRENCH).reshape(count, 6, 10)

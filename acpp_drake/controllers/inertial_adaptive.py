@@ -211,6 +211,8 @@ class SlotineLiAdaptation:
         self._adapted = self._adapted_bodies(bodies)
         count = len(self._adapted)
         self._columns = np.array([10 * b + k for b in self._adapted for k in range(10)], dtype=int)
+        contiguous = count > 0 and self._adapted == list(range(self._adapted[0], self._adapted[-1] + 1))
+        self._adapted_rows = slice(self._adapted[0], self._adapted[-1] + 1) if contiguous else self._adapted  # a view when it can
         self._pi = self._regressor.parameters()
         names = self._regressor.parameter_names()
         self.parameter_names: tuple[str, ...] = tuple(names[c] for c in self._columns)
@@ -293,15 +295,19 @@ class SlotineLiAdaptation:
         a_hat = context.get_discrete_state(self._rotor).get_value()
         limited = context.get_discrete_state(self._limited).get_value()[0]
         J, K = self._regressor.wrench_maps_at(x, qdot_r, qddot_r)  # Y = sum_b J_b^T K_b, never formed
-        pi = self._pi.copy()
-        pi[self._columns] = pi_hat
+        if len(pi_hat) == len(self._pi):  # every body adapted
+            pi = pi_hat
+        else:
+            pi = self._pi.copy()
+            pi[self._columns] = pi_hat
         wrenches = np.matmul(K, pi.reshape(-1, 10, 1))  # (B, 6, 1): F_b = K_b pi_b
         tau = J.reshape(-1, n).T @ wrenches.reshape(-1)  # Y pi = sum_b J_b^T F_b
         tau += qddot_r * a_hat
         if not self._adapt or context.get_time() < self._start:
             return tau, [pi_hat, a_hat, [limited]]
         # Y^T s per body: K_b^T (J_b s), for the adapted bodies only.
-        gradient = np.matmul((J[self._adapted] @ s)[:, None, :], K[self._adapted])[:, 0, :]
+        rows = self._adapted_rows
+        gradient = np.matmul((J[rows] @ s)[:, None, :], K[rows])[:, 0, :]
         rotor_gradient = qddot_r * s
         if self._rule == "gradient":
             pi_next = pi_hat - T * self._gain * gradient.reshape(-1)
