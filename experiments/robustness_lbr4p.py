@@ -64,7 +64,7 @@ class RobustnessExperimentConfig(AcppSetPointGains):
     parameter_gain: float = 1.0
     max_step: float = 0.02
     compiled: bool = True
-    accuracy: float = 1.0e-8
+    accuracy: float = 1.0e-6
     workers: int = 2
     smoke_duration: float = 3.0
     smoke_draws: int = 2

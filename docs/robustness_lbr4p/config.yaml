@@ -1,3 +1,11 @@
+q_d: [0.0, 1.5707963267948966, -1.5707963267948966, -1.7453292519943295, 0.0, 0.0,
+  0.0]
+kp: 9.0
+kv: 6.0
+alpha: 1.5
+adaptation_gain: 0.15
+beta: 0.015
+initial_estimate: [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02]
 draws: 100
 seed: 0
 duration: 25.0
@@ -12,19 +20,11 @@ effort_limits: true
 controllers: [idfl, pd, acpp, acpp_box, acpp_natural, adaptive, slotine_li_gradient,
   slotine_li_natural]
 q0: [0.0, 0.5235987755982988, 0.0, -1.7453292519943295, 0.0, 0.0, 0.0]
-q_d: [0.0, 1.5707963267948966, -1.5707963267948966, -1.7453292519943295, 0.0, 0.0,
-  0.0]
-kp: 9.0
-kv: 6.0
-alpha: 1.5
-adaptation_gain: 0.15
-beta: 0.015
 beta_max: 5.0
-initial_estimate: [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02]
 parameter_gain: 1.0
 max_step: 0.02
 compiled: true
-accuracy: 1.0e-08
+accuracy: 1.0e-06
 workers: 2
 smoke_duration: 3.0
 smoke_draws: 2

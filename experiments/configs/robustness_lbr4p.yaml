@@ -23,7 +23,7 @@ parameter_gain: 1.0                   # the natural full-parameter law's gamma
 max_step: 0.02                        # its trust region per sample, as in the payload experiment (max_rate: 4 per
                                       # second was tried: fewer failures at 1 ms, many more at 10-50 ms)
 compiled: true                        # IDFL, PD and the ACPP laws as Drake C++ systems (equal to round-off)
-accuracy: 1.0e-8
+accuracy: 1.0e-6                       # integration; 1.0e-8 gives the same success and settling time in every run (README)
 workers: 2
 smoke_duration: 3.0
 smoke_draws: 2
