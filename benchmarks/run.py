@@ -263,6 +263,7 @@ def floor(samples: int, rounds: int, loop: dict) -> dict:
         "python_update_us": costs["python_update"],
         "acpp_drake_calls_us": costs["acpp_drake_calls"],
         "drake_idc_loop_step_us": step_us,
+        "drake_update_us": costs["drake_update"],
         "budget_1.2x_us": costs["drake_update"] + 0.2 * step_us,
     }
 
