@@ -16,7 +16,12 @@ stacked inputs ``u = [q; v; q_d; v_d; qddot_d]`` (so each law's linear algebra i
   T, ``x+ = B input``, no algebraic loop) adds the linear rest as its ``B``. The register holds ``a_hat``
   itself, so the positive projection's "exactly beta" survives (a deviation from ``a_hat[0]`` would round
   it), and feeds it back as the last block of the stacked inputs, so that one output of the ``MatrixGain``
-  is the symbolic system's whole input. The positive projection is a nested ``if_then_else`` of single
+  is the symbolic system's whole input. One ``Selector`` does every concatenation and split around these
+  four systems (the stacked inputs, the doubled plant's two inputs, the update's and the register's inputs,
+  the two outputs): each of its outputs depends only on the inputs it selects from, so there is no
+  algebraic loop, and it replaces two ``Multiplexer`` and two ``Demultiplexer`` systems (each system that
+  depends on the plant's state costs ~1.5 us per sample at 1 kHz by existing alone: its cache entries are
+  invalidated at every integration stage). The positive projection is a nested ``if_then_else`` of single
   conditions (an AND is not differentiable under AutoDiff); the box is ``min``/``max``; the natural step
   ``a exp(.)``.
 
@@ -44,6 +49,8 @@ from pydrake.systems.primitives import (
     Demultiplexer,
     MatrixGain,
     Multiplexer,
+    Selector,
+    SelectorParams,
     SymbolicVectorSystem,
     ZeroOrderHold,
 )
@@ -80,20 +87,18 @@ class CompiledController(Diagram):
         self._plants = [source.control_plant]
         builder = DiagramBuilder()
         n = source.control_plant.num_velocities()
-        adaptive = isinstance(source, AdaptiveActuatorInertiaController)  # its stack ends with a_hat, fed back
-        stack = builder.AddNamedSystem("stacked_inputs", Multiplexer([2 * n, 2 * n, n] + ([n] if adaptive else [])))
-        builder.ExportInput(stack.get_input_port(0), "estimated_state")
-        builder.ExportInput(stack.get_input_port(1), "desired_state")
-        if has_desired_acceleration:
-            builder.ExportInput(stack.get_input_port(2), "desired_acceleration")
+        if isinstance(source, AdaptiveActuatorInertiaController):
+            self._adaptive(builder, source, n, has_desired_acceleration)
         else:
-            zero = builder.AddNamedSystem("zero_desired_acceleration", ConstantVectorSource(np.zeros(n)))
-            builder.Connect(zero.get_output_port(), stack.get_input_port(2))
-        to_actuation = source._to_actuation
-        if adaptive:
-            self._adaptive(builder, source, stack, n, to_actuation)
-        else:
-            self._model_based(builder, source, stack.get_output_port(), n, to_actuation)
+            stack = builder.AddNamedSystem("stacked_inputs", Multiplexer([2 * n, 2 * n, n]))
+            builder.ExportInput(stack.get_input_port(0), "estimated_state")
+            builder.ExportInput(stack.get_input_port(1), "desired_state")
+            if has_desired_acceleration:
+                builder.ExportInput(stack.get_input_port(2), "desired_acceleration")
+            else:
+                zero = builder.AddNamedSystem("zero_desired_acceleration", ConstantVectorSource(np.zeros(n)))
+                builder.Connect(zero.get_output_port(), stack.get_input_port(2))
+            self._model_based(builder, source, stack.get_output_port(), n, source._to_actuation)
         builder.BuildInto(self)
         self.set_name(f"compiled_{source.get_name()}")
 
@@ -124,38 +129,31 @@ class CompiledController(Diagram):
         builder.Connect(torque, hold.get_input_port())
         builder.ExportOutput(hold.get_output_port(), "actuation")
 
-    def _adaptive(self, builder, source, stack, n, to_actuation) -> None:
+    def _adaptive(self, builder, source, n, has_desired_acceleration) -> None:
         doubled, position_map, velocity_map, force_map = _doubled_plant(source.control_plant)
         self._plants.append(doubled)
         L = source._linear  # rows: [q; (v + w)/2] (2n), (v - w)/2, qddot_r, feedback, -L_m s (n each)
+        if not has_desired_acceleration:  # the columns of qddot_d, which reads zero
+            L = np.delete(L, np.s_[4 * n : 5 * n], axis=1)
         mean, half, qddot_r, feedback, minus_gamma_s = L[: 2 * n], L[2 * n : 3 * n], L[3 * n : 4 * n], L[4 * n : 5 * n], L[5 * n :]
         # The doubled plant's state [q1; q2; v1; v2] = [q; q; (v + w)/2; (v - w)/2], acceleration [qddot_r; 0].
         state = np.vstack([position_map @ np.vstack([mean[:n], mean[:n]]), velocity_map @ np.vstack([mean[n:], half])])
         acceleration = velocity_map @ np.vstack([qddot_r, np.zeros_like(qddot_r)])
-        # The stacked inputs end with the register's a_hat, so that one split port is the update's whole input.
+        # One MatrixGain maps [u; a_hat] to the doubled plant's inputs, the update's inputs [qddot_r; -L_m s;
+        # a_hat] and the feedback, in this order.
         on_u = np.vstack([state, acceleration, qddot_r, minus_gamma_s, np.zeros((n, L.shape[1])), feedback])
         on_a_hat = np.zeros((on_u.shape[0], n))
         on_a_hat[8 * n : 9 * n] = np.eye(n)
         maps = builder.AddNamedSystem("linear_maps", MatrixGain(np.hstack([on_u, on_a_hat])))
-        split = builder.AddNamedSystem("split", Demultiplexer([4 * n, 2 * n, 3 * n, n]))
-        builder.Connect(stack.get_output_port(), maps.get_input_port())
-        builder.Connect(maps.get_output_port(), split.get_input_port())
         dynamics = builder.AddNamedSystem("doubled_inverse_dynamics", InverseDynamics(doubled, InverseDynamics.InverseDynamicsMode.kInverseDynamics))
-        builder.Connect(split.get_output_port(0), dynamics.get_input_port_estimated_state())
-        builder.Connect(split.get_output_port(1), dynamics.get_input_port_desired_acceleration())
         update = builder.AddNamedSystem("update", _adaptive_update(source, n))
-        builder.Connect(split.get_output_port(2), update.get_input_port())
         # The register [tau; a_hat] is a discrete AffineSystem: x+ = B [f; feedback; qddot_r a_hat; a_hat[k+1]]
         # with tau = F f + feedback + qddot_r a_hat (in actuator order), y = x, x(0) = [0; a_hat[0]].
-        order = np.eye(n) if to_actuation is None else to_actuation
+        order = np.eye(n) if source._to_actuation is None else source._to_actuation
         B = np.zeros((2 * n, 5 * n))
         B[:n, : 2 * n] = order @ force_map
         B[:n, 2 * n : 3 * n] = B[:n, 3 * n : 4 * n] = order
         B[n:, 4 * n :] = np.eye(n)
-        register_inputs = builder.AddNamedSystem("register_inputs", Multiplexer([2 * n, n, 2 * n]))
-        builder.Connect(dynamics.get_output_port_generalized_force(), register_inputs.get_input_port(0))
-        builder.Connect(split.get_output_port(3), register_inputs.get_input_port(1))
-        builder.Connect(update.get_output_port(), register_inputs.get_input_port(2))
         a0 = self.initial_estimate = source.GetOutputPort("actuator_inertia_estimate").Eval(source.CreateDefaultContext())
         register = builder.AddNamedSystem(
             "register",
@@ -165,12 +163,43 @@ class CompiledController(Diagram):
             ),
         )  # fmt: skip
         register.configure_default_state(np.concatenate([np.zeros(n), a0]))  # a_hat itself: its projection is exact
-        builder.Connect(register_inputs.get_output_port(), register.get_input_port())
-        outputs = builder.AddNamedSystem("outputs", Demultiplexer([n, n]))
-        builder.Connect(register.get_output_port(), outputs.get_input_port())
-        builder.Connect(outputs.get_output_port(1), stack.get_input_port(3))
-        builder.ExportOutput(outputs.get_output_port(0), "actuation")
-        builder.ExportOutput(outputs.get_output_port(1), "actuator_inertia_estimate")
+        # The Selector of the module docstring: [x; x_d; qddot_d; a_hat] for the MatrixGain, the split of its
+        # output, the register's input and the two outputs.
+        inputs = {"estimated_state": 2 * n, "desired_state": 2 * n}
+        if has_desired_acceleration:
+            inputs["desired_acceleration"] = n
+        exported = list(inputs)
+        inputs.update({"linear_maps": 10 * n, "inverse_dynamics": 2 * n, "update": 2 * n, "register": 2 * n})
+        index = {name: k for k, name in enumerate(inputs)}
+
+        def take(name, start, stop):
+            return [SelectorParams.OutputSelection(input_port_index=index[name], input_offset=i) for i in range(start, stop)]
+
+        stacked = [element for name in exported for element in take(name, 0, inputs[name])] + take("register", n, 2 * n)
+        outputs = {
+            "stacked": stacked,
+            "doubled_state": take("linear_maps", 0, 4 * n),
+            "doubled_acceleration": take("linear_maps", 4 * n, 6 * n),
+            "update_input": take("linear_maps", 6 * n, 9 * n),
+            "register_input": take("inverse_dynamics", 0, 2 * n) + take("linear_maps", 9 * n, 10 * n) + take("update", 0, 2 * n),
+            "actuation": take("register", 0, n),
+            "actuator_inertia_estimate": take("register", n, 2 * n),
+        }
+        signals = builder.AddNamedSystem("signals", Selector(SelectorParams(
+            inputs=[SelectorParams.InputPortParams(name=name, size=size) for name, size in inputs.items()],
+            outputs=[SelectorParams.OutputPortParams(name=name, selections=chosen) for name, chosen in outputs.items()],
+        )))  # fmt: skip
+        for name in exported:
+            builder.ExportInput(signals.GetInputPort(name), name)
+        for source_port, name in [(maps.get_output_port(), "linear_maps"), (dynamics.get_output_port_generalized_force(), "inverse_dynamics"),
+                                  (update.get_output_port(), "update"), (register.get_output_port(), "register")]:  # fmt: skip
+            builder.Connect(source_port, signals.GetInputPort(name))
+        for name, sink in [("stacked", maps.get_input_port()), ("doubled_state", dynamics.get_input_port_estimated_state()),
+                           ("doubled_acceleration", dynamics.get_input_port_desired_acceleration()),
+                           ("update_input", update.get_input_port()), ("register_input", register.get_input_port())]:  # fmt: skip
+            builder.Connect(signals.GetOutputPort(name), sink)
+        builder.ExportOutput(signals.GetOutputPort("actuation"), "actuation")
+        builder.ExportOutput(signals.GetOutputPort("actuator_inertia_estimate"), "actuator_inertia_estimate")
 
 
 def _adaptive_update(source: AdaptiveActuatorInertiaController, n: int) -> SymbolicVectorSystem:
