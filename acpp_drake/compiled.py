@@ -16,14 +16,19 @@ stacked inputs ``u = [q; v; q_d; v_d; qddot_d]`` (so each law's linear algebra i
   T, ``x+ = B input``, no algebraic loop) adds the linear rest as its ``B``. The register holds ``a_hat``
   itself, so the positive projection's "exactly beta" survives (a deviation from ``a_hat[0]`` would round
   it), and feeds it back as the last block of the stacked inputs, so that one output of the ``MatrixGain``
-  is the symbolic system's whole input. One ``Selector`` does every concatenation and split around these
-  four systems (the stacked inputs, the doubled plant's two inputs, the update's and the register's inputs,
-  the two outputs): each of its outputs depends only on the inputs it selects from, so there is no
-  algebraic loop, and it replaces two ``Multiplexer`` and two ``Demultiplexer`` systems (each system that
-  depends on the plant's state costs ~1.5 us per sample at 1 kHz by existing alone: its cache entries are
-  invalidated at every integration stage). The positive projection is a nested ``if_then_else`` of single
+  is the symbolic system's whole input. The positive projection is a nested ``if_then_else`` of single
   conditions (an AND is not differentiable under AutoDiff); the box is ``min``/``max``; the natural step
   ``a exp(.)``.
+
+In every law one ``Selector`` (named ``signals``, :func:`_add_signals`) does every concatenation and split:
+it stacks the inputs into ``u`` (with ``a_hat`` for the adaptive law), splits the ``MatrixGain``'s output
+among its readers, forms the register's input and splits the register into the two outputs. Each of its
+outputs depends only on the inputs it selects from, so it closes no algebraic loop. In the adaptive law it
+replaces two ``Multiplexer`` and two ``Demultiplexer`` systems, and that matters: in a closed loop, every
+system that depends on the plant's state costs ~1-2 us per sample at 1 kHz just by existing (its cache
+entries are invalidated at every integration stage), measured by adding one that nothing reads; the
+compiled ACPP has four such systems (``signals``, ``linear_maps``, the doubled ``InverseDynamics``, the
+update) and the register.
 
 Sampling semantics are those of :class:`~acpp_drake.controllers.SampledController`: the update at
 ``t_k`` reads the inputs at ``t_k``, the torque acts over ``[t_k, t_k+1)``, zero before ``t_0``. Differences
@@ -45,10 +50,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, System
 from pydrake.systems.primitives import (
     Adder,
     AffineSystem,
-    ConstantVectorSource,
-    Demultiplexer,
     MatrixGain,
-    Multiplexer,
     Selector,
     SelectorParams,
     SymbolicVectorSystem,
@@ -87,40 +89,42 @@ class CompiledController(Diagram):
         self._plants = [source.control_plant]
         builder = DiagramBuilder()
         n = source.control_plant.num_velocities()
+        # The compiled Diagram's inputs, stacked as u = [q; v; q_d; v_d; qddot_d] (without qddot_d when there is
+        # no such port: the matrices lose its columns, the law reads zero there).
+        self._inputs = {"estimated_state": 2 * n, "desired_state": 2 * n}
+        if has_desired_acceleration:
+            self._inputs["desired_acceleration"] = n
         if isinstance(source, AdaptiveActuatorInertiaController):
-            self._adaptive(builder, source, n, has_desired_acceleration)
+            self._adaptive(builder, source, n)
         else:
-            stack = builder.AddNamedSystem("stacked_inputs", Multiplexer([2 * n, 2 * n, n]))
-            builder.ExportInput(stack.get_input_port(0), "estimated_state")
-            builder.ExportInput(stack.get_input_port(1), "desired_state")
-            if has_desired_acceleration:
-                builder.ExportInput(stack.get_input_port(2), "desired_acceleration")
-            else:
-                zero = builder.AddNamedSystem("zero_desired_acceleration", ConstantVectorSource(np.zeros(n)))
-                builder.Connect(zero.get_output_port(), stack.get_input_port(2))
-            self._model_based(builder, source, stack.get_output_port(), n, source._to_actuation)
+            self._model_based(builder, source, n)
         builder.BuildInto(self)
         self.set_name(f"compiled_{source.get_name()}")
 
-    def _model_based(self, builder, source, u, n, to_actuation) -> None:
-        plant = source.control_plant
+    def _model_based(self, builder, source, n) -> None:
+        plant, to_actuation = source.control_plant, source._to_actuation
         dynamics = builder.AddNamedSystem("inverse_dynamics", InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics))
-        builder.ConnectInput("estimated_state", dynamics.get_input_port_estimated_state())
+        stacked = self._stacked()
         if isinstance(source, IDFLController):  # u = ID(q, v, a_q), a_q = qddot_d - K_v qtilde_dot - K_p qtilde (4)
-            outer = builder.AddNamedSystem("outer_loop", MatrixGain(source._outer_loop))
-            builder.Connect(u, outer.get_input_port())
+            outer = builder.AddNamedSystem("outer_loop", MatrixGain(self._on_u(source._outer_loop)))
+            _add_signals(builder, self._exported(), {"stacked": (stacked, outer.get_input_port())})
             builder.Connect(outer.get_output_port(), dynamics.get_input_port_desired_acceleration())
             torque = dynamics.get_output_port_generalized_force()
         else:  # PD (5) with the feedforward: ID(q, v, qddot_d) - K_p qtilde - K_v qtilde_dot
-            maps = builder.AddNamedSystem("linear_maps", MatrixGain(np.vstack([source._input_map(0.0, 0.0, 0.0, 0.0, 1.0), source._feedback])))
-            split = builder.AddNamedSystem("split", Demultiplexer([n, n]))
-            builder.Connect(u, maps.get_input_port())
-            builder.Connect(maps.get_output_port(), split.get_input_port())
-            builder.Connect(split.get_output_port(0), dynamics.get_input_port_desired_acceleration())
+            maps = builder.AddNamedSystem("linear_maps", MatrixGain(self._on_u(np.vstack([source._input_map(0.0, 0.0, 0.0, 0.0, 1.0), source._feedback]))))
             total = builder.AddNamedSystem("sum", Adder(2, n))
+            _add_signals(
+                builder,
+                {**self._exported(), "linear_maps": (2 * n, maps.get_output_port())},
+                {
+                    "stacked": (stacked, maps.get_input_port()),
+                    "acceleration": ([("linear_maps", 0, n)], dynamics.get_input_port_desired_acceleration()),
+                    "feedback": ([("linear_maps", n, 2 * n)], total.get_input_port(1)),
+                },
+            )
             builder.Connect(dynamics.get_output_port_generalized_force(), total.get_input_port(0))
-            builder.Connect(split.get_output_port(1), total.get_input_port(1))
             torque = total.get_output_port()
+        builder.ConnectInput("estimated_state", dynamics.get_input_port_estimated_state())
         if to_actuation is not None:
             order = builder.AddNamedSystem("actuator_order", MatrixGain(to_actuation))
             builder.Connect(torque, order.get_input_port())
@@ -129,12 +133,10 @@ class CompiledController(Diagram):
         builder.Connect(torque, hold.get_input_port())
         builder.ExportOutput(hold.get_output_port(), "actuation")
 
-    def _adaptive(self, builder, source, n, has_desired_acceleration) -> None:
+    def _adaptive(self, builder, source, n) -> None:
         doubled, position_map, velocity_map, force_map = _doubled_plant(source.control_plant)
         self._plants.append(doubled)
-        L = source._linear  # rows: [q; (v + w)/2] (2n), (v - w)/2, qddot_r, feedback, -L_m s (n each)
-        if not has_desired_acceleration:  # the columns of qddot_d, which reads zero
-            L = np.delete(L, np.s_[4 * n : 5 * n], axis=1)
+        L = self._on_u(source._linear)  # rows: [q; (v + w)/2] (2n), (v - w)/2, qddot_r, feedback, -L_m s (n each)
         mean, half, qddot_r, feedback, minus_gamma_s = L[: 2 * n], L[2 * n : 3 * n], L[3 * n : 4 * n], L[4 * n : 5 * n], L[5 * n :]
         # The doubled plant's state [q1; q2; v1; v2] = [q; q; (v + w)/2; (v - w)/2], acceleration [qddot_r; 0].
         state = np.vstack([position_map @ np.vstack([mean[:n], mean[:n]]), velocity_map @ np.vstack([mean[n:], half])])
@@ -163,44 +165,70 @@ class CompiledController(Diagram):
             ),
         )  # fmt: skip
         register.configure_default_state(np.concatenate([np.zeros(n), a0]))  # a_hat itself: its projection is exact
-        # The Selector of the module docstring: [x; x_d; qddot_d; a_hat] for the MatrixGain, the split of its
-        # output, the register's input and the two outputs.
-        inputs = {"estimated_state": 2 * n, "desired_state": 2 * n}
-        if has_desired_acceleration:
-            inputs["desired_acceleration"] = n
-        exported = list(inputs)
-        inputs.update({"linear_maps": 10 * n, "inverse_dynamics": 2 * n, "update": 2 * n, "register": 2 * n})
-        index = {name: k for k, name in enumerate(inputs)}
+        # The Selector of the module docstring: [u; a_hat] for the MatrixGain, the split of its output, the
+        # register's input and the two outputs.
+        _add_signals(
+            builder,
+            {
+                **self._exported(),
+                "linear_maps": (10 * n, maps.get_output_port()),
+                "inverse_dynamics": (2 * n, dynamics.get_output_port_generalized_force()),
+                "update": (2 * n, update.get_output_port()),
+                "register": (2 * n, register.get_output_port()),
+            },
+            {
+                "stacked": (self._stacked() + [("register", n, 2 * n)], maps.get_input_port()),
+                "doubled_state": ([("linear_maps", 0, 4 * n)], dynamics.get_input_port_estimated_state()),
+                "doubled_acceleration": ([("linear_maps", 4 * n, 6 * n)], dynamics.get_input_port_desired_acceleration()),
+                "update_input": ([("linear_maps", 6 * n, 9 * n)], update.get_input_port()),
+                "register_input": ([("inverse_dynamics", 0, 2 * n), ("linear_maps", 9 * n, 10 * n), ("update", 0, 2 * n)], register.get_input_port()),
+                "actuation": ([("register", 0, n)], None),
+                "actuator_inertia_estimate": ([("register", n, 2 * n)], None),
+            },
+        )
 
-        def take(name, start, stop):
-            return [SelectorParams.OutputSelection(input_port_index=index[name], input_offset=i) for i in range(start, stop)]
+    def _exported(self) -> dict:
+        """The compiled Diagram's inputs, as :func:`_add_signals` takes them."""
+        return {name: (size, None) for name, size in self._inputs.items()}
 
-        stacked = [element for name in exported for element in take(name, 0, inputs[name])] + take("register", n, 2 * n)
-        outputs = {
-            "stacked": stacked,
-            "doubled_state": take("linear_maps", 0, 4 * n),
-            "doubled_acceleration": take("linear_maps", 4 * n, 6 * n),
-            "update_input": take("linear_maps", 6 * n, 9 * n),
-            "register_input": take("inverse_dynamics", 0, 2 * n) + take("linear_maps", 9 * n, 10 * n) + take("update", 0, 2 * n),
-            "actuation": take("register", 0, n),
-            "actuator_inertia_estimate": take("register", n, 2 * n),
-        }
-        signals = builder.AddNamedSystem("signals", Selector(SelectorParams(
-            inputs=[SelectorParams.InputPortParams(name=name, size=size) for name, size in inputs.items()],
-            outputs=[SelectorParams.OutputPortParams(name=name, selections=chosen) for name, chosen in outputs.items()],
-        )))  # fmt: skip
-        for name in exported:
+    def _stacked(self) -> list:
+        """The pieces of ``u``, as :func:`_add_signals` takes them."""
+        return [(name, 0, size) for name, size in self._inputs.items()]
+
+    def _on_u(self, matrix: np.ndarray) -> np.ndarray:
+        """A law's ``matrix`` acting on ``[q; v; q_d; v_d; qddot_d]``, as it acts on the stacked ``u``."""
+        if "desired_acceleration" in self._inputs:
+            return matrix
+        n = matrix.shape[1] // 5
+        return np.delete(matrix, np.s_[4 * n : 5 * n], axis=1)
+
+
+def _add_signals(builder: DiagramBuilder, inputs: dict, outputs: dict) -> Selector:
+    """Adds the ``Selector`` named ``signals`` that does every concatenation and split of a compiled law
+    (module docstring). ``inputs``: name -> ``(size, source)``, the source an output port to connect, or
+    ``None`` for an input of the compiled Diagram (exported under that name). ``outputs``: name ->
+    ``(pieces, sink)``, the output the concatenation of the pieces ``(input name, start, stop)``, the sink an
+    input port to connect, or ``None`` for an output of the compiled Diagram (exported under that name)."""
+    index = {name: k for k, name in enumerate(inputs)}
+    selections = {
+        name: [SelectorParams.OutputSelection(input_port_index=index[piece], input_offset=i) for piece, start, stop in pieces for i in range(start, stop)]
+        for name, (pieces, _) in outputs.items()
+    }  # fmt: skip
+    signals = builder.AddNamedSystem("signals", Selector(SelectorParams(
+        inputs=[SelectorParams.InputPortParams(name=name, size=size) for name, (size, _) in inputs.items()],
+        outputs=[SelectorParams.OutputPortParams(name=name, selections=chosen) for name, chosen in selections.items()],
+    )))  # fmt: skip
+    for name, (_, source) in inputs.items():
+        if source is None:
             builder.ExportInput(signals.GetInputPort(name), name)
-        for source_port, name in [(maps.get_output_port(), "linear_maps"), (dynamics.get_output_port_generalized_force(), "inverse_dynamics"),
-                                  (update.get_output_port(), "update"), (register.get_output_port(), "register")]:  # fmt: skip
-            builder.Connect(source_port, signals.GetInputPort(name))
-        for name, sink in [("stacked", maps.get_input_port()), ("doubled_state", dynamics.get_input_port_estimated_state()),
-                           ("doubled_acceleration", dynamics.get_input_port_desired_acceleration()),
-                           ("update_input", update.get_input_port()), ("register_input", register.get_input_port())]:  # fmt: skip
+        else:
+            builder.Connect(source, signals.GetInputPort(name))
+    for name, (_, sink) in outputs.items():
+        if sink is None:
+            builder.ExportOutput(signals.GetOutputPort(name), name)
+        else:
             builder.Connect(signals.GetOutputPort(name), sink)
-        builder.ExportOutput(signals.GetOutputPort("actuation"), "actuation")
-        builder.ExportOutput(signals.GetOutputPort("actuator_inertia_estimate"), "actuator_inertia_estimate")
-
+    return signals
 
 def _adaptive_update(source: AdaptiveActuatorInertiaController, n: int) -> SymbolicVectorSystem:
     """The law's nonlinear part, ``[qddot_r a_hat; a_hat[k+1]]`` (elementwise) from ``[qddot_r; -L_m s;
