@@ -7,6 +7,8 @@ stacked inputs ``u = [q; v; q_d; v_d; qddot_d]`` (so each law's linear algebra i
 
 - IDFL (3)-(4): ``MatrixGain`` (``a_q``) -> ``InverseDynamics`` (``M a_q + C qdot + g``) -> ``ZeroOrderHold``.
 - PD (5): ``MatrixGain`` (``qddot_d`` and the feedback) -> ``InverseDynamics`` + ``Adder`` -> ``ZeroOrderHold``.
+  Both put a ``MatrixGain`` (``actuator_order``) before the hold when the plant's actuators are not in joint
+  order.
 - The adaptive law (9) with every projection: one ``MatrixGain`` forms the inputs of one ``InverseDynamics``
   of a *doubled* plant (two copies of the control plant, gravity off in the second) whose output is
   ``ID(qddot_r, (v + qdot_r)/2) + g`` and ``C((v - qdot_r)/2) (v - qdot_r)/2``, so their difference is
@@ -15,16 +17,15 @@ stacked inputs ``u = [q; v; q_d; v_d; qddot_d]`` (so each law's linear algebra i
   ``a_hat``, from ``[qddot_r; -L_m s; a_hat]``; a discrete ``AffineSystem`` register ``[tau; a_hat]`` (period
   T, ``x+ = B input``, no algebraic loop) adds the linear rest as its ``B``. The register holds ``a_hat``
   itself, so the positive projection's "exactly beta" survives (a deviation from ``a_hat[0]`` would round
-  it), and feeds it back as the last block of the stacked inputs, so that one output of the ``MatrixGain``
-  is the symbolic system's whole input. The positive projection is a nested ``if_then_else`` of single
+  it), and feeds it back to the symbolic system. The positive projection is a nested ``if_then_else`` of single
   conditions (an AND is not differentiable under AutoDiff); the box is ``min``/``max``; the natural step
   ``a exp(.)``.
 
 In every law one ``Selector`` (named ``signals``, :func:`_add_signals`) does every concatenation and split:
-it stacks the inputs into ``u`` (with ``a_hat`` for the adaptive law), splits the ``MatrixGain``'s output
-among its readers, forms the register's input and splits the register into the two outputs. Each of its
+it stacks the inputs into ``u``, splits the ``MatrixGain``'s output among its readers and, in the adaptive
+law, forms the update's and the register's inputs and splits the register into the two outputs. Each of its
 outputs depends only on the inputs it selects from, so it closes no algebraic loop. In the adaptive law it
-replaces two ``Multiplexer`` and two ``Demultiplexer`` systems, and that matters: in a closed loop, every
+replaces two ``Multiplexer`` and two ``Demultiplexer`` systems (eight systems -> five), and that matters: in a closed loop, every
 system that depends on the plant's state costs ~1-2 us per sample at 1 kHz just by existing (its cache
 entries are invalidated at every integration stage), measured by adding one that nothing reads; the
 compiled ACPP has four such systems (``signals``, ``linear_maps``, the doubled ``InverseDynamics``, the
@@ -141,12 +142,9 @@ class CompiledController(Diagram):
         # The doubled plant's state [q1; q2; v1; v2] = [q; q; (v + w)/2; (v - w)/2], acceleration [qddot_r; 0].
         state = np.vstack([position_map @ np.vstack([mean[:n], mean[:n]]), velocity_map @ np.vstack([mean[n:], half])])
         acceleration = velocity_map @ np.vstack([qddot_r, np.zeros_like(qddot_r)])
-        # One MatrixGain maps [u; a_hat] to the doubled plant's inputs, the update's inputs [qddot_r; -L_m s;
-        # a_hat] and the feedback, in this order.
-        on_u = np.vstack([state, acceleration, qddot_r, minus_gamma_s, np.zeros((n, L.shape[1])), feedback])
-        on_a_hat = np.zeros((on_u.shape[0], n))
-        on_a_hat[8 * n : 9 * n] = np.eye(n)
-        maps = builder.AddNamedSystem("linear_maps", MatrixGain(np.hstack([on_u, on_a_hat])))
+        # One MatrixGain maps u to the doubled plant's inputs, the update's linear inputs [qddot_r; -L_m s] and
+        # the feedback, in this order (9 n rows).
+        maps = builder.AddNamedSystem("linear_maps", MatrixGain(np.vstack([state, acceleration, qddot_r, minus_gamma_s, feedback])))
         dynamics = builder.AddNamedSystem("doubled_inverse_dynamics", InverseDynamics(doubled, InverseDynamics.InverseDynamicsMode.kInverseDynamics))
         update = builder.AddNamedSystem("update", _adaptive_update(source, n))
         # The register [tau; a_hat] is a discrete AffineSystem: x+ = B [f; feedback; qddot_r a_hat; a_hat[k+1]]
@@ -165,23 +163,23 @@ class CompiledController(Diagram):
             ),
         )  # fmt: skip
         register.configure_default_state(np.concatenate([np.zeros(n), a0]))  # a_hat itself: its projection is exact
-        # The Selector of the module docstring: [u; a_hat] for the MatrixGain, the split of its output, the
-        # register's input and the two outputs.
+        # The Selector of the module docstring: u for the MatrixGain, the split of its output, the update's
+        # input [qddot_r; -L_m s; a_hat], the register's input and the two outputs.
         _add_signals(
             builder,
             {
                 **self._exported(),
-                "linear_maps": (10 * n, maps.get_output_port()),
+                "linear_maps": (9 * n, maps.get_output_port()),
                 "inverse_dynamics": (2 * n, dynamics.get_output_port_generalized_force()),
                 "update": (2 * n, update.get_output_port()),
                 "register": (2 * n, register.get_output_port()),
             },
             {
-                "stacked": (self._stacked() + [("register", n, 2 * n)], maps.get_input_port()),
+                "stacked": (self._stacked(), maps.get_input_port()),
                 "doubled_state": ([("linear_maps", 0, 4 * n)], dynamics.get_input_port_estimated_state()),
                 "doubled_acceleration": ([("linear_maps", 4 * n, 6 * n)], dynamics.get_input_port_desired_acceleration()),
-                "update_input": ([("linear_maps", 6 * n, 9 * n)], update.get_input_port()),
-                "register_input": ([("inverse_dynamics", 0, 2 * n), ("linear_maps", 9 * n, 10 * n), ("update", 0, 2 * n)], register.get_input_port()),
+                "update_input": ([("linear_maps", 6 * n, 8 * n), ("register", n, 2 * n)], update.get_input_port()),
+                "register_input": ([("inverse_dynamics", 0, 2 * n), ("linear_maps", 8 * n, 9 * n), ("update", 0, 2 * n)], register.get_input_port()),
                 "actuation": ([("register", 0, n)], None),
                 "actuator_inertia_estimate": ([("register", n, 2 * n)], None),
             },
@@ -203,7 +201,7 @@ class CompiledController(Diagram):
         return np.delete(matrix, np.s_[4 * n : 5 * n], axis=1)
 
 
-def _add_signals(builder: DiagramBuilder, inputs: dict, outputs: dict) -> Selector:
+def _add_signals(builder: DiagramBuilder, inputs: dict, outputs: dict) -> None:
     """Adds the ``Selector`` named ``signals`` that does every concatenation and split of a compiled law
     (module docstring). ``inputs``: name -> ``(size, source)``, the source an output port to connect, or
     ``None`` for an input of the compiled Diagram (exported under that name). ``outputs``: name ->
@@ -228,7 +226,7 @@ def _add_signals(builder: DiagramBuilder, inputs: dict, outputs: dict) -> Select
             builder.ExportOutput(signals.GetOutputPort(name), name)
         else:
             builder.Connect(signals.GetOutputPort(name), sink)
-    return signals
+
 
 def _adaptive_update(source: AdaptiveActuatorInertiaController, n: int) -> SymbolicVectorSystem:
     """The law's nonlinear part, ``[qddot_r a_hat; a_hat[k+1]]`` (elementwise) from ``[qddot_r; -L_m s;

@@ -70,6 +70,33 @@ def test_ports_names_and_the_optional_acceleration():
     np.testing.assert_allclose(b["torque"], a["torque"], atol=1e-10)  # a set-point: the Python law reads zero there
 
 
+def discrete_update(system, state, desired, desired_acceleration=None) -> np.ndarray:
+    """Every discrete state group after one update at the given inputs, concatenated."""
+    context = system.CreateDefaultContext()
+    system.GetInputPort("estimated_state").FixValue(context, state)
+    system.GetInputPort("desired_state").FixValue(context, desired)
+    if desired_acceleration is not None:
+        system.GetInputPort("desired_acceleration").FixValue(context, desired_acceleration)
+    values = system.EvalUniquePeriodicDiscreteUpdate(context)
+    return np.concatenate([values.get_vector(i).CopyToVector() for i in range(values.num_groups())])
+
+
+@pytest.mark.parametrize("model", list(CASES))
+def test_without_the_acceleration_port_every_law_reads_zero_there(model):
+    """Compiled without ``desired_acceleration``, the matrices lose its columns: one update equals the Python
+    law's with its optional port unconnected, at random states and moving references (``v_d`` != 0)."""
+    rng = np.random.default_rng(3)
+    for law in LAWS:
+        spec = run_spec(law, model, 0.01, 1.0)
+        n = len(spec.q0)
+        without = compile_controller(spec.make_controller(), has_desired_acceleration=False)
+        python = spec.make_controller()
+        for _ in range(3):
+            state, desired = rng.uniform(-1, 1, 2 * n), rng.uniform(-1, 1, 2 * n)
+            expected = discrete_update(python, state, desired)
+            np.testing.assert_allclose(discrete_update(without, state, desired), expected, rtol=0, atol=1e-12 * max(1.0, np.abs(expected).max()), err_msg=law)
+
+
 def test_laws_that_cannot_be_compiled_are_refused():
     plant = models.make_control_plant("lbr4p")
     with pytest.raises(TypeError, match="^controller: only IDFLController, PDController, AdaptiveActuatorInertiaController"):
