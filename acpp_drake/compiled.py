@@ -17,19 +17,19 @@ stacked inputs ``u = [q; v; q_d; v_d; qddot_d]`` (so each law's linear algebra i
   ``a_hat``, from ``[qddot_r; -L_m s; a_hat]``; a discrete ``AffineSystem`` register ``[tau; a_hat]`` (period
   T, ``x+ = B input``, no algebraic loop) adds the linear rest as its ``B``. The register holds ``a_hat``
   itself, so the positive projection's "exactly beta" survives (a deviation from ``a_hat[0]`` would round
-  it), and feeds it back to the symbolic system. The positive projection is a nested ``if_then_else`` of single
-  conditions (an AND is not differentiable under AutoDiff); the box is ``min``/``max``; the natural step
-  ``a exp(.)``.
+  it), and feeds it back to the symbolic system. The positive projection is a nested ``if_then_else`` of
+  single conditions (an AND is not differentiable under AutoDiff); the box is ``min``/``max``; the natural
+  step ``a exp(.)``.
 
 In every law one ``Selector`` (named ``signals``, :func:`_add_signals`) does every concatenation and split:
 it stacks the inputs into ``u``, splits the ``MatrixGain``'s output among its readers and, in the adaptive
 law, forms the update's and the register's inputs and splits the register into the two outputs. Each of its
 outputs depends only on the inputs it selects from, so it closes no algebraic loop. In the adaptive law it
-replaces two ``Multiplexer`` and two ``Demultiplexer`` systems (eight systems -> five), and that matters: in a closed loop, every
-system that depends on the plant's state costs ~1-2 us per sample at 1 kHz just by existing (its cache
-entries are invalidated at every integration stage), measured by adding one that nothing reads; the
-compiled ACPP has four such systems (``signals``, ``linear_maps``, the doubled ``InverseDynamics``, the
-update) and the register.
+replaces two ``Multiplexer`` and two ``Demultiplexer`` systems (eight systems -> five), and that matters: in
+a closed loop, every system that depends on the plant's state costs ~1-2 us per sample at 1 kHz just by
+existing (its cache entries are invalidated at every integration stage), measured by adding one that
+nothing reads; the compiled ACPP has four such systems (``signals``, ``linear_maps``, the doubled
+``InverseDynamics``, the update) and the register.
 
 Sampling semantics are those of :class:`~acpp_drake.controllers.SampledController`: the update at
 ``t_k`` reads the inputs at ``t_k``, the torque acts over ``[t_k, t_k+1)``, zero before ``t_0``. Differences
