@@ -11,8 +11,10 @@
 4. Wall time of the full experiment programs.
 5. The floor of a Python controller: a discrete update that only reads its ports and writes its state, and
    ACPP's five Drake calls alone, against the budget that a 1.2x closed loop would leave.
+6. The natural full-parameter update at 7 DoF (77 parameters) and its two largest parts, each called alone:
+   the regressor's wrench maps (the Drake calls of the kinematics) and the 7 pseudo-inertia steps.
 
-Every ratio is measured inside this one process run; the per-step figures (2, 3, 5) are medians over
+Every ratio is measured inside this one process run; the per-step figures (2, 3, 5, 6) are medians over
 rounds in which every compared batch runs once, in turn. Not a test: it prints figures and asserts nothing.
 """
 
@@ -38,6 +40,7 @@ from acpp_drake.controllers import (
     TaskSpaceAdaptiveController,
 )
 from acpp_drake.dynamics import RigidBodyTerms
+from acpp_drake.inertial import natural_parameter_step
 from acpp_drake.diagrams import build_joint_space_loop, simulate
 from acpp_drake.runs import CONTROLLERS, FULL_PARAMETER_CONTROLLERS, JointSpaceRun
 
@@ -268,6 +271,38 @@ def floor(samples: int, rounds: int, loop: dict) -> dict:
     }
 
 
+def natural_update_parts(samples: int, rounds: int) -> dict:
+    """The natural full-parameter update at 7 DoF (every body and the rotors) and its two largest parts, each
+    called alone at new arguments: the regressor's wrench maps and the 7 pseudo-inertia steps."""
+    run = dataclasses.replace(joint_space_run("slotine_li_natural", 5e-3), initial_estimate=tuple(np.full(7, 0.5)))
+    controller = run.make_controller()
+    regressor, period, gain = controller.regressor, controller.period, controller._adaptation._gain
+    rng = np.random.default_rng(2)
+    states, velocities, accelerations, sliding = rng.uniform(-1, 1, (samples, 14)), *rng.uniform(-1, 1, (3, samples, 7))
+    pi = regressor.parameters().reshape(-1, 10)
+    gradients = []
+    for i in range(samples):
+        J, K = regressor.wrench_maps_at(states[i], velocities[i], accelerations[i])
+        gradients.append(np.matmul((J @ sliding[i])[:, None, :], K)[:, 0, :])
+
+    def wrench_maps(i):
+        k = i % samples
+        regressor.wrench_maps_at(states[k], velocities[k], accelerations[k])
+
+    def pseudo_inertia_steps(i):
+        natural_parameter_step(pi, gradients[i % samples], period * gain, controller.max_step)
+
+    costs = interleaved(
+        {
+            "update": update_batch(controller, fix_joint_inputs(7), samples),
+            "wrench_maps": call_batch(wrench_maps, samples),
+            "pseudo_inertia_steps": call_batch(pseudo_inertia_steps, samples),
+        },
+        rounds,
+    )
+    return {f"{name}_us": value for name, value in costs.items()}
+
+
 def experiment_wall(quick: bool) -> dict:
     walls = {}
     for script in ("acpp_lbr4p.py", "aosc_planar3.py", "payload_lbr4p.py"):
@@ -307,6 +342,8 @@ def main(argv=None) -> None:
     print(f"\n4. experiment wall time [s]{' (smoke)' if quick else ''}: " + ", ".join(f"{k} {v:.1f}" for k, v in walls.items()))
     limits = floor(samples, rounds, loop)
     print("\n5. floor [us]: " + ", ".join(f"{k.removesuffix('_us')} {v:.1f}" for k, v in limits.items()))
+    parts = natural_update_parts(samples, rounds)
+    print("\n6. natural full-parameter update at 7 DoF and its parts alone [us]: " + ", ".join(f"{k.removesuffix('_us')} {v:.1f}" for k, v in parts.items()))
     if arguments.json:
         figures = {
             **loop["ratios"],
@@ -317,6 +354,7 @@ def main(argv=None) -> None:
             "scaling": rows,
             "experiment_wall_s": walls,
             "floor": limits,
+            "natural_update_parts": parts,
             "quick": quick,
             "machine": {
                 "processor": platform.processor() or platform.machine(),

@@ -130,6 +130,7 @@ def test_benchmark_program_runs_and_writes_every_figure(tmp_path):
     assert [row["n"] for row in data["scaling"]] == [3, 7, 14, 28]
     assert set(data["experiment_wall_s"]) == {"acpp_lbr4p", "aosc_planar3", "payload_lbr4p"}
     assert set(data["floor"]) == {"python_update_us", "acpp_drake_calls_us", "drake_idc_loop_step_us", "drake_update_us", "budget_1.2x_us"}
+    assert set(data["natural_update_parts"]) == {"update_us", "wrench_maps_us", "pseudo_inertia_steps_us"}
 
 
 def test_payload_smoke_writes_every_output_and_the_natural_law_stays_physical(tmp_path):
