@@ -29,7 +29,7 @@ def run_spec(law, model, period, duration):
 
 
 @pytest.mark.parametrize("model", list(CASES))
-@pytest.mark.parametrize("period, duration", [(1e-3, 1.0), (0.025, 3.0)])
+@pytest.mark.parametrize("period, duration", [(1e-3, 3.0), (0.025, 3.0)])
 def test_compiled_law_equals_the_python_law(model, period, duration):
     for law in LAWS:
         spec = run_spec(law, model, period, duration)
