@@ -276,7 +276,8 @@ def natural_update_parts(samples: int, rounds: int) -> dict:
     called alone at new arguments: the regressor's wrench maps and the 7 pseudo-inertia steps."""
     run = dataclasses.replace(joint_space_run("slotine_li_natural", 5e-3), initial_estimate=tuple(np.full(7, 0.5)))
     controller = run.make_controller()
-    regressor, period, gain = controller.regressor, controller.period, controller._adaptation._gain
+    regressor, period = controller.regressor, controller.period
+    gain = np.full(regressor.num_bodies, run.parameter_gain)  # gamma_i of every body (all are adapted)
     rng = np.random.default_rng(2)
     states, velocities, accelerations, sliding = rng.uniform(-1, 1, (samples, 14)), *rng.uniform(-1, 1, (3, samples, 7))
     pi = regressor.parameters().reshape(-1, 10)
