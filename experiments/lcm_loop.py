@@ -502,7 +502,7 @@ def report(config, results, arguments) -> str:
         "term at the current q, not at the sampled one).",
         f"- Messages published {main['messages_published']}, received {main['messages_received']}, decode errors "
         f"{main['decode_errors']}; watchdog trips: {main['watchdog_trips']}.",
-        f"- Unpaced, the one-process loop ran at {main['unpaced']['achieved_realtime_rate']:.2f}x real time (Python law)"
+        f"- Unpaced, this set-point run of the one-process loop ran at {main['unpaced']['achieved_realtime_rate']:.2f}x real time (Python law)"
         + (f", {results['lcm_compiled']['unpaced']['achieved_realtime_rate']:.2f}x (compiled)" if "lcm_compiled" in results else "") + ".",
     ]
     if "lcm_compiled_minus_lcm" in compare:
