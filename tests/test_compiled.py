@@ -116,12 +116,7 @@ def test_autodiff_torque_derivative_equals_finite_differences(law):
     x, desired, a_d = rng.uniform(-1, 1, 2 * n), rng.uniform(-1, 1, 2 * n), rng.uniform(-1, 1, n)
 
     def torque(state):
-        context = compiled.CreateDefaultContext()
-        compiled.GetInputPort("estimated_state").FixValue(context, state)
-        compiled.GetInputPort("desired_state").FixValue(context, desired)
-        compiled.GetInputPort("desired_acceleration").FixValue(context, a_d)
-        values = compiled.EvalUniquePeriodicDiscreteUpdate(context)
-        return np.concatenate([values.get_vector(i).CopyToVector() for i in range(values.num_groups())])
+        return discrete_update(compiled, state, desired, a_d)
 
     step = 1e-6
     finite = np.column_stack([(torque(x + step * e) - torque(x - step * e)) / (2 * step) for e in np.eye(2 * n)])
