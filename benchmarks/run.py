@@ -164,6 +164,11 @@ def fix_task_inputs(system, context):
     system.GetInputPort("nullspace_torque").FixValue(context, np.array([0.1, 0.1, 0.02]))
 
 
+def full_parameter_run(controller: str) -> JointSpaceRun:
+    """A full-parameter law on the LBR4+ at T = 5 ms: every body (70 parameters) and the 7 rotor inertias."""
+    return dataclasses.replace(joint_space_run(controller, 5e-3), initial_estimate=tuple(np.full(7, 0.5)))
+
+
 def update_costs(samples: int, rounds: int) -> dict:
     batches = {name: update_batch(joint_space_run(name, 1e-3).make_controller(), fix_joint_inputs(7), samples) for name in CONTROLLERS}
     task = dict(frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0)
@@ -176,9 +181,8 @@ def update_costs(samples: int, rounds: int) -> dict:
         samples,
     )
     batches["osc_planar3"] = update_batch(OperationalSpaceController(models.make_control_plant("planar3"), **task), fix_task_inputs, samples)
-    for name in FULL_PARAMETER_CONTROLLERS:  # every body (70 parameters) and the 7 rotor inertias
-        run = dataclasses.replace(joint_space_run(name, 5e-3), initial_estimate=tuple(np.full(7, 0.5)))
-        batches[f"{name}_77"] = update_batch(run.make_controller(), fix_joint_inputs(7), samples)
+    for name in FULL_PARAMETER_CONTROLLERS:
+        batches[f"{name}_77"] = update_batch(full_parameter_run(name).make_controller(), fix_joint_inputs(7), samples)
     for rule in ("gradient", "natural"):  # the task-space law on the LBR4+: 70 link parameters, 7 rotors, m = 3
         controller = TaskSpaceAdaptiveController(
             models.make_control_plant("lbr4p"), frame="lbr4p_link_7", task_rows=(0, 1, 2), task_gain=10.0, kd=50.0,
@@ -274,7 +278,7 @@ def floor(samples: int, rounds: int, loop: dict) -> dict:
 def natural_update_parts(samples: int, rounds: int) -> dict:
     """The natural full-parameter update at 7 DoF (every body and the rotors) and its two largest parts, each
     called alone at new arguments: the regressor's wrench maps and the 7 pseudo-inertia steps."""
-    run = dataclasses.replace(joint_space_run("slotine_li_natural", 5e-3), initial_estimate=tuple(np.full(7, 0.5)))
+    run = full_parameter_run("slotine_li_natural")
     controller = run.make_controller()
     regressor, period = controller.regressor, controller.period
     gain = np.full(regressor.num_bodies, run.parameter_gain)  # gamma_i of every body (all are adapted)
