@@ -41,6 +41,8 @@ class ClosedLoop:
     payload: models.Payload | None = None
     effort_limits: np.ndarray | None = None
     damping: np.ndarray | None = None
+    rated_effort_limits: np.ndarray | None = None
+    """The limits ``saturated_samples`` counts against: ``effort_limits`` where applied, else the file's."""
 
 
 def _check_controller(controller: System, inputs: tuple[str, ...], log_period) -> float:
@@ -60,7 +62,8 @@ def _check_controller(controller: System, inputs: tuple[str, ...], log_period) -
 
 def _plant_in_loop(builder, controller, model, log_period, effects: PlantEffects | None = None, **plant_options):
     """Adds the true plant and ``controller`` in feedback (through the imperfections of ``effects``, if
-    any), and the state and torque loggers. Returns ``(plant, loggers, effort limits or None, damping or None,
+    any), and the state and torque loggers (``torque`` commanded, ``applied_torque`` received by the plant).
+    Returns ``(plant, loggers, effort limits or None, the limits saturation counts against, damping or None,
     the measured-state output port that feeds the controller)``."""
     plant, _ = models.add_true_plant(builder, model, **plant_options)
     size = controller.GetInputPort("estimated_state").size()
@@ -71,10 +74,12 @@ def _plant_in_loop(builder, controller, model, log_period, effects: PlantEffects
         )
     builder.AddSystem(controller)
     limits = None
+    rated = models.effort_limits(model)
     measured = plant.get_state_output_port()
+    actuation = controller.GetOutputPort("actuation")
     if effects is None:
         builder.Connect(measured, controller.GetInputPort("estimated_state"))
-        builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port())
+        builder.Connect(actuation, plant.get_actuation_input_port())
     else:
         if not isinstance(effects, PlantEffects):
             raise TypeError(f"effects: expected a PlantEffects, got {type(effects).__name__}")
@@ -87,9 +92,8 @@ def _plant_in_loop(builder, controller, model, log_period, effects: PlantEffects
             builder.Connect(measured, sensor.get_input_port())
             measured = sensor.get_output_port()
         builder.Connect(measured, controller.GetInputPort("estimated_state"))
-        actuation = controller.GetOutputPort("actuation")
         if effects.effort_limits is not False:
-            limits = effort_limits(plant, effects)
+            limits = effort_limits(rated, effects)
             saturation = builder.AddNamedSystem("effort_limits", Saturation(-limits, limits))
             builder.Connect(actuation, saturation.get_input_port())
             actuation = saturation.get_output_port()
@@ -97,11 +101,10 @@ def _plant_in_loop(builder, controller, model, log_period, effects: PlantEffects
     loggers = {
         "state": LogVectorOutput(plant.get_state_output_port(), builder, log_period),
         "torque": LogVectorOutput(controller.GetOutputPort("actuation"), builder, log_period),
+        "applied_torque": LogVectorOutput(actuation, builder, log_period),
     }
-    if limits is not None:
-        loggers["applied_torque"] = LogVectorOutput(saturation.get_output_port(), builder, log_period)
     damping = None if effects is None or effects.damping is None else np.array(effects.damping, dtype=float)
-    return plant, loggers, limits, damping, measured
+    return plant, loggers, limits, rated if limits is None else limits, damping, measured
 
 
 def build_joint_space_loop(
@@ -130,8 +133,10 @@ def build_joint_space_loop(
     (e.g. :class:`~acpp_drake.trajectories.SinusoidalJointTrajectory`). ``payload``
     (:class:`~acpp_drake.models.Payload`) is welded into the true plant only, ``true_mass_scale`` and
     ``true_inertia_scale`` scale its links (:func:`~acpp_drake.models.add_true_plant`); ``effects``
-    (:class:`~acpp_drake.plant_effects.PlantEffects`) adds effort limits (logged ``applied_torque``, counted
-    in ``saturated_samples`` per actuator), damping and an imperfect measurement.
+    (:class:`~acpp_drake.plant_effects.PlantEffects`) adds effort limits, damping and an imperfect
+    measurement. Every loop logs the commanded ``torque`` and the ``applied_torque`` (equal without limits:
+    the true plant never clamps) and counts, per actuator, the samples whose command exceeded the limits in
+    ``saturated_samples`` (the model file's limits when none are applied).
 
     Loggers (period ``log_period``, default the controller's ``period``): ``state`` ([q; v] of the true
     plant), ``torque`` (the held actuation), ``desired_state`` ([q_d; v_d]), ``estimate`` (the
@@ -155,7 +160,7 @@ def build_joint_space_loop(
                 controller.set_name(name)
     log_period = _check_controller(controller, ("estimated_state", "desired_state"), log_period)
     builder = DiagramBuilder()
-    plant, loggers, limits, damping, _ = _plant_in_loop(
+    plant, loggers, limits, rated, damping, _ = _plant_in_loop(
         builder, controller, model, log_period, effects, actuator_set=actuator_set,
         reflected_inertia_scale=reflected_inertia_scale, payload=payload, mass_scale=true_mass_scale,
         inertia_scale=true_inertia_scale,
@@ -197,7 +202,7 @@ def build_joint_space_loop(
                 outputs.append("estimated_condition_number_bound")
         for name in outputs:
             loggers[name] = LogVectorOutput(monitor.GetOutputPort(name), builder, log_period)
-    return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), monitor, payload, limits, damping)
+    return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), monitor, payload, limits, damping, rated)
 
 
 def _named_output(system: System, name: str, parameter: str):
@@ -268,7 +273,7 @@ def build_operational_space_loop(
     """
     log_period = _check_controller(controller, ("estimated_state", "desired_task_trajectory"), log_period)
     builder = DiagramBuilder()
-    plant, loggers, limits, damping, measured = _plant_in_loop(builder, controller, model, log_period, effects)
+    plant, loggers, limits, rated, damping, measured = _plant_in_loop(builder, controller, model, log_period, effects)
     desired = _named_output(task_trajectory, "desired_task_trajectory", "task_trajectory")
     builder.AddSystem(task_trajectory)
     builder.Connect(desired, controller.GetInputPort("desired_task_trajectory"))
@@ -285,7 +290,7 @@ def build_operational_space_loop(
             builder.Connect(measured, source.GetInputPort("estimated_state"))
         loggers[name] = LogVectorOutput(output, builder, log_period)
     loggers.update(log_outputs(builder, controller, log_period, skip=("actuation",)))
-    return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), effort_limits=limits, damping=damping)
+    return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), effort_limits=limits, damping=damping, rated_effort_limits=rated)
 
 
 def simulate(
@@ -364,8 +369,8 @@ def simulate(
         ) from error
 
     logs = read_logs(loop.loggers, context, n)
-    if loop.effort_limits is not None:  # samples at which each actuator's applied torque is at its limit
-        logs["saturated_samples"] = saturated_samples(logs["applied_torque"], loop.effort_limits)
+    if loop.rated_effort_limits is not None:  # samples at which each actuator's commanded torque exceeds its limit
+        logs["saturated_samples"] = saturated_samples(logs["torque"], loop.rated_effort_limits)
     for name, values in logs.items():
         if not np.all(np.isfinite(values)):
             raise RuntimeError(f"{loop.controller.get_name()}: the log '{name}' holds non-finite values")

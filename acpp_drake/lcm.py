@@ -254,7 +254,7 @@ class LcmController(Diagram):
                 f"controller: its estimated_state input has {controller.GetInputPort('estimated_state').size()} entries "
                 f"but model {str(model)!r} has {2 * n} states"
             )
-        self.effort_limits = effort_limits(gravity_plant, PlantEffects(effort_limits=effort_limits_option))
+        self.effort_limits = effort_limits(models.effort_limits(model), PlantEffects(effort_limits=effort_limits_option))
         status_wait = validation.positive_scalar(status_wait, "status_wait")
 
         builder = DiagramBuilder()
@@ -440,12 +440,14 @@ class LcmStation(Diagram):
         builder.Connect(plant.get_state_output_port(instance), driver.GetInputPort("state"))
         builder.Connect(plant.get_generalized_contact_forces_output_port(instance), driver.GetInputPort("generalized_contact_forces"))
         applied = driver.GetOutputPort("actuation")
-        self.effort_limits = effort_limits(driver_model, PlantEffects(effort_limits=True))
+        rated = models.effort_limits(model)
+        self.effort_limits = effort_limits(rated, PlantEffects(effort_limits=True))
         if effects is not None and not isinstance(effects.effort_limits, bool):
-            self.effort_limits = np.minimum(self.effort_limits, effort_limits(plant, effects))
-            saturation = builder.AddNamedSystem("effort_limits", Saturation(-self.effort_limits, self.effort_limits))
-            builder.Connect(applied, saturation.get_input_port())
-            applied = saturation.get_output_port()
+            self.effort_limits = np.minimum(self.effort_limits, effort_limits(rated, effects))
+        # The driver's clip (the true plant applies whatever it receives: models.add_true_plant).
+        saturation = builder.AddNamedSystem("effort_limits", Saturation(-self.effort_limits, self.effort_limits))
+        builder.Connect(applied, saturation.get_input_port())
+        applied = saturation.get_output_port()
         builder.Connect(applied, plant.get_actuation_input_port())
         self.damping = None if effects is None or effects.damping is None else np.array(effects.damping, dtype=float)
 

@@ -163,6 +163,15 @@ def plant_reflected_inertia(plant: MultibodyPlant) -> np.ndarray:
     return values
 
 
+def effort_limits(model: ModelSource) -> np.ndarray:
+    """The effort limit [N m] of every actuator that the model file declares (``<limit effort>``), in actuator
+    order; ``inf`` where it declares none. The true plants do not apply them (:func:`add_true_plant`)."""
+    plant = MultibodyPlant(0.0)
+    Parser(plant).AddModels(str(model_file(model)))
+    plant.Finalize()
+    return np.array([plant.get_joint_actuator(i).effort_limit() for i in plant.GetJointActuatorIndices()])
+
+
 def _check_scale(scale):
     """A finite scale >= 0: a number, or one per joint (a tuple or array)."""
     if isinstance(scale, (tuple, list, np.ndarray)):
@@ -209,8 +218,16 @@ def _scaled_urdf(path: Path, mass_scale: float, inertia_scale: float) -> str:
     return ElementTree.tostring(root, encoding="unicode")
 
 
-def _load(plant: MultibodyPlant, model: ModelSource, reflected_inertia, mass_scale: float = 1.0, inertia_scale: float = 1.0, payload: Payload | None = None):
+def _load(
+    plant: MultibodyPlant, model: ModelSource, reflected_inertia, mass_scale: float = 1.0, inertia_scale: float = 1.0,
+    payload: Payload | None = None, keep_effort_limits: bool = True,
+):  # fmt: skip
     """Parses the model into ``plant``, finalizes it, and sets every actuator's default reflected inertia.
+
+    ``keep_effort_limits=False`` removes the file's effort limits before ``Finalize``: Drake 1.51's
+    MultibodyPlant clamps actuation at them in every mode, continuous included, so a true plant that keeps
+    them is limited whatever the caller wants (the true plants here never clamp: limits are the explicit
+    ``Saturation`` of :class:`~acpp_drake.plant_effects.PlantEffects`).
 
     ``reflected_inertia`` is None (keep the file's values), a scalar for every actuator, or one value per
     generalized velocity (joint order, whatever order the actuators were declared in). ``mass_scale`` and
@@ -227,6 +244,8 @@ def _load(plant: MultibodyPlant, model: ModelSource, reflected_inertia, mass_sca
         raise ValueError("mass_scale: scaling the inertial parameters needs a URDF model")
     if payload is not None:
         _add_payload(plant, payload)
+    if not keep_effort_limits:
+        plant.RemoveAllJointActuatorEffortLimits()
     plant.Finalize()
     if reflected_inertia is None:
         return
@@ -268,6 +287,10 @@ def add_true_plant(
     ``inertia_scale`` make the true links differ from the file's (every link mass, and every rotational
     inertia about the centre of mass, scaled; URDF only), as a robustness study needs.
 
+    The true plant applies whatever torque it receives: the file's effort limits are removed from it (Drake
+    would clamp at them even when a caller wants no limits); :func:`effort_limits` gives them, and
+    :class:`~acpp_drake.plant_effects.PlantEffects` applies them as a system of its own when asked.
+
     Returns ``(plant, scene_graph)``. ``time_step = 0`` gives a continuous-time plant. ``model`` is a
     shipped model's name or the path of your own URDF/SDFormat file; for a file, the reflected inertia is
     the file's own (:func:`file_reflected_inertia`) times ``reflected_inertia_scale``, and ``actuator_set``
@@ -275,7 +298,7 @@ def add_true_plant(
     """
     reflected = _true_plant_reflected_inertia(model, actuator_set, reflected_inertia_scale)
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=_check_time_step(time_step))
-    _load(plant, model, reflected, mass_scale, inertia_scale, payload=payload)
+    _load(plant, model, reflected, mass_scale, inertia_scale, payload=payload, keep_effort_limits=False)
     return plant, scene_graph
 
 
@@ -287,10 +310,11 @@ def make_true_plant(
     reflected_inertia_scale: float = 1.0,
     payload: Payload | None = None,
 ) -> MultibodyPlant:
-    """A standalone finalized true plant, without geometry (the options are those of :func:`add_true_plant`)."""
+    """A standalone finalized true plant, without geometry and without effort limits (the options are those of
+    :func:`add_true_plant`)."""
     reflected = _true_plant_reflected_inertia(model, actuator_set, reflected_inertia_scale)
     plant = MultibodyPlant(_check_time_step(time_step))
-    _load(plant, model, reflected, payload=payload)
+    _load(plant, model, reflected, payload=payload, keep_effort_limits=False)
     return plant
 
 

@@ -19,8 +19,10 @@ class PlantEffects:
     """What the true plant and its sensors do that the papers' ideal plant does not.
 
     - ``effort_limits``: True saturates each actuator at its model file's ``effort`` (Drake's
-      ``Saturation`` between controller and plant), or give one limit per actuator [N m]; the applied torque
-      is logged as ``applied_torque``.
+      ``Saturation`` between controller and plant), or give one limit per actuator [N m]; False applies no
+      limit (the true plant itself never clamps: :func:`acpp_drake.models.add_true_plant`). Every loop logs
+      the commanded ``torque`` and the ``applied_torque``, and counts in ``saturated_samples`` the samples
+      at which the command exceeded the limits (the file's when none are applied).
     - ``damping``: one viscous coefficient per joint [N m s/rad], set in the true plant only (None keeps
       the model file's ``<dynamics damping>``; the shipped models have none). Drake fixes a joint's default
       damping at ``Finalize``, so it is a parameter of the plant's context that
@@ -68,20 +70,22 @@ class PlantEffects:
             raise ValueError(f"seed: must be an integer >= 0, got {self.seed!r}")
 
 
-def effort_limits(plant: MultibodyPlant, effects: PlantEffects) -> np.ndarray:
-    """The per-actuator limits of ``effects`` (actuator order), from the model file when True."""
+def effort_limits(rated: np.ndarray, effects: PlantEffects) -> np.ndarray:
+    """The per-actuator limits of ``effects`` (actuator order): ``rated`` (the model file's, e.g.
+    :func:`acpp_drake.models.effort_limits`) when True, else the given values."""
     if effects.effort_limits is True:
-        limits = np.array([plant.get_joint_actuator(i).effort_limit() for i in plant.GetJointActuatorIndices()])
+        limits = np.asarray(rated, dtype=float)
         if not np.all(np.isfinite(limits)) or np.any(limits <= 0):
             raise ValueError(f"effort_limits: the model file gives no finite positive effort for every actuator, got {limits.tolist()}")
         return limits
-    return validation.positive_vector(effects.effort_limits, plant.num_actuators(), "effort_limits")
+    return validation.positive_vector(effects.effort_limits, len(rated), "effort_limits")
 
 
-def saturated_samples(applied_torque: np.ndarray, limits: np.ndarray) -> np.ndarray:
-    """Per actuator, the number of samples (rows of ``applied_torque``) at which the applied torque is at its
-    effort limit (to 1e-12 relative: the saturation returns the limit itself)."""
-    return np.count_nonzero(np.abs(applied_torque) >= limits * (1 - 1e-12), axis=0)
+def saturated_samples(torque: np.ndarray, limits: np.ndarray) -> np.ndarray:
+    """Per actuator, the number of samples (rows of ``torque``, what the law commanded) at which the torque
+    exceeds its effort limit: where limits are applied, the samples the saturation clipped; where they are
+    not, those a real arm would have clipped (the model file's limits; ``inf`` counts nothing)."""
+    return np.count_nonzero(np.abs(torque) > limits, axis=0)
 
 
 def apply_damping(plant: MultibodyPlant, plant_context, damping) -> None:

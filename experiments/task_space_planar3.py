@@ -30,7 +30,6 @@ import numpy as np  # noqa: E402
 from acpp_drake import cli, models, runs  # noqa: E402
 from acpp_drake.config import dump_config  # noqa: E402
 from acpp_drake.inertial import InertialRegressor, pseudo_inertias  # noqa: E402
-from acpp_drake.plant_effects import PlantEffects, effort_limits  # noqa: E402
 from acpp_drake.regressors import TaskKinematics  # noqa: E402
 from acpp_drake.trajectories import CircleTaskTrajectory  # noqa: E402
 from acpp_drake.validation import positive_scalar, vector  # noqa: E402
@@ -252,7 +251,7 @@ def execute(prepared) -> None:
             raise RuntimeError(f"{PROGRAM}: run {name} failed: {failures[name]}")
     results["natural_over_frozen_rms"] = r["slotine_li_natural"]["rms_task_error_last_5s"] / r["slotine_li_frozen"]["rms_task_error_last_5s"]
     results["gradient_over_frozen_rms"] = r["slotine_li_gradient"]["rms_task_error_last_5s"] / r["slotine_li_frozen"]["rms_task_error_last_5s"]
-    results["effort_limits"] = [float(v) for v in effort_limits(plant, PlantEffects(effort_limits=True))]
+    results["effort_limits"] = [float(v) for v in models.effort_limits(config.arm)]
 
     (out / "logs").mkdir(exist_ok=True)
     for name, run_logs in saved.items():

@@ -28,6 +28,30 @@ def test_a_saturated_torque_equals_the_limit_and_the_run_says_so():
     assert "SATURATED" in run.describe(run.execute())
 
 
+def test_without_limits_the_plant_applies_the_commanded_torque_and_the_run_counts_what_a_real_arm_would_clip():
+    """Drake's MultibodyPlant clamps at a URDF's effort in every mode: the true plant must not."""
+    limits = models.effort_limits("lbr4p")
+    np.testing.assert_array_equal(limits, [176.0, 176.0, 100.0, 100.0, 100.0, 38.0, 38.0])
+    plant = models.make_true_plant("lbr4p")
+    assert all(np.isinf(plant.get_joint_actuator(i).effort_limit()) for i in plant.GetJointActuatorIndices())
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, Q0)
+    tau = np.full(7, 500.0)  # beyond every limit
+    plant.get_actuation_input_port().FixValue(context, tau)
+    zero = plant.CreateDefaultContext()
+    plant.SetPositions(zero, Q0)
+    plant.get_actuation_input_port().FixValue(zero, np.zeros(7))
+    M = plant.CalcMassMatrix(context)
+    dv = plant.EvalTimeDerivatives(context).CopyToVector()[7:] - plant.EvalTimeDerivatives(zero).CopyToVector()[7:]
+    np.testing.assert_allclose(M @ dv, tau, rtol=1e-9)  # all of tau reached the joints
+    for effects in (None, PlantEffects()):  # limits off, either way
+        logs = simulate(build_joint_space_loop(pd(kp=400.0, kv=40.0, period=0.001), QD, effects=effects, monitor_plant=False), Q0, 0.3, speed_limit_factor=None)
+        np.testing.assert_array_equal(logs["applied_torque"], logs["torque"])
+        assert np.abs(logs["torque"]).max(axis=0)[1] > limits[1]
+        np.testing.assert_array_equal(logs["saturated_samples"], np.count_nonzero(np.abs(logs["torque"]) > limits, axis=0))
+        assert logs["saturated_samples"][1] > 0
+
+
 def test_the_delay_is_one_control_sample_whatever_the_log_period():
     fine = build_joint_space_loop(pd(period=0.01), QD, effects=PlantEffects(delay=True), monitor_plant=False, log_period=0.001)
     assert fine.diagram.GetSubsystemByName("measured_state")._period == 0.01
