@@ -250,6 +250,30 @@ def natural_positive_step(a: np.ndarray, gradient: np.ndarray, step, max_step: f
     return a * np.exp(np.clip(exponent, -max_step, max_step)), limited
 
 
+def project_pseudo_inertias(P: np.ndarray, reference_factor: np.ndarray, bound: float) -> tuple[np.ndarray, np.ndarray]:
+    """The log-det (Bregman) projection of pseudo-inertias ``P`` ``(B, 4, 4)`` onto the sets
+    ``exp(-bound) P0 <= P <= exp(bound) P0`` (Loewner order), ``P0 = L0 L0^T`` with ``reference_factor`` the
+    Cholesky factors ``L0`` ``(B, 4, 4)`` of the references (e.g. the prior's).
+
+    With ``R = L0^-1 P L0^-T = V diag(mu) V^T``, the projection is ``L0 V diag(clip(mu, e^-bound, e^bound))
+    V^T L0^T``: it minimizes ``D(X || P) = tr(P^-1 X) - log det(P^-1 X) - 4`` over the set (congruence
+    invariance reduces it to ``P0 = 1``; von Neumann's trace inequality aligns the eigenvectors; each
+    eigenvalue then minimizes ``x / mu - log x`` on the interval). The set is convex, so for every ``P_true``
+    in it ``D(P_true || proj) <= D(P_true || P)`` (the generalized Pythagorean inequality): the natural law's
+    Lyapunov function does not grow by the projection, as with ACPP's box (eqs 16-17) for the gradient law.
+    Returns ``(projected P, projected)`` with ``projected`` one bool per body."""
+    R = np.linalg.solve(reference_factor, np.linalg.solve(reference_factor, P).swapaxes(-1, -2))  # L0^-1 P L0^-T (P symmetric)
+    mu, V = np.linalg.eigh(0.5 * (R + R.swapaxes(-1, -2)))
+    low, high = np.exp(-bound), np.exp(bound)
+    projected = (mu[:, 0] < low) | (mu[:, -1] > high)
+    if not projected.any():
+        return P, projected
+    LV = reference_factor @ V
+    X = (LV * np.clip(mu, low, high)[:, None, :]) @ LV.swapaxes(-1, -2)
+    X = 0.5 * (X + X.swapaxes(-1, -2))
+    return np.where(projected[:, None, None], X, P), projected
+
+
 # --------------------------------------------------------------------------------------------------------
 # The regressor
 # --------------------------------------------------------------------------------------------------------

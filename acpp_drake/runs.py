@@ -55,7 +55,9 @@ class JointSpaceRun:
     InverseDynamicsController sampled through a ZeroOrderHold; or one of :data:`FULL_PARAMETER_CONTROLLERS`,
     :class:`~acpp_drake.controllers.InertialParameterAdaptiveController` by the gradient or the natural rule
     on ``bodies`` (``"all"`` or names) with ``parameter_gain``, the rotor inertias (if
-    ``adapt_rotor_inertia``) from ``initial_estimate`` with ``adaptation_gain``.
+    ``adapt_rotor_inertia``) from ``initial_estimate`` with ``adaptation_gain``, its trust region ``max_step``
+    (per sample) or ``max_rate`` (per second), and the robust options ``parameter_bound`` and
+    ``rotor_bounds`` of that class.
 
     The desired motion is the set-point ``q_d``, or, with ``amplitudes`` (``n`` rows of ``K``), the
     :class:`~acpp_drake.trajectories.SinusoidalJointTrajectory` about ``q_d`` with ``frequencies`` (``K``) and
@@ -96,6 +98,8 @@ class JointSpaceRun:
     adapt_rotor_inertia: bool = True
     max_step: float = 0.2
     max_rate: float | None = None
+    parameter_bound: float | None = None
+    rotor_bounds: tuple[float, float] | None = None
     compiled: bool = False
     effects: PlantEffects | None = None
     true_mass_scale: float = 1.0
@@ -129,7 +133,8 @@ class JointSpaceRun:
                 plant, alpha=self.alpha, bodies=self.bodies, rule=self.controller.removeprefix("slotine_li_"),
                 parameter_gain=self.parameter_gain, adapt_rotor_inertia=self.adapt_rotor_inertia,
                 rotor_gain=self.adaptation_gain, initial_rotor_inertia=np.array(self.initial_estimate),
-                max_step=self.max_step, max_rate=self.max_rate, **gains,
+                max_step=self.max_step, max_rate=self.max_rate, 
+                parameter_bound=self.parameter_bound, rotor_bounds=self.rotor_bounds, **gains,
             )  # fmt: skip
         raise ValueError(f"controller: expected one of {CONTROLLERS + FULL_PARAMETER_CONTROLLERS}, got {self.controller!r}")
 

@@ -1,19 +1,26 @@
-"""Monte Carlo robustness of the joint-space laws on the LBR4+: does ACPP < PD < IDFL survive a real arm?
+"""Monte Carlo robustness of the joint-space laws on the LBR4+, one question per design.
 
-Each draw (seeded) is a true plant: the reflected rotor inertia scaled log-uniformly per joint, the link
-masses and inertias scaled (one factor each per draw), a payload on link 7, measurement noise, a sampling
-period from ``periods``, effort limits on. Every controller runs the ACPP paper's set-point task on every
-draw. A run succeeds when it settles to 1e-3 rad inside the horizon without diverging or failing.
+- ``actuator_inertia`` (the ACPP paper's question): exact links, the true reflected rotor inertia scaled
+  log-uniformly per joint in ``inertia_scale_range``, the paper's gains and task, no noise, no limits. Per draw,
+  the paired settling-time differences ACPP - PD and ACPP - IDFL.
+- ``model_errors`` (a real arm's): link masses and inertias scaled (one factor each per draw), a payload on
+  link 7, measurement noise, effort limits, the reflected inertia as above; every law at the paper's gains or
+  at the gains of :func:`acpp_drake.gains.rule_gains` (``gains``), the full-parameter laws with their robust
+  options (``parameter_bound`` and ``rotor_bounds`` for both, ``max_rate`` for the natural law).
+
+Each draw (seeded) takes one period from ``periods`` and runs for that period's entry of ``durations``. A run
+succeeds when it settles to 1e-3 rad inside its horizon without diverging or failing.
 
 Runs go to local processes, or with ``--dask ADDRESS`` to a running Dask scheduler (``--dask local:N``
 starts a LocalCluster of N single-threaded worker processes); every finished run is written at once to
-OUT/runs/ (``--resume`` computes only the missing ones). Writes to --out: results.json, REPORT.md,
-success_rate.png, settling_times.png, min_eigenvalue_cdf.png, config.yaml, runs/.
+OUT/runs/ (``--resume`` computes only the missing ones). Writes to --out: results.json, runs.csv, REPORT.md,
+success_rate.png, settling_times.png, paired_differences.png, min_eigenvalue_cdf.png, config.yaml, runs/.
 
     python experiments/robustness_lbr4p.py [--config FILE] [--out DIR] [--smoke] [--dask ADDRESS|local:N] [--resume]
 """
 
 import contextlib
+import csv
 import dataclasses
 import functools
 import os
@@ -27,9 +34,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from scipy import stats  # noqa: E402
 
-from acpp_drake import cli, models, runs  # noqa: E402
+from acpp_drake import cli, gains, models, runs  # noqa: E402
 from acpp_drake.config import AcppSetPointGains, dump_config  # noqa: E402
+from acpp_drake.inertial import InertialRegressor, pseudo_inertias  # noqa: E402
 from acpp_drake.metrics import joint_space_summary  # noqa: E402
 from acpp_drake.monitors import estimated_min_eigenvalues  # noqa: E402
 from acpp_drake.plant_effects import PlantEffects  # noqa: E402
@@ -38,6 +47,7 @@ from acpp_drake.validation import positive_scalar, vector  # noqa: E402
 PROGRAM = "robustness_lbr4p.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "robustness_lbr4p.yaml"
 COMPILABLE = {"idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive"}
+DESIGNS = ("actuator_inertia", "model_errors")
 LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
 """Dask settings of a ``--dask local:N`` cluster: no statistical profiler (it samples each task's stack every
 10 ms, and on 2 cores that is CPU the runs lose)."""
@@ -45,12 +55,18 @@ LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
 
 @dataclass
 class RobustnessExperimentConfig(AcppSetPointGains):
-    """SI units; the task and gains are the ACPP paper's."""
+    """SI units; the task and the paper's gains are the ACPP paper's."""
 
+    design: str = "both"
+    gains: str = "rule"
     draws: int = 100
     seed: int = 0
-    duration: float = 25.0
+    duration: float = 60.0
     periods: list[float] = field(default_factory=lambda: [0.001, 0.005, 0.01, 0.025, 0.05])
+    durations: list[float] = field(default_factory=lambda: [15.0, 25.0, 25.0, 40.0, 60.0])
+    controllers: list[str] = field(default_factory=lambda: ["idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "slotine_li_gradient", "slotine_li_natural"])
+    actuator_inertia_controllers: list[str] = field(default_factory=lambda: ["idfl", "pd", "acpp", "acpp_box"])
+    actuator_inertia_duration: float = 10.0
     inertia_scale_range: list[float] = field(default_factory=lambda: [0.25, 4.0])
     link_scale_spread: float = 0.2
     payload_mass_range: list[float] = field(default_factory=lambda: [0.0, 3.0])
@@ -58,11 +74,15 @@ class RobustnessExperimentConfig(AcppSetPointGains):
     max_position_noise: float = 1.0e-4
     max_velocity_noise: float = 1.0e-3
     effort_limits: bool = True
-    controllers: list[str] = field(default_factory=lambda: ["idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "slotine_li_gradient", "slotine_li_natural"])
     q0: list[float] = field(default_factory=lambda: [0.0, np.pi / 6, 0.0, -5 * np.pi / 9, 0.0, 0.0, 0.0])
-    beta_max: float = 5.0
-    parameter_gain: float = 1.0
-    max_step: float = 0.02
+    beta_max: float = 20.0
+    accepted_error: float = 0.05
+    sampling_margin: float = 0.25
+    parameter_gain: float = 10.0
+    gradient_parameter_gain: float = 1.0
+    max_rate: float = 4.0
+    parameter_bound: float = 9.0
+    rotor_bounds: list[float] = field(default_factory=lambda: [0.015, 20.0])
     compiled: bool = True
     accuracy: float = 1.0e-6
     workers: int = 2
@@ -75,15 +95,25 @@ def extra_arguments(parser) -> None:
     parser.add_argument("--resume", action="store_true", help="reuse every run already stored in OUT/runs/")
 
 
-def draw_plants(config) -> list[dict]:
-    """The seeded draws: a per-joint reflected-inertia scale, link mass and inertia factors, a payload mass,
-    a noise level (a fraction of the maximum noise) and a period."""
+def designs_of(config) -> tuple[str, ...]:
+    return DESIGNS if config.design == "both" else (config.design,)
+
+
+def inertia_lower_bound(config) -> float:
+    """``H_min`` of the gain rule: the smallest true reflected inertia the draws allow."""
+    return float(config.inertia_scale_range[0] * models.true_reflected_inertia("lbr4p").min())
+
+
+def draw_plants(config, design: str) -> list[dict]:
+    """The seeded draws of ``design`` (the same seed gives both designs the same inertia scales and periods):
+    a per-joint reflected-inertia scale, link mass and inertia factors, a payload mass, a noise level (a
+    fraction of the maximum noise) and a period; the actuator-inertia design keeps the links exact."""
     rng = np.random.default_rng(config.seed)
     low, high = np.log(config.inertia_scale_range)
     spread = config.link_scale_spread
     draws = []
     for index in range(config.draws):
-        draws.append({
+        draw = {
             "draw": index,
             "reflected_inertia_scale": [float(x) for x in np.exp(rng.uniform(low, high, 7))],
             "mass_scale": float(rng.uniform(1 - spread, 1 + spread)),
@@ -91,26 +121,49 @@ def draw_plants(config) -> list[dict]:
             "payload_mass": float(rng.uniform(*config.payload_mass_range)),
             "noise_level": float(rng.uniform(0.0, 1.0)),
             "period": float(config.periods[rng.integers(len(config.periods))]),
-        })  # fmt: skip
+        }
+        if design == "actuator_inertia":
+            draw.update(mass_scale=1.0, inertia_scale=1.0, payload_mass=0.0, noise_level=0.0)
+        draws.append(draw)
     return draws
 
 
-def make_run(config, draw: dict, controller: str) -> runs.JointSpaceRun:
+def run_gains(config, design: str, period: float) -> dict:
+    """``kp``, ``kv``, ``alpha`` of a run: the paper's, or the rule's for the model-error design."""
+    if design == "actuator_inertia" or config.gains == "paper":
+        return {"kp": config.kp, "kv": config.kv, "alpha": config.alpha}
+    rule = gains.rule_gains(
+        "lbr4p", config.q_d, period, inertia_lower_bound=inertia_lower_bound(config), accepted_error=config.accepted_error,
+        alpha=config.alpha, mass_spread=config.link_scale_spread, payload_mass=config.payload_mass_range[1],
+        payload_center_of_mass=tuple(config.payload_center_of_mass), margin=config.sampling_margin,
+    )  # fmt: skip
+    return {"kp": rule.kp, "kv": rule.kv, "alpha": rule.alpha}
+
+
+def make_run(config, design: str, draw: dict, controller: str) -> runs.JointSpaceRun:
     payload = models.Payload(draw["payload_mass"], tuple(config.payload_center_of_mass)) if draw["payload_mass"] > 0 else None
+    errors = design == "model_errors"
     effects = PlantEffects(
-        effort_limits=config.effort_limits,
+        effort_limits=config.effort_limits and errors,
         position_noise=draw["noise_level"] * config.max_position_noise,
         velocity_noise=draw["noise_level"] * config.max_velocity_noise,
         seed=config.seed * 100_000 + draw["draw"],
     )
+    duration = config.actuator_inertia_duration if not errors else config.durations[config.periods.index(draw["period"])]
+    robust = {}
+    if controller == "slotine_li_gradient":
+        robust = dict(parameter_bound=config.parameter_bound, rotor_bounds=tuple(config.rotor_bounds), parameter_gain=config.gradient_parameter_gain)
+    elif controller == "slotine_li_natural":
+        robust = dict(max_rate=config.max_rate, parameter_bound=config.parameter_bound, rotor_bounds=tuple(config.rotor_bounds),
+                      parameter_gain=config.parameter_gain)
     return runs.JointSpaceRun(
-        name=f"draw{draw['draw']:04d}_{controller}", controller=controller, q0=tuple(config.q0), q_d=tuple(config.q_d),
-        duration=config.duration, period=draw["period"], kp=config.kp, kv=config.kv, alpha=config.alpha,
+        name=f"{design}_draw{draw['draw']:04d}_{controller}", controller=controller, q0=tuple(config.q0), q_d=tuple(config.q_d),
+        duration=min(duration, config.duration), period=draw["period"], **run_gains(config, design, draw["period"]),
         adaptation_gain=config.adaptation_gain, beta=config.beta, beta_max=config.beta_max,
         initial_estimate=tuple(config.initial_estimate), reflected_inertia_scale=tuple(draw["reflected_inertia_scale"]),
         true_mass_scale=draw["mass_scale"], true_inertia_scale=draw["inertia_scale"], payload=payload, effects=effects,
-        parameter_gain=config.parameter_gain, max_step=config.max_step, accuracy=config.accuracy, compiled=config.compiled and controller in COMPILABLE,
-        monitor=False,
+        accuracy=config.accuracy, compiled=config.compiled and controller in COMPILABLE,
+        monitor=False, **robust,
     )  # fmt: skip
 
 
@@ -120,29 +173,46 @@ def prepare(argv=None):
     )  # fmt: skip
     if arguments.smoke:
         config.draws = min(config.draws, config.smoke_draws)
+        config.actuator_inertia_duration = min(config.actuator_inertia_duration, config.smoke_duration)
+    if config.design not in DESIGNS + ("both",):
+        raise ValueError(f"design: expected one of {list(DESIGNS) + ['both']}, got {config.design!r}")
+    if config.gains not in ("paper", "rule"):
+        raise ValueError(f"gains: expected 'paper' or 'rule', got {config.gains!r}")
     if config.draws < 1:
         raise ValueError(f"draws: must be >= 1, got {config.draws}")
     if not config.periods:
         raise ValueError("periods: needs at least one period")
     for i, period in enumerate(config.periods):
         positive_scalar(period, f"periods[{i}]")
+    vector(config.durations, len(config.periods), "durations")
+    for i, duration in enumerate(config.durations):
+        positive_scalar(duration, f"durations[{i}]")
+    positive_scalar(config.actuator_inertia_duration, "actuator_inertia_duration")
     for name in ("inertia_scale_range", "payload_mass_range"):
         low, high = vector(getattr(config, name), 2, name)
         if not 0 <= low <= high or (name == "inertia_scale_range" and low <= 0):
             raise ValueError(f"{name}: expected [low, high] with 0 < low <= high, got {getattr(config, name)}")
     if not 0 <= config.link_scale_spread < 1:
         raise ValueError(f"link_scale_spread: must be in [0, 1), got {config.link_scale_spread}")
-    unknown = [c for c in config.controllers if c not in runs.CONTROLLERS + runs.FULL_PARAMETER_CONTROLLERS]
-    if unknown or not config.controllers:
-        raise ValueError(f"controllers: expected names among {runs.CONTROLLERS + runs.FULL_PARAMETER_CONTROLLERS}, got {config.controllers}")
+    known = runs.CONTROLLERS + runs.FULL_PARAMETER_CONTROLLERS
+    for key in ("controllers", "actuator_inertia_controllers"):
+        names = getattr(config, key)
+        if not names or [c for c in names if c not in known] or len(set(names)) != len(names):
+            raise ValueError(f"{key}: expected distinct names among {known}, got {names}")
     if arguments.dask is not None and not (arguments.dask.startswith("local:") and arguments.dask[6:].isdigit() or ":" in arguments.dask):
         raise ValueError(f"--dask: expected a scheduler address (host:port, tcp://...) or local:N, got {arguments.dask!r}")
-    draws = draw_plants(config)
-    specs = [make_run(config, draw, controller) for draw in draws for controller in config.controllers]
-    with cli.config_keys({"beta": "beta", "initial_estimate": "initial_estimate", "parameter_gain": "parameter_gain"}):
-        for spec in specs[: len(config.controllers)]:
-            spec.make_controller()
-    return config, arguments, draws, specs
+    studies = {}
+    for design in designs_of(config):
+        draws = draw_plants(config, design)
+        laws = config.actuator_inertia_controllers if design == "actuator_inertia" else config.controllers
+        studies[design] = (draws, laws, [make_run(config, design, draw, law) for draw in draws for law in laws])
+    keys = {"beta": "beta", "initial_estimate": "initial_estimate", "parameter_gain": "parameter_gain", "max_rate": "max_rate",
+            "parameter_bound": "parameter_bound", "rotor_bounds": "rotor_bounds", "beta_max": "beta_max"}  # fmt: skip
+    with cli.config_keys(keys):
+        for draws, laws, specs in studies.values():
+            for spec in specs[: len(laws)]:
+                spec.make_controller()
+    return config, arguments, studies
 
 
 @contextlib.contextmanager
@@ -166,71 +236,85 @@ def executor_for(address: str | None):
         yield client.get_executor(pure=False)
 
 
-def wilson(successes: int, total: int) -> list[float]:
-    """The 95 % Wilson score interval of a success rate."""
-    if total == 0:
-        return [0.0, 1.0]
-    z, p = 1.959963984540054, successes / total
-    centre = (p + z * z / (2 * total)) / (1 + z * z / total)
-    half = z * np.sqrt(p * (1 - p) / total + z * z / (4 * total * total)) / (1 + z * z / total)
-    return [float(max(0.0, centre - half)), float(min(1.0, centre + half))]
-
-
 def outcome_arrays(q_d, model, logs) -> dict[str, np.ndarray]:
     """What the study keeps of one run, computed where the run ran (``execute_all``'s ``reduce``): NaN
-    stands for "none" (no settling, no estimate). The runs have no monitor (:func:`make_run`): the smallest
-    eigenvalue of ``M + diag(a_hat)`` (``M`` of the link-only model of ``model``, as the monitor's) comes from
-    the logs. Everything it calls is importable by name: a remote Dask worker unpickles it from this script
+    stands for "none" (no settling, no estimate). ``min_eig_M_plus_estimate`` is the smallest eigenvalue over
+    every sample of the law's whole estimated inertia: ``M(pi_hat) + diag(a_hat)`` for a full-parameter law
+    (its link estimates included), ``M + diag(a_hat)`` with the link-only model of ``model`` for the ACPP
+    laws; ``min_pseudo_inertia_eig`` the smallest eigenvalue of any adapted pseudo-inertia over every
+    sample. Everything it calls is importable by name: a remote Dask worker unpickles it from this script
     (run as ``__main__``) by value (a plant cached in a module global here would not travel)."""
-    if "estimate" in logs and "estimated_min_eigenvalue" not in logs:
-        plant = models.make_control_plant(model)
-        logs = {**logs, "estimated_min_eigenvalue": estimated_min_eigenvalues(plant, logs["q"], logs["estimate"])}
+    plant = models.make_control_plant(model)
+    eig, pseudo = np.nan, np.nan
+    if "inertial_parameter_estimate" in logs:
+        regressor = InertialRegressor(plant)
+        parameters = logs["inertial_parameter_estimate"]
+        if parameters.shape[1] != regressor.num_parameters:
+            raise ValueError("outcome_arrays: the full estimate needs every body adapted (bodies='all')")
+        rotors = logs["estimate"]
+        eig = min(np.linalg.eigvalsh(regressor.mass_matrix(q, pi) + np.diag(a))[0] for q, pi, a in zip(logs["q"], parameters, rotors))
+        pseudo = float(np.linalg.eigvalsh(pseudo_inertias(parameters.reshape(-1, 10)))[:, 0].min())
+    elif "estimate" in logs:
+        eig = estimated_min_eigenvalues(plant, logs["q"], logs["estimate"]).min()
     summary = joint_space_summary(logs, np.asarray(q_d))
-    settling, eig = summary["settling_time_1e-3"], summary.get("min_eig_M_plus_estimate")
+    settling = summary["settling_time_1e-3"]
     return {
         "settling_time": np.array(np.nan if settling is None else settling),
         "final_error": np.array(summary["final_error_norm"]),
         "saturated_samples": np.array(int(logs["saturated_samples"].sum()) if "saturated_samples" in logs else 0),
         "min_estimate": np.array(float(logs["estimate"].min()) if "estimate" in logs else np.nan),
-        "min_eig_M_plus_estimate": np.array(np.nan if eig is None else eig),
+        "min_eig_M_plus_estimate": np.array(float(eig)),
+        "min_pseudo_inertia_eig": np.array(pseudo),
     }
 
 
+RECORD_KEYS = ("settling_time", "final_error", "saturated_samples", "min_estimate", "min_eig_M_plus_estimate", "min_pseudo_inertia_eig")
+
+
 def run_outcome(kept) -> dict:
-    """The per-run record of results.json from :func:`outcome_arrays` (or a failure)."""
+    """The per-run record (``runs.csv``, the summaries) from :func:`outcome_arrays` (or a failure)."""
     if isinstance(kept, runs.RunFailure):
-        return {"success": False, "failed": kept.message, "settling_time": None, "final_error": None,
-                "saturated_samples": None, "min_estimate": None, "min_eig_M_plus_estimate": None}  # fmt: skip
+        return {"success": False, "failed": kept.message, **{key: None for key in RECORD_KEYS}}
 
     def number(key):
         value = float(kept[key])
         return None if np.isnan(value) else value
 
-    return {
-        "success": number("settling_time") is not None,
-        "failed": None,
-        "settling_time": number("settling_time"),
-        "final_error": number("final_error"),
-        "saturated_samples": int(kept["saturated_samples"]),
-        "min_estimate": number("min_estimate"),
-        "min_eig_M_plus_estimate": number("min_eig_M_plus_estimate"),
-    }
+    record = {"success": number("settling_time") is not None, "failed": None, **{key: number(key) for key in RECORD_KEYS}}
+    record["saturated_samples"] = int(kept["saturated_samples"])
+    return record
 
 
 def execute(prepared) -> None:
-    config, arguments, draws, specs = prepared
+    config, arguments, studies = prepared
     out = cli.prepare_output_folder(arguments.out)
     start = time.perf_counter()
     os.environ.setdefault("DASK_TEMPORARY_DIRECTORY", str(out / "dask-scratch"))
     store = runs.RunStore(out / "runs")
-    print(f"{PROGRAM}: {len(draws)} draws x {len(config.controllers)} controllers = {len(specs)} runs of {config.duration:g} s")
+    specs = [spec for _, _, design_specs in studies.values() for spec in design_specs]
+    print(f"{PROGRAM}: {', '.join(f'{d}: {len(v[0])} draws x {len(v[1])} laws' for d, v in studies.items())} = {len(specs)} runs")
     with executor_for(arguments.dask) as executor:
         kept = runs.execute_all(specs, workers=config.workers, executor=executor, store=store, resume=arguments.resume,
                                 record_failures=True, progress=progress_printer(len(specs)),
                                 reduce=functools.partial(outcome_arrays, tuple(config.q_d), specs[0].model))  # fmt: skip
     outcomes = {spec.name: run_outcome(kept[spec.name]) for spec in specs}
-    results = summarize(config, draws, outcomes, store)
-    figures(config, draws, outcomes, results, out)
+    results = {
+        "study": {"computed": len(store.computed), "reused": len(store.reused), "failed": sum(e["failed"] is not None for e in outcomes.values()),
+                  "wall_s": None},  # fmt: skip
+        "designs": {design: summarize(config, design, draws, laws, outcomes) for design, (draws, laws, _) in studies.items()},
+    }
+    if "model_errors" in studies:
+        results["designs"]["model_errors"]["gains"] = config.gains
+        results["designs"]["model_errors"]["rule_gains"] = {
+            f"{T:g}": gains.rule_gains("lbr4p", config.q_d, T, inertia_lower_bound=inertia_lower_bound(config), accepted_error=config.accepted_error,
+                                       alpha=config.alpha, mass_spread=config.link_scale_spread, payload_mass=config.payload_mass_range[1],
+                                       payload_center_of_mass=tuple(config.payload_center_of_mass), margin=config.sampling_margin,
+                                       q0=config.q0, parameter_gain=config.parameter_gain, max_rate=config.max_rate).as_dict()
+            for T in config.periods
+        }  # fmt: skip
+    write_csv(studies, outcomes, out / "runs.csv")
+    figures(config, studies, outcomes, results, out)
+    results["study"]["wall_s"] = round(time.perf_counter() - start, 1)
     cli.write_json(results, out / "results.json")
     dump_config(config, out / "config.yaml")
     (out / "REPORT.md").write_text(report(config, results), encoding="utf-8")
@@ -252,131 +336,222 @@ def progress_printer(total: int):
     return update
 
 
-def summarize(config, draws, outcomes, store) -> dict:
-    name = lambda draw, c: f"draw{draw['draw']:04d}_{c}"  # noqa: E731
+def wilson(successes: int, total: int) -> list[float]:
+    """The 95 % Wilson score interval of a success rate (SciPy's)."""
+    if total == 0:
+        return [0.0, 1.0]
+    interval = stats.binomtest(successes, total).proportion_ci(confidence_level=0.95, method="wilson")
+    return [float(interval.low), float(interval.high)]
+
+
+def paired_difference(first: list, second: list) -> dict:
+    """Paired settling-time difference ``first - second`` over the draws where both settle: mean, median and the
+    95 % t interval of the mean (SciPy's ``ttest_rel``), with the counts of draws where only one settles."""
+    both = [(a, b) for a, b in zip(first, second) if a is not None and b is not None]
+    entry = {"draws_both_settle": len(both), "only_first_settles": sum(a is not None and b is None for a, b in zip(first, second)),
+             "only_second_settles": sum(a is None and b is not None for a, b in zip(first, second)), "mean": None, "median": None, "ci95": None}  # fmt: skip
+    if both:
+        differences = np.array([a - b for a, b in both])
+        entry.update(mean=float(differences.mean()), median=float(np.median(differences)))
+        if len(both) > 1 and np.ptp(differences) > 0:
+            interval = stats.ttest_rel([a for a, _ in both], [b for _, b in both]).confidence_interval(0.95)
+            entry["ci95"] = [float(interval.low), float(interval.high)]
+    return entry
+
+
+def summarize(config, design, draws, laws, outcomes) -> dict:
+    name = lambda draw, law: f"{design}_draw{draw['draw']:04d}_{law}"  # noqa: E731
     per_controller, per_period = {}, {"T": [float(T) for T in config.periods]}
-    for controller in config.controllers:
-        entries = [outcomes[name(draw, controller)] for draw in draws]
+    for law in laws:
+        entries = [outcomes[name(draw, law)] for draw in draws]
         successes = sum(e["success"] for e in entries)
         times = [e["settling_time"] for e in entries if e["success"]]
-        per_controller[controller] = {
+        eigs = [e["min_eig_M_plus_estimate"] for e in entries if e["min_eig_M_plus_estimate"] is not None]
+        pseudo = [e["min_pseudo_inertia_eig"] for e in entries if e["min_pseudo_inertia_eig"] is not None]
+        finals = [e["final_error"] for e in entries if e["final_error"] is not None]
+        per_controller[law] = {
             "success_rate": successes / len(entries),
             "success_rate_ci95": wilson(successes, len(entries)),
             "settling_time_median": float(np.median(times)) if times else None,
             "settling_time_p90": float(np.percentile(times, 90)) if times else None,
-            "final_error_median": float(np.median(finals)) if (finals := [e["final_error"] for e in entries if e["final_error"] is not None]) else None,
+            "final_error_median": float(np.median(finals)) if finals else None,
             "failed_runs": sum(e["failed"] is not None for e in entries),
             "runs_saturated": sum((e["saturated_samples"] or 0) > 0 for e in entries),
+            "min_eig_estimate_min": float(min(eigs)) if eigs else None,
+            "runs_with_indefinite_estimate": sum(e < 0 for e in eigs),
+            "min_pseudo_inertia_eig_min": float(min(pseudo)) if pseudo else None,
         }
-        rates = []
+        rates, intervals = [], []
         for T in config.periods:
-            at = [outcomes[name(draw, controller)]["success"] for draw in draws if draw["period"] == T]
+            at = [outcomes[name(draw, law)]["success"] for draw in draws if draw["period"] == T]
             rates.append(float(np.mean(at)) if at else None)
-        per_period[controller] = rates
-    losses = []
-    if {"acpp", "pd"} <= set(config.controllers):
-        for draw in draws:
-            acpp, pd = outcomes[name(draw, "acpp")], outcomes[name(draw, "pd")]
-            if not acpp["success"] or (pd["success"] and acpp["settling_time"] > pd["settling_time"]):
-                losses.append({**draw, "acpp": acpp, "pd": pd})
-    return {
-        "study": {"draws": len(draws), "computed": len(store.computed), "reused": len(store.reused),
-                  "failed": sum(e["failed"] is not None for e in outcomes.values())},  # fmt: skip
-        "per_controller": per_controller,
-        "per_period": per_period,
-        "acpp_fails_or_loses_to_pd": losses,
-        "runs": outcomes,
-    }
+            intervals.append(wilson(sum(at), len(at)) if at else None)
+        per_period[law] = rates
+        per_controller[law]["success_rate_per_period_ci95"] = intervals
+    per_period["draws"] = [sum(draw["period"] == T for draw in draws) for T in config.periods]
+    summary = {"draws": len(draws), "per_controller": per_controller, "per_period": per_period}
+    if design == "actuator_inertia":
+        paired = {}
+        for other in ("pd", "idfl"):
+            if {"acpp", other} <= set(laws):
+                paired[f"acpp_minus_{other}"] = {
+                    f"{T:g}": paired_difference(
+                        [outcomes[name(d, "acpp")]["settling_time"] for d in draws if d["period"] == T],
+                        [outcomes[name(d, other)]["settling_time"] for d in draws if d["period"] == T],
+                    )
+                    for T in config.periods
+                }
+        summary["paired_settling_differences"] = paired
+    else:
+        full = [law for law in laws if law in runs.FULL_PARAMETER_CONTROLLERS]
+        summary["recommended"] = "slotine_li_natural" if "slotine_li_natural" in full else (full[0] if full else None)
+    return summary
 
 
-def figures(config, draws, outcomes, results, out: Path) -> None:
-    figure, axis = plt.subplots(figsize=(8, 4.5))
-    for controller in config.controllers:
-        rates = results["per_period"][controller]
-        axis.plot([T for T, r in zip(config.periods, rates) if r is not None], [r for r in rates if r is not None], marker="o", label=controller)
-    axis.set(xscale="log", xlabel="sampling period T [s]", ylabel="success rate (settles to 1e-3 rad)", ylim=(-0.05, 1.05),
-             title=f"{len(draws)} draws of the true plant, effort limits {'on' if config.effort_limits else 'off'}")  # fmt: skip
-    axis.grid(alpha=0.3, which="both")
-    axis.legend(fontsize=8)
+def write_csv(studies, outcomes, path: Path) -> None:
+    """One row per run: the design, the draw's plant, the law and what the run kept."""
+    with open(path, "w", newline="", encoding="utf-8") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["design", "draw", "period", "law", "mass_scale", "inertia_scale", "payload_mass", "noise_level",
+                         *(f"reflected_inertia_scale_{j + 1}" for j in range(7)), "success", *RECORD_KEYS, "failed"])  # fmt: skip
+        for design, (draws, laws, _) in studies.items():
+            for draw in draws:
+                for law in laws:
+                    e = outcomes[f"{design}_draw{draw['draw']:04d}_{law}"]
+                    writer.writerow([design, draw["draw"], draw["period"], law, draw["mass_scale"], draw["inertia_scale"], draw["payload_mass"],
+                                     draw["noise_level"], *draw["reflected_inertia_scale"], int(e["success"]),
+                                     *("" if e[key] is None else e[key] for key in RECORD_KEYS), e["failed"] or ""])  # fmt: skip
+
+
+def figures(config, studies, outcomes, results, out: Path) -> None:
+    designs = list(studies)
+    figure, axes = plt.subplots(1, len(designs), figsize=(6.5 * len(designs), 4.5), squeeze=False)
+    for axis, design in zip(axes[0], designs):
+        summary = results["designs"][design]
+        for law in studies[design][1]:
+            rates, intervals = summary["per_period"][law], summary["per_controller"][law]["success_rate_per_period_ci95"]
+            T = [t for t, r in zip(config.periods, rates) if r is not None]
+            r = np.array([r for r in rates if r is not None])
+            ci = np.array([c for c in intervals if c is not None])
+            axis.errorbar(T, r, yerr=[r - ci[:, 0], ci[:, 1] - r], marker="o", capsize=3, label=law)
+        gains_used = "paper's gains" if design == "actuator_inertia" or config.gains == "paper" else "rule gains"
+        axis.set(xscale="log", xlabel="sampling period T [s]", ylabel="success rate (settles to 1e-3 rad), 95 % CI", ylim=(-0.05, 1.05),
+                 title=f"{design} ({summary['draws']} draws, {gains_used})")  # fmt: skip
+        axis.grid(alpha=0.3, which="both")
+        axis.legend(fontsize=7)
     figure.tight_layout()
     figure.savefig(out / "success_rate.png", dpi=110)
     plt.close(figure)
 
-    figure, axis = plt.subplots(figsize=(8, 4.5))
-    data = [[outcomes[f"draw{d['draw']:04d}_{c}"]["settling_time"] for d in draws if outcomes[f"draw{d['draw']:04d}_{c}"]["success"]] for c in config.controllers]
-    positions = [i for i, values in enumerate(data) if len(values) > 1]
-    if positions:
-        axis.violinplot([data[i] for i in positions], positions=positions, showmedians=True)
-    axis.set_xticks(range(len(config.controllers)), config.controllers, rotation=30, ha="right")
-    axis.set(ylabel="settling time to 1e-3 rad [s] (successful runs)", title="Settling-time distributions")
-    axis.grid(alpha=0.3)
+    figure, axes = plt.subplots(1, len(designs), figsize=(6.5 * len(designs), 4.5), squeeze=False)
+    for axis, design in zip(axes[0], designs):
+        draws, laws, _ = studies[design]
+        data = [[outcomes[f"{design}_draw{d['draw']:04d}_{law}"]["settling_time"] for d in draws if outcomes[f"{design}_draw{d['draw']:04d}_{law}"]["success"]] for law in laws]
+        positions = [i for i, values in enumerate(data) if len(values) > 1]
+        if positions:
+            axis.violinplot([data[i] for i in positions], positions=positions, showmedians=True)
+        axis.set_xticks(range(len(laws)), laws, rotation=30, ha="right")
+        axis.set(ylabel="settling time to 1e-3 rad [s] (runs that settle)", title=f"{design}: settling times")
+        axis.grid(alpha=0.3)
     figure.tight_layout()
     figure.savefig(out / "settling_times.png", dpi=110)
     plt.close(figure)
 
-    figure, axis = plt.subplots(figsize=(8, 4.5))
-    for controller in config.controllers:
-        values = sorted(e for d in draws if (e := outcomes[f"draw{d['draw']:04d}_{controller}"]["min_eig_M_plus_estimate"]) is not None)
-        if values:
-            axis.step(values, np.arange(1, len(values) + 1) / len(values), where="post", label=controller)
-    axis.axvline(0.0, color="k", linewidth=0.8)
-    axis.set_xscale("symlog", linthresh=1e-3)
-    left = -1.0  # values below are numerically meaningless blow-ups; counted in the title
-    outside = sum(
-        1 for c in config.controllers for d in draws
-        if (e := outcomes[f"draw{d['draw']:04d}_{c}"]["min_eig_M_plus_estimate"]) is not None and e < left
-    )  # fmt: skip
-    axis.set_xlim(left, 1.0)
-    axis.set(xlabel="min over the run of lambda_min(M(q) + diag(a_hat)) [kg m^2] (symlog)", ylabel="fraction of draws",
-             title=f"Definiteness of the estimated mass matrix ({outside} run(s) below {left:g}, off the left edge)")  # fmt: skip
-    axis.grid(alpha=0.3)
-    axis.legend(fontsize=8)
+    if "actuator_inertia" in results["designs"]:
+        paired = results["designs"]["actuator_inertia"]["paired_settling_differences"]
+        figure, axis = plt.subplots(figsize=(8, 4.5))
+        for offset, (key, per_T) in zip((-0.04, 0.04), paired.items()):
+            T = np.array(config.periods)
+            means = [per_T[f"{t:g}"]["mean"] for t in config.periods]
+            cis = [per_T[f"{t:g}"]["ci95"] for t in config.periods]
+            keep = [i for i, (m, c) in enumerate(zip(means, cis)) if m is not None and c is not None]
+            if keep:
+                m = np.array([means[i] for i in keep])
+                c = np.array([cis[i] for i in keep])
+                axis.errorbar(T[keep] * (1 + offset), m, yerr=[m - c[:, 0], c[:, 1] - m], marker="o", capsize=3, label=key.replace("_", " "))
+        axis.axhline(0.0, color="k", linewidth=0.8)
+        axis.set(xscale="log", xlabel="sampling period T [s]", ylabel="paired settling-time difference [s], mean and 95 % CI",
+                 title="Actuator inertia only: ACPP - PD and ACPP - IDFL (draws where both settle; < 0: ACPP faster)")  # fmt: skip
+        axis.grid(alpha=0.3, which="both")
+        axis.legend(fontsize=8)
+        figure.tight_layout()
+        figure.savefig(out / "paired_differences.png", dpi=110)
+        plt.close(figure)
+
+    figure, axes = plt.subplots(1, len(designs), figsize=(6.5 * len(designs), 4.5), squeeze=False)
+    for axis, design in zip(axes[0], designs):
+        draws, laws, _ = studies[design]
+        outside = 0
+        for law in laws:
+            values = sorted(e for d in draws if (e := outcomes[f"{design}_draw{d['draw']:04d}_{law}"]["min_eig_M_plus_estimate"]) is not None)
+            outside += sum(v < -1.0 for v in values)
+            if values:
+                axis.step(values, np.arange(1, len(values) + 1) / len(values), where="post", label=law)
+        axis.axvline(0.0, color="k", linewidth=0.8)
+        axis.set_xscale("symlog", linthresh=1e-3)
+        axis.set_xlim(-1.0, 100.0)
+        axis.set(xlabel="min over the run of lambda_min(M(pi_hat) + diag(a_hat)) [kg m^2]", ylabel="fraction of draws",
+                 title=f"{design}: definiteness of the estimate ({outside} run(s) below -1)")  # fmt: skip
+        axis.grid(alpha=0.3)
+        axis.legend(fontsize=7)
     figure.tight_layout()
     figure.savefig(out / "min_eigenvalue_cdf.png", dpi=110)
     plt.close(figure)
 
 
-def report(config, results) -> str:
-    rows = [
-        f"| {c} | {e['success_rate']:.2f} [{e['success_rate_ci95'][0]:.2f}, {e['success_rate_ci95'][1]:.2f}] | "
-        f"{_g(e['settling_time_median'])} | {_g(e['settling_time_p90'])} | {_g(e['final_error_median'])} | {e['failed_runs']} | {e['runs_saturated']} |"
-        for c, e in results["per_controller"].items()
-    ]
-    periods = " | ".join(f"T = {T:g}" for T in config.periods)
-    period_rows = [f"| {c} | " + " | ".join(_g(r) for r in results["per_period"][c]) + " |" for c in config.controllers]
-    losses = results["acpp_fails_or_loses_to_pd"]
-    loss_rows = [
-        f"| {d['draw']} | {d['period']:g} | {', '.join(f'{x:.2f}' for x in d['reflected_inertia_scale'])} | {d['payload_mass']:.2f} | "
-        f"{'fails' if not d['acpp']['success'] else _g(d['acpp']['settling_time'])} | {'fails' if not d['pd']['success'] else _g(d['pd']['settling_time'])} |"
-        for d in losses
-    ]
-    study = results["study"]
-    return "\n".join([
-        "# Robustness of the joint-space laws on the LBR4+ (generated by experiments/robustness_lbr4p.py)",
-        "",
-        f"{study['draws']} draws (seed {config.seed}): reflected inertia x[{config.inertia_scale_range[0]:g}, {config.inertia_scale_range[1]:g}] "
-        f"log-uniform per joint, link masses and inertias x[{1 - config.link_scale_spread:g}, {1 + config.link_scale_spread:g}] (one factor each "
-        f"per draw), payload {config.payload_mass_range[0]:g}-{config.payload_mass_range[1]:g} kg on link 7, noise up to "
-        f"{config.max_position_noise:g} rad / {config.max_velocity_noise:g} rad/s, T in {list(config.periods)} s, effort limits "
-        f"{'on' if config.effort_limits else 'off'}, {config.duration:g} s of the ACPP paper's set-point task. Runs computed "
-        f"{study['computed']}, reused {study['reused']}, failed (diverged or raised) {study['failed']}.",
-        "",
-        "| controller | success rate [95 % CI] | settling median [s] | settling p90 [s] | final error median [rad] | failed runs | runs that saturated |",
-        "|---|---|---|---|---|---|---|",
-        *rows,
-        "",
-        f"| success rate | {periods} |",
-        "|---|" + "---|" * len(config.periods),
-        *period_rows,
-        "",
-        f"Draws where ACPP fails or settles later than PD: {len(losses)} of {study['draws']}.",
-        "",
-        *(["| draw | T [s] | inertia scales | payload [kg] | ACPP settles [s] | PD settles [s] |", "|---|---|---|---|---|---|", *loss_rows, ""] if loss_rows else []),
-    ])
-
-
 def _g(value) -> str:
     return "–" if value is None else f"{value:.3g}"
+
+
+def _ci(interval, form: str = ".2f") -> str:
+    return "–" if interval is None else f"[{interval[0]:{form}}, {interval[1]:{form}}]"
+
+
+def report(config, results) -> str:
+    lines = [
+        "# Robustness of the joint-space laws on the LBR4+ (generated by experiments/robustness_lbr4p.py)",
+        "",
+        f"Seed {config.seed}, {config.draws} draws per design, each at one period drawn from {list(config.periods)} s. Reflected inertia "
+        f"x[{config.inertia_scale_range[0]:g}, {config.inertia_scale_range[1]:g}] log-uniform per joint in both designs. Runs computed "
+        f"{results['study']['computed']}, reused {results['study']['reused']}, failed (diverged or raised) {results['study']['failed']}; "
+        f"{results['study']['wall_s']} s. Per-run data: `runs.csv`.",
+    ]
+    for design, summary in results["designs"].items():
+        if design == "actuator_inertia":
+            lines += ["", "## Actuator inertia only: the ACPP paper's question", "",
+                      f"Exact links, no payload, no noise, no effort limits, the paper's gains (K_p {config.kp:g}, K_v {config.kv:g}, alpha {config.alpha:g}) "
+                      f"and set-point task, {config.actuator_inertia_duration:g} s per run."]  # fmt: skip
+        else:
+            lines += ["", "## A real arm's model errors", "",
+                      f"Link masses and inertias x[{1 - config.link_scale_spread:g}, {1 + config.link_scale_spread:g}] (one factor each per draw), payload "
+                      f"{config.payload_mass_range[0]:g}-{config.payload_mass_range[1]:g} kg on link 7, noise up to {config.max_position_noise:g} rad / "
+                      f"{config.max_velocity_noise:g} rad/s, effort limits {'on' if config.effort_limits else 'off'}; "
+                      f"{'the paper' if config.gains == 'paper' else 'the rule'}'s gains (acpp_drake.gains; per T below); run length per T "
+                      f"{dict(zip(config.periods, config.durations))} s. The full-parameter laws: gradient (Gamma {config.gradient_parameter_gain:g}) "
+                      f"and natural (gamma {config.parameter_gain:g}, trust region {config.max_rate:g} nepers/s), both with parameter_bound {config.parameter_bound:g} nepers "
+                      f"and rotor_bounds {list(config.rotor_bounds)} kg m^2. Recommended full-parameter law: **{summary['recommended']}**."]  # fmt: skip
+            if "rule_gains" in summary and config.gains == "rule":
+                lines += ["", "| T [s] | K_p | K_v | why K_v |", "|---|---|---|---|"]
+                lines += [f"| {T} | {g['kp']:.3g} | {g['kv']:.3g} | {g['reasons']['kv']} |" for T, g in summary["rule_gains"].items()]
+        lines += ["", "| law | success [95 % CI] | settling median [s] | p90 [s] | final error median [rad] | failed | saturated runs | min eig of estimate [kg m^2] | min pseudo-inertia eig |",
+                  "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+        for law, e in summary["per_controller"].items():
+            lines.append(f"| {law} | {e['success_rate']:.2f} {_ci(e['success_rate_ci95'])} | {_g(e['settling_time_median'])} | {_g(e['settling_time_p90'])} | "
+                         f"{_g(e['final_error_median'])} | {e['failed_runs']} | {e['runs_saturated']} | {_g(e['min_eig_estimate_min'])} | {_g(e['min_pseudo_inertia_eig_min'])} |")  # fmt: skip
+        per_period = summary["per_period"]
+        lines += ["", "| success rate [95 % CI] | " + " | ".join(f"T = {T:g} ({n} draws)" for T, n in zip(config.periods, per_period["draws"])) + " |",
+                  "|---|" + "---|" * len(config.periods)]  # fmt: skip
+        for law, e in summary["per_controller"].items():
+            lines.append(f"| {law} | " + " | ".join(f"{_g(r)} {_ci(c)}" for r, c in zip(per_period[law], e["success_rate_per_period_ci95"])) + " |")
+        if design == "actuator_inertia":
+            for key, per_T in summary["paired_settling_differences"].items():
+                lines += ["", f"Paired settling-time difference {key.replace('_', ' ')} [s] (draws where both settle; < 0: ACPP faster):", "",
+                          "| T [s] | both settle | only ACPP | only the other | mean | 95 % CI | median |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+                lines += [f"| {T} | {d['draws_both_settle']} | {d['only_first_settles']} | {d['only_second_settles']} | {_g(d['mean'])} | "
+                          f"{_ci(d['ci95'], '.3g')} | {_g(d['median'])} |"
+                          for T, d in per_T.items()]  # fmt: skip
+    lines += ["", "Figures: `success_rate.png`, `settling_times.png`, `paired_differences.png`, `min_eigenvalue_cdf.png`.", ""]
+    return "\n".join(lines)
 
 
 def main(argv=None) -> None:

@@ -227,3 +227,35 @@ def test_batched_conversions_equal_the_single_ones():
         one, one_limited = inertial.natural_pseudo_inertia_step(A[i] @ A[i].T + np.eye(4), S[i] + S[i].T, np.linspace(0.1, 2, 5)[i], 0.8)
         np.testing.assert_allclose(stacked[i], one, atol=1e-13)
         assert limited[i] == one_limited
+
+
+def log_det_divergence(X, P):
+    """D(X || P) = tr(P^-1 X) - log det(P^-1 X) - 4, written from its definition."""
+    R = np.linalg.solve(P, X)
+    return np.trace(R) - np.log(np.linalg.det(R)) - 4.0
+
+
+def test_the_projection_lands_in_the_bounds_leaves_inside_points_alone_and_is_the_bregman_one():
+    rng = np.random.default_rng(3)
+    A = rng.standard_normal((4, 4, 4))
+    P0 = A @ A.transpose(0, 2, 1) + np.eye(4)
+    L0 = np.linalg.cholesky(P0)
+    B = rng.standard_normal((4, 4, 4))
+    P = 40.0 * B @ B.transpose(0, 2, 1) + 1e-3 * np.eye(4)  # far outside, in both directions
+    X, projected = inertial.project_pseudo_inertias(P, L0, 1.0)
+    assert projected.all()
+    for k in range(4):  # e^-1 P0 <= X <= e P0: the generalized eigenvalues of (X, P0) lie in [e^-1, e]
+        ratios = np.sort(np.linalg.eigvals(np.linalg.solve(P0[k], X[k])).real)
+        assert ratios[0] >= np.exp(-1.0) * (1 - 1e-9) and ratios[-1] <= np.exp(1.0) * (1 + 1e-9)
+    inside = P0 * 1.5
+    same, moved = inertial.project_pseudo_inertias(inside, L0, 1.0)
+    assert not moved.any() and np.array_equal(same, inside)
+    for k in range(4):  # the projection minimises D(. || P) over the set: no other point of the set is closer
+        best = log_det_divergence(X[k], P[k])
+        for _ in range(200):
+            C = rng.standard_normal((4, 4))
+            mu, V = np.linalg.eigh(C + C.T)
+            candidate = L0[k] @ V @ np.diag(np.exp(np.tanh(mu))) @ V.T @ L0[k].T  # a random point of the set
+            assert log_det_divergence(candidate, P[k]) >= best - 1e-9
+            # and the generalized Pythagorean inequality: the set's points get no farther by the projection
+            assert log_det_divergence(candidate, X[k]) <= log_det_divergence(candidate, P[k]) + 1e-9

@@ -168,3 +168,53 @@ def test_a_trust_region_per_second_scales_with_the_period():
         assert controller.max_step == pytest.approx(4.0 * period)
     with pytest.raises(ValueError, match="^max_rate:"):
         InertialParameterAdaptiveController(plant, **GAINS, max_rate=0.0)
+
+
+@pytest.mark.parametrize("rule", ["gradient", "natural"])
+def test_bounds_keep_every_estimate_inside_over_a_closed_loop(rule):
+    """A gain that makes the unbounded law leave its set: with parameter_bound and rotor_bounds every sample
+    stays inside them (pseudo-inertias within e^+-b of the prior, rotors in [low, high])."""
+    trajectory = exciting_trajectory(1.0)
+    plant = models.make_control_plant("lbr4p")
+    bound, low, high = 0.5, 0.01, 0.2
+    controller = InertialParameterAdaptiveController(plant, **GAINS, rule=rule, parameter_gain=50.0, rotor_gain=50.0,
+                                                     parameter_bound=bound, rotor_bounds=(low, high))  # fmt: skip
+    logs = simulate(build_joint_space_loop(controller, trajectory, monitor_plant=False), trajectory.value(0).ravel(), 1.0,
+                    v0=trajectory.EvalDerivative(0, 1).ravel())  # fmt: skip
+    prior = inertial.pseudo_inertias(inertial.InertialRegressor(plant).parameters())
+    estimates = logs["inertial_parameter_estimate"].reshape(len(logs["t"]), -1, 10)
+    ratios = []
+    for sample in estimates[:: max(1, len(estimates) // 50)]:
+        P = inertial.pseudo_inertias(sample.reshape(-1))
+        ratios += [np.linalg.eigvals(np.linalg.solve(prior[b], P[b])).real for b in range(len(P))]
+    ratios = np.array(ratios)
+    assert ratios.min() >= np.exp(-bound) * (1 - 1e-9) and ratios.max() <= np.exp(bound) * (1 + 1e-9)
+    assert np.isclose(ratios.min(), np.exp(-bound)) or np.isclose(ratios.max(), np.exp(bound))  # the bound acted
+    assert logs["estimate"].min() >= low and logs["estimate"].max() <= high
+    assert logs["limited_steps"][-1] > 0
+
+
+def test_a_runaway_estimate_raises_naming_it_and_the_time():
+    """The natural rule with a huge gain and no bound: its rotor estimates grow with the square of themselves
+    until the guard stops the run (before the estimate is non-finite)."""
+    trajectory = exciting_trajectory(2.0)
+    controller = InertialParameterAdaptiveController(models.make_control_plant("lbr4p"), **GAINS, bodies=(), rotor_gain=1e4, max_step=5.0,
+                                                     initial_rotor_inertia=0.05)  # fmt: skip
+    with pytest.raises(RuntimeError, match=r"rotor-inertia estimate of lbr4p_motor_\d ran away at t = [0-9.]+ s: [0-9.e+]+ kg m\^2"):
+        simulate(build_joint_space_loop(controller, trajectory, monitor_plant=False), trajectory.value(0).ravel(), 2.0,
+                 v0=trajectory.EvalDerivative(0, 1).ravel(), speed_limit_factor=None)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        (dict(parameter_bound=0.0), "parameter_bound"),
+        (dict(rotor_bounds=(0.1, 0.01)), "rotor_bounds"),
+        (dict(rotor_bounds=(0.1, 1.0), initial_rotor_inertia=0.05), "rotor_bounds"),
+        (dict(rotor_bounds=(0.01, 1.0), adapt_rotor_inertia=False), "rotor_bounds"),
+        (dict(rotor_bounds=(0.01,)), "rotor_bounds"),
+    ],
+)
+def test_bad_bounds_are_refused_with_their_name(change, match):
+    with pytest.raises((ValueError, TypeError), match=rf"^{match}:"):
+        InertialParameterAdaptiveController(models.make_control_plant("lbr4p"), **{**GAINS, **change})

@@ -3,6 +3,7 @@ natural (physically consistent) rule."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -10,10 +11,23 @@ from pydrake.multibody.plant import MultibodyPlant
 
 from acpp_drake import validation
 from acpp_drake.controllers._base import JointSpaceController
-from acpp_drake.inertial import InertialRegressor, natural_parameter_step, natural_positive_step, pseudo_inertias
+from acpp_drake.inertial import (
+    InertialRegressor,
+    natural_parameter_step,
+    natural_positive_step,
+    parameters_from_pseudo_inertias,
+    project_pseudo_inertias,
+    pseudo_inertias,
+)
 from acpp_drake.projection import acpp_euler_step
 
+_sum = np.add.reduce
+
 RULES = ("gradient", "natural")
+DIVERGENCE_FACTOR = 1.0e4
+"""An estimate beyond this many times its model scale (a rotor inertia beyond it times the larger of its prior
+and the model's largest joint inertia, a body's parameter beyond it times its prior's largest) has run away:
+the law raises, naming the estimate and the time, instead of computing with it."""
 
 
 class InertialParameterAdaptiveController(JointSpaceController):
@@ -40,6 +54,24 @@ class InertialParameterAdaptiveController(JointSpaceController):
       as ``a exp(.)`` (positive without projection). Both limit one sample's geodesic step to ``max_step``
       (nepers per eigen-direction): a trust region that prevents overflow and collapse to zero; how often it
       acted is the ``limited_steps`` output.
+
+    Robust options (off by default, so the textbook laws stay available):
+
+    - ``parameter_bound`` (both rules): every adapted pseudo-inertia is kept within
+      ``exp(+-parameter_bound)`` of its initial one in the Loewner order by clipping the eigenvalues of
+      ``L0^-1 P L0^-T`` (:func:`~acpp_drake.inertial.project_pseudo_inertias`), and ``rotor_bounds = (low,
+      high)`` keeps the rotor estimates in ``[low, high]`` (a clip). For the natural rule both are the
+      log-det (Bregman) projection, so with the truth inside the bounds the Lyapunov function below does not
+      grow by a projection; for the gradient rule they are the projection in the ``P0``-weighted Frobenius
+      metric (not the ``Gamma`` metric the argument needs: no Lyapunov claim is made for it), and they keep
+      every sample physically consistent and ``M(pi_hat) + diag(a_hat)`` positive definite where the plain
+      Euler step of a large ``|s(0)|`` at a long period leaves the set in one sample. Either way no estimate
+      can run away however long ``|s|`` stays large (parameter drift under noise and sampling is what the
+      unprojected rules suffer from on a real arm: ``experiments/robustness_lbr4p.py``).
+
+    Divergence guard: an estimate that becomes non-finite or exceeds :data:`DIVERGENCE_FACTOR` times its
+    model scale (a rotor: the larger of its prior and the largest diagonal entry of ``M``; a body: its prior's
+    largest parameter) raises ``RuntimeError`` naming the estimate, its value and the time.
 
     Lyapunov argument (continuous time, symmetric gains, ``H = M + M_m`` the true inertia). With
     ``V = s^T H s / 2 + qtilde^T (K_p + alpha K_v) qtilde / 2 + W``, the closed loop
@@ -93,6 +125,8 @@ class InertialParameterAdaptiveController(JointSpaceController):
         max_step: the natural rule's largest step per sample (> 0) [nepers].
         max_rate: the same limit per second instead (> 0) [nepers/s]: ``max_step = max_rate T``, so that the
             trust region allows the same change per second at every period; it replaces ``max_step``.
+        parameter_bound: the bound [nepers] of the pseudo-inertias about their initial values (> 0), or None.
+        rotor_bounds: ``(low, high)`` [kg m^2] of the rotor estimates (``0 < low <= a_hat[0] <= high``), or None.
     """
 
     def __init__(
@@ -112,13 +146,16 @@ class InertialParameterAdaptiveController(JointSpaceController):
         initial_rotor_inertia=0.05,
         max_step: float = 0.2,
         max_rate: float | None = None,
+        parameter_bound: float | None = None,
+        rotor_bounds=None,
     ):
         n = validation.fully_actuated_plant(control_plant, "control_plant").shape[0]
         super().__init__(control_plant, period)
         self._adaptation = SlotineLiAdaptation(
             self, bodies=bodies, rule=rule, parameter_gain=parameter_gain, initial_parameters=initial_parameters,
             adapt_rotor_inertia=adapt_rotor_inertia, rotor_gain=rotor_gain, initial_rotor_inertia=initial_rotor_inertia,
-            max_step=max_step, max_rate=max_rate,
+            max_step=max_step, max_rate=max_rate, parameter_bound=parameter_bound,
+            rotor_bounds=rotor_bounds,
         )  # fmt: skip
         self.parameter_names: tuple[str, ...] = self._adaptation.parameter_names
         """Names of the entries of ``inertial_parameter_estimate``, one to one."""
@@ -196,6 +233,8 @@ class SlotineLiAdaptation:
         rotor_beta: float | None = None,
         adapt: bool = True,
         adaptation_start: float = 0.0,
+        parameter_bound: float | None = None,
+        rotor_bounds=None,
     ):
         if not isinstance(rule, str) or rule not in RULES:
             raise ValueError(f"rule: expected one of {RULES}, got {rule!r}")
@@ -249,6 +288,27 @@ class SlotineLiAdaptation:
         self._max_step = validation.positive_scalar(max_step, "max_step")
         if max_rate is not None:  # the same trust region in nepers per second, whatever the period
             self._max_step = validation.positive_scalar(max_rate, "max_rate") * period
+        self._bound = None
+        if parameter_bound is not None:
+            singular = [self.adapted_bodies[b] for b in np.flatnonzero(np.linalg.eigvalsh(pseudo_inertias(pi0))[:, 0] <= 0.0)] if count else []
+            if singular:
+                raise ValueError(f"initial_parameters: parameter_bound is relative to the initial pseudo-inertias, which must be positive definite; not for {singular}")
+            self._bound = validation.positive_scalar(parameter_bound, "parameter_bound")
+            self._reference = np.linalg.cholesky(pseudo_inertias(pi0)) if count else None
+        self._rotor_bounds = None
+        if rotor_bounds is not None:
+            if not adapt_rotor_inertia or rotor_beta is not None:
+                raise ValueError("rotor_bounds: bounds adapted rotor estimates (adapt_rotor_inertia=True, and not with rotor_beta)")
+            low, high = validation.vector(rotor_bounds, 2, "rotor_bounds")
+            if not 0 < low <= high or np.any(a0 < low) or np.any(a0 > high):
+                raise ValueError(f"rotor_bounds: expected (low, high) with 0 < low <= initial_rotor_inertia <= high, got {list(rotor_bounds)}")
+            self._rotor_bounds = (float(low), float(high))
+        # The divergence guard's bounds (DIVERGENCE_FACTOR): per rotor, per adapted body's pseudo-inertia.
+        scale = float(np.max(np.diag(plant.CalcMassMatrix(plant.CreateDefaultContext()))))
+        self._rotor_limit = DIVERGENCE_FACTOR * np.maximum(np.abs(a0), scale)
+        # Per adapted body, its largest |parameter| (mass, first moment, inertia about Bo: SI units).
+        sizes = np.abs(pi0.reshape(-1, 10)).max(axis=1, initial=0.0)
+        self._parameter_limit = DIVERGENCE_FACTOR * np.maximum(sizes, 1e-3 * max(sizes.max(initial=0.0), 1e-9))
         order = np.argmax(system._terms.actuation_from_generalized.T, axis=1)  # the actuator of each velocity
         actuators = [plant.get_joint_actuator(index).name() for index in plant.GetJointActuatorIndices()]
         self.actuator_names: tuple[str, ...] = tuple(actuators[i] for i in order)
@@ -310,25 +370,35 @@ class SlotineLiAdaptation:
         gradient = np.matmul((J[rows] @ s)[:, None, :], K[rows])[:, 0, :]
         rotor_gradient = qddot_r * s
         if self._rule == "gradient":
-            pi_next = pi_hat - T * self._gain * gradient.reshape(-1)
+            step = -T * self._gain * gradient.reshape(-1)
             a_next = a_hat
             if self._adapt_rotor and self._rotor_beta is not None:
                 a_next = acpp_euler_step(a_hat, -self._rotor_gain * rotor_gradient, self._rotor_beta, T)
             elif self._adapt_rotor:
                 a_next = a_hat - T * self._rotor_gain * rotor_gradient
+                if self._rotor_bounds is not None:  # the Euclidean projection on the box (ACPP's eqs 16-17 per entry)
+                    clipped = np.clip(a_next, *self._rotor_bounds)
+                    limited += np.count_nonzero(clipped != a_next)
+                    a_next = clipped
+            pi_next = pi_hat + step
+            if self._bound is not None:
+                P, projected = project_pseudo_inertias(pseudo_inertias(pi_next), self._reference, self._bound)
+                if projected.any():
+                    pi_next = parameters_from_pseudo_inertias(P).reshape(-1)
+                    limited += np.count_nonzero(projected)
+            self._guard(context, pi_next, a_next)
             return tau, [pi_next, a_next, [limited]]
         pi_next = pi_hat
         if self._adapted:
             try:
                 pi_next, bodies_limited = natural_parameter_step(pi_hat.reshape(-1, 10), gradient, T * self._gain, self._max_step)
             except np.linalg.LinAlgError:  # exact arithmetic keeps P positive definite; rounding cannot past cond ~1e16
-                smallest = np.linalg.eigvalsh(pseudo_inertias(pi_hat))
-                body = int(np.argmin(smallest[:, 0] / smallest[:, -1]))
-                raise RuntimeError(
-                    f"{self._owner_name()}: the pseudo-inertia of {self.adapted_bodies[body]} is no longer numerically positive "
-                    f"definite at t = {context.get_time():.6g} s (eigenvalues {smallest[body].tolist()}): the estimate has "
-                    "collapsed along one direction; lower parameter_gain or max_step"
-                ) from None
+                self._raise_collapsed(context, pi_hat)
+            if self._bound is not None:
+                P, projected = project_pseudo_inertias(pseudo_inertias(pi_next), self._reference, self._bound)
+                if projected.any():
+                    pi_next = parameters_from_pseudo_inertias(P)
+                    limited += np.count_nonzero(projected & ~bodies_limited)
             pi_next = pi_next.reshape(-1)
             limited += np.count_nonzero(bodies_limited)
         a_next = a_hat
@@ -336,5 +406,46 @@ class SlotineLiAdaptation:
             a_next, rotors_limited = natural_positive_step(
                 a_hat, rotor_gradient, T * self._rotor_gain * self._rotor_scale, self._max_step
             )
+            if self._rotor_bounds is not None:
+                clipped = np.clip(a_next, *self._rotor_bounds)
+                rotors_limited = rotors_limited | (clipped != a_next)
+                a_next = clipped
             limited += np.count_nonzero(rotors_limited)
+        self._guard(context, pi_next, a_next)
         return tau, [pi_next, a_next, [limited]]
+
+    def _raise_collapsed(self, context, pi_hat):
+        """Raises the message of a pseudo-inertia that rounding no longer keeps positive definite."""
+        smallest = np.linalg.eigvalsh(pseudo_inertias(pi_hat))
+        body = int(np.argmin(smallest[:, 0] / smallest[:, -1]))
+        raise RuntimeError(
+            f"{self._owner_name()}: the pseudo-inertia of {self.adapted_bodies[body]} is no longer numerically positive "
+            f"definite at t = {context.get_time():.6g} s (eigenvalues {smallest[body].tolist()}): its condition number "
+            f"{smallest[body][-1] / abs(smallest[body][0]):.3g} is past double precision; lower parameter_gain or max_step, or "
+            "bound the estimates (parameter_bound)"
+        ) from None
+
+    def _guard(self, context, pi_next, a_next) -> None:
+        """Raises when an estimate is non-finite or beyond :data:`DIVERGENCE_FACTOR` times its model scale."""
+        sizes = np.abs(pi_next.reshape(-1, 10)).max(axis=1, initial=0.0)
+        rotors_ok = np.all(np.abs(a_next) <= self._rotor_limit)  # False for NaN too
+        bodies_ok = np.all(sizes <= self._parameter_limit)
+        if rotors_ok and bodies_ok and math.isfinite(_sum(pi_next)):
+            return
+        t = context.get_time()
+        if not rotors_ok:
+            j = int(np.argmax(np.where(np.isfinite(a_next), np.abs(a_next) / self._rotor_limit, np.inf)))
+            raise RuntimeError(
+                f"{self._owner_name()}: the rotor-inertia estimate of {self.actuator_names[j]} ran away at t = {t:.6g} s: "
+                f"{a_next[j]:.6g} kg m^2, beyond {DIVERGENCE_FACTOR:g} x its model scale {self._rotor_limit[j] / DIVERGENCE_FACTOR:.3g} "
+                "(lower the adaptation gains, bound the estimates: rotor_bounds, or raise the feedback gains: acpp_drake.gains)"
+            )
+        ratio = np.where(np.isfinite(sizes), sizes / self._parameter_limit, np.inf)
+        b = int(np.argmax(ratio))
+        k = int(np.argmax(np.where(np.isfinite(pi_next[10 * b : 10 * b + 10]), np.abs(pi_next[10 * b : 10 * b + 10]), np.inf)))
+        raise RuntimeError(
+            f"{self._owner_name()}: the inertial-parameter estimate of {self.adapted_bodies[b]} ran away at t = {t:.6g} s: "
+            f"{self.parameter_names[10 * b + k]} = {pi_next[10 * b + k]:.6g}, beyond {DIVERGENCE_FACTOR:g} x its prior's largest parameter "
+            f"{self._parameter_limit[b] / DIVERGENCE_FACTOR:.3g} (SI units) "
+            "(lower parameter_gain, bound the estimates: parameter_bound, or raise the feedback gains: acpp_drake.gains)"
+        )

@@ -1,29 +1,37 @@
 # Monte Carlo robustness on the LBR4+ (SI units). Every key is optional: a missing key keeps the default of
 # experiments/robustness_lbr4p.py, an unknown key is an error.
-draws: 100
+design: both                          # actuator_inertia | model_errors | both
+gains: rule                           # model_errors design: paper | rule (acpp_drake.gains.rule_gains)
+draws: 100                            # per design; each draw takes one period from periods
 seed: 0
-duration: 25.0
 periods: [0.001, 0.005, 0.01, 0.025, 0.05]
+durations: [15.0, 25.0, 25.0, 40.0, 60.0]   # model_errors: run length per period (slower loops get lower gains)
+controllers: [idfl, pd, acpp, acpp_box, acpp_natural, adaptive, slotine_li_gradient, slotine_li_natural]
+actuator_inertia_controllers: [idfl, pd, acpp, acpp_box]
+actuator_inertia_duration: 10.0
 inertia_scale_range: [0.25, 4.0]      # true reflected inertia x this, log-uniform per joint
-link_scale_spread: 0.2                # link masses and inertias x [0.8, 1.2], one factor each per draw
+link_scale_spread: 0.2                # model_errors: link masses and inertias x [0.8, 1.2], one factor each per draw
 payload_mass_range: [0.0, 3.0]        # kg, on link 7
 payload_center_of_mass: [0.0, 0.0, 0.05]
 max_position_noise: 1.0e-4            # rad; each draw takes a fraction of both maxima
 max_velocity_noise: 1.0e-3            # rad/s
 effort_limits: true
-controllers: [idfl, pd, acpp, acpp_box, acpp_natural, adaptive, slotine_li_gradient, slotine_li_natural]
-kp: 9.0
+kp: 9.0                               # the paper's gains: actuator_inertia design, and model_errors with gains: paper
 kv: 6.0
 alpha: 1.5
 adaptation_gain: 0.15
 beta: 0.015
-beta_max: 5.0
+beta_max: 20.0                        # ACPP box: above the largest true reflected inertia the draws allow (17.8)
 initial_estimate: [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02]
-parameter_gain: 1.0                   # the natural full-parameter law's gamma
-max_step: 0.02                        # its trust region per sample, as in the payload experiment (max_rate: 4 per
-                                      # second was tried: fewer failures at 1 ms, many more at 10-50 ms)
+accepted_error: 0.05                  # the gain rule's x [rad]
+sampling_margin: 0.25                 # the gain rule's K_v T / H_min
+parameter_gain: 10.0                  # the natural full-parameter law's gamma (1.0 left |q - q_d| ~1e-3 at 25 s on probe draws)
+gradient_parameter_gain: 1.0          # the gradient full-parameter law's Gamma
+max_rate: 4.0                         # its trust region, nepers per second
+parameter_bound: 9.0                  # both full-parameter laws: pseudo-inertias within exp(+-9) of the prior (link 7 + 3 kg payload is 2172x, e^7.7)
+rotor_bounds: [0.015, 20.0]           # both: rotor estimates [kg m^2]
 compiled: true                        # IDFL, PD and the ACPP laws as Drake C++ systems (equal to round-off)
-accuracy: 1.0e-6                       # integration; 1.0e-8 gives the same success and settling time in every run (README)
+accuracy: 1.0e-6
 workers: 2
 smoke_duration: 3.0
 smoke_draws: 2
