@@ -50,7 +50,7 @@ class Gains:
     alpha: float
     adaptation_gain: float
     parameter_gain: float
-    max_rate: float
+    max_rate: float | None
     reasons: dict[str, str]
 
     def as_dict(self) -> dict:
@@ -103,7 +103,7 @@ def rule_gains(
     q0=None,
     adaptation_gain: float = PAPER_GAINS["adaptation_gain"],
     parameter_gain: float = 1.0,
-    max_rate: float = 4.0,
+    max_rate: float | None = 4.0,
 ) -> Gains:
     """The gains of the module's rule for a set-point ``q_d`` of ``model`` sampled at ``period`` [s].
 
@@ -121,7 +121,7 @@ def rule_gains(
         q0: the start posture, to report the first torque against the effort limits (optional).
         adaptation_gain: the rotor-inertia gain ``L`` (passed through: the paper's by default).
         parameter_gain: the natural full-parameter law's ``gamma`` (passed through).
-        max_rate: the natural rule's trust region [nepers per second] (passed through).
+        max_rate: the natural rule's trust region [nepers per second] (passed through; None: per sample instead).
 
     Returns:
         :class:`Gains` with a reason for each value.
@@ -138,6 +138,10 @@ def rule_gains(
     x = validation.positive_scalar(accepted_error, "accepted_error")
     alpha = validation.positive_scalar(alpha, "alpha")
     margin = validation.positive_scalar(margin, "margin")
+    adaptation_gain = validation.positive_scalar(adaptation_gain, "adaptation_gain")
+    parameter_gain = validation.positive_scalar(parameter_gain, "parameter_gain")
+    if max_rate is not None:
+        max_rate = validation.positive_scalar(max_rate, "max_rate")
     if margin > 1:
         raise ValueError(f"margin: must be in (0, 1], got {margin}")
     dg = gravity_error_bound(model, q_d, mass_spread=mass_spread, payload_mass=payload_mass, payload_center_of_mass=payload_center_of_mass)
@@ -177,6 +181,7 @@ def rule_gains(
         "alpha": f"{alpha:g} 1/s: given (the paper's)",
         "adaptation_gain": f"{adaptation_gain:g}: given (the paper's rotor-inertia gain L by default)",
         "parameter_gain": f"{parameter_gain:g}: given (the natural rule's gamma, per unit of the prior's scale)",
-        "max_rate": f"{max_rate:g} nepers/s: given (the natural rule's trust region per second, the same at every period)",
-    }
-    return Gains(float(kp), float(kv), float(alpha), float(adaptation_gain), float(parameter_gain), float(max_rate), reasons)
+        "max_rate": "None: the natural rule's trust region is per sample (max_step)" if max_rate is None else
+        f"{max_rate:g} nepers/s: given (the natural rule's trust region per second, the same at every period)",
+    }  # fmt: skip
+    return Gains(float(kp), float(kv), float(alpha), adaptation_gain, parameter_gain, max_rate, reasons)

@@ -25,6 +25,7 @@ from acpp_drake.controllers import (
     SampledInverseDynamicsController,
 )
 from acpp_drake.diagrams import build_joint_space_loop, simulate
+from acpp_drake.plant_effects import PlantEffects
 from acpp_drake.runs import JointSpaceRun, execute_all
 from acpp_drake.trajectories import CircleTaskTrajectory, JointTrajectorySource, SinusoidalTorque
 
@@ -175,7 +176,8 @@ def test_the_speed_check_covers_the_initial_and_the_final_state(monkeypatch):
     limit = plant.GetVelocityUpperLimits()[4]
     push = np.zeros(7)
     push[4] = 3.0  # the set-point drives joint 5 faster
-    loop = build_joint_space_loop(PDController(plant, kp=1e4, kv=1.0, period=1e-3), push, monitor_plant=False)
+    # The effort limits keep the push moderate (the true plant itself applies whatever it is given).
+    loop = build_joint_space_loop(PDController(plant, kp=1e4, kv=1.0, period=1e-3), push, monitor_plant=False, effects=PlantEffects(effort_limits=True))
     v0 = np.zeros(7)
     v0[4] = 5 * limit  # the check's factor is 3
     with pytest.raises(RuntimeError, match=r"PDController: simulation failed at t = 0 s: .*diverging run: joint 5"):

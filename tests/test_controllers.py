@@ -266,3 +266,19 @@ def test_a_user_law_on_the_base_class():
     np.testing.assert_array_equal(samples, [1.0])
     torque, _ = one_update(law, q, v, q_d, v_d)  # desired_acceleration unconnected reads as zero
     np.testing.assert_allclose(plant.MakeActuationMatrix() @ torque, expected - a_d, rtol=1e-12, atol=1e-12)
+
+
+def test_a_torque_beyond_the_divergence_bound_raises_naming_the_joint_and_the_time():
+    """DIVERGENCE_FACTOR times the control plant's effort limit: a PD law with an absurd gain exceeds it on
+    its first sample (limits of the LBR4+ URDF: 176 N m on joint 1)."""
+    from acpp_drake.controllers._base import DIVERGENCE_FACTOR
+
+    plant = models.make_control_plant("lbr4p")
+    law = PDController(plant, kp=DIVERGENCE_FACTOR * 176.0 * 10, kv=1.0, period=0.01)
+    context = law.CreateDefaultContext()
+    law.GetInputPort("estimated_state").FixValue(context, np.zeros(14))
+    law.GetInputPort("desired_state").FixValue(context, np.concatenate([[0.2], np.zeros(13)]))
+    with pytest.raises(RuntimeError, match=r"torque of generalized velocity 0 ran away at t = 0 s: 3.52e\+06, beyond 10000 x its effort limit 176"):
+        law.EvalUniquePeriodicDiscreteUpdate(context)
+    law.GetInputPort("desired_state").FixValue(context, np.concatenate([[1e-6], np.zeros(13)]))  # 35 N m: fine
+    assert law.EvalUniquePeriodicDiscreteUpdate(context).get_vector(0).CopyToVector()[0] > 0

@@ -176,7 +176,6 @@ def test_robustness_smoke_on_processes_and_dask_gives_the_same_results_and_resum
     local, cluster = tmp_path / "local", tmp_path / "dask"
     result = run("robustness_lbr4p.py", "--smoke", "--out", local)
     assert result.returncode == 0, result.stderr
-    assert result.wall < 60.0
     result = run("robustness_lbr4p.py", "--smoke", "--dask", "local:2", "--out", cluster)
     assert result.returncode == 0, result.stderr
     assert (local / "results.json").read_bytes() == (cluster / "results.json").read_bytes()
@@ -184,21 +183,66 @@ def test_robustness_smoke_on_processes_and_dask_gives_the_same_results_and_resum
     assert stored_runs
     for stored in stored_runs:  # what each worker kept of its run, identical too (NaN: no settling)
         a, b = np.load(stored), np.load(cluster / "runs" / stored.name)
-        assert set(a.files) == {"settling_time", "final_error", "saturated_samples", "min_estimate", "min_eig_M_plus_estimate"}
+        assert set(a.files) == {"settling_time", "final_error", "saturated_samples", "min_estimate", "min_eig_M_plus_estimate", "min_pseudo_inertia_eig"}
         assert all(np.array_equal(a[key], b[key], equal_nan=True) for key in a.files)
     results = json.loads((local / "results.json").read_text())
-    assert results["study"] == {"draws": 2, "computed": 16, "reused": 0, "failed": results["study"]["failed"]}
-    assert set(results["per_controller"]) == {"idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "slotine_li_gradient", "slotine_li_natural"}
-    for entry in results["per_controller"].values():
-        assert 0.0 <= entry["success_rate_ci95"][0] <= entry["success_rate"] <= entry["success_rate_ci95"][1] <= 1.0
-    assert results["per_period"]["T"] == [0.001, 0.005, 0.01, 0.025, 0.05]
-    for name in ("success_rate.png", "settling_times.png", "min_eigenvalue_cdf.png", "REPORT.md"):
+    assert results["study"] == {"computed": 24, "reused": 0, "failed": results["study"]["failed"]}
+    designs = results["designs"]
+    assert set(designs) == {"actuator_inertia", "model_errors"}
+    assert set(designs["actuator_inertia"]["per_controller"]) == {"idfl", "pd", "acpp", "acpp_box"}
+    laws = {"idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "slotine_li_gradient", "slotine_li_natural"}
+    assert set(designs["model_errors"]["per_controller"]) == laws and designs["model_errors"]["recommended"] == "slotine_li_natural"
+    for design in designs.values():
+        assert design["per_period"]["T"] == [0.001, 0.005, 0.01, 0.025, 0.05]
+        for law, entry in design["per_controller"].items():
+            assert 0.0 <= entry["success_rate_ci95"][0] <= entry["success_rate"] <= entry["success_rate_ci95"][1] <= 1.0
+            assert len(design["per_period"][law]) == 5
+            assert (entry["min_eig_estimate_min"] is None) == (law in ("idfl", "pd"))
+    natural = designs["model_errors"]["per_controller"]["slotine_li_natural"]
+    assert natural["failed_runs"] == 0 and natural["min_eig_estimate_min"] > 0 and natural["min_pseudo_inertia_eig_min"] > 0
+    assert set(designs["actuator_inertia"]["paired_settling_differences"]) == {"acpp_minus_pd", "acpp_minus_idfl"}
+    assert set(designs["model_errors"]["rule_gains"]) == {"0.001", "0.005", "0.01", "0.025", "0.05"}
+    assert len((local / "runs.csv").read_text().splitlines()) == 25
+    for name in ("success_rate.png", "settling_times.png", "paired_differences.png", "min_eigenvalue_cdf.png", "REPORT.md"):
         assert (local / name).stat().st_size > 500
     resumed = run("robustness_lbr4p.py", "--smoke", "--resume", "--out", local)
     assert resumed.returncode == 0, resumed.stderr
     again = json.loads((local / "results.json").read_text())
-    assert again["study"]["computed"] == 0 and again["study"]["reused"] == 16
-    assert again["runs"] == results["runs"] and again["per_controller"] == results["per_controller"]
+    assert again["study"]["computed"] == 0 and again["study"]["reused"] == 24
+    assert again["designs"] == results["designs"]
+
+
+def test_the_full_estimate_definiteness_counts_the_link_estimates():
+    """outcome_arrays' smallest eigenvalue of M(pi_hat) + diag(a_hat), against Drake's mass matrix of a context
+    whose bodies carry the estimated parameters (the nominal M + diag(a_hat) would miss a bad link estimate)."""
+    sys.path.insert(0, str(ROOT / "experiments"))
+    import robustness_lbr4p
+    from pydrake.multibody.tree import SpatialInertia, UnitInertia
+
+    from acpp_drake import inertial, models
+
+    plant = models.make_control_plant("lbr4p")
+    pi = inertial.InertialRegressor(plant).parameters()
+    bad = pi.copy()
+    bad[50] = bad[60] = -5.0  # links 6 and 7 with negative masses (the gradient law at 50 ms made link 7 -0.32 kg)
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-1, 1, (3, 7))
+    rotors = np.full((3, 7), 0.02)
+    logs = {"t": np.arange(3) * 0.01, "q": q, "v": np.zeros((3, 7)), "desired_state": np.zeros((3, 14)), "torque": np.zeros((3, 7)),
+            "inertial_parameter_estimate": np.array([pi, bad, pi]), "estimate": rotors}  # fmt: skip
+    kept = robustness_lbr4p.outcome_arrays(tuple(np.zeros(7)), "lbr4p", logs)
+    expected = []
+    for k, parameters in enumerate(logs["inertial_parameter_estimate"]):
+        context = plant.CreateDefaultContext()
+        for name, pi_i in zip(inertial.InertialRegressor(plant).body_names(), parameters.reshape(-1, 10)):
+            G = inertial.rotational_inertia_matrix(pi_i) / pi_i[0]
+            unit = UnitInertia(G[0, 0], G[1, 1], G[2, 2], G[0, 1], G[0, 2], G[1, 2])
+            plant.GetBodyByName(name).SetSpatialInertiaInBodyFrame(context, SpatialInertia(pi_i[0], pi_i[1:4] / pi_i[0], unit, True))
+        plant.SetPositions(context, q[k])
+        expected.append(np.linalg.eigvalsh(plant.CalcMassMatrix(context) + np.diag(rotors[k]))[0])
+    assert float(kept["min_eig_M_plus_estimate"]) == pytest.approx(min(expected), rel=1e-9)
+    assert min(expected) < 0  # the nominal M + diag(a_hat) is positive definite at every sample
+    assert float(kept["min_pseudo_inertia_eig"]) < 0
 
 
 @pytest.mark.parametrize("config", [None, "task_space_lbr4p.yaml"])

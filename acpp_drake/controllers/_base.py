@@ -13,6 +13,11 @@ from acpp_drake.dynamics import RigidBodyTerms
 
 _sum = np.add.reduce  # ndarray.sum without its Python wrapper (this runs on every sample)
 
+DIVERGENCE_FACTOR = 1.0e4
+"""A torque beyond this many times its actuator's effort limit, or an estimate beyond this many times its model
+scale (:class:`~acpp_drake.controllers.InertialParameterAdaptiveController`), has run away: the law raises,
+naming it and the time, instead of commanding or computing with it."""
+
 
 class SampledController(LeafSystem):
     """A controller sampled at period ``T`` whose torque and estimates live in discrete state.
@@ -22,8 +27,9 @@ class SampledController(LeafSystem):
     is that stored torque, so ``u_k`` acts on the plant over ``[t_k, t_k+1)``: a zero-order hold without
     computational delay, the same as sampling a continuous controller through Drake's ``ZeroOrderHold``
     at ``T``. Outputs have no direct feedthrough. Estimates follow an Euler step ``a[k+1] = a[k] + T adot[k]``
-    and ``u_k`` uses ``a[k]``. A non-finite value on an input port, or a non-finite torque, raises a
-    ``RuntimeError`` naming the controller, the port and the sample time.
+    and ``u_k`` uses ``a[k]``. A non-finite value on an input port, or a torque that is non-finite or beyond
+    :data:`DIVERGENCE_FACTOR` times the control plant's effort limit (where it declares one), raises a
+    ``RuntimeError`` naming the controller, the port or joint and the sample time.
 
     What a logger sees at ``t_k`` (Drake publishes before the discrete update at the same time): the
     ``actuation`` held over ``[t_k-1, t_k)`` (zero at ``t_0``: nothing was held before, as with Drake's
@@ -57,6 +63,10 @@ class SampledController(LeafSystem):
         self.DeclareStateOutputPort("actuation", self._torque_index)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
         self._reported: list = []
+        plant = control_plant
+        limits = np.array([plant.get_joint_actuator(i).effort_limit() for i in plant.GetJointActuatorIndices()])
+        # Per generalized force (tau is mapped to actuator order after the check): inf where none is declared.
+        self._torque_limit = DIVERGENCE_FACTOR * limits[np.argmax(B_transpose, axis=0)]
 
     @property
     def period(self) -> float:
@@ -108,13 +118,21 @@ class SampledController(LeafSystem):
         if not math.isfinite(_sum(inputs)):  # NaN and inf propagate through the sum: one check for every port
             self._raise_non_finite(context, inputs)
         generalized_force, next_values = self._control(context, inputs)
-        if not math.isfinite(_sum(generalized_force)):
-            raise RuntimeError(
-                f"{self.get_name()}: the torque became non-finite at t = {context.get_time():.6g} s (diverging run?)"
-            )
+        if not (np.abs(generalized_force) <= self._torque_limit).all():  # False for NaN too
+            self._raise_torque(context, generalized_force)
         if self._to_actuation is not None:
             generalized_force = self._to_actuation @ generalized_force
         return generalized_force, next_values
+
+    def _raise_torque(self, context, generalized_force):
+        t = context.get_time()
+        if not np.all(np.isfinite(generalized_force)):
+            raise RuntimeError(f"{self.get_name()}: the torque became non-finite at t = {t:.6g} s (diverging run?)")
+        j = int(np.argmax(np.abs(generalized_force) / self._torque_limit))
+        raise RuntimeError(
+            f"{self.get_name()}: the torque of generalized velocity {j} ran away at t = {t:.6g} s: {generalized_force[j]:.6g}, "
+            f"beyond {DIVERGENCE_FACTOR:g} x its effort limit {self._torque_limit[j] / DIVERGENCE_FACTOR:.3g} (diverging run)"
+        )
 
     def _raise_non_finite(self, context, inputs):
         start = 0

@@ -10,7 +10,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
 from acpp_drake import validation
-from acpp_drake.controllers._base import JointSpaceController
+from acpp_drake.controllers._base import DIVERGENCE_FACTOR, JointSpaceController
 from acpp_drake.inertial import (
     InertialRegressor,
     natural_parameter_step,
@@ -24,10 +24,6 @@ from acpp_drake.projection import acpp_euler_step
 _sum = np.add.reduce
 
 RULES = ("gradient", "natural")
-DIVERGENCE_FACTOR = 1.0e4
-"""An estimate beyond this many times its model scale (a rotor inertia beyond it times the larger of its prior
-and the model's largest joint inertia, a body's parameter beyond it times its prior's largest) has run away:
-the law raises, naming the estimate and the time, instead of computing with it."""
 
 
 class InertialParameterAdaptiveController(JointSpaceController):
