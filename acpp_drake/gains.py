@@ -88,6 +88,42 @@ def gravity_error_bound(
     return bound
 
 
+def largest_plausible_parameters(
+    model: models.ModelSource,
+    *,
+    mass_spread: float = 0.2,
+    payload_mass: float = 0.0,
+    payload_center_of_mass=(0.0, 0.0, 0.0),
+    margin: float = 1.25,
+) -> np.ndarray:
+    """The parameters (10 per moving body, in :class:`~acpp_drake.inertial.InertialRegressor` order) of the
+    largest body the stated model error allows, times ``margin``: ``margin ((1 + mass_spread) pi_b + pi_payload)``
+    with the payload on the last body (as :class:`~acpp_drake.models.Payload` places it). Its pseudo-inertias
+    bound every draw of that error from above in the Loewner order (scaling a body's mass and its rotational
+    inertia about the centre of mass by factors up to ``1 + mass_spread`` scales the two positive
+    semi-definite parts of its pseudo-inertia, a payload adds its own): the ``upper_parameters`` of
+    :class:`~acpp_drake.controllers.InertialParameterAdaptiveController`.
+
+    Raises:
+        ValueError: for a spread outside [0, 1), a negative payload or a margin below 1.
+    """
+    from acpp_drake.inertial import InertialRegressor, parameters_from_spatial_inertia
+
+    spread = validation.nonnegative_scalar(mass_spread, "mass_spread")
+    if spread >= 1:
+        raise ValueError(f"mass_spread: must be in [0, 1), got {spread}")
+    payload_mass = validation.nonnegative_scalar(payload_mass, "payload_mass")
+    margin = validation.positive_scalar(margin, "margin")
+    if margin < 1:
+        raise ValueError(f"margin: must be >= 1, got {margin}")
+    regressor = InertialRegressor(models.make_control_plant(model))
+    upper = (1 + spread) * regressor.parameters().reshape(-1, 10)
+    if payload_mass > 0:
+        payload = models.Payload(payload_mass, tuple(validation.vector(payload_center_of_mass, 3, "payload_center_of_mass")))
+        upper[-1] += parameters_from_spatial_inertia(payload.spatial_inertia())
+    return margin * upper.reshape(-1)
+
+
 def rule_gains(
     model: models.ModelSource,
     q_d,

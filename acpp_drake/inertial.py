@@ -250,21 +250,31 @@ def natural_positive_step(a: np.ndarray, gradient: np.ndarray, step, max_step: f
     return a * np.exp(np.clip(exponent, -max_step, max_step)), limited
 
 
-def project_pseudo_inertias(P: np.ndarray, reference_factor: np.ndarray, bound: float) -> tuple[np.ndarray, np.ndarray]:
-    """The log-det (Bregman) projection of pseudo-inertias ``P`` ``(B, 4, 4)`` onto the sets
-    ``exp(-bound) P0 <= P <= exp(bound) P0`` (Loewner order), ``P0 = L0 L0^T`` with ``reference_factor`` the
-    Cholesky factors ``L0`` ``(B, 4, 4)`` of the references (e.g. the prior's).
+def log_det_metrics(P: np.ndarray) -> np.ndarray:
+    """``(B, 10, 10)``: the Hessian of ``-log det P(pi)`` (the log-det metric) at pseudo-inertias ``P``
+    ``(B, 4, 4)``, ``G_kl = tr(P^-1 V_k P^-1 V_l)`` for the unit pseudo-inertias ``V_k``. It is also the
+    ``P``-weighted Frobenius inner product ``<L^-1 V_k L^-T, L^-1 V_l L^-T>`` (``P = L L^T``), the metric in
+    which :func:`project_pseudo_inertias` about the reference ``P`` is the Euclidean projection."""
+    W = np.linalg.solve(np.asarray(P, dtype=float)[:, None], _BASIS[None])  # P^-1 V_k, (B, 10, 4, 4)
+    return np.einsum("bkij,blji->bkl", W, W)
 
-    With ``R = L0^-1 P L0^-T = V diag(mu) V^T``, the projection is ``L0 V diag(clip(mu, e^-bound, e^bound))
-    V^T L0^T``: it minimizes ``D(X || P) = tr(P^-1 X) - log det(P^-1 X) - 4`` over the set (congruence
-    invariance reduces it to ``P0 = 1``; von Neumann's trace inequality aligns the eigenvectors; each
-    eigenvalue then minimizes ``x / mu - log x`` on the interval). The set is convex, so for every ``P_true``
-    in it ``D(P_true || proj) <= D(P_true || P)`` (the generalized Pythagorean inequality): the natural law's
-    Lyapunov function does not grow by the projection, as with ACPP's box (eqs 16-17) for the gradient law.
+
+def project_pseudo_inertias(P: np.ndarray, reference_factor: np.ndarray, low: float, high: float) -> tuple[np.ndarray, np.ndarray]:
+    """The projection of pseudo-inertias ``P`` ``(B, 4, 4)`` onto the sets ``low P_r <= P <= high P_r``
+    (Loewner order, ``0 < low <= high``), ``P_r = L_r L_r^T`` with ``reference_factor`` the Cholesky factors
+    ``L_r`` ``(B, 4, 4)`` of the references.
+
+    With ``R = L_r^-1 P L_r^-T = V diag(mu) V^T``, the projection is ``L_r V diag(clip(mu, low, high)) V^T
+    L_r^T``. It is the log-det (Bregman) projection: it minimizes ``D(X || P) = tr(P^-1 X) - log det(P^-1 X)
+    - 4`` over the set (congruence invariance reduces it to ``P_r = 1``; von Neumann's trace inequality
+    aligns the eigenvectors; each eigenvalue then minimizes ``x / mu - log x`` on the interval); the set is
+    convex, so for every ``P_true`` in it ``D(P_true || proj) <= D(P_true || P)`` (the generalized
+    Pythagorean inequality): the natural law's Lyapunov function does not grow by the projection, as with
+    ACPP's box (eqs 16-17) for the gradient law. It is also the Euclidean projection in the
+    ``P_r``-weighted Frobenius metric (``|L_r^-1 (X - P) L_r^-T|_F``), and works on an indefinite ``P``.
     Returns ``(projected P, projected)`` with ``projected`` one bool per body."""
-    R = np.linalg.solve(reference_factor, np.linalg.solve(reference_factor, P).swapaxes(-1, -2))  # L0^-1 P L0^-T (P symmetric)
+    R = np.linalg.solve(reference_factor, np.linalg.solve(reference_factor, P).swapaxes(-1, -2))  # L_r^-1 P L_r^-T (P symmetric)
     mu, V = np.linalg.eigh(0.5 * (R + R.swapaxes(-1, -2)))
-    low, high = np.exp(-bound), np.exp(bound)
     projected = (mu[:, 0] < low) | (mu[:, -1] > high)
     if not projected.any():
         return P, projected

@@ -56,8 +56,8 @@ class JointSpaceRun:
     :class:`~acpp_drake.controllers.InertialParameterAdaptiveController` by the gradient or the natural rule
     on ``bodies`` (``"all"`` or names) with ``parameter_gain``, the rotor inertias (if
     ``adapt_rotor_inertia``) from ``initial_estimate`` with ``adaptation_gain``, its trust region ``max_step``
-    (per sample) or ``max_rate`` (per second), and the robust options ``parameter_bound`` and
-    ``rotor_bounds`` of that class.
+    (per sample) or ``max_rate`` (per second), and the robust options ``upper_parameters``,
+    ``lower_fraction``, ``rotor_bounds`` and ``metric`` of that class.
 
     The desired motion is the set-point ``q_d``, or, with ``amplitudes`` (``n`` rows of ``K``), the
     :class:`~acpp_drake.trajectories.SinusoidalJointTrajectory` about ``q_d`` with ``frequencies`` (``K``) and
@@ -98,7 +98,9 @@ class JointSpaceRun:
     adapt_rotor_inertia: bool = True
     max_step: float = 0.2
     max_rate: float | None = None
-    parameter_bound: float | None = None
+    upper_parameters: tuple[float, ...] | None = None
+    lower_fraction: float = 1e-4
+    metric: str = "euclidean"
     rotor_bounds: tuple[float, float] | None = None
     compiled: bool = False
     effects: PlantEffects | None = None
@@ -134,7 +136,8 @@ class JointSpaceRun:
                 parameter_gain=self.parameter_gain, adapt_rotor_inertia=self.adapt_rotor_inertia,
                 rotor_gain=self.adaptation_gain, initial_rotor_inertia=np.array(self.initial_estimate),
                 max_step=self.max_step, max_rate=self.max_rate, 
-                parameter_bound=self.parameter_bound, rotor_bounds=self.rotor_bounds, **gains,
+                upper_parameters=self.upper_parameters, lower_fraction=self.lower_fraction,
+                rotor_bounds=self.rotor_bounds, metric=self.metric, **gains,
             )  # fmt: skip
         raise ValueError(f"controller: expected one of {CONTROLLERS + FULL_PARAMETER_CONTROLLERS}, got {self.controller!r}")
 

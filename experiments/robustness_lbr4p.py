@@ -6,7 +6,8 @@
 - ``model_errors`` (a real arm's): link masses and inertias scaled (one factor each per draw), a payload on
   link 7, measurement noise, effort limits, the reflected inertia as above; every law at the paper's gains or
   at the gains of :func:`acpp_drake.gains.rule_gains` (``gains``), the full-parameter laws with their robust
-  options (``parameter_bound`` and ``rotor_bounds`` for both, ``max_rate`` for the natural law).
+  options (``upper_parameters`` from :func:`acpp_drake.gains.largest_plausible_parameters` x ``parameter_margin``,
+  and ``rotor_bounds``, for both; ``max_rate`` for the natural law).
 
 Each draw (seeded) takes one period from ``periods`` and runs for that period's entry of ``durations``. A run
 succeeds when it settles to 1e-3 rad inside its horizon without diverging or failing.
@@ -63,7 +64,7 @@ class RobustnessExperimentConfig(AcppSetPointGains):
     seed: int = 0
     duration: float = 60.0
     periods: list[float] = field(default_factory=lambda: [0.001, 0.005, 0.01, 0.025, 0.05])
-    durations: list[float] = field(default_factory=lambda: [15.0, 25.0, 25.0, 40.0, 60.0])
+    durations: list[float] = field(default_factory=lambda: [15.0, 25.0, 25.0, 60.0, 60.0])
     controllers: list[str] = field(default_factory=lambda: ["idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "slotine_li_gradient", "slotine_li_natural"])
     actuator_inertia_controllers: list[str] = field(default_factory=lambda: ["idfl", "pd", "acpp", "acpp_box"])
     actuator_inertia_duration: float = 10.0
@@ -79,10 +80,12 @@ class RobustnessExperimentConfig(AcppSetPointGains):
     accepted_error: float = 0.05
     sampling_margin: float = 0.25
     parameter_gain: float = 10.0
-    gradient_parameter_gain: float = 1.0
+    gradient_parameter_gain: float = 0.1
+    gradient_metric: str = "upper"
     max_rate: float | None = 4.0
     max_step: float = 0.02
-    parameter_bound: float | None = 9.0
+    parameter_margin: float | None = 4.0
+    lower_fraction: float = 1.0e-5
     rotor_bounds: list[float] | None = field(default_factory=lambda: [0.015, 20.0])
     compiled: bool = True
     accuracy: float = 1.0e-6
@@ -129,6 +132,13 @@ def draw_plants(config, design: str) -> list[dict]:
     return draws
 
 
+@functools.cache
+def upper_parameters(spread: float, payload_mass: float, payload_center_of_mass: tuple, margin: float) -> tuple[float, ...]:
+    """The full-parameter laws' ``upper_parameters``: the largest body the study's model error allows, x margin."""
+    upper = gains.largest_plausible_parameters("lbr4p", mass_spread=spread, payload_mass=payload_mass, payload_center_of_mass=payload_center_of_mass, margin=margin)
+    return tuple(float(x) for x in upper)
+
+
 def run_gains(config, design: str, period: float) -> dict:
     """``kp``, ``kv``, ``alpha`` of a run: the paper's, or the rule's for the model-error design."""
     if design == "actuator_inertia" or config.gains == "paper":
@@ -154,9 +164,14 @@ def make_run(config, design: str, draw: dict, controller: str) -> runs.JointSpac
     robust = {}
     if controller in runs.FULL_PARAMETER_CONTROLLERS:
         bounds = None if config.rotor_bounds is None else tuple(config.rotor_bounds)
-        robust = dict(parameter_bound=config.parameter_bound, rotor_bounds=bounds, parameter_gain=config.gradient_parameter_gain)
+        upper = None
+        if config.parameter_margin is not None:
+            upper = upper_parameters(config.link_scale_spread, config.payload_mass_range[1], tuple(config.payload_center_of_mass), config.parameter_margin)
+        robust = dict(upper_parameters=upper, lower_fraction=config.lower_fraction, rotor_bounds=bounds)
         if controller == "slotine_li_natural":
             robust.update(max_rate=config.max_rate, max_step=config.max_step, parameter_gain=config.parameter_gain)
+        else:
+            robust.update(parameter_gain=config.gradient_parameter_gain, metric=config.gradient_metric if upper is not None else "euclidean")
     return runs.JointSpaceRun(
         name=f"{design}_draw{draw['draw']:04d}_{controller}", controller=controller, q0=tuple(config.q0), q_d=tuple(config.q_d),
         duration=min(duration, config.duration), period=draw["period"], **run_gains(config, design, draw["period"]),
@@ -177,6 +192,8 @@ def prepare(argv=None):
         config.actuator_inertia_duration = min(config.actuator_inertia_duration, config.smoke_duration)
     if config.design not in DESIGNS + ("both",):
         raise ValueError(f"design: expected one of {list(DESIGNS) + ['both']}, got {config.design!r}")
+    if config.gradient_metric not in ("euclidean", "upper"):
+        raise ValueError(f"gradient_metric: expected 'euclidean' or 'upper', got {config.gradient_metric!r}")
     if config.gains not in ("paper", "rule"):
         raise ValueError(f"gains: expected 'paper' or 'rule', got {config.gains!r}")
     if config.draws < 1:
@@ -208,7 +225,7 @@ def prepare(argv=None):
         laws = config.actuator_inertia_controllers if design == "actuator_inertia" else config.controllers
         studies[design] = (draws, laws, [make_run(config, design, draw, law) for draw in draws for law in laws])
     keys = {"beta": "beta", "initial_estimate": "initial_estimate", "parameter_gain": "parameter_gain", "max_rate": "max_rate",
-            "parameter_bound": "parameter_bound", "rotor_bounds": "rotor_bounds", "beta_max": "beta_max"}  # fmt: skip
+            "lower_fraction": "lower_fraction", "rotor_bounds": "rotor_bounds", "beta_max": "beta_max"}  # fmt: skip
     with cli.config_keys(keys):
         for draws, laws, specs in studies.values():
             for spec in specs[: len(laws)]:
@@ -526,10 +543,11 @@ def report(config, results, wall: float) -> str:
                       f"{config.payload_mass_range[0]:g}-{config.payload_mass_range[1]:g} kg on link 7, noise up to {config.max_position_noise:g} rad / "
                       f"{config.max_velocity_noise:g} rad/s, effort limits {'on' if config.effort_limits else 'off'}; "
                       f"{'the paper' if config.gains == 'paper' else 'the rule'}'s gains (acpp_drake.gains; per T below); run length per T "
-                      f"{dict(zip(config.periods, config.durations))} s. The full-parameter laws: gradient (Gamma {config.gradient_parameter_gain:g}) "
+                      f"{dict(zip(config.periods, config.durations))} s. The full-parameter laws: gradient (gain {config.gradient_parameter_gain:g}, metric {config.gradient_metric}) "
                       f"and natural (gamma {config.parameter_gain:g}, trust region "
-                      f"{f'{config.max_step:g} nepers per sample' if config.max_rate is None else f'{config.max_rate:g} nepers/s'}), both with parameter_bound "
-                      f"{config.parameter_bound} nepers and rotor_bounds {config.rotor_bounds} kg m^2. Recommended full-parameter law: **{summary['recommended']}**."]  # fmt: skip
+                      f"{f'{config.max_step:g} nepers per sample' if config.max_rate is None else f'{config.max_rate:g} nepers/s'}), both with "
+                      f"{'no parameter bound' if config.parameter_margin is None else f'pseudo-inertias in [{config.lower_fraction:g}, 1] x those of the largest body the model error allows, x {config.parameter_margin:g}'}"
+                      f" and rotor_bounds {config.rotor_bounds} kg m^2. Recommended full-parameter law: **{summary['recommended']}**."]  # fmt: skip
             if "rule_gains" in summary and config.gains == "rule":
                 lines += ["", "| T [s] | K_p | K_v | why K_v |", "|---|---|---|---|"]
                 lines += [f"| {T} | {g['kp']:.3g} | {g['kv']:.3g} | {g['reasons']['kv']} |" for T, g in summary["rule_gains"].items()]

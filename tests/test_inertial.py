@@ -242,13 +242,14 @@ def test_the_projection_lands_in_the_bounds_leaves_inside_points_alone_and_is_th
     L0 = np.linalg.cholesky(P0)
     B = rng.standard_normal((4, 4, 4))
     P = 40.0 * B @ B.transpose(0, 2, 1) + 1e-3 * np.eye(4)  # far outside, in both directions
-    X, projected = inertial.project_pseudo_inertias(P, L0, 1.0)
+    low, high = np.exp(-1.0), np.exp(1.0)
+    X, projected = inertial.project_pseudo_inertias(P, L0, low, high)
     assert projected.all()
     for k in range(4):  # e^-1 P0 <= X <= e P0: the generalized eigenvalues of (X, P0) lie in [e^-1, e]
         ratios = np.sort(np.linalg.eigvals(np.linalg.solve(P0[k], X[k])).real)
-        assert ratios[0] >= np.exp(-1.0) * (1 - 1e-9) and ratios[-1] <= np.exp(1.0) * (1 + 1e-9)
+        assert ratios[0] >= low * (1 - 1e-9) and ratios[-1] <= high * (1 + 1e-9)
     inside = P0 * 1.5
-    same, moved = inertial.project_pseudo_inertias(inside, L0, 1.0)
+    same, moved = inertial.project_pseudo_inertias(inside, L0, low, high)
     assert not moved.any() and np.array_equal(same, inside)
     for k in range(4):  # the projection minimises D(. || P) over the set: no other point of the set is closer
         best = log_det_divergence(X[k], P[k])

@@ -172,24 +172,25 @@ def test_a_trust_region_per_second_scales_with_the_period():
 
 @pytest.mark.parametrize("rule", ["gradient", "natural"])
 def test_bounds_keep_every_estimate_inside_over_a_closed_loop(rule):
-    """A gain that makes the unbounded law leave its set: with parameter_bound and rotor_bounds every sample
-    stays inside them (pseudo-inertias within e^+-b of the prior, rotors in [low, high])."""
+    """A gain that makes the unbounded law leave its set: with upper_parameters and rotor_bounds every sample
+    stays inside them (lower_fraction P_up <= P <= P_up, rotors in [low, high]), and the bound acts."""
     trajectory = exciting_trajectory(1.0)
     plant = models.make_control_plant("lbr4p")
-    bound, low, high = 0.5, 0.01, 0.2
+    prior = inertial.InertialRegressor(plant).parameters()
+    upper, floor, low, high = 1.3 * prior, 0.5, 0.01, 0.2
     controller = InertialParameterAdaptiveController(plant, **GAINS, rule=rule, parameter_gain=50.0, rotor_gain=50.0,
-                                                     parameter_bound=bound, rotor_bounds=(low, high))  # fmt: skip
+                                                     upper_parameters=upper, lower_fraction=floor, rotor_bounds=(low, high))  # fmt: skip
     logs = simulate(build_joint_space_loop(controller, trajectory, monitor_plant=False), trajectory.value(0).ravel(), 1.0,
                     v0=trajectory.EvalDerivative(0, 1).ravel())  # fmt: skip
-    prior = inertial.pseudo_inertias(inertial.InertialRegressor(plant).parameters())
+    P_up = inertial.pseudo_inertias(upper)
     estimates = logs["inertial_parameter_estimate"].reshape(len(logs["t"]), -1, 10)
     ratios = []
     for sample in estimates[:: max(1, len(estimates) // 50)]:
         P = inertial.pseudo_inertias(sample.reshape(-1))
-        ratios += [np.linalg.eigvals(np.linalg.solve(prior[b], P[b])).real for b in range(len(P))]
+        ratios += [np.linalg.eigvals(np.linalg.solve(P_up[b], P[b])).real for b in range(len(P))]
     ratios = np.array(ratios)
-    assert ratios.min() >= np.exp(-bound) * (1 - 1e-9) and ratios.max() <= np.exp(bound) * (1 + 1e-9)
-    assert np.isclose(ratios.min(), np.exp(-bound)) or np.isclose(ratios.max(), np.exp(bound))  # the bound acted
+    assert ratios.min() >= floor * (1 - 1e-9) and ratios.max() <= 1 + 1e-9
+    assert np.isclose(ratios.min(), floor) or np.isclose(ratios.max(), 1.0)  # the bound acted
     assert logs["estimate"].min() >= low and logs["estimate"].max() <= high
     assert logs["limited_steps"][-1] > 0
 
@@ -208,7 +209,10 @@ def test_a_runaway_estimate_raises_naming_it_and_the_time():
 @pytest.mark.parametrize(
     "change, match",
     [
-        (dict(parameter_bound=0.0), "parameter_bound"),
+        (dict(upper_parameters=np.zeros(3)), "upper_parameters"),
+        (dict(upper_parameters=np.zeros(70)), "upper_parameters"),  # not positive definite
+        (dict(upper_parameters=0.5 * inertial.InertialRegressor(models.make_control_plant("lbr4p")).parameters()), "upper_parameters"),
+        (dict(upper_parameters=2 * inertial.InertialRegressor(models.make_control_plant("lbr4p")).parameters(), lower_fraction=1.5), "lower_fraction"),
         (dict(rotor_bounds=(0.1, 0.01)), "rotor_bounds"),
         (dict(rotor_bounds=(0.1, 1.0), initial_rotor_inertia=0.05), "rotor_bounds"),
         (dict(rotor_bounds=(0.01, 1.0), adapt_rotor_inertia=False), "rotor_bounds"),

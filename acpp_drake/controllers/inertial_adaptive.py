@@ -13,6 +13,7 @@ from acpp_drake import validation
 from acpp_drake.controllers._base import DIVERGENCE_FACTOR, JointSpaceController
 from acpp_drake.inertial import (
     InertialRegressor,
+    log_det_metrics,
     natural_parameter_step,
     natural_positive_step,
     parameters_from_pseudo_inertias,
@@ -53,15 +54,20 @@ class InertialParameterAdaptiveController(JointSpaceController):
 
     Robust options (off by default, so the textbook laws stay available):
 
-    - ``parameter_bound`` (both rules): every adapted pseudo-inertia is kept within
-      ``exp(+-parameter_bound)`` of its initial one in the Loewner order by clipping the eigenvalues of
-      ``L0^-1 P L0^-T`` (:func:`~acpp_drake.inertial.project_pseudo_inertias`), and ``rotor_bounds = (low,
-      high)`` keeps the rotor estimates in ``[low, high]`` (a clip). For the natural rule both are the
-      log-det (Bregman) projection, so with the truth inside the bounds the Lyapunov function below does not
-      grow by a projection; for the gradient rule they are the projection in the ``P0``-weighted Frobenius
-      metric (not the ``Gamma`` metric the argument needs: no Lyapunov claim is made for it), and they keep
-      every sample physically consistent and ``M(pi_hat) + diag(a_hat)`` positive definite where the plain
-      Euler step of a large ``|s(0)|`` at a long period leaves the set in one sample. Either way no estimate
+    - ``upper_parameters`` (both rules): every adapted body's pseudo-inertia is kept in ``lower_fraction
+      P_up <= P <= P_up`` (Loewner order), ``P_up`` the pseudo-inertia of ``upper_parameters`` (the largest
+      body the user finds plausible, e.g. :func:`acpp_drake.gains.largest_plausible_parameters`), by clipping
+      the eigenvalues of ``L_up^-1 P L_up^-T`` (:func:`~acpp_drake.inertial.project_pseudo_inertias`); and
+      ``rotor_bounds = (low, high)`` keeps the rotor estimates in ``[low, high]`` (a clip). For the natural
+      rule both are the log-det (Bregman) projection, so with the truth inside the bounds the Lyapunov
+      function below does not grow by a projection; for the gradient rule they are the projection in the
+      ``P_up``-weighted Frobenius metric (not the ``Gamma`` metric the argument needs: no Lyapunov claim is
+      made for it), and they keep every sample physically consistent and ``M(pi_hat) + diag(a_hat)``
+      positive definite where the plain Euler step of a large ``|s(0)|`` at a long period leaves the set in
+      one sample. The set is an upper bound with a loose floor, not a ball about the prior: a ball wide
+      enough for a payload on a light last link (its pseudo-inertia grows 2000-fold along one direction on
+      the LBR4+) would allow hundreds of kilograms along the others, and a gradient law with such room
+      diverges. Either way no estimate
       can run away however long ``|s|`` stays large (parameter drift under noise and sampling is what the
       unprojected rules suffer from on a real arm: ``experiments/robustness_lbr4p.py``).
 
@@ -121,7 +127,13 @@ class InertialParameterAdaptiveController(JointSpaceController):
         max_step: the natural rule's largest step per sample (> 0) [nepers].
         max_rate: the same limit per second instead (> 0) [nepers/s]: ``max_step = max_rate T``, so that the
             trust region allows the same change per second at every period; it replaces ``max_step``.
-        parameter_bound: the bound [nepers] of the pseudo-inertias about their initial values (> 0), or None.
+        upper_parameters: the parameters of the largest plausible body, per adapted body (``10 x`` adapted
+            bodies; each pseudo-inertia positive definite, and above the initial one), or None (no bound).
+        lower_fraction: the floor of the bounded set as a fraction of ``P_up``, in (0, 1]; the initial
+            pseudo-inertias must be above it.
+        metric: gradient rule: ``"euclidean"`` (``Gamma`` diagonal, ``parameter_gain`` one per parameter) or
+            ``"upper"`` (``Gamma_b = gamma_b G(P_up)^-1``, ``parameter_gain`` one per body; needs
+            ``upper_parameters``).
         rotor_bounds: ``(low, high)`` [kg m^2] of the rotor estimates (``0 < low <= a_hat[0] <= high``), or None.
     """
 
@@ -142,16 +154,18 @@ class InertialParameterAdaptiveController(JointSpaceController):
         initial_rotor_inertia=0.05,
         max_step: float = 0.2,
         max_rate: float | None = None,
-        parameter_bound: float | None = None,
+        upper_parameters=None,
+        lower_fraction: float = 1e-4,
         rotor_bounds=None,
+        metric: str = "euclidean",
     ):
         n = validation.fully_actuated_plant(control_plant, "control_plant").shape[0]
         super().__init__(control_plant, period)
         self._adaptation = SlotineLiAdaptation(
             self, bodies=bodies, rule=rule, parameter_gain=parameter_gain, initial_parameters=initial_parameters,
             adapt_rotor_inertia=adapt_rotor_inertia, rotor_gain=rotor_gain, initial_rotor_inertia=initial_rotor_inertia,
-            max_step=max_step, max_rate=max_rate, parameter_bound=parameter_bound,
-            rotor_bounds=rotor_bounds,
+            max_step=max_step, max_rate=max_rate, upper_parameters=upper_parameters, lower_fraction=lower_fraction,
+            rotor_bounds=rotor_bounds, metric=metric,
         )  # fmt: skip
         self.parameter_names: tuple[str, ...] = self._adaptation.parameter_names
         """Names of the entries of ``inertial_parameter_estimate``, one to one."""
@@ -229,8 +243,10 @@ class SlotineLiAdaptation:
         rotor_beta: float | None = None,
         adapt: bool = True,
         adaptation_start: float = 0.0,
-        parameter_bound: float | None = None,
+        upper_parameters=None,
+        lower_fraction: float = 1e-4,
         rotor_bounds=None,
+        metric: str = "euclidean",
     ):
         if not isinstance(rule, str) or rule not in RULES:
             raise ValueError(f"rule: expected one of {RULES}, got {rule!r}")
@@ -254,7 +270,14 @@ class SlotineLiAdaptation:
         pi0 = self._pi[self._columns]
         if initial_parameters is not None:
             pi0 = validation.vector(initial_parameters, 10 * count, "initial_parameters")
-        if rule == "gradient":
+        if not isinstance(metric, str) or metric not in ("euclidean", "upper"):
+            raise ValueError(f"metric: expected 'euclidean' or 'upper', got {metric!r}")
+        if metric == "upper" and (rule != "gradient" or upper_parameters is None):
+            raise ValueError("metric: 'upper' is the gradient rule's Gamma from upper_parameters; give rule='gradient' and upper_parameters")
+        self._metric = None
+        if rule == "gradient" and metric == "upper":
+            self._gain = validation.positive_vector(parameter_gain, count, "parameter_gain") if count else np.zeros(0)
+        elif rule == "gradient":
             self._gain = validation.positive_vector(parameter_gain, 10 * count, "parameter_gain") if count else np.zeros(0)
         else:
             self._gain = validation.positive_vector(parameter_gain, count, "parameter_gain") if count else np.zeros(0)
@@ -284,13 +307,23 @@ class SlotineLiAdaptation:
         self._max_step = validation.positive_scalar(max_step, "max_step")
         if max_rate is not None:  # the same trust region in nepers per second, whatever the period
             self._max_step = validation.positive_scalar(max_rate, "max_rate") * period
-        self._bound = None
-        if parameter_bound is not None:
-            singular = [self.adapted_bodies[b] for b in np.flatnonzero(np.linalg.eigvalsh(pseudo_inertias(pi0))[:, 0] <= 0.0)] if count else []
-            if singular:
-                raise ValueError(f"initial_parameters: parameter_bound is relative to the initial pseudo-inertias, which must be positive definite; not for {singular}")
-            self._bound = validation.positive_scalar(parameter_bound, "parameter_bound")
-            self._reference = np.linalg.cholesky(pseudo_inertias(pi0)) if count else None
+        self._upper = None
+        if upper_parameters is not None:
+            upper = pseudo_inertias(validation.vector(upper_parameters, 10 * count, "upper_parameters"))
+            floor = validation.positive_scalar(lower_fraction, "lower_fraction")
+            if floor > 1:
+                raise ValueError(f"lower_fraction: must be in (0, 1], got {floor}")
+            if count and np.any(np.linalg.eigvalsh(upper)[:, 0] <= 0):
+                raise ValueError("upper_parameters: every pseudo-inertia must be positive definite")
+            if count:
+                factor = np.linalg.cholesky(upper)
+                _, outside = project_pseudo_inertias(pseudo_inertias(pi0), factor, floor * (1 - 1e-12), 1 + 1e-12)
+                if outside.any():
+                    names = [self.adapted_bodies[b] for b in np.flatnonzero(outside)]
+                    raise ValueError(f"upper_parameters: the initial estimates of {names} are not in lower_fraction P_up <= P <= P_up")
+                self._upper = (factor, floor)
+                if metric == "upper":  # Gamma_b = gamma_b G_b^-1, applied as one (B, 10, 10) product
+                    self._metric = self._gain[:, None, None] * np.linalg.inv(log_det_metrics(upper))
         self._rotor_bounds = None
         if rotor_bounds is not None:
             if not adapt_rotor_inertia or rotor_beta is not None:
@@ -366,7 +399,10 @@ class SlotineLiAdaptation:
         gradient = np.matmul((J[rows] @ s)[:, None, :], K[rows])[:, 0, :]
         rotor_gradient = qddot_r * s
         if self._rule == "gradient":
-            step = -T * self._gain * gradient.reshape(-1)
+            if self._metric is None:
+                step = -T * self._gain * gradient.reshape(-1)
+            else:
+                step = -T * np.matmul(self._metric, gradient[:, :, None]).reshape(-1)
             a_next = a_hat
             if self._adapt_rotor and self._rotor_beta is not None:
                 a_next = acpp_euler_step(a_hat, -self._rotor_gain * rotor_gradient, self._rotor_beta, T)
@@ -377,8 +413,8 @@ class SlotineLiAdaptation:
                     limited += np.count_nonzero(clipped != a_next)
                     a_next = clipped
             pi_next = pi_hat + step
-            if self._bound is not None:
-                P, projected = project_pseudo_inertias(pseudo_inertias(pi_next), self._reference, self._bound)
+            if self._upper is not None:
+                P, projected = project_pseudo_inertias(pseudo_inertias(pi_next), self._upper[0], self._upper[1], 1.0)
                 if projected.any():
                     pi_next = parameters_from_pseudo_inertias(P).reshape(-1)
                     limited += np.count_nonzero(projected)
@@ -390,8 +426,8 @@ class SlotineLiAdaptation:
                 pi_next, bodies_limited = natural_parameter_step(pi_hat.reshape(-1, 10), gradient, T * self._gain, self._max_step)
             except np.linalg.LinAlgError:  # exact arithmetic keeps P positive definite; rounding cannot past cond ~1e16
                 self._raise_collapsed(context, pi_hat)
-            if self._bound is not None:
-                P, projected = project_pseudo_inertias(pseudo_inertias(pi_next), self._reference, self._bound)
+            if self._upper is not None:
+                P, projected = project_pseudo_inertias(pseudo_inertias(pi_next), self._upper[0], self._upper[1], 1.0)
                 if projected.any():
                     pi_next = parameters_from_pseudo_inertias(P)
                     limited += np.count_nonzero(projected & ~bodies_limited)
@@ -418,7 +454,7 @@ class SlotineLiAdaptation:
             f"{self._owner_name()}: the pseudo-inertia of {self.adapted_bodies[body]} is no longer numerically positive "
             f"definite at t = {context.get_time():.6g} s (eigenvalues {smallest[body].tolist()}): its condition number "
             f"{smallest[body][-1] / abs(smallest[body][0]):.3g} is past double precision; lower parameter_gain or max_step, or "
-            "bound the estimates (parameter_bound)"
+            "bound the estimates (upper_parameters)"
         ) from None
 
     def _guard(self, context, pi_next, a_next) -> None:
@@ -443,5 +479,5 @@ class SlotineLiAdaptation:
             f"{self._owner_name()}: the inertial-parameter estimate of {self.adapted_bodies[b]} ran away at t = {t:.6g} s: "
             f"{self.parameter_names[10 * b + k]} = {pi_next[10 * b + k]:.6g}, beyond {DIVERGENCE_FACTOR:g} x its prior's largest parameter "
             f"{self._parameter_limit[b] / DIVERGENCE_FACTOR:.3g} (SI units) "
-            "(lower parameter_gain, bound the estimates: parameter_bound, or raise the feedback gains: acpp_drake.gains)"
+            "(lower parameter_gain, bound the estimates: upper_parameters, or raise the feedback gains: acpp_drake.gains)"
         )

@@ -5,7 +5,7 @@ gains: rule                           # model_errors design: paper | rule (acpp_
 draws: 100                            # per design; each draw takes one period from periods
 seed: 0
 periods: [0.001, 0.005, 0.01, 0.025, 0.05]
-durations: [15.0, 25.0, 25.0, 40.0, 60.0]   # model_errors: run length per period (slower loops get lower gains)
+durations: [15.0, 25.0, 25.0, 60.0, 60.0]   # model_errors: run length per period (slower loops get lower gains)
 controllers: [idfl, pd, acpp, acpp_box, acpp_natural, adaptive, slotine_li_gradient, slotine_li_natural]
 actuator_inertia_controllers: [idfl, pd, acpp, acpp_box]
 actuator_inertia_duration: 10.0
@@ -26,9 +26,12 @@ initial_estimate: [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02]
 accepted_error: 0.05                  # the gain rule's x [rad]
 sampling_margin: 0.25                 # the gain rule's K_v T / H_min
 parameter_gain: 10.0                  # the natural full-parameter law's gamma (1.0 left |q - q_d| ~1e-3 at 25 s on probe draws)
-gradient_parameter_gain: 1.0          # the gradient full-parameter law's Gamma
+gradient_parameter_gain: 0.1          # the gradient full-parameter law's gamma (Gamma = gamma G(P_up)^-1 with metric upper)
+gradient_metric: upper                # euclidean: Gamma = gamma 1; upper: the log-det metric at the bound (its projection exact)
 max_rate: 4.0                         # its trust region, nepers per second
-parameter_bound: 9.0                  # both full-parameter laws: pseudo-inertias within exp(+-9) of the prior (link 7 + 3 kg payload is 2172x, e^7.7)
+parameter_margin: 4.0                 # both full-parameter laws: pseudo-inertias below the largest body the model error allows x this
+                                      # (1.25 pinned every link at the bound on draw 0 and left 0.19 rad at 25 s; 4 gave the unbounded run's error)
+lower_fraction: 1.0e-5                # ... and above this fraction of it (link 7 starts at 3.7e-4 of it; null margin: no bound)
 rotor_bounds: [0.015, 20.0]           # both: rotor estimates [kg m^2]
 compiled: true                        # IDFL, PD and the ACPP laws as Drake C++ systems (equal to round-off)
 accuracy: 1.0e-6

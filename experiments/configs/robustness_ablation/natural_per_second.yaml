@@ -5,5 +5,5 @@ draws: 30
 controllers: [slotine_li_natural]
 parameter_gain: 1.0
 max_rate: 4.0
-parameter_bound: null
+parameter_margin: null
 rotor_bounds: null

@@ -7,5 +7,5 @@ controllers: [slotine_li_natural]
 parameter_gain: 1.0
 max_rate: null
 max_step: 0.02
-parameter_bound: null
+parameter_margin: null
 rotor_bounds: null
