@@ -36,7 +36,7 @@ class ClosedLoop:
     plant: MultibodyPlant
     controller: System
     loggers: dict[str, VectorLogSink]
-    model: str
+    model: models.ModelSource
     monitor: InertiaConditioningMonitor | None = None
     payload: models.Payload | None = None
     effort_limits: np.ndarray | None = None
@@ -202,7 +202,7 @@ def build_joint_space_loop(
                 outputs.append("estimated_condition_number_bound")
         for name in outputs:
             loggers[name] = LogVectorOutput(monitor.GetOutputPort(name), builder, log_period)
-    return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), monitor, payload, limits, damping, rated)
+    return ClosedLoop(builder.Build(), plant, controller, loggers, model, monitor, payload, limits, damping, rated)
 
 
 def _named_output(system: System, name: str, parameter: str):
@@ -290,7 +290,7 @@ def build_operational_space_loop(
             builder.Connect(measured, source.GetInputPort("estimated_state"))
         loggers[name] = LogVectorOutput(output, builder, log_period)
     loggers.update(log_outputs(builder, controller, log_period, skip=("actuation",)))
-    return ClosedLoop(builder.Build(), plant, controller, loggers, str(model), effort_limits=limits, damping=damping, rated_effort_limits=rated)
+    return ClosedLoop(builder.Build(), plant, controller, loggers, model, effort_limits=limits, damping=damping, rated_effort_limits=rated)
 
 
 def simulate(

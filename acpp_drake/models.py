@@ -12,17 +12,29 @@ scales whichever set is chosen. Every sourced value is in :data:`ACTUATOR_SETS` 
 
 Your own arm: every function here takes the path of a URDF/SDFormat file in place of a shipped model's
 name. Its true plant's reflected inertia is the file's own (:func:`file_reflected_inertia`); in a URDF,
-``drake:rotor_inertia`` and ``drake:gear_ratio`` count only inside ``<transmission><actuator>``.
+``drake:rotor_inertia`` and ``drake:gear_ratio`` count only inside ``<transmission><actuator>`` (under
+``<joint>`` Drake ignores them: a warning names the joint and the line).
+
+A description as it comes from its makers (a floating base, fingers, joints without actuators, no rotor
+inertia, ``package://`` meshes) becomes an arm with :func:`load_arm` (or a YAML spec file with the same keys,
+:func:`read_arm_spec`): the :class:`ArmSpec` it returns is a model like any other, for the true and the
+control plant alike.
 """
 
 from __future__ import annotations
 
+import math
+import warnings
 import xml.etree.ElementTree as ElementTree
+import xml.parsers.expat
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import Sphere
+from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.common.yaml import yaml_load
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
@@ -32,8 +44,35 @@ from pydrake.systems.framework import DiagramBuilder
 from acpp_drake import validation
 
 MODEL_FILES = {"lbr4p": "lbr4p.urdf", "planar3": "planar3.urdf"}
-ModelSource = str | Path
-"""A shipped model's name (``"lbr4p"``, ``"planar3"``) or the path of a URDF/SDFormat file."""
+
+
+@dataclass(frozen=True)
+class ArmSpec:
+    """A robot description turned into a fixed-base, fully actuated arm (:func:`load_arm` builds and checks
+    one; every field is plain data, so a spec pickles and hashes into a run's key).
+
+    ``file``: the URDF/SDFormat file. ``base``: the body welded to the world (a floating base otherwise stays
+    floating). ``arm_joints``: the joints that stay; every other joint that moves is welded at its ``lock``
+    value (default 0), so fingers become part of the last link. Each kept joint without an actuator gets one,
+    with the file's ``<limit effort>`` (URDF; none: unlimited). ``reflected_inertia``: ``(joint, value)``
+    pairs [kg m^2] (joints not named: the file's own, usually 0). ``packages``: ``(name, folder)`` pairs
+    that resolve ``package://name/...`` URIs.
+    """
+
+    file: str
+    base: str | None = None
+    arm_joints: tuple[str, ...] | None = None
+    lock: tuple[tuple[str, float], ...] = ()
+    reflected_inertia: tuple[tuple[str, float], ...] = ()
+    packages: tuple[tuple[str, str], ...] = ()
+
+    def __str__(self) -> str:
+        return self.file
+
+
+ModelSource = str | Path | ArmSpec
+"""A shipped model's name (``"lbr4p"``, ``"planar3"``), the path of a URDF/SDFormat file or of a YAML arm
+spec (:func:`read_arm_spec`), or an :class:`ArmSpec`."""
 
 
 @dataclass(frozen=True)
@@ -128,17 +167,265 @@ def models_directory() -> Path:
 
 
 def model_file(model: ModelSource) -> Path:
-    """Path of a shipped model (``"lbr4p"`` or ``"planar3"``) or of a URDF/SDF file given by path."""
+    """Path of a shipped model (``"lbr4p"`` or ``"planar3"``), of a URDF/SDF file given by path, or the
+    description file of an :class:`ArmSpec` (or of a YAML spec file)."""
+    spec = arm_spec(model)
+    if spec is not None:
+        model = spec.file
     if not isinstance(model, (str, Path)):
-        raise TypeError(f"model: expected a model name or a file path, got {type(model).__name__}")
+        raise TypeError(f"model: expected a model name, a file path or an ArmSpec, got {type(model).__name__}")
     if str(model) in MODEL_FILES:
         return models_directory() / MODEL_FILES[str(model)]
     path = Path(model)
     if path.suffix.lower() not in (".urdf", ".sdf"):
-        raise ValueError(f"model: {model!r} is neither one of {sorted(MODEL_FILES)} nor a .urdf/.sdf file")
+        raise ValueError(f"model: {str(model)!r} is neither one of {sorted(MODEL_FILES)} nor a .urdf/.sdf/.yaml file")
     if not path.is_file():
         raise ValueError(f"model: file {str(path)!r} does not exist")
     return path
+
+
+SPEC_KEYS = ("file", "base", "arm_joints", "lock", "reflected_inertia", "rotor_inertia", "gear_ratio", "packages")
+
+
+def arm_spec(model) -> ArmSpec | None:
+    """The :class:`ArmSpec` of ``model`` (itself, or read from a ``.yaml``/``.yml`` spec file), or None."""
+    if isinstance(model, ArmSpec):
+        return model
+    if isinstance(model, (str, Path)) and Path(model).suffix.lower() in (".yaml", ".yml"):
+        return read_arm_spec(model)
+    return None
+
+
+def read_arm_spec(path: str | Path) -> ArmSpec:
+    """An :class:`ArmSpec` from a YAML file with the keys of :func:`load_arm` (``file`` required; ``file``
+    and the ``packages`` folders relative to the YAML file's folder; ``lock``, ``reflected_inertia``,
+    ``rotor_inertia``, ``gear_ratio`` and ``packages`` as mappings by name)::
+
+        file: franka/panda.urdf
+        base: panda_link0
+        arm_joints: [panda_joint1, panda_joint2, panda_joint3, panda_joint4, panda_joint5, panda_joint6, panda_joint7]
+        lock: {panda_finger_joint1: 0.02, panda_finger_joint2: 0.02}
+        reflected_inertia: {panda_joint1: 0.6, panda_joint2: 0.6}
+        packages: {example-robot-data: share/example-robot-data}
+
+    Raises:
+        ValueError: for a missing file, unknown keys, or values :func:`load_arm` refuses.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"model: spec file {str(path)!r} does not exist")
+    data = yaml_load(filename=str(path))
+    if not isinstance(data, dict) or "file" not in data:
+        raise ValueError(f"model: the spec {str(path)!r} must be a mapping with a 'file' key")
+    unknown = sorted(set(data) - set(SPEC_KEYS))
+    if unknown:
+        raise ValueError(f"model: the spec {str(path)!r} has unknown keys {unknown}; known: {list(SPEC_KEYS)}")
+    folder = path.resolve().parent
+    data["file"] = str(folder / data["file"])
+    if data.get("packages") is not None:
+        if not isinstance(data["packages"], dict):
+            raise ValueError(f"packages: expected a mapping of package names to folders in {str(path)!r}")
+        data["packages"] = {name: str(folder / location) for name, location in data["packages"].items()}
+    return _spec(**data)
+
+
+def load_arm(
+    file: str | Path,
+    *,
+    base: str | None = None,
+    arm_joints: Sequence[str] | None = None,
+    lock: Mapping[str, float] | None = None,
+    reflected_inertia: Mapping[str, float] | Sequence[float] | None = None,
+    rotor_inertia: Mapping[str, float] | Sequence[float] | None = None,
+    gear_ratio: Mapping[str, float] | Sequence[float] | None = None,
+    packages: Mapping[str, str | Path] | None = None,
+) -> ArmSpec:
+    """A robot description as it comes (e.g. ``example-robot-data``'s Panda, UR5, Z1, Kinova), as an arm.
+
+    Welds ``base`` to the world; keeps ``arm_joints`` and welds every other moving joint at its ``lock``
+    value (default 0; revolute and prismatic joints: Drake's ``RemoveJoint`` + ``WeldFrames`` before
+    ``Finalize``); adds an actuator with the URDF's ``<limit effort>`` to each kept joint that has none; sets
+    the reflected inertia from ``reflected_inertia`` or ``rotor_inertia`` x ``gear_ratio``^2 (each a mapping
+    by joint name, or a sequence in the order of ``arm_joints``, or of the joints when ``arm_joints`` is
+    None); resolves ``package://`` URIs from ``packages`` (name -> folder). The result is a model for every
+    function that takes one (the true and the control plant are built from the same spec); it is checked
+    here by building the control plant once.
+
+    Args:
+        file: the URDF/SDFormat file.
+        base: the body to weld to the world, or None.
+        arm_joints: the joints that stay, or None (every joint stays).
+        lock: values of the welded joints [rad or m].
+        reflected_inertia: per kept joint [kg m^2] (>= 0).
+        rotor_inertia, gear_ratio: the alternative to ``reflected_inertia`` (both or neither).
+        packages: package name -> folder.
+
+    Returns:
+        The :class:`ArmSpec`.
+
+    Raises:
+        ValueError: naming the argument, for an unknown body or joint, a joint that cannot be welded, values
+            of the wrong size or sign.
+    """
+    spec = _spec(file=str(file), base=base, arm_joints=arm_joints, lock=lock, reflected_inertia=reflected_inertia,
+                 rotor_inertia=rotor_inertia, gear_ratio=gear_ratio, packages=packages)  # fmt: skip
+    make_control_plant(spec)  # every check that needs the parsed model
+    return spec
+
+
+def _spec(file, base=None, arm_joints=None, lock=None, reflected_inertia=None, rotor_inertia=None, gear_ratio=None, packages=None) -> ArmSpec:
+    """An :class:`ArmSpec` from :func:`load_arm`'s arguments, normalised to plain tuples and checked."""
+    if not isinstance(file, str) or Path(file).suffix.lower() not in (".urdf", ".sdf") or not Path(file).is_file():
+        raise ValueError(f"file: expected an existing .urdf or .sdf file, got {file!r}")
+    if base is not None and not isinstance(base, str):
+        raise TypeError(f"base: expected a body name or None, got {type(base).__name__}")
+    if arm_joints is not None:
+        if isinstance(arm_joints, str) or not all(isinstance(name, str) for name in arm_joints) or len(set(arm_joints)) != len(arm_joints):
+            raise ValueError(f"arm_joints: expected distinct joint names, got {arm_joints!r}")
+        arm_joints = tuple(arm_joints)
+    pairs = {}
+    for name, values in (("lock", lock), ("packages", packages)):
+        if values is None:
+            pairs[name] = ()
+        elif not isinstance(values, Mapping):
+            raise ValueError(f"{name}: expected a mapping by name, got {type(values).__name__}")
+        else:
+            pairs[name] = tuple(sorted((str(key), float(v) if name == "lock" else str(v)) for key, v in values.items()))
+    for key, value in pairs["lock"]:
+        if not math.isfinite(value):
+            raise ValueError(f"lock: the value of {key} must be finite, got {value}")
+    if pairs["lock"] and arm_joints is None:
+        raise ValueError("lock: welds joints that are not arm_joints; give arm_joints too")
+    if (rotor_inertia is None) != (gear_ratio is None):
+        raise ValueError("rotor_inertia: give rotor_inertia and gear_ratio together, or reflected_inertia")
+    if reflected_inertia is not None and rotor_inertia is not None:
+        raise ValueError("reflected_inertia: give reflected_inertia or rotor_inertia and gear_ratio, not both")
+    if rotor_inertia is not None:
+        rotors, gears = _by_joint(rotor_inertia, "rotor_inertia", arm_joints), _by_joint(gear_ratio, "gear_ratio", arm_joints)
+        if set(rotors) != set(gears):
+            raise ValueError(f"gear_ratio: expected the joints of rotor_inertia {sorted(rotors)}, got {sorted(gears)}")
+        reflected = {name: rotors[name] * gears[name] ** 2 for name in rotors}
+    else:
+        reflected = {} if reflected_inertia is None else _by_joint(reflected_inertia, "reflected_inertia", arm_joints)
+    negative = [name for name, value in reflected.items() if not value >= 0 or not math.isfinite(value)]
+    if negative:
+        raise ValueError(f"reflected_inertia: every value must be finite and >= 0; not for {negative}")
+    return ArmSpec(file, base, arm_joints, pairs["lock"], tuple(sorted(reflected.items())), pairs["packages"])
+
+
+def _by_joint(values, name: str, arm_joints) -> dict[str, float]:
+    """``{joint: value}`` from a mapping, or from a sequence in the order of ``arm_joints``."""
+    if isinstance(values, Mapping):
+        return {str(key): float(value) for key, value in values.items()}
+    if arm_joints is None:
+        raise ValueError(f"{name}: a sequence needs arm_joints to say which joint each value is for; give a mapping by joint name")
+    values = [float(value) for value in values]
+    if len(values) != len(arm_joints):
+        raise ValueError(f"{name}: expected {len(arm_joints)} values (one per arm joint), got {len(values)}")
+    return dict(zip(arm_joints, values))
+
+
+def _ignored_rotor_tags(path: Path) -> list[tuple[str, str, int]]:
+    """``(joint, tag, line)`` of every ``drake:rotor_inertia`` / ``drake:gear_ratio`` placed directly under a
+    URDF ``<joint>``, where Drake ignores them."""
+    found, stack = [], []
+    parser = xml.parsers.expat.ParserCreate()
+
+    def start(tag, attributes):
+        if tag in ("drake:rotor_inertia", "drake:gear_ratio") and stack and stack[-1][0] == "joint":
+            found.append((stack[-1][1], tag, parser.CurrentLineNumber))
+        stack.append((tag, attributes.get("name", "")))
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = lambda tag: stack.pop()
+    parser.Parse(path.read_bytes(), True)
+    return found
+
+
+def _urdf_efforts(path: Path) -> dict[str, float]:
+    """``{joint: <limit effort>}`` of a URDF (empty for SDFormat)."""
+    if path.suffix.lower() != ".urdf":
+        return {}
+    efforts = {}
+    for joint in ElementTree.parse(path).getroot().iter("joint"):
+        limit = joint.find("limit")
+        if limit is not None and limit.get("effort") is not None:
+            efforts[joint.get("name")] = float(limit.get("effort"))
+    return efforts
+
+
+def _parse(plant: MultibodyPlant, model: ModelSource, text: str | None = None) -> None:
+    """Adds ``model`` to ``plant`` (before ``Finalize``): the file (or its edited ``text``), shaped by its
+    :class:`ArmSpec` if it has one; warns about rotor tags that Drake ignores."""
+    spec = arm_spec(model)
+    path = model_file(model)
+    parser = Parser(plant)
+    for name, folder in spec.packages if spec is not None else ():
+        parser.package_map().Add(name, folder)
+    if path.suffix.lower() == ".urdf":
+        for joint, tag, line in _ignored_rotor_tags(path):
+            warnings.warn(
+                f"{path}:{line}: {tag} under <joint name='{joint}'> is ignored by Drake (it counts only inside "
+                "<transmission><actuator>): that joint's reflected inertia reads as 0", stacklevel=1,
+            )  # fmt: skip
+    if text is None:
+        parser.AddModels(str(path))
+    else:
+        parser.AddModelsFromString(text, "urdf")
+    if spec is not None:
+        _shape(plant, spec, path)
+
+
+def _joint_pose(joint, value: float) -> RigidTransform:
+    """``X_FM`` of a revolute or prismatic joint at ``value`` (raises for other joint types)."""
+    if joint.type_name() == "revolute":
+        return RigidTransform(AngleAxis(value, joint.revolute_axis()), np.zeros(3))
+    if joint.type_name() == "prismatic":
+        return RigidTransform(value * np.asarray(joint.translation_axis()))
+    raise ValueError(f"arm_joints: joint {joint.name()!r} ({joint.type_name()}) cannot be welded here; list it in arm_joints")
+
+
+def _shape(plant: MultibodyPlant, spec: ArmSpec, path: Path) -> None:
+    """Welds the base, drops constraints, welds every moving joint that is not an arm joint, adds the missing
+    actuators."""
+    if spec.base is not None:
+        if not plant.HasBodyNamed(spec.base):
+            names = [plant.get_body(BodyIndex(index)).name() for index in range(plant.num_bodies())]
+            raise ValueError(f"base: {str(path)!r} has no body named {spec.base!r}; its bodies: {names}")
+        plant.WeldFrames(plant.world_frame(), plant.GetBodyByName(spec.base).body_frame(), RigidTransform())
+    if plant.num_constraints():  # e.g. a mimic finger joint: a continuous plant cannot hold it, and Drake
+        # removes no joint while any constraint exists
+        warnings.warn(f"model: dropped {plant.num_constraints()} constraint(s) of {str(path)!r} (mimic joints): the arm's plant is continuous", stacklevel=1)
+        for constraint in list(plant.GetConstraintIds()):
+            plant.RemoveConstraint(constraint)
+    moving = [plant.get_joint(index) for index in plant.GetJointIndices() if plant.get_joint(index).num_velocities() > 0]
+    if spec.arm_joints is not None:
+        names = [joint.name() for joint in moving]
+        unknown = [name for name in spec.arm_joints if name not in names]
+        if unknown:
+            raise ValueError(f"arm_joints: {unknown} are not moving joints of {str(path)!r}; its moving joints: {names}")
+        lock = dict(spec.lock)
+        stray = [name for name in lock if name not in names or name in spec.arm_joints]
+        if stray:
+            raise ValueError(f"lock: {stray} are not joints to weld (moving joints outside arm_joints)")
+        welded = [joint for joint in moving if joint.name() not in spec.arm_joints]
+        moving = [joint for joint in moving if joint.name() in spec.arm_joints]  # before the others are removed
+        for joint in welded:
+            pose = _joint_pose(joint, lock.get(joint.name(), 0.0))
+            for index in list(plant.GetJointActuatorIndices()):
+                if plant.get_joint_actuator(index).joint().index() == joint.index():
+                    plant.RemoveJointActuator(plant.get_joint_actuator(index))
+            parent, child = joint.frame_on_parent(), joint.frame_on_child()
+            plant.RemoveJoint(joint)
+            plant.WeldFrames(parent, child, pose)
+    actuated = {plant.get_joint_actuator(index).joint().index() for index in plant.GetJointActuatorIndices()}
+    efforts = _urdf_efforts(path)
+    for joint in moving:
+        if joint.index() not in actuated:
+            plant.AddJointActuator(f"{joint.name()}_actuator", joint, efforts.get(joint.name(), math.inf))
+    missing = [name for name, _ in spec.reflected_inertia if name not in {joint.name() for joint in moving}]
+    if missing:
+        raise ValueError(f"reflected_inertia: {missing} are not arm joints of {str(path)!r}")
 
 
 def file_reflected_inertia(model: ModelSource) -> np.ndarray:
@@ -148,9 +435,14 @@ def file_reflected_inertia(model: ModelSource) -> np.ndarray:
     (``drake:rotor_inertia``, ``drake:gear_ratio``; under ``<joint>`` they are silently ignored) and from
     ``<drake:rotor_inertia>`` / ``<drake:gear_ratio>`` of an SDFormat joint."""
     plant = MultibodyPlant(0.0)
-    Parser(plant).AddModels(str(model_file(model)))
-    plant.Finalize()
-    return plant_reflected_inertia(plant)
+    _load(plant, model, None)
+    values = plant_reflected_inertia(plant)
+    actuated = {plant.get_joint_actuator(index).joint().index() for index in plant.GetJointActuatorIndices()}
+    bare = [plant.get_joint(index).name() for index in plant.GetJointIndices()
+            if plant.get_joint(index).num_velocities() > 0 and plant.get_joint(index).index() not in actuated]  # fmt: skip
+    if bare:
+        warnings.warn(f"model: {str(model)!r} has joints without an actuator {bare}: their reflected inertia reads as 0 (load_arm adds actuators)", stacklevel=2)
+    return values
 
 
 def plant_reflected_inertia(plant: MultibodyPlant) -> np.ndarray:
@@ -167,7 +459,7 @@ def effort_limits(model: ModelSource) -> np.ndarray:
     """The effort limit [N m] of every actuator that the model file declares (``<limit effort>``), in actuator
     order; ``inf`` where it declares none. The true plants do not apply them (:func:`add_true_plant`)."""
     plant = MultibodyPlant(0.0)
-    Parser(plant).AddModels(str(model_file(model)))
+    _parse(plant, model)
     plant.Finalize()
     return np.array([plant.get_joint_actuator(i).effort_limit() for i in plant.GetJointActuatorIndices()])
 
@@ -206,8 +498,10 @@ def true_reflected_inertia(model: ModelSource = "lbr4p", actuator_set: str | Non
     return scale * sets[name].reflected_inertia
 
 
-def _scaled_urdf(path: Path, mass_scale: float, inertia_scale: float) -> str:
-    """The URDF text of ``path`` with every link mass and rotational inertia (about the CoM) scaled."""
+def _urdf_text(path: Path, mass_scale: float = 1.0, inertia_scale: float = 1.0, collisions: bool = True) -> str:
+    """The URDF text of ``path`` with every link mass and rotational inertia (about the CoM) scaled, without
+    its ``<collision>`` elements unless ``collisions``, a material defined twice differently renamed, and every
+    relative mesh ``filename`` made absolute (the text is parsed from a string, which has no folder)."""
     root = ElementTree.parse(path).getroot()
     for inertial in root.iter("inertial"):
         mass = inertial.find("mass")
@@ -215,6 +509,22 @@ def _scaled_urdf(path: Path, mass_scale: float, inertia_scale: float) -> str:
         inertia = inertial.find("inertia")
         for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
             inertia.set(key, repr(float(inertia.get(key, "0")) * inertia_scale))
+    if not collisions:
+        for link in root.iter("link"):
+            for collision in link.findall("collision"):
+                link.remove(collision)
+    defined = {}  # a material name defined twice, differently (Kinova's URDF): Drake refuses, so the later is renamed
+    for material in root.iter("material"):
+        name, body = material.get("name"), ElementTree.tostring(material)
+        if name is None or not len(material):
+            continue
+        if defined.setdefault(name, body) != body:
+            material.set("name", f"{name}_{sum(key.startswith(name) for key in defined)}")
+            defined[material.get("name")] = body
+    for element in root.iter():
+        filename = element.get("filename")
+        if filename is not None and "://" not in filename and not Path(filename).is_absolute():
+            element.set("filename", str(path.resolve().parent / filename))
     return ElementTree.tostring(root, encoding="unicode")
 
 
@@ -236,10 +546,14 @@ def _load(
     path = model_file(model)
     mass_scale = validation.positive_scalar(mass_scale, "mass_scale")
     inertia_scale = validation.positive_scalar(inertia_scale, "inertia_scale")
-    if mass_scale == 1.0 and inertia_scale == 1.0:
-        Parser(plant).AddModels(str(path))
-    elif path.suffix.lower() == ".urdf":
-        Parser(plant).AddModelsFromString(_scaled_urdf(path, mass_scale, inertia_scale), "urdf")
+    # A described arm (ArmSpec) has no collision geometry: the library's arms never touch anything, and the
+    # meshes robots ship for it (e.g. Collada) are often ones Drake cannot make convex hulls of.
+    spec = arm_spec(model)
+    urdf = path.suffix.lower() == ".urdf"
+    if mass_scale == 1.0 and inertia_scale == 1.0 and not (spec is not None and urdf):
+        _parse(plant, model)
+    elif urdf:
+        _parse(plant, model, _urdf_text(path, mass_scale, inertia_scale, collisions=spec is None))
     else:
         raise ValueError("mass_scale: scaling the inertial parameters needs a URDF model")
     if payload is not None:
@@ -247,6 +561,10 @@ def _load(
     if not keep_effort_limits:
         plant.RemoveAllJointActuatorEffortLimits()
     plant.Finalize()
+    if reflected_inertia is None and spec is not None and spec.reflected_inertia:
+        reflected_inertia = plant_reflected_inertia(plant)  # the file's own where the spec names no value
+        for name, value in spec.reflected_inertia:
+            reflected_inertia[plant.GetJointByName(name).velocity_start()] = value
     if reflected_inertia is None:
         return
     values = validation.vector(reflected_inertia, plant.num_velocities(), "reflected_inertia")
@@ -259,7 +577,7 @@ def _load(
 
 def _true_plant_reflected_inertia(model: ModelSource, actuator_set: str | None, reflected_inertia_scale: float):
     """The reflected inertia the true plant gets, or None to keep a model file's own values unchanged."""
-    if not (isinstance(model, str) and model in ACTUATOR_SETS) and actuator_set is None:
+    if not (isinstance(model, str) and model in ACTUATOR_SETS) and actuator_set is None:  # a file or spec: its own values
         if np.all(_check_scale(reflected_inertia_scale) == 1.0):
             return None
     return true_reflected_inertia(model, actuator_set, reflected_inertia_scale)

@@ -222,3 +222,33 @@ def test_a_runaway_estimate_raises_naming_it_and_the_time():
 def test_bad_bounds_are_refused_with_their_name(change, match):
     with pytest.raises((ValueError, TypeError), match=rf"^{match}:"):
         InertialParameterAdaptiveController(models.make_control_plant("lbr4p"), **{**GAINS, **change})
+
+
+@pytest.mark.parametrize("model", ["lbr4p", ROOT_ARM3])
+def test_the_upper_metric_gradient_step_is_gamma_times_the_inverse_log_det_metric_at_the_bound(model):
+    """metric='upper': pi+ = pi - T gamma_b G_b^-1 (Y_b^T s), G_kl = tr(P_up^-1 V_k P_up^-1 V_l) written here from
+    its definition; inside the bounds nothing is clipped."""
+    plant = models.make_control_plant(model)
+    n = plant.num_velocities()
+    prior = inertial.InertialRegressor(plant).parameters()
+    upper = 3.0 * prior
+    controller = InertialParameterAdaptiveController(plant, **GAINS, rule="gradient", parameter_gain=0.01, upper_parameters=upper,
+                                                     lower_fraction=0.01, metric="upper")  # fmt: skip
+    q, v, q_d, v_d, a_d, _ = random_case(n, 7)
+    _, pi_next, _, limited = one_update(controller, q, v, q_d, v_d, a_d)
+    qdot_r, qddot_r = v_d - 2.0 * (q - q_d), a_d - 2.0 * (v - v_d)
+    y = controller.regressor.regressor(q, v, qdot_r, qddot_r).T @ (v - qdot_r)
+    units = [inertial.pseudo_inertia(e) for e in np.eye(10)]
+    expected = []
+    for b, P_up in enumerate(inertial.pseudo_inertias(upper)):
+        inverse = np.linalg.inv(P_up)
+        G = np.array([[np.trace(inverse @ Vk @ inverse @ Vl) for Vl in units] for Vk in units])
+        expected.append(prior[10 * b : 10 * b + 10] - T * 0.01 * np.linalg.solve(G, y[10 * b : 10 * b + 10]))
+    np.testing.assert_allclose(pi_next, np.concatenate(expected), rtol=1e-9, atol=1e-14)
+    assert limited[0] == 0.0
+    with pytest.raises(ValueError, match="^metric:"):
+        InertialParameterAdaptiveController(plant, **GAINS, rule="natural", upper_parameters=upper, metric="upper")
+    with pytest.raises(ValueError, match="^metric:"):
+        InertialParameterAdaptiveController(plant, **GAINS, rule="gradient", metric="upper")
+    with pytest.raises(ValueError, match="^metric:"):
+        InertialParameterAdaptiveController(plant, **GAINS, rule="gradient", metric="fisher")

@@ -4,6 +4,7 @@ natural (physically consistent) rule."""
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
@@ -114,7 +115,8 @@ class InertialParameterAdaptiveController(JointSpaceController):
             that are not adapted and the default initial estimates of those that are.
         kp, kv: ``K_p``, ``K_v`` (positive scalar, diagonal, or SPD matrix). alpha: ``alpha`` > 0.
         period: sampling period ``T`` [s].
-        bodies: ``"all"`` (every body a joint moves), a sequence of body names, or ``()`` (none: with
+        bodies: ``"all"`` (every body a joint moves and that has mass: massless ones are skipped with a
+            notice), a sequence of body names, or ``()`` (none: with
             ``adapt_rotor_inertia`` this is ACPP's structure with the full regressor's model terms).
         rule: ``"gradient"`` or ``"natural"``.
         parameter_gain: gradient: the diagonal of ``Gamma`` (scalar, or one per adapted parameter);
@@ -350,7 +352,15 @@ class SlotineLiAdaptation:
         if isinstance(bodies, str):
             if bodies != "all":
                 raise ValueError(f"bodies: expected 'all' or a sequence of body names, got {bodies!r}")
-            return list(range(len(names)))
+            # A massless body (a tool frame, a welded marker) has nothing to adapt and no pseudo-inertia to
+            # start the natural rule from: "all" means every body with mass.
+            massless = np.linalg.eigvalsh(pseudo_inertias(self._regressor.parameters()))[:, 0] <= 0.0
+            if massless.any():
+                warnings.warn(
+                    f"bodies='all': {[names[b] for b in np.flatnonzero(massless)]} have no mass and are not adapted "
+                    "(their parameters stay the model's)", stacklevel=5,
+                )  # fmt: skip
+            return [b for b in range(len(names)) if not massless[b]]
         if not isinstance(bodies, Sequence):
             raise TypeError(f"bodies: expected 'all' or a sequence of body names, got {type(bodies).__name__}")
         unknown = [name for name in bodies if name not in names]
