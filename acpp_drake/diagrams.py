@@ -21,7 +21,7 @@ from acpp_drake.compiled import CompiledController, compile_controller
 from acpp_drake.controllers import SampledInverseDynamicsController
 from acpp_drake.monitors import InertiaConditioningMonitor
 from acpp_drake.plant_effects import MeasuredState, PlantEffects, apply_damping, effort_limits, saturated_samples
-from acpp_drake.trajectories import JointTrajectorySource
+from acpp_drake.trajectories import JointTrajectorySource, ReusableSource
 
 ESTIMATE_PORT = "actuator_inertia_estimate"
 SPEED_CHECK_STRIDE = 10
@@ -43,6 +43,20 @@ class ClosedLoop:
     damping: np.ndarray | None = None
     rated_effort_limits: np.ndarray | None = None
     """The limits ``saturated_samples`` counts against: ``effort_limits`` where applied, else the file's."""
+
+
+def _add_source(builder: DiagramBuilder, source: System, name: str):
+    """Adds ``source`` to ``builder``; a library source already built into another loop is copied."""
+    if isinstance(source, ReusableSource):
+        if source.used:
+            source = source.copy()
+        source.used = True
+    try:
+        return builder.AddSystem(source)
+    except RuntimeError as error:
+        if "already" not in str(error):
+            raise
+        raise ValueError(f"{name}: this System is already part of another Diagram (a System belongs to one); pass a new one") from None
 
 
 def _check_controller(controller: System, inputs: tuple[str, ...], log_period) -> float:
@@ -172,7 +186,7 @@ def build_joint_space_loop(
                 raise ValueError(f"desired: a source System needs an output named '{name}'")
         if desired.GetOutputPort("desired_state").size() != 2 * n:
             raise ValueError(f"desired: its desired_state has {desired.GetOutputPort('desired_state').size()} entries, expected {2 * n}")
-        source = builder.AddSystem(desired)
+        source = _add_source(builder, desired, "desired")
     else:
         source = builder.AddSystem(JointTrajectorySource(desired, n))
     builder.Connect(source.GetOutputPort("desired_state"), controller.GetInputPort("desired_state"))
@@ -274,8 +288,9 @@ def build_operational_space_loop(
     log_period = _check_controller(controller, ("estimated_state", "desired_task_trajectory"), log_period)
     builder = DiagramBuilder()
     plant, loggers, limits, rated, damping, measured = _plant_in_loop(builder, controller, model, log_period, effects)
+    _named_output(task_trajectory, "desired_task_trajectory", "task_trajectory")  # checked before it is added
+    task_trajectory = _add_source(builder, task_trajectory, "task_trajectory")
     desired = _named_output(task_trajectory, "desired_task_trajectory", "task_trajectory")
-    builder.AddSystem(task_trajectory)
     builder.Connect(desired, controller.GetInputPort("desired_task_trajectory"))
     loggers["desired_task_trajectory"] = LogVectorOutput(desired, builder, log_period)
     for source, name in ((nullspace_torque, "nullspace_torque"), (nullspace_reference, "nullspace_reference")):
@@ -283,8 +298,9 @@ def build_operational_space_loop(
             continue
         if not controller.HasInputPort(name):
             raise ValueError(f"{name}: the controller has no {name!r} input")
+        _named_output(source, name, name)
+        source = _add_source(builder, source, name)
         output = _named_output(source, name, name)
-        builder.AddSystem(source)
         builder.Connect(output, controller.GetInputPort(name))
         if source.HasInputPort("estimated_state"):  # a state feedback (e.g. null-space damping): what the controller measures
             builder.Connect(measured, source.GetInputPort("estimated_state"))

@@ -16,6 +16,7 @@ import multiprocessing
 import os
 import tempfile
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from concurrent.futures.process import BrokenProcessPool
@@ -27,6 +28,7 @@ from pydrake.systems.framework import System
 from acpp_drake import __version__, models
 from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
+    BelowBetaWarning,
     AdaptiveOperationalSpaceController,
     IDFLController,
     InertialParameterAdaptiveController,
@@ -151,6 +153,11 @@ class JointSpaceRun:
         """Builds and simulates the run; returns its logs (see :func:`acpp_drake.diagrams.simulate`)."""
         if not isinstance(self.monitor, bool):
             raise TypeError(f"monitor: expected a bool, got {type(self.monitor).__name__}")
+        with warnings.catch_warnings():  # a run chose the paper's projection on purpose; its logs measure the crossings
+            warnings.simplefilter("ignore", BelowBetaWarning)
+            return self._execute()
+
+    def _execute(self) -> dict[str, np.ndarray]:
         controller = self.make_controller()
         controller.set_name(self.name)
         loop = build_joint_space_loop(

@@ -1,4 +1,8 @@
-"""Desired joint trajectories as Drake systems."""
+"""Desired joint trajectories as Drake systems.
+
+A Drake System belongs to one Diagram, so every source here has :meth:`~ReusableSource.copy` (a new one
+with the same arguments), and the loop builders take a copy when a source was already built into
+another loop: one source object serves any number of loops."""
 
 from __future__ import annotations
 
@@ -18,6 +22,22 @@ from pydrake.trajectories import PiecewisePolynomial, Trajectory
 from acpp_drake import validation
 
 
+class ReusableSource(Diagram):
+    """A source Diagram that records its constructor's arguments, so that :meth:`copy` builds an equal one."""
+
+    def __init__(self, *arguments, **options):
+        super().__init__()
+        self._arguments = (arguments, options)
+        self.used = False
+        """Set by the loop builders once this source is built into a loop (a System belongs to one Diagram)."""
+
+    def copy(self) -> ReusableSource:
+        """A new source with the same arguments (and the same name)."""
+        source = type(self)(*self._arguments[0], **self._arguments[1])
+        source.set_name(self.get_name())
+        return source
+
+
 def as_joint_trajectory(desired, num_positions: int) -> Trajectory:
     """A Drake ``Trajectory`` of ``q_d(t)``: ``desired`` itself, or a constant one for a set-point vector."""
     if isinstance(desired, Trajectory):
@@ -30,7 +50,7 @@ def as_joint_trajectory(desired, num_positions: int) -> Trajectory:
     return PiecewisePolynomial(set_point.reshape(-1, 1))
 
 
-class JointTrajectorySource(Diagram):
+class JointTrajectorySource(ReusableSource):
     """Outputs ``[q_d; qdot_d]`` and ``qddot_d`` of a joint trajectory or a constant set-point.
 
     .. pydrake_system::
@@ -47,7 +67,7 @@ class JointTrajectorySource(Diagram):
     """
 
     def __init__(self, desired, num_positions: int):
-        super().__init__()
+        super().__init__(desired, num_positions)
         n = num_positions
         self.trajectory = as_joint_trajectory(desired, n)
         builder = DiagramBuilder()
@@ -60,7 +80,7 @@ class JointTrajectorySource(Diagram):
         self.set_name("joint_trajectory_source")
 
 
-class SinusoidalJointTrajectory(Diagram):
+class SinusoidalJointTrajectory(ReusableSource):
     """``q_d,j(t) = c_j + sum_k A_jk sin(w_k t + p_jk)`` with its exact derivatives, from Drake's ``Sine``: a
     persistently exciting joint trajectory (``K`` frequencies per joint).
 
@@ -79,7 +99,7 @@ class SinusoidalJointTrajectory(Diagram):
     """
 
     def __init__(self, center, amplitudes, angular_frequencies, phases):
-        super().__init__()
+        super().__init__(center, amplitudes, angular_frequencies, phases)
         center = validation.vector(center, np.size(center), "center")
         n = center.size
         amplitudes = validation.vector(np.ravel(amplitudes), np.size(amplitudes), "amplitudes")
@@ -114,7 +134,7 @@ class SinusoidalJointTrajectory(Diagram):
         self.set_name("sinusoidal_joint_trajectory")
 
 
-class CircleTaskTrajectory(Diagram):
+class CircleTaskTrajectory(ReusableSource):
     """A circle ``x_d(t) = c + r (cos(w t + p) u + sin(w t + p) v)`` with its first two derivatives, from
     Drake's ``Sine`` systems. In the plane (``c`` of 2 entries) ``u, v`` are the coordinate axes (the AOSC
     paper's section IV: ``c = (0, 2)``, ``r = 0.1``, ``w = 1/4``); in space (``c`` of 3 entries) ``axes`` =
@@ -130,7 +150,7 @@ class CircleTaskTrajectory(Diagram):
     """
 
     def __init__(self, center=(0.0, 2.0), radius: float = 0.1, angular_frequency: float = 0.25, phase: float = 0.0, axes=None):
-        super().__init__()
+        super().__init__(center, radius, angular_frequency, phase, axes=axes)
         center = np.asarray(center, dtype=float)
         if center.shape not in ((2,), (3,)):
             raise ValueError(f"center: expected 2 or 3 coordinates, got shape {center.shape}")
@@ -177,7 +197,7 @@ class CircleTaskTrajectory(Diagram):
         self.set_name("circle_task_trajectory")
 
 
-class SinusoidalTorque(Diagram):
+class SinusoidalTorque(ReusableSource):
     """``tau_i(t) = a_i sin(w_i t + p_i)`` from Drake's ``Sine`` (the AOSC paper's null-space torque is
     ``a = (0.1, 0.1, 0.02)``, ``w = 1``, ``p = (0, pi/2, pi/2)``).
 
@@ -189,7 +209,7 @@ class SinusoidalTorque(Diagram):
     """
 
     def __init__(self, amplitudes, angular_frequencies, phases):
-        super().__init__()
+        super().__init__(amplitudes, angular_frequencies, phases)
         amplitudes = validation.vector(amplitudes, np.size(amplitudes), "amplitudes")
         n = amplitudes.size
         builder = DiagramBuilder()

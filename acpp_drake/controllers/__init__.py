@@ -1,7 +1,7 @@
 """Joint-space controllers as Drake LeafSystems, all sampled at a period T with the torque held in state."""
 
-from acpp_drake.controllers._base import JointSpaceController, SampledController
-from acpp_drake.controllers.adaptive import PROJECTIONS, AdaptiveActuatorInertiaController
+from acpp_drake.controllers._base import DIVERGENCE_FACTOR, JointSpaceController, SampledController
+from acpp_drake.controllers.adaptive import PROJECTIONS, AdaptiveActuatorInertiaController, BelowBetaWarning
 from acpp_drake.controllers.drake_idc import SampledInverseDynamicsController
 from acpp_drake.controllers.idfl import IDFLController
 from acpp_drake.controllers.inertial_adaptive import RULES, InertialParameterAdaptiveController
@@ -15,6 +15,8 @@ from acpp_drake.controllers.operational_space import (
 __all__ = [
     "AdaptiveActuatorInertiaController",
     "AdaptiveOperationalSpaceController",
+    "BelowBetaWarning",
+    "DIVERGENCE_FACTOR",
     "IDFLController",
     "InertialParameterAdaptiveController",
     "JointSpaceController",

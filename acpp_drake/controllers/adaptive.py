@@ -3,6 +3,8 @@ natural (log-det) step, or none."""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
@@ -10,6 +12,11 @@ from acpp_drake import validation
 from acpp_drake.controllers._base import JointSpaceController
 from acpp_drake.inertial import natural_positive_step
 from acpp_drake.projection import acpp_euler_step
+
+
+class BelowBetaWarning(UserWarning):
+    """The ``"positive"`` projection let an ACPP estimate fall below ``beta`` (issued once per controller). A
+    program that runs the paper's law on purpose and measures this (``samples_below_beta``) may filter it."""
 
 PROJECTIONS = ("none", "positive", "box", "natural")
 
@@ -143,6 +150,7 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
             ]
         )
         self._projection = projection
+        self._warned_below_beta = False  # a notice only (warnings.warn once), not state of the law
         self._beta = beta
         self._beta_max = beta_max
 
@@ -158,6 +166,17 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
     def beta_max(self) -> float | None:
         return self._beta_max
 
+    def _warn_below_beta(self, context, a_next):
+        """Once per controller: the 'positive' projection let an estimate below beta (eqs 16-17 project only
+        estimates already below beta, so one Euler step from above can cross it: the paper's Remark 3)."""
+        self._warned_below_beta = True
+        j = int(np.argmin(a_next))
+        warnings.warn(
+            BelowBetaWarning(f"{self.get_name()}: projection='positive' let the estimate of joint {j + 1} reach {a_next[j]:.4g} < beta = {self._beta:g} "
+            f"at t = {context.get_time():.6g} s (eqs 16-17 allow it between samples, Remark 3; M + diag(a_hat) may lose "
+            "definiteness): projection='box' keeps every estimate in [beta, beta_max]"), stacklevel=2,
+        )  # fmt: skip
+
     def _control(self, context, u):
         a_hat = context.get_discrete_state(self._estimate_index).get_value()
         n = self._n
@@ -169,7 +188,10 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
         tau += qddot_r * a_hat
         nu = qddot_r * minus_gamma_s  # eq (10): -L_m diag(qddot_r) s
         if self._projection == "positive":
-            return tau, [acpp_euler_step(a_hat, nu, self._beta, self._period)]
+            a_next = acpp_euler_step(a_hat, nu, self._beta, self._period)
+            if not self._warned_below_beta and (a_next < self._beta).any():
+                self._warn_below_beta(context, a_next)
+            return tau, [a_next]
         if self._projection == "box":
             return tau, [np.clip(a_hat + self._period * nu, self._beta, self._beta_max)]
         if self._projection == "natural":  # da/dt = -gamma a^2 (qddot_r s) with gamma = L_m / a_hat[0]^2
