@@ -86,3 +86,21 @@ def test_version_is_the_package_metadata_and_the_changelog_has_it():
     assert importlib.metadata.version("acpp_drake") == acpp_drake.__version__
     changelog = (ROOT / "CHANGELOG.md").read_text()
     assert "## [Unreleased]" in changelog and re.search(r"^## \[0\.1\.0\] - \d{4}-\d{2}-\d{2}$", changelog, re.M)
+
+
+def test_the_load_arm_snippet_runs_on_example_robot_data():
+    import importlib.metadata
+    import warnings
+
+    try:
+        share = importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        pytest.skip("example-robot-data is a test dependency")
+    snippet = re.search(r"becomes an arm in one call.*?```python\n(.*?)```", README, re.S).group(1)
+    namespace = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the Panda's mimic finger constraint is dropped, with a notice
+        exec(compile(snippet.replace("share/example-robot-data", str(share)), "README load_arm", "exec"), namespace)
+    plant = namespace["plant"]
+    assert plant.num_positions() == plant.num_actuators() == 7  # as the snippet's comment says
+    np.testing.assert_allclose(models.true_reflected_inertia(namespace["panda"]), 0.4)

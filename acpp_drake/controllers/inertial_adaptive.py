@@ -422,12 +422,8 @@ class SlotineLiAdaptation:
                     clipped = np.clip(a_next, *self._rotor_bounds)
                     limited += np.count_nonzero(clipped != a_next)
                     a_next = clipped
-            pi_next = pi_hat + step
-            if self._upper is not None:
-                P, projected = project_pseudo_inertias(pseudo_inertias(pi_next), self._upper[0], self._upper[1], 1.0)
-                if projected.any():
-                    pi_next = parameters_from_pseudo_inertias(P).reshape(-1)
-                    limited += np.count_nonzero(projected)
+            pi_next, projected = self._project(pi_hat + step)
+            limited += np.count_nonzero(projected)
             self._guard(context, pi_next, a_next)
             return tau, [pi_next, a_next, [limited]]
         pi_next = pi_hat
@@ -436,13 +432,8 @@ class SlotineLiAdaptation:
                 pi_next, bodies_limited = natural_parameter_step(pi_hat.reshape(-1, 10), gradient, T * self._gain, self._max_step)
             except np.linalg.LinAlgError:  # exact arithmetic keeps P positive definite; rounding cannot past cond ~1e16
                 self._raise_collapsed(context, pi_hat)
-            if self._upper is not None:
-                P, projected = project_pseudo_inertias(pseudo_inertias(pi_next), self._upper[0], self._upper[1], 1.0)
-                if projected.any():
-                    pi_next = parameters_from_pseudo_inertias(P)
-                    limited += np.count_nonzero(projected & ~bodies_limited)
-            pi_next = pi_next.reshape(-1)
-            limited += np.count_nonzero(bodies_limited)
+            pi_next, projected = self._project(pi_next.reshape(-1))
+            limited += np.count_nonzero(projected | bodies_limited)
         a_next = a_hat
         if self._adapt_rotor:
             a_next, rotors_limited = natural_positive_step(
@@ -455,6 +446,13 @@ class SlotineLiAdaptation:
             limited += np.count_nonzero(rotors_limited)
         self._guard(context, pi_next, a_next)
         return tau, [pi_next, a_next, [limited]]
+
+    def _project(self, pi_next):
+        """``(pi_next inside the bounds of upper_parameters, projected per body)``."""
+        if self._upper is None:
+            return pi_next, np.zeros(len(pi_next) // 10, dtype=bool)
+        P, projected = project_pseudo_inertias(pseudo_inertias(pi_next), self._upper[0], self._upper[1], 1.0)
+        return (parameters_from_pseudo_inertias(P).reshape(-1) if projected.any() else pi_next), projected
 
     def _raise_collapsed(self, context, pi_hat):
         """Raises the message of a pseudo-inertia that rounding no longer keeps positive definite."""
