@@ -283,9 +283,10 @@ def test_robustness_smoke_on_a_separate_dask_scheduler_and_worker(tmp_path):
         result = run("robustness_lbr4p.py", "--smoke", "--dask", address, "--out", tmp_path / "out")
         assert result.returncode == 0, result.stderr
         results = json.loads((tmp_path / "out" / "results.json").read_text())
-        assert results["study"]["computed"] == 16
-        assert not [name for name, entry in results["runs"].items() if entry["failed"] and "serializ" in entry["failed"]]
-        assert any(entry["min_eig_M_plus_estimate"] is not None for entry in results["runs"].values())
+        assert results["study"]["computed"] == 24
+        assert "serializ" not in (tmp_path / "out" / "runs.csv").read_text()
+        entry = results["designs"]["model_errors"]["per_controller"]["slotine_li_natural"]
+        assert entry["failed_runs"] == 0 and entry["min_eig_estimate_min"] is not None
     finally:
         for process in (worker, scheduler):
             if process is not None:

@@ -196,7 +196,7 @@ def test_the_input_objective_takes_nu0_and_its_derivative_from_its_port():
         (dict(max_damping=0.0), "^max_damping:"),
         (dict(rule="natural", rotor_beta=0.01), "^rotor_beta:"),
         (dict(rule="gradient", rotor_beta=0.1, initial_rotor_inertia=0.05), "^initial_rotor_inertia:"),
-        (dict(bodies="all", rule="natural"), r"^initial_parameters: .*\['planar3_tip'\]"),
+        (dict(bodies=["planar3_tip"], rule="natural"), r"^initial_parameters: .*\['planar3_tip'\]"),  # named: refused
         (dict(task_rows=(0, 1, 2)), "^task_rows:"),
     ],
 )
@@ -255,3 +255,11 @@ def test_tee_yan_estimate_names_line_up_with_its_estimate_output():
     assert len(controller.estimate_names) == size > len(controller.parameter_names)
     for key, block in controller.estimate_slices.items():
         assert all(name.startswith(key.replace("_hat", "_hat[") if key != "beta_hat" else "beta_hat") for name in controller.estimate_names[block])
+
+
+def test_bodies_all_skips_the_massless_tip_with_a_notice():
+    """The planar arm's tip frame is a massless body: 'all' adapts the three links and says so."""
+    with pytest.warns(UserWarning, match=r"bodies='all': \['planar3_tip'\] have no mass and are not adapted"):
+        law = TaskSpaceAdaptiveController(models.make_control_plant("planar3"), **{**PLANAR, "bodies": "all"}, task_gain=5.0, kd=5.0,
+                                          rule="natural", adapt_rotor_inertia=False)  # fmt: skip
+    assert "planar3_tip" not in " ".join(law.parameter_names) and len(law.parameter_names) == 30
