@@ -16,6 +16,7 @@ import multiprocessing
 import os
 import tempfile
 import time
+import types
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -383,8 +384,15 @@ def _reducer_name(reduce) -> str:
     qualname = getattr(reduce, "__qualname__", "")
     if code is None or "<lambda>" in qualname or "<locals>" in qualname:
         raise TypeError(f"reduce: expected a module-level function or a functools.partial of one, got {reduce!r}")
-    digest = hashlib.sha256(code.co_code + repr(code.co_consts).encode() + repr(code.co_names).encode()).hexdigest()[:12]
-    return f"{reduce.__module__}.{qualname}@{digest}"
+    return f"{reduce.__module__}.{qualname}@{hashlib.sha256(_code_bytes(code)).hexdigest()[:12]}"
+
+
+def _code_bytes(code) -> bytes:
+    """The bytecode, names and constants of ``code``, nested code objects (a generator expression, a lambda)
+    by their own bytes: the ``repr`` of a code object holds its memory address, which differs between
+    processes, so it would key the same reducer differently in each."""
+    constants = b"".join(_code_bytes(c) if isinstance(c, types.CodeType) else repr(c).encode() for c in code.co_consts)
+    return code.co_code + constants + repr(code.co_names).encode()
 
 
 def _plain(value):

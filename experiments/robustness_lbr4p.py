@@ -62,12 +62,12 @@ class RobustnessExperimentConfig(AcppSetPointGains):
     gains: str = "rule"
     draws: int = 100
     seed: int = 0
-    duration: float = 60.0
+    duration: float = 120.0  # a cap on every run's length (--smoke lowers it to smoke_duration)
     periods: list[float] = field(default_factory=lambda: [0.001, 0.005, 0.01, 0.025, 0.05])
-    durations: list[float] = field(default_factory=lambda: [15.0, 25.0, 25.0, 60.0, 60.0])
+    durations: list[float] = field(default_factory=lambda: [15.0, 25.0, 60.0, 120.0, 120.0])
     controllers: list[str] = field(default_factory=lambda: ["idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "slotine_li_gradient", "slotine_li_natural"])
     actuator_inertia_controllers: list[str] = field(default_factory=lambda: ["idfl", "pd", "acpp", "acpp_box"])
-    actuator_inertia_duration: float = 10.0
+    actuator_inertia_duration: float = 20.0
     inertia_scale_range: list[float] = field(default_factory=lambda: [0.25, 4.0])
     link_scale_spread: float = 0.2
     payload_mass_range: list[float] = field(default_factory=lambda: [0.0, 3.0])

@@ -23,3 +23,8 @@ class DiesOnce:
 
     def describe(self, logs) -> str:
         return self.run.describe(logs)
+
+
+def reduce_with_generator(scale, logs):
+    """A reducer whose code holds a nested code object (the generator expression)."""
+    return {"total": sum(scale * value for value in logs["q"].ravel())}

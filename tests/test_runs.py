@@ -3,6 +3,7 @@ missing, a dead worker's runs are retried, and a Dask cluster gives the same byt
 
 import dataclasses
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -112,3 +113,16 @@ def test_a_run_without_the_monitor_logs_the_same_motion_and_estimates_and_no_con
     assert set(bare) <= set(watched)
     for key in ("q", "v", "torque", "estimate"):
         np.testing.assert_array_equal(bare[key], watched[key])
+
+
+def test_a_reducer_with_a_generator_expression_keys_the_same_in_every_process():
+    """A nested code object's repr holds its address: the key must not depend on it."""
+    import subprocess
+    import sys
+
+    code = (
+        "import functools, sys; sys.path.insert(0, {root!r}); import runs_helpers; from acpp_drake import runs;"
+        "print(runs._reducer_name(functools.partial(runs_helpers.reduce_with_generator, 2.0)))"
+    ).format(root=str(Path(__file__).resolve().parent))
+    names = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout for _ in range(2)}
+    assert len(names) == 1 and "reduce_with_generator" in names.pop()

@@ -5,10 +5,10 @@ gains: rule                           # model_errors design: paper | rule (acpp_
 draws: 100                            # per design; each draw takes one period from periods
 seed: 0
 periods: [0.001, 0.005, 0.01, 0.025, 0.05]
-durations: [15.0, 25.0, 25.0, 60.0, 60.0]   # model_errors: run length per period (slower loops get lower gains)
+durations: [15.0, 25.0, 60.0, 120.0, 120.0] # model_errors: run length per period (slower loops get lower gains)
 controllers: [idfl, pd, acpp, acpp_box, acpp_natural, adaptive, slotine_li_gradient, slotine_li_natural]
 actuator_inertia_controllers: [idfl, pd, acpp, acpp_box]
-actuator_inertia_duration: 10.0
+actuator_inertia_duration: 20.0
 inertia_scale_range: [0.25, 4.0]      # true reflected inertia x this, log-uniform per joint
 link_scale_spread: 0.2                # model_errors: link masses and inertias x [0.8, 1.2], one factor each per draw
 payload_mass_range: [0.0, 3.0]        # kg, on link 7
