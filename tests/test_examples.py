@@ -12,6 +12,9 @@ import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
+pytestmark = pytest.mark.slow  # subprocess runs of whole programs: `pytest -m 'not slow'` leaves them out
+
+
 
 def run_example(script, out, *arguments, timeout=120):
     """Runs ``examples/<script> --out <out> <arguments>`` and returns ``(stdout, results.json)``."""

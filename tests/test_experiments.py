@@ -13,6 +13,8 @@ from acpp_drake.config import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
 
+pytestmark = pytest.mark.slow  # subprocess runs of whole programs: `pytest -m 'not slow'` leaves them out
+
 
 def run(script, *arguments, timeout=300):
     """The program as a user runs it. No wall time is asserted: a shared machine's load decides it."""
