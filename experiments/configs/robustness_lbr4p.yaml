@@ -3,6 +3,7 @@
 design: both                          # actuator_inertia | model_errors | both
 gains: rule                           # model_errors design: paper | rule (acpp_drake.gains.rule_gains)
 draws: 100                            # per design; each draw takes one period from periods
+model_errors_draws: null              # the model-error design's own count (null: draws); its runs cost ~10x more
 seed: 0
 periods: [0.001, 0.005, 0.01, 0.025, 0.05]
 durations: [15.0, 25.0, 60.0, 120.0, 120.0] # model_errors: run length per period (slower loops get lower gains)
