@@ -358,7 +358,7 @@ class SlotineLiAdaptation:
             if massless.any():
                 warnings.warn(
                     f"bodies='all': {[names[b] for b in np.flatnonzero(massless)]} have no mass and are not adapted "
-                    "(their parameters stay the model's)", stacklevel=5,
+                    "(their parameters stay the model's)", stacklevel=4,
                 )  # fmt: skip
             return [b for b in range(len(names)) if not massless[b]]
         if not isinstance(bodies, Sequence):
