@@ -131,15 +131,25 @@ def spectral_radius_curve(make_controller, periods, q_d, *, model: models.ModelS
 
 
 def largest_stable_period(make_controller, q_d, lower: float, upper: float, *, model: models.ModelSource = "lbr4p",
-                          tolerance: float = 1e-3) -> float:  # fmt: skip
+                          tolerance: float = 1e-3, expand: bool = False) -> float:  # fmt: skip
     """Bisection on ``[lower, upper]`` for the period where the spectral radius crosses 1 (stable at
-    ``lower``, unstable at ``upper``, checked); relative ``tolerance``."""
+    ``lower``, unstable at ``upper``, checked); relative ``tolerance``. With ``expand`` a bracket that does
+    not hold the crossing is widened first (``lower`` halved, ``upper`` doubled, up to 20 times each), as an
+    arm other than the one the bracket was chosen for needs."""
 
     def radius(T):
         return one_period_map(make_controller(T), q_d, model=model).spectral_radius
 
+    for _ in range(20 if expand else 0):
+        if radius(lower) < 1.0:
+            break
+        lower, upper = lower / 2, lower
     if not radius(lower) < 1.0:
         raise ValueError(f"lower: the loop is not stable at T = {lower:g} s")
+    for _ in range(20 if expand else 0):
+        if radius(upper) >= 1.0:
+            break
+        lower, upper = upper, 2 * upper
     if not radius(upper) >= 1.0:
         raise ValueError(f"upper: the loop is still stable at T = {upper:g} s")
     while upper - lower > tolerance * upper:

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 from typing import Callable, Iterator
 
+from acpp_drake import models
 from acpp_drake.config import load_config
 from acpp_drake.validation import positive_scalar
 
@@ -40,7 +41,10 @@ def load_experiment(schema: type, default_config: Path, default_out: str, descri
     (:func:`prepare_output_folder`) once every check has passed, so a rejected command line leaves nothing.
     """
     arguments = parse_arguments(description, default_out, argv, extra)
-    config = load_config(schema, arguments.config if arguments.config else default_config)
+    config_path = arguments.config if arguments.config else default_config
+    config = load_config(schema, config_path)
+    if hasattr(config, "model"):
+        config.model = resolve_model(config.model, Path(config_path).parent)
     if arguments.smoke:
         config.duration = min(config.duration, positive_scalar(config.smoke_duration, "smoke_duration"))
     positive_scalar(config.duration, "duration")
@@ -49,6 +53,19 @@ def load_experiment(schema: type, default_config: Path, default_out: str, descri
         raise ValueError(f"workers: must be >= 1, got {config.workers}")
     check_output_folder(arguments.out)
     return arguments, config
+
+
+def resolve_model(model: str, folder: Path) -> str:
+    """The config's ``model``: a shipped name as it is, a relative path read from ``folder`` (the config
+    file's) if the file is there, else from the working directory; checked to exist (ValueError naming
+    ``model``)."""
+    if model in models.MODEL_FILES:
+        return model
+    path = Path(model).expanduser()
+    if not path.is_absolute() and (folder / path).is_file():
+        path = folder / path
+    models.model_file(str(path))
+    return str(path.resolve())
 
 
 @contextlib.contextmanager

@@ -9,19 +9,52 @@ import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load
 
+from acpp_drake import models, setups, validation
+
 
 @dataclasses.dataclass
 class AcppSetPointGains:
     """The ACPP paper's section 4 set-point and gains (angles in rad, inertias in kg m^2): the keys every
-    experiment on that task shares; each experiment's config dataclass derives from it and adds its own."""
+    experiment on that task shares; each experiment's config dataclass derives from it and adds its own.
 
-    q_d: list[float] = dataclasses.field(default_factory=lambda: [0.0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0.0, 0.0, 0.0])
+    ``model`` is the arm (a shipped name, a URDF/SDFormat file or a YAML arm spec; a relative path is read
+    from the config file's folder). ``q_d`` and ``initial_estimate`` (and ``q0`` where a program has it) are
+    null by default: derived from the model by :mod:`acpp_drake.setups` (the set-point about the joint-range
+    centres, the estimates a tenth of the links' inertia at the start); the shipped configs give the paper's.
+    """
+
+    model: str = "lbr4p"
+    q_d: list[float] | None = None
     kp: float = 9.0
     kv: float = 6.0
     alpha: float = 1.5
     adaptation_gain: float = 0.15
     beta: float = 0.015
-    initial_estimate: list[float] = dataclasses.field(default_factory=lambda: [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02])
+    initial_estimate: list[float] | None = None
+
+
+def fill_set_point(config) -> None:
+    """Replaces a null ``q0``/``q_d``/``initial_estimate`` of ``config`` by the values derived from
+    ``config.model`` (:mod:`acpp_drake.setups`) and checks every one has one entry per joint, naming the key."""
+    plant = models.make_control_plant(config.model)
+    n = plant.num_velocities()
+    q0, q_d = setups.set_point(plant)
+    derived = {"q0": q0, "q_d": q_d}
+    for name in ("q0", "q_d"):
+        if hasattr(config, name) and getattr(config, name) is None:
+            setattr(config, name, [float(x) for x in derived[name]])
+    for name in ("q0", "q_d", "initial_estimate"):
+        value = getattr(config, name, None)
+        if value is not None and len(value) != n:
+            raise ValueError(
+                f"{name}: {len(value)} entries for the {n} joints of model {config.model!r}; "
+                "leave the key out (null) to derive it from the model"
+            )
+        if value is not None:
+            validation.vector(value, n, name)
+    if config.initial_estimate is None:
+        start = config.q0 if hasattr(config, "q0") else config.q_d
+        config.initial_estimate = [float(x) for x in setups.initial_rotor_estimate(plant, start, config.beta)]
 
 
 def _describe(value) -> str:

@@ -49,7 +49,8 @@ def estimates_pair(plain, acpp, beta, path: Path) -> Path:
 
 
 def sampling_sweep(rows: dict[str, dict[float, dict]], betas: dict[str, float], path: Path) -> Path:
-    """Fig 2: ACPP estimates for each sampling period (columns), one row per set-up."""
+    """Fig 2: ACPP estimates for each sampling period (columns), one row per set-up; a run's logs None: it
+    diverged (the panel says so)."""
     periods = sorted(next(iter(rows.values())), reverse=True)
     figure, axes = plt.subplots(
         len(rows), len(periods), figsize=(3.6 * len(periods), 3.4 * len(rows)), squeeze=False, sharey="row"
@@ -57,6 +58,10 @@ def sampling_sweep(rows: dict[str, dict[float, dict]], betas: dict[str, float], 
     for r, (setup, runs) in enumerate(rows.items()):
         for c, period in enumerate(periods):
             logs = runs[period]
+            if logs is None:  # the run diverged
+                axes[r, c].text(0.5, 0.5, "diverged", ha="center", va="center", transform=axes[r, c].transAxes)
+                axes[r, c].set_title(f"T = {period * 1e3:g} ms", fontsize=9)
+                continue
             negative = [int(j) + 1 for j in np.flatnonzero(logs["estimate"].min(axis=0) < 0)]
             _estimates(axes[r, c], logs, f"T = {period * 1e3:g} ms, negative: {negative or 'none'}", betas[setup])
             if c > 0:
@@ -127,7 +132,8 @@ def condition_numbers(logs: dict, true_condition: np.ndarray | None, path: Path)
 
 
 def sensitivity(table: dict[str, dict[str, dict]], path: Path) -> Path:
-    """Settling time (1e-3) and final error per controller for each true-inertia variant."""
+    """Settling time (1e-3) and final error per controller for each true-inertia variant; an entry with
+    ``diverged`` is marked so, with no bar."""
     variants = list(table)
     controllers = list(next(iter(table.values())))
     figure, axes = plt.subplots(1, 2, figsize=(12, 4))
@@ -137,13 +143,14 @@ def sensitivity(table: dict[str, dict[str, dict]], path: Path) -> Path:
         settle = [table[v][name]["settling_time_1e-3"] for v in variants]
         heights = [np.nan if s is None else s for s in settle]
         axes[0].bar(x + k * width, heights, width, color=COLORS[name], label=LABELS[name])
-        for xi, s in zip(x, settle):
+        for xi, v, s in zip(x, variants, settle):
             if s is None:
                 axes[0].text(
-                    xi + k * width, 0.02, "never", rotation=90, ha="center", va="bottom", fontsize=7,
-                    transform=axes[0].get_xaxis_transform(),
+                    xi + k * width, 0.02, "diverged" if "diverged" in table[v][name] else "never", rotation=90,
+                    ha="center", va="bottom", fontsize=7, transform=axes[0].get_xaxis_transform(),
                 )  # fmt: skip
-        axes[1].bar(x + k * width, [table[v][name]["final_error_norm"] for v in variants], width, color=COLORS[name])
+        final = [table[v][name]["final_error_norm"] for v in variants]
+        axes[1].bar(x + k * width, [np.nan if e is None else e for e in final], width, color=COLORS[name])
     for axis in axes:
         axis.set_xticks(x + 0.4 - width / 2, variants, fontsize=8)
         axis.set_xlabel("true reflected inertia")

@@ -7,6 +7,8 @@ Simulation 3 (figs 3-6): IDFL, PD and ACPP, plus the plain adaptive law and Drak
     InverseDynamicsController sampled through a ZeroOrderHold.
 Sensitivity: simulation 3 again with the true reflected inertia scaled and with the alternative actuator set.
 
+``model`` (default the LBR4+) is any arm; its start, target and initial estimates are the paper's in the
+shipped config and derived from the model where a config leaves them out (:mod:`acpp_drake.setups`).
 The true plant is continuous; every controller is sampled at T. Writes to --out: results.json, REPORT.md,
 fig*.png, sensitivity.png, config.yaml (the resolved config), logs/*.npz and, with --meshcat,
 replay_<controller>.html for simulation 3.
@@ -23,9 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from acpp_drake import cli, models, plotting, runs
-from acpp_drake.config import AcppSetPointGains, dump_config
+from acpp_drake.config import AcppSetPointGains, dump_config, fill_set_point
 from acpp_drake.metrics import joint_space_summary
-from acpp_drake.validation import positive_scalar, vector
+from acpp_drake.validation import positive_scalar
 
 PROGRAM = "acpp_lbr4p.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "acpp_lbr4p.yaml"
@@ -33,18 +35,19 @@ DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "acpp_lbr4p.yaml"
 
 @dataclass
 class AcppExperimentConfig(AcppSetPointGains):
-    """Defaults are the paper's section 4 set-up (angles in rad, inertias in kg m^2, times in s)."""
+    """The paper's section 4 set-up (angles in rad, inertias in kg m^2, times in s); ``q0``, ``q_d``,
+    ``initial_estimate`` null: derived from the model; ``actuator_set`` null: the model's own."""
 
-    q0: list[float] = field(default_factory=lambda: [0.0, np.pi / 6, 0.0, -5 * np.pi / 9, 0.0, 0.0, 0.0])
+    q0: list[float] | None = None
     period: float = 0.025
     duration: float = 50.0
-    actuator_set: str = "ott2008"
+    actuator_set: str | None = None
     reflected_inertia_scale: float = 1.0
     sweep_periods: list[float] = field(default_factory=lambda: [0.05, 0.025, 0.01, 0.005])
     sweep_beta: float = 1e-3
     sweep_initial_estimate: float = 0.05
     sensitivity_scales: list[float] = field(default_factory=lambda: [0.25, 0.5, 2.0])
-    sensitivity_actuator_sets: list[str] = field(default_factory=lambda: ["iiwa14_estimate"])
+    sensitivity_actuator_sets: list[str] = field(default_factory=list)
     accuracy: float = 1e-8
     workers: int = 2
     smoke_duration: float = 2.0
@@ -87,7 +90,7 @@ class Plan:
                 name=name, controller=controller, q0=tuple(c.q0), q_d=tuple(c.q_d), duration=duration,
                 period=period, kp=c.kp, kv=c.kv, alpha=c.alpha, adaptation_gain=c.adaptation_gain, beta=beta,
                 initial_estimate=initial_estimate, actuator_set=actuator_set, reflected_inertia_scale=scale,
-                accuracy=c.accuracy, compiled=c.compiled,
+                accuracy=c.accuracy, compiled=c.compiled, model=c.model,
             )  # fmt: skip
             with cli.config_keys(keys or {}):
                 spec.make_controller()  # every gain is checked before any process starts
@@ -99,21 +102,20 @@ class Plan:
 
 def prepare(argv=None):
     arguments, config = cli.load_experiment(AcppExperimentConfig, DEFAULT_CONFIG, "out/acpp_lbr4p", __doc__.splitlines()[0], argv)
-    for name in ("q0", "q_d", "initial_estimate"):
-        vector(getattr(config, name), 7, name)
+    fill_set_point(config)
     if len(config.sweep_periods) == 0:
         raise ValueError("sweep_periods: needs at least one period")
     for i, period in enumerate(config.sweep_periods):
         positive_scalar(period, f"sweep_periods[{i}]")
     if config.duration < 10 * max([positive_scalar(config.period, "period"), *config.sweep_periods]):
         raise ValueError(f"duration: must be at least 10 sampling periods, got {config.duration:g} s")
-    models.true_reflected_inertia("lbr4p", config.actuator_set, config.reflected_inertia_scale)
+    models.true_reflected_inertia(config.model, config.actuator_set, config.reflected_inertia_scale)
     for i, scale in enumerate(config.sensitivity_scales):
         with cli.config_keys({"reflected_inertia_scale": f"sensitivity_scales[{i}]"}):
-            models.true_reflected_inertia("lbr4p", config.actuator_set, scale)
+            models.true_reflected_inertia(config.model, config.actuator_set, scale)
     for i, name in enumerate(config.sensitivity_actuator_sets):
         with cli.config_keys({"actuator_set": f"sensitivity_actuator_sets[{i}]"}):
-            models.true_reflected_inertia("lbr4p", name)
+            models.true_reflected_inertia(config.model, name)
     out = arguments.out
     plan = Plan(config, out, arguments.meshcat)
     layout = {
@@ -121,7 +123,7 @@ def prepare(argv=None):
         "simulation_2": {
             "paper_setup": {T: plan.request("acpp", period=T) for T in config.sweep_periods},
             "beta_1e-3": {
-                T: plan.request("acpp", period=T, beta=config.sweep_beta, initial_estimate=[config.sweep_initial_estimate] * 7,
+                T: plan.request("acpp", period=T, beta=config.sweep_beta, initial_estimate=[config.sweep_initial_estimate] * len(config.q_d),
                                 keys={"beta": "sweep_beta", "initial_estimate": "sweep_initial_estimate"})
                 for T in config.sweep_periods
             },
@@ -151,11 +153,11 @@ def mass_matrix_conditions(plant, q) -> np.ndarray:
 def idfl_time_constants(config, q_d) -> list[float]:
     """ERRATA A6: with (M + M_m) qddot = M a_q each joint's loop gains are scaled by r = M_jj / (M_jj + M_m,j),
     giving roots of s^2 + r K_v s + r K_p; returns 1 / (slowest decay rate) per joint [s]."""
-    plant = models.make_control_plant("lbr4p")
+    plant = models.make_control_plant(config.model)
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, q_d)
     diagonal = np.diag(plant.CalcMassMatrix(context))
-    r = diagonal / (diagonal + models.true_reflected_inertia("lbr4p", config.actuator_set, config.reflected_inertia_scale))
+    r = diagonal / (diagonal + models.true_reflected_inertia(config.model, config.actuator_set, config.reflected_inertia_scale))
     constants = []
     for ratio in r:
         roots = np.roots([1.0, ratio * config.kv, ratio * config.kp])
@@ -170,7 +172,11 @@ def smoothness(logs, q_d) -> float:
 
 
 def summarize(config, logs, q_d, controller, beta=None):
-    """The results.json fields of one run; adaptive runs count the samples below ``beta`` (default the config's)."""
+    """The results.json fields of one run; adaptive runs count the samples below ``beta`` (default the config's).
+    A run that diverged (a sweep's or a variant's: on a light arm a long period can be unstable) gets
+    ``diverged`` with the simulator's message and no numbers."""
+    if isinstance(logs, runs.RunFailure):
+        return {"diverged": logs.message, "settling_time_1e-3": None, "settling_time_1e-6": None, "final_error_norm": None}
     if controller in ("acpp", "adaptive") and beta is None:
         beta = config.beta
     summary = joint_space_summary(logs, q_d, beta)
@@ -184,16 +190,21 @@ def execute(prepared) -> None:
     cli.prepare_output_folder(out)
     start = time.perf_counter()
     print(f"{PROGRAM}: {len(plan.specs)} distinct runs of {config.duration:g} s on {config.workers} processes")
-    logs = runs.execute_all(list(plan.specs.values()), workers=config.workers)
+    logs = runs.execute_all(list(plan.specs.values()), workers=config.workers, record_failures=True)
+    nominal = [*layout["simulation_1"].values(), *layout["simulation_3"].values(), layout["idfl_long"]]
+    for name in nominal:  # the paper's own set-up must run: its failure is the program's
+        if isinstance(logs[name], runs.RunFailure):
+            raise RuntimeError(f"run {name} failed: {logs[name].message}")
     q_d = np.array(config.q_d)
-    control = models.make_control_plant("lbr4p")
-    true = models.make_true_plant("lbr4p", actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale)
+    control = models.make_control_plant(config.model)
+    true = models.make_true_plant(config.model, actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale)
     results = {
         "model": {
             "cond_M_q0": float(mass_matrix_conditions(control, config.q0)[0]),
             "cond_M_qd": float(mass_matrix_conditions(control, config.q_d)[0]),
             "cond_M_plus_true_Mm_qd": float(mass_matrix_conditions(true, config.q_d)[0]),
-            "true_reflected_inertia": [float(a) for a in models.true_reflected_inertia("lbr4p", config.actuator_set, config.reflected_inertia_scale)],
+            "name": config.model,
+            "true_reflected_inertia": [float(a) for a in models.true_reflected_inertia(config.model, config.actuator_set, config.reflected_inertia_scale)],
             "actuator_set": config.actuator_set,
             "reflected_inertia_scale": config.reflected_inertia_scale,
         },
@@ -209,12 +220,9 @@ def execute(prepared) -> None:
             "beta": beta,
             "initial_estimate": list(plan.specs[next(iter(by_period.values()))].initial_estimate),
             "T": list(by_period),
-            "negative_joints": [e["negative_joints"] for e in entries],
-            "min_estimate": [e["min_estimate"] for e in entries],
-            "samples_below_beta": [e["samples_below_beta"] for e in entries],
-            "final_error_norm": [e["final_error_norm"] for e in entries],
-            "min_eig_M_plus_estimate": [e["min_eig_M_plus_estimate"] for e in entries],
-            "samples_not_positive_definite": [e["samples_not_positive_definite"] for e in entries],
+            **{key: [e.get(key) for e in entries] for key in (
+                "negative_joints", "min_estimate", "samples_below_beta", "final_error_norm", "min_eig_M_plus_estimate",
+                "samples_not_positive_definite", "diverged")},
         }
     sim3 = {name: logs[run] for name, run in layout["simulation_3"].items()}
     for name, run_logs in sim3.items():
@@ -242,14 +250,14 @@ def execute(prepared) -> None:
     }
     results["comparisons"] = {"simulation_3": comparison}
     baseline = {name: results["simulation_3"][name] for name in SENSITIVITY_CONTROLLERS}
-    table = {f"{config.actuator_set} x{config.reflected_inertia_scale:g} (default)": baseline}
+    table = {f"{config.actuator_set or 'file'} x{config.reflected_inertia_scale:g} (default)": baseline}
     for (label, actuator_set, scale) in variants:
         entry = {name: summarize(config, logs[run], q_d, name) for name, run in layout["sensitivity"][label].items()}
         table[label] = entry
         results["sensitivity"][label] = {
             "actuator_set": actuator_set,
             "reflected_inertia_scale": scale,
-            "true_reflected_inertia": [float(a) for a in models.true_reflected_inertia("lbr4p", actuator_set, scale)],
+            "true_reflected_inertia": [float(a) for a in models.true_reflected_inertia(config.model, actuator_set, scale)],
             **entry,
         }
     for label, entry in table.items():
@@ -260,12 +268,14 @@ def execute(prepared) -> None:
             comparison["ordering_by_settling_1e-3"] = ordering
 
     (out / "logs").mkdir(exist_ok=True)
-    for name, run_logs in logs.items():
+    for name, run_logs in ((n, r) for n, r in logs.items() if not isinstance(r, runs.RunFailure)):
         np.savez_compressed(out / "logs" / f"{name}.npz", **run_logs)
     s1 = layout["simulation_1"]
     plotting.estimates_pair(logs[s1["adaptive"]], logs[s1["acpp"]], config.beta, out / "fig1_estimates.png")
     sweep_rows = {
-        f"{setup} (beta = {results['simulation_2'][setup]['beta']:g})": {T: logs[run] for T, run in by_period.items()}
+        f"{setup} (beta = {results['simulation_2'][setup]['beta']:g})": {
+            T: None if isinstance(logs[run], runs.RunFailure) else logs[run] for T, run in by_period.items()
+        }
         for setup, by_period in layout["simulation_2"].items()
     }
     betas = {label: results["simulation_2"][setup]["beta"] for label, setup in zip(sweep_rows, layout["simulation_2"])}
@@ -291,8 +301,8 @@ def ordering_text(entry: dict) -> str:
     return text
 
 
-def _t(value) -> str:
-    return "never" if value is None else f"{value:.2f} s"
+def _t(value, diverged=False) -> str:
+    return "diverged" if diverged else "never" if value is None else f"{value:.2f} s"
 
 
 def report(config, results) -> str:
@@ -312,8 +322,8 @@ def report(config, results) -> str:
           "reproduced" if not acpp["negative_joints"] else "not reproduced")
     for setup, paper in (("paper_setup", None), ("beta_1e-3", [2, 1, 0, 0])):
         entry = s2[setup]
-        counts = [len(n) for n in entry["negative_joints"]]
-        ours = ", ".join(f"T = {T * 1e3:g} ms: {n or 'none'}" for T, n in zip(entry["T"], entry["negative_joints"]))
+        counts = [None if n is None else len(n) for n in entry["negative_joints"]]
+        ours = ", ".join(f"T = {T * 1e3:g} ms: {'diverged' if d else n or 'none'}" for T, n, d in zip(entry["T"], entry["negative_joints"], entry["diverged"]))
         if paper is None:
             claim("Fig 2 with the fig-1 set-up (beta = 0.015, paper a_hat(0))", ours, "ERRATA A5: fig 1b and fig 2 cannot share a set-up; reported for completeness")
         else:
@@ -365,7 +375,7 @@ def report(config, results) -> str:
     lines = [
         "# ACPP reproduction report (generated by experiments/acpp_lbr4p.py)",
         "",
-        f"True plant: LBR4+ CAD links + reflected rotor inertia `{m['actuator_set']}` x{m['reflected_inertia_scale']:g} = "
+        f"True plant: {'LBR4+ CAD links' if m['name'] == 'lbr4p' else 'the links of ' + m['name']} + reflected rotor inertia `{m['actuator_set'] or 'of the file'}` x{m['reflected_inertia_scale']:g} = "
         f"{', '.join(f'{a:.3g}' for a in m['true_reflected_inertia'])} kg m^2 (ERRATA A3). Controllers sampled at T = {config.period:g} s, "
         f"{config.duration:g} s per run, gains Kp = {config.kp:g} I, Kv = {config.kv:g} I, alpha = {config.alpha:g}, L_m = {config.adaptation_gain:g} I, beta = {config.beta:g}.",
         "",
@@ -381,8 +391,8 @@ def report(config, results) -> str:
     for label, entry in results["sensitivity"].items():
         names = SENSITIVITY_CONTROLLERS
         lines.append(
-            f"| {label} | {ordering_text(entry)} | {', '.join(_t(entry[n]['settling_time_1e-3']) for n in names)} | "
-            f"{', '.join(format(entry[n]['final_error_norm'], '.1e') for n in names)} |"
+            f"| {label} | {ordering_text(entry)} | {', '.join(_t(entry[n]['settling_time_1e-3'], 'diverged' in entry[n]) for n in names)} | "
+            f"{', '.join('diverged' if 'diverged' in entry[n] else format(entry[n]['final_error_norm'], '.1e') for n in names)} |"
         )
     lines += ["", f"Default variant ordering: {ordering_text({n: s3[n] for n in comparison['ordering_by_settling_1e-3']})}.", ""]
     return "\n".join(lines)

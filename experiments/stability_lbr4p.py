@@ -1,10 +1,12 @@
-"""Stability of the sampled loop on the LBR4+: spectral radius of the one-period map vs T for IDFL, PD and
+"""Stability of the sampled loop on the LBR4+ (or ``model``): spectral radius of the one-period map vs T for IDFL, PD and
 ACPP at the ACPP paper's set-point and gains, the largest stable period of each, and simulations just below
 and just above it that check the prediction (the paper's A8 divergence, ERRATA A8).
 
 The map is the exact Jacobian of one period of the true plant with the compiled law (acpp_drake.analysis),
 by AutoDiff; ACPP's estimates sit at the paper's initial values (they are neutral at a set-point, so
-stability is judged on the arm's block). Writes to --out: results.json, REPORT.md, spectral_radius.png,
+stability is judged on the arm's block). On an arm of your own (``model``) the set-point and estimates are
+derived from the model where the config leaves them out (:mod:`acpp_drake.setups`), and the bisection bracket
+is widened until it holds the crossing. Writes to --out: results.json, REPORT.md, spectral_radius.png,
 config.yaml.
 
     python experiments/stability_lbr4p.py [--config FILE] [--out DIR] [--smoke] [--meshcat]
@@ -22,8 +24,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from acpp_drake import analysis, cli, runs  # noqa: E402
-from acpp_drake.config import AcppSetPointGains, dump_config  # noqa: E402
-from acpp_drake.validation import positive_scalar, vector  # noqa: E402
+from acpp_drake.config import AcppSetPointGains, dump_config, fill_set_point  # noqa: E402
+from acpp_drake.validation import positive_scalar  # noqa: E402
 
 PROGRAM = "stability_lbr4p.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "stability_lbr4p.yaml"
@@ -50,14 +52,13 @@ def spec(config, law: str, period: float, duration: float, q0, v0=()) -> runs.Jo
     return runs.JointSpaceRun(
         name=f"{law}_T{period:.6g}", controller=law, q0=tuple(q0), v0=tuple(v0), q_d=tuple(config.q_d), duration=duration,
         period=period, kp=config.kp, kv=config.kv, alpha=config.alpha, adaptation_gain=config.adaptation_gain,
-        beta=config.beta, initial_estimate=tuple(config.initial_estimate), accuracy=config.accuracy,
+        beta=config.beta, initial_estimate=tuple(config.initial_estimate), accuracy=config.accuracy, model=config.model,
     )  # fmt: skip
 
 
 def prepare(argv=None):
     arguments, config = cli.load_experiment(StabilityExperimentConfig, DEFAULT_CONFIG, "out/stability_lbr4p", __doc__.splitlines()[0], argv)
-    for name in ("q_d", "initial_estimate"):
-        vector(getattr(config, name), 7, name)
+    fill_set_point(config)
     if not config.periods:
         raise ValueError("periods: needs at least one period")
     for i, period in enumerate(config.periods):
@@ -79,7 +80,7 @@ def dominant_mode(config, law: str, period: float, q_d) -> tuple[np.ndarray, np.
     """``(dq, dv, |lambda|)``: the [q; v] part of the real part of the arm block's dominant eigenvector at
     ``period``, scaled so that its largest joint offset is ``check_offset``. The held torque's part does
     not matter: the update at t_0 replaces it."""
-    result = analysis.one_period_map(spec(config, law, period, 1.0, q_d).make_controller(), q_d)
+    result = analysis.one_period_map(spec(config, law, period, 1.0, q_d).make_controller(), q_d, model=config.model)
     k = int(np.argmax(np.abs(result.eigenvalues)))
     vector = np.linalg.eig(result.arm_block)[1][:, k].real
     n = len(q_d)
@@ -109,8 +110,9 @@ def execute(prepared) -> None:
     checks = []
     for law in LAWS:
         make = lambda T, law=law: spec(config, law, T, 1.0, q_d).make_controller()  # noqa: E731
-        radii = analysis.spectral_radius_curve(make, config.periods, q_d)
-        critical = analysis.largest_stable_period(make, q_d, config.search_lower, config.search_upper, tolerance=config.search_tolerance)
+        radii = analysis.spectral_radius_curve(make, config.periods, q_d, model=config.model)
+        critical = analysis.largest_stable_period(make, q_d, config.search_lower, config.search_upper, model=config.model,
+                                                  tolerance=config.search_tolerance, expand=True)  # fmt: skip
         results["laws"][law] = {"periods": list(config.periods), "spectral_radius": radii, "largest_stable_period": critical}
         print(f"{PROGRAM}: {law}: largest stable T = {critical:.4g} s")
         for side, factor in (("below", 1.0 - config.check_margin), ("above", 1.0 + config.check_margin)):
@@ -128,7 +130,7 @@ def execute(prepared) -> None:
         axis.axvline(entry["largest_stable_period"], color=line[0].get_color(), linestyle=":", linewidth=1)
     axis.axhline(1.0, color="k", linewidth=0.8)
     axis.set(xlabel="sampling period T [s]", ylabel="spectral radius of the one-period map (arm block)",
-             title="LBR4+ at the ACPP paper's q_d, K_p = 9, K_v = 6: sampled-loop stability")  # fmt: skip
+             title=f"{arm_name(config)} at q_d, K_p = {config.kp:g}, K_v = {config.kv:g}: sampled-loop stability")  # fmt: skip
     axis.grid(alpha=0.3)
     axis.legend(fontsize=8)
     figure.tight_layout()
@@ -138,6 +140,10 @@ def execute(prepared) -> None:
     dump_config(config, out / "config.yaml")
     (out / "REPORT.md").write_text(report(config, results), encoding="utf-8")
     print(f"{PROGRAM}: wrote {out} in {time.perf_counter() - start:.1f} s")
+
+
+def arm_name(config) -> str:
+    return "LBR4+" if config.model == "lbr4p" else Path(config.model).stem
 
 
 def report(config, results) -> str:
@@ -157,11 +163,11 @@ def report(config, results) -> str:
         f"| {law.upper()} | " + " | ".join(f"{r:.4f}" for r in results["laws"][law]["spectral_radius"]) + " |" for law in LAWS
     )
     return "\n".join([
-        "# Sampled-loop stability on the LBR4+ (generated by experiments/stability_lbr4p.py)",
+        f"# Sampled-loop stability on the {arm_name(config)} (generated by experiments/stability_lbr4p.py)",
         "",
         f"Set-point q_d = {tuple(round(x, 4) for x in config.q_d)}, K_p = {config.kp:g}, K_v = {config.kv:g}, alpha = {config.alpha:g}; "
-        "true plant: links + the Ott 2008 reflected rotor inertia; every model links only; ACPP's estimates at the "
-        f"paper's initial values {tuple(config.initial_estimate)}. Spectral radius of the arm block of the exact "
+        f"true plant: links + {'the Ott 2008' if config.model == 'lbr4p' else 'the file' + chr(39) + 's'} reflected rotor inertia; "
+        f"every model links only; ACPP's estimates at their initial values {tuple(config.initial_estimate)}. Spectral radius of the arm block of the exact "
         "one-period map (AutoDiff through one period of the compiled loop). Checks: the Python law simulated for "
         f"{config.duration:g} s at {100 * (1 - config.check_margin):g} % and {100 * (1 + config.check_margin):g} % of the "
         "predicted largest stable period, started on the dominant mode of the map at that period (largest joint "

@@ -1,5 +1,6 @@
 # Sampled-loop stability on the LBR4+ (SI units). Every key is optional: a missing key keeps the default of
 # experiments/stability_lbr4p.py, an unknown key is an error.
+model: lbr4p            # a shipped name, a URDF/SDFormat file or a YAML arm spec (a relative path: from this folder)
 q_d: [0.0, 1.5707963267948966, -1.5707963267948966, -1.7453292519943295, 0.0, 0.0, 0.0]
 kp: 9.0
 kv: 6.0

@@ -1,0 +1,144 @@
+"""Set-ups derived from a model: what an experiment needs of an arm when the user gives only the arm.
+
+Every experiment program takes ``model:`` (a shipped name, a URDF/SDFormat path or a YAML arm spec, see
+:mod:`acpp_drake.models`). Its keys that depend on the arm (start, target, trajectory centre, initial
+estimates, end-effector frame, task rows, circle) default to ``null``, which means "derived from the model
+by the rules here"; the shipped configs state the papers' values explicitly. The rules, each stated once:
+
+- **joint range**: the file's position limits; a joint without finite limits counts as ``[-pi, pi]``
+  (:func:`joint_ranges`);
+- **set-point**: ``q0 = c - f (u - l)`` and ``q_d = c + f (u - l)`` with ``c`` the range centres and
+  ``f = 0.1`` (:data:`STEP_FRACTION`): a step of a fifth of every joint's range, away from the centre,
+  which for arms whose zero is a stretched-out posture is a kinematic singularity (:func:`set_point`);
+- **working posture**: ``q_d`` of the set-point, the centre of sinusoids and the seed of task-space
+  postures (:func:`working_posture`);
+- **initial rotor estimates**: ``beta + 0.1 diag M(q0)``, a tenth of the link inertia each joint sees at
+  the start, strictly above ``beta`` (inside the projection's set, where the sampled map is differentiable:
+  an estimate at ``beta`` is the projection's kink); it does not look at the true reflected inertia, which
+  is what the laws are to find (:func:`initial_rotor_estimate`);
+- **end effector**: the origin of the body farthest from the world in joints (the tip of the longest
+  chain; the last body with mass for a payload) (:func:`tip_body`, :func:`last_massive_body`);
+- **task rows**: the position rows of the tip's Jacobian that are not zero at the working posture (2 for
+  a planar arm), at most ``n`` (:func:`task_rows`);
+- **circle**: through the tip at the working posture, radius :data:`CIRCLE_RADIUS_FRACTION` of the tip's
+  distance from the first joint, in the plane of the two best-manipulable task directions (the leading
+  left singular vectors of the task Jacobian there) (:func:`circle_through_tip`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable
+
+from acpp_drake import models
+
+STEP_FRACTION = 0.1
+ESTIMATE_FRACTION = 0.1
+CIRCLE_RADIUS_FRACTION = 0.05
+
+
+def _plant(model) -> MultibodyPlant:
+    return model if isinstance(model, MultibodyPlant) else models.make_control_plant(model)
+
+
+def joint_ranges(model) -> tuple[np.ndarray, np.ndarray]:
+    """``(lower, upper)``: the position limits of every position, ``[-pi, pi]`` where a limit is not finite."""
+    plant = _plant(model)
+    lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+    unlimited = ~(np.isfinite(lower) & np.isfinite(upper))
+    return np.where(unlimited, -np.pi, lower), np.where(unlimited, np.pi, upper)
+
+
+def set_point(model, fraction: float = STEP_FRACTION) -> tuple[np.ndarray, np.ndarray]:
+    """``(q0, q_d)``: ``c -+ fraction (u - l)`` about the range centres ``c``."""
+    lower, upper = joint_ranges(model)
+    centre, step = (lower + upper) / 2, fraction * (upper - lower)
+    return centre - step, centre + step
+
+
+def working_posture(model) -> np.ndarray:
+    """The set-point's target ``q_d``: a posture away from the range centres."""
+    return set_point(model)[1]
+
+
+def initial_rotor_estimate(model, q, beta: float, fraction: float = ESTIMATE_FRACTION) -> np.ndarray:
+    """``beta + fraction diag M(q)`` with ``M`` the links' mass matrix (no rotor inertia) at ``q``."""
+    plant = _plant(model)
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, np.asarray(q, dtype=float))
+    return float(beta) + fraction * np.diag(plant.CalcMassMatrix(context))
+
+
+def _depths(plant: MultibodyPlant) -> dict[str, tuple[int, int]]:
+    """Per body name: (joints between it and the world, body index)."""
+    parent = {}
+    for index in plant.GetJointIndices():
+        joint = plant.get_joint(index)
+        parent[int(joint.child_body().index())] = int(joint.parent_body().index())
+    depths = {}
+    for child in parent:
+        depth, body = 0, child
+        while body in parent:
+            depth, body = depth + 1, parent[body]
+        depths[plant.get_body(BodyIndex(child)).name()] = (depth, child)
+    return depths
+
+
+def tip_body(model) -> str:
+    """The name of the body farthest from the world in joints (the later one in the file on a tie)."""
+    depths = _depths(_plant(model))
+    return max(depths, key=depths.get)
+
+
+def last_massive_body(model) -> str:
+    """The farthest body from the world (as :func:`tip_body`) among those with a positive mass."""
+    plant = _plant(model)
+    depths = {name: key for name, key in _depths(plant).items() if plant.GetBodyByName(name).default_mass() > 0}
+    if not depths:
+        raise ValueError("model: no body has a positive mass")
+    return max(depths, key=depths.get)
+
+
+def _tip_jacobian(plant: MultibodyPlant, frame: str, q) -> tuple[np.ndarray, np.ndarray]:
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, np.asarray(q, dtype=float))
+    body = plant.GetFrameByName(frame)
+    world = plant.world_frame()
+    J = plant.CalcJacobianTranslationalVelocity(context, JacobianWrtVariable.kV, body, np.zeros(3), world, world)
+    return J, plant.CalcPointsPositions(context, body, np.zeros(3), world)[:, 0]
+
+
+def task_rows(model, frame: str | None = None, q=None) -> tuple[int, ...]:
+    """The world position rows (0 x, 1 y, 2 z) the tip can move along at the working posture, at most ``n``
+    (the ones of the largest Jacobian rows where the arm has fewer joints than moving rows)."""
+    plant = _plant(model)
+    frame = tip_body(plant) if frame is None else frame
+    q = working_posture(plant) if q is None else q
+    J, _ = _tip_jacobian(plant, frame, q)
+    norms = np.linalg.norm(J, axis=1)
+    moving = [row for row in range(3) if norms[row] > 1e-9 * max(norms.max(), 1e-300)]
+    if len(moving) > plant.num_velocities():
+        moving = sorted(sorted(moving, key=lambda row: -norms[row])[: plant.num_velocities()])
+    if len(moving) < 2:
+        raise ValueError(f"frame: the tip {frame!r} moves along {len(moving)} world axis at the working posture; a circle needs 2")
+    return tuple(moving)
+
+
+def circle_through_tip(model, frame: str | None = None, rows=None, q=None) -> dict:
+    """``dict(center, radius, axes)`` of a circle through the tip's position at ``q`` (default: the working
+    posture): ``x_d(0)`` is that position; ``axes`` is None in the plane (2 rows)."""
+    plant = _plant(model)
+    frame = tip_body(plant) if frame is None else frame
+    q = working_posture(plant) if q is None else np.asarray(q, dtype=float)
+    rows = task_rows(plant, frame, q) if rows is None else tuple(rows)
+    J, tip = _tip_jacobian(plant, frame, q)
+    first_joint = next(plant.get_joint(i) for i in plant.GetJointIndices() if plant.get_joint(i).num_velocities() > 0)
+    base = first_joint.frame_on_parent().CalcPoseInWorld(plant.CreateDefaultContext()).translation()
+    radius = CIRCLE_RADIUS_FRACTION * max(float(np.linalg.norm((tip - base)[list(rows)])), 1e-3)
+    point = tip[list(rows)]
+    if len(rows) == 2:
+        return dict(center=tuple(float(x) for x in point - radius * np.array([1.0, 0.0])), radius=radius, axes=None)
+    U, _, _ = np.linalg.svd(J[list(rows)])
+    u, v = U[:, 0], U[:, 1]
+    return dict(center=tuple(float(x) for x in point - radius * u), radius=radius, axes=(tuple(float(x) for x in u), tuple(float(x) for x in v)))
