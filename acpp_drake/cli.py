@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import os
 import re
@@ -12,14 +13,18 @@ from pathlib import Path
 from typing import Callable, Iterator
 
 from acpp_drake import models
-from acpp_drake.config import load_config
+from acpp_drake.config import load_config, read_config
 from acpp_drake.validation import positive_scalar
 
 
 def parse_arguments(description: str, default_out: str, argv=None, extra: Callable | None = None) -> argparse.Namespace:
     """The common options; ``extra(parser)`` may add a program's own."""
     parser = argparse.ArgumentParser(description=description)
-    parser.add_argument("--config", type=Path, help="YAML file overriding the paper's defaults (unknown keys rejected)")
+    parser.add_argument(
+        "--config", type=Path,
+        help="YAML file overriding keys of the shipped config (unknown keys rejected); a model: other than the "
+        "shipped one derives the arm-specific keys it does not give from that model",
+    )  # fmt: skip
     parser.add_argument("--out", type=Path, default=Path(default_out), help=f"output folder (default {default_out})")
     parser.add_argument("--smoke", action="store_true", help="short horizons, for a quick check of the pipeline")
     parser.add_argument(
@@ -35,16 +40,27 @@ def parse_arguments(description: str, default_out: str, argv=None, extra: Callab
 def load_experiment(schema: type, default_config: Path, default_out: str, description: str, argv=None, extra: Callable | None = None):
     """Parses the command line and loads the experiment's config: ``(arguments, config)``.
 
-    ``--config`` replaces ``default_config``; ``--smoke`` caps ``config.duration`` at ``config.smoke_duration``.
+    ``--config`` overrides the keys of ``default_config`` (the shipped one) that it gives. A ``model`` in
+    it other than the shipped config's (a relative path is read from the config file's folder) resets the
+    schema's ``MODEL_KEYS`` (the arm-specific keys: start, target, estimates, ...) that it does not give to
+    the schema's defaults, null: derived from the model (:mod:`acpp_drake.setups`), so that a config of one
+    line, ``model: my_arm.urdf``, runs the program on that arm. ``--smoke`` caps ``config.duration`` at ``config.smoke_duration``.
     Checks the keys every experiment config has (``duration``, ``accuracy``, ``workers``) and that the
     output folder could be created; nothing is written: the program creates the folder
     (:func:`prepare_output_folder`) once every check has passed, so a rejected command line leaves nothing.
     """
     arguments = parse_arguments(description, default_out, argv, extra)
-    config_path = arguments.config if arguments.config else default_config
-    config = load_config(schema, config_path)
-    if hasattr(config, "model"):
-        config.model = resolve_model(config.model, Path(config_path).parent)
+    config = load_config(schema, default_config)
+    if arguments.config:
+        given = read_config(schema, arguments.config)
+        shipped_model = getattr(config, "model", None)
+        config = dataclasses.replace(config, **given)
+        if "model" in given:
+            config.model = resolve_model(config.model, Path(arguments.config).parent)
+            if config.model != shipped_model:  # the shipped config's arm-specific keys are not this arm's
+                for field in dataclasses.fields(schema):
+                    if field.name in getattr(schema, "MODEL_KEYS", ()) and field.name not in given:
+                        setattr(config, field.name, _default(field))
     if arguments.smoke:
         config.duration = min(config.duration, positive_scalar(config.smoke_duration, "smoke_duration"))
     positive_scalar(config.duration, "duration")
@@ -53,6 +69,10 @@ def load_experiment(schema: type, default_config: Path, default_out: str, descri
         raise ValueError(f"workers: must be >= 1, got {config.workers}")
     check_output_folder(arguments.out)
     return arguments, config
+
+
+def _default(field: dataclasses.Field):
+    return field.default_factory() if field.default_factory is not dataclasses.MISSING else field.default
 
 
 def resolve_model(model: str, folder: Path) -> str:

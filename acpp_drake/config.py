@@ -90,14 +90,11 @@ def _convert(key: str, value, annotation):
     raise TypeError(f"config key '{key}': unsupported field type {annotation}")
 
 
-def load_config(schema: type, path: str | Path | None = None):
-    """An instance of the dataclass ``schema``: its defaults, overridden by the YAML mapping in ``path``.
+def read_config(schema: type, path: str | Path) -> dict:
+    """The YAML mapping in ``path`` with every value converted to the field type of the dataclass ``schema``.
 
     Unknown keys raise ``ValueError``; a value of the wrong type raises ``TypeError``; both name the key.
     """
-    config = schema()
-    if path is None:
-        return config
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"config: file {str(path)!r} does not exist")
@@ -106,15 +103,24 @@ def load_config(schema: type, path: str | Path | None = None):
     except yaml.YAMLError as error:
         raise ValueError(f"config: {str(path)!r} is not valid YAML: {' '.join(str(error).split())}") from None
     if data is None:
-        return config
+        return {}
     if not isinstance(data, dict):
         raise ValueError(f"config: {str(path)!r} must hold a mapping of keys, got {type(data).__name__}")
     hints = typing.get_type_hints(schema)
-    unknown = sorted(set(data) - set(hints))
+    fields = {f.name for f in dataclasses.fields(schema)}
+    unknown = sorted(set(data) - fields)
     if unknown:
-        raise ValueError(f"config: unknown key(s) {unknown} in {str(path)!r}; known keys: {sorted(hints)}")
-    converted = {key: _convert(key, value, hints[key]) for key, value in data.items()}
-    return dataclasses.replace(config, **converted)
+        raise ValueError(f"config: unknown key(s) {unknown} in {str(path)!r}; known keys: {sorted(fields)}")
+    return {key: _convert(key, value, hints[key]) for key, value in data.items()}
+
+
+def load_config(schema: type, path: str | Path | None = None, base=None):
+    """An instance of the dataclass ``schema``: ``base`` (default: the schema's defaults), overridden by the
+    YAML mapping in ``path`` (:func:`read_config`)."""
+    config = schema() if base is None else dataclasses.replace(base)
+    if path is None:
+        return config
+    return dataclasses.replace(config, **read_config(schema, path))
 
 
 def dump_config(config, path: str | Path) -> None:

@@ -96,9 +96,10 @@ def largest_plausible_parameters(
     payload_center_of_mass=(0.0, 0.0, 0.0),
     margin: float = 1.25,
 ) -> np.ndarray:
-    """The parameters (10 per moving body, in :class:`~acpp_drake.inertial.InertialRegressor` order) of the
-    largest body the stated model error allows, times ``margin``: ``margin ((1 + mass_spread) pi_b + pi_payload)``
-    with the payload on the last body (as :class:`~acpp_drake.models.Payload` places it). Its pseudo-inertias
+    """The parameters (10 per moving body with a mass, in :class:`~acpp_drake.inertial.InertialRegressor`
+    order: the bodies ``bodies="all"`` adapts) of the largest body the stated model error allows, times
+    ``margin``: ``margin ((1 + mass_spread) pi_b + pi_payload)`` with the payload on the last body with a mass
+    (as :class:`~acpp_drake.models.Payload` places it). Its pseudo-inertias
     bound every draw of that error from above in the Loewner order (scaling a body's mass and its rotational
     inertia about the centre of mass by factors up to ``1 + mass_spread`` scales the two positive
     semi-definite parts of its pseudo-inertia, a payload adds its own): the ``upper_parameters`` of
@@ -118,6 +119,7 @@ def largest_plausible_parameters(
         raise ValueError(f"margin: must be >= 1, got {margin}")
     regressor = InertialRegressor(models.make_control_plant(model))
     upper = (1 + spread) * regressor.parameters().reshape(-1, 10)
+    upper = upper[upper[:, 0] > 0]  # massless bodies (a tool frame) are not adapted
     if payload_mass > 0:
         payload = models.Payload(payload_mass, tuple(validation.vector(payload_center_of_mass, 3, "payload_center_of_mass")))
         upper[-1] += parameters_from_spatial_inertia(payload.spatial_inertia())

@@ -116,7 +116,8 @@ CAMERA_POSES = {"lbr4p": ((0.65, -0.85, 0.8), (0.05, 0.0, 0.5)), "planar3": ((0.
 class Payload:
     """A rigid payload welded to a body of the true plant (an unknown the controller's model lacks).
 
-    ``mass`` [kg], ``center_of_mass`` [m] in the frame of ``body`` (default: the model's last body),
+    ``mass`` [kg], ``center_of_mass`` [m] in the frame of ``body`` (default: the model's last body with a
+    mass, so that a massless tool frame welded after it does not take it),
     ``inertia`` the principal moments [kg m^2] about its centre of mass along that frame's axes (default: a
     solid sphere of radius ``radius``, ``2/5 m r^2``); ``radius`` also sizes its visual sphere. Its body,
     ``"payload"``, has its frame at ``body``'s origin, so its 10 inertial parameters
@@ -146,7 +147,8 @@ def _add_payload(plant: MultibodyPlant, payload: Payload) -> None:
         raise TypeError(f"payload: expected a models.Payload, got {type(payload).__name__}")
     name = payload.body
     if name is None:
-        name = plant.get_body(BodyIndex(plant.num_bodies() - 1)).name()
+        massive = [i for i in range(1, plant.num_bodies()) if plant.get_body(BodyIndex(i)).default_mass() > 0]
+        name = plant.get_body(BodyIndex(massive[-1] if massive else plant.num_bodies() - 1)).name()
     if not plant.HasBodyNamed(name):
         raise ValueError(f"payload: the model has no body named {name!r}")
     parent = plant.GetBodyByName(name)

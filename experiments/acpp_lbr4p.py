@@ -21,6 +21,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -37,6 +38,8 @@ DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "acpp_lbr4p.yaml"
 class AcppExperimentConfig(AcppSetPointGains):
     """The paper's section 4 set-up (angles in rad, inertias in kg m^2, times in s); ``q0``, ``q_d``,
     ``initial_estimate`` null: derived from the model; ``actuator_set`` null: the model's own."""
+
+    MODEL_KEYS: ClassVar[tuple[str, ...]] = ("q0", "q_d", "initial_estimate", "actuator_set", "sensitivity_actuator_sets")  # another model: derived unless given
 
     q0: list[float] | None = None
     period: float = 0.025

@@ -29,6 +29,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 import matplotlib
 
@@ -38,7 +39,7 @@ import numpy as np  # noqa: E402
 from scipy import stats  # noqa: E402
 
 from acpp_drake import cli, gains, models, runs  # noqa: E402
-from acpp_drake.config import AcppSetPointGains, dump_config  # noqa: E402
+from acpp_drake.config import AcppSetPointGains, dump_config, fill_set_point  # noqa: E402
 from acpp_drake.inertial import InertialRegressor, pseudo_inertias  # noqa: E402
 from acpp_drake.metrics import joint_space_summary  # noqa: E402
 from acpp_drake.monitors import estimated_min_eigenvalues  # noqa: E402
@@ -58,6 +59,8 @@ LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
 class RobustnessExperimentConfig(AcppSetPointGains):
     """SI units; the task and the paper's gains are the ACPP paper's."""
 
+    MODEL_KEYS: ClassVar[tuple[str, ...]] = ("q0", "q_d", "initial_estimate")  # another model: derived unless given
+
     design: str = "both"
     gains: str = "rule"
     draws: int = 100
@@ -76,7 +79,7 @@ class RobustnessExperimentConfig(AcppSetPointGains):
     max_position_noise: float = 1.0e-4
     max_velocity_noise: float = 1.0e-3
     effort_limits: bool = True
-    q0: list[float] = field(default_factory=lambda: [0.0, np.pi / 6, 0.0, -5 * np.pi / 9, 0.0, 0.0, 0.0])
+    q0: list[float] | None = None
     beta_max: float = 20.0
     accepted_error: float = 0.05
     sampling_margin: float = 0.25
@@ -105,8 +108,16 @@ def designs_of(config) -> tuple[str, ...]:
 
 
 def inertia_lower_bound(config) -> float:
-    """``H_min`` of the gain rule: the smallest true reflected inertia the draws allow."""
-    return float(config.inertia_scale_range[0] * models.true_reflected_inertia("lbr4p").min())
+    """``H_min`` of the gain rule: the smallest true reflected inertia the draws allow; on an arm with a
+    joint without rotor inertia, the smallest diagonal of the links' mass matrix at ``q_d`` the link
+    scales allow instead (a lower bound of that joint's inertia)."""
+    smallest = float(config.inertia_scale_range[0] * models.true_reflected_inertia(config.model).min())
+    if smallest > 0:
+        return smallest
+    plant = models.make_control_plant(config.model)
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, config.q_d)
+    return float((1 - config.link_scale_spread) * np.diag(plant.CalcMassMatrix(context)).min())
 
 
 def draw_count(config, design: str) -> int:
@@ -127,7 +138,7 @@ def draw_plants(config, design: str) -> list[dict]:
     for index in range(draw_count(config, design)):
         draw = {
             "draw": index,
-            "reflected_inertia_scale": [float(x) for x in np.exp(rng.uniform(low, high, 7))],
+            "reflected_inertia_scale": [float(x) for x in np.exp(rng.uniform(low, high, len(config.q_d)))],
             "mass_scale": float(rng.uniform(1 - spread, 1 + spread)),
             "inertia_scale": float(rng.uniform(1 - spread, 1 + spread)),
             "payload_mass": float(rng.uniform(*config.payload_mass_range)),
@@ -141,9 +152,9 @@ def draw_plants(config, design: str) -> list[dict]:
 
 
 @functools.cache
-def upper_parameters(spread: float, payload_mass: float, payload_center_of_mass: tuple, margin: float) -> tuple[float, ...]:
+def upper_parameters(model: str, spread: float, payload_mass: float, payload_center_of_mass: tuple, margin: float) -> tuple[float, ...]:
     """The full-parameter laws' ``upper_parameters``: the largest body the study's model error allows, x margin."""
-    upper = gains.largest_plausible_parameters("lbr4p", mass_spread=spread, payload_mass=payload_mass, payload_center_of_mass=payload_center_of_mass, margin=margin)
+    upper = gains.largest_plausible_parameters(model, mass_spread=spread, payload_mass=payload_mass, payload_center_of_mass=payload_center_of_mass, margin=margin)
     return tuple(float(x) for x in upper)
 
 
@@ -152,7 +163,7 @@ def run_gains(config, design: str, period: float) -> dict:
     if design == "actuator_inertia" or config.gains == "paper":
         return {"kp": config.kp, "kv": config.kv, "alpha": config.alpha}
     rule = gains.rule_gains(
-        "lbr4p", config.q_d, period, inertia_lower_bound=inertia_lower_bound(config), accepted_error=config.accepted_error,
+        config.model, config.q_d, period, inertia_lower_bound=inertia_lower_bound(config), accepted_error=config.accepted_error,
         alpha=config.alpha, mass_spread=config.link_scale_spread, payload_mass=config.payload_mass_range[1],
         payload_center_of_mass=tuple(config.payload_center_of_mass), margin=config.sampling_margin,
     )  # fmt: skip
@@ -174,7 +185,7 @@ def make_run(config, design: str, draw: dict, controller: str) -> runs.JointSpac
         bounds = None if config.rotor_bounds is None else tuple(config.rotor_bounds)
         upper = None
         if config.parameter_margin is not None:
-            upper = upper_parameters(config.link_scale_spread, config.payload_mass_range[1], tuple(config.payload_center_of_mass), config.parameter_margin)
+            upper = upper_parameters(config.model, config.link_scale_spread, config.payload_mass_range[1], tuple(config.payload_center_of_mass), config.parameter_margin)
         robust = dict(upper_parameters=upper, lower_fraction=config.lower_fraction, rotor_bounds=bounds)
         if controller == "slotine_li_natural":
             robust.update(max_rate=config.max_rate, max_step=config.max_step, parameter_gain=config.parameter_gain)
@@ -186,7 +197,7 @@ def make_run(config, design: str, draw: dict, controller: str) -> runs.JointSpac
         adaptation_gain=config.adaptation_gain, beta=config.beta, beta_max=config.beta_max,
         initial_estimate=tuple(config.initial_estimate), reflected_inertia_scale=tuple(draw["reflected_inertia_scale"]),
         true_mass_scale=draw["mass_scale"], true_inertia_scale=draw["inertia_scale"], payload=payload, effects=effects,
-        accuracy=config.accuracy, compiled=config.compiled and controller in COMPILABLE,
+        accuracy=config.accuracy, compiled=config.compiled and controller in COMPILABLE, model=config.model,
         monitor=False, **robust,
     )  # fmt: skip
 
@@ -195,6 +206,7 @@ def prepare(argv=None):
     arguments, config = cli.load_experiment(
         RobustnessExperimentConfig, DEFAULT_CONFIG, "out/robustness_lbr4p", __doc__.splitlines()[0], argv, extra_arguments
     )  # fmt: skip
+    fill_set_point(config)
     if arguments.smoke:
         config.draws = min(config.draws, config.smoke_draws)
         if config.model_errors_draws is not None:
@@ -278,12 +290,16 @@ def outcome_arrays(q_d, model, logs) -> dict[str, np.ndarray]:
     eig, pseudo = np.nan, np.nan
     if "inertial_parameter_estimate" in logs:
         regressor = InertialRegressor(plant)
-        parameters = logs["inertial_parameter_estimate"]
-        if parameters.shape[1] != regressor.num_parameters:
+        model_parameters = regressor.parameters().reshape(-1, 10)
+        adapted = np.flatnonzero(model_parameters[:, 0] > 0)  # bodies="all": every body with a mass
+        if logs["inertial_parameter_estimate"].shape[1] != 10 * adapted.size:
             raise ValueError("outcome_arrays: the full estimate needs every body adapted (bodies='all')")
+        parameters = np.tile(model_parameters, (len(logs["q"]), 1, 1))
+        parameters[:, adapted] = logs["inertial_parameter_estimate"].reshape(len(logs["q"]), -1, 10)
+        pseudo = float(np.linalg.eigvalsh(pseudo_inertias(parameters[:, adapted].reshape(-1, 10)))[:, 0].min())
+        parameters = parameters.reshape(len(logs["q"]), -1)
         rotors = logs["estimate"]
         eig = min(np.linalg.eigvalsh(regressor.mass_matrix(q, pi) + np.diag(a))[0] for q, pi, a in zip(logs["q"], parameters, rotors))
-        pseudo = float(np.linalg.eigvalsh(pseudo_inertias(parameters.reshape(-1, 10)))[:, 0].min())
     elif "estimate" in logs:
         eig = estimated_min_eigenvalues(plant, logs["q"], logs["estimate"]).min()
     summary = joint_space_summary(logs, np.asarray(q_d))
@@ -335,7 +351,7 @@ def execute(prepared) -> None:
     if "model_errors" in studies:
         results["designs"]["model_errors"]["gains"] = config.gains
         results["designs"]["model_errors"]["rule_gains"] = {
-            f"{T:g}": gains.rule_gains("lbr4p", config.q_d, T, inertia_lower_bound=inertia_lower_bound(config), accepted_error=config.accepted_error,
+            f"{T:g}": gains.rule_gains(config.model, config.q_d, T, inertia_lower_bound=inertia_lower_bound(config), accepted_error=config.accepted_error,
                                        alpha=config.alpha, mass_spread=config.link_scale_spread, payload_mass=config.payload_mass_range[1],
                                        payload_center_of_mass=tuple(config.payload_center_of_mass), margin=config.sampling_margin,
                                        q0=config.q0, parameter_gain=config.parameter_gain, max_rate=config.max_rate).as_dict()
@@ -438,10 +454,11 @@ def summarize(config, design, draws, laws, outcomes) -> dict:
 
 def write_csv(studies, outcomes, path: Path) -> None:
     """One row per run: the design, the draw's plant, the law and what the run kept."""
+    joints = len(next(iter(studies.values()))[0][0]["reflected_inertia_scale"])
     with open(path, "w", newline="", encoding="utf-8") as handle:
         writer = csv.writer(handle)
         writer.writerow(["design", "draw", "period", "law", "mass_scale", "inertia_scale", "payload_mass", "noise_level",
-                         *(f"reflected_inertia_scale_{j + 1}" for j in range(7)), "success", *RECORD_KEYS, "failed"])  # fmt: skip
+                         *(f"reflected_inertia_scale_{j + 1}" for j in range(joints)), "success", *RECORD_KEYS, "failed"])  # fmt: skip
         for design, (draws, laws, _) in studies.items():
             for draw in draws:
                 for law in laws:
@@ -538,7 +555,7 @@ def _ci(interval, form: str = ".2f") -> str:
 def report(config, results, wall: float) -> str:
     counts = ", ".join(f"{design} {summary['draws']}" for design, summary in results["designs"].items())
     lines = [
-        "# Robustness of the joint-space laws on the LBR4+ (generated by experiments/robustness_lbr4p.py)",
+        f"# Robustness of the joint-space laws on the {'LBR4+' if config.model == 'lbr4p' else Path(config.model).stem} (generated by experiments/robustness_lbr4p.py)",
         "",
         f"Seed {config.seed}; draws: {counts}; each at one period drawn from {list(config.periods)} s. Reflected inertia "
         f"x[{config.inertia_scale_range[0]:g}, {config.inertia_scale_range[1]:g}] log-uniform per joint in both designs. Runs computed "

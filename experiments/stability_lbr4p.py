@@ -16,6 +16,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 import matplotlib
 
@@ -35,6 +36,8 @@ LAWS = ("idfl", "pd", "acpp")
 @dataclass
 class StabilityExperimentConfig(AcppSetPointGains):
     """The ACPP paper's set-point and gains; periods in s."""
+
+    MODEL_KEYS: ClassVar[tuple[str, ...]] = ("q_d", "initial_estimate")  # another model: derived unless given
 
     periods: list[float] = field(default_factory=lambda: [0.005, 0.025, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8])
     search_lower: float = 0.1
