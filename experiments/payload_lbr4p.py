@@ -12,6 +12,10 @@ Writes to --out: results.json, REPORT.md, fig1_tracking_error.png, fig2_payload_
 fig3_pseudo_inertia_eigenvalues.png, fig4_min_eig_M_hat.png, config.yaml, logs/*.npz and, with --meshcat,
 replay_<run>.html for the natural link-7 run and PD.
 
+On an arm of your own (``model``), "link 7" stands for the payload's body, the arm's last body with a mass
+(:func:`acpp_drake.setups.last_massive_body`; the run and result names keep ``link7``), and ``center``
+defaults to the working posture of :mod:`acpp_drake.setups`.
+
     python experiments/payload_lbr4p.py [--config FILE] [--out DIR] [--smoke] [--meshcat]
 """
 
@@ -19,6 +23,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 import matplotlib
 
@@ -26,20 +31,19 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from acpp_drake import cli, inertial, models, runs  # noqa: E402
+from acpp_drake import cli, inertial, models, runs, setups  # noqa: E402
 from acpp_drake.config import dump_config  # noqa: E402
 from acpp_drake.trajectories import SinusoidalJointTrajectory  # noqa: E402
 from acpp_drake.validation import positive_scalar, vector  # noqa: E402
 
 PROGRAM = "payload_lbr4p.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "payload_lbr4p.yaml"
-LINK7 = "lbr4p_link_7"
 # Name -> (controller, bodies, gain key, high gain?, wide natural step?); the slow full-parameter runs go to
 # the workers first.
 RUNS = {
     "natural_all": ("slotine_li_natural", "all", "natural_gain", False, False),
     "gradient_all": ("slotine_li_gradient", "all", "gradient_gain", False, False),
-    "natural_link7": ("slotine_li_natural", (LINK7,), "natural_gain", False, False),
+    "natural_link7": ("slotine_li_natural", "payload_body", "natural_gain", False, False),
     "natural_all_high_gain": ("slotine_li_natural", "all", "natural_gain", True, False),
     "natural_all_high_gain_wide_step": ("slotine_li_natural", "all", "natural_gain", True, True),
     "gradient_all_high_gain": ("slotine_li_gradient", "all", "gradient_gain", True, False),
@@ -59,9 +63,12 @@ METRICS = (
 class PayloadExperimentConfig:
     """SI units; the joint trajectory is ``center + sum_k A_j sin(w_jk t + p_jk)`` with ``w_jk =
     base_frequencies_k (1 + joint_frequency_step j)`` (j = 0..6) and ``A_j = reach_j / K``,
-    ``reach_j = min(reach_fraction x distance of center_j to its nearer joint limit, max_reach)``."""
+    ``reach_j = min(reach_fraction x distance of center_j to its nearer joint limit, max_reach)``; ``center``
+    null: the model's working posture (:mod:`acpp_drake.setups`)."""
 
-    center: list[float] = field(default_factory=lambda: [0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0])
+    MODEL_KEYS: ClassVar[tuple[str, ...]] = ("center",)  # another model: derived unless given
+    model: str = "lbr4p"
+    center: list[float] | None = None
     base_frequencies: list[float] = field(default_factory=lambda: [0.31, 0.73, 1.19])
     joint_frequency_step: float = 0.11
     reach_fraction: float = 0.8
@@ -90,8 +97,11 @@ class PayloadExperimentConfig:
 
 def trajectory(config: PayloadExperimentConfig) -> dict:
     """The sinusoids' amplitudes, frequencies, phases, the start ``[q0; v0]`` on the trajectory, and its reach."""
-    plant = models.make_control_plant("lbr4p")
-    center = vector(config.center, 7, "center")
+    plant = models.make_control_plant(config.model)
+    n = plant.num_positions()
+    if config.center is None:
+        config.center = [float(x) for x in setups.working_posture(plant)]
+    center = vector(config.center, n, "center")
     lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
     margin = np.minimum(upper - center, center - lower)
     if np.any(margin <= 0):
@@ -104,10 +114,10 @@ def trajectory(config: PayloadExperimentConfig) -> dict:
     if config.reach_fraction >= 1.0:
         raise ValueError(f"reach_fraction: must be < 1 to stay inside the joint limits, got {config.reach_fraction}")
     amplitudes = np.outer(reach / K, np.ones(K))
-    frequencies = np.outer(1.0 + config.joint_frequency_step * np.arange(7), base)
+    frequencies = np.outer(1.0 + config.joint_frequency_step * np.arange(n), base)
     if np.any(frequencies <= 0):
         raise ValueError(f"joint_frequency_step: makes a frequency <= 0, got {config.joint_frequency_step}")
-    phases = np.array([[2 * np.pi * ((0.37 * j + 0.61 * k) % 1.0) for k in range(K)] for j in range(7)])
+    phases = np.array([[2 * np.pi * ((0.37 * j + 0.61 * k) % 1.0) for k in range(K)] for j in range(n)])
     q0, v0, _ = desired_at(SinusoidalJointTrajectory(center, amplitudes, frequencies, phases), 0.0)
     return {"amplitudes": amplitudes, "frequencies": frequencies, "phases": phases, "q0": q0, "v0": v0, "reach": reach}
 
@@ -130,7 +140,8 @@ def prepare(argv=None):
     if config.saved_log_stride < 1:
         raise ValueError(f"saved_log_stride: must be >= 1, got {config.saved_log_stride}")
     positive_scalar(config.high_gain_factor, "high_gain_factor")
-    payload = models.Payload(config.payload_mass, tuple(config.payload_center_of_mass), radius=config.payload_radius)
+    body = setups.last_massive_body(config.model)
+    payload = models.Payload(config.payload_mass, tuple(config.payload_center_of_mass), body=body, radius=config.payload_radius)
     with cli.config_keys({"payload.mass": "payload_mass", "payload.center_of_mass": "payload_center_of_mass", "payload.radius": "payload_radius"}):
         payload.spatial_inertia()
     common = dict(
@@ -138,7 +149,8 @@ def prepare(argv=None):
         period=config.period, kp=config.kp, kv=config.kv, alpha=config.alpha, accuracy=config.accuracy,
         amplitudes=tuple(map(tuple, motion["amplitudes"])), frequencies=tuple(motion["frequencies"].ravel()),
         phases=tuple(map(tuple, motion["phases"])), payload=payload, adaptation_gain=config.rotor_gain,
-        initial_estimate=tuple(np.full(7, config.initial_rotor_inertia)), beta=config.acpp_beta,
+        initial_estimate=tuple(np.full(len(config.center), config.initial_rotor_inertia)), beta=config.acpp_beta,
+        model=config.model,
     )  # fmt: skip
     keys = {"adaptation_gain": "rotor_gain", "initial_estimate": "initial_rotor_inertia", "initial_rotor_inertia": "initial_rotor_inertia",
             "rotor_gain": "rotor_gain", "beta": "acpp_beta"}  # fmt: skip
@@ -147,7 +159,7 @@ def prepare(argv=None):
         extra = {}
         if bodies is not None:
             gain = getattr(config, gain_key) * (config.high_gain_factor if high else 1.0)
-            extra = dict(bodies=bodies, parameter_gain=gain, max_step=config.wide_max_step if wide else config.max_step)
+            extra = dict(bodies=(body,) if bodies == "payload_body" else bodies, parameter_gain=gain, max_step=config.wide_max_step if wide else config.max_step)
             keys["parameter_gain"] = gain_key
             keys["max_step"] = "wide_max_step" if wide else "max_step"
         replay = str(arguments.out / f"replay_{name}.html") if arguments.meshcat and name in REPLAYS else None
@@ -160,8 +172,8 @@ def prepare(argv=None):
 
 def stacked_regressor(config, motion, step: float = 0.25) -> np.ndarray:
     """``Y(q_d, qdot_d, qdot_d, qddot_d)`` with the rotor columns ``diag(qddot_d)``, stacked every ``step``
-    seconds along the desired motion (what the trajectory excites; 77 columns)."""
-    regressor = inertial.InertialRegressor(models.make_control_plant("lbr4p"))
+    seconds along the desired motion (what the trajectory excites; 77 columns on the LBR4+)."""
+    regressor = inertial.InertialRegressor(models.make_control_plant(config.model))
     source = SinusoidalJointTrajectory(np.array(config.center), motion["amplitudes"], motion["frequencies"], motion["phases"])
     rows = []
     for t in np.arange(0.0, config.duration, step):
@@ -184,9 +196,10 @@ def identifiability(W: np.ndarray, columns: np.ndarray, parameter: int) -> dict:
     return {"columns": int(len(columns)), "rank": rank, "payload_mass_unidentifiable_residual": residual}
 
 
-def run_metrics(config, spec, logs, regressor, nominal) -> dict:
+def run_metrics(config, spec, logs, regressor, nominal, body: str) -> dict:
     t, q, v = logs["t"], logs["q"], logs["v"]
-    error = np.linalg.norm(q - logs["desired_state"][:, :7], axis=1)
+    n = q.shape[1]
+    error = np.linalg.norm(q - logs["desired_state"][:, :n], axis=1)
     last = t >= config.duration - min(20.0, config.duration / 2)
     entry = {
         "rms_joint_error_last_20s": float(np.sqrt(np.mean(error[last] ** 2))),
@@ -208,8 +221,8 @@ def run_metrics(config, spec, logs, regressor, nominal) -> dict:
         entry["limited_steps"] = int(logs["limited_steps"][-1])
         entry["payload_mass_estimate_final"] = None
         entry["payload_mass_estimate_range_after_20s"] = None
-        if LINK7 in controller.adapted_bodies:
-            mass = estimates[:, list(controller.adapted_bodies).index(LINK7) * 10] - nominal[60]
+        if body in controller.adapted_bodies:
+            mass = estimates[:, list(controller.adapted_bodies).index(body) * 10] - nominal[10 * names.index(body)]
             entry["payload_mass_estimate_final"] = float(mass[-1])
             entry["payload_mass_estimate_range_after_20s"] = [float(mass[t >= 20.0].min()), float(mass[t >= 20.0].max())] if t[-1] >= 20.0 else None
         entry["estimated_mass_change_per_body_final"] = {
@@ -219,7 +232,7 @@ def run_metrics(config, spec, logs, regressor, nominal) -> dict:
         entry["samples_physically_inconsistent"] = None
         entry["limited_steps"] = None
         entry["payload_mass_estimate_final"] = None
-    rotors = logs["estimate"] if "estimate" in logs else np.zeros((samples, 7))
+    rotors = logs["estimate"] if "estimate" in logs else np.zeros((samples, n))
     if "estimate" in logs:
         entry["rotor_inertia_estimate_final"] = [float(x) for x in rotors[-1]]
     minimum = np.empty(samples)
@@ -237,17 +250,20 @@ def execute(prepared) -> None:
     start = time.perf_counter()
     print(f"{PROGRAM}: {len(specs)} runs of {config.duration:g} s at T = {config.period:g} s on {config.workers} processes")
     logs = runs.execute_all(specs, workers=config.workers, record_failures=True)
-    regressor = inertial.InertialRegressor(models.make_control_plant("lbr4p"))
+    regressor = inertial.InertialRegressor(models.make_control_plant(config.model))
     nominal = regressor.parameters()
     payload_parameters = inertial.parameters_from_spatial_inertia(payload.spatial_inertia())
     W = stacked_regressor(config, motion)
-    link7 = np.concatenate([np.arange(60, 70), np.arange(70, 77)])
+    b, columns = 10 * regressor.body_names().index(payload.body), regressor.num_parameters
+    link7 = np.concatenate([np.arange(b, b + 10), np.arange(columns, W.shape[1])])
     results = {
         "payload": {
             "mass": float(payload.mass),
+            "body": payload.body,
+            "body_index": b // 10,
             "center_of_mass_in_link7": [float(x) for x in payload.center_of_mass],
-            "link7_nominal_mass": float(nominal[60]),
-            "true_link7_parameters": [float(x) for x in nominal[60:70] + payload_parameters],
+            "link7_nominal_mass": float(nominal[b]),
+            "true_link7_parameters": [float(x) for x in nominal[b : b + 10] + payload_parameters],
         },
         "trajectory": {
             "center": [float(x) for x in config.center],
@@ -255,9 +271,9 @@ def execute(prepared) -> None:
             "frequencies": [[float(x) for x in row] for row in motion["frequencies"]],
         },
         "identifiability": {
-            "all_bodies_and_rotors": identifiability(W, np.arange(77), 60),
+            "all_bodies_and_rotors": identifiability(W, np.arange(W.shape[1]), b),
             "link7_and_rotors": identifiability(W, link7, 0),
-            "regressor_samples": int(W.shape[0] // 7),
+            "regressor_samples": int(W.shape[0] // len(config.center)),
         },
         "runs": {},
     }
@@ -266,7 +282,7 @@ def execute(prepared) -> None:
         if isinstance(logs[name], runs.RunFailure):
             results["runs"][name] = dict.fromkeys(METRICS) | {"failed": logs[name].message}
         else:
-            results["runs"][name] = run_metrics(config, by_name[name], logs[name], regressor, nominal) | {"failed": None}
+            results["runs"][name] = run_metrics(config, by_name[name], logs[name], regressor, nominal, payload.body) | {"failed": None}
     logs = {name: run_logs for name, run_logs in logs.items() if not isinstance(run_logs, runs.RunFailure)}
     saved = {name: {key: value[:: config.saved_log_stride] for key, value in run_logs.items()} for name, run_logs in logs.items()}
     (out / "logs").mkdir(exist_ok=True)
@@ -296,7 +312,8 @@ def figures(saved, results, config, out: Path) -> None:
     figure, axis = plt.subplots(figsize=(9, 4.5))
     for name in (name for name in RUNS if name in saved):
         logs = saved[name]
-        axis.semilogy(logs["t"], np.linalg.norm(logs["q"] - logs["desired_state"][:, :7], axis=1), label=LABELS[name], linewidth=1)
+        n = logs["q"].shape[1]
+        axis.semilogy(logs["t"], np.linalg.norm(logs["q"] - logs["desired_state"][:, :n], axis=1), label=LABELS[name], linewidth=1)
     axis.set(xlabel="time [s]", ylabel="||q - q_d|| [rad]", title=f"Tracking with an unknown {config.payload_mass:g} kg payload (T = {config.period * 1e3:g} ms)")
     axis.set_ylim(bottom=1e-4)  # the run starts on the trajectory: the error is 0 at t = 0
     axis.grid(alpha=0.3, which="both")
@@ -310,7 +327,7 @@ def figures(saved, results, config, out: Path) -> None:
     for name in (name for name in ("natural_link7", "natural_all", "gradient_all") if name in saved):
         logs = saved[name]
         estimates = logs["inertial_parameter_estimate"]
-        column = 0 if name == "natural_link7" else 60
+        column = 0 if name == "natural_link7" else 10 * results["payload"]["body_index"]
         axis.plot(logs["t"], estimates[:, column] - nominal, label=LABELS[name])
     axis.axhline(config.payload_mass, color="k", linestyle="--", label=f"true payload {config.payload_mass:g} kg")
     axis.set(xlabel="time [s]", ylabel="estimated mass of link 7 - nominal [kg]", title="Payload mass estimate")
@@ -439,7 +456,7 @@ def report(config, results) -> str:
 def robustness(config, r) -> str:
     """A paragraph on the high-gain natural runs: what the trust region did, and what happened without it."""
     updates = round(config.duration / config.period)  # the last logged sample precedes the last update
-    steps = updates * 14  # the trust region acts per body (7) and per rotor (7) at every update
+    steps = updates * 2 * len(config.center)  # the trust region acts per body and per rotor at every update (a chain: one body per joint)
     high, wide = r["natural_all_high_gain"], r["natural_all_high_gain_wide_step"]
     text = (
         "The log-det law's effective gain is `gamma P S P`: it grows with the square of the estimate, so a large gain, "

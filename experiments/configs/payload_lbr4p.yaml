@@ -1,5 +1,6 @@
 # The unknown-payload experiment on the LBR4+ (SI units). Every key is optional: a missing key keeps the
 # default of experiments/payload_lbr4p.py, an unknown key is an error.
+model: lbr4p            # a shipped name, a URDF/SDFormat file or a YAML arm spec (a relative path: from this folder)
 center: [0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0]   # rad; the sinusoids' centre, inside the joint limits
 base_frequencies: [0.31, 0.73, 1.19]           # rad/s; joint j uses base * (1 + joint_frequency_step * j)
 joint_frequency_step: 0.11
