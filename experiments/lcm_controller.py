@@ -54,7 +54,7 @@ def execute(prepared) -> None:
     law = make_law(config, config.compiled)
     controller = lcm.build_lcm_controller(
         law, bus, np.array(config.q_d), watchdog_timeout=config.watchdog_timeout, status_wait=config.status_wait,
-        status_channel=config.status_channel, command_channel=config.command_channel,
+        status_channel=config.status_channel, command_channel=config.command_channel, model=config.model,
     )  # fmt: skip
     builder = DiagramBuilder()
     builder.AddSystem(controller)
@@ -97,7 +97,7 @@ def execute(prepared) -> None:
     (out / "logs").mkdir(exist_ok=True)
     np.savez_compressed(out / "logs" / "controller.npz", **logs)
     if arguments.meshcat:
-        write_replay("lbr4p", logs["t"], logs["q"], out / "replay_measured.html")
+        write_replay(config.model, logs["t"], logs["q"], out / "replay_measured.html")
     cli.write_json(results, out / "results.json")
     dump_config(config, out / "config.yaml")
     trips = "no watchdog trip" if not report["tripped"] else f"WATCHDOG TRIPPED at t = {report['trip_time']:.6g} s (zero torque since)"

@@ -20,6 +20,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 import matplotlib
 
@@ -31,11 +32,11 @@ from pydrake.systems.analysis import Simulator  # noqa: E402
 
 from acpp_drake import cli, lcm, runs  # noqa: E402
 from acpp_drake.compiled import COMPILABLE, compile_controller  # noqa: E402
-from acpp_drake.config import AcppSetPointGains, dump_config  # noqa: E402
+from acpp_drake.config import AcppSetPointGains, dump_config, fill_set_point  # noqa: E402
 from acpp_drake.diagrams import write_replay  # noqa: E402
 from acpp_drake.metrics import joint_space_summary  # noqa: E402
 from acpp_drake.plant_effects import PlantEffects  # noqa: E402
-from acpp_drake.validation import positive_scalar, vector  # noqa: E402
+from acpp_drake.validation import positive_scalar  # noqa: E402
 
 PROGRAM = "lcm_loop.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_loop.yaml"
@@ -44,13 +45,15 @@ DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_loop.yaml"
 @dataclass
 class LcmLoopConfig(AcppSetPointGains):
     """The ACPP paper's section 4 set-up at T = 5 ms (angles in rad, inertias in kg m^2, times in s); read
-    by lcm_loop.py, lcm_station.py and lcm_controller.py alike."""
+    by lcm_loop.py, lcm_station.py and lcm_controller.py alike. ``q0``, ``q_d``, ``initial_estimate`` null:
+    derived from ``model`` (:mod:`acpp_drake.setups`); ``actuator_set`` null: the model's own."""
 
-    q0: list[float] = field(default_factory=lambda: [0.0, np.pi / 6, 0.0, -5 * np.pi / 9, 0.0, 0.0, 0.0])
+    MODEL_KEYS: ClassVar[tuple[str, ...]] = ("q0", "q_d", "initial_estimate", "actuator_set")  # another model: derived unless given
+    q0: list[float] | None = None
     controller: str = "acpp"
     period: float = 0.005
     duration: float = 20.0
-    actuator_set: str = "ott2008"
+    actuator_set: str | None = None
     reflected_inertia_scale: float = 1.0
     watchdog_timeout: float = 0.05
     status_wait: float = 10.0
@@ -89,7 +92,7 @@ def law_spec(config: LcmLoopConfig, period: float | None = None, effects: PlantE
         period=config.period if period is None else period, kp=config.kp, kv=config.kv, alpha=config.alpha,
         adaptation_gain=config.adaptation_gain, beta=config.beta, initial_estimate=tuple(config.initial_estimate),
         actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale,
-        accuracy=config.accuracy, effects=effects,
+        accuracy=config.accuracy, effects=effects, model=config.model,
     )  # fmt: skip
 
 
@@ -105,8 +108,7 @@ def make_law(config: LcmLoopConfig, compiled: bool, period: float | None = None)
 
 def check_config(config: LcmLoopConfig) -> None:
     """Raises ValueError/TypeError naming the config key of a bad value (the three programs share it)."""
-    for name in ("q0", "q_d", "initial_estimate"):
-        vector(getattr(config, name), 7, name)
+    fill_set_point(config)
     for name in ("period", "watchdog_timeout", "status_wait"):
         positive_scalar(getattr(config, name), name)
     if config.watchdog_timeout <= config.period:
@@ -139,7 +141,7 @@ def prepare(argv=None):
         raise ValueError("realtime_periods: needs at least one period for --realtime")
     for i, period in enumerate(config.realtime_periods):
         with cli.config_keys({"period": f"realtime_periods[{i}]", "watchdog_timeout": "watchdog_timeout"}):
-            lcm.StatusWatchdog(7, positive_scalar(period, "period"), config.watchdog_timeout)
+            lcm.StatusWatchdog(len(config.q0), positive_scalar(period, "period"), config.watchdog_timeout)
             make_law(config, False, period)
     return config, arguments
 
@@ -150,6 +152,7 @@ def run_lcm(config: LcmLoopConfig, compiled: bool, period: float, duration: floa
         make_law(config, compiled, period), np.array(config.q_d), watchdog_timeout=config.watchdog_timeout,
         status_wait=config.status_wait, status_channel=config.status_channel, command_channel=config.command_channel,
         station_options=dict(actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale),
+        model=config.model,
     )  # fmt: skip
     return lcm.simulate_lcm_loop(loop, np.array(config.q0), duration, accuracy=config.accuracy, target_realtime_rate=1.0 if realtime else None)
 
@@ -162,6 +165,7 @@ def run_controller_alone(config: LcmLoopConfig, compiled: bool, period: float, d
     controller = lcm.build_lcm_controller(
         make_law(config, compiled, period), bus, np.array(config.q_d), watchdog_timeout=config.watchdog_timeout,
         status_wait=config.status_wait, status_channel=config.status_channel, command_channel=config.command_channel,
+        model=config.model,
     )  # fmt: skip
     tap = lcm.LcmTap(bus, len(config.q0), config.status_channel, config.command_channel)
     held, every, answered = np.concatenate([config.q0, np.zeros(len(config.q0))]), max(1, round(lcm.STATUS_PERIOD / period)), []
@@ -349,7 +353,7 @@ def execute(prepared) -> None:
         np.savez_compressed(out / "logs" / f"{name}.npz", **run_logs)
     figures(logs, q_d, config, realtime_runs, out)
     if arguments.meshcat:
-        write_replay("lbr4p", python_run.logs["t"], python_run.logs["q"], out / "replay_lcm.html")
+        write_replay(config.model, python_run.logs["t"], python_run.logs["q"], out / "replay_lcm.html")
     cli.write_json(results, out / "results.json")
     dump_config(config, out / "config.yaml")
     (out / "REPORT.md").write_text(report(config, results, arguments), encoding="utf-8")

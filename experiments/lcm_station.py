@@ -30,7 +30,7 @@ PROGRAM = "lcm_station.py"
 def prepare(argv=None):
     arguments, config = cli.load_experiment(LcmLoopConfig, DEFAULT_CONFIG, "out/lcm_station", __doc__.splitlines()[0], argv, lcm_url_option)
     check_config(config)
-    models.true_reflected_inertia("lbr4p", config.actuator_set, config.reflected_inertia_scale)
+    models.true_reflected_inertia(config.model, config.actuator_set, config.reflected_inertia_scale)
     return config, arguments
 
 
@@ -39,7 +39,7 @@ def execute(prepared) -> None:
     out = cli.prepare_output_folder(arguments.out)
     bus = make_lcm(arguments.lcm_url)
     station = lcm.build_lcm_station(
-        "lbr4p", bus, actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale,
+        config.model, bus, actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale,
         status_channel=config.status_channel, command_channel=config.command_channel,
     )  # fmt: skip
     builder = DiagramBuilder()
@@ -79,7 +79,7 @@ def execute(prepared) -> None:
     (out / "logs").mkdir(exist_ok=True)
     np.savez_compressed(out / "logs" / "station.npz", **logs)
     if arguments.meshcat:
-        write_replay("lbr4p", logs["t"], logs["q"], out / "replay_station.html")
+        write_replay(config.model, logs["t"], logs["q"], out / "replay_station.html")
     cli.write_json(results, out / "results.json")
     dump_config(config, out / "config.yaml")
     print(

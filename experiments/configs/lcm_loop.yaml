@@ -1,6 +1,7 @@
 # The ACPP paper's set-point task at T = 5 ms over Drake's iiwa LCM interface (angles in rad, inertias in
 # kg m^2, times in s). Read by experiments/lcm_loop.py, lcm_station.py and lcm_controller.py. Every key is
 # optional: a missing key keeps the default of experiments/lcm_loop.py, an unknown key is an error.
+model: lbr4p            # a shipped name, a URDF/SDFormat file or a YAML arm spec (a relative path: from this folder)
 q0: [0.0, 0.5235987755982988, 0.0, -1.7453292519943295, 0.0, 0.0, 0.0]         # [0, pi/6, 0, -5pi/9, 0, 0, 0]
 q_d: [0.0, 1.5707963267948966, -1.5707963267948966, -1.7453292519943295, 0.0, 0.0, 0.0]  # [0, pi/2, -pi/2, -5pi/9, 0, 0, 0]
 controller: acpp        # any joint-space law of acpp_drake.runs.CONTROLLERS
