@@ -189,6 +189,7 @@ class OperationalSpaceRun:
 
     ``controller``: ``"aosc"`` (adaptive law), ``"aosc_frozen"`` (the same with adaptation off), or
     ``"osc"`` (Khatib's law with the model scaled by ``mass_scale``, ``inertia_scale``; 1, 1 is exact).
+    Another arm: ``model``, its ``frame`` and ``task_rows`` (``n = m + 1``), a circle in space with ``axes``.
     """
 
     name: str
@@ -203,10 +204,10 @@ class OperationalSpaceRun:
     gamma_n: float
     epsilon: float
     initial_beta: float
-    initial_phi_d: float
+    initial_phi_d: float | tuple[float, ...]
     initial_phi_n: float
-    phi_d_min: float
-    center: tuple[float, float]
+    phi_d_min: float | tuple[float, ...]
+    center: tuple[float, ...]
     radius: float
     angular_frequency: float
     nullspace_amplitudes: tuple[float, ...]
@@ -217,6 +218,8 @@ class OperationalSpaceRun:
     model: str = "planar3"
     frame: str = "planar3_tip"
     task_rows: tuple[int, ...] = (0, 1)
+    axes: tuple[tuple[float, ...], ...] | None = None
+    denominator_tolerance: float = 1e-3
     log_period: float = 0.001
     accuracy: float = 1e-8
     replay_html: str | None = None
@@ -232,7 +235,7 @@ class OperationalSpaceRun:
                 models.make_control_plant(self.model),
                 gamma=self.gamma, gamma_d=self.gamma_d, gamma_n=self.gamma_n, epsilon=self.epsilon,
                 initial_beta=self.initial_beta, initial_phi_d=self.initial_phi_d,
-                initial_phi_n=self.initial_phi_n, phi_d_min=self.phi_d_min,
+                initial_phi_n=self.initial_phi_n, phi_d_min=self.phi_d_min, denominator_tolerance=self.denominator_tolerance,
                 adapt=self.controller == "aosc", **task,
             )  # fmt: skip
         raise ValueError(f"controller: expected one of {TASK_CONTROLLERS}, got {self.controller!r}")
@@ -240,7 +243,7 @@ class OperationalSpaceRun:
     def make_sources(self):
         """``(task trajectory, null-space torque)`` systems of this run (raises on bad parameters)."""
         return (
-            CircleTaskTrajectory(self.center, self.radius, self.angular_frequency),
+            CircleTaskTrajectory(self.center, self.radius, self.angular_frequency, axes=self.axes),
             SinusoidalTorque(self.nullspace_amplitudes, self.nullspace_frequency, self.nullspace_phases),
         )
 

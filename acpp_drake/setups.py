@@ -19,7 +19,9 @@ by the rules here"; the shipped configs state the papers' values explicitly. The
 - **end effector**: the origin of the body farthest from the world in joints (the tip of the longest
   chain; the last body with mass for a payload) (:func:`tip_body`, :func:`last_massive_body`);
 - **task rows**: the position rows of the tip's Jacobian that are not zero at the working posture (2 for
-  a planar arm), at most ``n`` (:func:`task_rows`);
+  a planar arm), at most ``n`` (``n - 1`` for Tee & Yan's law), the largest first (:func:`task_rows`);
+- **null-space torque** (Tee & Yan's experiment): amplitudes ``1e-3`` x the effort limits (the paper's
+  0.1 N m on the planar arm's 100 N m), phases ``0, pi/2, pi/2, ...`` (:func:`nullspace_torque`);
 - **circle**: through the tip at the working posture, radius :data:`CIRCLE_RADIUS_FRACTION` of the tip's
   distance from the first joint, in the plane of the two best-manipulable task directions (the leading
   left singular vectors of the task Jacobian there) (:func:`circle_through_tip`).
@@ -109,17 +111,18 @@ def _tip_jacobian(plant: MultibodyPlant, frame: str, q) -> tuple[np.ndarray, np.
     return J, plant.CalcPointsPositions(context, body, np.zeros(3), world)[:, 0]
 
 
-def task_rows(model, frame: str | None = None, q=None) -> tuple[int, ...]:
-    """The world position rows (0 x, 1 y, 2 z) the tip can move along at the working posture, at most ``n``
-    (the ones of the largest Jacobian rows where the arm has fewer joints than moving rows)."""
+def task_rows(model, frame: str | None = None, q=None, most: int | None = None) -> tuple[int, ...]:
+    """The world position rows (0 x, 1 y, 2 z) the tip can move along at the working posture, at most
+    ``most`` (default ``n``): the ones of the largest Jacobian rows where there are more."""
     plant = _plant(model)
     frame = tip_body(plant) if frame is None else frame
     q = working_posture(plant) if q is None else q
+    most = plant.num_velocities() if most is None else most
     J, _ = _tip_jacobian(plant, frame, q)
     norms = np.linalg.norm(J, axis=1)
     moving = [row for row in range(3) if norms[row] > 1e-9 * max(norms.max(), 1e-300)]
-    if len(moving) > plant.num_velocities():
-        moving = sorted(sorted(moving, key=lambda row: -norms[row])[: plant.num_velocities()])
+    if len(moving) > most:
+        moving = sorted(sorted(moving, key=lambda row: -norms[row])[:most])
     if len(moving) < 2:
         raise ValueError(f"frame: the tip {frame!r} moves along {len(moving)} world axis at the working posture; a circle needs 2")
     return tuple(moving)
@@ -142,3 +145,9 @@ def circle_through_tip(model, frame: str | None = None, rows=None, q=None) -> di
     U, _, _ = np.linalg.svd(J[list(rows)])
     u, v = U[:, 0], U[:, 1]
     return dict(center=tuple(float(x) for x in point - radius * u), radius=radius, axes=(tuple(float(x) for x in u), tuple(float(x) for x in v)))
+
+
+def nullspace_torque(model) -> dict:
+    """``dict(amplitudes, phases)`` of a null-space test torque: ``1e-3`` x the effort limits, ``0, pi/2, ...``."""
+    limits = models.effort_limits(model)
+    return dict(amplitudes=tuple(float(x) for x in 1e-3 * limits), phases=tuple(0.0 if j == 0 else np.pi / 2 for j in range(limits.size)))

@@ -13,12 +13,13 @@ logs/*.npz and, with --meshcat, replay_<run>.html.
 
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
-from acpp_drake import cli, models, plotting, runs
+from acpp_drake import cli, models, plotting, runs, setups
 from acpp_drake.config import dump_config
 from acpp_drake.regressors import OperationalSpaceRegressors, num_robust_parameters
 from acpp_drake.validation import positive_scalar, vector
@@ -37,9 +38,20 @@ CONFIG_KEYS = {
 
 @dataclass
 class AoscExperimentConfig:
-    """Defaults are the paper's section IV set-up (SI units)."""
+    """The paper's section IV set-up (SI units); the arm-specific keys null: derived from ``model``
+    (:mod:`acpp_drake.setups`: the tip of the longest chain, ``n - 1`` task rows, the working posture, a
+    circle through the tip there, a null-space torque of 1e-3 x the effort limits; ``phi_d_hat(0)`` half the
+    model's ``phi_d``, its box's bound a hundredth of that, the denominator's tolerance 1e-4 x the model's ``d``
+    at ``q0``: the law's numbers scale with the arm, ``d`` like ``det(M)`` and ``det(J J^T)``)."""
 
-    q0: list[float] = field(default_factory=lambda: [np.pi / 4] * 3)
+    MODEL_KEYS: ClassVar[tuple[str, ...]] = (
+        "frame", "task_rows", "q0", "center", "radius", "circle_axes", "nullspace_amplitudes", "nullspace_phases",
+        "initial_phi_d", "phi_d_min", "denominator_tolerance",
+    )  # another model: derived unless given  # fmt: skip
+    model: str = "planar3"
+    frame: str | None = None
+    task_rows: list[int] | None = None
+    q0: list[float] | None = None
     kz: float = 2.0
     knu: float = 4.0
     gamma: float = 0.5
@@ -47,19 +59,21 @@ class AoscExperimentConfig:
     gamma_n: float = 0.8
     epsilon: float = 1.6
     initial_beta: float = 0.01
-    initial_phi_d: float = 0.5
+    initial_phi_d: list[float] | None = None
     initial_phi_n: float = 0.0
-    phi_d_min: float = 0.01
+    phi_d_min: list[float] | None = None
+    denominator_tolerance: float | None = None
     period: float = 0.001
     log_period: float = 0.001
     saved_log_stride: int = 10
     duration: float = 100.0
-    center: list[float] = field(default_factory=lambda: [0.0, 2.0])
-    radius: float = 0.1
+    center: list[float] | None = None
+    radius: float | None = None
+    circle_axes: list[list[float]] | None = None
     angular_frequency: float = 0.25
-    nullspace_amplitudes: list[float] = field(default_factory=lambda: [0.1, 0.1, 0.02])
+    nullspace_amplitudes: list[float] | None = None
     nullspace_frequency: float = 1.0
-    nullspace_phases: list[float] = field(default_factory=lambda: [0.0, np.pi / 2, np.pi / 2])
+    nullspace_phases: list[float] | None = None
     wrong_mass_scale: float = 1.5
     wrong_inertia_scale: float = 0.5
     accuracy: float = 1e-8
@@ -69,10 +83,12 @@ class AoscExperimentConfig:
 
 def prepare(argv=None):
     arguments, config = cli.load_experiment(AoscExperimentConfig, DEFAULT_CONFIG, "out/aosc_planar3", __doc__.splitlines()[0], argv)
-    vector(config.q0, 3, "q0")
-    vector(config.center, 2, "center")
-    vector(config.nullspace_amplitudes, 3, "nullspace_amplitudes")
-    vector(config.nullspace_phases, 3, "nullspace_phases")
+    derive(config)
+    n = len(config.q0)
+    vector(config.q0, n, "q0")
+    vector(config.center, len(config.task_rows), "center")
+    vector(config.nullspace_amplitudes, n, "nullspace_amplitudes")
+    vector(config.nullspace_phases, n, "nullspace_phases")
     if config.saved_log_stride < 1:
         raise ValueError(f"saved_log_stride: must be >= 1, got {config.saved_log_stride}")
     if config.duration < 10 * config.period or config.duration < 10 * config.log_period:
@@ -84,11 +100,12 @@ def prepare(argv=None):
     common = dict(
         q0=tuple(config.q0), duration=config.duration, period=config.period, kz=config.kz, knu=config.knu,
         gamma=config.gamma, gamma_d=config.gamma_d, gamma_n=config.gamma_n, epsilon=config.epsilon,
-        initial_beta=config.initial_beta, initial_phi_d=config.initial_phi_d, initial_phi_n=config.initial_phi_n,
-        phi_d_min=config.phi_d_min, center=tuple(config.center), radius=config.radius,
+        initial_beta=config.initial_beta, initial_phi_d=tuple(config.initial_phi_d), initial_phi_n=config.initial_phi_n,
+        phi_d_min=tuple(config.phi_d_min), denominator_tolerance=config.denominator_tolerance, center=tuple(config.center), radius=config.radius,
         angular_frequency=config.angular_frequency, nullspace_amplitudes=tuple(config.nullspace_amplitudes),
         nullspace_frequency=config.nullspace_frequency, nullspace_phases=tuple(config.nullspace_phases),
-        log_period=config.log_period, accuracy=config.accuracy,
+        log_period=config.log_period, accuracy=config.accuracy, model=config.model, frame=config.frame,
+        task_rows=tuple(config.task_rows), axes=None if config.circle_axes is None else tuple(map(tuple, config.circle_axes)),
     )  # fmt: skip
     kinds = {
         "aosc": dict(controller="aosc"),
@@ -105,6 +122,36 @@ def prepare(argv=None):
             spec.make_sources()
         specs.append(spec)
     return config, out, specs
+
+
+def derive(config) -> None:
+    """Fills the null arm-specific keys of ``config`` from its model (:mod:`acpp_drake.setups`)."""
+    plant = models.make_control_plant(config.model)
+    n = plant.num_velocities()
+    config.frame = setups.tip_body(plant) if config.frame is None else config.frame
+    if config.q0 is None:
+        config.q0 = [float(x) for x in setups.working_posture(plant)]
+    if config.task_rows is None:
+        config.task_rows = list(setups.task_rows(plant, config.frame, config.q0, most=n - 1))
+    if config.center is None:
+        circle = setups.circle_through_tip(plant, config.frame, config.task_rows, config.q0)
+        config.center = list(circle["center"])
+        config.radius = circle["radius"] if config.radius is None else config.radius
+        if config.circle_axes is None and circle["axes"] is not None:
+            config.circle_axes = [list(axis) for axis in circle["axes"]]
+    if config.radius is None:
+        raise ValueError("radius: give the circle's radius with its center")
+    regressors = OperationalSpaceRegressors(plant, config.frame, tuple(config.task_rows))
+    regressors.set_state(np.array(config.q0), np.zeros(n))
+    if config.initial_phi_d is None:
+        config.initial_phi_d = [float(x) for x in 0.5 * regressors.pi_true]
+    if config.phi_d_min is None:
+        config.phi_d_min = [float(x) for x in 0.01 * np.asarray(config.initial_phi_d)]
+    if config.denominator_tolerance is None:
+        config.denominator_tolerance = float(1e-4 * regressors.psi_d() @ regressors.pi_true)
+    torque = setups.nullspace_torque(config.model)
+    config.nullspace_amplitudes = list(torque["amplitudes"]) if config.nullspace_amplitudes is None else config.nullspace_amplitudes
+    config.nullspace_phases = list(torque["phases"]) if config.nullspace_phases is None else config.nullspace_phases
 
 
 def window_metrics(t, z_norm, z, start: float, duration: float) -> dict:
@@ -126,15 +173,15 @@ def execute(prepared) -> None:
     start = time.perf_counter()
     print(f"{PROGRAM}: {len(specs)} runs of {config.duration:g} s at T = {config.period:g} s on {config.workers} processes")
     logs = runs.execute_all(specs, workers=config.workers)
-    m = 2
+    m = len(config.task_rows)
     window_start = min(20.0, config.duration / 2)
     slices = specs[RUNS.index("aosc")].make_controller().estimate_slices
-    regressors = OperationalSpaceRegressors(models.make_true_plant("planar3"), "planar3_tip", (0, 1))
+    regressors = OperationalSpaceRegressors(models.make_true_plant(config.model), config.frame, tuple(config.task_rows))
     results = {
         "model": {
             "parameter_names": list(regressors.parameter_names),
             "true_parameters": [float(p) for p in regressors.pi_true],
-            "robust_regressor_columns": num_robust_parameters(3, m),
+            "robust_regressor_columns": num_robust_parameters(len(config.q0), m),
         },
         "runs": {},
     }
@@ -220,7 +267,7 @@ def report(config, results) -> str:
     lines = [
         "# AOSC reproduction report (generated by experiments/aosc_planar3.py)",
         "",
-        f"Planar 3-link arm (ERRATA B7), circle of radius {config.radius:g} m about {tuple(config.center)}, "
+        f"{'Planar 3-link arm (ERRATA B7)' if config.model == 'planar3' else Path(config.model).stem + ', tip ' + config.frame}, circle of radius {config.radius:g} m about {tuple(config.center)}, "
         f"T = {config.period:g} s, {config.duration:g} s, K_z = {config.kz:g} I, K_nu = {config.knu:g} I, gamma = {config.gamma:g}, "
         f"Gamma_d = {config.gamma_d:g} I, Gamma_n = {config.gamma_n:g} I, eps = {config.epsilon:g}. "
         "Denominator and numerator from ERRATA B2 (Property 4 and eq 48 are wrong, B1): the parameters are "
@@ -235,11 +282,14 @@ def report(config, results) -> str:
         f"{a['d_hat_over_d_final']:.2g} of it, so with the paper's gains the adaptive loop is much slower than the ideal OSC. "
         "The paper's Property-4 `d` (wrong, B1) has another scale, so its gains need not carry over.",
         "",
-        "The numerical basis is valid but not minimal on this arm: `planar3_link_1.Izz` and `planar3_link_2.mass` have "
-        "the same `M_k` (both add to `M_11` only), so only their sum is identifiable, and the two parameters of link 3 "
-        "give the same `psi_d` column; the law does not need identifiability, and their estimates move together.",
-        "",
     ]
+    if config.model == "planar3":
+        lines += [
+            "The numerical basis is valid but not minimal on this arm: `planar3_link_1.Izz` and `planar3_link_2.mass` have "
+            "the same `M_k` (both add to `M_11` only), so only their sum is identifiable, and the two parameters of link 3 "
+            "give the same `psi_d` column; the law does not need identifiability, and their estimates move together.",
+            "",
+        ]
     return "\n".join(lines)
 
 
