@@ -1,8 +1,9 @@
 """Task-space adaptive control that converges: Slotine-Li with a task-space reference on a circle.
 
-One circle per run of the program (config keys ``circle_*``); ``arm: planar3`` (default: the AOSC paper's
-horizontal 3-link arm and circle) or ``arm: lbr4p`` (the LBR4+ tracking a 3-D circle with the position of
-link 7's origin). Every controller starts from the same wrong model (masses and inertias x
+One circle per run of the program (config keys ``circle_*``); ``model: planar3`` (default: the AOSC paper's
+horizontal 3-link arm and circle), ``model: lbr4p`` (the LBR4+ tracking a 3-D circle with the position of
+link 7's origin) or your own arm (a file or a YAML arm spec: the tip of its longest chain tracks a circle
+through its position at the working posture, every body with a mass adapted, :mod:`acpp_drake.setups`). Every controller starts from the same wrong model (masses and inertias x
 ``wrong_mass_scale``, ``wrong_inertia_scale``) and from a posture whose task point is ``start_offset`` off the
 circle (radially outwards from ``x_d(0)``), with the true plant's actuators saturated at the model file's
 efforts. Runs: ``slotine_li_natural`` / ``_gradient`` (every link's 10 parameters by the natural or the
@@ -18,8 +19,9 @@ fig3_estimates.png, config.yaml, logs/*.npz and, with --meshcat, replay_slotine_
 
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
 import matplotlib
 
@@ -27,7 +29,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from acpp_drake import cli, models, runs  # noqa: E402
+from acpp_drake import cli, models, runs, setups  # noqa: E402
 from acpp_drake.config import dump_config  # noqa: E402
 from acpp_drake.inertial import InertialRegressor, pseudo_inertias  # noqa: E402
 from acpp_drake.regressors import TaskKinematics  # noqa: E402
@@ -48,32 +50,52 @@ ARMS = {
 }
 
 
+LBR4P_GAINS = {"natural_gain": 10.0, "gradient_gain": 100.0}  # configs/task_space_lbr4p.yaml's
+
+
+def arm_setup(model: str) -> dict:
+    """``frame``, ``task_rows`` and adapted ``bodies`` of a shipped arm, or derived for another
+    (:mod:`acpp_drake.setups`: the tip of the longest chain, its moving world rows, every body with a mass)."""
+    if model in ARMS:
+        return ARMS[model]
+    plant = models.make_control_plant(model)
+    frame = setups.tip_body(plant)
+    bodies = tuple(name for name in InertialRegressor(plant).body_names() if plant.GetBodyByName(name).default_mass() > 0)
+    return dict(frame=frame, task_rows=setups.task_rows(plant, frame), bodies=bodies)
+
+
 @dataclass
 class TaskSpaceExperimentConfig:
-    """SI units. Defaults: the AOSC paper's circle on the planar arm."""
+    """SI units. The arm-specific keys null: derived from ``model`` (:mod:`acpp_drake.setups`: the circle
+    through the tip at the working posture, the seed that posture, the joint ranges for the centring, and the
+    LBR4+ config's gains, for arms of a few kilograms per link)."""
 
-    arm: str = "planar3"
-    circle_center: list[float] = field(default_factory=lambda: [0.0, 2.0])
-    circle_radius: float = 0.1
+    MODEL_KEYS: ClassVar[tuple[str, ...]] = (
+        "circle_center", "circle_radius", "circle_axes", "q_seed", "joint_limits_lower", "joint_limits_upper",
+        "natural_gain", "gradient_gain",
+    )  # another model: derived unless given  # fmt: skip
+    model: str = "planar3"
+    circle_center: list[float] | None = None
+    circle_radius: float | None = None
     circle_angular_frequency: float = 0.25
     circle_axes: list[list[float]] | None = None
     duration: float = 100.0
     period: float = 0.001
-    q_seed: list[float] = field(default_factory=lambda: [np.pi / 4] * 3)
+    q_seed: list[float] | None = None
     start_offset: float = 0.05
     wrong_mass_scale: float = 0.5
     wrong_inertia_scale: float = 0.5
     task_gain: float = 10.0
     kd: float = 50.0
-    natural_gain: float = 1.0e7
-    gradient_gain: float = 1.0e6
+    natural_gain: float | None = None
+    gradient_gain: float | None = None
     max_step: float = 0.2
     adaptation_start: float = 3.0
     rotor_gain: float = 0.15
     rotor_beta: float = 0.01
     nullspace_gain: float = 0.5
-    joint_limits_lower: list[float] | None = field(default_factory=lambda: [0.0] * 3)
-    joint_limits_upper: list[float] | None = field(default_factory=lambda: [np.pi / 2] * 3)
+    joint_limits_lower: list[float] | None = None
+    joint_limits_upper: list[float] | None = None
     khatib_kz: float = 10.0
     khatib_knu: float = 10.0
     tee_yan_kz: float = 20.0
@@ -97,7 +119,7 @@ def start_posture(arm: str, config, trajectory: CircleTaskTrajectory) -> np.ndar
     """The posture nearest ``q_seed`` (Newton steps on the task with the seed as the null-space target)
     whose task point is ``start_offset`` outwards of ``x_d(0)``."""
     plant = models.make_control_plant(arm)
-    kinematics = TaskKinematics(plant, ARMS[arm]["frame"], ARMS[arm]["task_rows"])
+    kinematics = TaskKinematics(plant, arm_setup(arm)["frame"], arm_setup(arm)["task_rows"])
     context = plant.CreateDefaultContext()
     m = kinematics.num_task
     x_d0 = trajectory.GetOutputPort("desired_task_trajectory").Eval(trajectory.CreateDefaultContext())[:m]
@@ -118,11 +140,24 @@ def start_posture(arm: str, config, trajectory: CircleTaskTrajectory) -> np.ndar
 
 def prepare(argv=None):
     arguments, config = cli.load_experiment(TaskSpaceExperimentConfig, DEFAULT_CONFIG, "out/task_space_planar3", __doc__.splitlines()[0], argv)
-    if config.arm not in ARMS:
-        raise ValueError(f"arm: expected one of {tuple(ARMS)}, got {config.arm!r}")
-    arm = ARMS[config.arm]
+    arm = arm_setup(config.model)
     m = len(arm["task_rows"])
-    n = models.make_control_plant(config.arm).num_velocities()
+    plant = models.make_control_plant(config.model)
+    n = plant.num_velocities()
+    if config.q_seed is None:
+        config.q_seed = [float(x) for x in setups.working_posture(plant)]
+    if config.circle_center is None:
+        circle = setups.circle_through_tip(plant, arm["frame"], arm["task_rows"], config.q_seed)
+        config.circle_center = list(circle["center"])
+        config.circle_radius = circle["radius"] if config.circle_radius is None else config.circle_radius
+        if config.circle_axes is None and circle["axes"] is not None:
+            config.circle_axes = [list(axis) for axis in circle["axes"]]
+    if config.circle_radius is None:
+        raise ValueError("circle_radius: give the circle's radius with its centre")
+    if config.joint_limits_lower is None and config.joint_limits_upper is None and not np.all(np.isfinite(plant.GetPositionLowerLimits())):
+        config.joint_limits_lower, config.joint_limits_upper = ([float(x) for x in v] for v in setups.joint_ranges(plant))
+    config.natural_gain = LBR4P_GAINS["natural_gain"] if config.natural_gain is None else config.natural_gain
+    config.gradient_gain = LBR4P_GAINS["gradient_gain"] if config.gradient_gain is None else config.gradient_gain
     vector(config.circle_center, m, "circle_center")
     vector(config.q_seed, n, "q_seed")
     positive_scalar(config.start_offset, "start_offset")
@@ -139,14 +174,14 @@ def prepare(argv=None):
     circle = dict(center=tuple(config.circle_center), radius=config.circle_radius, angular_frequency=config.circle_angular_frequency, axes=axes)
     with cli.config_keys({"center": "circle_center", "radius": "circle_radius", "angular_frequency": "circle_angular_frequency", "axes": "circle_axes"}):
         trajectory = CircleTaskTrajectory(circle["center"], circle["radius"], circle["angular_frequency"], axes=axes)
-    q0 = tuple(float(v) for v in start_posture(config.arm, config, trajectory))
+    q0 = tuple(float(v) for v in start_posture(config.model, config, trajectory))
     common = dict(
-        model=config.arm, frame=arm["frame"], task_rows=arm["task_rows"], q0=q0, duration=config.duration,
+        model=config.model, frame=arm["frame"], task_rows=arm["task_rows"], q0=q0, duration=config.duration,
         period=config.period, effort_limits=config.effort_limits, log_period=config.log_period, accuracy=config.accuracy, **circle,
     )  # fmt: skip
     # The wrong model scales the rotor inertias like the masses; where the arm has none (planar3) they are
     # neither modelled nor adapted (the natural rule cannot start from 0).
-    rotors = models.true_reflected_inertia(config.arm)
+    rotors = models.true_reflected_inertia(config.model)
     has_rotors = bool(np.all(rotors > 0))
     links = dict(mass_scale=config.wrong_mass_scale, inertia_scale=config.wrong_inertia_scale)  # rotors in a_hat
     wrong = dict(links, reflected_inertia_scale=config.wrong_mass_scale)  # rotors in the model's mass matrix
@@ -205,18 +240,18 @@ def execute(prepared) -> None:
     config, out, specs = prepared
     cli.prepare_output_folder(out)
     start = time.perf_counter()
-    arm = ARMS[config.arm]
+    arm = arm_setup(config.model)
     m = len(arm["task_rows"])
-    print(f"{PROGRAM}: {len(specs)} runs of {config.duration:g} s at T = {config.period:g} s on {config.workers} processes ({config.arm})")
+    print(f"{PROGRAM}: {len(specs)} runs of {config.duration:g} s at T = {config.period:g} s on {config.workers} processes ({config.model})")
     logs = runs.execute_all(specs, workers=config.workers, record_failures=True)
     failures = {name: run_logs.message for name, run_logs in logs.items() if isinstance(run_logs, runs.RunFailure)}
     for name in failures:
         del logs[name]
     names = [spec.name for spec in specs if spec.name not in failures]
-    plant = models.make_control_plant(config.arm)  # the true links: the reference of every figure below
+    plant = models.make_control_plant(config.model)  # the true links: the reference of every figure below
     regressor = InertialRegressor(plant)
     true_pi = regressor.parameters()
-    results = {"arm": config.arm, "q0": list(specs[0].q0), "runs": {}}
+    results = {"arm": config.model, "q0": list(specs[0].q0), "runs": {}}
     saved = {name: {key: value[:: config.saved_log_stride] for key, value in run_logs.items()} for name, run_logs in logs.items()}
     for name in names:
         run_logs = logs[name]
@@ -251,7 +286,7 @@ def execute(prepared) -> None:
             raise RuntimeError(f"{PROGRAM}: run {name} failed: {failures[name]}")
     results["natural_over_frozen_rms"] = r["slotine_li_natural"]["rms_task_error_last_5s"] / r["slotine_li_frozen"]["rms_task_error_last_5s"]
     results["gradient_over_frozen_rms"] = r["slotine_li_gradient"]["rms_task_error_last_5s"] / r["slotine_li_frozen"]["rms_task_error_last_5s"]
-    results["effort_limits"] = [float(v) for v in models.effort_limits(config.arm)]
+    results["effort_limits"] = [float(v) for v in models.effort_limits(config.model)]
 
     (out / "logs").mkdir(exist_ok=True)
     for name, run_logs in saved.items():
@@ -271,7 +306,7 @@ def figures(saved, names, m, config, out, true_masses, kinematics: TaskKinematic
         ax.semilogy(run["t"], np.maximum(np.linalg.norm(run["task_error"][:, :m], axis=1), 1e-12), label=name, lw=1)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("|x - x_d| [m]")
-    ax.set_title(f"Task error on the circle ({config.arm}, r = {config.circle_radius:g} m, w = {config.circle_angular_frequency:g} rad/s)")
+    ax.set_title(f"Task error on the circle ({Path(config.model).stem}, r = {config.circle_radius:g} m, w = {config.circle_angular_frequency:g} rad/s)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, ncol=2)
     fig.tight_layout()
@@ -306,7 +341,7 @@ def figures(saved, names, m, config, out, true_masses, kinematics: TaskKinematic
     axes[0].legend(fontsize=8)
     masses = natural["inertial_parameter_estimate"][:, ::10]
     for b, color in zip(range(masses.shape[1]), plt.rcParams["axes.prop_cycle"].by_key()["color"] * 2):
-        axes[1].plot(natural["t"], masses[:, b], color=color, label=f"{ARMS[config.arm]['bodies'][b]} mass", lw=1)
+        axes[1].plot(natural["t"], masses[:, b], color=color, label=f"{arm_setup(config.model)['bodies'][b]} mass", lw=1)
         axes[1].axhline(true_masses[b], color=color, ls="--", lw=0.8)
     axes[1].set_xlabel("t [s]")
     axes[1].set_ylabel("m_hat [kg]")
@@ -334,7 +369,7 @@ def report(config, results, names) -> str:
     r = results["runs"]
     natural, frozen, exact = r["slotine_li_natural"], r["slotine_li_frozen"], r["slotine_li_exact"]
     ratio = results["natural_over_frozen_rms"]
-    bar = 1e-3 if config.arm == "planar3" else 2e-3
+    bar = 1e-3 if config.model == "planar3" else 2e-3
     peak_ok = all(tau <= limit * (1 + 1e-12) for tau, limit in zip(natural["max_abs_torque_per_joint"], results["effort_limits"]))
     saturated = sum(natural["saturated_samples"])
 
@@ -363,7 +398,7 @@ def report(config, results, names) -> str:
     lines = [
         f"# Task-space adaptive control report (generated by experiments/{PROGRAM})",
         "",
-        f"Arm `{config.arm}`, circle centre {tuple(config.circle_center)}, radius {config.circle_radius:g} m, angular frequency "
+        f"Arm `{config.model}`, circle centre {tuple(config.circle_center)}, radius {config.circle_radius:g} m, angular frequency "
         f"{config.circle_angular_frequency:g} rad/s, {config.duration:g} s at T = {config.period:g} s; start {config.start_offset:g} m off the circle "
         f"(q0 = {', '.join(f'{v:.4f}' for v in results['q0'])}); every law's model has masses x{config.wrong_mass_scale:g} and inertias "
         f"x{config.wrong_inertia_scale:g} (but `*_exact`); effort limits {'on' if config.effort_limits else 'off'}.",

@@ -1,7 +1,7 @@
 # The LBR4+ tracking a 3-D circle with the position of link 7's origin (m = 3, n = 7: four degrees of
 # redundancy), under gravity (SI units). Every key is optional: a missing key keeps the default of
 # experiments/task_space_planar3.py, an unknown key is an error.
-arm: lbr4p
+model: lbr4p            # a shipped name, a URDF/SDFormat file or a YAML arm spec (a relative path: from this folder)
 circle_center: [-0.6, 0.0, 0.5]
 circle_radius: 0.1
 circle_angular_frequency: 0.4

@@ -1,6 +1,6 @@
 # A second circle on the planar 3-link arm: centre (0.8, 1.8), radius 0.25 m, 0.4 rad/s (SI units). Every key is optional: a missing key keeps
 # the default of experiments/task_space_planar3.py, an unknown key is an error.
-arm: planar3
+model: planar3          # a shipped name, a URDF/SDFormat file or a YAML arm spec (a relative path: from this folder)
 circle_center: [0.8, 1.8]
 circle_radius: 0.25
 circle_angular_frequency: 0.4
