@@ -14,11 +14,14 @@ What it shows:
 
 Run it from the repository root (about 2 s):
 
-    python examples/acpp_own_arm.py [--out DIR] [--duration SECONDS]
+    python examples/acpp_own_arm.py [--model FILE] [--out DIR] [--duration SECONDS]
 
 Writes to ``--out`` (default ``out/examples/acpp_own_arm``): ``acpp_own_arm.png`` (joint errors and
 estimates) and ``results.json`` (final error, final estimate, true reflected inertia).
-To use your own robot, point ``MODEL`` at your URDF and adapt ``Q_CENTER``, ``AMPLITUDE``, ``FREQUENCY``.
+To use your own robot, give ``--model`` (a URDF/SDFormat file or a YAML arm spec, see
+``acpp_drake.models.load_arm``): the trajectory is then derived from it (:func:`derived_motion`: the centre
+of each joint's range, amplitudes a tenth of the range, one frequency per joint), or adapt ``Q_CENTER``,
+``AMPLITUDE``, ``FREQUENCY`` for the shipped file.
 """
 
 import argparse
@@ -32,7 +35,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from pydrake.trajectories import PiecewisePolynomial  # noqa: E402
 
-from acpp_drake import diagrams, models  # noqa: E402
+from acpp_drake import diagrams, models, setups  # noqa: E402
 from acpp_drake.controllers import AdaptiveActuatorInertiaController  # noqa: E402
 
 MODEL = Path(__file__).resolve().parent / "models" / "my_arm.urdf"
@@ -44,15 +47,22 @@ AMPLITUDE = np.array([0.8, 0.5, 0.6])
 FREQUENCY = np.array([0.8, 1.1, 1.5])
 
 
-def moving_trajectory(duration: float) -> PiecewisePolynomial:
+def derived_motion(model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(centre, amplitude, frequency)`` for any arm: the joint ranges' centres, a tenth of each range
+    (:func:`acpp_drake.setups.joint_ranges`: ``[-pi, pi]`` where unlimited), ``0.8 (1 + 0.35 j)`` rad/s."""
+    lower, upper = setups.joint_ranges(model)
+    return (lower + upper) / 2, 0.1 * (upper - lower), 0.8 * (1.0 + 0.35 * np.arange(lower.size))
+
+
+def moving_trajectory(duration: float, center=Q_CENTER, amplitude=AMPLITUDE, frequency=FREQUENCY) -> PiecewisePolynomial:
     """A cubic spline through samples of the sinusoids every 0.1 s, with their exact end velocities.
 
     Its second derivative is continuous, so the desired acceleration the controller gets (Drake's
     ``TrajectorySource`` differentiates the spline) has no jumps.
     """
     breaks = np.arange(0.0, duration + 0.1 + 1e-9, 0.1)  # one knot past the end of the run
-    samples = Q_CENTER[:, None] + AMPLITUDE[:, None] * np.sin(np.outer(FREQUENCY, breaks))
-    velocity = AMPLITUDE * FREQUENCY * np.cos(FREQUENCY * breaks[[0, -1]][:, None])  # 2 x n
+    samples = center[:, None] + amplitude[:, None] * np.sin(np.outer(frequency, breaks))
+    velocity = amplitude * frequency * np.cos(frequency * breaks[[0, -1]][:, None])  # 2 x n
     return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
         breaks, samples, velocity[0].reshape(-1, 1), velocity[1].reshape(-1, 1)
     )
@@ -60,14 +70,17 @@ def moving_trajectory(duration: float) -> PiecewisePolynomial:
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--model", type=Path, default=MODEL, help="your arm: a URDF/SDFormat file or a YAML arm spec (default: my_arm.urdf)")
     parser.add_argument("--out", type=Path, default=Path("out/examples/acpp_own_arm"), help="output folder")
     parser.add_argument("--duration", type=float, default=20.0, help="simulated time [s] (default 20)")
     arguments = parser.parse_args(argv)
     arguments.out.mkdir(parents=True, exist_ok=True)
+    model = arguments.model
+    center, amplitude, frequency = (Q_CENTER, AMPLITUDE, FREQUENCY) if model == MODEL else derived_motion(model)
 
     # The controller's model: the same links, reflected rotor inertia set to zero. The controller keeps a
     # reference to this plant, so it lives as long as the controller does.
-    control_plant = models.make_control_plant(MODEL)
+    control_plant = models.make_control_plant(model)
     n = control_plant.num_velocities()
     controller = AdaptiveActuatorInertiaController(
         control_plant,
@@ -81,20 +94,20 @@ def main(argv=None) -> None:
         beta=0.01,
     )
 
-    trajectory = moving_trajectory(arguments.duration)
+    trajectory = moving_trajectory(arguments.duration, center, amplitude, frequency)
     # The true plant comes from the same file, with its <transmission> rotor inertias and gear ratios.
-    loop = diagrams.build_joint_space_loop(controller, trajectory, model=MODEL)
+    loop = diagrams.build_joint_space_loop(controller, trajectory, model=model)
     # Start on the trajectory at rest (q_d(0) = Q_CENTER, but qdot_d(0) != 0: a small initial transient).
-    logs = diagrams.simulate(loop, Q_CENTER, arguments.duration)
+    logs = diagrams.simulate(loop, center, arguments.duration)
 
     t = logs["t"]
     q_d = trajectory.vector_values(t).T  # samples x n
     error = logs["q"] - q_d
     error_norm = np.linalg.norm(error, axis=1)
     estimate = logs["estimate"][-1]
-    true_inertia = models.true_reflected_inertia(MODEL)  # rotor_inertia * gear_ratio^2 from the file
+    true_inertia = models.true_reflected_inertia(model)  # rotor_inertia * gear_ratio^2 from the file
 
-    print(f"model: {MODEL.name}, {n} joints, T = {controller.period:g} s, {arguments.duration:g} s simulated")
+    print(f"model: {Path(model).name}, {n} joints, T = {controller.period:g} s, {arguments.duration:g} s simulated")
     print(f"max |q - q_d| after the first 2 s: {error_norm[t >= min(2.0, t[-1] / 2)].max():.3g} rad")
     print(f"final |q - q_d|: {error_norm[-1]:.3g} rad")
     print("joint   true eta r^2 [kg m^2]   final estimate [kg m^2]")

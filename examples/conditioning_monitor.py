@@ -14,7 +14,11 @@ What it shows:
 
 Run it from the repository root (about 3 s):
 
-    python examples/conditioning_monitor.py [--out DIR] [--duration SECONDS]
+    python examples/conditioning_monitor.py [--model FILE] [--out DIR] [--duration SECONDS]
+
+With ``--model`` (your URDF/SDFormat file or YAML arm spec) the set-point and the initial estimates are
+derived from it (:mod:`acpp_drake.setups`: a step about the joint ranges' centres, a tenth of the links'
+inertia plus beta).
 
 Writes to ``--out`` (default ``out/examples/conditioning_monitor``): ``condition_numbers.png`` and
 ``results.json``.
@@ -30,7 +34,7 @@ matplotlib.use("Agg")  # headless: write PNG files, never open a window
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from acpp_drake import diagrams, models  # noqa: E402
+from acpp_drake import diagrams, models, setups  # noqa: E402
 from acpp_drake.controllers import AdaptiveActuatorInertiaController  # noqa: E402
 from acpp_drake.monitors import InertiaConditioningMonitor  # noqa: E402
 
@@ -53,22 +57,27 @@ def condition_along(monitor: InertiaConditioningMonitor, states: np.ndarray) -> 
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--model", default="lbr4p", help="the arm: lbr4p (default), a URDF/SDFormat file or a YAML arm spec")
     parser.add_argument("--out", type=Path, default=Path("out/examples/conditioning_monitor"), help="output folder")
     parser.add_argument("--duration", type=float, default=20.0, help="simulated time [s] (default 20)")
     arguments = parser.parse_args(argv)
     arguments.out.mkdir(parents=True, exist_ok=True)
 
-    control_plant = models.make_control_plant("lbr4p")  # links only: the paper's nominal model
+    model = arguments.model
+    control_plant = models.make_control_plant(model)  # links only: the paper's nominal model
+    q0, q_d, estimate = Q0, Q_D, [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02]
+    if model != "lbr4p":
+        q0, q_d = setups.set_point(control_plant)
+        estimate = setups.initial_rotor_estimate(control_plant, q0, beta=0.015)
     controller = AdaptiveActuatorInertiaController(
-        control_plant, kp=9.0, kv=6.0, alpha=1.5, adaptation_gain=0.15,
-        initial_estimate=[0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02], period=0.025,
+        control_plant, kp=9.0, kv=6.0, alpha=1.5, adaptation_gain=0.15, initial_estimate=estimate, period=0.025,
         projection="positive", beta=0.015,
     )  # fmt: skip
     # The monitor reports M(q) of monitor_plant. The default is this same link-only model; it is given
     # explicitly here to show where it comes from (the monitor keeps a reference to it).
-    monitor_plant = models.make_control_plant("lbr4p")
-    loop = diagrams.build_joint_space_loop(controller, Q_D, model="lbr4p", monitor_plant=monitor_plant)
-    logs = diagrams.simulate(loop, Q0, arguments.duration)
+    monitor_plant = models.make_control_plant(model)
+    loop = diagrams.build_joint_space_loop(controller, q_d, model=model, monitor_plant=monitor_plant)
+    logs = diagrams.simulate(loop, q0, arguments.duration)
 
     t = logs["t"]
     cond_links = logs["condition_number"]  # cond(M(q)), link-only model
@@ -77,12 +86,12 @@ def main(argv=None) -> None:
     min_eig_estimate = logs["estimated_min_eigenvalue"]
 
     # A second monitor, on the true plant (links + reflected rotor inertia), used outside the diagram.
-    true_monitor = InertiaConditioningMonitor(models.make_true_plant("lbr4p"), with_estimate=False)
+    true_monitor = InertiaConditioningMonitor(models.make_true_plant(model), with_estimate=False)
     cond_true = condition_along(true_monitor, np.hstack([logs["q"], logs["v"]]))
     # The link-only model at the set-point itself.
-    cond_links_at_qd = condition_along(InertiaConditioningMonitor(monitor_plant, with_estimate=False), [np.concatenate([Q_D, np.zeros(7)])])[0]
+    cond_links_at_qd = condition_along(InertiaConditioningMonitor(monitor_plant, with_estimate=False), [np.concatenate([q_d, np.zeros(len(q_d))])])[0]
 
-    final_error = float(np.linalg.norm(logs["q"][-1] - Q_D))
+    final_error = float(np.linalg.norm(logs["q"][-1] - q_d))
     results = {
         "duration": float(t[-1]),
         "final_error_norm": final_error,
@@ -113,9 +122,9 @@ def main(argv=None) -> None:
     axes[0].legend(fontsize=8)
     # Why cond(M + diag(a_hat)) stays far above the true plant's: under set-point regulation the estimate
     # only has to make the loop converge, not to identify M_m, and it ends far below the truth.
-    joints = np.arange(1, 8)
+    joints = np.arange(1, len(q0) + 1)
     axes[1].bar(joints - 0.2, logs["estimate"][-1], width=0.4, label="final estimate a_hat")
-    axes[1].bar(joints + 0.2, models.true_reflected_inertia("lbr4p"), width=0.4, label="true eta r^2 (Ott 2008 set)")
+    axes[1].bar(joints + 0.2, models.true_reflected_inertia(model), width=0.4, label="true eta r^2" + (" (Ott 2008 set)" if model == "lbr4p" else ""))
     axes[1].axhline(sigma_min[-1], color="k", linestyle=":", linewidth=1, label="sigma_min(M(q)), link-only, final")
     axes[1].set_yscale("log")
     axes[1].set_axisbelow(True)

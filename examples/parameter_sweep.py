@@ -32,7 +32,7 @@ matplotlib.use("Agg")  # headless: write PNG files, never open a window
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from acpp_drake import metrics, runs  # noqa: E402
+from acpp_drake import metrics, runs, setups  # noqa: E402
 
 # The ACPP paper's section 4 set-up: q0 and q_d [rad], gains, beta and initial estimate [kg m^2].
 BASE = runs.JointSpaceRun(
@@ -56,19 +56,26 @@ def main(argv=None) -> None:
     parser.add_argument("--periods", type=float, nargs="+", default=[0.05, 0.025, 0.01, 0.005], help="T [s]")
     parser.add_argument("--duration", type=float, default=BASE.duration, help="simulated time [s] (default 20)")
     parser.add_argument("--workers", type=int, default=2, help="processes (default 2; 1 runs in this process)")
+    parser.add_argument("--model", default="lbr4p", help="the arm: lbr4p (default, the paper's set-up), a URDF/SDFormat file or a YAML arm "
+                        "spec (its set-point and initial estimates derived by acpp_drake.setups)")
     parser.add_argument("--out", type=Path, default=Path("out/examples/parameter_sweep"), help="output folder")
     arguments = parser.parse_args(argv)
     arguments.out.mkdir(parents=True, exist_ok=True)
 
+    base = BASE
+    if arguments.model != "lbr4p":
+        q0, q_d = setups.set_point(arguments.model)
+        estimate = setups.initial_rotor_estimate(arguments.model, q0, BASE.beta)
+        base = dataclasses.replace(BASE, model=arguments.model, q0=tuple(q0), q_d=tuple(q_d), initial_estimate=tuple(estimate))
     specs = [
-        dataclasses.replace(BASE, name=f"acpp_T{period:g}", period=period, duration=arguments.duration)
+        dataclasses.replace(base, name=f"acpp_T{period:g}", period=period, duration=arguments.duration)
         for period in arguments.periods
     ]
     for spec in specs:
         spec.make_controller()  # checks every gain here, before any worker starts
     logs = runs.execute_all(specs, workers=arguments.workers)  # prints one line per finished run
 
-    q_d = np.array(BASE.q_d)
+    q_d = np.array(base.q_d)
     table = {}
     print(f"\n{'T [s]':>7} | {'final |q - q_d| [rad]':>21} | {'settles to 1e-3 [s]':>19} | "
           f"{'settles to 1e-6 [s]':>19} | {'max |tau| [N m]':>15} | {'min a_hat [kg m^2]':>18} | {'samples < beta':>14}")  # fmt: skip
