@@ -3,6 +3,7 @@
 
 import dataclasses
 import importlib
+import json
 import re
 import subprocess
 import sys
@@ -190,13 +191,28 @@ def test_the_speed_check_covers_the_initial_and_the_final_state(monkeypatch):
 
 
 def test_diverging_experiment_exits_1_with_one_line(tmp_path):
+    """The paper's own set-up (simulations 1 and 3) must run: at T = 0.6 s, above every law's largest stable
+    period (docs/stability_lbr4p), the program stops with one line naming the run."""
     config = tmp_path / "config.yaml"
-    config.write_text("period: 0.2\nsweep_periods: [0.2]\nsensitivity_scales: [0.25]\nsensitivity_actuator_sets: []\nduration: 10.0\n")
+    config.write_text("period: 0.6\nsweep_periods: [0.6]\nsensitivity_scales: [2.0]\nsensitivity_actuator_sets: []\nduration: 30.0\n")
     result = program("acpp_lbr4p.py", "--config", config, "--out", tmp_path / "out")
     assert result.returncode == 1
     assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
-    assert "x0.25" in result.stderr and "diverging run" in result.stderr and "t = " in result.stderr
+    assert "T0.6" in result.stderr and "diverging run" in result.stderr and "t = " in result.stderr
     assert not (tmp_path / "out" / "results.json").exists()
+
+
+def test_a_diverging_variant_is_a_result(tmp_path):
+    """A sweep's or a sensitivity variant's divergence (here x0.25 of the reflected inertia at T = 0.2 s) is
+    what the program reports, with the simulator's message, in results.json and REPORT.md."""
+    config = tmp_path / "config.yaml"
+    config.write_text("period: 0.2\nsweep_periods: [0.2]\nsensitivity_scales: [0.25]\nsensitivity_actuator_sets: []\nduration: 10.0\n")
+    result = program("acpp_lbr4p.py", "--config", config, "--out", tmp_path / "out")
+    assert result.returncode == 0, result.stderr
+    variant = json.loads((tmp_path / "out" / "results.json").read_text())["sensitivity"]["x0.25"]
+    diverged = [name for name, entry in variant.items() if isinstance(entry, dict) and "diverged" in entry]
+    assert diverged and all("diverging run" in variant[name]["diverged"] for name in diverged)
+    assert "diverged" in (tmp_path / "out" / "REPORT.md").read_text()
 
 
 def test_nan_on_an_input_port_is_reported_at_that_sample():
