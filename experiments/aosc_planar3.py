@@ -131,6 +131,7 @@ def derive(config) -> None:
     config.frame = setups.tip_body(plant) if config.frame is None else config.frame
     if config.q0 is None:
         config.q0 = [float(x) for x in setups.working_posture(plant)]
+    vector(config.q0, n, "q0")
     if config.task_rows is None:
         config.task_rows = list(setups.task_rows(plant, config.frame, config.q0, most=n - 1))
     if config.center is None:

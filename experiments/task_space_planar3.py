@@ -146,6 +146,7 @@ def prepare(argv=None):
     n = plant.num_velocities()
     if config.q_seed is None:
         config.q_seed = [float(x) for x in setups.working_posture(plant)]
+    vector(config.q_seed, n, "q_seed")
     if config.circle_center is None:
         circle = setups.circle_through_tip(plant, arm["frame"], arm["task_rows"], config.q_seed)
         config.circle_center = list(circle["center"])

@@ -17,6 +17,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.trajectories import PiecewisePolynomial
 
 from acpp_drake import diagrams, models
+from acpp_drake.config import load_config
 from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
     AdaptiveOperationalSpaceController,
@@ -222,15 +223,18 @@ def test_nan_on_an_input_port_is_reported_at_that_sample():
         simulate(loop, np.zeros(7), 0.5)
 
 
-def _bad_values(schema):
-    """``(config key, bad value, key the message must start with)`` for every key of an experiment config:
-    NaN for numbers (the last entry of a list), 0 for integers, an unknown name for strings."""
+def _bad_values(schema, shipped):
+    """``(config key, bad value, key the message must start with)`` for every key of an experiment config
+    (its value in the ``shipped`` config): NaN for numbers (the last entry of a list), 0 for integers, an
+    unknown name for strings, a string for a key that is null (derived) there."""
     for field in dataclasses.fields(schema):
-        value = getattr(schema(), field.name)
-        if isinstance(value, list) and value and isinstance(value[0], float):
+        value = getattr(shipped, field.name)
+        if value is None:
+            yield field.name, "bogus", (f"config key '{field.name}': expected", f"{field.name}:")
+        elif isinstance(value, list) and value and isinstance(value[0], float):
             yield field.name, value[:-1] + [float("nan")], (f"{field.name}[{len(value) - 1}]:", f"{field.name}:")
         elif isinstance(value, list):
-            yield field.name, ["bogus"], (f"{field.name}[0]:",)
+            yield field.name, ["bogus"], (f"{field.name}[0]:", f"config key '{field.name}[0]': expected")
         elif isinstance(value, float):
             yield field.name, float("nan"), (f"{field.name}:",)
         elif isinstance(value, bool):
@@ -254,7 +258,7 @@ def test_every_config_key_is_named_in_its_own_error_and_nothing_is_written(tmp_p
     module, schema = _experiment(script)
     out = tmp_path / "out"
     checked = 0
-    for key, value, prefixes in _bad_values(schema):
+    for key, value, prefixes in _bad_values(schema, load_config(schema, module.DEFAULT_CONFIG)):
         config = tmp_path / f"{key}.yaml"
         config.write_text(yaml.safe_dump({key: value}))
         with pytest.raises((ValueError, TypeError)) as error:
