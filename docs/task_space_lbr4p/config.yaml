@@ -1,4 +1,4 @@
-arm: lbr4p
+model: lbr4p
 circle_center: [-0.6, 0.0, 0.5]
 circle_radius: 0.1
 circle_angular_frequency: 0.4

@@ -1,4 +1,4 @@
-arm: planar3
+model: planar3
 circle_center: [0.0, 2.0]
 circle_radius: 0.1
 circle_angular_frequency: 0.25

@@ -1,4 +1,4 @@
-arm: planar3
+model: planar3
 circle_center: [0.8, 1.8]
 circle_radius: 0.25
 circle_angular_frequency: 0.4
