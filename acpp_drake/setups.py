@@ -151,3 +151,18 @@ def nullspace_torque(model) -> dict:
     """``dict(amplitudes, phases)`` of a null-space test torque: ``1e-3`` x the effort limits, ``0, pi/2, ...``."""
     limits = models.effort_limits(model)
     return dict(amplitudes=tuple(float(x) for x in 1e-3 * limits), phases=tuple(0.0 if j == 0 else np.pi / 2 for j in range(limits.size)))
+
+
+def complete_circle(model, frame: str, rows, q, center=None, radius=None, axes=None, keys=("center", "radius")) -> tuple:
+    """``(center, radius, axes)``: the given ones, with :func:`circle_through_tip` filling a null ``center``
+    (and a null ``radius`` or ``axes`` with it); a null ``radius`` with a given ``center`` raises ValueError
+    naming ``keys[1]``."""
+    if center is None:
+        circle = circle_through_tip(model, frame, rows, q)
+        center = list(circle["center"])
+        radius = circle["radius"] if radius is None else radius
+        if axes is None and circle["axes"] is not None:
+            axes = [list(axis) for axis in circle["axes"]]
+    if radius is None:
+        raise ValueError(f"{keys[1]}: give the circle's radius with its {keys[0]}")
+    return center, radius, axes

@@ -134,14 +134,9 @@ def derive(config) -> None:
     vector(config.q0, n, "q0")
     if config.task_rows is None:
         config.task_rows = list(setups.task_rows(plant, config.frame, config.q0, most=n - 1))
-    if config.center is None:
-        circle = setups.circle_through_tip(plant, config.frame, config.task_rows, config.q0)
-        config.center = list(circle["center"])
-        config.radius = circle["radius"] if config.radius is None else config.radius
-        if config.circle_axes is None and circle["axes"] is not None:
-            config.circle_axes = [list(axis) for axis in circle["axes"]]
-    if config.radius is None:
-        raise ValueError("radius: give the circle's radius with its center")
+    config.center, config.radius, config.circle_axes = setups.complete_circle(
+        plant, config.frame, config.task_rows, config.q0, config.center, config.radius, config.circle_axes
+    )
     regressors = OperationalSpaceRegressors(plant, config.frame, tuple(config.task_rows))
     regressors.set_state(np.array(config.q0), np.zeros(n))
     if config.initial_phi_d is None:

@@ -147,14 +147,10 @@ def prepare(argv=None):
     if config.q_seed is None:
         config.q_seed = [float(x) for x in setups.working_posture(plant)]
     vector(config.q_seed, n, "q_seed")
-    if config.circle_center is None:
-        circle = setups.circle_through_tip(plant, arm["frame"], arm["task_rows"], config.q_seed)
-        config.circle_center = list(circle["center"])
-        config.circle_radius = circle["radius"] if config.circle_radius is None else config.circle_radius
-        if config.circle_axes is None and circle["axes"] is not None:
-            config.circle_axes = [list(axis) for axis in circle["axes"]]
-    if config.circle_radius is None:
-        raise ValueError("circle_radius: give the circle's radius with its centre")
+    config.circle_center, config.circle_radius, config.circle_axes = setups.complete_circle(
+        plant, arm["frame"], arm["task_rows"], config.q_seed, config.circle_center, config.circle_radius, config.circle_axes,
+        keys=("circle_center", "circle_radius"),
+    )  # fmt: skip
     if config.joint_limits_lower is None and config.joint_limits_upper is None and not np.all(np.isfinite(plant.GetPositionLowerLimits())):
         config.joint_limits_lower, config.joint_limits_upper = ([float(x) for x in v] for v in setups.joint_ranges(plant))
     config.natural_gain = LBR4P_GAINS["natural_gain"] if config.natural_gain is None else config.natural_gain
