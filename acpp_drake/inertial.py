@@ -48,11 +48,13 @@ and its ``Izz`` multiplies ``e_z e_z^T`` of the rotational inertia. Both take th
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable, SpatialInertia, UnitInertia
 
-from acpp_drake import validation
+from acpp_drake import kernels, validation
 
 PARAMETER_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
 """The 10 inertial parameters of one body, in order."""
@@ -357,6 +359,13 @@ _FIRST, _SECOND = np.array([pair[0] for pair in _PAIRS]), np.array([pair[1] for 
 _PLUS_MINUS = np.array([1.0, -1.0])
 
 
+BACKENDS = ("auto", "drake", "numba")
+
+
+class BackendNotice(UserWarning):
+    """``backend="auto"`` fell back to Drake's path (the message says why)."""
+
+
 class InertialRegressor:
     """The Slotine-Li regressor ``Y(q, v, qdot_r, qddot_r)`` of a finalized MultibodyPlant (module docstring).
 
@@ -364,9 +373,17 @@ class InertialRegressor:
     of every body of :meth:`body_names`; ``Y`` is ``n x 10 B``. The plant is kept referenced and one
     context is created here; each evaluation writes the state into it. Bodies' parameters in the plant are
     used only by :meth:`parameters` (the structure of ``Y`` depends on the kinematics alone).
+
+    ``backend``: ``"drake"`` evaluates the kinematics with Drake's calls (the reference); ``"numba"`` with
+    the compiled recursion of :mod:`acpp_drake.kernels` over the same tree (read from the plant once; the
+    same numbers to rounding, ~10x faster; needs the ``fast`` extra and a tree of revolute, prismatic and
+    weld joints); ``"auto"`` (default) the compiled one where it applies, else Drake's with a one-line
+    :class:`BackendNotice`. :attr:`backend` says which one runs.
     """
 
-    def __init__(self, plant: MultibodyPlant):
+    def __init__(self, plant: MultibodyPlant, backend: str = "auto"):
+        if not isinstance(backend, str) or backend not in BACKENDS:
+            raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
         self.plant = validation.finalized_plant(plant)
         self._bodies = moving_bodies(plant)
         if not self._bodies:
@@ -381,6 +398,15 @@ class InertialRegressor:
         self.num_velocities = plant.num_velocities()
         self.num_bodies = len(self._bodies)
         self.num_parameters = 10 * self.num_bodies
+        self._fast = None
+        if backend != "drake":
+            try:
+                self._fast = kernels.WrenchMaps(plant, self._bodies, self._gravity, _WRENCH)
+            except kernels.UnsupportedTree as reason:
+                if backend == "numba":
+                    raise ValueError(f"backend: 'numba' cannot evaluate this plant: {reason}") from None
+                warnings.warn(f"InertialRegressor: the compiled backend does not apply ({reason}); using Drake's", BackendNotice, stacklevel=2)
+        self.backend = "drake" if self._fast is None else "numba"
 
     def body_names(self) -> tuple[str, ...]:
         """The bodies whose parameters ``pi`` holds, in order (model instance prefixed where names repeat)."""
@@ -418,6 +444,8 @@ class InertialRegressor:
         once) and ``O = w_B w_B^T`` at the two velocities; the wrench map is ``z`` times a constant tensor
         (:func:`_wrench_map`).
         """
+        if self._fast is not None:
+            return self._fast(x, w, a)
         plant, context, n, count = self.plant, self._context, self.num_velocities, self.num_bodies
         velocities = 0.5 * (x[n:, None] + w[:, None] * _PLUS_MINUS)  # (n, 2): [(v + w)/2, (v - w)/2]
         state = self._state
@@ -443,8 +471,12 @@ class InertialRegressor:
         of body b's parameters about ``Bo`` (the estimated mass matrix of an adaptive law, rotors not included)."""
         n, count = self.num_velocities, self.num_bodies
         pi = np.reshape(_vector_of(pi, self.num_parameters, "pi"), (count, 10))
-        self.plant.SetPositions(self._context, validation.vector(q, n, "q"))
-        J = body_jacobians(self.plant, self._context, self._frames, self._origins)
+        q = validation.vector(q, n, "q")
+        if self._fast is not None:
+            J = self._fast(np.concatenate([q, self._zero]), self._zero, self._zero)[0]
+        else:
+            self.plant.SetPositions(self._context, q)
+            J = body_jacobians(self.plant, self._context, self._frames, self._origins)
         Phi = (pi @ _SPATIAL_INERTIA).reshape(count, 6, 6)
         return np.einsum("bsn,bst,btm->nm", J, Phi, J)
 

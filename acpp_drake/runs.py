@@ -60,7 +60,8 @@ class JointSpaceRun:
     on ``bodies`` (``"all"`` or names) with ``parameter_gain``, the rotor inertias (if
     ``adapt_rotor_inertia``) from ``initial_estimate`` with ``adaptation_gain``, its trust region ``max_step``
     (per sample) or ``max_rate`` (per second), and the robust options ``upper_parameters``,
-    ``lower_fraction``, ``rotor_bounds`` and ``metric`` of that class.
+    ``lower_fraction``, ``rotor_bounds``, ``metric`` and ``backend`` (the regressor's: ``"auto"``, ``"drake"``,
+    ``"numba"``) of that class.
 
     The desired motion is the set-point ``q_d``, or, with ``amplitudes`` (``n`` rows of ``K``), the
     :class:`~acpp_drake.trajectories.SinusoidalJointTrajectory` about ``q_d`` with ``frequencies`` (``K``) and
@@ -110,6 +111,7 @@ class JointSpaceRun:
     true_mass_scale: float = 1.0
     true_inertia_scale: float = 1.0
     monitor: bool = True
+    backend: str = "auto"
 
     def make_controller(self) -> System:
         """The controller of this run on a fresh link-only control plant (raises on bad gains)."""
@@ -138,9 +140,9 @@ class JointSpaceRun:
                 plant, alpha=self.alpha, bodies=self.bodies, rule=self.controller.removeprefix("slotine_li_"),
                 parameter_gain=self.parameter_gain, adapt_rotor_inertia=self.adapt_rotor_inertia,
                 rotor_gain=self.adaptation_gain, initial_rotor_inertia=np.array(self.initial_estimate),
-                max_step=self.max_step, max_rate=self.max_rate, 
+                max_step=self.max_step, max_rate=self.max_rate,
                 upper_parameters=self.upper_parameters, lower_fraction=self.lower_fraction,
-                rotor_bounds=self.rotor_bounds, metric=self.metric, **gains,
+                rotor_bounds=self.rotor_bounds, metric=self.metric, backend=self.backend, **gains,
             )  # fmt: skip
         raise ValueError(f"controller: expected one of {CONTROLLERS + FULL_PARAMETER_CONTROLLERS}, got {self.controller!r}")
 

@@ -137,6 +137,8 @@ class InertialParameterAdaptiveController(JointSpaceController):
             ``"upper"`` (``Gamma_b = gamma_b G(P_up)^-1``, ``parameter_gain`` one per body; needs
             ``upper_parameters``).
         rotor_bounds: ``(low, high)`` [kg m^2] of the rotor estimates (``0 < low <= a_hat[0] <= high``), or None.
+        backend: the regressor's (:class:`~acpp_drake.inertial.InertialRegressor`): ``"auto"`` (compiled where
+            it applies), ``"drake"`` or ``"numba"``; the same numbers to rounding.
     """
 
     def __init__(
@@ -160,6 +162,7 @@ class InertialParameterAdaptiveController(JointSpaceController):
         lower_fraction: float = 1e-4,
         rotor_bounds=None,
         metric: str = "euclidean",
+        backend: str = "auto",
     ):
         n = validation.fully_actuated_plant(control_plant, "control_plant").shape[0]
         super().__init__(control_plant, period)
@@ -167,7 +170,7 @@ class InertialParameterAdaptiveController(JointSpaceController):
             self, bodies=bodies, rule=rule, parameter_gain=parameter_gain, initial_parameters=initial_parameters,
             adapt_rotor_inertia=adapt_rotor_inertia, rotor_gain=rotor_gain, initial_rotor_inertia=initial_rotor_inertia,
             max_step=max_step, max_rate=max_rate, upper_parameters=upper_parameters, lower_fraction=lower_fraction,
-            rotor_bounds=rotor_bounds, metric=metric,
+            rotor_bounds=rotor_bounds, metric=metric, backend=backend,
         )  # fmt: skip
         self.parameter_names: tuple[str, ...] = self._adaptation.parameter_names
         """Names of the entries of ``inertial_parameter_estimate``, one to one."""
@@ -249,6 +252,7 @@ class SlotineLiAdaptation:
         lower_fraction: float = 1e-4,
         rotor_bounds=None,
         metric: str = "euclidean",
+        backend: str = "auto",
     ):
         if not isinstance(rule, str) or rule not in RULES:
             raise ValueError(f"rule: expected one of {RULES}, got {rule!r}")
@@ -257,7 +261,7 @@ class SlotineLiAdaptation:
                 raise TypeError(f"{name}: expected a bool, got {type(value).__name__}")
         plant, period = system.control_plant, system.period
         n = self._n = plant.num_velocities()
-        self._regressor = InertialRegressor(plant)
+        self._regressor = InertialRegressor(plant, backend=backend)
         self._rule, self._period, self._adapt = rule, period, adapt
         self._start = validation.nonnegative_scalar(adaptation_start, "adaptation_start")
         self._owner_name = system.get_name  # read at an error: runs rename their controllers after construction

@@ -105,8 +105,8 @@ class TaskSpaceAdaptiveController(SampledController):
         task_gain: ``Lambda`` (positive scalar, diagonal or SPD ``m x m``). kd: ``K`` (same, ``n x n``).
         period: sampling period ``T`` [s].
         bodies, rule, parameter_gain, initial_parameters, adapt_rotor_inertia, rotor_gain,
-            initial_rotor_inertia, max_step, max_rate, upper_parameters, lower_fraction, rotor_bounds, metric: as for
-            :class:`~acpp_drake.controllers.InertialParameterAdaptiveController`.
+            initial_rotor_inertia, max_step, max_rate, upper_parameters, lower_fraction, rotor_bounds, metric, backend:
+            as for :class:`~acpp_drake.controllers.InertialParameterAdaptiveController`.
         rotor_beta: with ``rule="gradient"``, project the rotor estimates to ``>= rotor_beta`` (ACPP).
         adapt: False holds every estimate at its initial value (the frozen or the exact-model baseline).
         adaptation_start: the estimates are held at every sample before this time [s] (default 0): a start
@@ -143,6 +143,7 @@ class TaskSpaceAdaptiveController(SampledController):
         lower_fraction: float = 1e-4,
         rotor_bounds=None,
         metric: str = "euclidean",
+        backend: str = "auto",
         adapt: bool = True,
         adaptation_start: float = 0.0,
         nullspace_objective: str = "joint_limit_centring",
@@ -179,7 +180,7 @@ class TaskSpaceAdaptiveController(SampledController):
             adapt_rotor_inertia=adapt_rotor_inertia, rotor_gain=rotor_gain, initial_rotor_inertia=initial_rotor_inertia,
             max_step=max_step, max_rate=max_rate, rotor_beta=rotor_beta, adapt=adapt,
             adaptation_start=adaptation_start, upper_parameters=upper_parameters, lower_fraction=lower_fraction,
-            rotor_bounds=rotor_bounds, metric=metric,
+            rotor_bounds=rotor_bounds, metric=metric, backend=backend,
         )  # fmt: skip
         self.parameter_names: tuple[str, ...] = self._adaptation.parameter_names
         """Names of the entries of ``inertial_parameter_estimate``, one to one."""

@@ -1,0 +1,118 @@
+"""The compiled regressor backend (acpp_drake.kernels) against Drake's path: per evaluation on every shipped
+arm, the test arms and random trees (branches, prismatic joints, welds, links declared children first), and
+over a closed loop; the fallback and its notice."""
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+
+from acpp_drake import inertial, kernels, models, runs
+from acpp_drake.inertial import BackendNotice, InertialRegressor
+
+ROOT = Path(__file__).resolve().parents[1]
+ARMS = ["lbr4p", "planar3", ROOT / "tests/data/arm3_spatial.urdf", ROOT / "tests/data/arm4_limits.urdf",
+        ROOT / "examples/models/my_arm.urdf"]  # fmt: skip
+pytestmark = pytest.mark.skipif(not kernels.available(), reason="numba (the fast extra) is not installed")
+
+
+def _rpy(rng):
+    return " ".join(f"{x:.17g}" for x in rng.uniform(-np.pi, np.pi, 3))
+
+
+def random_tree_urdf(seed: int, bodies: int = 7) -> str:
+    """A random tree: each body's parent an earlier body (or the base), its joint revolute, prismatic or
+    fixed about a random axis at a random pose, random inertials; links written in reverse order."""
+    rng = np.random.default_rng(seed)
+    links, joints = ['<link name="base"/>'], ['<joint name="root" type="fixed"><parent link="world"/><child link="base"/></joint>']
+    for i in range(bodies):
+        m = rng.uniform(0.2, 3.0)
+        spread = rng.uniform(0.005, 0.05, 3)  # second moments along the axes: moments b + c, a + c, a + b
+        moments = spread.sum() - spread
+        links.append(
+            f'<link name="b{i}"><inertial><origin xyz="{" ".join(f"{x:.17g}" for x in rng.uniform(-0.2, 0.2, 3))}" rpy="{_rpy(rng)}"/>'
+            f'<mass value="{m:.17g}"/><inertia ixx="{moments[0]:.17g}" iyy="{moments[1]:.17g}" izz="{moments[2]:.17g}" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+        )
+        parent = "base" if i == 0 else (f"b{rng.integers(i)}" if rng.uniform() < 0.5 else f"b{i - 1}")
+        kind = "revolute" if i == 0 else str(rng.choice(["revolute", "revolute", "prismatic", "fixed"]))
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        limit = '<limit effort="100" velocity="5" lower="-3" upper="3"/>' if kind != "fixed" else ""
+        joints.append(
+            f'<joint name="j{i}" type="{kind}"><parent link="{parent}"/><child link="b{i}"/>'
+            f'<origin xyz="{" ".join(f"{x:.17g}" for x in rng.uniform(-0.4, 0.4, 3))}" rpy="{_rpy(rng)}"/>'
+            f'<axis xyz="{" ".join(f"{x:.17g}" for x in axis)}"/>{limit}</joint>'
+        )
+    return f'<?xml version="1.0"?><robot name="tree{seed}"><link name="world"/>{"".join(reversed(links))}{"".join(joints)}</robot>'
+
+
+def plant_of(text: str) -> MultibodyPlant:
+    plant = MultibodyPlant(0.0)
+    Parser(plant).AddModelsFromString(text, "urdf")
+    plant.Finalize()
+    return plant
+
+
+def assert_backends_agree(plant, states: int, seed: int = 0):
+    drake, fast = InertialRegressor(plant, backend="drake"), InertialRegressor(plant, backend="numba")
+    assert drake.backend == "drake" and fast.backend == "numba"
+    rng = np.random.default_rng(seed)
+    n, pi = plant.num_velocities(), drake.parameters()
+    worst = 0.0
+    for _ in range(states):
+        q, v, w, a = (rng.uniform(-2.0, 2.0, n) for _ in range(4))
+        Y, Y_fast = drake.regressor(q, v, w, a), fast.regressor(q, v, w, a)
+        worst = max(worst, np.abs(Y - Y_fast).max() / np.abs(Y).max())
+        M = drake.mass_matrix(q, pi)
+        assert np.abs(fast.mass_matrix(q, pi) - M).max() <= 1e-12 * np.abs(M).max()
+    assert worst <= 1e-12, worst
+
+
+@pytest.mark.parametrize("model", ARMS, ids=lambda m: Path(str(m)).stem)
+def test_the_compiled_regressor_equals_drakes_on_every_arm(model):
+    assert_backends_agree(models.make_control_plant(model), 1000)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_the_compiled_regressor_equals_drakes_on_random_trees(seed):
+    assert_backends_agree(plant_of(random_tree_urdf(seed)), 200, seed)
+
+
+def test_bad_backend_names_the_parameter():
+    plant = models.make_control_plant("planar3")
+    with pytest.raises(ValueError, match=r"backend: expected one of \('auto', 'drake', 'numba'\), got 'cuda'"):
+        InertialRegressor(plant, backend="cuda")
+
+
+def test_an_unsupported_joint_falls_back_with_a_notice():
+    text = random_tree_urdf(0)
+    start = text.index('<joint name="j1" type="') + len('<joint name="j1" type="')
+    plant = plant_of(text[:start] + "planar" + text[text.index('"', start):])  # Drake's PlanarJoint: 3 velocities
+    with pytest.warns(BackendNotice, match=r"does not apply \(joint 'j1' is a planar joint .*\); using Drake's"):
+        assert InertialRegressor(plant).backend == "drake"
+    with pytest.raises(ValueError, match=r"backend: 'numba' cannot evaluate this plant: joint 'j1' is a planar joint"):
+        InertialRegressor(plant, backend="numba")
+
+
+def test_the_default_is_the_compiled_backend_without_a_notice():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", BackendNotice)
+        assert InertialRegressor(models.make_control_plant("lbr4p")).backend == "numba"
+
+
+@pytest.mark.parametrize("controller", ["slotine_li_natural", "slotine_li_gradient"])
+def test_a_closed_loop_is_the_same_with_either_backend(controller):
+    """10 s of the full-parameter law on the LBR4+ (T = 5 ms): every log equal to 1e-9 relative."""
+    base = runs.JointSpaceRun(
+        name="loop", controller=controller, q0=(0.0, 0.5, 0.0, -1.7, 0.0, 0.0, 0.0), q_d=(0.0, 1.5, -1.5, -1.7, 0.0, 0.3, 0.0),
+        duration=10.0, period=0.005, kp=9.0, kv=6.0, initial_estimate=(0.5,) * 7, parameter_gain=1.0 if controller.endswith("natural") else 0.1,
+        max_rate=4.0, monitor=False,
+    )  # fmt: skip
+    logs = {backend: runs.JointSpaceRun(**{**base.__dict__, "backend": backend}).execute() for backend in ("drake", "numba")}
+    for key, value in logs["drake"].items():
+        scale = max(np.abs(value).max(), 1e-300)
+        assert np.abs(logs["numba"][key] - value).max() <= 1e-9 * scale, key
+    assert np.abs(logs["drake"]["inertial_parameter_estimate"][-1] - logs["drake"]["inertial_parameter_estimate"][0]).max() > 1e-3  # it adapted
