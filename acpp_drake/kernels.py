@@ -100,135 +100,305 @@ def tree_of(plant: MultibodyPlant, bodies) -> dict:
     return dict(kind=kind, parent=parent, velocity=velocity, R_PF=R_PF, p_PF=p_PF, R_MC=R_MC, p_MC=p_MC, axis=axis, bodies=body_slots)
 
 
-def _rotation(k, angle):
-    """Rodrigues: the rotation by ``angle`` about the unit vector ``k``."""
-    c, s = np.cos(angle), np.sin(angle)
-    x, y, z = k[0], k[1], k[2]
-    t = 1.0 - c
-    R = np.empty((3, 3))
-    R[0, 0], R[0, 1], R[0, 2] = c + x * x * t, x * y * t - z * s, x * z * t + y * s
-    R[1, 0], R[1, 1], R[1, 2] = y * x * t + z * s, c + y * y * t, y * z * t - x * s
-    R[2, 0], R[2, 1], R[2, 2] = z * x * t - y * s, z * y * t + x * s, c + z * z * t
-    return R
-
-
-def _cross(a, b):
-    out = np.empty(3)
-    out[0] = a[1] * b[2] - a[2] * b[1]
-    out[1] = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
-    return out
-
-
-def _mv(R, x):
-    """``R x`` for a 3x3 ``R``."""
-    out = np.empty(3)
-    for i in range(3):
-        out[i] = R[i, 0] * x[0] + R[i, 1] * x[1] + R[i, 2] * x[2]
-    return out
-
-
-def _mtv(R, x):
-    """``R^T x`` for a 3x3 ``R``."""
-    out = np.empty(3)
-    for i in range(3):
-        out[i] = R[0, i] * x[0] + R[1, i] * x[1] + R[2, i] * x[2]
-    return out
-
-
-def _mm(A, B):
-    """``A B`` for 3x3 matrices."""
-    out = np.empty((3, 3))
+def _pose_of(kind, R_PF, p_PF, R_MC, p_MC, axis, angle, R, p):
+    """Writes ``X_PC = X_PF X_FM(q) X_MC`` into ``R`` (3x3) and ``p`` (3): revolute ``R_FM`` by Rodrigues'
+    formula, prismatic ``p_FM = q k``, weld the identity (its ``X_FM`` is in ``X_PF``)."""
+    F = np.empty((3, 3))
+    t = np.zeros(3)
+    if kind == REVOLUTE:
+        c, s_ = np.cos(angle), np.sin(angle)
+        x, y, z = axis[0], axis[1], axis[2]
+        v = 1.0 - c
+        G = np.empty((3, 3))
+        G[0, 0], G[0, 1], G[0, 2] = c + x * x * v, x * y * v - z * s_, x * z * v + y * s_
+        G[1, 0], G[1, 1], G[1, 2] = y * x * v + z * s_, c + y * y * v, y * z * v - x * s_
+        G[2, 0], G[2, 1], G[2, 2] = z * x * v - y * s_, z * y * v + x * s_, c + z * z * v
+        for i in range(3):
+            for j in range(3):
+                F[i, j] = R_PF[i, 0] * G[0, j] + R_PF[i, 1] * G[1, j] + R_PF[i, 2] * G[2, j]
+        for i in range(3):
+            t[i] = G[i, 0] * p_MC[0] + G[i, 1] * p_MC[1] + G[i, 2] * p_MC[2]
+    else:
+        for i in range(3):
+            for j in range(3):
+                F[i, j] = R_PF[i, j]
+        for i in range(3):
+            t[i] = p_MC[i] + (axis[i] * angle if kind == PRISMATIC else 0.0)
     for i in range(3):
         for j in range(3):
-            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
-    return out
+            R[i, j] = F[i, 0] * R_MC[0, j] + F[i, 1] * R_MC[1, j] + F[i, 2] * R_MC[2, j]
+        p[i] = p_PF[i] + R_PF[i, 0] * t[0] + R_PF[i, 1] * t[1] + R_PF[i, 2] * t[2]
 
 
-def _transform(R, p, m):
-    """The motion vector ``m`` (in ``P``) in the coordinates of ``C``, where ``(R, p)`` is ``X_PC``."""
-    out = np.empty(6)
-    out[:3] = _mtv(R, m[:3])
-    out[3:] = _mtv(R, m[3:] + _cross(m[:3], p))
-    return out
+def _transform(R, p, m, out):
+    """Writes the motion vector ``m`` (in ``P``) in the coordinates of ``C`` into ``out``, ``(R, p) = X_PC``:
+    ``[R^T w; R^T (v + w x p)]``."""
+    w0, w1, w2 = m[0], m[1], m[2]
+    u0 = m[3] + w1 * p[2] - w2 * p[1]
+    u1 = m[4] + w2 * p[0] - w0 * p[2]
+    u2 = m[5] + w0 * p[1] - w1 * p[0]
+    for i in range(3):
+        out[i] = R[0, i] * w0 + R[1, i] * w1 + R[2, i] * w2
+        out[3 + i] = R[0, i] * u0 + R[1, i] * u1 + R[2, i] * u2
 
 
-def _wrench_maps(kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, bodies, gravity, wrench, q, v_plus, v_minus, a):
-    """``(J (B, 6, n), K (B, 6, 10))`` of the regressor's bodies (:meth:`InertialRegressor.wrench_maps_at`)."""
-    count, n = kind.size, q.size
-    slots = count + 1
-    R_W = np.zeros((slots, 3, 3))
-    R_W[0] = np.eye(3)
-    V = np.zeros((2, slots, 6))  # V+ and V-
-    A = np.zeros((2, slots, 6))  # (v+, a) and (v-, 0)
-    J = np.zeros((slots, 6, n))
-    S = np.zeros(6)
+def _wrench_maps(kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, bodies, gravity, wrench, x, w, a,
+                 R_W, V, A, J, J_out, K):  # fmt: skip
+    """Writes ``J_out (B, 6, n)`` and ``K (B, 6, 10)`` of the regressor's bodies
+    (:meth:`InertialRegressor.wrench_maps_at`) through the work arrays ``R_W``, ``V``, ``A``, ``J`` (slot 0
+    the world: identity, zero)."""
+    count, n = kind.size, w.size
+    R, p, S, z = np.empty((3, 3)), np.empty(3), np.empty(6), np.empty(12)
+    q, v_plus, v_minus = x[:n], 0.5 * (x[n:] + w), 0.5 * (x[n:] - w)
     for k in range(count):
-        c, P = k + 1, parent[k]
-        if kind[k] == REVOLUTE:
-            R_FM = _rotation(axis[k], q[velocity[k]])
-            R = _mm(_mm(R_PF[k], R_FM), R_MC[k])
-            p = p_PF[k] + _mv(R_PF[k], _mv(R_FM, p_MC[k]))
-        elif kind[k] == PRISMATIC:
-            R = _mm(R_PF[k], R_MC[k])
-            p = p_PF[k] + _mv(R_PF[k], axis[k] * q[velocity[k]] + p_MC[k])
-        else:
-            R = _mm(R_PF[k], R_MC[k])
-            p = p_PF[k] + _mv(R_PF[k], p_MC[k])
-        R_W[c] = _mm(R_W[P], R)
+        c, P, j = k + 1, parent[k], velocity[k]
+        _pose_of(kind[k], R_PF[k], p_PF[k], R_MC[k], p_MC[k], axis[k], q[j] if j >= 0 else 0.0, R, p)
+        for i in range(3):
+            for l in range(3):
+                R_W[c, i, l] = R_W[P, i, 0] * R[0, l] + R_W[P, i, 1] * R[1, l] + R_W[P, i, 2] * R[2, l]
         if kind[k] != WELD:
-            k_C = _mtv(R_MC[k], axis[k])  # R_CM = R_MC^T
-            if kind[k] == REVOLUTE:
-                S[:3] = k_C
-                S[3:] = _cross(-_mtv(R_MC[k], p_MC[k]), k_C)  # p_CM x k_C, p_CM = -R_CM p_MC
-            else:
-                S[:3] = 0.0
-                S[3:] = k_C
+            for i in range(3):  # k_C = R_CM k = R_MC^T k
+                S[i] = R_MC[k, 0, i] * axis[k, 0] + R_MC[k, 1, i] * axis[k, 1] + R_MC[k, 2, i] * axis[k, 2]
+            if kind[k] == REVOLUTE:  # [k_C; p_CM x k_C] with p_CM = -R_MC^T p_MC
+                m0 = -(R_MC[k, 0, 0] * p_MC[k, 0] + R_MC[k, 1, 0] * p_MC[k, 1] + R_MC[k, 2, 0] * p_MC[k, 2])
+                m1 = -(R_MC[k, 0, 1] * p_MC[k, 0] + R_MC[k, 1, 1] * p_MC[k, 1] + R_MC[k, 2, 1] * p_MC[k, 2])
+                m2 = -(R_MC[k, 0, 2] * p_MC[k, 0] + R_MC[k, 1, 2] * p_MC[k, 1] + R_MC[k, 2, 2] * p_MC[k, 2])
+                S[3], S[4], S[5] = m1 * S[2] - m2 * S[1], m2 * S[0] - m0 * S[2], m0 * S[1] - m1 * S[0]
+            else:  # [0; k_C]
+                S[3], S[4], S[5] = S[0], S[1], S[2]
+                S[0], S[1], S[2] = 0.0, 0.0, 0.0
         for column in range(n):
-            J[c, :, column] = _transform(R, p, J[P, :, column])
+            _transform(R, p, J[P, :, column], J[c, :, column])
         if kind[k] != WELD:
-            J[c, :, velocity[k]] += S
+            for i in range(6):
+                J[c, i, j] += S[i]
         for side in range(2):
-            V[side, c] = _transform(R, p, V[side, P])
-            A[side, c] = _transform(R, p, A[side, P])
+            _transform(R, p, V[side, P], V[side, c])
+            _transform(R, p, A[side, P], A[side, c])
             if kind[k] != WELD:
-                rate = (v_plus if side == 0 else v_minus)[velocity[k]]
-                V[side, c] += S * rate
-                if side == 0:
-                    A[side, c] += S * a[velocity[k]]
-                w, u = V[side, c, :3], V[side, c, 3:]
-                A[side, c, :3] += _cross(w, S[:3]) * rate  # V x S qdot (motion cross product)
-                A[side, c, 3:] += (_cross(u, S[:3]) + _cross(w, S[3:])) * rate
-    B = bodies.size
-    J_out = np.empty((B, 6, n))
-    K = np.empty((B, 6, 10))
-    z = np.empty(12)
-    for i in range(B):
-        c = bodies[i]
-        J_out[i] = J[c]
-        w_p, w_m = V[0, c, :3], V[1, c, :3]
-        a_p = A[0, c, 3:] + _cross(w_p, V[0, c, 3:])  # classical accelerations of the body origin
-        a_m = A[1, c, 3:] + _cross(w_m, V[1, c, 3:])
-        z[:3] = A[0, c, :3] - A[1, c, :3]
-        z[3:6] = a_p - a_m - _mtv(R_W[c], gravity)
-        z[6], z[7], z[8] = w_p[0] * w_p[0] - w_m[0] * w_m[0], w_p[1] * w_p[1] - w_m[1] * w_m[1], w_p[2] * w_p[2] - w_m[2] * w_m[2]
-        z[9], z[10], z[11] = w_p[0] * w_p[1] - w_m[0] * w_m[1], w_p[0] * w_p[2] - w_m[0] * w_m[2], w_p[1] * w_p[2] - w_m[1] * w_m[2]
+                rate = v_plus[j] if side == 0 else v_minus[j]
+                accel = a[j] if side == 0 else 0.0
+                for i in range(6):
+                    V[side, c, i] += S[i] * rate
+                    A[side, c, i] += S[i] * accel
+                w0, w1, w2 = V[side, c, 0], V[side, c, 1], V[side, c, 2]
+                u0, u1, u2 = V[side, c, 3], V[side, c, 4], V[side, c, 5]
+                # + V x S qdot (the motion cross product): [w x s_w; u x s_w + w x s_u]
+                A[side, c, 0] += (w1 * S[2] - w2 * S[1]) * rate
+                A[side, c, 1] += (w2 * S[0] - w0 * S[2]) * rate
+                A[side, c, 2] += (w0 * S[1] - w1 * S[0]) * rate
+                A[side, c, 3] += (u1 * S[2] - u2 * S[1] + w1 * S[5] - w2 * S[4]) * rate
+                A[side, c, 4] += (u2 * S[0] - u0 * S[2] + w2 * S[3] - w0 * S[5]) * rate
+                A[side, c, 5] += (u0 * S[1] - u1 * S[0] + w0 * S[4] - w1 * S[3]) * rate
+    for b in range(bodies.size):
+        c = bodies[b]
+        for i in range(6):
+            for column in range(n):
+                J_out[b, i, column] = J[c, i, column]
+        for i in range(12):
+            z[i] = 0.0
+        for side in range(2):
+            sign = 1.0 if side == 0 else -1.0
+            w0, w1, w2 = V[side, c, 0], V[side, c, 1], V[side, c, 2]
+            u0, u1, u2 = V[side, c, 3], V[side, c, 4], V[side, c, 5]
+            for i in range(6):
+                z[i] += sign * A[side, c, i]
+            z[3] += sign * (w1 * u2 - w2 * u1)  # classical acceleration of the origin: A_lin + w x v
+            z[4] += sign * (w2 * u0 - w0 * u2)
+            z[5] += sign * (w0 * u1 - w1 * u0)
+            z[6] += sign * w0 * w0
+            z[7] += sign * w1 * w1
+            z[8] += sign * w2 * w2
+            z[9] += sign * w0 * w1
+            z[10] += sign * w0 * w2
+            z[11] += sign * w1 * w2
+        for i in range(3):
+            z[3 + i] -= R_W[c, 0, i] * gravity[0] + R_W[c, 1, i] * gravity[1] + R_W[c, 2, i] * gravity[2]
         for e in range(60):
             total = 0.0
             for r in range(12):
                 total += z[r] * wrench[r, e]
-            K[i, e // 10, e % 10] = total
-    return J_out, K
+            K[b, e // 10, e % 10] = total
+
+
+def _cholesky4(P):
+    """The lower Cholesky factor of a 4x4 ``P``; raises LinAlgError when ``P`` is not numerically positive definite."""
+    L = np.zeros((4, 4))
+    for j in range(4):
+        d = P[j, j]
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:
+            raise np.linalg.LinAlgError("Matrix is not positive definite")
+        L[j, j] = np.sqrt(d)
+        for i in range(j + 1, 4):
+            t = P[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / L[j, j]
+    return L
+
+
+def _eigh4(A):
+    """``(mu, V)`` of a symmetric 4x4 ``A`` by cyclic Jacobi rotations, to rounding (``A = V diag(mu) V^T``)."""
+    A = A.copy()
+    V = np.eye(4)
+    for _ in range(50):
+        off = 0.0
+        for p in range(3):
+            for q in range(p + 1, 4):
+                off += A[p, q] * A[p, q]
+        scale = 0.0
+        for p in range(4):
+            scale += A[p, p] * A[p, p]
+        if off <= 1e-36 * scale or off == 0.0:
+            break
+        for p in range(3):
+            for q in range(p + 1, 4):
+                if A[p, q] == 0.0:
+                    continue
+                theta = (A[q, q] - A[p, p]) / (2.0 * A[p, q])
+                t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + np.sqrt(theta * theta + 1.0))
+                c = 1.0 / np.sqrt(t * t + 1.0)
+                s = t * c
+                for k in range(4):  # A <- A G (columns p, q)
+                    akp, akq = A[k, p], A[k, q]
+                    A[k, p], A[k, q] = c * akp - s * akq, s * akp + c * akq
+                for k in range(4):  # A <- G^T A (rows p, q)
+                    apk, aqk = A[p, k], A[q, k]
+                    A[p, k], A[q, k] = c * apk - s * aqk, s * apk + c * aqk
+                for k in range(4):
+                    vkp, vkq = V[k, p], V[k, q]
+                    V[k, p], V[k, q] = c * vkp - s * vkq, s * vkp + c * vkq
+    mu = np.empty(4)
+    for k in range(4):
+        mu[k] = A[k, k]
+    return mu, V
+
+
+def _natural_steps(pi, y, step, max_step, basis, dual, inverse):
+    """:func:`acpp_drake.inertial.natural_parameter_step` per body: ``P = L L^T`` (Cholesky), ``E = -step L^T
+    S L`` limited to spectral radius ``max_step``, ``P+ = L expm(E) L^T``; ``basis`` (10, 16) maps ``pi`` to
+    ``P``, ``dual`` (10, 16) ``y`` to ``S``, ``inverse`` (16, 10) ``P+`` back to parameters."""
+    count = pi.shape[0]
+    out = np.empty((count, 10))
+    limited = np.zeros(count, np.bool_)
+    P, S, E, LS, P_next = np.empty(16), np.empty(16), np.empty((4, 4)), np.empty((4, 4)), np.empty(16)
+    for b in range(count):
+        for e in range(16):
+            tp, ts = 0.0, 0.0
+            for k in range(10):
+                tp += pi[b, k] * basis[k, e]
+                ts += y[b, k] * dual[k, e]
+            P[e], S[e] = tp, ts
+        L = _cholesky4(P.reshape(4, 4))
+        for i in range(4):  # LS = L^T S
+            for j in range(4):
+                t = 0.0
+                for k in range(4):
+                    t += L[k, i] * S[4 * k + j]
+                LS[i, j] = t
+        for i in range(4):  # E = -step (L^T S) L, symmetrized
+            for j in range(4):
+                t = 0.0
+                for k in range(4):
+                    t += LS[i, k] * L[k, j]
+                E[i, j] = -step[b] * t
+        for i in range(4):
+            for j in range(i + 1, 4):
+                E[i, j] = E[j, i] = 0.5 * (E[i, j] + E[j, i])
+        mu, V = _eigh4(E)
+        radius = max(-mu.min(), mu.max())
+        if radius > max_step:
+            limited[b] = True
+            mu = mu * (max_step / radius)
+        growth = np.exp(mu)
+        LV = np.empty((4, 4))
+        for i in range(4):
+            for j in range(4):
+                t = 0.0
+                for k in range(4):
+                    t += L[i, k] * V[k, j]
+                LV[i, j] = t
+        for i in range(4):
+            for j in range(4):
+                t = 0.0
+                for k in range(4):
+                    t += LV[i, k] * growth[k] * LV[j, k]
+                P_next[4 * i + j] = t
+        for k in range(10):
+            t = 0.0
+            for e in range(16):
+                t += P_next[e] * inverse[e, k]
+            out[b, k] = t
+    return out, limited
 
 
 if numba is not None:
-    _rotation = numba.njit(cache=True)(_rotation)
-    _cross = numba.njit(cache=True)(_cross)
-    _mv = numba.njit(cache=True)(_mv)
-    _mtv = numba.njit(cache=True)(_mtv)
-    _mm = numba.njit(cache=True)(_mm)
+    _cholesky4 = numba.njit(cache=True)(_cholesky4)
+    _eigh4 = numba.njit(cache=True)(_eigh4)
+    _natural_steps = numba.njit(cache=True)(_natural_steps)
+    _pose_of = numba.njit(cache=True)(_pose_of)
     _transform = numba.njit(cache=True)(_transform)
     _wrench_maps = numba.njit(cache=True)(_wrench_maps)
+
+
+def _floats(value) -> np.ndarray:
+    return value if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.flags.c_contiguous else np.ascontiguousarray(value, dtype=float)
+
+
+def _products(J, K, pi, rows, s, qddot_r, a_hat, tau, gradient):
+    """Writes ``tau = sum_b J_b^T K_b pi_b + qddot_r a_hat`` (``Y pi + diag(qddot_r) a``) and, for the bodies
+    ``rows``, ``gradient[i] = K_b^T (J_b s)`` (``Y_b^T s``): a law's two products of the regressor."""
+    count, n = J.shape[0], J.shape[2]
+    F = np.empty(6)
+    for j in range(n):
+        tau[j] = qddot_r[j] * a_hat[j]
+    for b in range(count):
+        for i in range(6):
+            t = 0.0
+            for k in range(10):
+                t += K[b, i, k] * pi[b, k]
+            F[i] = t
+        for j in range(n):
+            t = 0.0
+            for i in range(6):
+                t += J[b, i, j] * F[i]
+            tau[j] += t
+    for r in range(rows.size):
+        b = rows[r]
+        for i in range(6):
+            t = 0.0
+            for j in range(n):
+                t += J[b, i, j] * s[j]
+            F[i] = t
+        for k in range(10):
+            t = 0.0
+            for i in range(6):
+                t += K[b, i, k] * F[i]
+            gradient[r, k] = t
+
+
+def _positive_steps(a, gradient, step, max_step, out, limited):
+    """:func:`acpp_drake.inertial.natural_positive_step` into ``out`` and ``limited``."""
+    for j in range(a.size):
+        exponent = -step[j] * a[j] * gradient[j]
+        limited[j] = abs(exponent) > max_step
+        out[j] = a[j] * np.exp(min(max(exponent, -max_step), max_step))
+
+
+def _within(values, limits, group):
+    """Whether every ``|values[k]| <= limits[k // group]`` (False for a NaN)."""
+    for k in range(values.size):
+        if not abs(values[k]) <= limits[k // group]:
+            return False
+    return True
+
+
+if numba is not None:
+    _products = numba.njit(cache=True)(_products)
+    _positive_steps = numba.njit(cache=True)(_positive_steps)
+    _within = numba.njit(cache=True)(_within)
 
 
 class WrenchMaps:
@@ -243,8 +413,60 @@ class WrenchMaps:
         self._n = plant.num_velocities()
         t = self._tree
         self._arguments = (t["kind"], t["parent"], t["velocity"], t["R_PF"], t["p_PF"], t["R_MC"], t["p_MC"], t["axis"], t["bodies"], self._gravity, self._wrench)
+        slots = t["kind"].size + 1
+        R_W = np.zeros((slots, 3, 3))
+        R_W[0] = np.eye(3)
+        self._work = (R_W, np.zeros((2, slots, 6)), np.zeros((2, slots, 6)), np.zeros((slots, 6, self._n)))
 
     def __call__(self, x: np.ndarray, w: np.ndarray, a: np.ndarray):
-        n = self._n
-        q, v = x[:n], x[n:]
-        return _wrench_maps(*self._arguments, np.ascontiguousarray(q), 0.5 * (v + w), 0.5 * (v - w), np.ascontiguousarray(a, dtype=float))
+        """``(J, K)`` at the state ``x = [q; v]``, reference velocity ``w`` and acceleration ``a`` (new arrays)."""
+        count = self._tree["bodies"].size
+        return self.into(x, w, a, np.empty((count, 6, self._n)), np.empty((count, 6, 10)))
+
+    def into(self, x, w, a, J, K):
+        """:meth:`__call__` writing into ``J`` and ``K`` (a law's own buffers); returns them. ``x``, ``w``, ``a``
+        float arrays (numba compiles once more for another memory layout)."""
+        _wrench_maps(*self._arguments, x, w, a, *self._work, J, K)
+        return J, K
+
+
+def natural_parameter_step(pi: np.ndarray, y: np.ndarray, step: np.ndarray, max_step: float):
+    """The compiled :func:`acpp_drake.inertial.natural_parameter_step` (the same arguments and results, to
+    rounding): ``(pi+ (B, 10), limited (B,))``; raises ``numpy.linalg.LinAlgError`` for a ``P`` that is not
+    numerically positive definite, as the numpy one does."""
+    step = np.asarray(step, dtype=float)
+    if step.ndim == 0:
+        step = np.full(pi.shape[0], float(step))
+    return _natural_steps(np.ascontiguousarray(pi, dtype=float), np.ascontiguousarray(y, dtype=float), step, float(max_step), *_bases())
+
+
+def _bases():
+    """The pseudo-inertia bases of :mod:`acpp_drake.inertial` (read once: that module imports this one)."""
+    if not _BASES:
+        from acpp_drake import inertial
+
+        _BASES.extend([inertial._BASIS_FLAT, inertial._DUAL_FLAT, np.ascontiguousarray(inertial._BASIS_INVERSE)])
+    return _BASES
+
+
+_BASES: list = []
+
+
+def products(J, K, pi, rows, s, qddot_r, a_hat, tau, gradient):
+    """The compiled ``(tau, gradient)`` of a Slotine-Li law (``_products``) into the given arrays (float
+    arrays)."""
+    _products(J, K, pi, rows, s, qddot_r, a_hat, tau, gradient)
+    return tau, gradient
+
+
+def natural_positive_step(a, gradient, step, max_step: float):
+    """The compiled :func:`acpp_drake.inertial.natural_positive_step`: ``(a+, limited)``."""
+    out, limited = np.empty(a.size), np.empty(a.size, np.bool_)
+    step = np.full(a.size, float(step)) if np.ndim(step) == 0 else _floats(step)
+    _positive_steps(_floats(a), _floats(gradient), step, float(max_step), out, limited)
+    return out, limited
+
+
+def within(values, limits, group: int = 1) -> bool:
+    """Whether every ``|values[k]| <= limits[k // group]`` (False for a NaN), compiled (float arrays)."""
+    return _within(values, limits, group)

@@ -10,7 +10,7 @@ from collections.abc import Sequence
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
-from acpp_drake import validation
+from acpp_drake import kernels, validation
 from acpp_drake.controllers._base import DIVERGENCE_FACTOR, JointSpaceController
 from acpp_drake.inertial import (
     InertialRegressor,
@@ -262,6 +262,10 @@ class SlotineLiAdaptation:
         plant, period = system.control_plant, system.period
         n = self._n = plant.num_velocities()
         self._regressor = InertialRegressor(plant, backend=backend)
+        # The compiled products and steps with the compiled regressor (the same numbers to rounding).
+        fast = self._regressor.backend == "numba"
+        self._natural_step = kernels.natural_parameter_step if fast else natural_parameter_step
+        self._positive_step = kernels.natural_positive_step if fast else natural_positive_step
         self._rule, self._period, self._adapt = rule, period, adapt
         self._start = validation.nonnegative_scalar(adaptation_start, "adaptation_start")
         self._owner_name = system.get_name  # read at an error: runs rename their controllers after construction
@@ -270,6 +274,11 @@ class SlotineLiAdaptation:
         self._columns = np.array([10 * b + k for b in self._adapted for k in range(10)], dtype=int)
         contiguous = count > 0 and self._adapted == list(range(self._adapted[0], self._adapted[-1] + 1))
         self._adapted_rows = slice(self._adapted[0], self._adapted[-1] + 1) if contiguous else self._adapted  # a view when it can
+        self._buffers = None  # the compiled path's J, K, tau and gradient, written at every update
+        if fast:
+            self._rows = np.array(self._adapted, dtype=np.int64)
+            bodies_count = self._regressor.num_bodies
+            self._buffers = (np.empty((bodies_count, 6, n)), np.empty((bodies_count, 6, 10)), np.empty(n), np.empty((count, 10)))
         self._pi = self._regressor.parameters()
         names = self._regressor.parameter_names()
         self.parameter_names: tuple[str, ...] = tuple(names[c] for c in self._columns)
@@ -397,20 +406,26 @@ class SlotineLiAdaptation:
         pi_hat = context.get_discrete_state(self._parameters).get_value()
         a_hat = context.get_discrete_state(self._rotor).get_value()
         limited = context.get_discrete_state(self._limited).get_value()[0]
-        J, K = self._regressor.wrench_maps_at(x, qdot_r, qddot_r)  # Y = sum_b J_b^T K_b, never formed
         if len(pi_hat) == len(self._pi):  # every body adapted
             pi = pi_hat
         else:
             pi = self._pi.copy()
             pi[self._columns] = pi_hat
-        wrenches = np.matmul(K, pi.reshape(-1, 10, 1))  # (B, 6, 1): F_b = K_b pi_b
-        tau = J.reshape(-1, n).T @ wrenches.reshape(-1)  # Y pi = sum_b J_b^T F_b
-        tau += qddot_r * a_hat
+        rows = self._adapted_rows
+        if self._buffers is not None:  # compiled: the same products (below) in one call
+            J, K, tau, gradient = self._buffers
+            self._regressor._fast.into(x, qdot_r, qddot_r, J, K)
+            kernels.products(J, K, pi.reshape(-1, 10), self._rows, s, qddot_r, a_hat, tau, gradient)
+            tau = tau.copy()
+        else:
+            J, K = self._regressor.wrench_maps_at(x, qdot_r, qddot_r)  # Y = sum_b J_b^T K_b, never formed
+            wrenches = np.matmul(K, pi.reshape(-1, 10, 1))  # (B, 6, 1): F_b = K_b pi_b
+            tau = J.reshape(-1, n).T @ wrenches.reshape(-1)  # Y pi = sum_b J_b^T F_b
+            tau += qddot_r * a_hat
+            # Y^T s per body: K_b^T (J_b s), for the adapted bodies only.
+            gradient = np.matmul((J[rows] @ s)[:, None, :], K[rows])[:, 0, :]
         if not self._adapt or context.get_time() < self._start:
             return tau, [pi_hat, a_hat, [limited]]
-        # Y^T s per body: K_b^T (J_b s), for the adapted bodies only.
-        rows = self._adapted_rows
-        gradient = np.matmul((J[rows] @ s)[:, None, :], K[rows])[:, 0, :]
         rotor_gradient = qddot_r * s
         if self._rule == "gradient":
             if self._metric is None:
@@ -433,14 +448,14 @@ class SlotineLiAdaptation:
         pi_next = pi_hat
         if self._adapted:
             try:
-                pi_next, bodies_limited = natural_parameter_step(pi_hat.reshape(-1, 10), gradient, T * self._gain, self._max_step)
+                pi_next, bodies_limited = self._natural_step(pi_hat.reshape(-1, 10), gradient, T * self._gain, self._max_step)
             except np.linalg.LinAlgError:  # exact arithmetic keeps P positive definite; rounding cannot past cond ~1e16
                 self._raise_collapsed(context, pi_hat)
             pi_next, projected = self._project(pi_next.reshape(-1))
             limited += np.count_nonzero(projected | bodies_limited)
         a_next = a_hat
         if self._adapt_rotor:
-            a_next, rotors_limited = natural_positive_step(
+            a_next, rotors_limited = self._positive_step(
                 a_hat, rotor_gradient, T * self._rotor_gain * self._rotor_scale, self._max_step
             )
             if self._rotor_bounds is not None:
@@ -471,6 +486,9 @@ class SlotineLiAdaptation:
 
     def _guard(self, context, pi_next, a_next) -> None:
         """Raises when an estimate is non-finite or beyond :data:`DIVERGENCE_FACTOR` times its model scale."""
+        if self._buffers is not None:
+            if kernels.within(a_next, self._rotor_limit) and kernels.within(pi_next, self._parameter_limit, 10):
+                return
         sizes = np.abs(pi_next.reshape(-1, 10)).max(axis=1, initial=0.0)
         rotors_ok = np.all(np.abs(a_next) <= self._rotor_limit)  # False for NaN too
         bodies_ok = np.all(sizes <= self._parameter_limit)
