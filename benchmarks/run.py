@@ -12,7 +12,10 @@
 5. The floor of a Python controller: a discrete update that only reads its ports and writes its state, and
    ACPP's five Drake calls alone, against the budget that a 1.2x closed loop would leave.
 6. The natural full-parameter update at 7 DoF (77 parameters) and its two largest parts, each called alone:
-   the regressor's wrench maps (the Drake calls of the kinematics) and the 7 pseudo-inertia steps.
+   the regressor's wrench maps (the kinematics) and the 7 pseudo-inertia steps, by backend.
+7. The full-parameter updates by backend (``full_parameter_update_us``: natural, gradient, task-space
+   natural, the default backend's and each backend's) and the natural law's closed loop at 1 kHz over Drake's
+   InverseDynamicsController (``natural_full_parameter_over_drake_idc``).
 
 Every ratio is measured inside this one process run; the per-step figures (2, 3, 5, 6) are medians over
 rounds in which every compared batch runs once, in turn. Not a test: it prints figures and asserts nothing.
@@ -32,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from acpp_drake import models
+from acpp_drake import kernels, models
 from acpp_drake.controllers import (
     AdaptiveOperationalSpaceController,
     JointSpaceController,
@@ -164,9 +167,48 @@ def fix_task_inputs(system, context):
     system.GetInputPort("nullspace_torque").FixValue(context, np.array([0.1, 0.1, 0.02]))
 
 
-def full_parameter_run(controller: str) -> JointSpaceRun:
+BACKENDS = ("drake", "numba") if kernels.available() else ("drake",)
+
+
+def full_parameter_run(controller: str, backend: str = "auto") -> JointSpaceRun:
     """A full-parameter law on the LBR4+ at T = 5 ms: every body (70 parameters) and the 7 rotor inertias."""
-    return dataclasses.replace(joint_space_run(controller, 5e-3), initial_estimate=tuple(np.full(7, 0.5)))
+    return dataclasses.replace(joint_space_run(controller, 5e-3), initial_estimate=tuple(np.full(7, 0.5)), backend=backend)
+
+
+def task_space_law(rule: str, backend: str = "auto") -> TaskSpaceAdaptiveController:
+    """The task-space law on the LBR4+: 70 link parameters, 7 rotors, m = 3."""
+    return TaskSpaceAdaptiveController(
+        models.make_control_plant("lbr4p"), frame="lbr4p_link_7", task_rows=(0, 1, 2), task_gain=10.0, kd=50.0,
+        rule=rule, bodies=[f"lbr4p_link_{i}" for i in range(1, 8)], initial_rotor_inertia=0.5, backend=backend,
+    )  # fmt: skip
+
+
+def full_parameter_updates(samples: int, rounds: int) -> dict:
+    """Per-update cost [us] (fresh states) of the natural and gradient laws and the task-space natural law,
+    by backend; the default backend's under their own names (``full_parameter_update_us``)."""
+    batches = {}
+    for backend in BACKENDS:
+        for rule in ("natural", "gradient"):
+            batches[f"{rule}_{backend}"] = update_batch(full_parameter_run(f"slotine_li_{rule}", backend).make_controller(), fix_joint_inputs(7), samples)
+        batches[f"task_space_natural_{backend}"] = update_batch(task_space_law("natural", backend), fix_lbr_task_inputs, samples)
+    costs = interleaved(batches, rounds)
+    default = full_parameter_run("slotine_li_natural").make_controller().regressor.backend
+    return {**{name: costs[f"{name}_{default}"] for name in ("natural", "gradient", "task_space_natural")}, "default_backend": default, **costs}
+
+
+def natural_closed_loop(duration: float, repeats: int) -> dict:
+    """The natural full-parameter law's closed loop at 1 kHz (LBR4+, default backend) against Drake's IDC on
+    the same diagram, interleaved, medians of ``repeats``."""
+    times = {"slotine_li_natural": [], "drake_idc": []}
+    for _ in range(repeats):
+        for name in times:
+            run = dataclasses.replace(full_parameter_run(name), period=1e-3) if name != "drake_idc" else joint_space_run(name, 1e-3)
+            loop = build_joint_space_loop(run.make_controller(), np.array(QD), monitor_plant=False)
+            start = time.perf_counter()
+            simulate(loop, np.array(Q0), duration)
+            times[name].append(time.perf_counter() - start)
+    wall = {name: statistics.median(values) for name, values in times.items()}
+    return {"wall_s": wall, "natural_full_parameter_over_drake_idc": wall["slotine_li_natural"] / wall["drake_idc"]}
 
 
 def update_costs(samples: int, rounds: int) -> dict:
@@ -183,12 +225,8 @@ def update_costs(samples: int, rounds: int) -> dict:
     batches["osc_planar3"] = update_batch(OperationalSpaceController(models.make_control_plant("planar3"), **task), fix_task_inputs, samples)
     for name in FULL_PARAMETER_CONTROLLERS:
         batches[f"{name}_77"] = update_batch(full_parameter_run(name).make_controller(), fix_joint_inputs(7), samples)
-    for rule in ("gradient", "natural"):  # the task-space law on the LBR4+: 70 link parameters, 7 rotors, m = 3
-        controller = TaskSpaceAdaptiveController(
-            models.make_control_plant("lbr4p"), frame="lbr4p_link_7", task_rows=(0, 1, 2), task_gain=10.0, kd=50.0,
-            rule=rule, bodies=[f"lbr4p_link_{i}" for i in range(1, 8)], initial_rotor_inertia=0.5,
-        )  # fmt: skip
-        batches[f"task_space_{rule}_77"] = update_batch(controller, fix_lbr_task_inputs, samples)
+    for rule in ("gradient", "natural"):
+        batches[f"task_space_{rule}_77"] = update_batch(task_space_law(rule), fix_lbr_task_inputs, samples)
     return interleaved(batches, rounds)
 
 
@@ -275,11 +313,12 @@ def floor(samples: int, rounds: int, loop: dict) -> dict:
     }
 
 
-def natural_update_parts(samples: int, rounds: int) -> dict:
+def natural_update_parts(samples: int, rounds: int, backend: str = "drake") -> dict:
     """The natural full-parameter update at 7 DoF (every body and the rotors) and its two largest parts, each
     called alone at new arguments: the regressor's wrench maps and the 7 pseudo-inertia steps."""
-    run = full_parameter_run("slotine_li_natural")
+    run = full_parameter_run("slotine_li_natural", backend)
     controller = run.make_controller()
+    step = kernels.natural_parameter_step if backend == "numba" else natural_parameter_step
     regressor, period = controller.regressor, controller.period
     gain = np.full(regressor.num_bodies, run.parameter_gain)  # gamma_i of every body (all are adapted)
     rng = np.random.default_rng(2)
@@ -295,7 +334,7 @@ def natural_update_parts(samples: int, rounds: int) -> dict:
         regressor.wrench_maps_at(states[k], velocities[k], accelerations[k])
 
     def pseudo_inertia_steps(i):
-        natural_parameter_step(pi, gradients[i % samples], period * gain, controller.max_step)
+        step(pi, gradients[i % samples], period * gain, controller.max_step)
 
     costs = interleaved(
         {
@@ -347,8 +386,14 @@ def main(argv=None) -> None:
     print(f"\n4. experiment wall time [s]{' (smoke)' if quick else ''}: " + ", ".join(f"{k} {v:.1f}" for k, v in walls.items()))
     limits = floor(samples, rounds, loop)
     print("\n5. floor [us]: " + ", ".join(f"{k.removesuffix('_us')} {v:.1f}" for k, v in limits.items()))
-    parts = natural_update_parts(samples, rounds)
-    print("\n6. natural full-parameter update at 7 DoF and its parts alone [us]: " + ", ".join(f"{k.removesuffix('_us')} {v:.1f}" for k, v in parts.items()))
+    parts = {backend: natural_update_parts(samples, rounds, backend) for backend in BACKENDS}
+    for backend, part in parts.items():
+        print(f"\n6. natural full-parameter update at 7 DoF and its parts alone [us], {backend}: " + ", ".join(f"{k.removesuffix('_us')} {v:.1f}" for k, v in part.items()))
+    updates = full_parameter_updates(samples, rounds)
+    natural_loop = natural_closed_loop(2.0 if quick else 10.0, 3 if quick else 5)
+    print("\n7. full-parameter update [us] by backend: " + ", ".join(f"{k} {v:.1f}" if isinstance(v, float) else f"{k} {v}" for k, v in updates.items()))
+    print(f"   natural full-parameter law, closed loop at 1 kHz: {natural_loop['wall_s']['slotine_li_natural']:.2f} s, "
+          f"x{natural_loop['natural_full_parameter_over_drake_idc']:.2f} Drake's IDC ({natural_loop['wall_s']['drake_idc']:.2f} s)")
     if arguments.json:
         figures = {
             **loop["ratios"],
@@ -360,6 +405,9 @@ def main(argv=None) -> None:
             "experiment_wall_s": walls,
             "floor": limits,
             "natural_update_parts": parts,
+            "full_parameter_update_us": updates,
+            "natural_full_parameter_over_drake_idc": natural_loop["natural_full_parameter_over_drake_idc"],
+            "natural_full_parameter_closed_loop_wall_s": natural_loop["wall_s"],
             "quick": quick,
             "machine": {
                 "processor": platform.processor() or platform.machine(),
