@@ -89,6 +89,7 @@ class PayloadExperimentConfig:
     high_gain_factor: float = 10.0
     max_step: float = 0.02
     wide_max_step: float = 0.2
+    backend: str = "auto"  # the full-parameter laws' regressor: auto | drake | numba (acpp_drake.inertial)
     accuracy: float = 1e-8
     workers: int = 2
     smoke_duration: float = 5.0
@@ -150,7 +151,7 @@ def prepare(argv=None):
         amplitudes=tuple(map(tuple, motion["amplitudes"])), frequencies=tuple(motion["frequencies"].ravel()),
         phases=tuple(map(tuple, motion["phases"])), payload=payload, adaptation_gain=config.rotor_gain,
         initial_estimate=tuple(np.full(len(config.center), config.initial_rotor_inertia)), beta=config.acpp_beta,
-        model=config.model,
+        model=config.model, backend=config.backend,
     )  # fmt: skip
     keys = {"adaptation_gain": "rotor_gain", "initial_estimate": "initial_rotor_inertia", "initial_rotor_inertia": "initial_rotor_inertia",
             "rotor_gain": "rotor_gain", "beta": "acpp_beta"}  # fmt: skip

@@ -92,6 +92,7 @@ class RobustnessExperimentConfig(AcppSetPointGains):
     lower_fraction: float = 1.0e-5
     rotor_bounds: list[float] | None = field(default_factory=lambda: [0.015, 20.0])
     compiled: bool = True
+    backend: str = "auto"                 # the full-parameter laws' regressor: auto | drake | numba (acpp_drake.inertial)
     accuracy: float = 1.0e-6
     workers: int = 2
     smoke_duration: float = 3.0
@@ -198,7 +199,7 @@ def make_run(config, design: str, draw: dict, controller: str) -> runs.JointSpac
         initial_estimate=tuple(config.initial_estimate), reflected_inertia_scale=tuple(draw["reflected_inertia_scale"]),
         true_mass_scale=draw["mass_scale"], true_inertia_scale=draw["inertia_scale"], payload=payload, effects=effects,
         accuracy=config.accuracy, compiled=config.compiled and controller in COMPILABLE, model=config.model,
-        monitor=False, **robust,
+        monitor=False, backend=config.backend, **robust,
     )  # fmt: skip
 
 

@@ -110,6 +110,7 @@ class TaskSpaceExperimentConfig:
     effort_limits: bool = True
     log_period: float = 0.001
     saved_log_stride: int = 10
+    backend: str = "auto"  # the Slotine-Li laws' regressor: auto | drake | numba (acpp_drake.inertial)
     accuracy: float = 1.0e-8
     workers: int = 2
     smoke_duration: float = 6.0
@@ -184,6 +185,7 @@ def prepare(argv=None):
     wrong = dict(links, reflected_inertia_scale=config.wrong_mass_scale)  # rotors in the model's mass matrix
     exact = dict(reflected_inertia_scale=1.0)
     slotine = dict(
+        backend=config.backend,
         task_gain=config.task_gain, kd=config.kd, bodies=arm["bodies"], nullspace_gain=config.nullspace_gain,
         joint_limits=limits, adapt_rotor_inertia=has_rotors, rotor_gain=config.rotor_gain,
         initial_rotor_inertia=tuple(config.wrong_mass_scale * rotors), max_step=config.max_step,

@@ -116,3 +116,28 @@ def test_a_closed_loop_is_the_same_with_either_backend(controller):
         scale = max(np.abs(value).max(), 1e-300)
         assert np.abs(logs["numba"][key] - value).max() <= 1e-9 * scale, key
     assert np.abs(logs["drake"]["inertial_parameter_estimate"][-1] - logs["drake"]["inertial_parameter_estimate"][0]).max() > 1e-3  # it adapted
+
+
+def test_the_compiled_steps_equal_numpys():
+    """The pseudo-inertia and rotor steps (with and without the trust region acting) and the regressor's
+    two products against the numpy forms of acpp_drake.inertial."""
+    regressor = InertialRegressor(models.make_control_plant("lbr4p"), backend="drake")
+    pi = regressor.parameters().reshape(-1, 10)
+    rng = np.random.default_rng(3)
+    for size in (1e-3, 1.0, 30.0):  # small steps, and steps the trust region limits
+        y, step = size * rng.normal(size=(7, 10)), rng.uniform(0.001, 0.1, 7)
+        expected, limited = inertial.natural_parameter_step(pi, y, step, 0.02)
+        got, got_limited = kernels.natural_parameter_step(pi, y, step, 0.02)
+        np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+        np.testing.assert_array_equal(got_limited, limited)
+        a, g = rng.uniform(0.1, 2.0, 7), size * rng.normal(size=7)
+        np.testing.assert_allclose(kernels.natural_positive_step(a, g, 0.05, 0.02)[0], inertial.natural_positive_step(a, g, 0.05, 0.02)[0], rtol=1e-15)
+    with pytest.raises(np.linalg.LinAlgError):
+        kernels.natural_parameter_step(-pi, y, step, 0.02)
+    x, w, a = rng.uniform(-1, 1, 14), rng.uniform(-1, 1, 7), rng.uniform(-1, 1, 7)
+    J, K = regressor.wrench_maps_at(x, w, a)
+    s, a_hat, rows = rng.normal(size=7), rng.uniform(0.1, 1, 7), np.array([1, 4, 6])
+    tau, gradient = kernels.products(J, K, pi, rows, s, a, a_hat, np.empty(7), np.empty((3, 10)))
+    Y = regressor.regressor_at(x, w, a)
+    np.testing.assert_allclose(tau, Y @ pi.reshape(-1) + a * a_hat, rtol=1e-13, atol=1e-13 * np.abs(tau).max())
+    np.testing.assert_allclose(gradient, (Y.T @ s).reshape(-1, 10)[rows], rtol=1e-12, atol=1e-13 * np.abs(gradient).max())

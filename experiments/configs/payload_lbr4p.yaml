@@ -22,6 +22,7 @@ natural_gain: 1.0             # gamma of the natural rule, every body
 high_gain_factor: 10.0        # the second set-up: both full-parameter rules with 10x their gain
 max_step: 0.02                # largest natural step per sample [nepers]: e^0.02 = 2 % per sample
 wide_max_step: 0.2            # the same law with a 10x wider trust region (one extra run)
+backend: auto           # the full-parameter laws' regressor: auto (compiled where it applies) | drake | numba
 accuracy: 1.0e-8
 workers: 2
 smoke_duration: 5.0

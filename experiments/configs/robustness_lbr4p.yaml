@@ -38,6 +38,7 @@ parameter_margin: 4.0                 # both full-parameter laws: pseudo-inertia
 lower_fraction: 1.0e-5                # ... and above this fraction of it (link 7 starts at 3.7e-4 of it; null margin: no bound)
 rotor_bounds: [0.015, 20.0]           # both: rotor estimates [kg m^2]
 compiled: true                        # IDFL, PD and the ACPP laws as Drake C++ systems (equal to round-off)
+backend: auto                         # the full-parameter laws' regressor: auto (compiled where it applies) | drake | numba
 accuracy: 1.0e-6
 workers: 2
 smoke_duration: 3.0

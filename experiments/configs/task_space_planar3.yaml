@@ -29,6 +29,7 @@ tee_yan_epsilon: 14.0
 effort_limits: true
 log_period: 0.001
 saved_log_stride: 10
+backend: auto           # the full-parameter laws' regressor: auto (compiled where it applies) | drake | numba
 accuracy: 1.0e-8
 workers: 2
 smoke_duration: 6.0      # --smoke: 3 s frozen, 3 s adapting
