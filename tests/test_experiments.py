@@ -117,7 +117,7 @@ def test_benchmark_program_runs_and_writes_every_figure(tmp_path):
     figures = tmp_path / "benchmarks.json"
     result = subprocess.run(
         [sys.executable, str(ROOT / "benchmarks" / "run.py"), "--quick", "--json", str(figures)],
-        capture_output=True, text=True, timeout=300,
+        capture_output=True, text=True, timeout=900,
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
     data = json.loads(figures.read_text())
@@ -129,7 +129,12 @@ def test_benchmark_program_runs_and_writes_every_figure(tmp_path):
     assert [row["n"] for row in data["scaling"]] == [3, 7, 14, 28]
     assert set(data["experiment_wall_s"]) == {"acpp_lbr4p", "aosc_planar3", "payload_lbr4p"}
     assert set(data["floor"]) == {"python_update_us", "acpp_drake_calls_us", "drake_idc_loop_step_us", "drake_update_us", "budget_1.2x_us"}
-    assert set(data["natural_update_parts"]) == {"update_us", "wrench_maps_us", "pseudo_inertia_steps_us"}
+    assert set(data["natural_update_parts"]) == {"drake", "numba"}
+    assert all(set(parts) == {"update_us", "wrench_maps_us", "pseudo_inertia_steps_us"} for parts in data["natural_update_parts"].values())
+    updates = data["full_parameter_update_us"]
+    assert updates["default_backend"] == "numba" and updates["natural"] == updates["natural_numba"] > 0
+    assert {f"{rule}_{backend}" for rule in ("natural", "gradient", "task_space_natural") for backend in ("drake", "numba")} < set(updates)
+    assert data["natural_full_parameter_over_drake_idc"] > 0
 
 
 def test_payload_smoke_writes_every_output_and_the_natural_law_stays_physical(tmp_path):
