@@ -51,6 +51,9 @@ class LcmLoopConfig(AcppSetPointGains):
     MODEL_KEYS: ClassVar[tuple[str, ...]] = ("q0", "q_d", "initial_estimate", "actuator_set")  # another model: derived unless given
     q0: list[float] | None = None
     controller: str = "acpp"
+    parameter_gain: float = 1.0             # the full-parameter laws (slotine_li_*): gamma, as JointSpaceRun's
+    max_rate: float | None = None           # ... the natural rule's trust region [nepers/s] (null: 0.2 per sample)
+    rotor_bounds: list[float] | None = None  # ... [low, high] of the rotor estimates [kg m^2]
     period: float = 0.005
     duration: float = 20.0
     actuator_set: str | None = None
@@ -92,7 +95,8 @@ def law_spec(config: LcmLoopConfig, period: float | None = None, effects: PlantE
         period=config.period if period is None else period, kp=config.kp, kv=config.kv, alpha=config.alpha,
         adaptation_gain=config.adaptation_gain, beta=config.beta, initial_estimate=tuple(config.initial_estimate),
         actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale,
-        accuracy=config.accuracy, effects=effects, model=config.model,
+        accuracy=config.accuracy, effects=effects, model=config.model, parameter_gain=config.parameter_gain,
+        max_rate=config.max_rate, rotor_bounds=None if config.rotor_bounds is None else tuple(config.rotor_bounds),
     )  # fmt: skip
 
 

@@ -377,3 +377,17 @@ def test_the_lcm_loop_experiment_in_smoke_mode_writes_every_output(tmp_path):
         assert alone["paced"]["commands"] == 40 and alone["paced"]["watchdog_trips"] == 0 and alone["unpaced_realtime_rate"] > 1.0
     assert results["differences"]["lcm_compiled_minus_lcm"]["max_abs_q_difference"] < 1e-10
     assert "| run | final error [rad] | settling 1e-3 | settling 1e-6 |" in (out / "REPORT.md").read_text()
+
+
+def test_the_lcm_programs_run_the_full_parameter_laws_with_their_settings(tmp_path):
+    """configs/lcm_loop_natural.yaml: the natural law with the study's gamma, trust region per second and rotor
+    bounds reaches the law the LCM controller runs."""
+    sys.path.insert(0, str(ROOT / "experiments"))
+    import lcm_loop
+    from acpp_drake.controllers import InertialParameterAdaptiveController
+
+    config, _ = lcm_loop.prepare(["--config", str(ROOT / "experiments" / "configs" / "lcm_loop_natural.yaml"), "--out", str(tmp_path / "out")])
+    law = lcm_loop.make_law(config, False)
+    assert isinstance(law, InertialParameterAdaptiveController) and law.rule == "natural"
+    assert law.max_step == pytest.approx(4.0 * config.period) and config.rotor_bounds == [0.015, 20.0]
+    assert law.regressor.backend == "numba"
