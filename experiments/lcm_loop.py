@@ -163,7 +163,9 @@ def run_lcm(config: LcmLoopConfig, compiled: bool, period: float, duration: floa
 
 def run_controller_alone(config: LcmLoopConfig, compiled: bool, period: float, duration: float, realtime: bool) -> dict:
     """The LCM controller with no station: what the controller's process costs by itself. On its memq:// bus a
-    scripted driver answers the commands with the status of the arm held at q0, one every status period (as
+    scripted driver answers the commands with the status of the arm held at the target q_d (at rest there the
+    law computes everything it does in the loop, while its estimates stay put: held at q0, a full-parameter law's
+    estimates would be driven open loop until its divergence guard stops it), one every status period (as
     a driver reports every cycle); the timing of the commands as :func:`timing` gives it."""
     bus = DrakeLcm("memq://")
     controller = lcm.build_lcm_controller(
@@ -172,7 +174,7 @@ def run_controller_alone(config: LcmLoopConfig, compiled: bool, period: float, d
         model=config.model,
     )  # fmt: skip
     tap = lcm.LcmTap(bus, len(config.q0), config.status_channel, config.command_channel)
-    held, every, answered = np.concatenate([config.q0, np.zeros(len(config.q0))]), max(1, round(lcm.STATUS_PERIOD / period)), []
+    held, every, answered = np.concatenate([config.q_d, np.zeros(len(config.q_d))]), max(1, round(lcm.STATUS_PERIOD / period)), []
 
     def driver(data: bytes) -> None:
         answered.append(data)
@@ -533,8 +535,8 @@ def report(config, results, arguments) -> str:
             lines.append(_timing_row(label, entry["paced"], entry["unpaced_realtime_rate"], entry["other_processes_cpu_cores"], entry["attempts"]))
         lines += [
             "",
-            "The controller alone, its station replaced by a scripted driver that answers its commands with a status "
-            "every 5 ms (the cost of the controller's process by itself: its Simulator, LCM and law):",
+            "The controller alone, its station replaced by a scripted driver that answers its commands with the status "
+            "of the arm at rest at q_d every 5 ms (the cost of the controller's process by itself: its Simulator, LCM and law):",
             "",
             "| law, rate | achieved rate | unpaced rate | lateness p50 / p99 / max [ms] | interval error p50 / p99 / max [ms] | later than T | other processes [cores] (attempts) |",
             "|---|---|---|---|---|---|---|",
