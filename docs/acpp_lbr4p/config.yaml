@@ -1,4 +1,4 @@
-q0: [0.0, 0.5235987755982988, 0.0, -1.7453292519943295, 0.0, 0.0, 0.0]
+model: lbr4p
 q_d: [0.0, 1.5707963267948966, -1.5707963267948966, -1.7453292519943295, 0.0, 0.0,
   0.0]
 kp: 9.0
@@ -7,6 +7,7 @@ alpha: 1.5
 adaptation_gain: 0.15
 beta: 0.015
 initial_estimate: [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02]
+q0: [0.0, 0.5235987755982988, 0.0, -1.7453292519943295, 0.0, 0.0, 0.0]
 period: 0.025
 duration: 50.0
 actuator_set: ott2008
@@ -19,3 +20,4 @@ sensitivity_actuator_sets: [iiwa14_estimate]
 accuracy: 1.0e-08
 workers: 2
 smoke_duration: 2.0
+compiled: false
