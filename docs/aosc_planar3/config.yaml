@@ -1,3 +1,6 @@
+model: planar3
+frame: planar3_tip
+task_rows: [0, 1]
 q0: [0.7853981633974483, 0.7853981633974483, 0.7853981633974483]
 kz: 2.0
 knu: 4.0
@@ -6,9 +9,10 @@ gamma_d: 0.1
 gamma_n: 0.8
 epsilon: 1.6
 initial_beta: 0.01
-initial_phi_d: 0.5
+initial_phi_d: [0.5, 0.5, 0.5, 0.5, 0.5]
 initial_phi_n: 0.0
-phi_d_min: 0.01
+phi_d_min: [0.01, 0.01, 0.01, 0.01, 0.01]
+denominator_tolerance: 0.001
 period: 0.001
 log_period: 0.001
 saved_log_stride: 10
