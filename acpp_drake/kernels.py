@@ -334,15 +334,6 @@ def _natural_steps(pi, y, step, max_step, basis, dual, inverse):
     return out, limited
 
 
-if numba is not None:
-    _cholesky4 = numba.njit(cache=True)(_cholesky4)
-    _eigh4 = numba.njit(cache=True)(_eigh4)
-    _natural_steps = numba.njit(cache=True)(_natural_steps)
-    _pose_of = numba.njit(cache=True)(_pose_of)
-    _transform = numba.njit(cache=True)(_transform)
-    _wrench_maps = numba.njit(cache=True)(_wrench_maps)
-
-
 def _floats(value) -> np.ndarray:
     return value if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.flags.c_contiguous else np.ascontiguousarray(value, dtype=float)
 
@@ -395,7 +386,13 @@ def _within(values, limits, group):
     return True
 
 
-if numba is not None:
+if numba is not None:  # compiled on first call, then read from numba's on-disk cache
+    _pose_of = numba.njit(cache=True)(_pose_of)
+    _transform = numba.njit(cache=True)(_transform)
+    _wrench_maps = numba.njit(cache=True)(_wrench_maps)
+    _cholesky4 = numba.njit(cache=True)(_cholesky4)
+    _eigh4 = numba.njit(cache=True)(_eigh4)
+    _natural_steps = numba.njit(cache=True)(_natural_steps)
     _products = numba.njit(cache=True)(_products)
     _positive_steps = numba.njit(cache=True)(_positive_steps)
     _within = numba.njit(cache=True)(_within)
@@ -421,7 +418,7 @@ class WrenchMaps:
     def __call__(self, x: np.ndarray, w: np.ndarray, a: np.ndarray):
         """``(J, K)`` at the state ``x = [q; v]``, reference velocity ``w`` and acceleration ``a`` (new arrays)."""
         count = self._tree["bodies"].size
-        return self.into(x, w, a, np.empty((count, 6, self._n)), np.empty((count, 6, 10)))
+        return self.into(_floats(x), _floats(w), _floats(a), np.empty((count, 6, self._n)), np.empty((count, 6, 10)))
 
     def into(self, x, w, a, J, K):
         """:meth:`__call__` writing into ``J`` and ``K`` (a law's own buffers); returns them. ``x``, ``w``, ``a``
