@@ -114,10 +114,10 @@ def read_config(schema: type, path: str | Path) -> dict:
     return {key: _convert(key, value, hints[key]) for key, value in data.items()}
 
 
-def load_config(schema: type, path: str | Path | None = None, base=None):
-    """An instance of the dataclass ``schema``: ``base`` (default: the schema's defaults), overridden by the
-    YAML mapping in ``path`` (:func:`read_config`)."""
-    config = schema() if base is None else dataclasses.replace(base)
+def load_config(schema: type, path: str | Path | None = None):
+    """An instance of the dataclass ``schema``: its defaults, overridden by the YAML mapping in ``path``
+    (:func:`read_config`)."""
+    config = schema()
     if path is None:
         return config
     return dataclasses.replace(config, **read_config(schema, path))

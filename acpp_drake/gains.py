@@ -120,6 +120,7 @@ def largest_plausible_parameters(
     regressor = InertialRegressor(models.make_control_plant(model))
     upper = (1 + spread) * regressor.parameters().reshape(-1, 10)
     upper = upper[upper[:, 0] > 0]  # massless bodies (a tool frame) are not adapted
+    # The last row left is models.payload_body's: the last body with a mass in the same (Drake's) order.
     if payload_mass > 0:
         payload = models.Payload(payload_mass, tuple(validation.vector(payload_center_of_mass, 3, "payload_center_of_mass")))
         upper[-1] += parameters_from_spatial_inertia(payload.spatial_inertia())

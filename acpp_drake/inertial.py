@@ -165,6 +165,7 @@ _DUAL = np.linalg.inv(np.einsum("kab,lab->kl", _BASIS, _UNITS))  # <V_k, E_l>, i
 _BASIS_FLAT = _BASIS.reshape(10, 16)
 _BASIS_INVERSE = np.linalg.pinv(_BASIS_FLAT)  # exact on symmetric matrices: P -> pi (and symmetrizes)
 _DUAL_FLAT = _DUAL.T @ _UNITS.reshape(10, 16)  # y -> S, flattened
+_BASIS_INVERSE_C = np.ascontiguousarray(_BASIS_INVERSE)  # for the compiled step
 
 
 def dual_matrix(y) -> np.ndarray:
@@ -232,21 +233,36 @@ def _exponential_step(P, S, step, max_step):
     return (LV * np.exp(mu)[..., None, :]) @ np.swapaxes(LV, -1, -2), limited
 
 
-def natural_parameter_step(pi: np.ndarray, y: np.ndarray, step: np.ndarray, max_step: float) -> tuple[np.ndarray, np.ndarray]:
+def natural_parameter_step(pi: np.ndarray, y: np.ndarray, step: np.ndarray, max_step: float, compiled: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """:func:`natural_pseudo_inertia_step` from and to parameters: ``(B, 10)`` ``pi`` and gradients ``y``
-    (``<S_b, V_k> = y_bk``), ``step`` ``(B,)`` = ``gamma_b T``. Returns ``(pi+, limited)``."""
+    (``<S_b, V_k> = y_bk``), ``step`` ``(B,)`` = ``gamma_b T``. Returns ``(pi+, limited)``. ``compiled``: the
+    same step per body in numba (:func:`acpp_drake.kernels.natural_steps`: 4x4 Cholesky, Jacobi eigen and
+    exponential), equal to rounding; both raise ``numpy.linalg.LinAlgError`` for a ``P`` that is not
+    numerically positive definite."""
     count = pi.shape[0]
+    if compiled:
+        steps = np.ascontiguousarray(np.broadcast_to(np.asarray(step, dtype=float), (count,)))
+        return kernels.natural_steps(
+            np.ascontiguousarray(pi, dtype=float), np.ascontiguousarray(y, dtype=float), steps, float(max_step),
+            _BASIS_FLAT, _DUAL_FLAT, _BASIS_INVERSE_C,
+        )  # fmt: skip
     P = (pi @ _BASIS_FLAT).reshape(count, 4, 4)
     S = (y @ _DUAL_FLAT).reshape(count, 4, 4)
     P_next, limited = _exponential_step(P, S, step, max_step)
     return P_next.reshape(count, 16) @ _BASIS_INVERSE, limited  # the basis inverse also symmetrizes
 
 
-def natural_positive_step(a: np.ndarray, gradient: np.ndarray, step, max_step: float) -> tuple[np.ndarray, np.ndarray]:
+def natural_positive_step(a: np.ndarray, gradient: np.ndarray, step, max_step: float, compiled: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """One sample of ``da/dt = -gamma a^2 gradient`` for positive scalars (the log-det geometry of one
     number): ``a+ = a exp(-gamma T a gradient)``, positive for every ``a > 0``; each exponent is limited to
     ``+-max_step`` (the step-size control of :func:`natural_pseudo_inertia_step`). ``step = gamma T``
-    (scalar or per entry). Returns ``(a+, limited)`` with ``limited`` per entry."""
+    (scalar or per entry). Returns ``(a+, limited)`` with ``limited`` per entry. ``compiled``: the same in
+    numba (:func:`acpp_drake.kernels.positive_steps`)."""
+    if compiled:
+        out, limited = np.empty(a.size), np.empty(a.size, dtype=bool)
+        steps = np.ascontiguousarray(np.broadcast_to(np.asarray(step, dtype=float), a.shape))
+        kernels.positive_steps(np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(gradient, dtype=float), steps, float(max_step), out, limited)
+        return out, limited
     exponent = -step * a * gradient
     limited = np.abs(exponent) > max_step
     return a * np.exp(np.clip(exponent, -max_step, max_step)), limited
@@ -465,6 +481,11 @@ class InertialRegressor:
         products = omega[:, _FIRST] * omega[:, _SECOND]  # (B, 6, 2): O_kl at both
         z[:, 6:] = products[:, :, 0] - products[:, :, 1]
         return J, (z @ _WRENCH).reshape(count, 6, 10)
+
+    def wrench_maps_into(self, x: np.ndarray, w: np.ndarray, a: np.ndarray, J: np.ndarray, K: np.ndarray) -> None:
+        """:meth:`wrench_maps_at` written into a law's own float arrays ``J`` ``(B, 6, n)`` and ``K`` ``(B, 6, 10)``
+        (the compiled backend only: no allocation per sample)."""
+        self._fast.into(x, w, a, J, K)
 
     def mass_matrix(self, q, pi) -> np.ndarray:
         """``M(q, pi) = sum_b J_b^T Phi_b J_b`` with ``Phi_b = [[I, [h]x], [[h]x^T, m 1]]`` the spatial inertia

@@ -19,8 +19,13 @@ with ``S_C`` the joint's motion subspace in ``C`` (revolute: ``[R_CM k; p_CM x R
 the body origin ``a = A_lin + w x v``. From these the per-body ``z = [alpha; a - g; O+ - O-]`` of
 :meth:`~acpp_drake.inertial.InertialRegressor.wrench_maps_at`, polarised the same way.
 
-Compilation: ``cache=True`` (numba's on-disk cache, next to this file or in ``NUMBA_CACHE_DIR``), so a
-process pays it once per machine, a few seconds; :func:`warm_up` compiles it ahead of a study's runs.
+Also compiled, for the laws of :mod:`acpp_drake.controllers.inertial_adaptive`: the two products ``Y pi`` and
+``Y^T s`` from the wrench maps (:func:`products`), the natural steps of the pseudo-inertias and of the rotor
+inertias (:func:`natural_steps`, :func:`positive_steps`, called by :mod:`acpp_drake.inertial` with
+``compiled=True``) and the divergence guard's bound check (:func:`within`).
+
+Compilation: ``cache=True`` (numba's on-disk cache, next to this file or in ``NUMBA_CACHE_DIR``): the first
+process on a machine compiles (a few seconds), every later one loads the cache (under a second).
 """
 
 from __future__ import annotations
@@ -276,8 +281,8 @@ def _eigh4(A):
     return mu, V
 
 
-def _natural_steps(pi, y, step, max_step, basis, dual, inverse):
-    """:func:`acpp_drake.inertial.natural_parameter_step` per body: ``P = L L^T`` (Cholesky), ``E = -step L^T
+def natural_steps(pi, y, step, max_step, basis, dual, inverse):
+    """:func:`acpp_drake.inertial.natural_parameter_step` per body (``step`` one per body): ``P = L L^T`` (Cholesky), ``E = -step L^T
     S L`` limited to spectral radius ``max_step``, ``P+ = L expm(E) L^T``; ``basis`` (10, 16) maps ``pi`` to
     ``P``, ``dual`` (10, 16) ``y`` to ``S``, ``inverse`` (16, 10) ``P+`` back to parameters."""
     count = pi.shape[0]
@@ -334,13 +339,10 @@ def _natural_steps(pi, y, step, max_step, basis, dual, inverse):
     return out, limited
 
 
-def _floats(value) -> np.ndarray:
-    return value if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.flags.c_contiguous else np.ascontiguousarray(value, dtype=float)
-
-
-def _products(J, K, pi, rows, s, qddot_r, a_hat, tau, gradient):
+def products(J, K, pi, rows, s, qddot_r, a_hat, tau, gradient):
     """Writes ``tau = sum_b J_b^T K_b pi_b + qddot_r a_hat`` (``Y pi + diag(qddot_r) a``) and, for the bodies
-    ``rows``, ``gradient[i] = K_b^T (J_b s)`` (``Y_b^T s``): a law's two products of the regressor."""
+    ``rows``, ``gradient[i] = K_b^T (J_b s)`` (``Y_b^T s``): a law's two products of the regressor (float
+    arrays; ``pi`` ``(B, 10)``)."""
     count, n = J.shape[0], J.shape[2]
     F = np.empty(6)
     for j in range(n):
@@ -370,15 +372,15 @@ def _products(J, K, pi, rows, s, qddot_r, a_hat, tau, gradient):
             gradient[r, k] = t
 
 
-def _positive_steps(a, gradient, step, max_step, out, limited):
-    """:func:`acpp_drake.inertial.natural_positive_step` into ``out`` and ``limited``."""
+def positive_steps(a, gradient, step, max_step, out, limited):
+    """:func:`acpp_drake.inertial.natural_positive_step` (``step`` one per entry) into ``out`` and ``limited``."""
     for j in range(a.size):
         exponent = -step[j] * a[j] * gradient[j]
         limited[j] = abs(exponent) > max_step
         out[j] = a[j] * np.exp(min(max(exponent, -max_step), max_step))
 
 
-def _within(values, limits, group):
+def within(values, limits, group):
     """Whether every ``|values[k]| <= limits[k // group]`` (False for a NaN)."""
     for k in range(values.size):
         if not abs(values[k]) <= limits[k // group]:
@@ -392,10 +394,10 @@ if numba is not None:  # compiled on first call, then read from numba's on-disk 
     _wrench_maps = numba.njit(cache=True)(_wrench_maps)
     _cholesky4 = numba.njit(cache=True)(_cholesky4)
     _eigh4 = numba.njit(cache=True)(_eigh4)
-    _natural_steps = numba.njit(cache=True)(_natural_steps)
-    _products = numba.njit(cache=True)(_products)
-    _positive_steps = numba.njit(cache=True)(_positive_steps)
-    _within = numba.njit(cache=True)(_within)
+    natural_steps = numba.njit(cache=True)(natural_steps)
+    products = numba.njit(cache=True)(products)
+    positive_steps = numba.njit(cache=True)(positive_steps)
+    within = numba.njit(cache=True)(within)
 
 
 class WrenchMaps:
@@ -418,52 +420,11 @@ class WrenchMaps:
     def __call__(self, x: np.ndarray, w: np.ndarray, a: np.ndarray):
         """``(J, K)`` at the state ``x = [q; v]``, reference velocity ``w`` and acceleration ``a`` (new arrays)."""
         count = self._tree["bodies"].size
-        return self.into(_floats(x), _floats(w), _floats(a), np.empty((count, 6, self._n)), np.empty((count, 6, 10)))
+        x, w, a = (np.ascontiguousarray(value, dtype=float) for value in (x, w, a))
+        return self.into(x, w, a, np.empty((count, 6, self._n)), np.empty((count, 6, 10)))
 
     def into(self, x, w, a, J, K):
         """:meth:`__call__` writing into ``J`` and ``K`` (a law's own buffers); returns them. ``x``, ``w``, ``a``
         float arrays (numba compiles once more for another memory layout)."""
         _wrench_maps(*self._arguments, x, w, a, *self._work, J, K)
         return J, K
-
-
-def natural_parameter_step(pi: np.ndarray, y: np.ndarray, step: np.ndarray, max_step: float):
-    """The compiled :func:`acpp_drake.inertial.natural_parameter_step` (the same arguments and results, to
-    rounding): ``(pi+ (B, 10), limited (B,))``; raises ``numpy.linalg.LinAlgError`` for a ``P`` that is not
-    numerically positive definite, as the numpy one does."""
-    step = np.asarray(step, dtype=float)
-    if step.ndim == 0:
-        step = np.full(pi.shape[0], float(step))
-    return _natural_steps(np.ascontiguousarray(pi, dtype=float), np.ascontiguousarray(y, dtype=float), step, float(max_step), *_bases())
-
-
-def _bases():
-    """The pseudo-inertia bases of :mod:`acpp_drake.inertial` (read once: that module imports this one)."""
-    if not _BASES:
-        from acpp_drake import inertial
-
-        _BASES.extend([inertial._BASIS_FLAT, inertial._DUAL_FLAT, np.ascontiguousarray(inertial._BASIS_INVERSE)])
-    return _BASES
-
-
-_BASES: list = []
-
-
-def products(J, K, pi, rows, s, qddot_r, a_hat, tau, gradient):
-    """The compiled ``(tau, gradient)`` of a Slotine-Li law (``_products``) into the given arrays (float
-    arrays)."""
-    _products(J, K, pi, rows, s, qddot_r, a_hat, tau, gradient)
-    return tau, gradient
-
-
-def natural_positive_step(a, gradient, step, max_step: float):
-    """The compiled :func:`acpp_drake.inertial.natural_positive_step`: ``(a+, limited)``."""
-    out, limited = np.empty(a.size), np.empty(a.size, np.bool_)
-    step = np.full(a.size, float(step)) if np.ndim(step) == 0 else _floats(step)
-    _positive_steps(_floats(a), _floats(gradient), step, float(max_step), out, limited)
-    return out, limited
-
-
-def within(values, limits, group: int = 1) -> bool:
-    """Whether every ``|values[k]| <= limits[k // group]`` (False for a NaN), compiled (float arrays)."""
-    return _within(values, limits, group)

@@ -141,14 +141,19 @@ class Payload:
         return SpatialInertia.MakeFromCentralInertia(mass, com, RotationalInertia(*moments))
 
 
+def payload_body(plant: MultibodyPlant) -> str:
+    """The body a :class:`Payload` is welded to by default: the last body (in Drake's body order, which is the
+    order of :class:`~acpp_drake.inertial.InertialRegressor`'s parameters) with a positive mass; the last body
+    when none has one."""
+    massive = [i for i in range(1, plant.num_bodies()) if plant.get_body(BodyIndex(i)).default_mass() > 0]
+    return plant.get_body(BodyIndex(massive[-1] if massive else plant.num_bodies() - 1)).name()
+
+
 def _add_payload(plant: MultibodyPlant, payload: Payload) -> None:
     """Welds ``payload`` to its body (before ``Finalize``), with a visual sphere if the plant has geometry."""
     if not isinstance(payload, Payload):
         raise TypeError(f"payload: expected a models.Payload, got {type(payload).__name__}")
-    name = payload.body
-    if name is None:
-        massive = [i for i in range(1, plant.num_bodies()) if plant.get_body(BodyIndex(i)).default_mass() > 0]
-        name = plant.get_body(BodyIndex(massive[-1] if massive else plant.num_bodies() - 1)).name()
+    name = payload_body(plant) if payload.body is None else payload.body
     if not plant.HasBodyNamed(name):
         raise ValueError(f"payload: the model has no body named {name!r}")
     parent = plant.GetBodyByName(name)

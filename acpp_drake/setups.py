@@ -17,7 +17,7 @@ by the rules here"; the shipped configs state the papers' values explicitly. The
   an estimate at ``beta`` is the projection's kink); it does not look at the true reflected inertia, which
   is what the laws are to find (:func:`initial_rotor_estimate`);
 - **end effector**: the origin of the body farthest from the world in joints (the tip of the longest
-  chain; the last body with mass for a payload) (:func:`tip_body`, :func:`last_massive_body`);
+  chain) (:func:`tip_body`); a payload goes on :func:`acpp_drake.models.payload_body`;
 - **task rows**: the position rows of the tip's Jacobian that are not zero at the working posture (2 for
   a planar arm), at most ``n`` (``n - 1`` for Tee & Yan's law), the largest first (:func:`task_rows`);
 - **null-space torque** (Tee & Yan's experiment): amplitudes ``1e-3`` x the effort limits (the paper's
@@ -90,15 +90,6 @@ def _depths(plant: MultibodyPlant) -> dict[str, tuple[int, int]]:
 def tip_body(model) -> str:
     """The name of the body farthest from the world in joints (the later one in the file on a tie)."""
     depths = _depths(_plant(model))
-    return max(depths, key=depths.get)
-
-
-def last_massive_body(model) -> str:
-    """The farthest body from the world (as :func:`tip_body`) among those with a positive mass."""
-    plant = _plant(model)
-    depths = {name: key for name, key in _depths(plant).items() if plant.GetBodyByName(name).default_mass() > 0}
-    if not depths:
-        raise ValueError("model: no body has a positive mass")
     return max(depths, key=depths.get)
 
 

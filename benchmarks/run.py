@@ -318,7 +318,7 @@ def natural_update_parts(samples: int, rounds: int, backend: str = "drake") -> d
     called alone at new arguments: the regressor's wrench maps and the 7 pseudo-inertia steps."""
     run = full_parameter_run("slotine_li_natural", backend)
     controller = run.make_controller()
-    step = kernels.natural_parameter_step if backend == "numba" else natural_parameter_step
+    compiled = backend == "numba"
     regressor, period = controller.regressor, controller.period
     gain = np.full(regressor.num_bodies, run.parameter_gain)  # gamma_i of every body (all are adapted)
     rng = np.random.default_rng(2)
@@ -334,7 +334,7 @@ def natural_update_parts(samples: int, rounds: int, backend: str = "drake") -> d
         regressor.wrench_maps_at(states[k], velocities[k], accelerations[k])
 
     def pseudo_inertia_steps(i):
-        step(pi, gradients[i % samples], period * gain, controller.max_step)
+        natural_parameter_step(pi, gradients[i % samples], period * gain, controller.max_step, compiled)
 
     costs = interleaved(
         {

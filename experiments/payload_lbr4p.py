@@ -13,7 +13,7 @@ fig3_pseudo_inertia_eigenvalues.png, fig4_min_eig_M_hat.png, config.yaml, logs/*
 replay_<run>.html for the natural link-7 run and PD.
 
 On an arm of your own (``model``), "link 7" stands for the payload's body, the arm's last body with a mass
-(:func:`acpp_drake.setups.last_massive_body`; the run and result names keep ``link7``), and ``center``
+(:func:`acpp_drake.models.payload_body`; the run and result names keep ``link7``), and ``center``
 defaults to the working posture of :mod:`acpp_drake.setups`.
 
     python experiments/payload_lbr4p.py [--config FILE] [--out DIR] [--smoke] [--meshcat]
@@ -141,7 +141,7 @@ def prepare(argv=None):
     if config.saved_log_stride < 1:
         raise ValueError(f"saved_log_stride: must be >= 1, got {config.saved_log_stride}")
     positive_scalar(config.high_gain_factor, "high_gain_factor")
-    body = setups.last_massive_body(config.model)
+    body = models.payload_body(models.make_control_plant(config.model))
     payload = models.Payload(config.payload_mass, tuple(config.payload_center_of_mass), body=body, radius=config.payload_radius)
     with cli.config_keys({"payload.mass": "payload_mass", "payload.center_of_mass": "payload_center_of_mass", "payload.radius": "payload_radius"}):
         payload.spatial_inertia()

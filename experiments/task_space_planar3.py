@@ -116,11 +116,10 @@ class TaskSpaceExperimentConfig:
     smoke_duration: float = 6.0
 
 
-def start_posture(arm: str, config, trajectory: CircleTaskTrajectory) -> np.ndarray:
+def start_posture(plant, arm: dict, config, trajectory: CircleTaskTrajectory) -> np.ndarray:
     """The posture nearest ``q_seed`` (Newton steps on the task with the seed as the null-space target)
-    whose task point is ``start_offset`` outwards of ``x_d(0)``."""
-    plant = models.make_control_plant(arm)
-    kinematics = TaskKinematics(plant, arm_setup(arm)["frame"], arm_setup(arm)["task_rows"])
+    whose task point is ``start_offset`` outwards of ``x_d(0)``; ``arm`` is :func:`arm_setup`'s."""
+    kinematics = TaskKinematics(plant, arm["frame"], arm["task_rows"])
     context = plant.CreateDefaultContext()
     m = kinematics.num_task
     x_d0 = trajectory.GetOutputPort("desired_task_trajectory").Eval(trajectory.CreateDefaultContext())[:m]
@@ -172,7 +171,7 @@ def prepare(argv=None):
     circle = dict(center=tuple(config.circle_center), radius=config.circle_radius, angular_frequency=config.circle_angular_frequency, axes=axes)
     with cli.config_keys({"center": "circle_center", "radius": "circle_radius", "angular_frequency": "circle_angular_frequency", "axes": "circle_axes"}):
         trajectory = CircleTaskTrajectory(circle["center"], circle["radius"], circle["angular_frequency"], axes=axes)
-    q0 = tuple(float(v) for v in start_posture(config.model, config, trajectory))
+    q0 = tuple(float(v) for v in start_posture(plant, arm, config, trajectory))
     common = dict(
         model=config.model, frame=arm["frame"], task_rows=arm["task_rows"], q0=q0, duration=config.duration,
         period=config.period, effort_limits=config.effort_limits, log_period=config.log_period, accuracy=config.accuracy, **circle,
@@ -290,7 +289,7 @@ def execute(prepared) -> None:
     (out / "logs").mkdir(exist_ok=True)
     for name, run_logs in saved.items():
         np.savez_compressed(out / "logs" / f"{name}.npz", **run_logs)
-    true_masses = [true_pi[10 * regressor.body_names().index(body)] for body in arm["bodies"]]
+    true_masses = {body: true_pi[10 * regressor.body_names().index(body)] for body in arm["bodies"]}
     figures(saved, names, m, config, out, true_masses, TaskKinematics(plant, arm["frame"], arm["task_rows"]))
     cli.write_json(results, out / "results.json")
     dump_config(config, out / "config.yaml")
@@ -339,9 +338,9 @@ def figures(saved, names, m, config, out, true_masses, kinematics: TaskKinematic
     axes[0].set_title("estimated mass matrix along the run")
     axes[0].legend(fontsize=8)
     masses = natural["inertial_parameter_estimate"][:, ::10]
-    for b, color in zip(range(masses.shape[1]), plt.rcParams["axes.prop_cycle"].by_key()["color"] * 2):
-        axes[1].plot(natural["t"], masses[:, b], color=color, label=f"{arm_setup(config.model)['bodies'][b]} mass", lw=1)
-        axes[1].axhline(true_masses[b], color=color, ls="--", lw=0.8)
+    for b, ((body, mass), color) in enumerate(zip(true_masses.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"] * 2)):
+        axes[1].plot(natural["t"], masses[:, b], color=color, label=f"{body} mass", lw=1)
+        axes[1].axhline(mass, color=color, ls="--", lw=0.8)
     axes[1].set_xlabel("t [s]")
     axes[1].set_ylabel("m_hat [kg]")
     axes[1].set_title("slotine_li_natural: link masses (dashed: true)")

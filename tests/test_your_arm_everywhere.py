@@ -48,7 +48,7 @@ def test_initial_estimate_is_beta_plus_a_tenth_of_the_link_inertia():
 
 
 def test_tip_task_rows_and_circle():
-    assert setups.tip_body(ARM4) == "arm4_tool" and setups.last_massive_body(ARM4) == "arm4_link_4"
+    assert setups.tip_body(ARM4) == "arm4_tool" and models.payload_body(models.make_control_plant(ARM4)) == "arm4_link_4"
     assert setups.tip_body("planar3") == "planar3_tip" and setups.task_rows("planar3") == (0, 1)
     assert setups.task_rows(ARM4) == (0, 1, 2) and len(setups.task_rows(ARM4, most=2)) == 2
     plant = models.make_control_plant(ARM4)

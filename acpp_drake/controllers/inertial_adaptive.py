@@ -263,9 +263,7 @@ class SlotineLiAdaptation:
         n = self._n = plant.num_velocities()
         self._regressor = InertialRegressor(plant, backend=backend)
         # The compiled products and steps with the compiled regressor (the same numbers to rounding).
-        fast = self._regressor.backend == "numba"
-        self._natural_step = kernels.natural_parameter_step if fast else natural_parameter_step
-        self._positive_step = kernels.natural_positive_step if fast else natural_positive_step
+        self._compiled = self._regressor.backend == "numba"
         self._rule, self._period, self._adapt = rule, period, adapt
         self._start = validation.nonnegative_scalar(adaptation_start, "adaptation_start")
         self._owner_name = system.get_name  # read at an error: runs rename their controllers after construction
@@ -274,8 +272,7 @@ class SlotineLiAdaptation:
         self._columns = np.array([10 * b + k for b in self._adapted for k in range(10)], dtype=int)
         contiguous = count > 0 and self._adapted == list(range(self._adapted[0], self._adapted[-1] + 1))
         self._adapted_rows = slice(self._adapted[0], self._adapted[-1] + 1) if contiguous else self._adapted  # a view when it can
-        self._buffers = None  # the compiled path's J, K, tau and gradient, written at every update
-        if fast:
+        if self._compiled:  # the compiled path's J, K, tau and gradient, written at every update
             self._rows = np.array(self._adapted, dtype=np.int64)
             bodies_count = self._regressor.num_bodies
             self._buffers = (np.empty((bodies_count, 6, n)), np.empty((bodies_count, 6, 10)), np.empty(n), np.empty((count, 10)))
@@ -412,9 +409,9 @@ class SlotineLiAdaptation:
             pi = self._pi.copy()
             pi[self._columns] = pi_hat
         rows = self._adapted_rows
-        if self._buffers is not None:  # compiled: the same products (below) in one call
+        if self._compiled:  # the same products (below) in one call
             J, K, tau, gradient = self._buffers
-            self._regressor._fast.into(x, qdot_r, qddot_r, J, K)
+            self._regressor.wrench_maps_into(x, qdot_r, qddot_r, J, K)
             kernels.products(J, K, pi.reshape(-1, 10), self._rows, s, qddot_r, a_hat, tau, gradient)
             tau = tau.copy()
         else:
@@ -448,15 +445,15 @@ class SlotineLiAdaptation:
         pi_next = pi_hat
         if self._adapted:
             try:
-                pi_next, bodies_limited = self._natural_step(pi_hat.reshape(-1, 10), gradient, T * self._gain, self._max_step)
+                pi_next, bodies_limited = natural_parameter_step(pi_hat.reshape(-1, 10), gradient, T * self._gain, self._max_step, self._compiled)
             except np.linalg.LinAlgError:  # exact arithmetic keeps P positive definite; rounding cannot past cond ~1e16
                 self._raise_collapsed(context, pi_hat)
             pi_next, projected = self._project(pi_next.reshape(-1))
             limited += np.count_nonzero(projected | bodies_limited)
         a_next = a_hat
         if self._adapt_rotor:
-            a_next, rotors_limited = self._positive_step(
-                a_hat, rotor_gradient, T * self._rotor_gain * self._rotor_scale, self._max_step
+            a_next, rotors_limited = natural_positive_step(
+                a_hat, rotor_gradient, T * self._rotor_gain * self._rotor_scale, self._max_step, self._compiled
             )
             if self._rotor_bounds is not None:
                 clipped = np.clip(a_next, *self._rotor_bounds)
@@ -486,9 +483,8 @@ class SlotineLiAdaptation:
 
     def _guard(self, context, pi_next, a_next) -> None:
         """Raises when an estimate is non-finite or beyond :data:`DIVERGENCE_FACTOR` times its model scale."""
-        if self._buffers is not None:
-            if kernels.within(a_next, self._rotor_limit) and kernels.within(pi_next, self._parameter_limit, 10):
-                return
+        if self._compiled and kernels.within(a_next, self._rotor_limit, 1) and kernels.within(pi_next, self._parameter_limit, 10):
+            return
         sizes = np.abs(pi_next.reshape(-1, 10)).max(axis=1, initial=0.0)
         rotors_ok = np.all(np.abs(a_next) <= self._rotor_limit)  # False for NaN too
         bodies_ok = np.all(sizes <= self._parameter_limit)
