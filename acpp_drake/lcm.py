@@ -66,7 +66,6 @@ from pydrake.manipulation import (
     IiwaCommandSender,
     IiwaControlMode,
     IiwaDriver,
-    IiwaStatusReceiver,
     IiwaStatusSender,
     SimIiwaDriver,
     kIiwaLcmStatusPeriod,
@@ -85,11 +84,8 @@ from pydrake.systems.framework import (
 )
 from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem, LcmSubscriberSystem
 from pydrake.systems.primitives import (
-    Adder,
     Demultiplexer,
-    Gain,
     LogVectorOutput,
-    Multiplexer,
     Saturation,
     VectorLogSink,
     ZeroOrderHold,
@@ -97,7 +93,9 @@ from pydrake.systems.primitives import (
 
 from acpp_drake import models, validation
 from acpp_drake.diagrams import log_outputs, read_logs
+from acpp_drake.lossy_link import LinkFaults, LossyStatusPublisher
 from acpp_drake.plant_effects import MeasuredState, PlantEffects, apply_damping, effort_limits
+from acpp_drake.safety import CommandGuard, Fault, RawBytesSerializer, StatusChecks, StatusGuard, parking_switch
 from acpp_drake.trajectories import JointTrajectorySource
 
 STATUS_CHANNEL = "IIWA_STATUS"
@@ -128,8 +126,8 @@ class StatusWatchdog(LeafSystem):
         - actuation
         - tripped
 
-    ``status_time`` is the time stamp of the newest status [s] (``IiwaStatusReceiver``'s ``time_measured``,
-    the message's ``utime``): a status is new when its stamp differs from the last one seen, so a driver
+    ``status_time`` is the time stamp of the newest status [s] (the :class:`~acpp_drake.safety.StatusGuard`'s
+    ``status_time``: the ``utime`` of the newest status that passed its checks): a status is new when its stamp differs from the last one seen, so a driver
     that repeats a stale message counts as stopped. The stamp is the driver's clock and is only compared with
     itself; ages are measured on the controller's clock. The periodic update at ``t_k = k T`` (the law's
     period, simultaneous with the law's update) notes the time a new status was first seen and trips when
@@ -224,17 +222,19 @@ class LcmController(Diagram):
         - estimated_state
         - desired_state
         - watchdog_tripped
+        - fault
         - (every other vector output of the law, under its name, e.g. actuator_inertia_estimate)
 
-    ``command`` is the torque sent (``clip(torque) - g(q_s)``, zero once the watchdog trips), ``torque`` the
-    law's ``actuation``, ``estimated_state`` the ``[q; v]`` of the newest status (measured position,
-    estimated velocity). Holds an ``LcmInterfaceSystem`` on its ``lcm``, so that it receives messages
+    ``command`` is the torque sent (``clip(torque) - g(q_s)``, rate limited if asked, zero on a fault or
+    once the watchdog trips), ``torque`` the law's ``actuation``, ``estimated_state`` the ``[q; v]`` of the
+    newest status that passed the checks (measured position, estimated velocity), ``fault`` 1 while a fault
+    forces the command to zero (:class:`~acpp_drake.safety.CommandGuard`). Holds an ``LcmInterfaceSystem`` on its ``lcm``, so that it receives messages
     while it is simulated, alone or in a larger diagram. Keeps the law, its control plant and the gravity
     model referenced.
     """
 
     def __init__(self, controller, lcm, desired, model, watchdog_timeout, effort_limits_option, status_wait,
-                 status_channel, command_channel):  # fmt: skip
+                 status_channel, command_channel, checks, torque_rate_limit):  # fmt: skip
         super().__init__()
         self.law = controller
         self.period = _law_period(controller)
@@ -261,43 +261,35 @@ class LcmController(Diagram):
         builder.AddNamedSystem("lcm_interface", LcmInterfaceSystem(lcm))
         subscriber = builder.AddNamedSystem(
             "status_subscriber",
-            LcmSubscriberSystem.Make(
-                status_channel, lcmt_iiwa_status, lcm, use_cpp_serializer=True,
-                wait_for_message_on_initialization_timeout=status_wait,
-            ),
-        )  # fmt: skip
+            LcmSubscriberSystem(status_channel, RawBytesSerializer(), lcm, wait_for_message_on_initialization_timeout=status_wait),
+        )
         self.status_subscriber = subscriber
-        receiver = builder.AddNamedSystem("status_receiver", IiwaStatusReceiver(n))
-        builder.Connect(subscriber.get_output_port(), receiver.get_input_port())
-        state = builder.AddNamedSystem("measured_state", Multiplexer([n, n]))
-        builder.Connect(receiver.GetOutputPort("position_measured"), state.get_input_port(0))
-        builder.Connect(receiver.GetOutputPort("velocity_estimated"), state.get_input_port(1))
+        self.status_guard = builder.AddSystem(StatusGuard(gravity_plant, self.period, checks, status_channel))
+        builder.Connect(subscriber.get_output_port(), self.status_guard.GetInputPort("status"))
+        source = builder.AddNamedSystem("desired", desired)
+        law_state, _ = parking_switch(builder, self.status_guard, source.GetOutputPort("desired_state"))
+        state = self.status_guard.GetOutputPort("measured_state")
 
         builder.AddSystem(controller)
-        builder.Connect(state.get_output_port(), controller.GetInputPort("estimated_state"))
-        source = builder.AddNamedSystem("desired", desired)
+        builder.Connect(law_state, controller.GetInputPort("estimated_state"))
         builder.Connect(source.GetOutputPort("desired_state"), controller.GetInputPort("desired_state"))
         if controller.HasInputPort("desired_acceleration"):
             builder.Connect(source.GetOutputPort("desired_acceleration"), controller.GetInputPort("desired_acceleration"))
 
         # tau_command = clip(tau_law) - g(q_s), g sampled at t_k from the same status as the law.
-        clip = builder.AddNamedSystem("effort_limits", Saturation(-self.effort_limits, self.effort_limits))
-        builder.Connect(controller.GetOutputPort("actuation"), clip.get_input_port())
         gravity = builder.AddNamedSystem(
             "driver_gravity", InverseDynamics(gravity_plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation)
         )
-        builder.Connect(state.get_output_port(), gravity.get_input_port_estimated_state())
+        builder.Connect(state, gravity.get_input_port_estimated_state())
         held_gravity = builder.AddNamedSystem("sampled_gravity", ZeroOrderHold(self.period, n))
         builder.Connect(gravity.get_output_port_generalized_force(), held_gravity.get_input_port())
-        minus = builder.AddNamedSystem("minus_gravity", Gain(-1.0, n))
-        builder.Connect(held_gravity.get_output_port(), minus.get_input_port())
-        total = builder.AddNamedSystem("command_torque", Adder(2, n))
-        builder.Connect(clip.get_output_port(), total.get_input_port(0))
-        builder.Connect(minus.get_output_port(), total.get_input_port(1))
-
+        self.command_guard = builder.AddSystem(CommandGuard(self.effort_limits, self.period, torque_rate_limit))
+        builder.Connect(controller.GetOutputPort("actuation"), self.command_guard.GetInputPort("torque"))
+        builder.Connect(held_gravity.get_output_port(), self.command_guard.GetInputPort("gravity"))
+        builder.Connect(self.status_guard.GetOutputPort("fault"), self.command_guard.GetInputPort("status_fault"))
         self.watchdog = builder.AddSystem(StatusWatchdog(n, self.period, watchdog_timeout, status_channel))
-        builder.Connect(receiver.GetOutputPort("time_measured"), self.watchdog.GetInputPort("status_time"))
-        builder.Connect(total.get_output_port(), self.watchdog.GetInputPort("torque"))
+        builder.Connect(self.status_guard.GetOutputPort("status_time"), self.watchdog.GetInputPort("status_time"))
+        builder.Connect(self.command_guard.GetOutputPort("command"), self.watchdog.GetInputPort("torque"))
         sender = builder.AddNamedSystem("command_sender", IiwaCommandSender(n, IiwaControlMode.kTorqueOnly))
         builder.Connect(self.watchdog.GetOutputPort("actuation"), sender.GetInputPort("torque"))
         publisher = builder.AddNamedSystem(
@@ -311,9 +303,10 @@ class LcmController(Diagram):
 
         builder.ExportOutput(self.watchdog.GetOutputPort("actuation"), "command")
         builder.ExportOutput(controller.GetOutputPort("actuation"), "torque")
-        builder.ExportOutput(state.get_output_port(), "estimated_state")
+        builder.ExportOutput(state, "estimated_state")
         builder.ExportOutput(source.GetOutputPort("desired_state"), "desired_state")
         builder.ExportOutput(self.watchdog.GetOutputPort("tripped"), "watchdog_tripped")
+        builder.ExportOutput(self.command_guard.GetOutputPort("fault"), "fault")
         for index in range(controller.num_output_ports()):
             port = controller.get_output_port(index)
             if port.get_name() != "actuation" and port.get_data_type() == PortDataType.kVectorValued:
@@ -328,6 +321,19 @@ class LcmController(Diagram):
     def watchdog_report(self, root_context: Context) -> dict:
         """The watchdog's :meth:`StatusWatchdog.report` in the Context of the diagram holding this controller."""
         return self.watchdog.report(self.watchdog.GetMyContextFromRoot(root_context))
+
+    def faults(self, root_context: Context) -> list[Fault]:
+        """The latched faults (:mod:`acpp_drake.safety`), in the Context of the diagram holding this
+        controller: the status guard's, then the command guard's; empty if none."""
+        faults = [
+            self.status_guard.fault(self.status_guard.GetMyContextFromRoot(root_context)),
+            self.command_guard.fault(self.command_guard.GetMyContextFromRoot(root_context)),
+        ]
+        return [fault for fault in faults if fault is not None]
+
+    def rate_limited_samples(self, root_context: Context) -> int:
+        """How many periods' commands the torque rate limit changed (0 without a limit)."""
+        return self.command_guard.rate_limited_samples(self.command_guard.GetMyContextFromRoot(root_context))
 
 
 def _law_period(controller) -> float:
@@ -348,18 +354,23 @@ def build_lcm_controller(
     status_wait: float = 10.0,
     status_channel: str = STATUS_CHANNEL,
     command_channel: str = COMMAND_CHANNEL,
+    checks: StatusChecks | None = None,
+    torque_rate_limit: float | tuple[float, ...] | None = None,
 ) -> LcmController:
     """The joint-space ``controller`` on Drake's iiwa LCM interface, as one Diagram (:class:`LcmController`).
 
-    ``lcmt_iiwa_status`` on ``status_channel`` -> ``IiwaStatusReceiver`` -> ``[q; v]`` (measured position,
+    ``lcmt_iiwa_status`` on ``status_channel`` -> the :class:`~acpp_drake.safety.StatusGuard` (``checks``, a
+    :class:`~acpp_drake.safety.StatusChecks`; default its defaults) -> ``[q; v]`` (measured position,
     estimated velocity) into ``controller``'s ``estimated_state``; ``desired`` (a set-point vector, a Drake
     ``Trajectory`` of ``q_d(t)``, or a System with outputs ``desired_state`` and ``desired_acceleration``)
     into its ``desired_state`` (and ``desired_acceleration``, if it has one); its ``actuation``, clipped at
     ``effort_limits`` (True: the model file's; or one limit per joint [N m]), minus the driver's gravity
     compensation ``g(q)`` (links of ``model``, sampled with the law at its period), through the
-    :class:`StatusWatchdog` (``watchdog_timeout`` [s], > the law's period and the 5 ms status period), ``IiwaCommandSender`` in
-    ``kTorqueOnly`` mode and an ``LcmPublisherSystem`` on ``command_channel`` at the law's period, :data:`PHASE`
-    after each sample: the command leaves as soon as it is computed.
+    :class:`~acpp_drake.safety.CommandGuard` (zero on a fault, ``torque_rate_limit`` [N m/s] per joint or
+    None, the message clipped at the effort limits), the :class:`StatusWatchdog` (``watchdog_timeout`` [s],
+    > the law's period and the 5 ms status period), ``IiwaCommandSender`` in ``kTorqueOnly`` mode and an
+    ``LcmPublisherSystem`` on ``command_channel`` at the law's period, :data:`PHASE` after each sample: the
+    command leaves as soon as it is computed. :meth:`LcmController.faults` lists the latched faults.
 
     ``controller`` is any sampled joint-space law of the library (``estimated_state``, ``desired_state``,
     optionally ``desired_acceleration`` in, ``actuation`` out, a ``period``), Python or compiled
@@ -392,6 +403,7 @@ def build_lcm_controller(
     return LcmController(
         controller, _check_lcm(lcm), desired, model, watchdog_timeout, effort_limits, status_wait,
         _check_channel(status_channel, "status_channel"), _check_channel(command_channel, "command_channel"),
+        StatusChecks() if checks is None else checks, torque_rate_limit,
     )  # fmt: skip
 
 
@@ -413,7 +425,7 @@ class LcmStation(Diagram):
     driver applies, ``damping`` the joint damping its Context needs (:func:`apply_damping`), or None.
     """
 
-    def __init__(self, model, lcm, status_period, effects, status_channel, command_channel, plant_options):
+    def __init__(self, model, lcm, status_period, effects, status_channel, command_channel, plant_options, link_faults):
         super().__init__()
         self.model = str(model)
         self.lcm = lcm
@@ -459,7 +471,15 @@ class LcmStation(Diagram):
         builder.Connect(subscriber.get_output_port(), receiver.GetInputPort("lcmt_iiwa_command"))
         builder.Connect(receiver.GetOutputPort("torque"), driver.GetInputPort("torque"))
 
-        sender = builder.AddNamedSystem("status_sender", IiwaStatusSender(n))
+        if link_faults is None:
+            sender = builder.AddNamedSystem("status_sender", IiwaStatusSender(n))
+        else:
+            if not isinstance(link_faults, LinkFaults):
+                raise TypeError(f"link_faults: expected a LinkFaults, got {type(link_faults).__name__}")
+            sender = builder.AddSystem(LossyStatusPublisher(
+                n, lcm, status_channel, self.status_period, PHASE, link_faults, driver_model.GetPositionUpperLimits(),
+                driver_model.GetVelocityUpperLimits(),
+            ))  # fmt: skip
         position, velocity = driver.GetOutputPort("position_measured"), driver.GetOutputPort("velocity_estimated")
         if effects is not None and effects.measures:  # noise and quantisation drawn per status message
             sensor = builder.AddSystem(MeasuredState(plant.num_positions(), n, self.status_period, effects))
@@ -473,14 +493,18 @@ class LcmStation(Diagram):
         builder.Connect(applied, sender.GetInputPort("torque_commanded"))
         builder.Connect(applied, sender.GetInputPort("torque_measured"))
         builder.Connect(driver.GetOutputPort("torque_external"), sender.GetInputPort("torque_external"))
-        self.status_publisher = builder.AddNamedSystem(
-            "status_publisher",
-            LcmPublisherSystem.Make(
-                status_channel, lcmt_iiwa_status, lcm, publish_period=self.status_period, use_cpp_serializer=True,
-                publish_offset=self.status_period + PHASE,
-            ),
-        )  # fmt: skip
-        builder.Connect(sender.get_output_port(), self.status_publisher.get_input_port())
+        if link_faults is None:
+            self.status_publisher = builder.AddNamedSystem(
+                "status_publisher",
+                LcmPublisherSystem.Make(
+                    status_channel, lcmt_iiwa_status, lcm, publish_period=self.status_period, use_cpp_serializer=True,
+                    publish_offset=self.status_period + PHASE,
+                ),
+            )  # fmt: skip
+            builder.Connect(sender.get_output_port(), self.status_publisher.get_input_port())
+        else:
+            self.status_publisher = sender
+        self.link = None if link_faults is None else sender
 
         builder.ExportOutput(plant.get_state_output_port(), "state")
         builder.ExportOutput(applied, "applied_torque")
@@ -521,6 +545,7 @@ def build_lcm_station(
     effects: PlantEffects | None = None,
     status_channel: str = STATUS_CHANNEL,
     command_channel: str = COMMAND_CHANNEL,
+    link_faults: LinkFaults | None = None,
 ) -> LcmStation:
     """The stand-in for the arm's driver, as one Diagram (:class:`LcmStation`).
 
@@ -537,12 +562,17 @@ def build_lcm_station(
     the driver's limits (True or False keep the file's: the driver always limits); ``damping`` is set in the
     plant's Context by :meth:`LcmStation.prepare`; noise and quantisation of the status's measured
     position and velocity are drawn per status message; ``delay`` is refused (the LCM loop has one already).
+
+    ``link_faults`` (a :class:`~acpp_drake.lossy_link.LinkFaults`, seeded): the statuses go through a lossy
+    link (:class:`~acpp_drake.lossy_link.LossyStatusPublisher`: dropped, duplicated, reordered, delayed,
+    corrupted, an outage); ``LcmStation.link`` is that publisher (None without faults). With a perfect link
+    the bytes on the bus are those of Drake's ``IiwaStatusSender``.
     """
     return LcmStation(
         model, _check_lcm(lcm), status_period, effects, _check_channel(status_channel, "status_channel"),
         _check_channel(command_channel, "command_channel"),
         dict(actuator_set=actuator_set, reflected_inertia_scale=reflected_inertia_scale, payload=payload,
-             mass_scale=true_mass_scale, inertia_scale=true_inertia_scale),
+             mass_scale=true_mass_scale, inertia_scale=true_inertia_scale), link_faults,
     )  # fmt: skip
 
 
@@ -687,13 +717,18 @@ def build_lcm_loop(
 @dataclass
 class LcmRun:
     """What :func:`simulate_lcm_loop` returns: the logs (as :func:`acpp_drake.diagrams.simulate` returns
-    them), the message counts, the watchdog's report, and the wall-clock figures."""
+    them), the message counts, the watchdog's report, the latched faults (:meth:`LcmController.faults`),
+    the periods the torque rate limit changed, what the lossy link did to the statuses (its ``fates``, or
+    None), and the wall-clock figures."""
 
     logs: dict[str, np.ndarray]
     messages_published: dict[str, int]
     messages_received: dict[str, int]
     decode_errors: dict[str, int]
     watchdog: dict
+    faults: list[Fault]
+    rate_limited_samples: int
+    link_fates: dict | None
     wall_time: float
     realtime_rate: float
     command_lateness: np.ndarray
@@ -747,6 +782,9 @@ def simulate_lcm_loop(
         },
         decode_errors={channel: len(errors) for channel, errors in loop.tap.errors.items()},
         watchdog=loop.controller.watchdog_report(context),
+        faults=loop.controller.faults(context),
+        rate_limited_samples=loop.controller.rate_limited_samples(context),
+        link_fates=None if loop.station.link is None else dict(loop.station.link.fates),
         wall_time=wall,
         realtime_rate=rate,
         command_lateness=lateness,
