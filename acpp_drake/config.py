@@ -1,4 +1,5 @@
-"""Experiment configs: flat dataclasses read from YAML with every key checked by name and type."""
+"""Experiment configs: dataclasses read from YAML with every key checked by name and type (a field whose type
+is a dataclass is a nested mapping, checked the same way)."""
 
 import dataclasses
 import types
@@ -87,6 +88,14 @@ def _convert(key: str, value, annotation):
         if not isinstance(value, annotation):
             raise TypeError(f"config key '{key}': expected {annotation.__name__}, got {_describe(value)}")
         return value
+    if dataclasses.is_dataclass(annotation):  # a nested mapping: every key checked as the top level's
+        if not isinstance(value, dict):
+            raise TypeError(f"config key '{key}': expected a mapping of {annotation.__name__}'s keys, got {_describe(value)}")
+        hints, fields = typing.get_type_hints(annotation), {f.name for f in dataclasses.fields(annotation)}
+        unknown = sorted(set(value) - fields)
+        if unknown:
+            raise ValueError(f"config key '{key}': unknown key(s) {unknown}; known keys: {sorted(fields)}")
+        return annotation(**{name: _convert(f"{key}.{name}", entry, hints[name]) for name, entry in value.items()})
     raise TypeError(f"config key '{key}': unsupported field type {annotation}")
 
 

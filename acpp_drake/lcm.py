@@ -54,6 +54,7 @@ from __future__ import annotations
 import contextlib
 import gc
 import logging
+import struct
 import time
 from dataclasses import dataclass, field
 from typing import Iterator
@@ -93,9 +94,9 @@ from pydrake.systems.primitives import (
 
 from acpp_drake import models, validation
 from acpp_drake.diagrams import log_outputs, read_logs
-from acpp_drake.lossy_link import LinkFaults, LossyStatusPublisher
+from acpp_drake.lossy_link import FATES, LinkFaults, LossyStatusPublisher
 from acpp_drake.plant_effects import MeasuredState, PlantEffects, apply_damping, effort_limits
-from acpp_drake.safety import CommandGuard, Fault, RawBytesSerializer, StatusChecks, StatusGuard, parking_switch
+from acpp_drake.safety import FAULT_KINDS, CommandGuard, Fault, RawBytesSerializer, StatusChecks, StatusGuard, parking_switch
 from acpp_drake.trajectories import JointTrajectorySource
 
 STATUS_CHANNEL = "IIWA_STATUS"
@@ -155,7 +156,9 @@ class StatusWatchdog(LeafSystem):
         self._status_time = self.DeclareVectorInputPort("status_time", 1)
         self._torque = self.DeclareVectorInputPort("torque", num_actuators)
         self._state = self.DeclareDiscreteState(4)
-        self.DeclareVectorOutputPort("actuation", num_actuators, self._actuation, {self.all_sources_ticket()})
+        self.DeclareVectorOutputPort(
+            "actuation", num_actuators, self._actuation, {self.input_port_ticket(self._torque.get_index()), self.discrete_state_ticket(self._state)}
+        )
         self.DeclareVectorOutputPort("tripped", 1, self._tripped, {self.discrete_state_ticket(self._state)})
         self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
@@ -223,12 +226,15 @@ class LcmController(Diagram):
         - desired_state
         - watchdog_tripped
         - fault
+        - sampled_gravity
         - (every other vector output of the law, under its name, e.g. actuator_inertia_estimate)
 
     ``command`` is the torque sent (``clip(torque) - g(q_s)``, rate limited if asked, zero on a fault or
     once the watchdog trips), ``torque`` the law's ``actuation``, ``estimated_state`` the ``[q; v]`` of the
     newest status that passed the checks (measured position, estimated velocity), ``fault`` 1 while a fault
-    forces the command to zero (:class:`~acpp_drake.safety.CommandGuard`). Holds an ``LcmInterfaceSystem`` on its ``lcm``, so that it receives messages
+    forces the command to zero (:class:`~acpp_drake.safety.CommandGuard`), ``sampled_gravity`` the driver's
+    ``g(q_s)`` the command was formed with (``command + sampled_gravity`` is the torque asked of the arm,
+    within the effort limits). Holds an ``LcmInterfaceSystem`` on its ``lcm``, so that it receives messages
     while it is simulated, alone or in a larger diagram. Keeps the law, its control plant and the gravity
     model referenced.
     """
@@ -307,6 +313,7 @@ class LcmController(Diagram):
         builder.ExportOutput(source.GetOutputPort("desired_state"), "desired_state")
         builder.ExportOutput(self.watchdog.GetOutputPort("tripped"), "watchdog_tripped")
         builder.ExportOutput(self.command_guard.GetOutputPort("fault"), "fault")
+        builder.ExportOutput(held_gravity.get_output_port(), "sampled_gravity")
         for index in range(controller.num_output_ports()):
             port = controller.get_output_port(index)
             if port.get_name() != "actuation" and port.get_data_type() == PortDataType.kVectorValued:
@@ -590,23 +597,42 @@ class LcmTap:
     LCM, like ``lcm-spy``: the bus's own count of what was published, independent of the systems that
     receive it. ``messages[channel]`` lists each decoded :class:`Message` (status: ``[q; v]`` measured;
     command: the torques), ``errors[channel]`` the messages that failed to decode or had the wrong size.
-    The handlers run when the LCM is handled (in a Simulator: by its ``LcmInterfaceSystem``, once per step).
+    The handlers run when the LCM is handled (in a Simulator: by its ``LcmInterfaceSystem``, once per step)
+    and only note the bytes and the wall time: a message is decoded when ``messages`` or ``errors`` is read,
+    so that the tap costs a loop almost nothing.
     """
 
     def __init__(self, lcm: DrakeLcmInterface, num_joints: int, status_channel: str = STATUS_CHANNEL, command_channel: str = COMMAND_CHANNEL):
         self.num_joints = num_joints
         self.status_channel, self.command_channel = status_channel, command_channel
-        self.messages: dict[str, list[Message]] = {status_channel: [], command_channel: []}
-        self.errors: dict[str, list[str]] = {status_channel: [], command_channel: []}
-        lcm.Subscribe(status_channel, lambda data: self._handle(status_channel, lcmt_iiwa_status, data))
-        lcm.Subscribe(command_channel, lambda data: self._handle(command_channel, lcmt_iiwa_command, data))
+        self._kinds = {status_channel: lcmt_iiwa_status, command_channel: lcmt_iiwa_command}
+        self._raw: dict[str, list[tuple[float, bytes]]] = {status_channel: [], command_channel: []}
+        self._messages: dict[str, list[Message]] = {status_channel: [], command_channel: []}
+        self._errors: dict[str, list[str]] = {status_channel: [], command_channel: []}
+        for channel in self._kinds:
+            lcm.Subscribe(channel, lambda data, channel=channel: self._raw[channel].append((time.perf_counter(), data)))
 
-    def _handle(self, channel: str, kind, data: bytes) -> None:
-        wall = time.perf_counter()
+    def _decode(self) -> None:
+        for channel, raw in self._raw.items():
+            for wall, data in raw:
+                self._decode_one(channel, self._kinds[channel], wall, data)
+            raw.clear()
+
+    @property
+    def messages(self) -> dict[str, list[Message]]:
+        self._decode()
+        return self._messages
+
+    @property
+    def errors(self) -> dict[str, list[str]]:
+        self._decode()
+        return self._errors
+
+    def _decode_one(self, channel: str, kind, wall: float, data: bytes) -> None:
         try:
             message = kind.decode(data)
-        except (ValueError, IndexError, OSError) as error:  # lcm-gen's decoders raise these on bad bytes
-            self.errors[channel].append(f"{type(error).__name__}: {error}")
+        except (ValueError, IndexError, OSError, struct.error) as error:  # lcm-gen's decoders raise these on bad bytes
+            self._errors[channel].append(f"{type(error).__name__}: {error}")
             return
         n = self.num_joints
         if kind is lcmt_iiwa_status:
@@ -616,12 +642,13 @@ class LcmTap:
             ok = message.num_torques == n and message.num_joints == 0 and len(message.joint_torque) == n
             values = np.array(message.joint_torque) if ok else None
         if not ok or not np.all(np.isfinite(values)):
-            self.errors[channel].append(f"malformed message at utime {message.utime}")
+            self._errors[channel].append(f"malformed message at utime {message.utime}")
             return
-        self.messages[channel].append(Message(message.utime * 1e-6, wall, values))
+        self._messages[channel].append(Message(message.utime * 1e-6, wall, values))
 
     def counts(self) -> dict[str, int]:
-        return {channel: len(messages) for channel, messages in self.messages.items()}
+        """The number of messages seen per channel (decoded or not)."""
+        return {channel: len(self._messages[channel]) + len(self._errors[channel]) + len(raw) for channel, raw in self._raw.items()}
 
 
 def status_message(q, v, utime: int) -> bytes:
@@ -790,3 +817,52 @@ def simulate_lcm_loop(
         command_lateness=lateness,
         command_intervals=intervals,
     )
+
+
+@dataclass(frozen=True)
+class LcmLoopRun:
+    """One run of the LCM loop as a spec :func:`acpp_drake.runs.execute_all` runs on processes or Dask.
+
+    ``law`` (a :class:`~acpp_drake.runs.JointSpaceRun`) gives the law (its ``make_controller``) and the task:
+    ``q0``, ``q_d``, ``duration``, ``model``, the true plant's ``actuator_set`` and ``reflected_inertia_scale``,
+    the integration ``accuracy``. ``link_faults``: the station's lossy link; ``controller_options``: the
+    other keyword arguments of :func:`build_lcm_controller` (``checks``, ``torque_rate_limit``,
+    ``watchdog_timeout``, ...), as ``(name, value)`` pairs. :meth:`execute` returns the loop's logs
+    (:func:`build_lcm_loop`'s loggers) and, as arrays, the run's outcome: ``faults`` (one row per latched
+    fault: kind index in :data:`acpp_drake.safety.FAULT_KINDS`, time, stamp or NaN, joint or 0, value),
+    ``watchdog`` (``[tripped, trip time or NaN]``), ``rate_limited_samples``, ``messages`` (statuses
+    published, statuses received, commands published), ``link_fates`` (the lossy link's ``fates`` in
+    :data:`acpp_drake.lossy_link.FATES` order; zeros without faults).
+    """
+
+    name: str
+    law: object
+    link_faults: LinkFaults | None = None
+    controller_options: tuple = ()
+
+    def execute(self) -> dict[str, np.ndarray]:
+        law = self.law
+        loop = build_lcm_loop(
+            law.make_controller(), np.array(law.q_d),
+            station_options=dict(actuator_set=law.actuator_set, reflected_inertia_scale=law.reflected_inertia_scale,
+                                 link_faults=self.link_faults),
+            **{"model": law.model, **dict(self.controller_options)},
+        )  # fmt: skip
+        run = simulate_lcm_loop(loop, np.array(law.q0), law.duration, accuracy=law.accuracy)
+        logs = dict(run.logs)
+        logs["faults"] = np.array(
+            [[FAULT_KINDS.index(f.kind), f.time, np.nan if f.stamp is None else f.stamp, f.joint or 0, f.value] for f in run.faults]
+        ).reshape(-1, 5)  # fmt: skip
+        logs["watchdog"] = np.array([float(run.watchdog["tripped"]), np.nan if run.watchdog["trip_time"] is None else run.watchdog["trip_time"]])
+        logs["rate_limited_samples"] = np.array(run.rate_limited_samples)
+        logs["messages"] = np.array([
+            run.messages_published[loop.station.status_channel], run.messages_received[loop.station.status_channel],
+            run.messages_published[loop.station.command_channel],
+        ])  # fmt: skip
+        logs["link_fates"] = np.array([0 if run.link_fates is None else run.link_fates[key] for key in FATES])
+        return logs
+
+    def describe(self, logs: dict[str, np.ndarray]) -> str:
+        faults = ", ".join(f"{FAULT_KINDS[int(row[0])]} at {row[1]:.4g} s" for row in logs["faults"]) or "no fault"
+        trip = f"watchdog tripped at {logs['watchdog'][1]:.4g} s" if logs["watchdog"][0] else "no trip"
+        return f"final |q - q_d| {np.linalg.norm(logs['q'][-1] - np.array(self.law.q_d)):.3g} rad, {faults}, {trip}"

@@ -55,6 +55,8 @@ controller must latch on it: joint 1's position NaN; joint 1's velocity +inf; jo
 its upper limit + 1 rad; joint 1 at twice its velocity limit; random bytes of the message's length."""
 
 YEARS = 3 * 365.25 * 86400.0
+FATES = ("kept", "dropped", "outage", "corrupted", "delayed", "reordered", "duplicated")
+"""What :class:`LossyStatusPublisher` tallies about the periodic statuses (its ``fates``)."""
 
 
 @dataclass
@@ -186,7 +188,7 @@ class LossyStatusPublisher(LeafSystem):
         self._last_release = 0
         self._order = 0
         self.sent = 0
-        self.fates = {"kept": 0, "dropped": 0, "outage": 0, "corrupted": 0, "delayed": 0, "reordered": 0, "duplicated": 0}
+        self.fates = dict.fromkeys(FATES, 0)
 
     def _message(self, context: Context) -> bytes:
         position_commanded, q, v, torque_commanded, torque_measured, torque_external = (port.Eval(context) for port in self._inputs)

@@ -36,9 +36,12 @@ status the driver publishes on time is taken.
 
 from __future__ import annotations
 
+import itertools
 import logging
+import math
 import numbers
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from drake import lcmt_iiwa_status
@@ -64,6 +67,8 @@ STATUS_KINDS = ("malformed", "joint_count", "non_finite", "stamp_backwards", "st
 """The kinds of status fault, in the order :class:`StatusGuard` checks them."""
 TORQUE_KIND = "non_finite_torque"
 """The kind of fault :class:`CommandGuard` latches."""
+FAULT_KINDS = (*STATUS_KINDS, TORQUE_KIND)
+"""Every kind of fault."""
 FIELDS = (
     "joint_position_measured", "joint_velocity_estimated", "joint_position_commanded", "joint_position_ipo",
     "joint_torque_measured", "joint_torque_commanded", "joint_torque_external",
@@ -158,6 +163,17 @@ class _Inspected:
     fault: tuple | None
 
 
+class _Present(NamedTuple):
+    """The present status against the guard's state, and the outputs it gives (:class:`StatusGuard`'s cache)."""
+
+    verdict: str
+    inspected: _Inspected
+    measured: np.ndarray
+    stamp: float
+    fault: float
+    selector: InputPortIndex
+
+
 def _fault(kind, field=None, joint=None, value=float("nan")) -> _Inspected:
     return _Inspected(None, None, (kind, field, joint, float(value)))
 
@@ -187,7 +203,9 @@ class StatusGuard(LeafSystem):
     update at ``t_k`` uses the newest status received before ``t_k``.
 
     The periodic update at ``period`` (the law's), and the initialization event, accept the present status
-    (a new stamp that passed) or latch its fault. Discrete state: ``[accepted, stamp, latched, latch time,
+    (a new stamp that passed) or latch its fault. After a latch, statuses that pass are still accepted (the
+    watchdog still sees the link alive, ``measured_state`` still reports the arm) but the fault stays
+    latched and the law parked; a later fault is not recorded. Discrete state: ``[accepted, stamp, latched, latch time,
     kind, field, joint, value, faulty stamp, q, v]``.
     """
 
@@ -211,18 +229,21 @@ class StatusGuard(LeafSystem):
         self.position_lower = plant.GetPositionLowerLimits() - checks.position_margin
         self.position_upper = plant.GetPositionUpperLimits() + checks.position_margin
         self.velocity_limit = np.abs(plant.GetVelocityUpperLimits()) * (1.0 + checks.velocity_margin)
+        self._lower, self._upper, self._speed = (tuple(map(float, x)) for x in (self.position_lower, self.position_upper, self.velocity_limit))
         self._memo: tuple[bytes, _Inspected] | None = None
         self._status = self.DeclareAbstractInputPort("status", AbstractValue.Make(b""))
         self._state = self.DeclareDiscreteState(self._META + 2 * n)
         depends = {self.input_port_ticket(self._status.get_index()), self.discrete_state_ticket(self._state)}
         self._present_entry = self.DeclareCacheEntry(
-            "present status's verdict", ValueProducer(allocate=lambda: AbstractValue.Make(("none", None)), calc=self._calc_present), depends
+            "present status's verdict", ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_present), depends
         )
-        depends = {self.cache_entry_ticket(self._present_entry.cache_index()), self.discrete_state_ticket(self._state)}
-        self.DeclareVectorOutputPort("measured_state", 2 * n, self._measured_state, depends)
-        self.DeclareVectorOutputPort("status_time", 1, self._status_time, depends)
-        self.DeclareVectorOutputPort("fault", 1, self._fault_output, depends)
-        self.DeclareAbstractOutputPort("state_selector", lambda: AbstractValue.Make(self.PARKED), self._selector, depends)
+        depends = {self.cache_entry_ticket(self._present_entry.cache_index())}
+        self.DeclareVectorOutputPort("measured_state", 2 * n, lambda c, out: out.SetFromVector(self._present_entry.Eval(c).measured), depends)
+        self.DeclareVectorOutputPort("status_time", 1, lambda c, out: out.SetAtIndex(0, self._present_entry.Eval(c).stamp), depends)
+        self.DeclareVectorOutputPort("fault", 1, lambda c, out: out.SetAtIndex(0, self._present_entry.Eval(c).fault), depends)
+        self.DeclareAbstractOutputPort(
+            "state_selector", lambda: AbstractValue.Make(self.PARKED), lambda c, out: out.set_value(self._present_entry.Eval(c).selector), depends
+        )
         self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
 
@@ -242,20 +263,18 @@ class StatusGuard(LeafSystem):
         n = self.num_joints
         if message.num_joints != n:
             return _fault("joint_count", value=message.num_joints)
-        values = np.array([getattr(message, field) for field in FIELDS], dtype=float)  # one row per field
-        if not np.isfinite(values).all():
-            row, joint = np.argwhere(~np.isfinite(values))[0]
-            return _fault("non_finite", FIELDS[row], int(joint) + 1, values[row, joint])
-        q, v = values[0], values[1]
-        outside = (q < self.position_lower) | (q > self.position_upper)
-        if outside.any():
-            joint = int(np.argmax(outside))
-            return _fault("position_limit", FIELDS[0], joint + 1, q[joint])
-        fast = np.abs(v) > self.velocity_limit
-        if fast.any():
-            joint = int(np.argmax(fast))
-            return _fault("velocity_limit", FIELDS[1], joint + 1, v[joint])
-        return _Inspected(values[:2].reshape(-1), message.utime * 1e-6, None)
+        rows = [getattr(message, field) for field in FIELDS]
+        if not all(map(math.isfinite, itertools.chain.from_iterable(rows))):  # plain Python: faster than numpy at this size
+            row, joint = next((r, j) for r, values in enumerate(rows) for j, x in enumerate(values) if not math.isfinite(x))
+            return _fault("non_finite", FIELDS[row], joint + 1, rows[row][joint])
+        q, v = rows[0], rows[1]
+        for joint, (x, low, high) in enumerate(zip(q, self._lower, self._upper)):
+            if not low <= x <= high:
+                return _fault("position_limit", FIELDS[0], joint + 1, x)
+        for joint, (x, limit) in enumerate(zip(v, self._speed)):
+            if abs(x) > limit:
+                return _fault("velocity_limit", FIELDS[1], joint + 1, x)
+        return _Inspected(np.array(q + v), message.utime * 1e-6, None)
 
     def _verdict(self, state: np.ndarray, data: bytes) -> tuple[str, _Inspected]:
         """``("none" | "old" | "new" | "fault", inspected)`` of the present status against the state."""
@@ -275,37 +294,26 @@ class StatusGuard(LeafSystem):
         return "new", inspected
 
     def _calc_present(self, context: Context, value: AbstractValue) -> None:
-        value.set_value(self._verdict(context.get_discrete_state(self._state).value(), self._status.Eval(context)))
+        state = context.get_discrete_state(self._state).value()
+        verdict, inspected = self._verdict(state, self._status.Eval(context))
+        new, latched = verdict == "new", bool(state[2])
+        value.set_value(_Present(
+            verdict, inspected, inspected.state if new else state[self._META:], inspected.stamp if new else float(state[1]),
+            1.0 if latched or verdict == "fault" else 0.0,
+            self.PARKED if latched or verdict == "fault" or (verdict == "none" and not state[0]) else self.MEASURED,
+        ))  # fmt: skip
 
     def _present(self, context: Context):
-        return context.get_discrete_state(self._state).value(), *self._present_entry.Eval(context)
-
-    def _measured_state(self, context: Context, output: BasicVector) -> None:
-        state, verdict, inspected = self._present(context)
-        output.SetFromVector(inspected.state if verdict == "new" and not state[2] else state[self._META:])
-
-    def _selector(self, context: Context, output: AbstractValue) -> None:
-        state, verdict, _ = self._present(context)
-        parked = state[2] or verdict == "fault" or (verdict == "none" and not state[0])
-        output.set_value(self.PARKED if parked else self.MEASURED)
-
-    def _status_time(self, context: Context, output: BasicVector) -> None:
-        state, verdict, inspected = self._present(context)
-        output.SetAtIndex(0, inspected.stamp if verdict == "new" and not state[2] else state[1])
-
-    def _fault_output(self, context: Context, output: BasicVector) -> None:
-        state, verdict, _ = self._present(context)
-        output.SetAtIndex(0, 1.0 if state[2] or verdict == "fault" else 0.0)
+        present = self._present_entry.Eval(context)
+        return context.get_discrete_state(self._state).value(), present.verdict, present.inspected
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
         state, verdict, inspected = self._present(context)
         state = state.copy()
-        if state[2]:
-            return
         if verdict == "new":
             state[0], state[1] = 1.0, inspected.stamp
             state[self._META:] = inspected.state
-        elif verdict == "fault":
+        elif verdict == "fault" and not state[2]:  # the first fault is the one kept
             kind, field, joint, value = inspected.fault
             stamp = np.nan if inspected.stamp is None else inspected.stamp
             state[2:9] = [1.0, context.get_time(), STATUS_KINDS.index(kind), -1 if field is None else FIELDS.index(field),

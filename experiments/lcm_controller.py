@@ -5,7 +5,11 @@ real arm's driver (drake-iiwa-driver in torque-only mode) or for experiments/lcm
 It waits up to status_wait seconds for a first lcmt_iiwa_status on status_channel (exit 1 if none comes),
 then runs duration seconds in real time, publishing torque-only lcmt_iiwa_command on command_channel at the
 law's period: the law's torque clipped at the model file's effort limits, minus the driver's gravity
-compensation. Its watchdog commands zero torque, latched, once no new status has arrived for
+compensation. Every status is checked before the law sees it, and the command after it
+(acpp_drake.safety): a status that does not decode, has another joint count, a non-finite value, a stamp
+going backwards or jumping ahead, a position outside the limits or a speed over them, or a non-finite torque,
+commands zero torque, latched, and the program exits 1 at the end of the run naming the fault (stderr,
+results.json "faults"). Its watchdog commands zero torque, latched, once no new status has arrived for
 watchdog_timeout seconds; at the end of the run, and if the run fails, a last zero-torque command leaves the
 arm to the driver's gravity compensation. Writes to --out: results.json (the measured error, message counts,
 watchdog, timing), config.yaml, logs/controller.npz and, with --meshcat, replay_measured.html (the motion as
@@ -16,19 +20,20 @@ the status messages reported it).
 
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
-from drake import lcmt_iiwa_command
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from acpp_drake import cli, lcm
 from acpp_drake.config import dump_config
 from acpp_drake.diagrams import log_outputs, read_logs, write_replay
+from acpp_drake.lcm_config import LcmLoopConfig, check_config, controller_options, lcm_url_option, make_law, make_lcm, publish_zero_torque, timing
 from acpp_drake.metrics import joint_space_summary
-from lcm_loop import DEFAULT_CONFIG, LcmLoopConfig, check_config, lcm_url_option, make_law, make_lcm, timing  # this folder's shared config
 
 PROGRAM = "lcm_controller.py"
+DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_loop.yaml"
 
 
 def prepare(argv=None):
@@ -37,25 +42,12 @@ def prepare(argv=None):
     return config, arguments
 
 
-def publish_zero_torque(bus, channel: str, num_joints: int, now: float) -> None:
-    """One torque-only command of zero torque, stamped ``now`` [s]: the driver's gravity compensation holds
-    the arm."""
-    message = lcmt_iiwa_command()
-    message.utime = int(now * 1e6)
-    message.num_joints, message.joint_position = 0, []
-    message.num_torques, message.joint_torque = num_joints, [0.0] * num_joints
-    bus.Publish(channel, message.encode())
-
-
 def execute(prepared) -> None:
     config, arguments = prepared
     out = cli.prepare_output_folder(arguments.out)
     bus = make_lcm(arguments.lcm_url)
     law = make_law(config, config.compiled)
-    controller = lcm.build_lcm_controller(
-        law, bus, np.array(config.q_d), watchdog_timeout=config.watchdog_timeout, status_wait=config.status_wait,
-        status_channel=config.status_channel, command_channel=config.command_channel, model=config.model,
-    )  # fmt: skip
+    controller = lcm.build_lcm_controller(law, bus, np.array(config.q_d), **controller_options(config))
     builder = DiagramBuilder()
     builder.AddSystem(controller)
     loggers = log_outputs(builder, controller, controller.period, names=lcm.LOG_NAMES)
@@ -91,6 +83,8 @@ def execute(prepared) -> None:
         "decode_errors": {channel: len(errors) for channel, errors in tap.errors.items()},
         "watchdog_trips": int(report["tripped"]),
         "watchdog": report,
+        "faults": [fault.as_dict() for fault in controller.faults(context)],
+        "rate_limited_samples": controller.rate_limited_samples(context),
         "max_abs_torque": measured["max_abs_torque"],
         "timing": timing(simulator.get_actual_realtime_rate(), wall, *lcm.command_timing(commands), controller.period),
     }
@@ -106,6 +100,9 @@ def execute(prepared) -> None:
         f"{results['messages_published'][config.command_channel]} commands, {trips}; measured final |q - q_d| = "
         f"{results['final_error_norm']:.3g} rad; real-time rate {results['timing']['achieved_realtime_rate']:.3f}; wrote {out}"
     )
+    faults = controller.faults(context)
+    if faults:
+        raise RuntimeError(f"FAULT latched, zero torque since: {faults[0].describe()}")
 
 
 def main(argv=None) -> None:

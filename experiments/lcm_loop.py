@@ -31,8 +31,9 @@ from pydrake.lcm import DrakeLcm  # noqa: E402
 from pydrake.systems.analysis import Simulator  # noqa: E402
 
 from acpp_drake import cli, lcm, runs  # noqa: E402
-from acpp_drake.compiled import COMPILABLE, compile_controller  # noqa: E402
-from acpp_drake.config import AcppSetPointGains, dump_config, fill_set_point  # noqa: E402
+from acpp_drake.compiled import COMPILABLE  # noqa: E402
+from acpp_drake.config import dump_config  # noqa: E402
+from acpp_drake.lcm_config import LcmLoopConfig, check_config, controller_options, law_spec, make_law, station_options, timing  # noqa: E402
 from acpp_drake.diagrams import write_replay  # noqa: E402
 from acpp_drake.metrics import joint_space_summary  # noqa: E402
 from acpp_drake.plant_effects import PlantEffects  # noqa: E402
@@ -40,90 +41,6 @@ from acpp_drake.validation import positive_scalar  # noqa: E402
 
 PROGRAM = "lcm_loop.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_loop.yaml"
-
-
-@dataclass
-class LcmLoopConfig(AcppSetPointGains):
-    """The ACPP paper's section 4 set-up at T = 5 ms (angles in rad, inertias in kg m^2, times in s); read
-    by lcm_loop.py, lcm_station.py and lcm_controller.py alike. ``q0``, ``q_d``, ``initial_estimate`` null:
-    derived from ``model`` (:mod:`acpp_drake.setups`); ``actuator_set`` null: the model's own."""
-
-    MODEL_KEYS: ClassVar[tuple[str, ...]] = ("q0", "q_d", "initial_estimate", "actuator_set")  # another model: derived unless given
-    q0: list[float] | None = None
-    controller: str = "acpp"
-    parameter_gain: float = 1.0             # the full-parameter laws (slotine_li_*): gamma, as JointSpaceRun's
-    max_rate: float | None = None           # ... the natural rule's trust region [nepers/s] (null: 0.2 per sample)
-    rotor_bounds: list[float] | None = None  # ... [low, high] of the rotor estimates [kg m^2]
-    period: float = 0.005
-    duration: float = 20.0
-    actuator_set: str | None = None
-    reflected_inertia_scale: float = 1.0
-    watchdog_timeout: float = 0.05
-    status_wait: float = 10.0
-    status_channel: str = lcm.STATUS_CHANNEL
-    command_channel: str = lcm.COMMAND_CHANNEL
-    compiled: bool = False
-    station_lead: float = 10.0
-    realtime_periods: list[float] = field(default_factory=lambda: [0.005, 0.001])
-    realtime_duration: float = 20.0
-    realtime_attempts: int = 3
-    quiet_cores: float = 0.25
-    accuracy: float = 1e-8
-    workers: int = 2
-    smoke_duration: float = 2.0
-
-
-def lcm_url_option(parser) -> None:
-    """The ``--lcm-url`` option of lcm_station.py and lcm_controller.py."""
-    parser.add_argument(
-        "--lcm-url", default=None,
-        help="LCM URL (default Drake's: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0, this host only); "
-        "the arm's network's URL for a real driver, memq:// for a bus inside this process",
-    )  # fmt: skip
-
-
-def make_lcm(url: str | None) -> DrakeLcm:
-    """Drake's LCM on ``url`` (None: Drake's default URL)."""
-    return DrakeLcm() if url is None else DrakeLcm(url)
-
-
-def law_spec(config: LcmLoopConfig, period: float | None = None, effects: PlantEffects | None = None, name: str = "direct") -> runs.JointSpaceRun:
-    """The run spec of ``config``'s law and task: its ``make_controller`` gives the law the LCM programs
-    run, its ``execute`` the direct diagram."""
-    return runs.JointSpaceRun(
-        name=name, controller=config.controller, q0=tuple(config.q0), q_d=tuple(config.q_d), duration=config.duration,
-        period=config.period if period is None else period, kp=config.kp, kv=config.kv, alpha=config.alpha,
-        adaptation_gain=config.adaptation_gain, beta=config.beta, initial_estimate=tuple(config.initial_estimate),
-        actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale,
-        accuracy=config.accuracy, effects=effects, model=config.model, parameter_gain=config.parameter_gain,
-        max_rate=config.max_rate, rotor_bounds=None if config.rotor_bounds is None else tuple(config.rotor_bounds),
-    )  # fmt: skip
-
-
-def make_law(config: LcmLoopConfig, compiled: bool, period: float | None = None):
-    """The law of ``config`` (compiled to Drake's C++ systems if ``compiled``)."""
-    law = law_spec(config, period).make_controller()
-    if compiled:
-        if not isinstance(law, COMPILABLE):
-            raise ValueError(f"compiled: controller {config.controller!r} cannot be compiled (only {', '.join(k.__name__ for k in COMPILABLE)})")
-        law = compile_controller(law)
-    return law
-
-
-def check_config(config: LcmLoopConfig) -> None:
-    """Raises ValueError/TypeError naming the config key of a bad value (the three programs share it)."""
-    fill_set_point(config)
-    for name in ("period", "watchdog_timeout", "status_wait"):
-        positive_scalar(getattr(config, name), name)
-    if config.watchdog_timeout <= config.period:
-        raise ValueError(f"watchdog_timeout: must exceed period = {config.period:g} s, got {config.watchdog_timeout:g} s")
-    if isinstance(config.station_lead, bool) or not config.station_lead >= 0:
-        raise ValueError(f"station_lead: must be >= 0, got {config.station_lead!r}")
-    for name in ("status_channel", "command_channel"):
-        if not getattr(config, name):
-            raise ValueError(f"{name}: must be a non-empty channel name")
-    with cli.config_keys({"period": "period"}):
-        make_law(config, config.compiled)
 
 
 def prepare(argv=None):
@@ -152,12 +69,7 @@ def prepare(argv=None):
 
 def run_lcm(config: LcmLoopConfig, compiled: bool, period: float, duration: float, realtime: bool) -> lcm.LcmRun:
     """One run of the LCM loop (a fresh memq:// bus)."""
-    loop = lcm.build_lcm_loop(
-        make_law(config, compiled, period), np.array(config.q_d), watchdog_timeout=config.watchdog_timeout,
-        status_wait=config.status_wait, status_channel=config.status_channel, command_channel=config.command_channel,
-        station_options=dict(actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale),
-        model=config.model,
-    )  # fmt: skip
+    loop = lcm.build_lcm_loop(make_law(config, compiled, period), np.array(config.q_d), station_options=station_options(config), **controller_options(config))
     return lcm.simulate_lcm_loop(loop, np.array(config.q0), duration, accuracy=config.accuracy, target_realtime_rate=1.0 if realtime else None)
 
 
@@ -168,11 +80,7 @@ def run_controller_alone(config: LcmLoopConfig, compiled: bool, period: float, d
     estimates would be driven open loop until its divergence guard stops it), one every status period (as
     a driver reports every cycle); the timing of the commands as :func:`timing` gives it."""
     bus = DrakeLcm("memq://")
-    controller = lcm.build_lcm_controller(
-        make_law(config, compiled, period), bus, np.array(config.q_d), watchdog_timeout=config.watchdog_timeout,
-        status_wait=config.status_wait, status_channel=config.status_channel, command_channel=config.command_channel,
-        model=config.model,
-    )  # fmt: skip
+    controller = lcm.build_lcm_controller(make_law(config, compiled, period), bus, np.array(config.q_d), **controller_options(config))
     tap = lcm.LcmTap(bus, len(config.q0), config.status_channel, config.command_channel)
     held, every, answered = np.concatenate([config.q_d, np.zeros(len(config.q_d))]), max(1, round(lcm.STATUS_PERIOD / period)), []
 
@@ -193,25 +101,6 @@ def run_controller_alone(config: LcmLoopConfig, compiled: bool, period: float, d
         wall = time.perf_counter() - start
     entry = timing(simulator.get_actual_realtime_rate(), wall, *lcm.command_timing(tap.messages[config.command_channel]), period)
     return entry | {"watchdog_trips": int(controller.watchdog_report(simulator.get_context())["tripped"])}
-
-
-def _ms(values: np.ndarray) -> dict:
-    if values.size == 0:
-        return {"p50": None, "p99": None, "max": None}
-    return {key: float(1e3 * np.percentile(values, q)) for key, q in (("p50", 50), ("p99", 99), ("max", 100))}
-
-
-def timing(realtime_rate: float, wall_time: float, lateness: np.ndarray, intervals: np.ndarray, period: float) -> dict:
-    """The wall-clock figures of a run: rate, and the commands' lateness and interval error
-    (:func:`acpp_drake.lcm.command_timing`), in ms."""
-    return {
-        "achieved_realtime_rate": float(realtime_rate),
-        "wall_time_s": float(wall_time),
-        "commands": int(lateness.size),
-        "command_lateness_ms": _ms(lateness),
-        "command_interval_error_ms": _ms(np.abs(intervals - period)),
-        "commands_later_than_one_period": int(np.count_nonzero(lateness > period)),
-    }
 
 
 def busy_cpu_seconds() -> float | None:
@@ -270,6 +159,8 @@ def lcm_entry(run: lcm.LcmRun, q_d, beta) -> dict:
         "decode_errors": run.decode_errors,
         "watchdog_trips": int(run.watchdog["tripped"]),
         "watchdog": run.watchdog,
+        "faults": [fault.as_dict() for fault in run.faults],
+        "rate_limited_samples": run.rate_limited_samples,
         "max_abs_command": [float(x) for x in np.abs(run.logs["command"]).max(axis=0)],
         "max_abs_applied_torque": [float(x) for x in np.abs(run.logs["applied_torque"]).max(axis=0)],
         "unpaced": {"achieved_realtime_rate": float(run.realtime_rate), "wall_time_s": float(run.wall_time)},
@@ -368,6 +259,8 @@ def execute(prepared) -> None:
         f"{PROGRAM}: final |q - q_d| = {results['final_error_norm']:.3g} rad, settling (1e-3) {_t(results['settling_time_1e-3'])} "
         f"(direct {_t(results['direct']['settling_time_1e-3'])}), {trips}; wrote {out} in {time.perf_counter() - start:.1f} s"
     )
+    if python_run.faults:  # a fault-free station: a latched fault is a failed run
+        raise RuntimeError(f"fault latched: {python_run.faults[0].describe()}")
 
 
 LABELS = {

@@ -3,9 +3,11 @@ behind Drake's SimIiwaDriver in torque-only mode (acpp_drake.lcm.build_lcm_stati
 lcmt_iiwa_status every 5 ms and applying the lcmt_iiwa_command torques it receives: the stand-in for
 drake-iiwa-driver and the arm, for experiments/lcm_controller.py.
 
-Start it first: it runs in real time for duration + station_lead seconds from q0 (the controller waits up to
-status_wait seconds for a first status, and its watchdog trips once the station has stopped). Until a command
-arrives the driver applies its gravity compensation alone. Writes to --out: results.json, config.yaml,
+With link_faults in the config, its statuses go through a seeded lossy link (acpp_drake.lossy_link: dropped,
+duplicated, reordered, delayed, corrupted, an outage). Start it first: it runs in real time for duration +
+station_lead seconds from q0 (the controller waits up to status_wait seconds for a first status, and its
+watchdog trips once the station has stopped). Until a command arrives the driver applies its gravity
+compensation alone. Writes to --out: results.json, config.yaml,
 logs/station.npz and, with --meshcat, replay_station.html (the station's motion).
 
     python experiments/lcm_station.py [--config FILE] [--out DIR] [--smoke] [--meshcat] [--lcm-url URL]
@@ -13,6 +15,7 @@ logs/station.npz and, with --meshcat, replay_station.html (the station's motion)
 
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -21,10 +24,11 @@ from pydrake.systems.framework import DiagramBuilder
 from acpp_drake import cli, lcm, models
 from acpp_drake.config import dump_config
 from acpp_drake.diagrams import log_outputs, read_logs, write_replay
+from acpp_drake.lcm_config import LcmLoopConfig, check_config, lcm_url_option, make_lcm, station_options
 from acpp_drake.plant_effects import saturated_samples
-from lcm_loop import DEFAULT_CONFIG, LcmLoopConfig, check_config, lcm_url_option, make_lcm  # this folder's shared config
 
 PROGRAM = "lcm_station.py"
+DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_loop.yaml"
 
 
 def prepare(argv=None):
@@ -39,8 +43,7 @@ def execute(prepared) -> None:
     out = cli.prepare_output_folder(arguments.out)
     bus = make_lcm(arguments.lcm_url)
     station = lcm.build_lcm_station(
-        config.model, bus, actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale,
-        status_channel=config.status_channel, command_channel=config.command_channel,
+        config.model, bus, status_channel=config.status_channel, command_channel=config.command_channel, **station_options(config)
     )  # fmt: skip
     builder = DiagramBuilder()
     builder.AddSystem(station)
@@ -75,6 +78,7 @@ def execute(prepared) -> None:
         "final_q": [float(x) for x in logs["q"][-1]],
         "final_error_norm": float(np.linalg.norm(logs["q"][-1] - np.array(config.q_d))),
         "samples_at_effort_limit": [int(c) for c in saturated_samples(logs["applied_torque"], limits)],
+        "link_faults": None if station.link is None else {"statuses_sent": station.link.sent, **station.link.fates},
     }
     (out / "logs").mkdir(exist_ok=True)
     np.savez_compressed(out / "logs" / "station.npz", **logs)

@@ -1,0 +1,174 @@
+"""The config of the LCM programs (``experiments/lcm_loop.py``, ``lcm_station.py``, ``lcm_controller.py``,
+``lcm_faults.py``) and what they build from it: the law, the controller's safety options, the station's
+lossy link, the LCM itself.
+
+A real arm's programs import only the library: this module is what they share.
+"""
+
+
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+from drake import lcmt_iiwa_command
+from pydrake.lcm import DrakeLcm, DrakeLcmInterface
+
+from acpp_drake import cli, lcm, runs
+from acpp_drake.compiled import COMPILABLE, compile_controller
+from acpp_drake.config import AcppSetPointGains, fill_set_point
+from acpp_drake.lossy_link import LinkFaults
+from acpp_drake.plant_effects import PlantEffects
+from acpp_drake.safety import CommandGuard, StatusChecks
+from acpp_drake.validation import positive_scalar
+
+
+@dataclass
+class LcmLoopConfig(AcppSetPointGains):
+    """The ACPP paper's section 4 set-up at T = 5 ms (angles in rad, inertias in kg m^2, times in s); read
+    by every LCM program alike. ``q0``, ``q_d``, ``initial_estimate`` null: derived from ``model``
+    (:mod:`acpp_drake.setups`); ``actuator_set`` null: the model's own. ``position_margin``,
+    ``velocity_margin``, ``max_stamp_step``: the controller's status checks
+    (:class:`~acpp_drake.safety.StatusChecks`); ``torque_rate_limit``: its commanded-torque rate limit per
+    joint [N m/s] (null: none); ``link_faults``: the station's lossy status link
+    (:class:`~acpp_drake.lossy_link.LinkFaults`, null: a perfect link)."""
+
+    MODEL_KEYS: ClassVar[tuple[str, ...]] = ("q0", "q_d", "initial_estimate", "actuator_set")  # another model: derived unless given
+    q0: list[float] | None = None
+    controller: str = "acpp"
+    parameter_gain: float = 1.0             # the full-parameter laws (slotine_li_*): gamma, as JointSpaceRun's
+    max_rate: float | None = None           # ... the natural rule's trust region [nepers/s] (null: 0.2 per sample)
+    rotor_bounds: list[float] | None = None  # ... [low, high] of the rotor estimates [kg m^2]
+    period: float = 0.005
+    duration: float = 20.0
+    actuator_set: str | None = None
+    reflected_inertia_scale: float = 1.0
+    watchdog_timeout: float = 0.05
+    status_wait: float = 10.0
+    status_channel: str = lcm.STATUS_CHANNEL
+    command_channel: str = lcm.COMMAND_CHANNEL
+    position_margin: float = 0.05
+    velocity_margin: float = 0.0
+    max_stamp_step: float = 1.0
+    torque_rate_limit: list[float] | None = None
+    link_faults: LinkFaults | None = None
+    compiled: bool = False
+    station_lead: float = 10.0
+    realtime_periods: list[float] = field(default_factory=lambda: [0.005, 0.001])
+    realtime_duration: float = 20.0
+    realtime_attempts: int = 3
+    quiet_cores: float = 0.25
+    accuracy: float = 1e-8
+    workers: int = 2
+    smoke_duration: float = 2.0
+
+
+def lcm_url_option(parser) -> None:
+    """The ``--lcm-url`` option of the programs of a real arm (lcm_station.py, lcm_controller.py)."""
+    parser.add_argument(
+        "--lcm-url", default=None,
+        help="LCM URL (default Drake's: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0, this host only); "
+        "the arm's network's URL for a real driver, memq:// for a bus inside this process",
+    )  # fmt: skip
+
+
+def make_lcm(url: str | None) -> DrakeLcm:
+    """Drake's LCM on ``url`` (None: Drake's default URL)."""
+    return DrakeLcm() if url is None else DrakeLcm(url)
+
+
+def law_spec(config: LcmLoopConfig, period: float | None = None, effects: PlantEffects | None = None, name: str = "direct") -> runs.JointSpaceRun:
+    """The run spec of ``config``'s law and task: its ``make_controller`` gives the law the LCM programs
+    run, its ``execute`` the direct diagram."""
+    return runs.JointSpaceRun(
+        name=name, controller=config.controller, q0=tuple(config.q0), q_d=tuple(config.q_d), duration=config.duration,
+        period=config.period if period is None else period, kp=config.kp, kv=config.kv, alpha=config.alpha,
+        adaptation_gain=config.adaptation_gain, beta=config.beta, initial_estimate=tuple(config.initial_estimate),
+        actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale,
+        accuracy=config.accuracy, effects=effects, model=config.model, parameter_gain=config.parameter_gain,
+        max_rate=config.max_rate, rotor_bounds=None if config.rotor_bounds is None else tuple(config.rotor_bounds),
+    )  # fmt: skip
+
+
+def make_law(config: LcmLoopConfig, compiled: bool, period: float | None = None):
+    """The law of ``config`` (compiled to Drake's C++ systems if ``compiled``)."""
+    law = law_spec(config, period).make_controller()
+    if compiled:
+        if not isinstance(law, COMPILABLE):
+            raise ValueError(f"compiled: controller {config.controller!r} cannot be compiled (only {', '.join(k.__name__ for k in COMPILABLE)})")
+        law = compile_controller(law)
+    return law
+
+
+def status_checks(config: LcmLoopConfig) -> StatusChecks:
+    """The controller's status checks of ``config``."""
+    return StatusChecks(position_margin=config.position_margin, velocity_margin=config.velocity_margin, max_stamp_step=config.max_stamp_step)
+
+
+def controller_options(config: LcmLoopConfig) -> dict:
+    """The keyword arguments of :func:`acpp_drake.lcm.build_lcm_controller` that ``config`` sets, but the law,
+    the LCM and the target."""
+    return dict(
+        watchdog_timeout=config.watchdog_timeout, status_wait=config.status_wait, status_channel=config.status_channel,
+        command_channel=config.command_channel, model=config.model, checks=status_checks(config),
+        torque_rate_limit=None if config.torque_rate_limit is None else tuple(config.torque_rate_limit),
+    )  # fmt: skip
+
+
+def station_options(config: LcmLoopConfig, link_faults: LinkFaults | None = None) -> dict:
+    """The keyword arguments of :func:`acpp_drake.lcm.build_lcm_station` that ``config`` sets (``link_faults``
+    given: it replaces the config's), but the model, the LCM and the channels."""
+    return dict(
+        actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale,
+        link_faults=config.link_faults if link_faults is None else link_faults,
+    )  # fmt: skip
+
+
+def check_config(config: LcmLoopConfig) -> None:
+    """Raises ValueError/TypeError naming the config key of a bad value (every LCM program shares it)."""
+    fill_set_point(config)
+    for name in ("period", "watchdog_timeout", "status_wait"):
+        positive_scalar(getattr(config, name), name)
+    if config.watchdog_timeout <= config.period:
+        raise ValueError(f"watchdog_timeout: must exceed period = {config.period:g} s, got {config.watchdog_timeout:g} s")
+    if isinstance(config.station_lead, bool) or not config.station_lead >= 0:
+        raise ValueError(f"station_lead: must be >= 0, got {config.station_lead!r}")
+    for name in ("status_channel", "command_channel"):
+        if not getattr(config, name):
+            raise ValueError(f"{name}: must be a non-empty channel name")
+    status_checks(config)
+    if config.link_faults is not None:
+        with cli.config_keys({name: f"link_faults.{name}" for name in LinkFaults.__dataclass_fields__}):
+            config.link_faults.check()
+    with cli.config_keys({"period": "period"}):
+        make_law(config, config.compiled)
+    if config.torque_rate_limit is not None:
+        CommandGuard(np.ones(len(config.q_d)), config.period, tuple(config.torque_rate_limit))
+
+
+def publish_zero_torque(bus: DrakeLcmInterface, channel: str, num_joints: int, now: float) -> None:
+    """One torque-only command of zero torque, stamped ``now`` [s]: the driver's gravity compensation holds
+    the arm."""
+    message = lcmt_iiwa_command()
+    message.utime = int(now * 1e6)
+    message.num_joints, message.joint_position = 0, []
+    message.num_torques, message.joint_torque = num_joints, [0.0] * num_joints
+    bus.Publish(channel, message.encode())
+
+
+def _ms(values: np.ndarray) -> dict:
+    if values.size == 0:
+        return {"p50": None, "p99": None, "max": None}
+    return {key: float(1e3 * np.percentile(values, q)) for key, q in (("p50", 50), ("p99", 99), ("max", 100))}
+
+
+def timing(realtime_rate: float, wall_time: float, lateness: np.ndarray, intervals: np.ndarray, period: float) -> dict:
+    """The wall-clock figures of a run: rate, and the commands' lateness and interval error
+    (:func:`acpp_drake.lcm.command_timing`), in ms."""
+    return {
+        "achieved_realtime_rate": float(realtime_rate),
+        "wall_time_s": float(wall_time),
+        "commands": int(lateness.size),
+        "command_lateness_ms": _ms(lateness),
+        "command_interval_error_ms": _ms(np.abs(intervals - period)),
+        "commands_later_than_one_period": int(np.count_nonzero(lateness > period)),
+    }
