@@ -43,10 +43,15 @@ Sampling semantics over LCM (law period ``T``, status period ``T_s`` = 5 ms, ``t
   the controller waits for ``t_k`` is handled just after the update at ``t_k``: the law then uses a status
   between one and two law periods old.
 
-Safety: the watchdog (:class:`StatusWatchdog`) commands zero torque, latched until the controller is
-restarted, once no new status has arrived for ``watchdog_timeout``; zero torque leaves the arm to the
-driver's gravity compensation. The controller clips the law's torque at the model file's effort limits
-before subtracting gravity, and the station's driver clips the applied torque again, as the arm does.
+Safety (:mod:`acpp_drake.safety`): every status is decoded and checked by a
+:class:`~acpp_drake.safety.StatusGuard` before the law sees it (it decodes, the joint count, finite values,
+stamps that neither go back nor jump, positions and speeds within the model file's limits), and the command
+is formed by a :class:`~acpp_drake.safety.CommandGuard` (the law's torque clipped at the file's effort
+limits, minus gravity, an optional torque rate limit, zero on a non-finite torque). A fault commands zero
+torque, latched until the controller is restarted, and parks the law; so does the watchdog
+(:class:`StatusWatchdog`) once no new status has arrived for ``watchdog_timeout``. Zero torque leaves the
+arm to the driver's gravity compensation, and the station's driver clips the applied torque again, as the
+arm does. The station's status link can be made lossy (:mod:`acpp_drake.lossy_link`) to test all of it.
 """
 
 from __future__ import annotations
@@ -94,6 +99,7 @@ from pydrake.systems.primitives import (
 
 from acpp_drake import models, validation
 from acpp_drake.diagrams import log_outputs, read_logs
+from acpp_drake.metrics import settling_time
 from acpp_drake.lossy_link import FATES, LinkFaults, LossyStatusPublisher
 from acpp_drake.plant_effects import MeasuredState, PlantEffects, apply_damping, effort_limits
 from acpp_drake.safety import FAULT_KINDS, CommandGuard, Fault, RawBytesSerializer, StatusChecks, StatusGuard, parking_switch
@@ -861,6 +867,35 @@ class LcmLoopRun:
         ])  # fmt: skip
         logs["link_fates"] = np.array([0 if run.link_fates is None else run.link_fates[key] for key in FATES])
         return logs
+
+    def summary(self, logs: dict[str, np.ndarray]) -> dict:
+        """What a study reports of one run, from :meth:`execute`'s logs (``t``, ``q``, ``v``, ``command``,
+        ``sampled_gravity`` and the outcome arrays suffice): settling time to 1e-3 rad and final error; the
+        latched faults (kind, time, value: a non-finite one as its string); the watchdog's trip time or None;
+        how many logged commands were not finite, and how many asked for more than the effort limits
+        (``command + sampled_gravity``); the statuses published and received; the link's fates; and, after the
+        first latch or trip, the largest command, joint motion and speed."""
+        q_d, limits = np.array(self.law.q_d), models.effort_limits(self.law.model)
+        error = np.linalg.norm(logs["q"] - q_d, axis=1)
+        asked = logs["command"] + logs["sampled_gravity"]
+        entry = {
+            "settling_time_1e-3": settling_time(logs["t"], error, 1e-3),
+            "final_error_norm": float(error[-1]),
+            "faults": [{"kind": FAULT_KINDS[int(row[0])], "time": float(row[1]), "value": float(row[4]) if np.isfinite(row[4]) else str(row[4])}
+                       for row in logs["faults"]],  # fmt: skip
+            "watchdog_trip_time": float(logs["watchdog"][1]) if logs["watchdog"][0] else None,
+            "non_finite_commands": int(np.count_nonzero(~np.isfinite(logs["command"]).all(axis=1))),
+            "commands_over_limits": int(np.count_nonzero((np.abs(asked) > limits * (1 + 1e-12)).any(axis=1))),
+            "statuses": {"published": int(logs["messages"][0]), "received": int(logs["messages"][1])},
+            "link": dict(zip(FATES, (int(x) for x in logs["link_fates"]))),
+        }
+        latch = entry["faults"][0]["time"] if entry["faults"] else entry["watchdog_trip_time"]
+        after = logs["t"] >= (np.inf if latch is None else latch + 1e-9)
+        if after.any():
+            entry["max_abs_command_after"] = float(np.abs(logs["command"][after]).max())
+            entry["max_motion_after"] = float(np.abs(logs["q"][after] - logs["q"][after][0]).max())
+            entry["max_speed_after"] = float(np.abs(logs["v"][after]).max())
+        return entry
 
     def describe(self, logs: dict[str, np.ndarray]) -> str:
         faults = ", ".join(f"{FAULT_KINDS[int(row[0])]} at {row[1]:.4g} s" for row in logs["faults"]) or "no fault"

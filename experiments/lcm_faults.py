@@ -23,12 +23,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from acpp_drake import cli, lcm, models, runs  # noqa: E402
+from acpp_drake import cli, lcm, runs  # noqa: E402
 from acpp_drake.config import dump_config  # noqa: E402
 from acpp_drake.lcm_config import LcmLoopConfig, check_config, controller_options, law_spec  # noqa: E402
-from acpp_drake.lossy_link import CORRUPTIONS, FATES, LinkFaults  # noqa: E402
-from acpp_drake.metrics import settling_time  # noqa: E402
-from acpp_drake.safety import FAULT_KINDS  # noqa: E402
+from acpp_drake.lossy_link import CORRUPTIONS, LinkFaults  # noqa: E402
 
 PROGRAM = "lcm_faults.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_faults.yaml"
@@ -88,47 +86,20 @@ def specs(config: LcmFaultsConfig) -> dict[str, lcm.LcmLoopRun]:
     return run
 
 
-KEPT = ("t", "q", "v", "command", "sampled_gravity", "faults", "watchdog", "messages", "link_fates")
-
-
 def kept(logs: dict) -> dict:
     """What travels back from a worker: the logs the report and the figures read."""
-    return {key: logs[key] for key in KEPT}
-
-
-def outcome(logs: dict, q_d: np.ndarray, limits: np.ndarray) -> dict:
-    """What the report keeps of one run."""
-    error = np.linalg.norm(logs["q"] - q_d, axis=1)
-    asked = logs["command"] + logs["sampled_gravity"]
-    entry = {
-        "settling_time_1e-3": settling_time(logs["t"], error, 1e-3),
-        "final_error_norm": float(error[-1]),
-        "faults": [{"kind": FAULT_KINDS[int(row[0])], "time": float(row[1]), "value": str(row[4]) if not np.isfinite(row[4]) else float(row[4])}
-                   for row in logs["faults"]],  # fmt: skip
-        "watchdog_trip_time": float(logs["watchdog"][1]) if logs["watchdog"][0] else None,
-        "non_finite_commands": int(np.count_nonzero(~np.isfinite(logs["command"]).all(axis=1))),
-        "commands_over_limits": int(np.count_nonzero((np.abs(asked) > limits * (1 + 1e-12)).any(axis=1))),
-        "statuses": {"published": int(logs["messages"][0]), "received": int(logs["messages"][1])},
-        "link": dict(zip(FATES, (int(x) for x in logs["link_fates"]))),
-    }
-    latch = entry["faults"][0]["time"] if entry["faults"] else entry["watchdog_trip_time"]
-    if latch is not None:
-        after = logs["t"] >= latch + 1e-9
-        entry["max_abs_command_after"] = float(np.abs(logs["command"][after]).max()) if after.any() else 0.0
-        entry["max_motion_after"] = float(np.abs(logs["q"][after] - logs["q"][after][0]).max()) if after.any() else 0.0
-        entry["max_speed_after"] = float(np.abs(logs["v"][after]).max()) if after.any() else 0.0
-    return entry
+    return {key: logs[key] for key in ("t", "q", "v", "command", "sampled_gravity", "faults", "watchdog", "messages", "link_fates")}
 
 
 def execute(prepared) -> None:
     config, arguments = prepared
     out = cli.prepare_output_folder(arguments.out)
     start = time.perf_counter()
-    q_d, limits, status_period = np.array(config.q_d), models.effort_limits(config.model), lcm.STATUS_PERIOD
+    q_d, status_period = np.array(config.q_d), lcm.STATUS_PERIOD
     every = specs(config)
     print(f"{PROGRAM}: {len(every)} runs of the LCM loop on {config.workers} processes")
     logs = runs.execute_all(list(every.values()), workers=config.workers, reduce=kept)
-    entries = {name: outcome(run_logs, q_d, limits) for name, run_logs in logs.items()}
+    entries = {name: every[name].summary(run_logs) for name, run_logs in logs.items()}
     base = entries["fault_free"]["settling_time_1e-3"]
     drop_rates = [float(rate) for rate in config.drop_rates]
 
@@ -212,7 +183,7 @@ def figures(logs: dict, config: LcmFaultsConfig, results: dict, q_d: np.ndarray,
         if base is not None:
             axis.axhline(base, color="k", linewidth=0.8, label=f"fault-free {base:.2f} s")
             axis.axhspan(0.9 * base, 1.1 * base, color="tab:green", alpha=0.15, label="within 10 %")
-        axis.set(xlabel=label, title=f"Settling to 1e-3 rad, {len(results['seeds'])} seeds")
+        axis.set(xlabel=label, title=f"Settling to 1e-3 rad, {len(results['seeds'])} seeds", xticks=[x * (100.0 if label.startswith("status drop") else 1.0) for x in xs])
         axis.grid(alpha=0.3)
         axis.legend(fontsize=8)
     axes[0].set_ylabel("settling time [s]")
@@ -242,7 +213,7 @@ def figures(logs: dict, config: LcmFaultsConfig, results: dict, q_d: np.ndarray,
             axis.axvline(latch, color="k", linewidth=0.8, label="latch")
         axis.grid(alpha=0.3, which="both")
     axes[0].set(ylabel="||q - q_d|| [rad] (0 drawn at 1e-12)", title="Joint error around the corrupted status: from rest at q_d it stays 0; moving, the arm coasts")
-    axes[1].set(xlabel="time [s]", ylabel="||command|| [N m]", title="Command sent: zero from the latch (the driver's gravity compensation holds the arm)")
+    axes[1].set(xlabel="time [s]", ylabel="||command|| [N m]", title="Command sent: zero from the latch (the driver's gravity compensation alone)")
     axes[0].legend(fontsize=6, ncol=2)
     axes[1].legend(fontsize=6, ncol=2)
     figure.tight_layout()

@@ -17,6 +17,11 @@ actuator_set: ott2008   # the true plant's reflected rotor inertia (the URDF's o
 reflected_inertia_scale: 1.0
 watchdog_timeout: 0.05  # zero torque, latched, once no new status has arrived for this long
 status_wait: 10.0       # wall-clock seconds the controller waits for a first status before it gives up
+position_margin: 0.05   # the status checks (acpp_drake.safety): positions within the file's limits + this,
+velocity_margin: 0.0    # speeds within its velocity limits x (1 + this), stamps at most max_stamp_step ahead
+max_stamp_step: 1.0
+torque_rate_limit: null # [N m/s] per joint (libfranka enforces 1000 on a Panda); null: none
+link_faults: null       # the station's seeded lossy status link (acpp_drake.lossy_link.LinkFaults); null: perfect
 status_channel: IIWA_STATUS
 command_channel: IIWA_COMMAND
 compiled: false         # lcm_controller.py: run the law as Drake C++ systems (lcm_loop.py runs both)
