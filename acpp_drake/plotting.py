@@ -226,7 +226,7 @@ def denominator(t, d_hat, d_true, path: Path) -> Path:
 
 
 def task_error_comparison(runs: dict[str, dict], m: int, path: Path) -> Path:
-    """|z| of every AOSC run, log scale."""
+    """``|z|`` of every AOSC run, log scale."""
     figure, axis = plt.subplots(figsize=(8, 4))
     for name, logs in runs.items():
         # Sample 0 is the state before the first update.

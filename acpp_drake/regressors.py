@@ -756,7 +756,7 @@ def robust_products(nu: np.ndarray, qdot: np.ndarray, alphadot: np.ndarray) -> t
     """``(|psi^T nu|, psi psi^T nu)`` for ``psi = robust_regressor(nu, qdot, alphadot)``, in closed form.
 
     The robust term of eq (37) and the rate (41) need only these two; from the block structure of
-    ``psi`` (each row of ``psi_A`` and ``psi_B`` repeats one row, ``psi_C theta_C = Mbar alphadot``):
+    ``psi`` (each row of ``psi_A`` and ``psi_B`` repeats one row, ``psi_C theta_C = Mbar alphadot``)::
 
         |psi^T nu|^2   = |nu|^2 c + |nu|^2 |alphadot|^2 + (nu . alphadot)^2 - |nu o alphadot|^2
         psi psi^T nu   = nu (c + |alphadot|^2) + alphadot (nu . alphadot) - nu o alphadot o alphadot

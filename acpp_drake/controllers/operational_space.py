@@ -131,14 +131,14 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
 
     Per sample, with the regressors of :class:`~acpp_drake.regressors.OperationalSpaceRegressors`
     (ERRATA B2: ``d = psi_d phi_d``, ``Jbar_n^T rho = psi_n(rho) phi_n``, both linear; B1: Property 4 and
-    eq 48 are not used) and ``psi = [psi_A psi_B psi_C](nu, qdot, alphadot)`` (eqs 29-30, B6):
+    eq 48 are not used) and ``psi = [psi_A psi_B psi_C](nu, qdot, alphadot)`` (eqs 29-30, B6)::
 
         f_u = (-K_nu nu - z - psi_ng phi_ng_hat - psi psi^T nu beta_hat^2 / (|nu^T psi| beta_hat + eps |nu|^2))
               / (psi_d phi_d_hat)                                                                   (37)
         tau = J^T f_u + tau_n                                                     (10) with (22), B4
 
     (eq 10 with ``f = Jbar_hat^T tau_n + f_u`` collapses exactly: the estimated inverse never reaches the
-    motors), and the Euler steps at ``T`` of
+    motors), and the Euler steps at ``T`` of::
 
         beta_hat'  = gamma |nu^T psi|                                                              (41)
         phi_d_hat' = Gamma_d psi_d^T (nu^T f_u), projected on phi_d_hat >= phi_d_min > 0      (42), B3, B5

@@ -104,9 +104,6 @@ class TaskSpaceAdaptiveController(SampledController):
         frame, task_rows: the task point (origin of ``frame``) and the world coordinates that form ``x``.
         task_gain: ``Lambda`` (positive scalar, diagonal or SPD ``m x m``). kd: ``K`` (same, ``n x n``).
         period: sampling period ``T`` [s].
-        bodies, rule, parameter_gain, initial_parameters, adapt_rotor_inertia, rotor_gain,
-            initial_rotor_inertia, max_step, max_rate, upper_parameters, lower_fraction, rotor_bounds, metric, backend:
-            as for :class:`~acpp_drake.controllers.InertialParameterAdaptiveController`.
         rotor_beta: with ``rule="gradient"``, project the rotor estimates to ``>= rotor_beta`` (ACPP).
         adapt: False holds every estimate at its initial value (the frozen or the exact-model baseline).
         adaptation_start: the estimates are held at every sample before this time [s] (default 0): a start
@@ -118,6 +115,11 @@ class TaskSpaceAdaptiveController(SampledController):
         damping_threshold: manipulability below which the pseudo-inverse is damped (> singularity_tolerance).
         max_damping: ``lambda`` as ``w_J`` reaches 0 (> 0).
         singularity_tolerance: a sample with ``w_J`` below it raises ``RuntimeError``.
+
+    ``bodies``, ``rule``, ``parameter_gain``, ``initial_parameters``, ``adapt_rotor_inertia``, ``rotor_gain``,
+    ``initial_rotor_inertia``, ``max_step``, ``max_rate``, ``upper_parameters``, ``lower_fraction``,
+    ``rotor_bounds``, ``metric`` and ``backend`` are as for
+    :class:`~acpp_drake.controllers.InertialParameterAdaptiveController`.
     """
 
     def __init__(
