@@ -25,6 +25,15 @@ trajectory the inertial error adds ``dM qddot``); link masses scale by one facto
 (so ``g`` scales with it), the payload sits at ``payload_center_of_mass`` of the last body; the inertia lower
 bound holds for every joint at every posture.
 
+The adaptation gain of the natural full-parameter law (``parameter_rate`` given): ``gamma = parameter_rate
+K_v``. Near the target the adaptation is an integral action on the sliding variable: linearised at rest, a
+parameter error ``dpi`` leaves ``K_v s = Y dpi`` and decays as ``dpi' = -gamma Y^T s``, at the rate
+``gamma |Y|^2 / K_v``. Holding ``gamma / K_v`` keeps that rate as the sampling bound lowers ``K_v`` with
+``T``; a ``gamma`` fixed across periods makes the integral action relatively faster the larger ``T``, until
+the loop rings instead of settling (measured on the robustness study's draws: ``gamma`` 10 left 6 of 9 draws
+settled at T = 10 ms and none of 9 at 25 ms, where ``0.35 K_v`` = 3 and 1.2 settled 9 of 9; tests and the
+study's report give the numbers).
+
 The paper's gains (:data:`PAPER_GAINS`) stay available and are the reproductions' defaults.
 """
 
@@ -143,6 +152,7 @@ def rule_gains(
     adaptation_gain: float = PAPER_GAINS["adaptation_gain"],
     parameter_gain: float = 1.0,
     max_rate: float | None = 4.0,
+    parameter_rate: float | None = None,
 ) -> Gains:
     """The gains of the module's rule for a set-point ``q_d`` of ``model`` sampled at ``period`` [s].
 
@@ -159,7 +169,9 @@ def rule_gains(
         margin: the sampling bound's factor (``K_v T / H_min <= margin``), in (0, 1].
         q0: the start posture, to report the first torque against the effort limits (optional).
         adaptation_gain: the rotor-inertia gain ``L`` (passed through: the paper's by default).
-        parameter_gain: the natural full-parameter law's ``gamma`` (passed through).
+        parameter_gain: the natural full-parameter law's ``gamma`` (passed through, unless ``parameter_rate``).
+        parameter_rate: if given [rad / (N m s)], ``gamma = parameter_rate K_v`` instead: the rule's
+            adaptation gain (module docstring).
         max_rate: the natural rule's trust region [nepers per second] (passed through; None: per sample instead).
 
     Returns:
@@ -179,6 +191,8 @@ def rule_gains(
     margin = validation.positive_scalar(margin, "margin")
     adaptation_gain = validation.positive_scalar(adaptation_gain, "adaptation_gain")
     parameter_gain = validation.positive_scalar(parameter_gain, "parameter_gain")
+    if parameter_rate is not None:
+        parameter_rate = validation.positive_scalar(parameter_rate, "parameter_rate")
     if max_rate is not None:
         max_rate = validation.positive_scalar(max_rate, "max_rate")
     if margin > 1:
@@ -220,7 +234,15 @@ def rule_gains(
         "alpha": f"{alpha:g} 1/s: given (the paper's)",
         "adaptation_gain": f"{adaptation_gain:g}: given (the paper's rotor-inertia gain L by default)",
         "parameter_gain": f"{parameter_gain:g}: given (the natural rule's gamma, per unit of the prior's scale)",
+    }  # fmt: skip
+    if parameter_rate is not None:
+        parameter_gain = parameter_rate * kv
+        reasons["parameter_gain"] = (
+            f"parameter_rate K_v = {parameter_rate:g} x {kv:.3g} = {parameter_gain:.3g}: the adaptation acts on s as an integral action "
+            "of gain ~ gamma; gamma / K_v fixed keeps its time constant as the sampling bound lowers K_v"
+        )
+    reasons |= {
         "max_rate": "None: the natural rule's trust region is per sample (max_step)" if max_rate is None else
         f"{max_rate:g} nepers/s: given (the natural rule's trust region per second, the same at every period)",
-    }  # fmt: skip
+    }
     return Gains(float(kp), float(kv), float(alpha), adaptation_gain, parameter_gain, max_rate, reasons)

@@ -84,6 +84,7 @@ class RobustnessExperimentConfig(AcppSetPointGains):
     accepted_error: float = 0.05
     sampling_margin: float = 0.25
     parameter_gain: float = 10.0
+    parameter_rate: float | None = None   # rule gains: the natural law's gamma = parameter_rate K_v (acpp_drake.gains)
     gradient_parameter_gain: float = 0.1
     gradient_metric: str = "upper"
     max_rate: float | None = 4.0
@@ -159,16 +160,30 @@ def upper_parameters(model: str, spread: float, payload_mass: float, payload_cen
     return tuple(float(x) for x in upper)
 
 
-def run_gains(config, design: str, period: float) -> dict:
-    """``kp``, ``kv``, ``alpha`` of a run: the paper's, or the rule's for the model-error design."""
-    if design == "actuator_inertia" or config.gains == "paper":
-        return {"kp": config.kp, "kv": config.kv, "alpha": config.alpha}
-    rule = gains.rule_gains(
-        config.model, config.q_d, period, inertia_lower_bound=inertia_lower_bound(config), accepted_error=config.accepted_error,
-        alpha=config.alpha, mass_spread=config.link_scale_spread, payload_mass=config.payload_mass_range[1],
-        payload_center_of_mass=tuple(config.payload_center_of_mass), margin=config.sampling_margin,
+def rule(config, period: float) -> gains.Gains:
+    """The gain rule's gains at ``period`` for the study's model error (computed once per set of arguments)."""
+    return _rule(
+        config.model, tuple(config.q_d), period, inertia_lower_bound(config), config.accepted_error, config.alpha, config.link_scale_spread,
+        config.payload_mass_range[1], tuple(config.payload_center_of_mass), config.sampling_margin, tuple(config.q0),
+        config.parameter_gain, config.max_rate, config.parameter_rate,
     )  # fmt: skip
-    return {"kp": rule.kp, "kv": rule.kv, "alpha": rule.alpha}
+
+
+@functools.cache
+def _rule(model, q_d, period, lower, accepted, alpha, spread, payload, center, margin, q0, gamma, max_rate, rate) -> gains.Gains:
+    return gains.rule_gains(
+        model, q_d, period, inertia_lower_bound=lower, accepted_error=accepted, alpha=alpha, mass_spread=spread, payload_mass=payload,
+        payload_center_of_mass=center, margin=margin, q0=q0, parameter_gain=gamma, max_rate=max_rate, parameter_rate=rate,
+    )  # fmt: skip
+
+
+def run_gains(config, design: str, period: float) -> dict:
+    """``kp``, ``kv``, ``alpha`` and the natural law's ``parameter_gain`` of a run: the paper's (and the config's
+    gamma), or the rule's for the model-error design."""
+    if design == "actuator_inertia" or config.gains == "paper":
+        return {"kp": config.kp, "kv": config.kv, "alpha": config.alpha, "parameter_gain": config.parameter_gain}
+    gains_ = rule(config, period)
+    return {"kp": gains_.kp, "kv": gains_.kv, "alpha": gains_.alpha, "parameter_gain": gains_.parameter_gain}
 
 
 def make_run(config, design: str, draw: dict, controller: str) -> runs.JointSpaceRun:
@@ -189,12 +204,13 @@ def make_run(config, design: str, draw: dict, controller: str) -> runs.JointSpac
             upper = upper_parameters(config.model, config.link_scale_spread, config.payload_mass_range[1], tuple(config.payload_center_of_mass), config.parameter_margin)
         robust = dict(upper_parameters=upper, lower_fraction=config.lower_fraction, rotor_bounds=bounds)
         if controller == "slotine_li_natural":
-            robust.update(max_rate=config.max_rate, max_step=config.max_step, parameter_gain=config.parameter_gain)
+            robust.update(max_rate=config.max_rate, max_step=config.max_step, parameter_gain=run_gains(config, design, draw["period"])["parameter_gain"])
         else:
             robust.update(parameter_gain=config.gradient_parameter_gain, metric=config.gradient_metric if upper is not None else "euclidean")
     return runs.JointSpaceRun(
         name=f"{design}_draw{draw['draw']:04d}_{controller}", controller=controller, q0=tuple(config.q0), q_d=tuple(config.q_d),
-        duration=min(duration, config.duration), period=draw["period"], **run_gains(config, design, draw["period"]),
+        duration=min(duration, config.duration), period=draw["period"],
+        **{key: value for key, value in run_gains(config, design, draw["period"]).items() if key != "parameter_gain"},
         adaptation_gain=config.adaptation_gain, beta=config.beta, beta_max=config.beta_max,
         initial_estimate=tuple(config.initial_estimate), reflected_inertia_scale=tuple(draw["reflected_inertia_scale"]),
         true_mass_scale=draw["mass_scale"], true_inertia_scale=draw["inertia_scale"], payload=payload, effects=effects,
@@ -249,7 +265,7 @@ def prepare(argv=None):
         draws = draw_plants(config, design)
         laws = config.actuator_inertia_controllers if design == "actuator_inertia" else config.controllers
         studies[design] = (draws, laws, [make_run(config, design, draw, law) for draw in draws for law in laws])
-    keys = {"beta": "beta", "initial_estimate": "initial_estimate", "parameter_gain": "parameter_gain", "max_rate": "max_rate",
+    keys = {"beta": "beta", "initial_estimate": "initial_estimate", "parameter_gain": "parameter_gain", "max_rate": "max_rate", "parameter_rate": "parameter_rate",
             "lower_fraction": "lower_fraction", "rotor_bounds": "rotor_bounds", "beta_max": "beta_max"}  # fmt: skip
     with cli.config_keys(keys):
         for draws, laws, specs in studies.values():
@@ -351,13 +367,7 @@ def execute(prepared) -> None:
     }
     if "model_errors" in studies:
         results["designs"]["model_errors"]["gains"] = config.gains
-        results["designs"]["model_errors"]["rule_gains"] = {
-            f"{T:g}": gains.rule_gains(config.model, config.q_d, T, inertia_lower_bound=inertia_lower_bound(config), accepted_error=config.accepted_error,
-                                       alpha=config.alpha, mass_spread=config.link_scale_spread, payload_mass=config.payload_mass_range[1],
-                                       payload_center_of_mass=tuple(config.payload_center_of_mass), margin=config.sampling_margin,
-                                       q0=config.q0, parameter_gain=config.parameter_gain, max_rate=config.max_rate).as_dict()
-            for T in config.periods
-        }  # fmt: skip
+        results["designs"]["model_errors"]["rule_gains"] = {f"{T:g}": rule(config, T).as_dict() for T in config.periods}
     write_csv(studies, outcomes, out / "runs.csv")
     figures(config, studies, outcomes, results, out)
     cli.write_json(results, out / "results.json")  # no wall time in it: the same study gives the same bytes anywhere
@@ -575,13 +585,14 @@ def report(config, results, wall: float) -> str:
                       f"{config.max_velocity_noise:g} rad/s, effort limits {'on' if config.effort_limits else 'off'}; "
                       f"{'the paper' if config.gains == 'paper' else 'the rule'}'s gains (acpp_drake.gains; per T below); run length per T "
                       f"{dict(zip(config.periods, config.durations))} s. The full-parameter laws: gradient (gain {config.gradient_parameter_gain:g}, metric {config.gradient_metric}) "
-                      f"and natural (gamma {config.parameter_gain:g}, trust region "
+                      f"and natural (gamma {config.parameter_gain:g} if not the rule's per T below, trust region "
                       f"{f'{config.max_step:g} nepers per sample' if config.max_rate is None else f'{config.max_rate:g} nepers/s'}), both with "
                       f"{'no parameter bound' if config.parameter_margin is None else f'pseudo-inertias in [{config.lower_fraction:g}, 1] x those of the largest body the model error allows, x {config.parameter_margin:g}'}"
                       f" and rotor_bounds {config.rotor_bounds} kg m^2. Recommended full-parameter law: **{summary['recommended']}**."]  # fmt: skip
             if "rule_gains" in summary and config.gains == "rule":
-                lines += ["", "| T [s] | K_p | K_v | why K_v |", "|---|---|---|---|"]
-                lines += [f"| {T} | {g['kp']:.3g} | {g['kv']:.3g} | {g['reasons']['kv']} |" for T, g in summary["rule_gains"].items()]
+                lines += ["", "| T [s] | K_p | K_v | why K_v | natural gamma | why gamma |", "|---|---|---|---|---|---|"]
+                lines += [f"| {T} | {g['kp']:.3g} | {g['kv']:.3g} | {g['reasons']['kv']} | {g['parameter_gain']:.3g} | {g['reasons']['parameter_gain']} |"
+                          for T, g in summary["rule_gains"].items()]  # fmt: skip
         lines += ["", "| law | success [95 % CI] | settling median [s] | p90 [s] | final error median [rad] | failed | saturated runs | min eig of estimate [kg m^2] | min pseudo-inertia eig |",
                   "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
         for law, e in summary["per_controller"].items():
