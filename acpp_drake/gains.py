@@ -30,9 +30,9 @@ K_v``. Near the target the adaptation is an integral action on the sliding varia
 parameter error ``dpi`` leaves ``K_v s = Y dpi`` and decays as ``dpi' = -gamma Y^T s``, at the rate
 ``gamma |Y|^2 / K_v``. Holding ``gamma / K_v`` keeps that rate as the sampling bound lowers ``K_v`` with
 ``T``; a ``gamma`` fixed across periods makes the integral action relatively faster the larger ``T``, until
-the loop rings instead of settling (measured on the robustness study's draws: ``gamma`` 10 left 6 of 9 draws
-settled at T = 10 ms and none of 9 at 25 ms, where ``0.35 K_v`` = 3 and 1.2 settled 9 of 9; tests and the
-study's report give the numbers).
+the loop rings instead of settling. Measured on 9 of the robustness study's model-error draws per period
+(``experiments/configs/robustness_full_parameter.yaml`` runs all 100): ``gamma`` 10 settled 9, 7, 6, 0 and 0
+of 9 at T = 1, 5, 10, 25, 50 ms; ``gamma`` near ``0.35 K_v`` (30, 6, 3, 1, 0.6) settled 9, 9, 9, 9 and 7.
 
 The paper's gains (:data:`PAPER_GAINS`) stay available and are the reproductions' defaults.
 """

@@ -7,9 +7,9 @@ error against the fault-free loop, watchdog trips and faults; one run per corrup
 (the arm settled), with the latch time and how still the arm holds on the driver's gravity compensation
 after; one run with an outage of outage_duration at outage_start (the watchdog's trip). Every command of every run
 is checked finite and within the effort limits. Writes to --out: results.json, REPORT.md, fig1_settling.png,
-fig2_latch.png, config.yaml.
+fig2_latch.png, config.yaml, logs/*.npz and, with --meshcat, replay_corrupt_while_moving.html.
 
-    python experiments/lcm_faults.py [--config FILE] [--out DIR] [--smoke]
+    python experiments/lcm_faults.py [--config FILE] [--out DIR] [--smoke] [--meshcat]
 """
 
 import sys
@@ -25,6 +25,7 @@ import numpy as np  # noqa: E402
 
 from acpp_drake import cli, lcm, runs  # noqa: E402
 from acpp_drake.config import dump_config  # noqa: E402
+from acpp_drake.diagrams import write_replay  # noqa: E402
 from acpp_drake.lcm_config import LcmLoopConfig, check_config, controller_options, law_spec  # noqa: E402
 from acpp_drake.lossy_link import CORRUPTIONS, LinkFaults  # noqa: E402
 
@@ -151,6 +152,11 @@ def execute(prepared) -> None:
         "wall_time_s": time.perf_counter() - start,
     }
     figures(logs, config, results, q_d, out)
+    (out / "logs").mkdir(exist_ok=True)
+    for name, run_logs in logs.items():
+        np.savez_compressed(out / "logs" / f"{name}.npz", **run_logs)
+    if arguments.meshcat:
+        write_replay(config.model, logs["corrupt_while_moving"]["t"], logs["corrupt_while_moving"]["q"], out / "replay_corrupt_while_moving.html")
     cli.write_json(results, out / "results.json")
     dump_config(config, out / "config.yaml")
     (out / "REPORT.md").write_text(report(config, results, arguments), encoding="utf-8")

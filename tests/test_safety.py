@@ -439,7 +439,7 @@ def test_fuzz_tens_of_thousands_of_malformed_statuses_never_make_a_bad_command()
 
 @pytest.mark.slow
 def test_the_fault_study_in_smoke_mode(tmp_path):
-    result = subprocess.run([sys.executable, str(ROOT / "experiments" / "lcm_faults.py"), "--smoke", "--out", str(tmp_path / "out")],
+    result = subprocess.run([sys.executable, str(ROOT / "experiments" / "lcm_faults.py"), "--smoke", "--meshcat", "--out", str(tmp_path / "out")],
                             capture_output=True, text=True, timeout=300)  # fmt: skip
     assert result.returncode == 0, result.stderr
     results = json.loads((tmp_path / "out" / "results.json").read_text())
@@ -448,8 +448,9 @@ def test_the_fault_study_in_smoke_mode(tmp_path):
     assert results["non_finite_commands"] == 0 and results["commands_over_limits"] == 0 and results["outage"]["within_bound"]
     for key in ("drop_rates", "settling_time_1e-3", "faults", "watchdog_trips"):
         assert key in results
-    for name in ("REPORT.md", "fig1_settling.png", "fig2_latch.png", "config.yaml"):
+    for name in ("REPORT.md", "fig1_settling.png", "fig2_latch.png", "config.yaml", "logs/fault_free.npz", "logs/outage.npz"):
         assert (tmp_path / "out" / name).stat().st_size > 0
+    assert (tmp_path / "out" / "replay_corrupt_while_moving.html").stat().st_size > 100_000
 
 
 def test_the_controller_program_exits_non_zero_naming_the_fault(tmp_path, monkeypatch, capsys):
