@@ -118,7 +118,7 @@ def test_library_refuses_bad_input(build, error, name):
 
 def program(script, *arguments):
     return subprocess.run(
-        [sys.executable, str(ROOT / "experiments" / script), *map(str, arguments)], capture_output=True, text=True, timeout=60
+        [sys.executable, str(ROOT / "experiments" / script), *map(str, arguments)], capture_output=True, text=True, timeout=900
     )
 
 

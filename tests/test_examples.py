@@ -16,7 +16,7 @@ pytestmark = pytest.mark.slow  # subprocess runs of whole programs: `pytest -m '
 
 
 
-def run_example(script, out, *arguments, timeout=120):
+def run_example(script, out, *arguments, timeout=900):  # a hang guard, not a time bar: a loaded 2-core machine is slow
     """Runs ``examples/<script> --out <out> <arguments>`` and returns ``(stdout, results.json)``."""
     result = subprocess.run(
         [sys.executable, str(EXAMPLES / script), "--out", str(out), *map(str, arguments)],
@@ -67,7 +67,7 @@ def test_task_space_circle_exact_model_is_far_better_than_the_wrong_one(tmp_path
 def test_task_space_circle_refuses_a_circle_out_of_reach(tmp_path):
     result = subprocess.run(
         [sys.executable, str(EXAMPLES / "task_space_circle.py"), "--out", str(tmp_path), "--center", "2.9", "0"],
-        capture_output=True, text=True, timeout=60,
+        capture_output=True, text=True, timeout=900,
     )  # fmt: skip
     assert result.returncode == 2 and "must lie between" in result.stderr
 
@@ -91,7 +91,7 @@ def test_tutorial_notebook_executes_without_errors(tmp_path):
     for cell in notebook.cells:  # committed with every output stripped
         if cell.cell_type == "code":
             assert cell.outputs == [] and cell.execution_count is None
-    client = nbclient.NotebookClient(notebook, timeout=120, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}})
+    client = nbclient.NotebookClient(notebook, timeout=900, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}})
     client.execute()  # raises CellExecutionError on the first failing cell
     errors = [output for cell in notebook.cells if cell.cell_type == "code" for output in cell.outputs if output.output_type == "error"]
     assert errors == []

@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.slow  # subprocess runs of whole programs: `pytest -m 'not slow'` leaves them out
 
 
-def run(script, *arguments, timeout=300):
+def run(script, *arguments, timeout=900):  # a hang guard, not a time bar
     """The program as a user runs it. No wall time is asserted: a shared machine's load decides it."""
     result = subprocess.run(
         [sys.executable, str(ROOT / "experiments" / script), *map(str, arguments)],

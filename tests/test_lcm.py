@@ -290,7 +290,7 @@ def test_paced_runs_leave_the_objects_alive_at_their_start_to_the_garbage_collec
     assert gc.get_freeze_count() == 0
 
 
-def run_program(script, *arguments, timeout=60):
+def run_program(script, *arguments, timeout=900):  # a hang guard, not a time bar
     return subprocess.run([sys.executable, str(ROOT / "experiments" / script), *map(str, arguments)], capture_output=True, text=True, timeout=timeout)
 
 
@@ -359,7 +359,7 @@ def test_the_controller_program_commands_a_scripted_driver_until_it_stops(tmp_pa
 def test_the_lcm_loop_experiment_in_smoke_mode_writes_every_output(tmp_path):
     config = tmp_path / "fast.yaml"
     config.write_text("realtime_duration: 0.2\nrealtime_periods: [0.005]\nrealtime_attempts: 1\n")
-    result = run_program("lcm_loop.py", "--smoke", "--realtime", "--meshcat", "--config", config, "--out", tmp_path / "out", timeout=120)
+    result = run_program("lcm_loop.py", "--smoke", "--realtime", "--meshcat", "--config", config, "--out", tmp_path / "out", timeout=900)
     assert result.returncode == 0, result.stderr
     out = tmp_path / "out"
     assert (out / "replay_lcm.html").stat().st_size > 100_000

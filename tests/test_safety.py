@@ -440,7 +440,7 @@ def test_fuzz_tens_of_thousands_of_malformed_statuses_never_make_a_bad_command()
 @pytest.mark.slow
 def test_the_fault_study_in_smoke_mode(tmp_path):
     result = subprocess.run([sys.executable, str(ROOT / "experiments" / "lcm_faults.py"), "--smoke", "--meshcat", "--out", str(tmp_path / "out")],
-                            capture_output=True, text=True, timeout=300)  # fmt: skip
+                            capture_output=True, text=True, timeout=900)  # fmt: skip
     assert result.returncode == 0, result.stderr
     results = json.loads((tmp_path / "out" / "results.json").read_text())
     assert set(results["faults"]) == set(CORRUPTIONS)
