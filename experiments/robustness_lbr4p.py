@@ -610,7 +610,8 @@ def report(config, results, wall: float) -> str:
                 lines += [f"| {T} | {d['draws_both_settle']} | {d['only_first_settles']} | {d['only_second_settles']} | {_g(d['mean'])} | "
                           f"{_ci(d['ci95'], '.3g')} | {_g(d['median'])} |"
                           for T, d in per_T.items()]  # fmt: skip
-    lines += ["", "Figures: `success_rate.png`, `settling_times.png`, `paired_differences.png`, `min_eigenvalue_cdf.png`.", ""]
+    names = ["success_rate.png", "settling_times.png", *(["paired_differences.png"] if "actuator_inertia" in results["designs"] else []), "min_eigenvalue_cdf.png"]
+    lines += ["", "Figures: " + ", ".join(f"`{name}`" for name in names) + ".", ""]
     return "\n".join(lines)
 
 
