@@ -23,7 +23,11 @@ control plant alike.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import os
+import tempfile
 import warnings
 import xml.etree.ElementTree as ElementTree
 import xml.parsers.expat
@@ -32,6 +36,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pydrake
 from pydrake.geometry import Sphere
 from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.common.yaml import yaml_load
@@ -162,6 +167,27 @@ def _add_payload(plant: MultibodyPlant, payload: Payload) -> None:
     if plant.geometry_source_is_registered():
         X = RigidTransform(np.asarray(payload.center_of_mass, dtype=float))
         plant.RegisterVisualGeometry(body, X, Sphere(payload.radius), "payload_visual", np.array([0.85, 0.1, 0.1, 1.0]))
+
+
+def offline_package_cache() -> Path:
+    """Points Drake's download cache (``TEST_TMPDIR``, which Drake looks at first) to a new folder holding an
+    empty stand-in of the remote ``drake_models`` package, and returns the folder.
+
+    Drake 1.51's ``Parser`` declares ``drake_models`` when it is constructed, and under a
+    ``DRAKE_ALLOW_NETWORK`` that forbids ``package_map`` (``meshcat`` only, as in the tests and CI) that
+    declaration throws unless the cache holds the package. The shipped models reference no ``package://`` URI,
+    so the stand-in is never read: nothing can be downloaded, and a use of ``drake_models`` fails loudly. The
+    test session and the documentation build (which executes the tutorial) call it; processes they start
+    inherit it.
+    """
+    manifest = Path(pydrake.__file__).parent / "share" / "drake" / "multibody" / "parsing" / "drake_models.json"
+    remote = json.loads(manifest.read_text())
+    root = Path(tempfile.mkdtemp(prefix="acpp_drake_offline_"))
+    # Drake 1.51 names a cached package "<archive sha256>-<sha256 of strip_prefix>".
+    stand_in = f"{remote['sha256']}-{hashlib.sha256(remote['strip_prefix'].encode()).hexdigest()}"
+    (root / ".cache" / "drake" / "package_map" / stand_in).mkdir(parents=True)
+    os.environ["TEST_TMPDIR"] = str(root)
+    return root
 
 
 def models_directory() -> Path:

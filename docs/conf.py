@@ -1,5 +1,6 @@
 """Sphinx configuration of acpp_drake's documentation site: ``python -m sphinx -W -b html docs out/site``."""
 
+import os
 import shutil
 import sys
 from pathlib import Path
@@ -8,6 +9,10 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE / "_ext"))
 
 import acpp_drake  # noqa: E402
+from acpp_drake.models import offline_package_cache  # noqa: E402
+
+if os.environ.get("DRAKE_ALLOW_NETWORK") is not None:  # CI: the tutorial's Parser needs Drake's cache stand-in
+    offline_package_cache()
 
 project = "acpp_drake"
 author = "the acpp_drake developers"

@@ -7,20 +7,10 @@ which Drake looks at first) to a fresh folder holding an empty stand-in: nothing
 any use of ``drake_models`` would fail loudly instead.
 """
 
-import hashlib
-import json
 import os
-import tempfile
-from pathlib import Path
 
-import pydrake
+from acpp_drake.models import offline_package_cache
 
 os.environ["DRAKE_ALLOW_NETWORK"] = "meshcat"
 os.environ.setdefault("MPLBACKEND", "Agg")
-_manifest = Path(pydrake.__file__).parent / "share" / "drake" / "multibody" / "parsing" / "drake_models.json"
-_remote = json.loads(_manifest.read_text())
-_cache_root = Path(tempfile.mkdtemp(prefix="acpp_drake_tests_"))
-# Drake 1.51 names a cached package "<archive sha256>-<sha256 of strip_prefix>".
-_stand_in = f"{_remote['sha256']}-{hashlib.sha256(_remote['strip_prefix'].encode()).hexdigest()}"
-(_cache_root / ".cache" / "drake" / "package_map" / _stand_in).mkdir(parents=True)
-os.environ["TEST_TMPDIR"] = str(_cache_root)
+offline_package_cache()
