@@ -26,8 +26,6 @@ The link's in-flight messages are the network's, not the driver's: they live in 
 own queue), and are cleared when the initial status is published.
 """
 
-from __future__ import annotations
-
 import numbers
 from dataclasses import dataclass
 
@@ -75,7 +73,7 @@ class LinkFaults:
     outage_start: float | None = None
     outage_duration: float = 0.0
 
-    def check(self) -> LinkFaults:
+    def check(self) -> "LinkFaults":
         """Raises ValueError/TypeError naming the field of a bad value; returns self."""
         if isinstance(self.seed, bool) or not isinstance(self.seed, numbers.Integral) or self.seed < 0:
             raise ValueError(f"seed: expected an integer >= 0, got {self.seed!r}")

@@ -496,3 +496,19 @@ def test_a_config_gives_the_station_a_lossy_link_and_names_a_bad_key(tmp_path):
     bad.write_text("link_faults:\n  drop: lots\n")
     with pytest.raises(TypeError, match="config key 'link_faults.drop': expected a number"):
         load_config(LcmLoopConfig, bad)
+
+
+@pytest.mark.slow
+def test_the_station_program_takes_a_lossy_link_from_its_config_and_writes_it_back(tmp_path):
+    from acpp_drake.config import load_config
+    from acpp_drake.lcm_config import LcmLoopConfig
+
+    config = tmp_path / "lossy.yaml"
+    config.write_text("smoke_duration: 0.3\nstation_lead: 0.0\nlink_faults:\n  seed: 2\n  drop: 0.3\n")
+    result = subprocess.run([sys.executable, str(ROOT / "experiments" / "lcm_station.py"), "--smoke", "--config", str(config),
+                             "--lcm-url", "memq://", "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=900)  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    link = json.loads((tmp_path / "out" / "results.json").read_text())["link_faults"]
+    periodic = int((0.3 - lcm.PHASE) // T)
+    assert link["kept"] + link["dropped"] == periodic and link["statuses_sent"] == 1 + link["kept"] and link["dropped"] > 0
+    assert load_config(LcmLoopConfig, tmp_path / "out" / "config.yaml").link_faults == LinkFaults(seed=2, drop=0.3)
