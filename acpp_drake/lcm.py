@@ -100,7 +100,7 @@ from pydrake.systems.primitives import (
 from acpp_drake import models, validation
 from acpp_drake.diagrams import log_outputs, read_logs
 from acpp_drake.metrics import settling_time
-from acpp_drake.lossy_link import FATES, LinkFaults, LossyStatusPublisher
+from acpp_drake.lossy_link import FATES, LinkFaults, LossyStatusPublisher, encode_status
 from acpp_drake.plant_effects import MeasuredState, PlantEffects, apply_damping, effort_limits
 from acpp_drake.safety import FAULT_KINDS, CommandGuard, Fault, RawBytesSerializer, StatusChecks, StatusGuard, parking_switch
 from acpp_drake.trajectories import JointTrajectorySource
@@ -660,12 +660,8 @@ class LcmTap:
 def status_message(q, v, utime: int) -> bytes:
     """An encoded ``lcmt_iiwa_status`` with measured position ``q``, estimated velocity ``v`` and stamp
     ``utime`` [us] (the other fields zero): what a scripted driver publishes."""
-    message = lcmt_iiwa_status()
-    message.utime, message.num_joints = int(utime), len(q)
-    message.joint_position_measured, message.joint_velocity_estimated = [float(x) for x in q], [float(x) for x in v]
-    for name in ("joint_position_commanded", "joint_position_ipo", "joint_torque_measured", "joint_torque_commanded", "joint_torque_external"):
-        setattr(message, name, [0.0] * len(q))
-    return message.encode()
+    zeros = np.zeros(len(q))
+    return encode_status(utime, q, v, zeros, zeros, zeros, zeros)
 
 
 def command_timing(messages: list[Message], realtime_rate: float = 1.0) -> tuple[np.ndarray, np.ndarray]:

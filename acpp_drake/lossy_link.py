@@ -95,6 +95,12 @@ class LinkFaults:
         return self
 
 
+def first_status_at_or_after(time: float, status_period: float, phase: float) -> int:
+    """The index ``j >= 1`` of the first periodic status (published at ``j status_period + phase``) at or after
+    ``time`` [s]: the one ``corrupt_at`` corrupts."""
+    return max(1, int(np.ceil((time - phase) / status_period - 1e-9)))
+
+
 def encode_status(utime: int, position_measured, velocity_estimated, position_commanded, torque_measured,
                   torque_commanded, torque_external) -> bytes:  # fmt: skip
     """An encoded ``lcmt_iiwa_status`` with the fields of Drake's ``IiwaStatusSender`` (``joint_position_ipo``
@@ -205,9 +211,7 @@ class LossyStatusPublisher(LeafSystem):
         self._order += 1
 
     def _corrupted_index(self) -> int | None:
-        if self.faults.corrupt_at is None:
-            return None
-        return max(1, int(np.ceil((self.faults.corrupt_at - self.phase) / self.status_period - 1e-9)))
+        return None if self.faults.corrupt_at is None else first_status_at_or_after(self.faults.corrupt_at, self.status_period, self.phase)
 
     def _periodic(self, context: Context) -> None:
         faults, now = self.faults, context.get_time()

@@ -226,10 +226,10 @@ class StatusGuard(LeafSystem):
         self.num_joints = n = plant.num_velocities()
         if plant.num_positions() != n:
             raise ValueError(f"plant: the iiwa messages carry one position per joint; this plant has {plant.num_positions()} positions for {n} velocities")
-        self.position_lower = plant.GetPositionLowerLimits() - checks.position_margin
-        self.position_upper = plant.GetPositionUpperLimits() + checks.position_margin
-        self.velocity_limit = np.abs(plant.GetVelocityUpperLimits()) * (1.0 + checks.velocity_margin)
-        self._lower, self._upper, self._speed = (tuple(map(float, x)) for x in (self.position_lower, self.position_upper, self.velocity_limit))
+        # plain floats: the checks run per status in Python, faster than numpy at this size
+        self._lower = tuple(map(float, plant.GetPositionLowerLimits() - checks.position_margin))
+        self._upper = tuple(map(float, plant.GetPositionUpperLimits() + checks.position_margin))
+        self._speed = tuple(map(float, np.abs(plant.GetVelocityUpperLimits()) * (1.0 + checks.velocity_margin)))
         self._memo: tuple[bytes, _Inspected] | None = None
         self._status = self.DeclareAbstractInputPort("status", AbstractValue.Make(b""))
         self._state = self.DeclareDiscreteState(self._META + 2 * n)

@@ -27,7 +27,7 @@ from acpp_drake import cli, lcm, runs  # noqa: E402
 from acpp_drake.config import dump_config  # noqa: E402
 from acpp_drake.diagrams import write_replay  # noqa: E402
 from acpp_drake.lcm_config import LcmLoopConfig, check_config, controller_options, law_spec  # noqa: E402
-from acpp_drake.lossy_link import CORRUPTIONS, LinkFaults  # noqa: E402
+from acpp_drake.lossy_link import CORRUPTIONS, LinkFaults, first_status_at_or_after  # noqa: E402
 
 PROGRAM = "lcm_faults.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_faults.yaml"
@@ -109,7 +109,7 @@ def execute(prepared) -> None:
 
     drops = {f"{rate:g}": ({"fault_free": entries["fault_free"]} if rate == 0.0 else seeds_of(f"drop_{rate:g}")) for rate in drop_rates}
     delays = {str(delay): seeds_of(f"delay_{delay}") for delay in config.max_delays}
-    bad_status_time = float(max(1, np.ceil((config.corrupt_at - lcm.PHASE) / status_period - 1e-9)) * status_period + lcm.PHASE)
+    bad_status_time = first_status_at_or_after(config.corrupt_at, status_period, lcm.PHASE) * status_period + lcm.PHASE
     faults = {}
     for kind, expected in CORRUPTIONS.items():
         entry = entries[f"corrupt_{kind}"]
