@@ -25,14 +25,14 @@ trajectory the inertial error adds ``dM qddot``); link masses scale by one facto
 (so ``g`` scales with it), the payload sits at ``payload_center_of_mass`` of the last body; the inertia lower
 bound holds for every joint at every posture.
 
-The adaptation gain of the natural full-parameter law (``parameter_rate`` given): ``gamma = parameter_rate
-K_v``. Near the target the adaptation is an integral action on the sliding variable: linearised at rest, a
+The adaptation gain of the natural full-parameter law: ``gamma = parameter_rate K_v`` (``parameter_rate``
+0.35 rad / (N m s) by default; None passes a given ``gamma`` through). Near the target the adaptation is an integral action on the sliding variable: linearised at rest, a
 parameter error ``dpi`` leaves ``K_v s = Y dpi`` and decays as ``dpi' = -gamma Y^T s``, at the rate
 ``gamma |Y|^2 / K_v``. Holding ``gamma / K_v`` keeps that rate as the sampling bound lowers ``K_v`` with
 ``T``; a ``gamma`` fixed across periods makes the integral action relatively faster the larger ``T``, until
 the loop rings instead of settling. Measured on 9 of the robustness study's model-error draws per period
-(``experiments/configs/robustness_full_parameter.yaml`` runs all 100): ``gamma`` 10 settled 9, 7, 6, 0 and 0
-of 9 at T = 1, 5, 10, 25, 50 ms; ``gamma`` near ``0.35 K_v`` (30, 6, 3, 1, 0.6) settled 9, 9, 9, 9 and 7.
+(the study's default runs all 100 with it): ``gamma`` 10 settled 9, 7, 6, 0 and 0 of 9 at T = 1, 5, 10, 25,
+50 ms; ``gamma`` near ``0.35 K_v`` (30, 6, 3, 1, 0.6) settled 9, 9, 9, 9 and 7.
 
 The paper's gains (:data:`PAPER_GAINS`) stay available and are the reproductions' defaults.
 """
@@ -152,7 +152,7 @@ def rule_gains(
     adaptation_gain: float = PAPER_GAINS["adaptation_gain"],
     parameter_gain: float = 1.0,
     max_rate: float | None = 4.0,
-    parameter_rate: float | None = None,
+    parameter_rate: float | None = 0.35,
 ) -> Gains:
     """The gains of the module's rule for a set-point ``q_d`` of ``model`` sampled at ``period`` [s].
 
@@ -169,9 +169,9 @@ def rule_gains(
         margin: the sampling bound's factor (``K_v T / H_min <= margin``), in (0, 1].
         q0: the start posture, to report the first torque against the effort limits (optional).
         adaptation_gain: the rotor-inertia gain ``L`` (passed through: the paper's by default).
-        parameter_gain: the natural full-parameter law's ``gamma`` (passed through, unless ``parameter_rate``).
-        parameter_rate: if given [rad / (N m s)], ``gamma = parameter_rate K_v`` instead: the rule's
-            adaptation gain (module docstring).
+        parameter_gain: the natural full-parameter law's ``gamma`` (passed through when ``parameter_rate`` is None).
+        parameter_rate: [rad / (N m s)] the rule's adaptation gain ``gamma = parameter_rate K_v`` (module
+            docstring); None: ``parameter_gain`` instead.
         max_rate: the natural rule's trust region [nepers per second] (passed through; None: per sample instead).
 
     Returns:

@@ -66,9 +66,9 @@ class RobustnessExperimentConfig(AcppSetPointGains):
     draws: int = 100
     model_errors_draws: int | None = None  # the model-error design's draws when not `draws` (its runs cost ~10x more)
     seed: int = 0
-    duration: float = 120.0  # a cap on every run's length (--smoke lowers it to smoke_duration)
+    duration: float = 600.0  # a cap on every run's length (--smoke lowers it to smoke_duration)
     periods: list[float] = field(default_factory=lambda: [0.001, 0.005, 0.01, 0.025, 0.05])
-    durations: list[float] = field(default_factory=lambda: [15.0, 25.0, 60.0, 120.0, 120.0])
+    durations: list[float] = field(default_factory=lambda: [15.0, 60.0, 120.0, 300.0, 600.0])
     controllers: list[str] = field(default_factory=lambda: ["idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "slotine_li_gradient", "slotine_li_natural"])
     actuator_inertia_controllers: list[str] = field(default_factory=lambda: ["idfl", "pd", "acpp", "acpp_box"])
     actuator_inertia_duration: float = 20.0
@@ -84,7 +84,7 @@ class RobustnessExperimentConfig(AcppSetPointGains):
     accepted_error: float = 0.05
     sampling_margin: float = 0.25
     parameter_gain: float = 10.0
-    parameter_rate: float | None = None   # rule gains: the natural law's gamma = parameter_rate K_v (acpp_drake.gains)
+    parameter_rate: float | None = 0.35   # rule gains: the natural law's gamma = parameter_rate K_v (acpp_drake.gains)
     gradient_parameter_gain: float = 0.1
     gradient_metric: str = "upper"
     max_rate: float | None = 4.0

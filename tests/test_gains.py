@@ -56,12 +56,13 @@ def test_a_loose_sampling_bound_gives_the_accuracy_bound_and_the_first_torque_is
 @pytest.mark.parametrize("period", [0.001, 0.01, 0.05])
 def test_the_rules_adaptation_gain_is_proportional_to_kv(period):
     """gamma = parameter_rate K_v: the same rate of the linearised adaptation gamma |Y|^2 / K_v at every period;
-    without parameter_rate the given gamma passes through."""
+    with parameter_rate None the given gamma passes through; the default rate is 0.35."""
     options = dict(inertia_lower_bound=0.348, mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05))
     chosen = gains.rule_gains("lbr4p", QD, period, parameter_rate=0.35, parameter_gain=10.0, **options)
     assert chosen.parameter_gain == pytest.approx(0.35 * chosen.kv, rel=1e-12)
     assert chosen.reasons["parameter_gain"].startswith(f"parameter_rate K_v = 0.35 x {chosen.kv:.3g}")
-    assert gains.rule_gains("lbr4p", QD, period, parameter_gain=10.0, **options).parameter_gain == 10.0
+    assert gains.rule_gains("lbr4p", QD, period, parameter_rate=None, parameter_gain=10.0, **options).parameter_gain == 10.0
+    assert gains.rule_gains("lbr4p", QD, period, **options).parameter_gain == pytest.approx(0.35 * chosen.kv, rel=1e-12)
     with pytest.raises(ValueError, match="parameter_rate"):
         gains.rule_gains("lbr4p", QD, period, parameter_rate=0.0, **options)
 

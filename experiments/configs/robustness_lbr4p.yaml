@@ -9,7 +9,9 @@ draws: 100                            # per design; each draw takes one period f
 model_errors_draws: null              # the model-error design's own count (null: draws); its runs cost ~10x more
 seed: 0
 periods: [0.001, 0.005, 0.01, 0.025, 0.05]
-durations: [15.0, 25.0, 60.0, 120.0, 120.0] # model_errors: run length per period (slower loops get lower gains)
+durations: [15.0, 60.0, 120.0, 300.0, 600.0] # model_errors: run length per period, 12 000 samples (at least 15 s): the rule's
+                                      # K_v ~ 1/T (sampling bound), so the loop's time constants grow with T
+duration: 600.0                       # a cap on every run's length
 controllers: [idfl, pd, acpp, acpp_box, acpp_natural, adaptive, slotine_li_gradient, slotine_li_natural]
 actuator_inertia_controllers: [idfl, pd, acpp, acpp_box]
 actuator_inertia_duration: 20.0
@@ -29,7 +31,8 @@ beta_max: 20.0                        # ACPP box: above the largest true reflect
 initial_estimate: [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02]
 accepted_error: 0.05                  # the gain rule's x [rad]
 sampling_margin: 0.25                 # the gain rule's K_v T / H_min
-parameter_gain: 10.0                  # the natural full-parameter law's gamma (1.0 left |q - q_d| ~1e-3 at 25 s on probe draws)
+parameter_gain: 10.0                  # the natural full-parameter law's gamma with gains: paper (1.0 left |q - q_d| ~1e-3 at 25 s on probe draws)
+parameter_rate: 0.35                  # gains: rule: its gamma = parameter_rate K_v [rad / (N m s)]: 30, 6.1, 3.0, 1.2, 0.61 at the periods
 gradient_parameter_gain: 0.1          # the gradient full-parameter law's gamma (Gamma = gamma G(P_up)^-1 with metric upper)
 gradient_metric: upper                # euclidean: Gamma = gamma 1; upper: the log-det metric at the bound (its projection exact)
 max_rate: 4.0                         # its trust region, nepers per second

@@ -5,6 +5,7 @@ gains: rule
 draws: 30
 controllers: [slotine_li_natural]
 parameter_gain: 1.0
+parameter_rate: null                  # gamma 1 at every period, not the rule's
 max_rate: null
 max_step: 0.02
 parameter_margin: null
