@@ -6,7 +6,6 @@ import types
 import typing
 from pathlib import Path
 
-import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load
 

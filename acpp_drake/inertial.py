@@ -1,5 +1,5 @@
-"""Every inertial parameter of a manipulator: the Slotine-Li regressor from Drake, pseudo-inertias, physical
-consistency, and the natural (log-det) adaptation steps that keep the estimates physically consistent.
+"""Every inertial parameter of a manipulator: the Slotine-Li regressor from Drake, pseudo-inertias and physical
+consistency (the natural steps that keep the estimates consistent are in :mod:`acpp_drake.update_rules`).
 
 Parameters. For each body that a joint moves (bodies welded to the world are left out), in
 ``plant.GetBodyIndices`` order, the 10 values
@@ -37,7 +37,7 @@ Physical consistency. A body's pseudo-inertia (the second moments of its mass di
 is positive definite for every physical body with a non-degenerate mass distribution, and conversely
 (Wensing, Kim & Slotine 2017); :func:`is_physically_consistent` checks it.
 
-Relation to :class:`acpp_drake.regressors.InertialParameterBasis` (the AOSC law's ``M = sum_k pi_k M_k``).
+Relation to :class:`acpp_drake.operational_space_parameters.InertialParameterBasis` (the AOSC law's ``M = sum_k pi_k M_k``).
 That basis is a reduced form of these parameters: a body's mass with its centre of mass held at the
 model's (so ``m c`` moves with ``m``), and its principal inertias ``Ixx, Iyy, Izz`` *about the centre of
 mass*; products of inertia and rotor inertia go into one fixed ``"known"`` term. In this module's terms,
@@ -61,7 +61,7 @@ PARAMETER_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", 
 
 
 # --------------------------------------------------------------------------------------------------------
-# Bodies and their Jacobians (shared with regressors.InertialParameterBasis)
+# Bodies and their Jacobians (shared with operational_space_parameters.InertialParameterBasis)
 # --------------------------------------------------------------------------------------------------------
 
 
@@ -193,113 +193,6 @@ def parameters_from_pseudo_inertias(P) -> np.ndarray:
 def dual_matrices(y) -> np.ndarray:
     """``(B, 4, 4)``: :func:`dual_matrix` of each row of ``y`` (``(B, 10)``)."""
     return (np.reshape(y, (-1, 10)) @ _DUAL_FLAT).reshape(-1, 4, 4)
-
-
-def natural_pseudo_inertia_step(P: np.ndarray, S: np.ndarray, step, max_step: float):
-    """One sample of ``dP/dt = -gamma P S P`` on the cone of positive-definite pseudo-inertias.
-
-    ``step = gamma T``. The step is the Riemannian exponential map of the log-det (affine-invariant)
-    geometry along the natural gradient,
-
-        P+ = P^1/2 expm(E) P^1/2,    E = -gamma T P^1/2 S P^1/2,
-
-    computed with the Cholesky factor ``L`` of ``P`` in place of ``P^1/2`` (``L = P^1/2 Q``, ``Q``
-    orthogonal, gives the same ``P+``: ``P+ = L expm(-gamma T L^T S L) L^T``),
-
-    which agrees with the continuous law to first order in ``T`` (``dP+/dT = -gamma P S P`` at ``T = 0``)
-    and is positive definite for every ``P`` positive definite and every ``S``, ``gamma``, ``T``: a
-    congruence of the positive-definite ``expm(E)``. Its eigenvalues are those of ``P`` scaled by at most
-    ``exp(+-|E|_2)``. Step-size control: when the spectral radius of ``E`` (the geodesic step, in nepers
-    per eigen-direction) exceeds ``max_step``, ``E`` is scaled down to it, so no sample changes the
-    estimate by more than a factor ``exp(max_step)`` in any direction (no overflow, no collapse to 0).
-    ``P`` and ``S`` may be stacks ``(B, 4, 4)`` with ``step`` a scalar or one per body. Returns
-    ``(P+, limited)`` (``limited`` a bool, or one per body).
-    """
-    P_next, limited = _exponential_step(P, S, step, max_step)
-    return 0.5 * (P_next + np.swapaxes(P_next, -1, -2)), limited
-
-
-def _exponential_step(P, S, step, max_step):
-    """``(L expm(E) L^T, limited)`` with ``P = L L^T`` and ``E = -step L^T S L`` scaled to spectral radius
-    ``max_step`` where it exceeds it (:func:`natural_pseudo_inertia_step`); ``P`` ``(..., 4, 4)``."""
-    L = np.linalg.cholesky(P)  # any factor P = L L^T gives the same step: L = P^1/2 Q with Q orthogonal
-    Lt = np.swapaxes(L, -1, -2)
-    mu, V = np.linalg.eigh((Lt @ S @ L) * -np.asarray(step, dtype=float)[..., None, None])
-    radius = np.maximum(-mu[..., 0], mu[..., -1])  # eigh sorts ascending
-    limited = radius > max_step
-    if np.any(limited):
-        mu = mu * np.where(limited, max_step / np.maximum(radius, max_step), 1.0)[..., None]
-    LV = L @ V
-    return (LV * np.exp(mu)[..., None, :]) @ np.swapaxes(LV, -1, -2), limited
-
-
-def natural_parameter_step(pi: np.ndarray, y: np.ndarray, step: np.ndarray, max_step: float, compiled: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`natural_pseudo_inertia_step` from and to parameters: ``(B, 10)`` ``pi`` and gradients ``y``
-    (``<S_b, V_k> = y_bk``), ``step`` ``(B,)`` = ``gamma_b T``. Returns ``(pi+, limited)``. ``compiled``: the
-    same step per body in numba (:func:`acpp_drake.kernels.natural_steps`: 4x4 Cholesky, Jacobi eigen and
-    exponential), equal to rounding; both raise ``numpy.linalg.LinAlgError`` for a ``P`` that is not
-    numerically positive definite."""
-    count = pi.shape[0]
-    if compiled:
-        steps = np.ascontiguousarray(np.broadcast_to(np.asarray(step, dtype=float), (count,)))
-        return kernels.natural_steps(
-            np.ascontiguousarray(pi, dtype=float), np.ascontiguousarray(y, dtype=float), steps, float(max_step),
-            _BASIS_FLAT, _DUAL_FLAT, _BASIS_INVERSE_C,
-        )  # fmt: skip
-    P = (pi @ _BASIS_FLAT).reshape(count, 4, 4)
-    S = (y @ _DUAL_FLAT).reshape(count, 4, 4)
-    P_next, limited = _exponential_step(P, S, step, max_step)
-    return P_next.reshape(count, 16) @ _BASIS_INVERSE, limited  # the basis inverse also symmetrizes
-
-
-def natural_positive_step(a: np.ndarray, gradient: np.ndarray, step, max_step: float, compiled: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """One sample of ``da/dt = -gamma a^2 gradient`` for positive scalars (the log-det geometry of one
-    number): ``a+ = a exp(-gamma T a gradient)``, positive for every ``a > 0``; each exponent is limited to
-    ``+-max_step`` (the step-size control of :func:`natural_pseudo_inertia_step`). ``step = gamma T``
-    (scalar or per entry). Returns ``(a+, limited)`` with ``limited`` per entry. ``compiled``: the same in
-    numba (:func:`acpp_drake.kernels.positive_steps`)."""
-    if compiled:
-        out, limited = np.empty(a.size), np.empty(a.size, dtype=bool)
-        steps = np.ascontiguousarray(np.broadcast_to(np.asarray(step, dtype=float), a.shape))
-        kernels.positive_steps(np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(gradient, dtype=float), steps, float(max_step), out, limited)
-        return out, limited
-    exponent = -step * a * gradient
-    limited = np.abs(exponent) > max_step
-    return a * np.exp(np.clip(exponent, -max_step, max_step)), limited
-
-
-def log_det_metrics(P: np.ndarray) -> np.ndarray:
-    """``(B, 10, 10)``: the Hessian of ``-log det P(pi)`` (the log-det metric) at pseudo-inertias ``P``
-    ``(B, 4, 4)``, ``G_kl = tr(P^-1 V_k P^-1 V_l)`` for the unit pseudo-inertias ``V_k``. It is also the
-    ``P``-weighted Frobenius inner product ``<L^-1 V_k L^-T, L^-1 V_l L^-T>`` (``P = L L^T``), the metric in
-    which :func:`project_pseudo_inertias` about the reference ``P`` is the Euclidean projection."""
-    W = np.linalg.solve(np.asarray(P, dtype=float)[:, None], _BASIS[None])  # P^-1 V_k, (B, 10, 4, 4)
-    return np.einsum("bkij,blji->bkl", W, W)
-
-
-def project_pseudo_inertias(P: np.ndarray, reference_factor: np.ndarray, low: float, high: float) -> tuple[np.ndarray, np.ndarray]:
-    """The projection of pseudo-inertias ``P`` ``(B, 4, 4)`` onto the sets ``low P_r <= P <= high P_r``
-    (Loewner order, ``0 < low <= high``), ``P_r = L_r L_r^T`` with ``reference_factor`` the Cholesky factors
-    ``L_r`` ``(B, 4, 4)`` of the references.
-
-    With ``R = L_r^-1 P L_r^-T = V diag(mu) V^T``, the projection is ``L_r V diag(clip(mu, low, high)) V^T
-    L_r^T``. It is the log-det (Bregman) projection: it minimizes ``D(X || P) = tr(P^-1 X) - log det(P^-1 X)
-    - 4`` over the set (congruence invariance reduces it to ``P_r = 1``; von Neumann's trace inequality
-    aligns the eigenvectors; each eigenvalue then minimizes ``x / mu - log x`` on the interval); the set is
-    convex, so for every ``P_true`` in it ``D(P_true || proj) <= D(P_true || P)`` (the generalized
-    Pythagorean inequality): the natural law's Lyapunov function does not grow by the projection, as with
-    ACPP's box (eqs 16-17) for the gradient law. It is also the Euclidean projection in the
-    ``P_r``-weighted Frobenius metric (``|L_r^-1 (X - P) L_r^-T|_F``), and works on an indefinite ``P``.
-    Returns ``(projected P, projected)`` with ``projected`` one bool per body."""
-    R = np.linalg.solve(reference_factor, np.linalg.solve(reference_factor, P).swapaxes(-1, -2))  # L_r^-1 P L_r^-T (P symmetric)
-    mu, V = np.linalg.eigh(0.5 * (R + R.swapaxes(-1, -2)))
-    projected = (mu[:, 0] < low) | (mu[:, -1] > high)
-    if not projected.any():
-        return P, projected
-    LV = reference_factor @ V
-    X = (LV * np.clip(mu, low, high)[:, None, :]) @ LV.swapaxes(-1, -2)
-    X = 0.5 * (X + X.swapaxes(-1, -2))
-    return np.where(projected[:, None, None], X, P), projected
 
 
 # --------------------------------------------------------------------------------------------------------

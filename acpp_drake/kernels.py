@@ -282,7 +282,7 @@ def _eigh4(A):
 
 
 def natural_steps(pi, y, step, max_step, basis, dual, inverse):
-    """:func:`acpp_drake.inertial.natural_parameter_step` per body (``step`` one per body): ``P = L L^T`` (Cholesky), ``E = -step L^T
+    """:func:`acpp_drake.update_rules.natural_parameter_step` per body (``step`` one per body): ``P = L L^T`` (Cholesky), ``E = -step L^T
     S L`` limited to spectral radius ``max_step``, ``P+ = L expm(E) L^T``; ``basis`` (10, 16) maps ``pi`` to
     ``P``, ``dual`` (10, 16) ``y`` to ``S``, ``inverse`` (16, 10) ``P+`` back to parameters."""
     count = pi.shape[0]
@@ -373,7 +373,7 @@ def products(J, K, pi, rows, s, qddot_r, a_hat, tau, gradient):
 
 
 def positive_steps(a, gradient, step, max_step, out, limited):
-    """:func:`acpp_drake.inertial.natural_positive_step` (``step`` one per entry) into ``out`` and ``limited``."""
+    """:func:`acpp_drake.update_rules.natural_positive_step` (``step`` one per entry) into ``out`` and ``limited``."""
     for j in range(a.size):
         exponent = -step[j] * a[j] * gradient[j]
         limited[j] = abs(exponent) > max_step

@@ -43,7 +43,7 @@ from acpp_drake.controllers import (
     TaskSpaceAdaptiveController,
 )
 from acpp_drake.dynamics import RigidBodyTerms
-from acpp_drake.inertial import natural_parameter_step
+from acpp_drake.update_rules import natural_parameter_step
 from acpp_drake.diagrams import build_joint_space_loop, simulate
 from acpp_drake.runs import CONTROLLERS, FULL_PARAMETER_CONTROLLERS, JointSpaceRun
 

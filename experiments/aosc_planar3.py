@@ -21,7 +21,7 @@ import numpy as np
 
 from acpp_drake import cli, models, plotting, runs, setups
 from acpp_drake.config import dump_config
-from acpp_drake.regressors import OperationalSpaceRegressors, num_robust_parameters
+from acpp_drake.operational_space_parameters import OperationalSpaceRegressors, num_robust_parameters
 from acpp_drake.validation import positive_scalar, vector
 
 PROGRAM = "aosc_planar3.py"

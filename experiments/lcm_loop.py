@@ -18,9 +18,7 @@ import contextlib
 import os
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import ClassVar
 
 import matplotlib
 

@@ -198,7 +198,7 @@ def identifiability(W: np.ndarray, columns: np.ndarray, parameter: int) -> dict:
 
 
 def run_metrics(config, spec, logs, regressor, nominal, body: str) -> dict:
-    t, q, v = logs["t"], logs["q"], logs["v"]
+    t, q = logs["t"], logs["q"]
     n = q.shape[1]
     error = np.linalg.norm(q - logs["desired_state"][:, :n], axis=1)
     last = t >= config.duration - min(20.0, config.duration / 2)

@@ -22,7 +22,6 @@ success_rate.png, settling_times.png, paired_differences.png, min_eigenvalue_cdf
 
 import contextlib
 import csv
-import dataclasses
 import functools
 import os
 import sys

@@ -32,7 +32,7 @@ import numpy as np  # noqa: E402
 from acpp_drake import cli, models, runs, setups  # noqa: E402
 from acpp_drake.config import dump_config  # noqa: E402
 from acpp_drake.inertial import InertialRegressor, pseudo_inertias  # noqa: E402
-from acpp_drake.regressors import TaskKinematics  # noqa: E402
+from acpp_drake.task_kinematics import TaskKinematics  # noqa: E402
 from acpp_drake.trajectories import CircleTaskTrajectory  # noqa: E402
 from acpp_drake.validation import positive_scalar, vector  # noqa: E402
 
@@ -365,7 +365,7 @@ def null_speed(kinematics: TaskKinematics, run) -> np.ndarray:
 def report(config, results, names) -> str:
     """REPORT.md: the issue's bars with this run's numbers, and every law side by side."""
     r = results["runs"]
-    natural, frozen, exact = r["slotine_li_natural"], r["slotine_li_frozen"], r["slotine_li_exact"]
+    natural, frozen = r["slotine_li_natural"], r["slotine_li_frozen"]
     ratio = results["natural_over_frozen_rms"]
     bar = 1e-3 if config.model == "planar3" else 2e-3
     peak_ok = all(tau <= limit * (1 + 1e-12) for tau, limit in zip(natural["max_abs_torque_per_joint"], results["effort_limits"]))

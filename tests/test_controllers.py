@@ -12,7 +12,7 @@ from acpp_drake.controllers import (
     PDController,
     SampledInverseDynamicsController,
 )
-from acpp_drake.projection import acpp_euler_step
+from acpp_drake.update_rules import acpp_euler_step
 from reference import ROOT_ARM3, christoffel_matrix, gravity
 
 PERIOD = 0.025

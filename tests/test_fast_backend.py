@@ -10,7 +10,7 @@ import pytest
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from acpp_drake import inertial, kernels, models, runs
+from acpp_drake import kernels, models, runs, update_rules
 from acpp_drake.inertial import BackendNotice, InertialRegressor
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -126,14 +126,14 @@ def test_the_compiled_steps_equal_numpys():
     rng = np.random.default_rng(3)
     for size in (1e-3, 1.0, 30.0):  # small steps, and steps the trust region limits
         y, step = size * rng.normal(size=(7, 10)), rng.uniform(0.001, 0.1, 7)
-        expected, limited = inertial.natural_parameter_step(pi, y, step, 0.02)
-        got, got_limited = inertial.natural_parameter_step(pi, y, step, 0.02, compiled=True)
+        expected, limited = update_rules.natural_parameter_step(pi, y, step, 0.02)
+        got, got_limited = update_rules.natural_parameter_step(pi, y, step, 0.02, compiled=True)
         np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
         np.testing.assert_array_equal(got_limited, limited)
         a, g = rng.uniform(0.1, 2.0, 7), size * rng.normal(size=7)
-        np.testing.assert_allclose(inertial.natural_positive_step(a, g, 0.05, 0.02, compiled=True)[0], inertial.natural_positive_step(a, g, 0.05, 0.02)[0], rtol=1e-15)
+        np.testing.assert_allclose(update_rules.natural_positive_step(a, g, 0.05, 0.02, compiled=True)[0], update_rules.natural_positive_step(a, g, 0.05, 0.02)[0], rtol=1e-15)
     with pytest.raises(np.linalg.LinAlgError):
-        inertial.natural_parameter_step(-pi, y, step, 0.02, compiled=True)
+        update_rules.natural_parameter_step(-pi, y, step, 0.02, compiled=True)
     x, w, a = rng.uniform(-1, 1, 14), rng.uniform(-1, 1, 7), rng.uniform(-1, 1, 7)
     J, K = regressor.wrench_maps_at(x, w, a)
     s, a_hat, rows = rng.normal(size=7), rng.uniform(0.1, 1, 7), np.array([1, 4, 6])

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 
-from acpp_drake import inertial, models
+from acpp_drake import inertial, models, update_rules
 from acpp_drake.dynamics import RigidBodyTerms
 from acpp_drake.inertial import InertialRegressor
 from reference import ROOT_ARM3
@@ -176,7 +176,7 @@ def test_natural_step_keeps_the_pseudo_inertia_positive_definite_and_follows_the
         P = A @ A.T + 1e-6 * np.eye(4)
         B = rng.normal(size=(4, 4))
         S = 1e3 * (B + B.T)  # a huge gradient
-        P_next, limited = inertial.natural_pseudo_inertia_step(P, S, 1.0, 0.5)
+        P_next, limited = update_rules.natural_pseudo_inertia_step(P, S, 1.0, 0.5)
         assert limited and np.linalg.eigvalsh(P_next)[0] > 0
         # No direction grows or shrinks by more than exp(max_step): P^-1/2 P+ P^-1/2 = expm(E), |E| <= 0.5.
         w, U = np.linalg.eigh(P)
@@ -187,17 +187,17 @@ def test_natural_step_keeps_the_pseudo_inertia_positive_definite_and_follows_the
     A = rng.normal(size=(4, 4))
     P, S = A @ A.T + np.eye(4), np.diag([1.0, -2.0, 0.5, 3.0])
     for T in (1e-4, 1e-5):
-        P_next, limited = inertial.natural_pseudo_inertia_step(P, S, 2.0 * T, 10.0)
+        P_next, limited = update_rules.natural_pseudo_inertia_step(P, S, 2.0 * T, 10.0)
         assert not limited
         np.testing.assert_allclose((P_next - P) / T, -2.0 * P @ S @ P, rtol=0, atol=200 * T * np.abs(P @ S @ P).max() * np.abs(S).max() * np.abs(P).max())
     # With P = I it is expm(-gamma T S) exactly.
-    P_next, _ = inertial.natural_pseudo_inertia_step(np.eye(4), S, 0.1, 10.0)
+    P_next, _ = update_rules.natural_pseudo_inertia_step(np.eye(4), S, 0.1, 10.0)
     np.testing.assert_allclose(P_next, np.diag(np.exp(-0.1 * np.diag(S))), atol=1e-15)
 
 
 def test_natural_positive_step():
     a, gradient = np.array([0.5, 2.0, 1e-3]), np.array([1.0, -0.1, 1e6])
-    a_next, limited = inertial.natural_positive_step(a, gradient, 0.01, 0.2)
+    a_next, limited = update_rules.natural_positive_step(a, gradient, 0.01, 0.2)
     np.testing.assert_allclose(a_next[:2], a[:2] * np.exp(-0.01 * a[:2] * gradient[:2]))
     assert list(limited) == [False, False, True] and a_next[2] == pytest.approx(1e-3 * np.exp(-0.2))
 
@@ -222,9 +222,9 @@ def test_batched_conversions_equal_the_single_ones():
     np.testing.assert_allclose(inertial.dual_matrices(pi), [inertial.dual_matrix(row) for row in pi], atol=1e-14)
     A = rng.normal(size=(5, 4, 4))
     S = rng.normal(size=(5, 4, 4))
-    stacked, limited = inertial.natural_pseudo_inertia_step(A @ np.swapaxes(A, 1, 2) + np.eye(4), S + np.swapaxes(S, 1, 2), np.linspace(0.1, 2, 5), 0.8)
+    stacked, limited = update_rules.natural_pseudo_inertia_step(A @ np.swapaxes(A, 1, 2) + np.eye(4), S + np.swapaxes(S, 1, 2), np.linspace(0.1, 2, 5), 0.8)
     for i in range(5):
-        one, one_limited = inertial.natural_pseudo_inertia_step(A[i] @ A[i].T + np.eye(4), S[i] + S[i].T, np.linspace(0.1, 2, 5)[i], 0.8)
+        one, one_limited = update_rules.natural_pseudo_inertia_step(A[i] @ A[i].T + np.eye(4), S[i] + S[i].T, np.linspace(0.1, 2, 5)[i], 0.8)
         np.testing.assert_allclose(stacked[i], one, atol=1e-13)
         assert limited[i] == one_limited
 
@@ -243,13 +243,13 @@ def test_the_projection_lands_in_the_bounds_leaves_inside_points_alone_and_is_th
     B = rng.standard_normal((4, 4, 4))
     P = 40.0 * B @ B.transpose(0, 2, 1) + 1e-3 * np.eye(4)  # far outside, in both directions
     low, high = np.exp(-1.0), np.exp(1.0)
-    X, projected = inertial.project_pseudo_inertias(P, L0, low, high)
+    X, projected = update_rules.project_pseudo_inertias(P, L0, low, high)
     assert projected.all()
     for k in range(4):  # e^-1 P0 <= X <= e P0: the generalized eigenvalues of (X, P0) lie in [e^-1, e]
         ratios = np.sort(np.linalg.eigvals(np.linalg.solve(P0[k], X[k])).real)
         assert ratios[0] >= low * (1 - 1e-9) and ratios[-1] <= high * (1 + 1e-9)
     inside = P0 * 1.5
-    same, moved = inertial.project_pseudo_inertias(inside, L0, low, high)
+    same, moved = update_rules.project_pseudo_inertias(inside, L0, low, high)
     assert not moved.any() and np.array_equal(same, inside)
     for k in range(4):  # the projection minimises D(. || P) over the set: no other point of the set is closer
         best = log_det_divergence(X[k], P[k])

@@ -215,7 +215,6 @@ def test_lowered_effort_limits_clip_what_the_driver_applies():
 
 def test_bad_arguments_name_the_parameter():
     bus = DrakeLcm("memq://")
-    law = acpp_spec().make_controller()
     with pytest.raises(ValueError, match="^watchdog_timeout: must exceed the law's period"):
         lcm.build_lcm_controller(acpp_spec(period=0.01).make_controller(), bus, QD, watchdog_timeout=0.008)
     with pytest.raises(ValueError, match="^watchdog_timeout: must exceed the driver's status period"):

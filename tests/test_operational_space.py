@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from acpp_drake import models, regressors
+from acpp_drake import models, operational_space_parameters
 from acpp_drake.controllers import AdaptiveOperationalSpaceController, OperationalSpaceController
 from acpp_drake.diagrams import build_operational_space_loop, simulate
-from acpp_drake.regressors import OperationalSpaceRegressors
+from acpp_drake.operational_space_parameters import OperationalSpaceRegressors
 from acpp_drake.trajectories import CircleTaskTrajectory, SinusoidalTorque
 from reference import christoffel_matrix
 
@@ -287,7 +287,7 @@ def test_adaptive_update_on_a_spatial_arm_with_gravity(seed):
     nv = np.cross(J[0], J[1])
     psi_d = np.array([np.linalg.det(J @ J.T) * nv @ Mk @ nv for Mk in reference.M_k])  # (13), B2
     psi_n, psi_g = reference.psi_n(tau_n), -reference.psi_g()
-    psi = regressors.robust_regressor(nu, v, alphadot)
+    psi = operational_space_parameters.robust_regressor(nu, v, alphadot)
     w = psi.T @ nu
     d_hat = psi_d @ phi_d
     robust = psi @ w * beta**2 / (np.linalg.norm(w) * beta + 1.0 * nu @ nu)

@@ -11,7 +11,7 @@ from acpp_drake import models
 from acpp_drake.controllers import TaskSpaceAdaptiveController
 from acpp_drake.diagrams import build_operational_space_loop, simulate
 from acpp_drake.inertial import pseudo_inertias
-from acpp_drake.regressors import TaskKinematics
+from acpp_drake.task_kinematics import TaskKinematics
 from acpp_drake.trajectories import CircleTaskTrajectory
 from reference import ROOT_ARM3, christoffel_matrix
 

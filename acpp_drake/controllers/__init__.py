@@ -1,7 +1,7 @@
-"""Joint-space controllers as Drake LeafSystems, all sampled at a period T with the torque held in state."""
+"""The control laws as Drake LeafSystems (joint space: IDFL, PD, ACPP, the full-parameter laws, Drake's IDC; task and operational space: the task-space Slotine-Li law, Khatib's and Tee & Yan's), all sampled at a period T with the torque held in state."""
 
 from acpp_drake.controllers._base import DIVERGENCE_FACTOR, JointSpaceController, SampledController
-from acpp_drake.controllers.adaptive import PROJECTIONS, AdaptiveActuatorInertiaController, BelowBetaWarning
+from acpp_drake.controllers.acpp import PROJECTIONS, AdaptiveActuatorInertiaController, BelowBetaWarning
 from acpp_drake.controllers.drake_idc import SampledInverseDynamicsController
 from acpp_drake.controllers.idfl import IDFLController
 from acpp_drake.controllers.inertial_adaptive import RULES, InertialParameterAdaptiveController

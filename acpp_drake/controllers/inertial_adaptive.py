@@ -12,16 +12,14 @@ from pydrake.multibody.plant import MultibodyPlant
 
 from acpp_drake import kernels, validation
 from acpp_drake.controllers._base import DIVERGENCE_FACTOR, JointSpaceController
-from acpp_drake.inertial import (
-    InertialRegressor,
+from acpp_drake.inertial import InertialRegressor, parameters_from_pseudo_inertias, pseudo_inertias
+from acpp_drake.update_rules import (
+    acpp_euler_step,
     log_det_metrics,
     natural_parameter_step,
     natural_positive_step,
-    parameters_from_pseudo_inertias,
     project_pseudo_inertias,
-    pseudo_inertias,
 )
-from acpp_drake.projection import acpp_euler_step
 
 _sum = np.add.reduce
 
@@ -46,7 +44,7 @@ class InertialParameterAdaptiveController(JointSpaceController):
     - ``rule="natural"``: the log-det (Bregman) geometry (Lee, Kwon & Park 2018; Wensing & Slotine 2020):
       for each adapted body ``dP_i/dt = -gamma_i P_i S_i P_i`` with ``P_i`` its pseudo-inertia and ``S_i``
       the symmetric matrix with ``<S_i, V_k> = (Y_i^T s)_k``, stepped along the exponential map
-      (:func:`~acpp_drake.inertial.natural_pseudo_inertia_step`), so that every ``P_i`` is positive
+      (:func:`~acpp_drake.update_rules.natural_pseudo_inertia_step`), so that every ``P_i`` is positive
       definite at EVERY sample, not only in continuous time; rotor inertias by the scalar form
       ``da/dt = -(L_m / a_hat[0]^2) a^2 qddot_r s`` (the gradient law's rate at the initial estimate), stepped
       as ``a exp(.)`` (positive without projection). Both limit one sample's geodesic step to ``max_step``
@@ -58,7 +56,7 @@ class InertialParameterAdaptiveController(JointSpaceController):
     - ``upper_parameters`` (both rules): every adapted body's pseudo-inertia is kept in ``lower_fraction
       P_up <= P <= P_up`` (Loewner order), ``P_up`` the pseudo-inertia of ``upper_parameters`` (the largest
       body the user finds plausible, e.g. :func:`acpp_drake.gains.largest_plausible_parameters`), by clipping
-      the eigenvalues of ``L_up^-1 P L_up^-T`` (:func:`~acpp_drake.inertial.project_pseudo_inertias`); and
+      the eigenvalues of ``L_up^-1 P L_up^-T`` (:func:`~acpp_drake.update_rules.project_pseudo_inertias`); and
       ``rotor_bounds = (low, high)`` keeps the rotor estimates in ``[low, high]`` (a clip). For the natural
       rule both are the log-det (Bregman) projection, so with the truth inside the bounds the Lyapunov
       function below does not grow by a projection; for the gradient rule they are the projection in the
@@ -227,7 +225,7 @@ class SlotineLiAdaptation:
     ``actuator_inertia_estimate`` and ``limited_steps``; :meth:`evaluate` returns their next values.
     The rules, gains and their checks: :class:`InertialParameterAdaptiveController`; ``rotor_beta`` (the
     gradient rule only) projects the rotor estimates as ACPP does (eqs 15-17,
-    :func:`~acpp_drake.projection.acpp_euler_step`); ``adapt=False`` holds every estimate (a frozen law), and
+    :func:`~acpp_drake.update_rules.acpp_euler_step`); ``adapt=False`` holds every estimate (a frozen law), and
     ``adaptation_start`` holds them at every sample before that time [s] (a start after the start-up
     transient: the Lyapunov argument holds from then on, with ``V`` at that time).
     """

@@ -9,15 +9,9 @@ from pydrake.multibody.plant import MultibodyPlant
 
 from acpp_drake import validation
 from acpp_drake.controllers._base import SampledController
-from acpp_drake.projection import box_euler_step
-from acpp_drake.regressors import (
-    KNOWN_PARAMETER,
-    OperationalSpaceRegressors,
-    TaskKinematics,
-    adjugate,
-    determinant,
-    robust_products,
-)
+from acpp_drake.update_rules import box_euler_step
+from acpp_drake.operational_space_parameters import KNOWN_PARAMETER, OperationalSpaceRegressors, robust_products
+from acpp_drake.task_kinematics import TaskKinematics, adjugate, determinant
 
 
 class _OperationalSpaceController(SampledController):
@@ -129,7 +123,7 @@ class OperationalSpaceController(_OperationalSpaceController):
 class AdaptiveOperationalSpaceController(_OperationalSpaceController):
     """Tee & Yan's adaptive operational-space law for an arm with one degree of redundancy (``n = m + 1``).
 
-    Per sample, with the regressors of :class:`~acpp_drake.regressors.OperationalSpaceRegressors`
+    Per sample, with the regressors of :class:`~acpp_drake.operational_space_parameters.OperationalSpaceRegressors`
     (ERRATA B2: ``d = psi_d phi_d``, ``Jbar_n^T rho = psi_n(rho) phi_n``, both linear; B1: Property 4 and
     eq 48 are not used) and ``psi = [psi_A psi_B psi_C](nu, qdot, alphadot)`` (eqs 29-30, B6)::
 

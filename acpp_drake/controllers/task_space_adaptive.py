@@ -11,7 +11,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from acpp_drake import validation
 from acpp_drake.controllers._base import SampledController
 from acpp_drake.controllers.inertial_adaptive import SlotineLiAdaptation
-from acpp_drake.regressors import TaskKinematics, adjugate, determinant
+from acpp_drake.task_kinematics import TaskKinematics, adjugate, determinant
 
 NULLSPACE_OBJECTIVES = ("joint_limit_centring", "none", "input")
 
@@ -19,7 +19,7 @@ NULLSPACE_OBJECTIVES = ("joint_limit_centring", "none", "input")
 class TaskSpaceAdaptiveController(SampledController):
     """Slotine-Li adaptive control with a task-space reference, for an arm with ``n >= m`` joints.
 
-    With the task point ``x = S p_WF(q)`` (:class:`~acpp_drake.regressors.TaskKinematics`), ``J = dx/dq``,
+    With the task point ``x = S p_WF(q)`` (:class:`~acpp_drake.task_kinematics.TaskKinematics`), ``J = dx/dq``,
     ``e = x - x_d`` and ``Lambda`` symmetric positive definite, the reference is
 
         xdot_r  = xdot_d - Lambda e,            xddot_r = xddot_d - Lambda (xdot - xdot_d),
@@ -32,7 +32,7 @@ class TaskSpaceAdaptiveController(SampledController):
         qddot_r = Jdot^T y + J^T A^-1 (xddot_r - Jdot nu_0 - J nudot_0 - Adot y) + nudot_0,
         Adot    = Jdot J^T + J Jdot^T + d(lambda^2)/dt I,
 
-    ``Jdot`` from :meth:`~acpp_drake.regressors.TaskKinematics.jacobian_and_derivative`. The torque is
+    ``Jdot`` from :meth:`~acpp_drake.task_kinematics.TaskKinematics.jacobian_and_derivative`. The torque is
 
         tau = Y(q, qdot, qdot_r, qddot_r) pi_hat + diag(qddot_r) a_hat - K s + (I - J^T A^-1 J) tau_n,
 

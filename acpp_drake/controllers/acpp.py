@@ -10,8 +10,8 @@ from pydrake.multibody.plant import MultibodyPlant
 
 from acpp_drake import validation
 from acpp_drake.controllers._base import JointSpaceController
-from acpp_drake.inertial import natural_positive_step
-from acpp_drake.projection import acpp_euler_step
+from acpp_drake.update_rules import natural_positive_step
+from acpp_drake.update_rules import acpp_euler_step
 
 
 class BelowBetaWarning(UserWarning):
@@ -36,7 +36,7 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
 
     - ``projection="none"``: ``a_hat[k+1] = a_hat[k] + T nu[k]``, the paper's plain law (9)-(10), which
       lets estimates go negative;
-    - ``projection="positive"``: ACPP, eqs (15)-(17) (ERRATA A7, :func:`acpp_drake.projection.acpp_euler_step`):
+    - ``projection="positive"``: ACPP, eqs (15)-(17) (ERRATA A7, :func:`acpp_drake.update_rules.acpp_euler_step`):
       an estimate at or below ``beta`` whose rate points further down lands exactly on ``beta``; one from
       above may end a step below ``beta``, and even below zero (Remark 3);
     - ``projection="box"``: the Euler step projected onto ``[beta, beta_max]``, ``a_hat[k+1] =
@@ -48,7 +48,7 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
       (the plain law's rate at the initial estimate, scaled by ``(a / a_hat[0])^2``; its Lyapunov function
       uses the Bregman divergence of ``-log a`` instead of ``(a - a_m)^2 / 2``), stepped exactly along the
       exponential map, ``a[k+1] = a[k] exp(T a[k] nu[k] / a_hat[0]^2)``
-      (:func:`acpp_drake.inertial.natural_positive_step`): positive at every sample without any
+      (:func:`acpp_drake.update_rules.natural_positive_step`): positive at every sample without any
       projection; each exponent is limited to ``+-max_step`` so that no sample changes an estimate by
       more than a factor ``exp(max_step)``.
 

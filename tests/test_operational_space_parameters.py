@@ -1,4 +1,4 @@
-"""The AOSC linear parameterisations (acpp_drake.regressors) against numpy written from the equations.
+"""The AOSC parameterisations (acpp_drake.operational_space_parameters) and task kinematics against numpy.
 
 References are independent of the module: the planar arm's analytic kinematics and inertia matrices
 (ERRATA B7), ``CalcMassMatrix`` / ``CalcGravityGeneralizedForces`` of the plant, and eqs (5), (16), (17),
@@ -13,7 +13,8 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import RotationalInertia, SpatialInertia
 
-from acpp_drake import models, regressors
+from acpp_drake import models, task_kinematics
+from acpp_drake import operational_space_parameters as parameters
 
 ARM3_SPATIAL = Path(__file__).resolve().parent / "data" / "arm3_spatial.urdf"
 PLANAR3_TRUE = {
@@ -100,18 +101,18 @@ def planar3():
 
 @pytest.fixture(scope="module")
 def planar3_regressors(planar3):
-    return regressors.OperationalSpaceRegressors(planar3, "planar3_tip", (0, 1))
+    return parameters.OperationalSpaceRegressors(planar3, "planar3_tip", (0, 1))
 
 
 @pytest.fixture(scope="module")
 def vertical_regressors():
-    return regressors.OperationalSpaceRegressors(vertical_planar3(), "planar3_tip", (0, 2))
+    return parameters.OperationalSpaceRegressors(vertical_planar3(), "planar3_tip", (0, 2))
 
 
 @pytest.fixture(scope="module")
 def spatial_regressors():
     """A 3-DoF spatial arm with off-axis CoMs, products of inertia, rotor inertia and gravity doing work."""
-    return regressors.OperationalSpaceRegressors(models.make_true_plant(ARM3_SPATIAL), "arm3_link_3", (0, 2))
+    return parameters.OperationalSpaceRegressors(models.make_true_plant(ARM3_SPATIAL), "arm3_link_3", (0, 2))
 
 
 @pytest.fixture
@@ -133,9 +134,9 @@ def random_states(count, seed, n=3):
 
 
 def test_planar3_parameters_are_the_five_of_the_paper(planar3):
-    basis = regressors.InertialParameterBasis(planar3)
+    basis = parameters.InertialParameterBasis(planar3)
     assert dict(zip(basis.parameter_names, basis.pi_true)) == pytest.approx(PLANAR3_TRUE, rel=1e-12)
-    assert basis.num_parameters == 5 and regressors.KNOWN_PARAMETER not in basis.parameter_names
+    assert basis.num_parameters == 5 and parameters.KNOWN_PARAMETER not in basis.parameter_names
     assert basis.gravity_parameters.size == 0  # vertical axes: gravity does no work
 
 
@@ -152,7 +153,7 @@ def test_planar3_parameters_are_the_five_of_the_paper(planar3):
 )
 def test_basis_sums_to_mass_matrix_and_is_psd(make):
     plant = make()
-    basis = regressors.InertialParameterBasis(plant)
+    basis = parameters.InertialParameterBasis(plant)
     context = plant.CreateDefaultContext()
     n = plant.num_velocities()
     for q, _ in random_states(8, 11, n):
@@ -162,7 +163,7 @@ def test_basis_sums_to_mass_matrix_and_is_psd(make):
         np.testing.assert_allclose(np.einsum("k,kij->ij", basis.pi_true, M_k), M, rtol=0, atol=1e-12 * np.abs(M).max())
         np.testing.assert_allclose(M_k, np.transpose(M_k, (0, 2, 1)), atol=1e-14)
         # ERRATA B3: every mass / rotational-inertia matrix is PSD (the "known" one need not be).
-        inertial = [k for k, name in enumerate(basis.parameter_names) if name != regressors.KNOWN_PARAMETER]
+        inertial = [k for k, name in enumerate(basis.parameter_names) if name != parameters.KNOWN_PARAMETER]
         assert np.linalg.eigvalsh(M_k[inertial]).min() > -1e-12
 
 
@@ -174,7 +175,7 @@ def test_basis_sums_to_mass_matrix_and_is_psd(make):
 def test_basis_products_equal_the_matrices_times_u(make):
     """``products`` never forms an M_k: compare with the matrices (incl. the "known" one of the LBR4+)."""
     plant = make()
-    basis = regressors.InertialParameterBasis(plant)
+    basis = parameters.InertialParameterBasis(plant)
     context = plant.CreateDefaultContext()
     n = plant.num_velocities()
     for q, u in random_states(5, 17, n):
@@ -184,12 +185,12 @@ def test_basis_products_equal_the_matrices_times_u(make):
         scale = np.abs(M_k).max() * (u @ u)
         np.testing.assert_allclose(rows, M_k @ u, rtol=0, atol=1e-13 * scale)
         np.testing.assert_allclose(values, M_k @ u @ u, rtol=0, atol=1e-13 * scale)
-        inertial = [k for k, name in enumerate(basis.parameter_names) if name != regressors.KNOWN_PARAMETER]
+        inertial = [k for k, name in enumerate(basis.parameter_names) if name != parameters.KNOWN_PARAMETER]
         assert np.all(values[inertial] >= 0.0)  # sums of squares (B3)
 
 
 def test_planar3_basis_equals_analytic_matrices(planar3):
-    basis = regressors.InertialParameterBasis(planar3)
+    basis = parameters.InertialParameterBasis(planar3)
     context = planar3.CreateDefaultContext()
     order = [basis.parameter_names.index(name) for name in PLANAR3_TRUE]
     for q, _ in random_states(5, 3):
@@ -199,10 +200,10 @@ def test_planar3_basis_equals_analytic_matrices(planar3):
 
 def test_lbr4p_basis_drops_the_fixed_base_and_puts_rotor_inertia_in_known():
     control, true = models.make_control_plant("lbr4p"), models.make_true_plant("lbr4p")
-    basis_c, basis_t = regressors.InertialParameterBasis(control), regressors.InertialParameterBasis(true)
+    basis_c, basis_t = parameters.InertialParameterBasis(control), parameters.InertialParameterBasis(true)
     assert basis_c.parameter_names == basis_t.parameter_names
     assert not any(name.startswith("lbr4p_link_0.") for name in basis_c.parameter_names)
-    assert basis_c.parameter_names[-1] == regressors.KNOWN_PARAMETER and basis_c.pi_true[-1] == 1.0
+    assert basis_c.parameter_names[-1] == parameters.KNOWN_PARAMETER and basis_c.pi_true[-1] == 1.0
     q = np.random.default_rng(5).uniform(-2, 2, 7)
     context_c, context_t = control.CreateDefaultContext(), true.CreateDefaultContext()
     control.SetPositions(context_c, q)
@@ -235,7 +236,7 @@ def test_null_vector_spans_ker_J_with_norm_det_JJt(planar3_regressors):
     rng = np.random.default_rng(9)
     for m in (1, 2, 3, 4):
         J = rng.normal(size=(m, m + 1))
-        nv = regressors.generalized_cross_product(J)
+        nv = task_kinematics.generalized_cross_product(J)
         np.testing.assert_allclose(J @ nv, 0.0, atol=1e-12)
         assert nv @ nv == pytest.approx(np.linalg.det(J @ J.T), rel=1e-12)
         x = rng.normal(size=m + 1)
@@ -246,16 +247,16 @@ def test_null_vector_spans_ker_J_with_norm_det_JJt(planar3_regressors):
 def test_adjugate(m):
     rng = np.random.default_rng(m)
     A = rng.normal(size=(m, m))
-    np.testing.assert_allclose(regressors.adjugate(A), np.linalg.det(A) * np.linalg.inv(A), atol=1e-12)
+    np.testing.assert_allclose(task_kinematics.adjugate(A), np.linalg.det(A) * np.linalg.inv(A), atol=1e-12)
     if m > 1:
         singular = A.copy()
         singular[-1] = singular[0]
-        np.testing.assert_allclose(singular @ regressors.adjugate(singular), 0.0, atol=1e-12)
+        np.testing.assert_allclose(singular @ task_kinematics.adjugate(singular), 0.0, atol=1e-12)
 
 
 @ARMS
 def test_psi_d_nonnegative_and_d_positive(arm):
-    psd = np.array([name != regressors.KNOWN_PARAMETER for name in arm.parameter_names])
+    psd = np.array([name != parameters.KNOWN_PARAMETER for name in arm.parameter_names])
     for q, v in random_states(20, 12):
         arm.set_state(q, v)
         psi_d = arm.psi_d()
@@ -382,7 +383,7 @@ def test_gravity_regressor(arm):
 def test_vertical_and_spatial_parameter_sets(vertical_regressors, spatial_regressors):
     names = vertical_regressors.parameter_names
     assert "planar3_link_2.Iyy" in names and "planar3_link_2.Izz" not in names  # axes along y now
-    assert spatial_regressors.parameter_names[-1] == regressors.KNOWN_PARAMETER  # products + rotor inertia
+    assert spatial_regressors.parameter_names[-1] == parameters.KNOWN_PARAMETER  # products + rotor inertia
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -394,29 +395,29 @@ def test_vertical_and_spatial_parameter_sets(vertical_regressors, spatial_regres
 def test_robust_regressor_reproduces_eq28_forms(n, m):
     rng = np.random.default_rng(40 + n)
     qdot, nu, alphadot = rng.normal(size=n), rng.normal(size=m), rng.normal(size=m)
-    psi = regressors.robust_regressor(nu, qdot, alphadot)
+    psi = parameters.robust_regressor(nu, qdot, alphadot)
     L = m * m * n + m * n * (n + 1) // 2 + m * (m + 1) // 2
-    assert psi.shape == (m, L) and regressors.num_robust_parameters(n, m) == L
+    assert psi.shape == (m, L) and parameters.num_robust_parameters(n, m) == L
     if (n, m) == (3, 2):
         assert L == 27  # ERRATA B6
 
     # A_ij = qdot^T a_ij (eq 27); A nu = psi_A theta_A with theta_A = (a_11, ..., a_1m, a_21, ..., a_mm).
     a = rng.normal(size=(m, m, n))
     A = np.einsum("ijk,k->ij", a, qdot)
-    np.testing.assert_allclose(regressors.psi_A(nu, qdot) @ a.reshape(-1), A @ nu, rtol=1e-12)
+    np.testing.assert_allclose(parameters.psi_A(nu, qdot) @ a.reshape(-1), A @ nu, rtol=1e-12)
 
     # B_ij = qdot^T b_ij (B is m x n): (B qdot)_i = qdot^T Q_i qdot, theta_B per row = (Q_jj, Q_jk + Q_kj).
     b = rng.normal(size=(m, n, n))
     B = np.einsum("ijk,k->ij", b, qdot)
     iu, ju = np.triu_indices(n, 1)
     theta_B = np.concatenate([np.concatenate([np.diag(Q), Q[iu, ju] + Q[ju, iu]]) for Q in b])
-    np.testing.assert_allclose(regressors.psi_B(qdot, m) @ theta_B, B @ qdot, rtol=1e-12)
+    np.testing.assert_allclose(parameters.psi_B(qdot, m) @ theta_B, B @ qdot, rtol=1e-12)
 
     # Symmetric Mbar, theta_C = upper triangle in row order (11, 12, ..., 1m, 22, ..., mm).
     S = rng.normal(size=(m, m))
     Mbar = S + S.T
     theta_C = np.array([Mbar[i, j] for i in range(m) for j in range(i, m)])
-    np.testing.assert_allclose(regressors.psi_C(alphadot) @ theta_C, Mbar @ alphadot, rtol=1e-12)
+    np.testing.assert_allclose(parameters.psi_C(alphadot) @ theta_C, Mbar @ alphadot, rtol=1e-12)
 
     theta = np.concatenate([a.reshape(-1), theta_B, theta_C])
     np.testing.assert_allclose(psi @ theta, A @ nu + B @ qdot + Mbar @ alphadot, rtol=1e-12)
@@ -427,12 +428,12 @@ def test_robust_products_equal_the_explicit_regressor(n, m):
     rng = np.random.default_rng(50 + n)
     for scale in (1.0, 1e-3, 30.0):
         qdot, nu, alphadot = scale * rng.normal(size=n), scale * rng.normal(size=m), scale * rng.normal(size=m)
-        psi = regressors.robust_regressor(nu, qdot, alphadot)
+        psi = parameters.robust_regressor(nu, qdot, alphadot)
         w = psi.T @ nu
-        w_norm, psi_w = regressors.robust_products(nu, qdot, alphadot)
+        w_norm, psi_w = parameters.robust_products(nu, qdot, alphadot)
         np.testing.assert_allclose(w_norm, np.linalg.norm(w), rtol=1e-12)
         np.testing.assert_allclose(psi_w, psi @ w, rtol=1e-12, atol=1e-14 * np.abs(psi @ w).max())
-    assert regressors.robust_products(np.zeros(m), qdot, alphadot)[0] == 0.0
+    assert parameters.robust_products(np.zeros(m), qdot, alphadot)[0] == 0.0
 
 
 def test_psi_C_layout_matches_eq30():
@@ -445,7 +446,7 @@ def test_psi_C_layout_matches_eq30():
         ],
         dtype=float,
     )
-    np.testing.assert_array_equal(regressors.psi_C(alphadot), expected)
+    np.testing.assert_array_equal(parameters.psi_C(alphadot), expected)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -455,24 +456,24 @@ def test_psi_C_layout_matches_eq30():
 
 def test_bad_input(planar3, planar3_regressors):
     with pytest.raises(ValueError, match="task_rows"):  # n = 7, m = 3
-        regressors.OperationalSpaceRegressors(models.make_control_plant("lbr4p"), "lbr4p_link_7", (0, 1, 2))
+        parameters.OperationalSpaceRegressors(models.make_control_plant("lbr4p"), "lbr4p_link_7", (0, 1, 2))
     with pytest.raises(ValueError, match="task_rows"):  # n = 3, m = 3
-        regressors.OperationalSpaceRegressors(planar3, "planar3_tip", (0, 1, 2))
+        parameters.OperationalSpaceRegressors(planar3, "planar3_tip", (0, 1, 2))
     with pytest.raises(ValueError, match="frame"):
-        regressors.OperationalSpaceRegressors(planar3, "no_such_frame", (0, 1))
+        parameters.OperationalSpaceRegressors(planar3, "no_such_frame", (0, 1))
     with pytest.raises(ValueError, match="frame"):
-        regressors.TaskKinematics(planar3, "planar3_link_9", (0, 1))
+        task_kinematics.TaskKinematics(planar3, "planar3_link_9", (0, 1))
     with pytest.raises(TypeError, match="frame"):
-        regressors.TaskKinematics(planar3, 3, (0, 1))
+        task_kinematics.TaskKinematics(planar3, 3, (0, 1))
     for rows in [(0, 0), (0, 3), ()]:
         with pytest.raises(ValueError, match="task_rows"):
-            regressors.TaskKinematics(planar3, "planar3_tip", rows)
+            task_kinematics.TaskKinematics(planar3, "planar3_tip", rows)
     with pytest.raises(TypeError, match="task_rows"):
-        regressors.TaskKinematics(planar3, "planar3_tip", "01")
+        task_kinematics.TaskKinematics(planar3, "planar3_tip", "01")
     with pytest.raises(TypeError, match="plant"):
-        regressors.InertialParameterBasis("planar3")
+        parameters.InertialParameterBasis("planar3")
     with pytest.raises(ValueError, match="plant"):
-        regressors.InertialParameterBasis(MultibodyPlant(0.0))
+        parameters.InertialParameterBasis(MultibodyPlant(0.0))
     with pytest.raises(ValueError, match="q"):
         planar3_regressors.set_state(np.zeros(2), np.zeros(3))
     with pytest.raises(ValueError, match="rho"):
@@ -480,6 +481,6 @@ def test_bad_input(planar3, planar3_regressors):
     with pytest.raises(ValueError, match="phi_d"):
         planar3_regressors.d(np.ones(4))
     with pytest.raises(ValueError, match="alphadot"):
-        regressors.robust_regressor(np.zeros(2), np.zeros(3), np.zeros(3))
+        parameters.robust_regressor(np.zeros(2), np.zeros(3), np.zeros(3))
     with pytest.raises(ValueError, match="m"):
-        regressors.psi_B(np.zeros(3), 0)
+        parameters.psi_B(np.zeros(3), 0)
