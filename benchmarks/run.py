@@ -24,6 +24,7 @@ rounds in which every compared batch runs once, in turn. Not a test: it prints f
 import argparse
 import dataclasses
 import json
+import os
 import platform
 import statistics
 import subprocess
@@ -347,15 +348,29 @@ def natural_update_parts(samples: int, rounds: int, backend: str = "drake") -> d
     return {f"{name}_us": value for name, value in costs.items()}
 
 
-def experiment_wall(quick: bool) -> dict:
-    walls = {}
-    for script in ("acpp_lbr4p.py", "aosc_planar3.py", "payload_lbr4p.py"):
-        with tempfile.TemporaryDirectory() as folder:
-            start = time.perf_counter()
-            arguments = [sys.executable, str(ROOT / "experiments" / script), "--out", folder] + (["--smoke"] if quick else [])
-            subprocess.run(arguments, check=True, capture_output=True)
-            walls[script.removesuffix(".py")] = time.perf_counter() - start
-    return walls
+FULL_RUNS = ("acpp_lbr4p.py", "aosc_planar3.py", "payload_lbr4p.py")
+"""The experiments section 4 times in their shipped configuration (without ``--quick``)."""
+SMOKE_RUNS = ("acpp_lbr4p.py", "aosc_planar3.py", "payload_lbr4p.py", "stability_lbr4p.py", "task_space_planar3.py",
+              "robustness_lbr4p.py", "lcm_loop.py", "lcm_faults.py")  # fmt: skip
+"""Every experiment program with a ``--smoke`` configuration (the station and controller programs run inside
+``lcm_loop.py``'s): the smoke runs the tests make, timed here instead of asserted there."""
+
+
+def program_wall(script: str, smoke: bool) -> float:
+    """Wall time [s] of one experiment program run as a user runs it (a subprocess writing to a scratch folder)."""
+    with tempfile.TemporaryDirectory() as folder:
+        start = time.perf_counter()
+        arguments = [sys.executable, str(ROOT / "experiments" / script), "--out", folder] + (["--smoke"] if smoke else [])
+        subprocess.run(arguments, check=True, capture_output=True, env={**os.environ, "DRAKE_ALLOW_NETWORK": "meshcat"})
+        return time.perf_counter() - start
+
+
+def experiment_wall(quick: bool) -> tuple[dict, dict]:
+    """``(full, smoke)``: the shipped runs of :data:`FULL_RUNS` (none with ``quick``) and the smoke runs of
+    :data:`SMOKE_RUNS`, wall time [s] by program name."""
+    full = {} if quick else {script.removesuffix(".py"): program_wall(script, smoke=False) for script in FULL_RUNS}
+    smoke = {script.removesuffix(".py"): program_wall(script, smoke=True) for script in SMOKE_RUNS}
+    return full, smoke
 
 
 def main(argv=None) -> None:
@@ -382,8 +397,10 @@ def main(argv=None) -> None:
         print(f"   {row['n']:3d} {row['acpp_us']:8.1f} {row['mass_matrix_us']:8.2f} {row['acpp_us'] / row['mass_matrix_us']:7.1f}")
     growth = rows[-1]["acpp_us"] / rows[0]["acpp_us"], rows[-1]["mass_matrix_us"] / rows[0]["mass_matrix_us"]
     print(f"   growth from n = {rows[0]['n']} to {rows[-1]['n']}: ACPP x{growth[0]:.2f}, CalcMassMatrix x{growth[1]:.2f}")
-    walls = experiment_wall(quick)
-    print(f"\n4. experiment wall time [s]{' (smoke)' if quick else ''}: " + ", ".join(f"{k} {v:.1f}" for k, v in walls.items()))
+    walls, smoke_walls = experiment_wall(quick)
+    if walls:
+        print("\n4. experiment wall time [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in walls.items()))
+    print("\n4. smoke runs (--smoke), wall time [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in smoke_walls.items()))
     limits = floor(samples, rounds, loop)
     print("\n5. floor [us]: " + ", ".join(f"{k.removesuffix('_us')} {v:.1f}" for k, v in limits.items()))
     parts = {backend: natural_update_parts(samples, rounds, backend) for backend in BACKENDS}
@@ -402,7 +419,8 @@ def main(argv=None) -> None:
             "compiled_closed_loop_wall_s": loop["compiled_wall_s"],
             "update_us": costs,
             "scaling": rows,
-            "experiment_wall_s": walls,
+            **({"experiment_wall_s": walls} if walls else {}),
+            "smoke_wall_s": smoke_walls,
             "floor": limits,
             "natural_update_parts": parts,
             "full_parameter_update_us": updates,
