@@ -214,39 +214,6 @@ def test_robustness_smoke_on_processes_and_dask_gives_the_same_results_and_resum
     assert again["designs"] == results["designs"]
 
 
-def test_the_full_estimate_definiteness_counts_the_link_estimates():
-    """outcome_arrays' smallest eigenvalue of M(pi_hat) + diag(a_hat), against Drake's mass matrix of a context
-    whose bodies carry the estimated parameters (the nominal M + diag(a_hat) would miss a bad link estimate)."""
-    sys.path.insert(0, str(ROOT / "experiments"))
-    import robustness_lbr4p
-    from pydrake.multibody.tree import SpatialInertia, UnitInertia
-
-    from acpp_drake import inertial, models
-
-    plant = models.make_control_plant("lbr4p")
-    pi = inertial.InertialRegressor(plant).parameters()
-    bad = pi.copy()
-    bad[50] = bad[60] = -5.0  # links 6 and 7 with negative masses (the gradient law at 50 ms made link 7 -0.32 kg)
-    rng = np.random.default_rng(0)
-    q = rng.uniform(-1, 1, (3, 7))
-    rotors = np.full((3, 7), 0.02)
-    logs = {"t": np.arange(3) * 0.01, "q": q, "v": np.zeros((3, 7)), "desired_state": np.zeros((3, 14)), "torque": np.zeros((3, 7)),
-            "inertial_parameter_estimate": np.array([pi, bad, pi]), "estimate": rotors}  # fmt: skip
-    kept = robustness_lbr4p.outcome_arrays(tuple(np.zeros(7)), "lbr4p", logs)
-    expected = []
-    for k, parameters in enumerate(logs["inertial_parameter_estimate"]):
-        context = plant.CreateDefaultContext()
-        for name, pi_i in zip(inertial.InertialRegressor(plant).body_names(), parameters.reshape(-1, 10)):
-            G = inertial.rotational_inertia_matrix(pi_i) / pi_i[0]
-            unit = UnitInertia(G[0, 0], G[1, 1], G[2, 2], G[0, 1], G[0, 2], G[1, 2])
-            plant.GetBodyByName(name).SetSpatialInertiaInBodyFrame(context, SpatialInertia(pi_i[0], pi_i[1:4] / pi_i[0], unit, True))
-        plant.SetPositions(context, q[k])
-        expected.append(np.linalg.eigvalsh(plant.CalcMassMatrix(context) + np.diag(rotors[k]))[0])
-    assert float(kept["min_eig_M_plus_estimate"]) == pytest.approx(min(expected), rel=1e-9)
-    assert min(expected) < 0  # the nominal M + diag(a_hat) is positive definite at every sample
-    assert float(kept["min_pseudo_inertia_eig"]) < 0
-
-
 @pytest.mark.parametrize("config", [None, "task_space_lbr4p.yaml"])
 def test_task_space_smoke_writes_every_output_and_the_natural_law_stays_physical(tmp_path, config):
     out = tmp_path / "out"

@@ -1,0 +1,524 @@
+"""Monte Carlo studies of the joint-space laws over drawn true plants: the draws, what a study keeps of a run,
+the summaries (success rates with Wilson intervals, settling times, paired differences), the per-run CSV and
+the figures. ``experiments/robustness_lbr4p.py`` is one such study; the functions take any arm.
+
+A study is a set of *designs* (questions), each a list of draws (true plants) crossed with a list of laws.
+Each run is reduced where it ran by :func:`outcome_arrays` (the arrays travel back from a worker process or
+a Dask worker), then turned into a record by :func:`run_outcome`; a design's records, one per draw and law,
+form a :class:`DesignOutcomes`, from which :func:`summarize_laws`, :func:`paired_settling_differences`,
+:func:`write_runs_csv` and the ``plot_*`` functions work.
+"""
+
+from __future__ import annotations
+
+import csv
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from scipy import stats  # noqa: E402
+
+from acpp_drake import models, runs  # noqa: E402
+from acpp_drake.inertial import InertialRegressor, pseudo_inertias  # noqa: E402
+from acpp_drake.metrics import joint_space_summary  # noqa: E402
+from acpp_drake.monitors import estimated_min_eigenvalues  # noqa: E402
+
+RECORD_KEYS = ("settling_time", "final_error", "saturated_samples", "min_estimate", "min_eig_M_plus_estimate", "min_pseudo_inertia_eig")
+"""What a record keeps of a run besides ``success`` and ``failed`` (:func:`run_outcome`)."""
+
+
+def draw_true_plants(
+    seed: int,
+    count: int,
+    joints: int,
+    periods: Sequence[float],
+    *,
+    inertia_scale_range: Sequence[float],
+    link_scale_spread: float,
+    payload_mass_range: Sequence[float],
+    exact_links: bool = False,
+) -> list[dict]:
+    """Seeded draws of true plants, each at one sampling period.
+
+    Per draw, in this order from ``numpy.random.default_rng(seed)``: a reflected-inertia scale per joint
+    (log-uniform in ``inertia_scale_range``), a link-mass factor and a link-inertia factor (uniform in ``1 +-
+    link_scale_spread``), a payload mass (uniform in ``payload_mass_range``), a noise level (uniform in [0, 1],
+    a fraction of the study's largest noise) and a period (uniform among ``periods``). The same seed gives
+    the same inertia scales and periods with or without ``exact_links``.
+
+    Args:
+        seed: the generator's seed.
+        count: the number of draws.
+        joints: the number of joints (one reflected-inertia scale each).
+        periods: the sampling periods [s] a draw picks from.
+        inertia_scale_range: ``[low, high]`` of the reflected-inertia scale, ``0 < low <= high``.
+        link_scale_spread: the link factors' spread, in [0, 1).
+        payload_mass_range: ``[low, high]`` of the payload mass [kg].
+        exact_links: keep the links exact (factors 1, no payload, no noise) after drawing them.
+
+    Returns:
+        One dict per draw: ``draw`` (its index), ``reflected_inertia_scale`` (a list), ``mass_scale``,
+        ``inertia_scale``, ``payload_mass``, ``noise_level``, ``period``.
+    """
+    rng = np.random.default_rng(seed)
+    low, high = np.log(inertia_scale_range)
+    spread = link_scale_spread
+    draws = []
+    for index in range(count):
+        draw = {
+            "draw": index,
+            "reflected_inertia_scale": [float(x) for x in np.exp(rng.uniform(low, high, joints))],
+            "mass_scale": float(rng.uniform(1 - spread, 1 + spread)),
+            "inertia_scale": float(rng.uniform(1 - spread, 1 + spread)),
+            "payload_mass": float(rng.uniform(*payload_mass_range)),
+            "noise_level": float(rng.uniform(0.0, 1.0)),
+            "period": float(periods[rng.integers(len(periods))]),
+        }
+        if exact_links:
+            draw.update(mass_scale=1.0, inertia_scale=1.0, payload_mass=0.0, noise_level=0.0)
+        draws.append(draw)
+    return draws
+
+
+def smallest_joint_inertia(model, q_d, inertia_scale_low: float, link_scale_spread: float) -> float:
+    """A lower bound of every joint's inertia over a study's draws (the gain rule's ``H_min``).
+
+    The smallest true reflected rotor inertia the draws allow; on an arm with a joint without rotor inertia,
+    the smallest diagonal of the links' mass matrix at ``q_d`` the link scales allow instead.
+
+    Args:
+        model: the arm (a shipped name or a file).
+        q_d: the set-point (``n``,) [rad].
+        inertia_scale_low: the smallest reflected-inertia scale of the draws.
+        link_scale_spread: the link factors' spread (the smallest factor is ``1 - link_scale_spread``).
+
+    Returns:
+        ``H_min`` [kg m^2].
+    """
+    smallest = float(inertia_scale_low * models.true_reflected_inertia(model).min())
+    if smallest > 0:
+        return smallest
+    plant = models.make_control_plant(model)
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q_d)
+    return float((1 - link_scale_spread) * np.diag(plant.CalcMassMatrix(context)).min())
+
+
+def outcome_arrays(q_d, model, logs) -> dict[str, np.ndarray]:
+    """What a study keeps of one run, computed where the run ran (``runs.execute_all``'s ``reduce``).
+
+    NaN stands for "none" (no settling, no estimate). ``min_eig_M_plus_estimate`` is the smallest eigenvalue
+    over every sample of the law's whole estimated inertia: ``M(pi_hat) + diag(a_hat)`` for a full-parameter
+    law (its link estimates included), ``M + diag(a_hat)`` with the link-only model of ``model`` for the
+    ACPP laws; ``min_pseudo_inertia_eig`` the smallest eigenvalue of any adapted pseudo-inertia over every
+    sample.
+
+    Args:
+        q_d: the set-point (``n``,) [rad].
+        model: the control model (a shipped name or a file), the one the laws use.
+        logs: the run's logs (:func:`acpp_drake.diagrams.simulate`).
+
+    Returns:
+        0-d arrays by name: ``settling_time`` [s] (to 1e-3 rad), ``final_error`` [rad], ``saturated_samples``,
+        ``min_estimate`` [kg m^2], ``min_eig_M_plus_estimate`` [kg m^2], ``min_pseudo_inertia_eig``.
+
+    Raises:
+        ValueError: a full-parameter law that does not adapt every body.
+    """
+    plant = models.make_control_plant(model)
+    eig, pseudo = np.nan, np.nan
+    if "inertial_parameter_estimate" in logs:
+        regressor = InertialRegressor(plant)
+        model_parameters = regressor.parameters().reshape(-1, 10)
+        adapted = np.flatnonzero(model_parameters[:, 0] > 0)  # bodies="all": every body with a mass
+        if logs["inertial_parameter_estimate"].shape[1] != 10 * adapted.size:
+            raise ValueError("outcome_arrays: the full estimate needs every body adapted (bodies='all')")
+        parameters = np.tile(model_parameters, (len(logs["q"]), 1, 1))
+        parameters[:, adapted] = logs["inertial_parameter_estimate"].reshape(len(logs["q"]), -1, 10)
+        pseudo = float(np.linalg.eigvalsh(pseudo_inertias(parameters[:, adapted].reshape(-1, 10)))[:, 0].min())
+        parameters = parameters.reshape(len(logs["q"]), -1)
+        rotors = logs["estimate"]
+        eig = min(np.linalg.eigvalsh(regressor.mass_matrix(q, pi) + np.diag(a))[0] for q, pi, a in zip(logs["q"], parameters, rotors))
+    elif "estimate" in logs:
+        eig = estimated_min_eigenvalues(plant, logs["q"], logs["estimate"]).min()
+    summary = joint_space_summary(logs, np.asarray(q_d))
+    settling = summary["settling_time_1e-3"]
+    return {
+        "settling_time": np.array(np.nan if settling is None else settling),
+        "final_error": np.array(summary["final_error_norm"]),
+        "saturated_samples": np.array(int(logs["saturated_samples"].sum()) if "saturated_samples" in logs else 0),
+        "min_estimate": np.array(float(logs["estimate"].min()) if "estimate" in logs else np.nan),
+        "min_eig_M_plus_estimate": np.array(float(eig)),
+        "min_pseudo_inertia_eig": np.array(pseudo),
+    }
+
+
+def run_outcome(kept) -> dict:
+    """The record of one run.
+
+    Args:
+        kept: what :func:`outcome_arrays` returned for the run, or its :class:`~acpp_drake.runs.RunFailure`.
+
+    Returns:
+        ``success`` (settled), ``failed`` (the failure's message, or None) and :data:`RECORD_KEYS` (None for
+        "none").
+    """
+    if isinstance(kept, runs.RunFailure):
+        return {"success": False, "failed": kept.message, **{key: None for key in RECORD_KEYS}}
+
+    def number(key):
+        value = float(kept[key])
+        return None if np.isnan(value) else value
+
+    record = {"success": number("settling_time") is not None, "failed": None, **{key: number(key) for key in RECORD_KEYS}}
+    record["saturated_samples"] = int(kept["saturated_samples"])
+    return record
+
+
+@dataclass
+class DesignOutcomes:
+    """The records of one design of a study.
+
+    Args:
+        name: the design's name.
+        draws: its draws (:func:`draw_true_plants`).
+        records: per law (in the study's order), one record (:func:`run_outcome`) per draw, in draw order.
+    """
+
+    name: str
+    draws: list[dict]
+    records: dict[str, list[dict]]
+
+    @property
+    def laws(self) -> list[str]:
+        """The design's laws, in the study's order."""
+        return list(self.records)
+
+
+def success_interval(successes: int, total: int) -> list[float]:
+    """The 95 % Wilson score interval of a success rate (SciPy's ``binomtest``).
+
+    Args:
+        successes: the number of successes.
+        total: the number of trials (0 gives ``[0, 1]``).
+
+    Returns:
+        ``[low, high]``.
+    """
+    if total == 0:
+        return [0.0, 1.0]
+    interval = stats.binomtest(successes, total).proportion_ci(confidence_level=0.95, method="wilson")
+    return [float(interval.low), float(interval.high)]
+
+
+def paired_difference(first: Sequence, second: Sequence) -> dict:
+    """The paired difference ``first - second`` over the pairs where both are given (settling times of two laws
+    on the same draws).
+
+    Args:
+        first, second: one value per draw, None where the law did not settle.
+
+    Returns:
+        ``draws_both_settle``, ``only_first_settles``, ``only_second_settles``, and over the pairs ``mean``,
+        ``median`` and ``ci95`` (the 95 % t interval of the mean, SciPy's ``ttest_rel``; None with fewer than two
+        pairs or no spread).
+    """
+    both = [(a, b) for a, b in zip(first, second) if a is not None and b is not None]
+    entry = {"draws_both_settle": len(both), "only_first_settles": sum(a is not None and b is None for a, b in zip(first, second)),
+             "only_second_settles": sum(a is None and b is not None for a, b in zip(first, second)), "mean": None, "median": None, "ci95": None}  # fmt: skip
+    if both:
+        differences = np.array([a - b for a, b in both])
+        entry.update(mean=float(differences.mean()), median=float(np.median(differences)))
+        if len(both) > 1 and np.ptp(differences) > 0:
+            interval = stats.ttest_rel([a for a, _ in both], [b for _, b in both]).confidence_interval(0.95)
+            entry["ci95"] = [float(interval.low), float(interval.high)]
+    return entry
+
+
+def summarize_laws(design: DesignOutcomes, periods: Sequence[float]) -> dict:
+    """Each law's summary over a design's draws, overall and per period.
+
+    Args:
+        design: the design's records.
+        periods: the study's periods [s], in the order of ``per_period``.
+
+    Returns:
+        ``draws`` (the count), ``per_controller.<law>`` (``success_rate``, ``success_rate_ci95``,
+        ``settling_time_median``, ``settling_time_p90``, ``final_error_median``, ``failed_runs``,
+        ``runs_saturated``, ``min_eig_estimate_min``, ``runs_with_indefinite_estimate``,
+        ``min_pseudo_inertia_eig_min``, ``success_rate_per_period_ci95``) and ``per_period`` (``T``, the
+        success rate per period of each law, None where no draw has that period, and ``draws`` per period).
+    """
+    per_controller, per_period = {}, {"T": [float(T) for T in periods]}
+    for law, entries in design.records.items():
+        successes = sum(e["success"] for e in entries)
+        times = [e["settling_time"] for e in entries if e["success"]]
+        eigs = [e["min_eig_M_plus_estimate"] for e in entries if e["min_eig_M_plus_estimate"] is not None]
+        pseudo = [e["min_pseudo_inertia_eig"] for e in entries if e["min_pseudo_inertia_eig"] is not None]
+        finals = [e["final_error"] for e in entries if e["final_error"] is not None]
+        per_controller[law] = {
+            "success_rate": successes / len(entries),
+            "success_rate_ci95": success_interval(successes, len(entries)),
+            "settling_time_median": float(np.median(times)) if times else None,
+            "settling_time_p90": float(np.percentile(times, 90)) if times else None,
+            "final_error_median": float(np.median(finals)) if finals else None,
+            "failed_runs": sum(e["failed"] is not None for e in entries),
+            "runs_saturated": sum((e["saturated_samples"] or 0) > 0 for e in entries),
+            "min_eig_estimate_min": float(min(eigs)) if eigs else None,
+            "runs_with_indefinite_estimate": sum(e < 0 for e in eigs),
+            "min_pseudo_inertia_eig_min": float(min(pseudo)) if pseudo else None,
+        }
+        rates, intervals = [], []
+        for T in periods:
+            at = [e["success"] for draw, e in zip(design.draws, entries) if draw["period"] == T]
+            rates.append(float(np.mean(at)) if at else None)
+            intervals.append(success_interval(sum(at), len(at)) if at else None)
+        per_period[law] = rates
+        per_controller[law]["success_rate_per_period_ci95"] = intervals
+    per_period["draws"] = [sum(draw["period"] == T for draw in design.draws) for T in periods]
+    return {"draws": len(design.draws), "per_controller": per_controller, "per_period": per_period}
+
+
+def paired_settling_differences(design: DesignOutcomes, periods: Sequence[float], first: str, others: Sequence[str]) -> dict:
+    """:func:`paired_difference` of settling times ``first - other`` per period, for each of ``others`` the design has.
+
+    Args:
+        design: the design's records.
+        periods: the periods [s] to pair within.
+        first: the law whose settling time comes first.
+        others: the laws to compare it with (those the design lacks are left out).
+
+    Returns:
+        ``{f"{first}_minus_{other}": {f"{T:g}": paired difference}}``.
+    """
+    paired = {}
+    for other in others:
+        if {first, other} <= set(design.records):
+            paired[f"{first}_minus_{other}"] = {
+                f"{T:g}": paired_difference(
+                    [e["settling_time"] for d, e in zip(design.draws, design.records[first]) if d["period"] == T],
+                    [e["settling_time"] for d, e in zip(design.draws, design.records[other]) if d["period"] == T],
+                )
+                for T in periods
+            }
+    return paired
+
+
+def paired_answer(per_period: dict, first: str, other: str) -> str:
+    """One sentence per period on whether ``first`` settles faster than ``other``, read off the 95 % intervals.
+
+    Args:
+        per_period: one entry of :func:`paired_settling_differences` (``{f"{T:g}": paired difference}``).
+        first, other: the two laws' names, as the sentence names them.
+
+    Returns:
+        The sentences: at each period, faster (the interval below 0), slower (above 0), not resolved (it
+        contains 0), or not measurable (fewer than two draws where both settle).
+    """
+    sentences = []
+    for T, entry in per_period.items():
+        interval = entry["ci95"]
+        if interval is None:
+            verdict = f"not measurable ({entry['draws_both_settle']} draw(s) where both settle)"
+        elif interval[1] < 0:
+            verdict = f"{first} settles faster, by {-entry['mean']:.3g} s on average (95 % CI [{-interval[1]:.3g}, {-interval[0]:.3g}] s)"
+        elif interval[0] > 0:
+            verdict = f"{first} settles slower, by {entry['mean']:.3g} s on average (95 % CI [{interval[0]:.3g}, {interval[1]:.3g}] s)"
+        else:
+            verdict = f"no difference resolved (mean {entry['mean']:.3g} s, 95 % CI [{interval[0]:.3g}, {interval[1]:.3g}] s)"
+        only = f"; only {first} settles in {entry['only_first_settles']}, only {other} in {entry['only_second_settles']} draw(s)"
+        sentences.append(f"T = {T} s: {verdict}{only}.")
+    return " ".join(sentences)
+
+
+def _g(value) -> str:
+    return "–" if value is None else f"{value:.3g}"
+
+
+def _ci(interval, form: str = ".2f") -> str:
+    return "–" if interval is None else f"[{interval[0]:{form}}, {interval[1]:{form}}]"
+
+
+def law_tables(summary: dict, periods: Sequence[float]) -> list[str]:
+    """Markdown tables of a design's summary: one row per law, then the success rate per period.
+
+    Args:
+        summary: :func:`summarize_laws` of the design.
+        periods: the study's periods [s].
+
+    Returns:
+        The tables' lines.
+    """
+    lines = ["| law | success [95 % CI] | settling median [s] | p90 [s] | final error median [rad] | failed | saturated runs | min eig of estimate [kg m^2] | min pseudo-inertia eig |",
+             "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for law, e in summary["per_controller"].items():
+        lines.append(f"| {law} | {e['success_rate']:.2f} {_ci(e['success_rate_ci95'])} | {_g(e['settling_time_median'])} | {_g(e['settling_time_p90'])} | "
+                     f"{_g(e['final_error_median'])} | {e['failed_runs']} | {e['runs_saturated']} | {_g(e['min_eig_estimate_min'])} | {_g(e['min_pseudo_inertia_eig_min'])} |")  # fmt: skip
+    per_period = summary["per_period"]
+    lines += ["", "| success rate [95 % CI] | " + " | ".join(f"T = {T:g} ({n} draws)" for T, n in zip(periods, per_period["draws"])) + " |",
+              "|---|" + "---|" * len(periods)]  # fmt: skip
+    for law, e in summary["per_controller"].items():
+        lines.append(f"| {law} | " + " | ".join(f"{_g(r)} {_ci(c)}" for r, c in zip(per_period[law], e["success_rate_per_period_ci95"])) + " |")
+    return lines
+
+
+def rule_gains_table(rule_gains: dict) -> list[str]:
+    """A Markdown table of the gain rule's choices per period, with its reasons.
+
+    Args:
+        rule_gains: ``{f"{T:g}": Gains.as_dict()}`` (:func:`acpp_drake.gains.rule_gains`).
+
+    Returns:
+        The table's lines.
+    """
+    lines = ["| T [s] | K_p | K_v | why K_v | natural gamma | why gamma |", "|---|---|---|---|---|---|"]
+    lines += [f"| {T} | {g['kp']:.3g} | {g['kv']:.3g} | {g['reasons']['kv']} | {g['parameter_gain']:.3g} | {g['reasons']['parameter_gain']} |"
+              for T, g in rule_gains.items()]  # fmt: skip
+    return lines
+
+
+def paired_table(per_period: dict, first: str) -> list[str]:
+    """A Markdown table of one comparison of :func:`paired_settling_differences`, one row per period.
+
+    Args:
+        per_period: ``{f"{T:g}": paired difference}``.
+        first: the first law's name, as the header names it.
+
+    Returns:
+        The table's lines.
+    """
+    lines = [f"| T [s] | both settle | only {first} | only the other | mean | 95 % CI | median |", "|---|---|---|---|---|---|---|"]
+    lines += [f"| {T} | {d['draws_both_settle']} | {d['only_first_settles']} | {d['only_second_settles']} | {_g(d['mean'])} | "
+              f"{_ci(d['ci95'], '.3g')} | {_g(d['median'])} |"
+              for T, d in per_period.items()]  # fmt: skip
+    return lines
+
+
+def write_runs_csv(designs: Sequence[DesignOutcomes], path: Path) -> None:
+    """One row per run: the design, the draw's plant, the law and its record.
+
+    Args:
+        designs: the study's designs.
+        path: the CSV file to write.
+    """
+    joints = len(designs[0].draws[0]["reflected_inertia_scale"])
+    with open(path, "w", newline="", encoding="utf-8") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["design", "draw", "period", "law", "mass_scale", "inertia_scale", "payload_mass", "noise_level",
+                         *(f"reflected_inertia_scale_{j + 1}" for j in range(joints)), "success", *RECORD_KEYS, "failed"])  # fmt: skip
+        for design in designs:
+            for i, draw in enumerate(design.draws):
+                for law in design.laws:
+                    e = design.records[law][i]
+                    writer.writerow([design.name, draw["draw"], draw["period"], law, draw["mass_scale"], draw["inertia_scale"], draw["payload_mass"],
+                                     draw["noise_level"], *draw["reflected_inertia_scale"], int(e["success"]),
+                                     *("" if e[key] is None else e[key] for key in RECORD_KEYS), e["failed"] or ""])  # fmt: skip
+
+
+def _panels(count: int):
+    return plt.subplots(1, count, figsize=(6.5 * count, 4.5), squeeze=False)
+
+
+def _save(figure, path: Path) -> None:
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+
+
+def plot_success_rates(designs: Sequence[DesignOutcomes], summaries: Sequence[dict], periods: Sequence[float], titles: Sequence[str], path: Path) -> None:
+    """Success rate per period with its 95 % interval, one panel per design, one line per law.
+
+    Args:
+        designs: the designs.
+        summaries: their :func:`summarize_laws`.
+        periods: the study's periods [s].
+        titles: one panel title per design.
+        path: the PNG to write.
+    """
+    figure, axes = _panels(len(designs))
+    for axis, design, summary, title in zip(axes[0], designs, summaries, titles):
+        for law in design.laws:
+            rates, intervals = summary["per_period"][law], summary["per_controller"][law]["success_rate_per_period_ci95"]
+            T = [t for t, r in zip(periods, rates) if r is not None]
+            r = np.array([r for r in rates if r is not None])
+            ci = np.array([c for c in intervals if c is not None])
+            axis.errorbar(T, r, yerr=[r - ci[:, 0], ci[:, 1] - r], marker="o", capsize=3, label=law)
+        axis.set(xscale="log", xlabel="sampling period T [s]", ylabel="success rate (settles to 1e-3 rad), 95 % CI", ylim=(-0.05, 1.05), title=title)
+        axis.grid(alpha=0.3, which="both")
+        axis.legend(fontsize=7)
+    _save(figure, path)
+
+
+def plot_settling_times(designs: Sequence[DesignOutcomes], path: Path) -> None:
+    """The settling-time distribution of the runs that settle, one violin per law, one panel per design.
+
+    Args:
+        designs: the designs.
+        path: the PNG to write.
+    """
+    figure, axes = _panels(len(designs))
+    for axis, design in zip(axes[0], designs):
+        data = [[e["settling_time"] for e in design.records[law] if e["success"]] for law in design.laws]
+        positions = [i for i, values in enumerate(data) if len(values) > 1]
+        if positions:
+            axis.violinplot([data[i] for i in positions], positions=positions, showmedians=True)
+        axis.set_xticks(range(len(design.laws)), design.laws, rotation=30, ha="right")
+        axis.set(ylabel="settling time to 1e-3 rad [s] (runs that settle)", title=f"{design.name}: settling times")
+        axis.grid(alpha=0.3)
+    _save(figure, path)
+
+
+def plot_paired_differences(paired: dict, periods: Sequence[float], title: str, path: Path) -> None:
+    """The paired settling-time differences' means with their 95 % intervals, per period.
+
+    Args:
+        paired: :func:`paired_settling_differences` (at most two comparisons, drawn side by side).
+        periods: the study's periods [s].
+        title: the figure's title.
+        path: the PNG to write.
+    """
+    figure, axis = plt.subplots(figsize=(8, 4.5))
+    for offset, (key, per_T) in zip((-0.04, 0.04), paired.items()):
+        T = np.array(periods)
+        means = [per_T[f"{t:g}"]["mean"] for t in periods]
+        cis = [per_T[f"{t:g}"]["ci95"] for t in periods]
+        keep = [i for i, (m, c) in enumerate(zip(means, cis)) if m is not None and c is not None]
+        if keep:
+            m = np.array([means[i] for i in keep])
+            c = np.array([cis[i] for i in keep])
+            axis.errorbar(T[keep] * (1 + offset), m, yerr=[m - c[:, 0], c[:, 1] - m], marker="o", capsize=3, label=key.replace("_", " "))
+    axis.axhline(0.0, color="k", linewidth=0.8)
+    axis.set(xscale="log", xlabel="sampling period T [s]", ylabel="paired settling-time difference [s], mean and 95 % CI", title=title)
+    axis.grid(alpha=0.3, which="both")
+    axis.legend(fontsize=8)
+    _save(figure, path)
+
+
+def plot_min_eigenvalue_cdf(designs: Sequence[DesignOutcomes], path: Path) -> None:
+    """The distribution over draws of each law's smallest eigenvalue of ``M(pi_hat) + diag(a_hat)`` over its run.
+
+    Args:
+        designs: the designs (laws without estimates draw nothing).
+        path: the PNG to write.
+    """
+    figure, axes = _panels(len(designs))
+    for axis, design in zip(axes[0], designs):
+        outside = 0
+        for law in design.laws:
+            values = sorted(e["min_eig_M_plus_estimate"] for e in design.records[law] if e["min_eig_M_plus_estimate"] is not None)
+            outside += sum(v < -1.0 for v in values)
+            if values:
+                axis.step(values, np.arange(1, len(values) + 1) / len(values), where="post", label=law)
+        axis.axvline(0.0, color="k", linewidth=0.8)
+        axis.set_xscale("symlog", linthresh=1e-3)
+        axis.set_xlim(-1.0, 100.0)
+        axis.set(xlabel="min over the run of lambda_min(M(pi_hat) + diag(a_hat)) [kg m^2]", ylabel="fraction of draws",
+                 title=f"{design.name}: definiteness of the estimate ({outside} run(s) below -1)")  # fmt: skip
+        axis.grid(alpha=0.3)
+        axis.legend(fontsize=7)
+    _save(figure, path)

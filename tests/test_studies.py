@@ -1,0 +1,108 @@
+"""acpp_drake.studies against independent math: the Wilson interval and the paired t interval written out, the
+draws' ranges and seeds, the records' summaries on hand-made records, the estimate's definiteness against Drake."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.multibody.tree import SpatialInertia, UnitInertia
+
+from acpp_drake import inertial, models, runs, studies
+
+
+def test_the_success_interval_is_wilsons_score_interval():
+    z = 1.959963984540054
+    for successes, total in [(0, 10), (3, 10), (19, 19), (53, 54), (1, 1)]:
+        p = successes / total
+        center = (p + z**2 / (2 * total)) / (1 + z**2 / total)
+        half = z / (1 + z**2 / total) * math.sqrt(p * (1 - p) / total + z**2 / (4 * total**2))
+        np.testing.assert_allclose(studies.success_interval(successes, total), [center - half, center + half], rtol=1e-9, atol=1e-12)
+    assert studies.success_interval(0, 0) == [0.0, 1.0]
+
+
+def test_the_paired_difference_is_the_t_interval_of_the_mean_over_draws_where_both_settle():
+    first = [1.0, 2.0, None, 4.0, 3.5, None]
+    second = [2.0, 2.5, 3.0, None, 5.0, None]
+    entry = studies.paired_difference(first, second)
+    d = np.array([1.0 - 2.0, 2.0 - 2.5, 3.5 - 5.0])
+    half = 4.302652729911275 * d.std(ddof=1) / math.sqrt(3)  # t_0.975 with 2 degrees of freedom
+    assert (entry["draws_both_settle"], entry["only_first_settles"], entry["only_second_settles"]) == (3, 1, 1)
+    assert entry["mean"] == pytest.approx(d.mean()) and entry["median"] == pytest.approx(np.median(d))
+    np.testing.assert_allclose(entry["ci95"], [d.mean() - half, d.mean() + half], rtol=1e-9)
+    assert studies.paired_difference([1.0], [2.0])["ci95"] is None  # one pair: no interval
+
+
+def test_paired_answer_reads_the_interval():
+    faster = {"mean": -1.5, "ci95": [-2.0, -1.0], "draws_both_settle": 9, "only_first_settles": 2, "only_second_settles": 0}
+    unresolved = dict(faster, mean=0.1, ci95=[-0.5, 0.7])
+    none = dict(faster, mean=None, ci95=None, draws_both_settle=1)
+    text = studies.paired_answer({"0.001": faster, "0.01": unresolved, "0.05": none}, "ACPP", "PD")
+    assert "T = 0.001 s: ACPP settles faster, by 1.5 s" in text and "[1, 2] s" in text
+    assert "T = 0.01 s: no difference resolved" in text and "T = 0.05 s: not measurable (1 draw(s)" in text
+    assert "only ACPP settles in 2, only PD in 0" in text
+
+
+def test_draws_are_seeded_in_range_and_exact_links_keep_the_inertia_scales():
+    options = dict(inertia_scale_range=[0.25, 4.0], link_scale_spread=0.2, payload_mass_range=[0.0, 3.0])
+    draws = studies.draw_true_plants(3, 200, 7, [0.001, 0.01], **options)
+    assert draws == studies.draw_true_plants(3, 200, 7, [0.001, 0.01], **options)
+    scales = np.array([d["reflected_inertia_scale"] for d in draws])
+    assert scales.min() >= 0.25 and scales.max() <= 4.0 and abs(np.log(scales).mean()) < 0.1  # log-uniform about 1
+    assert all(0.8 <= d["mass_scale"] <= 1.2 and 0 <= d["payload_mass"] <= 3 and d["period"] in (0.001, 0.01) for d in draws)
+    exact = studies.draw_true_plants(3, 200, 7, [0.001, 0.01], exact_links=True, **options)
+    assert [d["reflected_inertia_scale"] for d in exact] == scales.tolist() and [d["period"] for d in exact] == [d["period"] for d in draws]
+    assert all(d["mass_scale"] == 1.0 and d["payload_mass"] == 0.0 and d["noise_level"] == 0.0 for d in exact)
+
+
+def record(settling=None, failed=None, eig=None, saturated=0):
+    return {"success": settling is not None, "failed": failed, "settling_time": settling, "final_error": 0.5 if settling is None else 1e-4,
+            "saturated_samples": saturated, "min_estimate": None, "min_eig_M_plus_estimate": eig, "min_pseudo_inertia_eig": None}  # fmt: skip
+
+
+def test_summaries_count_hand_made_records():
+    draws = [{"draw": i, "period": T} for i, T in enumerate([0.001, 0.001, 0.01, 0.01, 0.01])]
+    design = studies.DesignOutcomes("d", draws, {
+        "acpp": [record(2.0, eig=0.5), record(4.0, eig=-0.1), record(None, eig=0.2), record(6.0, eig=0.3, saturated=4), record(None, failed="diverged")],
+        "pd": [record(3.0), record(None), record(8.0), record(7.0), record(None)],
+    })  # fmt: skip
+    summary = studies.summarize_laws(design, [0.001, 0.005, 0.01])
+    acpp = summary["per_controller"]["acpp"]
+    assert acpp["success_rate"] == 0.6 and acpp["settling_time_median"] == 4.0 and acpp["failed_runs"] == 1
+    assert acpp["runs_saturated"] == 1 and acpp["min_eig_estimate_min"] == -0.1 and acpp["runs_with_indefinite_estimate"] == 1
+    assert summary["per_period"]["acpp"] == [1.0, None, pytest.approx(1 / 3)] and summary["per_period"]["draws"] == [2, 0, 3]
+    assert summary["per_controller"]["pd"]["min_eig_estimate_min"] is None
+    paired = studies.paired_settling_differences(design, [0.001, 0.01], "acpp", ("pd", "idfl"))
+    assert list(paired) == ["acpp_minus_pd"] and paired["acpp_minus_pd"]["0.001"]["mean"] == -1.0
+    assert paired["acpp_minus_pd"]["0.01"]["draws_both_settle"] == 1 and paired["acpp_minus_pd"]["0.01"]["only_second_settles"] == 1
+
+
+def test_a_failed_run_is_a_record_without_values():
+    entry = studies.run_outcome(runs.RunFailure("x", "ValueError: diverged"))
+    assert entry["success"] is False and entry["failed"] == "ValueError: diverged" and entry["settling_time"] is None
+
+
+def test_the_full_estimate_definiteness_counts_the_link_estimates():
+    """outcome_arrays' smallest eigenvalue of M(pi_hat) + diag(a_hat), against Drake's mass matrix of a context
+    whose bodies carry the estimated parameters (the nominal M + diag(a_hat) would miss a bad link estimate)."""
+    plant = models.make_control_plant("lbr4p")
+    pi = inertial.InertialRegressor(plant).parameters()
+    bad = pi.copy()
+    bad[50] = bad[60] = -5.0  # links 6 and 7 with negative masses (the gradient law at 50 ms made link 7 -0.32 kg)
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-1, 1, (3, 7))
+    rotors = np.full((3, 7), 0.02)
+    logs = {"t": np.arange(3) * 0.01, "q": q, "v": np.zeros((3, 7)), "desired_state": np.zeros((3, 14)), "torque": np.zeros((3, 7)),
+            "inertial_parameter_estimate": np.array([pi, bad, pi]), "estimate": rotors}  # fmt: skip
+    kept = studies.outcome_arrays(tuple(np.zeros(7)), "lbr4p", logs)
+    expected = []
+    for k, parameters in enumerate(logs["inertial_parameter_estimate"]):
+        context = plant.CreateDefaultContext()
+        for name, pi_i in zip(inertial.InertialRegressor(plant).body_names(), parameters.reshape(-1, 10)):
+            G = inertial.rotational_inertia_matrix(pi_i) / pi_i[0]
+            unit = UnitInertia(G[0, 0], G[1, 1], G[2, 2], G[0, 1], G[0, 2], G[1, 2])
+            plant.GetBodyByName(name).SetSpatialInertiaInBodyFrame(context, SpatialInertia(pi_i[0], pi_i[1:4] / pi_i[0], unit, True))
+        plant.SetPositions(context, q[k])
+        expected.append(np.linalg.eigvalsh(plant.CalcMassMatrix(context) + np.diag(rotors[k]))[0])
+    assert float(kept["min_eig_M_plus_estimate"]) == pytest.approx(min(expected), rel=1e-9)
+    assert min(expected) < 0  # the nominal M + diag(a_hat) is positive definite at every sample
+    assert float(kept["min_pseudo_inertia_eig"]) < 0
