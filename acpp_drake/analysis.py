@@ -33,7 +33,16 @@ from acpp_drake.compiled import CompiledController, compile_controller
 class OnePeriodMap:
     """``Phi = dz_1/dz_0`` at the fixed point ``z*`` (layout ``[q; v; tau_held; a_hat]``; ``a_hat`` only for an
     adaptive law), its arm block (``[q; v; tau_held]``), the arm block's eigenvalues and spectral radius, and
-    ``residual = |z_1 - z*|`` (0 at an exact fixed point, up to the integration error)."""
+    ``residual = |z_1 - z*|`` (0 at an exact fixed point, up to the integration error).
+
+    Args:
+        period: the law's sampling period ``T`` [s].
+        jacobian: ``Phi``, ``(N, N)`` with ``N`` the size of ``z``.
+        arm_block: the block of ``Phi`` on ``[q; v; tau_held]``.
+        eigenvalues: the arm block's eigenvalues (complex).
+        spectral_radius: the largest modulus of those eigenvalues (stable below 1).
+        residual: the largest entry of ``|z_1 - z*|`` (see above).
+    """
 
     period: float
     jacobian: np.ndarray
@@ -77,7 +86,15 @@ def _advance_one_period(diagram, z, n: int, adaptive: bool, period: float, accur
 
 class SampledLoop:
     """The true plant of ``model`` and a compiled law (``controller``: a Python law it compiles, or a
-    compiled one) at the set-point ``q_d``, with the fixed point ``z_star`` (module docstring)."""
+    compiled one) at the set-point ``q_d``, with the fixed point ``z_star`` (module docstring).
+
+    Args:
+        controller: a compilable joint-space law of the library, or a
+            :class:`~acpp_drake.compiled.CompiledController` (compiled without ``desired_acceleration``).
+        q_d: the set-point [rad], ``(n,)``.
+        model: the arm whose true plant closes the loop (a shipped model's name, a path or an
+            :class:`~acpp_drake.models.ArmSpec`).
+    """
 
     def __init__(self, controller, q_d, *, model: models.ModelSource = "lbr4p"):
         self.diagram, self.compiled = _loop(controller, model, validation.vector(q_d, np.size(q_d), "q_d"))
@@ -94,13 +111,34 @@ class SampledLoop:
         self._autodiff = None
 
     def step(self, z, *, accuracy: float = 1e-10, steps_per_period: int = 200) -> np.ndarray:
-        """``z_1`` from ``z_0 = z`` (doubles): one period of the loop."""
+        """``z_1`` from ``z_0 = z`` (doubles): one period of the loop.
+
+        Args:
+            z: the state just before an update, ``[q; v; tau_held; a_hat]`` (``a_hat`` only for an adaptive law).
+            accuracy: the integrator's target accuracy.
+            steps_per_period: the period over the largest integration step.
+
+        Returns:
+            ``z_1``, the state one period later, in the same layout.
+        """
         return _advance_one_period(self.diagram, np.asarray(z, dtype=float), self.n, self.adaptive, self.period, accuracy,
                                    steps_per_period, float)  # fmt: skip
 
     def one_period_map(self, *, accuracy: float = 1e-10, steps_per_period: int = 200) -> OnePeriodMap:
         """``Phi = dz_1/dz_0`` at ``z_star`` by AutoDiff through one period (at least ``steps_per_period``
-        integration steps)."""
+        integration steps).
+
+        Args:
+            accuracy: the integrator's target accuracy (> 0).
+            steps_per_period: the period over the largest integration step (an integer >= 1).
+
+        Returns:
+            the map, its arm block, eigenvalues and residual.
+
+        Raises:
+            TypeError: if ``accuracy`` is not a real number.
+            ValueError: if ``accuracy`` is not > 0 or ``steps_per_period`` is not an integer >= 1.
+        """
         accuracy = validation.positive_scalar(accuracy, "accuracy")
         if isinstance(steps_per_period, bool) or not isinstance(steps_per_period, int) or steps_per_period < 1:
             raise ValueError(f"steps_per_period: expected an integer >= 1, got {steps_per_period!r}")
@@ -121,12 +159,30 @@ class SampledLoop:
 
 
 def one_period_map(controller, q_d, *, model: models.ModelSource = "lbr4p", **options) -> OnePeriodMap:
-    """:meth:`SampledLoop.one_period_map` of ``controller`` at ``q_d`` on the true plant of ``model``."""
+    """:meth:`SampledLoop.one_period_map` of ``controller`` at ``q_d`` on the true plant of ``model``.
+
+    Args:
+        controller, q_d, model: as :class:`SampledLoop`.
+        **options: ``accuracy`` and ``steps_per_period`` of :meth:`SampledLoop.one_period_map`.
+
+    Returns:
+        the one-period map at the fixed point.
+    """
     return SampledLoop(controller, q_d, model=model).one_period_map(**options)
 
 
 def spectral_radius_curve(make_controller, periods, q_d, *, model: models.ModelSource = "lbr4p") -> list[float]:
-    """The arm block's spectral radius for each period; ``make_controller(T)`` builds the law at ``T``."""
+    """The arm block's spectral radius for each period; ``make_controller(T)`` builds the law at ``T``.
+
+    Args:
+        make_controller: a function of the period ``T`` [s] that returns the law (as :class:`SampledLoop`).
+        periods: the periods [s] to evaluate.
+        q_d: the set-point [rad], ``(n,)``.
+        model: the arm whose true plant closes the loop.
+
+    Returns:
+        the spectral radius at each period, in the order of ``periods``.
+    """
     return [one_period_map(make_controller(float(T)), q_d, model=model).spectral_radius for T in periods]
 
 
@@ -135,7 +191,24 @@ def largest_stable_period(make_controller, q_d, lower: float, upper: float, *, m
     """Bisection on ``[lower, upper]`` for the period where the spectral radius crosses 1 (stable at
     ``lower``, unstable at ``upper``, checked); relative ``tolerance``. With ``expand`` a bracket that does
     not hold the crossing is widened first (``lower`` halved, ``upper`` doubled, up to 20 times each), as an
-    arm other than the one the bracket was chosen for needs."""
+    arm other than the one the bracket was chosen for needs.
+
+    Args:
+        make_controller: a function of the period ``T`` [s] that returns the law (as :class:`SampledLoop`).
+        q_d: the set-point [rad], ``(n,)``.
+        lower: a period [s] at which the loop is stable.
+        upper: a period [s] at which the loop is unstable.
+        model: the arm whose true plant closes the loop.
+        tolerance: the bracket's final width relative to its upper end.
+        expand: widen a bracket that does not hold the crossing (see above).
+
+    Returns:
+        the largest period [s] found stable (the final bracket's lower end).
+
+    Raises:
+        ValueError: if the loop is not stable at ``lower`` or still stable at ``upper`` (after the widening,
+            with ``expand``).
+    """
 
     def radius(T):
         return one_period_map(make_controller(T), q_d, model=model).spectral_radius

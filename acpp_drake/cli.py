@@ -18,7 +18,17 @@ from acpp_drake.validation import positive_scalar
 
 
 def parse_arguments(description: str, default_out: str, argv=None, extra: Callable | None = None) -> argparse.Namespace:
-    """The common options; ``extra(parser)`` may add a program's own."""
+    """The common options; ``extra(parser)`` may add a program's own.
+
+    Args:
+        description: the program's description (``--help``).
+        default_out: the default output folder (``--out``).
+        argv: the arguments to parse (None: ``sys.argv[1:]``).
+        extra: a function of the ``argparse.ArgumentParser`` that adds the program's own options (optional).
+
+    Returns:
+        the parsed options (``config``, ``out``, ``smoke``, ``meshcat`` and the program's own).
+    """
     parser = argparse.ArgumentParser(description=description)
     parser.add_argument(
         "--config", type=Path,
@@ -48,6 +58,20 @@ def load_experiment(schema: type, default_config: Path, default_out: str, descri
     Checks the keys every experiment config has (``duration``, ``accuracy``, ``workers``) and that the
     output folder could be created; nothing is written: the program creates the folder
     (:func:`prepare_output_folder`) once every check has passed, so a rejected command line leaves nothing.
+
+    Args:
+        schema: the experiment's config dataclass.
+        default_config: the shipped config file.
+        default_out, description, argv, extra: as :func:`parse_arguments`.
+
+    Returns:
+        ``(arguments, config)``, the parsed options and an instance of ``schema``.
+
+    Raises:
+        ValueError: for an unknown key, a missing or unreadable config file or model, a ``duration``,
+            ``accuracy`` or ``smoke_duration`` not > 0, ``workers`` below 1, or an output folder that cannot be
+            created.
+        TypeError: for a config value of the wrong type.
     """
     arguments = parse_arguments(description, default_out, argv, extra)
     config = load_config(schema, default_config)
@@ -78,7 +102,18 @@ def _default(field: dataclasses.Field):
 def resolve_model(model: str, folder: Path) -> str:
     """The config's ``model``: a shipped name as it is, a relative path read from ``folder`` (the config
     file's) if the file is there, else from the working directory; checked to exist (ValueError naming
-    ``model``)."""
+    ``model``).
+
+    Args:
+        model: the config's ``model`` value.
+        folder: the config file's folder.
+
+    Returns:
+        the shipped name, or the model file's absolute path.
+
+    Raises:
+        ValueError: if the file does not exist or is not a .urdf/.sdf/.yaml file.
+    """
     if model in models.MODEL_FILES:
         return model
     path = Path(model).expanduser()
@@ -95,6 +130,17 @@ def config_keys(keys: dict[str, str]) -> Iterator[None]:
     Inside the block, a ``ValueError``/``TypeError`` whose message starts with a library parameter of
     ``keys`` (``{"period": "sweep_periods[1]"}``) is raised again starting with the config key instead:
     ``sweep_periods[1]: must be finite and > 0, got -1.0``, not ``period: ...``.
+
+    Args:
+        keys: the config key to report for each library parameter's name.
+
+    Yields:
+        None, to the ``with`` block.
+
+    Raises:
+        ValueError: raised again, renamed, from a ``ValueError`` of the block that names a parameter of
+            ``keys``.
+        TypeError: likewise, from a ``TypeError``.
     """
     try:
         yield
@@ -106,7 +152,17 @@ def config_keys(keys: dict[str, str]) -> Iterator[None]:
 
 
 def check_output_folder(path: Path) -> Path:
-    """Checks, without creating anything, that ``path`` is a writable folder or could be created as one."""
+    """Checks, without creating anything, that ``path`` is a writable folder or could be created as one.
+
+    Args:
+        path: the output folder.
+
+    Returns:
+        ``path`` itself.
+
+    Raises:
+        ValueError: if the nearest existing ancestor (or ``path``) is not a folder, or not writable.
+    """
     existing = path
     while not existing.exists():
         if existing.parent == existing:
@@ -122,7 +178,17 @@ def check_output_folder(path: Path) -> Path:
 
 
 def prepare_output_folder(path: Path) -> Path:
-    """Creates ``path`` if needed and checks that it can be written; raises ValueError naming it otherwise."""
+    """Creates ``path`` if needed and checks that it can be written; raises ValueError naming it otherwise.
+
+    Args:
+        path: the output folder.
+
+    Returns:
+        ``path`` itself.
+
+    Raises:
+        ValueError: if the folder cannot be created or is not writable.
+    """
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as error:
@@ -133,14 +199,29 @@ def prepare_output_folder(path: Path) -> Path:
 
 
 def write_json(data, path: Path) -> None:
-    """Writes ``data`` deterministically (same input, same bytes)."""
+    """Writes ``data`` deterministically (same input, same bytes).
+
+    Args:
+        data: JSON-serialisable data (no NaN or infinity: they raise ``ValueError``).
+        path: the file to write (UTF-8, indented by 2, a final newline).
+    """
     path.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
 
 
 def run_program(program: str, prepare: Callable[[], object], execute: Callable[[object], None]) -> None:
     """``execute(prepare())``. Bad input found by ``prepare`` (ValueError/TypeError) exits 2, and a failed
     simulation in ``execute`` (RuntimeError) exits 1, each with a single line on stderr. Anything else is
-    a bug and keeps its traceback."""
+    a bug and keeps its traceback.
+
+    Args:
+        program: the program's name, the start of the message on stderr.
+        prepare: checks the input and returns what ``execute`` takes.
+        execute: runs the program on what ``prepare`` returned.
+
+    Raises:
+        SystemExit: with code 2 after a ``ValueError``/``TypeError`` in ``prepare``, code 1 after a
+            ``RuntimeError`` in ``execute``.
+    """
     try:
         prepared = prepare()
     except (ValueError, TypeError) as error:

@@ -80,6 +80,18 @@ class CompiledController(Diagram):
     Keeps its plants referenced (Drake's ``InverseDynamics`` does not keep its plant alive). ``period``,
     ``source`` (the Python controller it was compiled from) and, for the adaptive law, ``initial_estimate``
     (``a_hat[0]``, the register's default) are attributes.
+
+    Args:
+        source: the Python law to compile: an :class:`~acpp_drake.controllers.IDFLController`,
+            :class:`~acpp_drake.controllers.PDController` or
+            :class:`~acpp_drake.controllers.AdaptiveActuatorInertiaController` (not checked here:
+            :func:`compile_controller` checks it).
+        has_desired_acceleration: whether the Diagram has a ``desired_acceleration`` input (False: the law
+            reads zero there).
+
+    Raises:
+        ValueError: for the adaptive law, if its control plant has more positions than velocities or a joint
+            other than revolute, prismatic or weld.
     """
 
     def __init__(self, source: System, has_desired_acceleration: bool):
@@ -333,6 +345,19 @@ def compile_controller(controller: System, *, has_desired_acceleration: bool = T
     with any projection) as a Diagram of Drake's C++ systems, with the same ports, names and sampling
     semantics (module docstring). Other laws raise ``TypeError``: the full-parameter and operational-space
     laws use numpy linear algebra (regressors, eigendecompositions) that Drake has no system for.
+
+    Args:
+        controller: the built Python law.
+        has_desired_acceleration: whether the compiled Diagram has a ``desired_acceleration`` input (False: no
+            such port, the law reads zero).
+
+    Returns:
+        the compiled law.
+
+    Raises:
+        TypeError: if ``controller`` is not one of the three laws above, or ``has_desired_acceleration`` is not
+            a bool.
+        ValueError: as :class:`CompiledController`.
     """
     if not isinstance(controller, COMPILABLE):
         names = ", ".join(kind.__name__ for kind in COMPILABLE)

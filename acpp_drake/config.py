@@ -21,6 +21,17 @@ class AcppSetPointGains:
     from the config file's folder). ``q_d`` and ``initial_estimate`` (and ``q0`` where a program has it) are
     null by default: derived from the model by :mod:`acpp_drake.setups` (the set-point about the joint-range
     centres, the estimates a tenth of the links' inertia at the start); the shipped configs give the paper's.
+
+    Args:
+        model: the arm (see above).
+        q_d: the set-point [rad], one entry per joint (None: derived from the model).
+        kp: the position gain ``K_p`` [N m / rad].
+        kv: the velocity gain ``K_v`` [N m s / rad].
+        alpha: the sliding-variable gain [1/s].
+        adaptation_gain: the rotor-inertia adaptation gain ``L``.
+        beta: the lower bound of the rotor-inertia estimates [kg m^2].
+        initial_estimate: the rotor-inertia estimates at the start [kg m^2], one per joint (None: derived from
+            the model).
     """
 
     model: str = "lbr4p"
@@ -35,7 +46,16 @@ class AcppSetPointGains:
 
 def fill_set_point(config) -> None:
     """Replaces a null ``q0``/``q_d``/``initial_estimate`` of ``config`` by the values derived from
-    ``config.model`` (:mod:`acpp_drake.setups`) and checks every one has one entry per joint, naming the key."""
+    ``config.model`` (:mod:`acpp_drake.setups`) and checks every one has one entry per joint, naming the key.
+
+    Args:
+        config: an experiment config (an :class:`AcppSetPointGains` or one that derives from it), changed in
+            place.
+
+    Raises:
+        ValueError: if one of the three keys has the wrong number of entries or a non-finite one.
+        TypeError: if one of them holds something other than numbers.
+    """
     plant = models.make_control_plant(config.model)
     n = plant.num_velocities()
     q0, q_d = setups.set_point(plant)
@@ -102,6 +122,17 @@ def read_config(schema: type, path: str | Path) -> dict:
     """The YAML mapping in ``path`` with every value converted to the field type of the dataclass ``schema``.
 
     Unknown keys raise ``ValueError``; a value of the wrong type raises ``TypeError``; both name the key.
+
+    Args:
+        schema: the config dataclass.
+        path: the YAML file.
+
+    Returns:
+        the converted values of the keys the file gives, by key (empty for an empty file).
+
+    Raises:
+        ValueError: for a missing file, invalid YAML, a file that does not hold a mapping, or an unknown key.
+        TypeError: for a value of the wrong type.
     """
     path = Path(path)
     if not path.is_file():
@@ -124,7 +155,19 @@ def read_config(schema: type, path: str | Path) -> dict:
 
 def load_config(schema: type, path: str | Path | None = None):
     """An instance of the dataclass ``schema``: its defaults, overridden by the YAML mapping in ``path``
-    (:func:`read_config`)."""
+    (:func:`read_config`).
+
+    Args:
+        schema: the config dataclass.
+        path: the YAML file (None: the defaults).
+
+    Returns:
+        the config.
+
+    Raises:
+        ValueError: as :func:`read_config`.
+        TypeError: as :func:`read_config`.
+    """
     config = schema()
     if path is None:
         return config
@@ -132,5 +175,10 @@ def load_config(schema: type, path: str | Path | None = None):
 
 
 def dump_config(config, path: str | Path) -> None:
-    """Writes the resolved config as YAML that :func:`load_config` reads back."""
+    """Writes the resolved config as YAML that :func:`load_config` reads back.
+
+    Args:
+        config: the config dataclass instance.
+        path: the file to write.
+    """
     Path(path).write_text(yaml_dump_typed(config), encoding="utf-8")

@@ -30,7 +30,21 @@ SPEED_CHECK_STRIDE = 10
 
 @dataclass
 class ClosedLoop:
-    """A built closed loop and the handles a run needs. Keep it alive while the diagram is used."""
+    """A built closed loop and the handles a run needs. Keep it alive while the diagram is used.
+
+    Args:
+        diagram: the built Diagram.
+        plant: the true plant in it.
+        controller: the controller in it (a compiled Diagram when built with ``compiled``).
+        loggers: the loggers by name (:func:`build_joint_space_loop`, :func:`build_operational_space_loop`).
+        model: the arm the true plant was built from.
+        monitor: the conditioning monitor, or None.
+        payload: the payload welded into the true plant, or None.
+        effort_limits: the effort limits [N m] applied by a ``Saturation`` (actuator order), or None.
+        damping: the joint damping [N m s / rad] set on the true plant at the start, or None.
+        rated_effort_limits: the limits [N m] ``saturated_samples`` counts against (``effort_limits`` where applied,
+            else the file's), or None.
+    """
 
     diagram: Diagram
     plant: MultibodyPlant
@@ -163,6 +177,32 @@ def build_joint_space_loop(
     measured condition number as ``estimated_condition_number_bound``. With ``compiled``, the controller (a
     law :func:`~acpp_drake.compiled.compile_controller` accepts) runs as a Diagram of Drake's C++ systems;
     ``loop.controller`` is then that Diagram.
+
+    Args:
+        controller: the joint-space controller (see above).
+        desired: the set-point, ``Trajectory`` or source System (see above).
+        model: the arm of the true plant (a shipped name, a URDF/SDFormat path or an
+            :class:`~acpp_drake.models.ArmSpec`).
+        actuator_set: the true reflected inertia's named set (shipped models only; None: the model's default).
+        reflected_inertia_scale: a factor on the true reflected inertia (a number or one per joint).
+        payload: welded into the true plant (see above), or None.
+        true_mass_scale, true_inertia_scale: factors on every true link mass and rotational inertia (URDF only).
+        effects: the plant's imperfections, or None (none).
+        monitor_plant: the plant whose ``M`` the monitor reports (see above).
+        condition_bound: logged beside the condition number (see above), or None.
+        log_period: the loggers' period [s] (None: the controller's ``period``).
+        compiled: run the controller compiled (see above).
+
+    Returns:
+        the loop and its handles.
+
+    Raises:
+        TypeError: if ``controller`` is not a System (or not compilable with ``compiled``), ``compiled`` is not
+            a bool, or ``effects`` is not a :class:`~acpp_drake.plant_effects.PlantEffects`.
+        ValueError: if the controller lacks a port, does not fit the model's state size or has no period
+            (without ``log_period``), ``desired`` does not fit or is already in another Diagram, ``effects``
+            does not fit the plant, or ``condition_bound`` is given for a controller without an estimate; also
+            for a bad model, scale or payload.
     """
     if not isinstance(compiled, bool):
         raise TypeError(f"compiled: expected a bool, got {type(compiled).__name__}")
@@ -232,7 +272,18 @@ def _named_output(system: System, name: str, parameter: str):
 
 def log_outputs(builder: DiagramBuilder, system: System, period: float, skip=(), names=None) -> dict:
     """A logger at ``period`` on every vector output of ``system`` but those named in ``skip``, keyed by the
-    port's name (or ``names[port name]`` where ``names`` renames it)."""
+    port's name (or ``names[port name]`` where ``names`` renames it).
+
+    Args:
+        builder: the builder that holds ``system``.
+        system: the System whose outputs are logged.
+        period: the loggers' period [s].
+        skip: names of the output ports not to log.
+        names: the logger's name for a port's name (None: every port's own name).
+
+    Returns:
+        the ``VectorLogSink`` of each logged port, by name.
+    """
     names = names or {}
     loggers = {}
     for index in range(system.num_output_ports()):
@@ -244,7 +295,16 @@ def log_outputs(builder: DiagramBuilder, system: System, period: float, skip=(),
 
 def read_logs(loggers: dict, root_context, num_positions: int) -> dict[str, np.ndarray]:
     """The loggers' data as numpy arrays: ``t``, a ``state`` log split into ``q`` and ``v`` (``num_positions``
-    first), every other log under its name, a one-column log as a 1-D array."""
+    first), every other log under its name, a one-column log as a 1-D array.
+
+    Args:
+        loggers: the loggers by name (``ClosedLoop.loggers``).
+        root_context: the simulated Diagram's root context.
+        num_positions: the size of ``q`` in the ``state`` log.
+
+    Returns:
+        the sample times and the logs (samples along the first axis).
+    """
     logs = {}
     for name, logger in loggers.items():
         log = logger.FindLog(root_context)
@@ -284,6 +344,25 @@ def build_operational_space_loop(
     ``nullspace_reference``, and
     every other vector output of the controller under its port's name (e.g. ``task_error``,
     ``parameter_estimates``, ``inertial_parameter_estimate``).
+
+    Args:
+        controller: the task-space controller (see above).
+        task_trajectory: the source of ``[x_d; xdot_d; xddot_d]`` (see above).
+        nullspace_torque: the source of ``tau_n(t)``, or None (zero).
+        model: the arm of the true plant.
+        log_period: the loggers' period [s] (None: the controller's ``period``).
+        effects: the plant's imperfections, or None (none).
+        nullspace_reference: the source of ``[nu_0; nudot_0]``, or None.
+
+    Returns:
+        the loop and its handles.
+
+    Raises:
+        TypeError: if ``controller`` or a source is not a System, or ``effects`` is not a
+            :class:`~acpp_drake.plant_effects.PlantEffects`.
+        ValueError: if the controller lacks a port (or one a given source feeds), does not fit the model's state
+            size or has no period (without ``log_period``), a source has neither the named output nor a single
+            one or is already in another Diagram, or ``effects`` does not fit the plant.
     """
     log_period = _check_controller(controller, ("estimated_state", "desired_task_trajectory"), log_period)
     builder = DiagramBuilder()
@@ -334,6 +413,24 @@ def simulate(
     are not checked; None disables the check), checked at the initial state, at the end of every
     ``SPEED_CHECK_STRIDE``-th integration step (the check costs more than the rest of the monitor call)
     and at the final state. Every run of the shipped experiments stays below 1x.
+
+    Args:
+        loop: the loop to run (a :class:`ClosedLoop`).
+        q0: the initial positions, ``(n,)``.
+        duration: the simulated time [s].
+        v0: the initial velocities, ``(n,)`` (None: zero).
+        accuracy: the integrator's target accuracy.
+        speed_limit_factor: the divergence check's factor on the velocity limits (None: no check).
+        replay_html: the path of a Meshcat replay to write, or None.
+
+    Returns:
+        the logs (keys above), plus ``saturated_samples`` per actuator.
+
+    Raises:
+        TypeError: if an argument is not numeric.
+        ValueError: for a ``q0`` or ``v0`` of the wrong length, or a ``duration``, ``accuracy`` or
+            ``speed_limit_factor`` not > 0.
+        RuntimeError: if the run fails (see above) or a log holds non-finite values.
     """
     n = loop.plant.num_positions()
     q0 = validation.vector(q0, n, "q0")
@@ -405,6 +502,17 @@ def write_replay(
     the model's geometry outside any simulated diagram. The camera is the shipped model's
     (:data:`models.CAMERA_POSES`); for a model file it frames the body origins over the whole motion. The page needs no server: the Meshcat server this
     starts on localhost only builds it, and its "listening for connections" message is not shown.
+
+    Args:
+        model: the arm (as the loop's).
+        t: the sample times [s], increasing.
+        q: the positions at those times, ``(samples, n)``.
+        path: the HTML file to write.
+        frames_per_second: the replay's frame rate.
+        payload: drawn welded to the arm, or None.
+
+    Returns:
+        ``path`` as a ``Path``.
     """
     builder = DiagramBuilder()
     plant, scene_graph = models.add_true_plant(builder, model, payload=payload)

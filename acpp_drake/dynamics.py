@@ -26,6 +26,14 @@ class RigidBodyTerms:
     """Evaluates the dynamics terms of a finalized, fully actuated ``plant`` at a state set by ``set_state``.
 
     The plant is kept referenced for this object's lifetime and one context is created here, once.
+
+    Args:
+        plant: the finalized, fully actuated MultibodyPlant (with as many positions as velocities).
+
+    Raises:
+        TypeError: if ``plant`` is not a MultibodyPlant.
+        ValueError: if it is not finalized, not fully actuated or has more positions than velocities (the
+            message names ``control_plant``).
     """
 
     def __init__(self, plant: MultibodyPlant):
@@ -42,7 +50,12 @@ class RigidBodyTerms:
         return self._context
 
     def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
-        """Writes ``[q; v]`` into the context (one call)."""
+        """Writes ``[q; v]`` into the context (one call).
+
+        Args:
+            q: the positions, ``(n,)``.
+            v: the velocities, ``(n,)``.
+        """
         self.plant.SetPositionsAndVelocities(self._context, np.concatenate([q, v]))
 
     def mass_matrix(self) -> np.ndarray:
@@ -53,17 +66,36 @@ class RigidBodyTerms:
         return -self.plant.CalcGravityGeneralizedForces(self._context)
 
     def inverse_dynamics(self, vdot: np.ndarray) -> np.ndarray:
-        """``M(q) vdot + C(q, v) v + g(q)`` at the current state."""
+        """``M(q) vdot + C(q, v) v + g(q)`` at the current state.
+
+        Args:
+            vdot: the generalized accelerations, ``(n,)``.
+
+        Returns:
+            the generalized forces, ``(n,)``.
+        """
         return self.plant.CalcInverseDynamics(self._context, vdot, self._no_forces) + self.gravity()
 
     def set_full_state(self, x: np.ndarray) -> None:
-        """Writes ``x = [q; v]`` into the context (one call)."""
+        """Writes ``x = [q; v]`` into the context (one call).
+
+        Args:
+            x: the state ``[q; v]``, ``(2 n,)``.
+        """
         self.plant.SetPositionsAndVelocities(self._context, x)
 
     def passivity_terms(self, x: np.ndarray, a: np.ndarray, w: np.ndarray) -> np.ndarray:
         """``M(q) a + C(q, v) w + g(q)`` at the state ``x = [q; v]`` (:meth:`polarised_terms` does the work).
 
         The context is left at ``(q, (v - w) / 2)``, so call :meth:`set_state` before the other methods.
+
+        Args:
+            x: the state ``[q; v]``, ``(2 n,)``.
+            a: the acceleration that multiplies ``M(q)``, ``(n,)`` (the adaptive law's ``qddot_r``).
+            w: the velocity that ``C(q, v)`` multiplies, ``(n,)`` (the adaptive law's ``qdot_r``).
+
+        Returns:
+            the generalized forces, ``(n,)``.
         """
         n = self.num_velocities
         v = x[n:]
@@ -74,6 +106,14 @@ class RigidBodyTerms:
         (v - w) / 2`` (state, acceleration, velocity: the order of :meth:`passivity_terms`), in five Drake
         calls (module docstring); a law that forms those vectors in one product with its inputs calls this
         directly. The context is left at ``(q, (v - w) / 2)``.
+
+        Args:
+            mean_state: ``[q; (v + w) / 2]``, ``(2 n,)``.
+            a: the acceleration that multiplies ``M(q)``, ``(n,)``.
+            half_difference: ``(v - w) / 2``, ``(n,)``.
+
+        Returns:
+            the generalized forces, ``(n,)``.
         """
         plant, context = self.plant, self._context
         plant.SetPositionsAndVelocities(context, mean_state)

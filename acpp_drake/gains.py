@@ -52,7 +52,17 @@ PAPER_GAINS = {"kp": 9.0, "kv": 6.0, "alpha": 1.5, "adaptation_gain": 0.15}
 
 @dataclass(frozen=True)
 class Gains:
-    """Gains and, for each, why it has its value (``reasons``, keyed by the gain's name)."""
+    """Gains and, for each, why it has its value (``reasons``, keyed by the gain's name).
+
+    Args:
+        kp: ``K_p`` [N m / rad].
+        kv: ``K_v`` [N m s / rad].
+        alpha: the sliding-variable gain [1/s].
+        adaptation_gain: the rotor-inertia gain ``L``.
+        parameter_gain: the natural full-parameter law's ``gamma``.
+        max_rate: the natural rule's trust region [nepers per second], or None (per sample).
+        reasons: why each gain has its value, keyed by the gain's name.
+    """
 
     kp: float
     kv: float
@@ -84,7 +94,22 @@ def gravity_error_bound(
     """Per joint, the largest ``|g_true(q) - g_model(q)|`` [N m] when every link mass is off by one factor in
     ``[1 - mass_spread, 1 + mass_spread]`` and a payload of up to ``payload_mass`` kg sits at
     ``payload_center_of_mass`` of the model's last body: ``mass_spread |g(q)| + payload_mass |g_1kg(q)|``
-    (``g`` is linear in the masses and first moments, so the worst case is at a corner of the box)."""
+    (``g`` is linear in the masses and first moments, so the worst case is at a corner of the box).
+
+    Args:
+        model: a shipped model's name or a URDF/SDFormat path (the control model).
+        q: the posture [rad].
+        mass_spread: the relative link-mass error (>= 0).
+        payload_mass: the largest payload [kg] (>= 0).
+        payload_center_of_mass: its centre of mass [m] in the last body's frame.
+
+    Returns:
+        the bound per joint [N m].
+
+    Raises:
+        ValueError: for a ``q`` of the wrong length, a negative spread or payload mass, or a non-finite value.
+        TypeError: for a value that is not numeric.
+    """
     plant = models.make_control_plant(model)
     q = validation.vector(q, plant.num_positions(), "q")
     spread = validation.nonnegative_scalar(mass_spread, "mass_spread")
@@ -113,6 +138,16 @@ def largest_plausible_parameters(
     inertia about the centre of mass by factors up to ``1 + mass_spread`` scales the two positive
     semi-definite parts of its pseudo-inertia, a payload adds its own): the ``upper_parameters`` of
     :class:`~acpp_drake.controllers.InertialParameterAdaptiveController`.
+
+    Args:
+        model: a shipped model's name or a URDF/SDFormat path (the control model).
+        mass_spread: the relative link-mass error, in [0, 1).
+        payload_mass: the largest payload [kg] (>= 0).
+        payload_center_of_mass: its centre of mass [m] in the frame of the last body with a mass.
+        margin: the factor on the result (>= 1).
+
+    Returns:
+        the parameters, 10 per moving body with a mass, in one vector.
 
     Raises:
         ValueError: for a spread outside [0, 1), a negative payload or a margin below 1.

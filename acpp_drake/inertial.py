@@ -67,7 +67,18 @@ PARAMETER_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", 
 
 def moving_bodies(plant: MultibodyPlant) -> list:
     """The bodies that some joint moves, in ``plant.GetBodyIndices`` order (the world and every body welded
-    to it are left out; a body welded to a moving body, e.g. a payload, counts)."""
+    to it are left out; a body welded to a moving body, e.g. a payload, counts).
+
+    Args:
+        plant: a finalized MultibodyPlant with as many positions as velocities.
+
+    Returns:
+        the bodies (Drake ``RigidBody`` objects).
+
+    Raises:
+        TypeError: if ``plant`` is not a MultibodyPlant.
+        ValueError: if it is not finalized, has more positions than velocities or no degree of freedom.
+    """
     validation.finalized_plant(plant)
     joints = [index for index in plant.GetJointIndices() if plant.get_joint(index).num_velocities() > 0]
     moved = plant.GetBodiesKinematicallyAffectedBy(joints) if joints else []
@@ -76,7 +87,17 @@ def moving_bodies(plant: MultibodyPlant) -> list:
 
 def body_jacobians(plant: MultibodyPlant, context, frames, points) -> np.ndarray:
     """``(B, 6, n)``: for each body frame ``F`` and point ``p`` (in ``F``), the Jacobian of
-    ``[w_WF; v_WP]`` with respect to ``v``, expressed in ``F`` (angular rows first)."""
+    ``[w_WF; v_WP]`` with respect to ``v``, expressed in ``F`` (angular rows first).
+
+    Args:
+        plant: the finalized plant.
+        context: its context, holding the positions.
+        frames: the body frames ``F``, ``B`` of them.
+        points: one point [m] per frame, in that frame, ``(3,)`` each.
+
+    Returns:
+        the Jacobians, ``(B, 6, n)``.
+    """
     world, kV = plant.world_frame(), JacobianWrtVariable.kV
     out = np.empty((len(frames), 6, plant.num_velocities()))
     for i, (frame, p) in enumerate(zip(frames, points)):
@@ -97,13 +118,33 @@ def _body_vector(pi_i, name: str = "pi_i") -> np.ndarray:
 
 
 def rotational_inertia_matrix(pi_i) -> np.ndarray:
-    """The 3x3 rotational inertia about ``Bo`` of a body's parameters."""
+    """The 3x3 rotational inertia about ``Bo`` of a body's parameters.
+
+    Args:
+        pi_i: the body's 10 parameters (:data:`PARAMETER_NAMES`).
+
+    Returns:
+        ``I`` [kg m^2], ``(3, 3)``, symmetric.
+
+    Raises:
+        ValueError: if ``pi_i`` is not of shape ``(10,)``.
+    """
     _, _, _, _, xx, yy, zz, xy, xz, yz = _body_vector(pi_i)
     return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
 
 
 def pseudo_inertia(pi_i) -> np.ndarray:
-    """``P = [[0.5 tr(I) 1 - I, h], [h^T, m]]`` (4x4, symmetric) of a body's parameters."""
+    """``P = [[0.5 tr(I) 1 - I, h], [h^T, m]]`` (4x4, symmetric) of a body's parameters.
+
+    Args:
+        pi_i: the body's 10 parameters (:data:`PARAMETER_NAMES`).
+
+    Returns:
+        ``P``, ``(4, 4)``.
+
+    Raises:
+        ValueError: if ``pi_i`` is not of shape ``(10,)``.
+    """
     pi_i = _body_vector(pi_i)
     I = rotational_inertia_matrix(pi_i)
     P = np.empty((4, 4))
@@ -114,7 +155,17 @@ def pseudo_inertia(pi_i) -> np.ndarray:
 
 
 def parameters_from_pseudo_inertia(P) -> np.ndarray:
-    """The inverse of :func:`pseudo_inertia`: ``I = tr(Sigma) 1 - Sigma``, ``h``, ``m``."""
+    """The inverse of :func:`pseudo_inertia`: ``I = tr(Sigma) 1 - Sigma``, ``h``, ``m``.
+
+    Args:
+        P: a 4x4 pseudo-inertia (symmetrized here).
+
+    Returns:
+        the body's 10 parameters.
+
+    Raises:
+        ValueError: if ``P`` is not of shape ``(4, 4)``.
+    """
     P = np.asarray(P, dtype=float)
     if P.shape != (4, 4):
         raise ValueError(f"P: expected a 4x4 pseudo-inertia, got shape {P.shape}")
@@ -125,7 +176,14 @@ def parameters_from_pseudo_inertia(P) -> np.ndarray:
 
 
 def parameters_from_spatial_inertia(M: SpatialInertia) -> np.ndarray:
-    """A body's 10 parameters from Drake's ``SpatialInertia`` about ``Bo``, expressed in ``B``."""
+    """A body's 10 parameters from Drake's ``SpatialInertia`` about ``Bo``, expressed in ``B``.
+
+    Args:
+        M: the spatial inertia about ``Bo``, expressed in ``B``.
+
+    Returns:
+        the body's 10 parameters (:data:`PARAMETER_NAMES`), SI units.
+    """
     m = M.get_mass()
     h = m * np.asarray(M.get_com()).reshape(3)
     I = M.CalcRotationalInertia().CopyToFullMatrix3()
@@ -133,7 +191,18 @@ def parameters_from_spatial_inertia(M: SpatialInertia) -> np.ndarray:
 
 
 def spatial_inertia(pi_i) -> SpatialInertia:
-    """Drake's ``SpatialInertia`` about ``Bo`` (expressed in ``B``) of a body's parameters (mass > 0)."""
+    """Drake's ``SpatialInertia`` about ``Bo`` (expressed in ``B``) of a body's parameters (mass > 0).
+
+    Args:
+        pi_i: the body's 10 parameters (:data:`PARAMETER_NAMES`).
+
+    Returns:
+        the spatial inertia.
+
+    Raises:
+        ValueError: if ``pi_i`` is not of shape ``(10,)``, its mass is not > 0, or Drake finds it not
+            physically valid.
+    """
     pi_i = _body_vector(pi_i)
     m = pi_i[0]
     if not m > 0:
@@ -147,7 +216,18 @@ def spatial_inertia(pi_i) -> SpatialInertia:
 
 
 def is_physically_consistent(pi_i, tolerance: float = 0.0) -> bool:
-    """True when the body's pseudo-inertia is positive definite (its smallest eigenvalue > ``tolerance``)."""
+    """True when the body's pseudo-inertia is positive definite (its smallest eigenvalue > ``tolerance``).
+
+    Args:
+        pi_i: the body's 10 parameters (:data:`PARAMETER_NAMES`).
+        tolerance: the eigenvalue the smallest one must exceed.
+
+    Returns:
+        whether the body is physically consistent.
+
+    Raises:
+        ValueError: if ``pi_i`` is not of shape ``(10,)``.
+    """
     return bool(np.linalg.eigvalsh(pseudo_inertia(pi_i))[0] > tolerance)
 
 
@@ -170,7 +250,14 @@ _BASIS_INVERSE_C = np.ascontiguousarray(_BASIS_INVERSE)  # for the compiled step
 
 def dual_matrix(y) -> np.ndarray:
     """The symmetric 4x4 ``S`` with ``<S, V_k> = tr(S V_k) = y_k`` for the 10 unit pseudo-inertias ``V_k``:
-    the gradient ``y = Y_i^T s`` of a body, in the space of pseudo-inertias."""
+    the gradient ``y = Y_i^T s`` of a body, in the space of pseudo-inertias.
+
+    Args:
+        y: the body's 10 gradient entries.
+
+    Returns:
+        ``S``, ``(4, 4)``.
+    """
     return np.einsum("l,lab->ab", _DUAL @ np.asarray(y, dtype=float), _UNITS)
 
 
@@ -180,18 +267,39 @@ def dual_matrix(y) -> np.ndarray:
 
 
 def pseudo_inertias(pi) -> np.ndarray:
-    """``(B, 4, 4)`` pseudo-inertias of ``B`` bodies' parameters ``pi`` (``10 B``, or ``(B, 10)``)."""
+    """``(B, 4, 4)`` pseudo-inertias of ``B`` bodies' parameters ``pi`` (``10 B``, or ``(B, 10)``).
+
+    Args:
+        pi: the parameters, ``(10 B,)`` or ``(B, 10)``.
+
+    Returns:
+        the pseudo-inertias, ``(B, 4, 4)``.
+    """
     return (np.reshape(pi, (-1, 10)) @ _BASIS_FLAT).reshape(-1, 4, 4)
 
 
 def parameters_from_pseudo_inertias(P) -> np.ndarray:
-    """``(B, 10)`` parameters of ``(B, 4, 4)`` pseudo-inertias (the inverse of :func:`pseudo_inertias`)."""
+    """``(B, 10)`` parameters of ``(B, 4, 4)`` pseudo-inertias (the inverse of :func:`pseudo_inertias`).
+
+    Args:
+        P: the pseudo-inertias, ``(B, 4, 4)`` (symmetrized here).
+
+    Returns:
+        the parameters, ``(B, 10)``.
+    """
     P = np.asarray(P, dtype=float)
     return 0.5 * (P + np.swapaxes(P, -1, -2)).reshape(-1, 16) @ _BASIS_INVERSE
 
 
 def dual_matrices(y) -> np.ndarray:
-    """``(B, 4, 4)``: :func:`dual_matrix` of each row of ``y`` (``(B, 10)``)."""
+    """``(B, 4, 4)``: :func:`dual_matrix` of each row of ``y`` (``(B, 10)``).
+
+    Args:
+        y: the gradients, ``(B, 10)`` (or ``(10 B,)``).
+
+    Returns:
+        the matrices ``S``, ``(B, 4, 4)``.
+    """
     return (np.reshape(y, (-1, 10)) @ _DUAL_FLAT).reshape(-1, 4, 4)
 
 
@@ -288,6 +396,15 @@ class InertialRegressor:
     same numbers to rounding, ~10x faster; needs the ``fast`` extra and a tree of revolute, prismatic and
     weld joints); ``"auto"`` (default) the compiled one where it applies, else Drake's with a one-line
     :class:`BackendNotice`. :attr:`backend` says which one runs.
+
+    Args:
+        plant: a finalized MultibodyPlant with as many positions as velocities.
+        backend: ``"auto"``, ``"drake"`` or ``"numba"`` (see above).
+
+    Raises:
+        TypeError: if ``plant`` is not a MultibodyPlant.
+        ValueError: for an unknown backend, a plant that is not finalized, has more positions than velocities
+            or no body moved by a joint, or ``"numba"`` where the compiled backend does not apply.
     """
 
     def __init__(self, plant: MultibodyPlant, backend: str = "auto"):
@@ -333,13 +450,29 @@ class InertialRegressor:
         return tuple(f"{body}.{name}" for body in self.body_names() for name in PARAMETER_NAMES)
 
     def parameters(self, context=None) -> np.ndarray:
-        """The plant's own ``pi`` (from ``context``, default the plant's default parameters)."""
+        """The plant's own ``pi`` (from ``context``, default the plant's default parameters).
+
+        Args:
+            context: a context of the plant, or None (its default parameters).
+
+        Returns:
+            ``pi``, ``(10 B,)``, SI units.
+        """
         context = self.plant.CreateDefaultContext() if context is None else context
         return np.concatenate([parameters_from_spatial_inertia(b.CalcSpatialInertiaInBodyFrame(context)) for b in self._bodies])
 
     def regressor_at(self, x: np.ndarray, w: np.ndarray, a: np.ndarray) -> np.ndarray:
         """``Y`` (``n x 10 B``) at the state ``x = [q; v]``, reference velocity ``w = qdot_r`` and
-        acceleration ``a = qddot_r``: ``Y = sum_b J_B^T K_b`` from :meth:`wrench_maps_at`."""
+        acceleration ``a = qddot_r``: ``Y = sum_b J_B^T K_b`` from :meth:`wrench_maps_at`.
+
+        Args:
+            x: the state ``[q; v]``, ``(2 n,)``.
+            w: the reference velocity ``qdot_r``, ``(n,)``.
+            a: the reference acceleration ``qddot_r``, ``(n,)``.
+
+        Returns:
+            ``Y``, ``(n, 10 B)``.
+        """
         J, K = self.wrench_maps_at(x, w, a)
         return np.matmul(J.transpose(0, 2, 1), K).transpose(1, 0, 2).reshape(self.num_velocities, self.num_parameters)
 
@@ -352,6 +485,14 @@ class InertialRegressor:
         differences of the spatial accelerations at ``((v + w)/2, a)`` and ``((v - w)/2, 0)`` (gravity
         once) and ``O = w_B w_B^T`` at the two velocities; the wrench map is ``z`` times a constant tensor
         (:func:`_wrench_map`).
+
+        Args:
+            x: the state ``[q; v]``, ``(2 n,)`` (not checked: the hot path).
+            w: the reference velocity ``qdot_r``, ``(n,)``.
+            a: the reference acceleration ``qddot_r``, ``(n,)``.
+
+        Returns:
+            ``(J, K)``, new arrays ``(B, 6, n)`` and ``(B, 6, 10)``.
         """
         if self._fast is not None:
             return self._fast(x, w, a)
@@ -377,12 +518,32 @@ class InertialRegressor:
 
     def wrench_maps_into(self, x: np.ndarray, w: np.ndarray, a: np.ndarray, J: np.ndarray, K: np.ndarray) -> None:
         """:meth:`wrench_maps_at` written into a law's own float arrays ``J`` ``(B, 6, n)`` and ``K`` ``(B, 6, 10)``
-        (the compiled backend only: no allocation per sample)."""
+        (the compiled backend only: no allocation per sample).
+
+        Args:
+            x: the state ``[q; v]``, ``(2 n,)``, a float array.
+            w: the reference velocity ``qdot_r``, ``(n,)``, a float array.
+            a: the reference acceleration ``qddot_r``, ``(n,)``, a float array.
+            J: written with the body Jacobians, ``(B, 6, n)``.
+            K: written with the wrench maps, ``(B, 6, 10)``.
+        """
         self._fast.into(x, w, a, J, K)
 
     def mass_matrix(self, q, pi) -> np.ndarray:
         """``M(q, pi) = sum_b J_b^T Phi_b J_b`` with ``Phi_b = [[I, [h]x], [[h]x^T, m 1]]`` the spatial inertia
-        of body b's parameters about ``Bo`` (the estimated mass matrix of an adaptive law, rotors not included)."""
+        of body b's parameters about ``Bo`` (the estimated mass matrix of an adaptive law, rotors not included).
+
+        Args:
+            q: the positions, ``(n,)``.
+            pi: the parameters, ``(10 B,)``.
+
+        Returns:
+            ``M(q, pi)`` [kg m^2], ``(n, n)``.
+
+        Raises:
+            ValueError: if ``q`` or ``pi`` has the wrong size, or ``q`` a non-finite entry.
+            TypeError: if ``q`` is not numeric.
+        """
         n, count = self.num_velocities, self.num_bodies
         pi = np.reshape(_vector_of(pi, self.num_parameters, "pi"), (count, 10))
         q = validation.vector(q, n, "q")
@@ -395,7 +556,71 @@ class InertialRegressor:
         return np.einsum("bsn,bst,btm->nm", J, Phi, J)
 
     def regressor(self, q, v, qdot_r, qddot_r) -> np.ndarray:
-        """``Y(q, v, qdot_r, qddot_r)`` (``n x 10 B``) with ``Y pi = M(q) qddot_r + C(q, v) qdot_r + g(q)``."""
+        """``Y(q, v, qdot_r, qddot_r)`` (``n x 10 B``) with ``Y pi = M(q) qddot_r + C(q, v) qdot_r + g(q)``.
+
+        Args:
+            q: the positions, ``(n,)``.
+            v: the velocities, ``(n,)``.
+            qdot_r: the reference velocity, ``(n,)``.
+            qddot_r: the reference acceleration, ``(n,)``.
+
+        Returns:
+            ``Y``, ``(n, 10 B)``.
+
+        Raises:
+            ValueError: if an argument has the wrong length or a non-finite entry.
+            TypeError: if an argument is not numeric.
+        """
         n = self.num_velocities
         q, v, w, a = (validation.vector(value, n, name) for value, name in ((q, "q"), (v, "v"), (qdot_r, "qdot_r"), (qddot_r, "qddot_r")))
         return self.regressor_at(np.concatenate([q, v]), w, a)
+
+
+def stacked_regressor(regressor: InertialRegressor, states, rotor_columns: bool = True) -> np.ndarray:
+    """The regressor stacked over states: what a motion excites of the parameters (identifiability).
+
+    One block of rows per state ``(q, v, a)``: ``Y(q, v, v, a)`` (:meth:`InertialRegressor.regressor` with
+    ``qdot_r = v``, ``qddot_r = a``), followed by the rotor columns ``diag(a)`` (the reflected inertias'
+    share ``a_j qddot_j``) when ``rotor_columns``. ``W [pi; a_rotor]`` is then the inverse dynamics along the
+    states.
+
+    Args:
+        regressor: the model's regressor.
+        states: ``(q, v, a)`` triples, each ``(n,)`` [rad, rad/s, rad/s^2] (e.g. a desired motion sampled).
+        rotor_columns: append the ``n`` rotor columns.
+
+    Returns:
+        ``W``, ``(n x len(states), 10 B + n)`` (without the rotor columns ``10 B``).
+    """
+    rows = []
+    for q, v, a in states:
+        Y = regressor.regressor(q, v, v, a)
+        rows.append(np.hstack([Y, np.diag(a)]) if rotor_columns else Y)
+    return np.vstack(rows)
+
+
+def identifiability(W: np.ndarray, columns, parameter: int) -> dict:
+    """Whether one parameter is identifiable from a stacked regressor restricted to some of its columns.
+
+    The rank is the number of singular values of ``W[:, columns]`` above ``sigma_max max(shape) eps``; the
+    parameter is identifiable when its unit vector lies in the row space of ``W[:, columns]`` (then some
+    combination of the measured torques gives it alone). The residual is its distance from that row space.
+
+    Args:
+        W: the stacked regressor (:func:`stacked_regressor`).
+        columns: the indices of the adapted parameters' columns.
+        parameter: an index into ``columns``.
+
+    Returns:
+        ``columns`` (their number), ``rank``, ``residual`` (0: identifiable; up to 1).
+    """
+    columns = np.asarray(columns)
+    sub = W[:, columns]
+    _, sigma, Vt = np.linalg.svd(sub, full_matrices=False)
+    tolerance = sigma[0] * max(sub.shape) * np.finfo(float).eps
+    rank = int(np.count_nonzero(sigma > tolerance))
+    basis = Vt[:rank]
+    unit = np.zeros(len(columns))
+    unit[parameter] = 1.0
+    return {"columns": int(len(columns)), "rank": rank, "residual": float(np.linalg.norm(unit - basis.T @ (basis @ unit)))}
+

@@ -58,7 +58,20 @@ def _pose(transform) -> tuple[np.ndarray, np.ndarray]:
 def tree_of(plant: MultibodyPlant, bodies) -> dict:
     """The arrays the kernel reads: every joint in parent-before-child order with its type, parent and child
     slots, velocity index, fixed poses ``X_PF`` and ``X_MC`` (weld: ``X_PF X_FM X_MC``) and axis; ``bodies``
-    (the regressor's, in its order) as slots. Raises :class:`UnsupportedTree` naming what it cannot model."""
+    (the regressor's, in its order) as slots. Raises :class:`UnsupportedTree` naming what it cannot model.
+
+    Args:
+        plant: the finalized plant.
+        bodies: the regressor's bodies (Drake ``RigidBody`` objects of ``plant``), in its order.
+
+    Returns:
+        the arrays by name (``kind``, ``parent``, ``velocity``, ``R_PF``, ``p_PF``, ``R_MC``, ``p_MC``,
+        ``axis``, ``bodies``).
+
+    Raises:
+        UnsupportedTree: for a loop, a joint other than revolute, prismatic or weld, a joint whose position
+            and velocity indices differ, or a free (floating) body.
+    """
     world = int(plant.world_body().index())
     parent_joint = {}
     for index in plant.GetJointIndices():
@@ -284,7 +297,19 @@ def _eigh4(A):
 def natural_steps(pi, y, step, max_step, basis, dual, inverse):
     """:func:`acpp_drake.update_rules.natural_parameter_step` per body (``step`` one per body): ``P = L L^T`` (Cholesky), ``E = -step L^T
     S L`` limited to spectral radius ``max_step``, ``P+ = L expm(E) L^T``; ``basis`` (10, 16) maps ``pi`` to
-    ``P``, ``dual`` (10, 16) ``y`` to ``S``, ``inverse`` (16, 10) ``P+`` back to parameters."""
+    ``P``, ``dual`` (10, 16) ``y`` to ``S``, ``inverse`` (16, 10) ``P+`` back to parameters.
+
+    Args:
+        pi: the bodies' parameters, ``(B, 10)``.
+        y: the gradients ``Y_b^T s``, ``(B, 10)``.
+        step: the step per body, ``(B,)``.
+        max_step: the largest spectral radius of ``E`` [nepers].
+        basis, dual, inverse: the constant maps above.
+
+    Returns:
+        ``(pi_next, limited)``, the new parameters ``(B, 10)`` and per body whether ``max_step`` shortened
+        its step.
+    """
     count = pi.shape[0]
     out = np.empty((count, 10))
     limited = np.zeros(count, np.bool_)
@@ -342,7 +367,19 @@ def natural_steps(pi, y, step, max_step, basis, dual, inverse):
 def products(J, K, pi, rows, s, qddot_r, a_hat, tau, gradient):
     """Writes ``tau = sum_b J_b^T K_b pi_b + qddot_r a_hat`` (``Y pi + diag(qddot_r) a``) and, for the bodies
     ``rows``, ``gradient[i] = K_b^T (J_b s)`` (``Y_b^T s``): a law's two products of the regressor (float
-    arrays; ``pi`` ``(B, 10)``)."""
+    arrays; ``pi`` ``(B, 10)``).
+
+    Args:
+        J: the body Jacobians, ``(B, 6, n)``.
+        K: the wrench maps, ``(B, 6, 10)``.
+        pi: the parameters, ``(B, 10)``.
+        rows: the bodies of ``gradient`` (indices into ``B``, int64).
+        s: the sliding variable, ``(n,)``.
+        qddot_r: the reference acceleration, ``(n,)``.
+        a_hat: the rotor-inertia estimates, ``(n,)``.
+        tau: written with ``Y pi + diag(qddot_r) a_hat``, ``(n,)``.
+        gradient: written with ``Y_b^T s`` for the bodies ``rows``, ``(len(rows), 10)``.
+    """
     count, n = J.shape[0], J.shape[2]
     F = np.empty(6)
     for j in range(n):
@@ -373,7 +410,16 @@ def products(J, K, pi, rows, s, qddot_r, a_hat, tau, gradient):
 
 
 def positive_steps(a, gradient, step, max_step, out, limited):
-    """:func:`acpp_drake.update_rules.natural_positive_step` (``step`` one per entry) into ``out`` and ``limited``."""
+    """:func:`acpp_drake.update_rules.natural_positive_step` (``step`` one per entry) into ``out`` and ``limited``.
+
+    Args:
+        a: the positive estimates.
+        gradient: the gradients, one per entry of ``a``.
+        step: the step, one per entry.
+        max_step: the largest exponent [nepers].
+        out: written with the new estimates.
+        limited: written with whether ``max_step`` shortened each step.
+    """
     for j in range(a.size):
         exponent = -step[j] * a[j] * gradient[j]
         limited[j] = abs(exponent) > max_step
@@ -381,7 +427,16 @@ def positive_steps(a, gradient, step, max_step, out, limited):
 
 
 def within(values, limits, group):
-    """Whether every ``|values[k]| <= limits[k // group]`` (False for a NaN)."""
+    """Whether every ``|values[k]| <= limits[k // group]`` (False for a NaN).
+
+    Args:
+        values: the values to check.
+        limits: one bound per group of ``group`` consecutive values.
+        group: the size of a group.
+
+    Returns:
+        True when every value is within its bound.
+    """
     for k in range(values.size):
         if not abs(values[k]) <= limits[k // group]:
             return False
@@ -401,7 +456,18 @@ if numba is not None:  # compiled on first call, then read from numba's on-disk 
 
 
 class WrenchMaps:
-    """The compiled wrench maps of one plant's regressor bodies: ``maps(x, w, a) -> (J, K)``."""
+    """The compiled wrench maps of one plant's regressor bodies: ``maps(x, w, a) -> (J, K)``.
+
+    Args:
+        plant: the finalized plant.
+        bodies: the regressor's bodies, in its order (:func:`tree_of`).
+        gravity: the world's gravity vector [m/s^2], ``(3,)``.
+        wrench: the constant ``(12, 60)`` tensor ``T`` with ``K = z T``
+            (:class:`~acpp_drake.inertial.InertialRegressor`'s).
+
+    Raises:
+        UnsupportedTree: if numba is not installed, or as :func:`tree_of`.
+    """
 
     def __init__(self, plant: MultibodyPlant, bodies, gravity: np.ndarray, wrench: np.ndarray):
         if numba is None:
@@ -425,6 +491,17 @@ class WrenchMaps:
 
     def into(self, x, w, a, J, K):
         """:meth:`__call__` writing into ``J`` and ``K`` (a law's own buffers); returns them. ``x``, ``w``, ``a``
-        float arrays (numba compiles once more for another memory layout)."""
+        float arrays (numba compiles once more for another memory layout).
+
+        Args:
+            x: the state ``[q; v]``, ``(2 n,)``.
+            w: the reference velocity ``qdot_r``, ``(n,)``.
+            a: the reference acceleration ``qddot_r``, ``(n,)``.
+            J: written with the body Jacobians, ``(B, 6, n)``.
+            K: written with the wrench maps, ``(B, 6, 10)``.
+
+        Returns:
+            ``(J, K)``, the arrays given.
+        """
         _wrench_maps(*self._arguments, x, w, a, *self._work, J, K)
         return J, K

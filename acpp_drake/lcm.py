@@ -147,6 +147,16 @@ class StatusWatchdog(LeafSystem):
     initial time.
 
     Discrete state: ``[newest status stamp, time it was seen, tripped, trip time]``.
+
+    Args:
+        num_actuators: the size of ``torque`` and ``actuation``.
+        period: the periodic update's period ``T`` [s] (the law's).
+        watchdog_timeout: [s] see above (> ``period``).
+        channel: the status channel's name, for the trip's log message.
+
+    Raises:
+        TypeError: if ``period`` or ``watchdog_timeout`` is not a real number.
+        ValueError: if either is not > 0, or ``watchdog_timeout`` does not exceed ``period``.
     """
 
     def __init__(self, num_actuators: int, period: float, watchdog_timeout: float, channel: str = STATUS_CHANNEL):
@@ -196,7 +206,14 @@ class StatusWatchdog(LeafSystem):
         output.SetAtIndex(0, context.get_discrete_state(self._state).value()[2])
 
     def report(self, context: Context) -> dict:
-        """``{"tripped": bool, "trip_time": s or None, "last_status_seen_at": s}`` from this system's context."""
+        """``{"tripped": bool, "trip_time": s or None, "last_status_seen_at": s}`` from this system's context.
+
+        Args:
+            context: this system's context.
+
+        Returns:
+            the report (times [s] on the controller's clock).
+        """
         stamp, seen, tripped, tripped_at = context.get_discrete_state(self._state).value()
         return {"tripped": bool(tripped), "trip_time": float(tripped_at) if tripped else None, "last_status_seen_at": float(seen)}
 
@@ -243,6 +260,23 @@ class LcmController(Diagram):
     within the effort limits). Holds an ``LcmInterfaceSystem`` on its ``lcm``, so that it receives messages
     while it is simulated, alone or in a larger diagram. Keeps the law, its control plant and the gravity
     model referenced.
+
+    Args:
+        controller: the law (checked by :func:`build_lcm_controller`, which builds this).
+        lcm: the bus.
+        desired: the System with outputs ``desired_state`` and ``desired_acceleration``.
+        model: the arm (the gravity model, the checks' limits and the effort limits are its file's).
+        watchdog_timeout: the :class:`StatusWatchdog`'s timeout [s].
+        effort_limits_option: True (the model file's limits) or one limit per joint [N m].
+        status_wait: how long [s] of wall time the status subscriber waits for a first status at initialization.
+        status_channel, command_channel: the two channels.
+        checks: the :class:`~acpp_drake.safety.StatusChecks` of the status guard, or None (its defaults).
+        torque_rate_limit: the :class:`~acpp_drake.safety.CommandGuard`'s rate limit [N m/s], or None.
+
+    Raises:
+        TypeError: as :class:`~acpp_drake.safety.StatusGuard` and :class:`~acpp_drake.safety.CommandGuard`.
+        ValueError: if the law has no period, the model's actuators are not in joint order or its state does not
+            fit the law, a limit, period or wait is not > 0, or the timeout does not exceed the law's period.
     """
 
     def __init__(self, controller, lcm, desired, model, watchdog_timeout, effort_limits_option, status_wait,
@@ -332,12 +366,26 @@ class LcmController(Diagram):
         return _message_count(self.status_subscriber)
 
     def watchdog_report(self, root_context: Context) -> dict:
-        """The watchdog's :meth:`StatusWatchdog.report` in the Context of the diagram holding this controller."""
+        """The watchdog's :meth:`StatusWatchdog.report` in the Context of the diagram holding this controller.
+
+        Args:
+            root_context: the root Context of the simulated diagram.
+
+        Returns:
+            the report.
+        """
         return self.watchdog.report(self.watchdog.GetMyContextFromRoot(root_context))
 
     def faults(self, root_context: Context) -> list[Fault]:
         """The latched faults (:mod:`acpp_drake.safety`), in the Context of the diagram holding this
-        controller: the status guard's, then the command guard's; empty if none."""
+        controller: the status guard's, then the command guard's; empty if none.
+
+        Args:
+            root_context: the root Context of the simulated diagram.
+
+        Returns:
+            the faults (at most one per guard).
+        """
         faults = [
             self.status_guard.fault(self.status_guard.GetMyContextFromRoot(root_context)),
             self.command_guard.fault(self.command_guard.GetMyContextFromRoot(root_context)),
@@ -345,7 +393,14 @@ class LcmController(Diagram):
         return [fault for fault in faults if fault is not None]
 
     def rate_limited_samples(self, root_context: Context) -> int:
-        """How many periods' commands the torque rate limit changed (0 without a limit)."""
+        """How many periods' commands the torque rate limit changed (0 without a limit).
+
+        Args:
+            root_context: the root Context of the simulated diagram.
+
+        Returns:
+            the count.
+        """
         return self.command_guard.rate_limited_samples(self.command_guard.GetMyContextFromRoot(root_context))
 
 
@@ -391,6 +446,28 @@ def build_lcm_controller(
     ``status_wait`` seconds of wall time for a first status (Drake raises ``RuntimeError`` if none comes),
     so its first update already uses a measurement. Sampling semantics and the torque-only convention: the
     module docstring.
+
+    Args:
+        controller: the law (see above).
+        lcm: the bus (a ``DrakeLcm``).
+        desired: the set-point, ``Trajectory`` or source System (see above).
+        model: the arm (see above).
+        watchdog_timeout: [s] see above.
+        effort_limits: see above.
+        status_wait: [s] see above (> 0).
+        status_channel: the status channel (non-empty).
+        command_channel: the command channel (non-empty).
+        checks: see above, or None.
+        torque_rate_limit: see above, or None.
+
+    Returns:
+        the controller Diagram.
+
+    Raises:
+        TypeError: if ``controller`` is not a System or ``lcm`` not a ``DrakeLcmInterface``, or as
+            :class:`LcmController`.
+        ValueError: if the law lacks a port or a period, ``watchdog_timeout`` does not exceed the 5 ms status
+            period, ``desired`` lacks an output, a channel is empty, or as :class:`LcmController`.
     """
     if not isinstance(controller, System):
         raise TypeError(f"controller: expected a Drake System, got {type(controller).__name__}")
@@ -436,6 +513,21 @@ class LcmStation(Diagram):
     compensation plus the command, clipped), ``command`` the newest torque command received. Holds an
     ``LcmInterfaceSystem`` on its ``lcm``. ``plant`` is the true plant, ``effort_limits`` the limits the
     driver applies, ``damping`` the joint damping its Context needs (:func:`apply_damping`), or None.
+
+    Args:
+        model: the arm.
+        lcm: the bus.
+        status_period: the status period [s] (> 0).
+        effects: the plant's imperfections (see :func:`build_lcm_station`), or None.
+        status_channel, command_channel: the two channels.
+        plant_options: the keyword arguments of :func:`acpp_drake.models.add_true_plant`.
+        link_faults: the lossy link's :class:`~acpp_drake.lossy_link.LinkFaults`, or None (Drake's sender).
+
+    Raises:
+        TypeError: if ``effects`` or ``link_faults`` is of the wrong type, or as
+            :func:`acpp_drake.models.add_true_plant`.
+        ValueError: for a ``status_period`` not > 0, ``effects`` that do not fit the plant or ask for a
+            delay, a bad link fault model, or as :func:`acpp_drake.models.add_true_plant`.
     """
 
     def __init__(self, model, lcm, status_period, effects, status_channel, command_channel, plant_options, link_faults):
@@ -528,7 +620,11 @@ class LcmStation(Diagram):
     def publish_status(self, root_context: Context) -> None:
         """Publishes the status of the current time now. The periodic status starts one period after the
         initial time; the status of the initial time is this call's, made before the first step (a
-        controller waits for it at its initialization): :func:`simulate_lcm_loop` and the programs do."""
+        controller waits for it at its initialization): :func:`simulate_lcm_loop` and the programs do.
+
+        Args:
+            root_context: the root Context of the simulated diagram.
+        """
         self.status_publisher.ForcedPublish(self.status_publisher.GetMyContextFromRoot(root_context))
 
     def commands_received(self) -> int:
@@ -536,7 +632,17 @@ class LcmStation(Diagram):
         return _message_count(self.command_subscriber)
 
     def prepare(self, root_context: Context, q0, v0=None) -> None:
-        """Sets the true plant's initial state ``[q0; v0]`` (``v0`` None: at rest) and its joint damping."""
+        """Sets the true plant's initial state ``[q0; v0]`` (``v0`` None: at rest) and its joint damping.
+
+        Args:
+            root_context: the root Context of the simulated diagram.
+            q0: the initial positions, ``(n,)``.
+            v0: the initial velocities, ``(n,)``, or None.
+
+        Raises:
+            ValueError: for a ``q0`` or ``v0`` of the wrong length or with a non-finite entry.
+            TypeError: for a ``q0`` or ``v0`` that is not numeric.
+        """
         n = self.plant.num_positions()
         plant_context = self.plant.GetMyMutableContextFromRoot(root_context)
         if self.damping is not None:
@@ -580,6 +686,24 @@ def build_lcm_station(
     link (:class:`~acpp_drake.lossy_link.LossyStatusPublisher`: dropped, duplicated, reordered, delayed,
     corrupted, an outage); ``LcmStation.link`` is that publisher (None without faults). With a perfect link
     the bytes on the bus are those of Drake's ``IiwaStatusSender``.
+
+    Args:
+        model: the arm (see above).
+        lcm: the bus (a ``DrakeLcm``).
+        status_period: [s] see above.
+        actuator_set, reflected_inertia_scale, payload, true_mass_scale, true_inertia_scale: the true plant's
+            (see above).
+        effects: see above, or None.
+        status_channel: the status channel (non-empty).
+        command_channel: the command channel (non-empty).
+        link_faults: see above, or None.
+
+    Returns:
+        the station Diagram.
+
+    Raises:
+        TypeError: if ``lcm`` is not a ``DrakeLcmInterface``, or as :class:`LcmStation`.
+        ValueError: if a channel is empty, or as :class:`LcmStation`.
     """
     return LcmStation(
         model, _check_lcm(lcm), status_period, effects, _check_channel(status_channel, "status_channel"),
@@ -591,7 +715,13 @@ def build_lcm_station(
 
 @dataclass
 class Message:
-    """One message seen on the bus: its stamp [s], the wall time it was handled, and its vector."""
+    """One message seen on the bus: its stamp [s], the wall time it was handled, and its vector.
+
+    Args:
+        utime: the message's stamp [s] (its ``utime`` in seconds).
+        wall: the wall time [s] (``time.perf_counter``) its handler ran.
+        values: status: ``[q; v]`` measured; command: the torques.
+    """
 
     utime: float
     wall: float
@@ -606,6 +736,12 @@ class LcmTap:
     The handlers run when the LCM is handled (in a Simulator: by its ``LcmInterfaceSystem``, once per step)
     and only note the bytes and the wall time: a message is decoded when ``messages`` or ``errors`` is read,
     so that the tap costs a loop almost nothing.
+
+    Args:
+        lcm: the bus to subscribe to.
+        num_joints: the joint count a well-formed message has.
+        status_channel: the status channel.
+        command_channel: the command channel.
     """
 
     def __init__(self, lcm: DrakeLcmInterface, num_joints: int, status_channel: str = STATUS_CHANNEL, command_channel: str = COMMAND_CHANNEL):
@@ -659,7 +795,16 @@ class LcmTap:
 
 def status_message(q, v, utime: int) -> bytes:
     """An encoded ``lcmt_iiwa_status`` with measured position ``q``, estimated velocity ``v`` and stamp
-    ``utime`` [us] (the other fields zero): what a scripted driver publishes."""
+    ``utime`` [us] (the other fields zero): what a scripted driver publishes.
+
+    Args:
+        q: the measured positions [rad].
+        v: the estimated velocities [rad/s].
+        utime: the stamp [us].
+
+    Returns:
+        the encoded message.
+    """
     zeros = np.zeros(len(q))
     return encode_status(utime, q, v, zeros, zeros, zeros, zeros)
 
@@ -667,7 +812,15 @@ def status_message(q, v, utime: int) -> bytes:
 def command_timing(messages: list[Message], realtime_rate: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """``(lateness, intervals)`` of messages recorded by an :class:`LcmTap` [s]: each one's wall-clock time
     minus its stamp (over ``realtime_rate``), relative to the earliest, so 0 is on the best-aligned real-time
-    schedule; and the wall time between consecutive ones."""
+    schedule; and the wall time between consecutive ones.
+
+    Args:
+        messages: the tap's messages of one channel, in order.
+        realtime_rate: the simulated seconds per wall second the loop ran at.
+
+    Returns:
+        ``(lateness, intervals)`` [s], arrays of one entry per message and one fewer.
+    """
     stamps = np.array([m.utime for m in messages])
     walls = np.array([m.wall for m in messages])
     offsets = walls - stamps / realtime_rate
@@ -697,7 +850,15 @@ they mean the same (its own ``estimated_state`` is what it measured): ``names`` 
 @dataclass
 class LcmLoop:
     """The station and a controller over one LCM in one diagram (:func:`build_lcm_loop`). Keep it alive
-    while the diagram is used."""
+    while the diagram is used.
+
+    Args:
+        diagram: the built Diagram.
+        station: the :class:`LcmStation` in it.
+        controller: the :class:`LcmController` in it.
+        tap: the :class:`LcmTap` on its bus.
+        loggers: the loggers by name (:func:`build_lcm_loop`).
+    """
 
     diagram: Diagram
     station: LcmStation
@@ -728,6 +889,25 @@ def build_lcm_loop(
     ``actuator_inertia_estimate``, if any), every other vector output of the law under its name, and
     ``command`` (sent), ``applied_torque``, ``measured_state`` (the ``[q; v]`` the law sees),
     ``watchdog_tripped``. Each logs at ``t_k`` before the updates at ``t_k``.
+
+    Args:
+        controller: the law (as :func:`build_lcm_controller`).
+        desired: the set-point, ``Trajectory`` or source System (as :func:`build_lcm_controller`).
+        model: the arm, for the station and the controller.
+        lcm: the bus, or None (a new ``memq://`` one).
+        log_period: the loggers' period [s], or None (the law's).
+        status_channel: the status channel.
+        command_channel: the command channel.
+        station_options: keyword arguments of :func:`build_lcm_station`, or None.
+        **controller_options: keyword arguments of :func:`build_lcm_controller`.
+
+    Returns:
+        the loop.
+
+    Raises:
+        TypeError: as :func:`build_lcm_station` and :func:`build_lcm_controller`.
+        ValueError: as :func:`build_lcm_station` and :func:`build_lcm_controller`, or for a ``log_period``
+            not > 0.
     """
     lcm = DrakeLcm("memq://") if lcm is None else _check_lcm(lcm)
     channels = dict(status_channel=status_channel, command_channel=command_channel)
@@ -748,7 +928,23 @@ class LcmRun:
     """What :func:`simulate_lcm_loop` returns: the logs (as :func:`acpp_drake.diagrams.simulate` returns
     them), the message counts, the watchdog's report, the latched faults (:meth:`LcmController.faults`),
     the periods the torque rate limit changed, what the lossy link did to the statuses (its ``fates``, or
-    None), and the wall-clock figures."""
+    None), and the wall-clock figures.
+
+    Args:
+        logs: see above.
+        messages_published: the messages on the bus per channel.
+        messages_received: the status messages the controller received and the command messages the station
+            received, per channel.
+        decode_errors: per channel, the messages the tap could not decode.
+        watchdog: :meth:`StatusWatchdog.report`.
+        faults: see above.
+        rate_limited_samples: see above.
+        link_fates: see above.
+        wall_time: the wall time [s] of the simulation.
+        realtime_rate: the Simulator's achieved rate (simulated over wall seconds).
+        command_lateness: [s] see :func:`simulate_lcm_loop`.
+        command_intervals: [s] see :func:`simulate_lcm_loop`.
+    """
 
     logs: dict[str, np.ndarray]
     messages_published: dict[str, int]
@@ -784,6 +980,23 @@ def simulate_lcm_loop(
     command's wall-clock time on the bus minus its stamp, relative to the earliest (0 for a command exactly
     on the best-aligned real-time schedule), ``command_intervals`` the wall time between consecutive
     commands [s]. ``realtime_rate`` is the Simulator's achieved rate (simulated over wall seconds).
+
+    Args:
+        loop: the loop to run (:func:`build_lcm_loop`).
+        q0: the initial positions, ``(n,)``.
+        duration: the simulated time [s] (> 0).
+        v0: the initial velocities, ``(n,)``, or None (at rest).
+        accuracy: the integrator's target accuracy (> 0).
+        target_realtime_rate: the pace (> 0), or None (as fast as it can).
+
+    Returns:
+        the logs, counts, reports and timings.
+
+    Raises:
+        TypeError: if an argument is not numeric.
+        ValueError: for a bad ``q0`` or ``v0``, or a ``duration``, ``accuracy`` or ``target_realtime_rate`` not
+            > 0.
+        RuntimeError: if no first status reaches the controller within its ``status_wait`` (Drake's).
     """
     duration = validation.positive_scalar(duration, "duration")
     simulator = Simulator(loop.diagram)
@@ -835,6 +1048,12 @@ class LcmLoopRun:
     ``watchdog`` (``[tripped, trip time or NaN]``), ``rate_limited_samples``, ``messages`` (statuses
     published, statuses received, commands published), ``link_fates`` (the lossy link's ``fates`` in
     :data:`acpp_drake.lossy_link.FATES` order; zeros without faults).
+
+    Args:
+        name: the run's name (its key in :func:`acpp_drake.runs.execute_all`).
+        law: see above.
+        link_faults: see above, or None (a perfect link).
+        controller_options: see above.
     """
 
     name: str
@@ -870,7 +1089,14 @@ class LcmLoopRun:
         latched faults (kind, time, value: a non-finite one as its string); the watchdog's trip time or None;
         how many logged commands were not finite, and how many asked for more than the effort limits
         (``command + sampled_gravity``); the statuses published and received; the link's fates; and, after the
-        first latch or trip, the largest command, joint motion and speed."""
+        first latch or trip, the largest command, joint motion and speed.
+
+        Args:
+            logs: :meth:`execute`'s logs.
+
+        Returns:
+            the summary, as plain data.
+        """
         q_d, limits = np.array(self.law.q_d), models.effort_limits(self.law.model)
         error = np.linalg.norm(logs["q"] - q_d, axis=1)
         asked = logs["command"] + logs["sampled_gravity"]
@@ -894,6 +1120,15 @@ class LcmLoopRun:
         return entry
 
     def describe(self, logs: dict[str, np.ndarray]) -> str:
+        """The run's line of :func:`acpp_drake.runs.execute_all`'s progress report: the final error, the latched
+        faults and the watchdog's trip.
+
+        Args:
+            logs: :meth:`execute`'s logs.
+
+        Returns:
+            the line.
+        """
         faults = ", ".join(f"{FAULT_KINDS[int(row[0])]} at {row[1]:.4g} s" for row in logs["faults"]) or "no fault"
         trip = f"watchdog tripped at {logs['watchdog'][1]:.4g} s" if logs["watchdog"][0] else "no trip"
         return f"final |q - q_d| {np.linalg.norm(logs['q'][-1] - np.array(self.law.q_d)):.3g} rad, {faults}, {trip}"

@@ -30,7 +30,38 @@ class LcmLoopConfig(AcppSetPointGains):
     ``velocity_margin``, ``max_stamp_step``: the controller's status checks
     (:class:`~acpp_drake.safety.StatusChecks`); ``torque_rate_limit``: its commanded-torque rate limit per
     joint [N m/s] (null: none); ``link_faults``: the station's lossy status link
-    (:class:`~acpp_drake.lossy_link.LinkFaults`, null: a perfect link)."""
+    (:class:`~acpp_drake.lossy_link.LinkFaults`, null: a perfect link).
+
+    Args:
+        model, q_d, kp, kv, alpha, adaptation_gain, beta, initial_estimate: as
+            :class:`~acpp_drake.config.AcppSetPointGains`.
+        q0: the start posture [rad] (null: derived from ``model``).
+        controller: the law, a name of :data:`acpp_drake.runs.CONTROLLERS` or
+            :data:`acpp_drake.runs.FULL_PARAMETER_CONTROLLERS`.
+        parameter_gain: the full-parameter laws' ``gamma``.
+        max_rate: the natural rule's trust region [nepers/s] (null: 0.2 per sample).
+        rotor_bounds: ``[low, high]`` of the full-parameter laws' rotor estimates [kg m^2] (null: none).
+        period: the law's sampling period [s].
+        duration: the simulated time [s].
+        actuator_set: the true plant's named actuator set (null: the model's own).
+        reflected_inertia_scale: the factor on the true reflected inertia.
+        watchdog_timeout: the controller's watchdog timeout [s] (> ``period``).
+        status_wait: how long [s] the controller waits for a first status.
+        status_channel: the status channel.
+        command_channel: the command channel.
+        position_margin, velocity_margin, max_stamp_step: the status checks (see above).
+        torque_rate_limit: see above.
+        link_faults: see above.
+        compiled: run the law compiled to Drake's C++ systems (:mod:`acpp_drake.compiled`).
+        station_lead: how much longer [s] than ``duration`` the station program runs (>= 0).
+        realtime_periods: the law periods [s] of ``lcm_loop.py``'s real-time runs (``--realtime``).
+        realtime_duration: the length [s] of each real-time run.
+        realtime_attempts: how many times a real-time run may be repeated for a quiet machine (>= 1).
+        quiet_cores: the CPU [cores] the machine's other processes may use during a kept real-time run.
+        accuracy: the integrator's target accuracy.
+        workers: the processes of the direct and fault-study runs (>= 1).
+        smoke_duration: the cap on ``duration`` with ``--smoke`` [s].
+    """
 
     MODEL_KEYS: ClassVar[tuple[str, ...]] = ("q0", "q_d", "initial_estimate", "actuator_set")  # another model: derived unless given
     q0: list[float] | None = None
@@ -63,7 +94,12 @@ class LcmLoopConfig(AcppSetPointGains):
 
 
 def lcm_url_option(parser) -> None:
-    """The ``--lcm-url`` option of the programs of a real arm (lcm_station.py, lcm_controller.py)."""
+    """The ``--lcm-url`` option of the programs of a real arm (lcm_station.py, lcm_controller.py).
+
+    Args:
+        parser: the program's ``argparse.ArgumentParser`` (the ``extra`` of
+            :func:`acpp_drake.cli.parse_arguments`).
+    """
     parser.add_argument(
         "--lcm-url", default=None,
         help="LCM URL (default Drake's: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0, this host only); "
@@ -72,13 +108,30 @@ def lcm_url_option(parser) -> None:
 
 
 def make_lcm(url: str | None) -> DrakeLcm:
-    """Drake's LCM on ``url`` (None: Drake's default URL)."""
+    """Drake's LCM on ``url`` (None: Drake's default URL).
+
+    Args:
+        url: the LCM URL, or None.
+
+    Returns:
+        the LCM.
+    """
     return DrakeLcm() if url is None else DrakeLcm(url)
 
 
 def law_spec(config: LcmLoopConfig, period: float | None = None, effects: PlantEffects | None = None, name: str = "direct") -> runs.JointSpaceRun:
     """The run spec of ``config``'s law and task: its ``make_controller`` gives the law the LCM programs
-    run, its ``execute`` the direct diagram."""
+    run, its ``execute`` the direct diagram.
+
+    Args:
+        config: the checked config (``q0``, ``q_d`` and ``initial_estimate`` filled).
+        period: the law's period [s] (None: the config's).
+        effects: the direct diagram's plant effects, or None.
+        name: the run's name.
+
+    Returns:
+        the run spec.
+    """
     return runs.JointSpaceRun(
         name=name, controller=config.controller, q0=tuple(config.q0), q_d=tuple(config.q_d), duration=config.duration,
         period=config.period if period is None else period, kp=config.kp, kv=config.kv, alpha=config.alpha,
@@ -90,7 +143,21 @@ def law_spec(config: LcmLoopConfig, period: float | None = None, effects: PlantE
 
 
 def make_law(config: LcmLoopConfig, compiled: bool, period: float | None = None):
-    """The law of ``config`` (compiled to Drake's C++ systems if ``compiled``)."""
+    """The law of ``config`` (compiled to Drake's C++ systems if ``compiled``).
+
+    Args:
+        config: the checked config (as :func:`law_spec`).
+        compiled: compile the law (:func:`acpp_drake.compiled.compile_controller`).
+        period: the law's period [s] (None: the config's).
+
+    Returns:
+        the law, a Drake System.
+
+    Raises:
+        ValueError: if ``compiled`` and the law cannot be compiled, or for a bad gain or period (the law's
+            checks).
+        TypeError: for a gain or estimate that is not numeric (the law's checks).
+    """
     law = law_spec(config, period).make_controller()
     if compiled:
         if not isinstance(law, COMPILABLE):
@@ -100,13 +167,31 @@ def make_law(config: LcmLoopConfig, compiled: bool, period: float | None = None)
 
 
 def status_checks(config: LcmLoopConfig) -> StatusChecks:
-    """The controller's status checks of ``config``."""
+    """The controller's status checks of ``config``.
+
+    Args:
+        config: the config.
+
+    Returns:
+        the checks.
+
+    Raises:
+        ValueError: for a negative margin or a ``max_stamp_step`` not > 0.
+        TypeError: for a bound that is not a real number.
+    """
     return StatusChecks(position_margin=config.position_margin, velocity_margin=config.velocity_margin, max_stamp_step=config.max_stamp_step)
 
 
 def controller_options(config: LcmLoopConfig) -> dict:
     """The keyword arguments of :func:`acpp_drake.lcm.build_lcm_controller` that ``config`` sets, but the law,
-    the LCM and the target."""
+    the LCM and the target.
+
+    Args:
+        config: the config.
+
+    Returns:
+        the keyword arguments, by name.
+    """
     return dict(
         watchdog_timeout=config.watchdog_timeout, status_wait=config.status_wait, status_channel=config.status_channel,
         command_channel=config.command_channel, model=config.model, checks=status_checks(config),
@@ -116,7 +201,15 @@ def controller_options(config: LcmLoopConfig) -> dict:
 
 def station_options(config: LcmLoopConfig, link_faults: LinkFaults | None = None) -> dict:
     """The keyword arguments of :func:`acpp_drake.lcm.build_lcm_station` that ``config`` sets (``link_faults``
-    given: it replaces the config's), but the model, the LCM and the channels."""
+    given: it replaces the config's), but the model, the LCM and the channels.
+
+    Args:
+        config: the config.
+        link_faults: the station's lossy link, or None (the config's ``link_faults``).
+
+    Returns:
+        the keyword arguments, by name.
+    """
     return dict(
         actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale,
         link_faults=config.link_faults if link_faults is None else link_faults,
@@ -124,7 +217,17 @@ def station_options(config: LcmLoopConfig, link_faults: LinkFaults | None = None
 
 
 def check_config(config: LcmLoopConfig) -> None:
-    """Raises ValueError/TypeError naming the config key of a bad value (every LCM program shares it)."""
+    """Raises ValueError/TypeError naming the config key of a bad value (every LCM program shares it).
+
+    Fills the null ``q0``, ``q_d`` and ``initial_estimate`` from the model (:func:`acpp_drake.config.fill_set_point`).
+
+    Args:
+        config: the config, changed in place.
+
+    Raises:
+        ValueError: for a bad value of a key (named in the message).
+        TypeError: for a value of the wrong kind (named in the message).
+    """
     fill_set_point(config)
     for name in ("period", "watchdog_timeout", "status_wait"):
         positive_scalar(getattr(config, name), name)
@@ -147,7 +250,14 @@ def check_config(config: LcmLoopConfig) -> None:
 
 def publish_zero_torque(bus: DrakeLcmInterface, channel: str, num_joints: int, now: float) -> None:
     """One torque-only command of zero torque, stamped ``now`` [s]: the driver's gravity compensation holds
-    the arm."""
+    the arm.
+
+    Args:
+        bus: the LCM to publish on.
+        channel: the command channel.
+        num_joints: the number of joints.
+        now: the stamp [s].
+    """
     message = lcmt_iiwa_command()
     message.utime = int(now * 1e6)
     message.num_joints, message.joint_position = 0, []
@@ -163,7 +273,18 @@ def _ms(values: np.ndarray) -> dict:
 
 def timing(realtime_rate: float, wall_time: float, lateness: np.ndarray, intervals: np.ndarray, period: float) -> dict:
     """The wall-clock figures of a run: rate, and the commands' lateness and interval error
-    (:func:`acpp_drake.lcm.command_timing`), in ms."""
+    (:func:`acpp_drake.lcm.command_timing`), in ms.
+
+    Args:
+        realtime_rate: the achieved real-time rate.
+        wall_time: the run's wall time [s].
+        lateness: each command's lateness [s] (:func:`acpp_drake.lcm.command_timing`).
+        intervals: the wall time between consecutive commands [s].
+        period: the law's period [s].
+
+    Returns:
+        the figures, as plain data (times in ms; None for no command).
+    """
     return {
         "achieved_realtime_rate": float(realtime_rate),
         "wall_time_s": float(wall_time),

@@ -60,7 +60,22 @@ FATES = ("kept", "dropped", "outage", "corrupted", "delayed", "reordered", "dupl
 @dataclass
 class LinkFaults:
     """The seeded fault model of the station's status link (module docstring). Fractions in [0, 1], times
-    in s, ``max_delay`` in status periods; the defaults are a perfect link."""
+    in s, ``max_delay`` in status periods; the defaults are a perfect link.
+
+    Args:
+        seed: the seed of every draw (an integer >= 0).
+        drop: the probability that a status is lost.
+        duplicate: the probability that a status is sent twice.
+        reorder: the probability that a status is overtaken by the next one.
+        max_delay: the largest delay [status periods] (an integer >= 0).
+        corruption: a key of :data:`CORRUPTIONS`, or None (no corruption).
+        corrupt_at: the time [s] at or after which the first status is corrupted, or None.
+        corrupt_fraction: the probability that a status is corrupted.
+        outage_start: the start [s] of the outage, or None (no outage).
+        outage_duration: the outage's length [s].
+
+    The values are checked by :meth:`check` (which :class:`LossyStatusPublisher` calls), not here.
+    """
 
     seed: int = 0
     drop: float = 0.0
@@ -74,7 +89,17 @@ class LinkFaults:
     outage_duration: float = 0.0
 
     def check(self) -> "LinkFaults":
-        """Raises ValueError/TypeError naming the field of a bad value; returns self."""
+        """Raises ValueError/TypeError naming the field of a bad value; returns self.
+
+        Returns:
+            ``self``.
+
+        Raises:
+            ValueError: for a seed or ``max_delay`` that is not an integer >= 0, a fraction outside [0, 1], an
+                unknown corruption, ``corrupt_at`` or ``corrupt_fraction`` without a corruption, or a negative
+                time.
+            TypeError: for a fraction or time that is not a real number.
+        """
         if isinstance(self.seed, bool) or not isinstance(self.seed, numbers.Integral) or self.seed < 0:
             raise ValueError(f"seed: expected an integer >= 0, got {self.seed!r}")
         for name in ("drop", "duplicate", "reorder", "corrupt_fraction"):
@@ -97,14 +122,36 @@ class LinkFaults:
 
 def first_status_at_or_after(time: float, status_period: float, phase: float) -> int:
     """The index ``j >= 1`` of the first periodic status (published at ``j status_period + phase``) at or after
-    ``time`` [s]: the one ``corrupt_at`` corrupts."""
+    ``time`` [s]: the one ``corrupt_at`` corrupts.
+
+    Args:
+        time: the time [s].
+        status_period: the status period ``T_s`` [s].
+        phase: the statuses' offset ``d`` [s].
+
+    Returns:
+        the index ``j`` (at least 1: the initial status is never corrupted).
+    """
     return max(1, int(np.ceil((time - phase) / status_period - 1e-9)))
 
 
 def encode_status(utime: int, position_measured, velocity_estimated, position_commanded, torque_measured,
                   torque_commanded, torque_external) -> bytes:  # fmt: skip
     """An encoded ``lcmt_iiwa_status`` with the fields of Drake's ``IiwaStatusSender`` (``joint_position_ipo``
-    zero, as it sends)."""
+    zero, as it sends).
+
+    Args:
+        utime: the stamp [us].
+        position_measured: the measured positions [rad], one per joint (their number sets ``num_joints``).
+        velocity_estimated: the estimated velocities [rad/s].
+        position_commanded: the commanded positions [rad].
+        torque_measured: the measured torques [N m].
+        torque_commanded: the commanded torques [N m].
+        torque_external: the external torques [N m].
+
+    Returns:
+        the encoded message.
+    """
     message = lcmt_iiwa_status()
     message.utime, message.num_joints = int(utime), len(position_measured)
     message.joint_position_measured = [float(x) for x in position_measured]
@@ -118,7 +165,21 @@ def encode_status(utime: int, position_measured, velocity_estimated, position_co
 
 
 def corrupt(data: bytes, kind: str, rng: np.random.Generator, position_upper: np.ndarray, velocity_limit: np.ndarray) -> bytes:
-    """``data`` (an encoded status) changed as :data:`CORRUPTIONS` says for ``kind``."""
+    """``data`` (an encoded status) changed as :data:`CORRUPTIONS` says for ``kind``.
+
+    Args:
+        data: an encoded ``lcmt_iiwa_status``.
+        kind: a key of :data:`CORRUPTIONS`.
+        rng: the generator of the ``"garbage"`` bytes.
+        position_upper: the joints' upper position limits [rad] (joint 1's is read).
+        velocity_limit: the joints' velocity limits [rad/s] (joint 1's is read).
+
+    Returns:
+        the corrupted message's bytes.
+
+    Raises:
+        ValueError: for an unknown ``kind``.
+    """
     if kind == "garbage":
         return rng.bytes(len(data))
     message = lcmt_iiwa_status.decode(data)
@@ -169,6 +230,21 @@ class LossyStatusPublisher(LeafSystem):
     status of the present time as it is and clears the link. ``sent`` counts the messages put on the bus,
     ``fates`` tallies what happened to each periodic status (``kept``: not dropped nor lost in the outage;
     ``delayed``, ``reordered``, ``duplicated``, ``corrupted``: among those kept).
+
+    Args:
+        num_joints: the number of joints (the size of each input).
+        lcm: the bus to publish on.
+        channel: the status channel.
+        status_period: ``T_s`` [s] (> 0).
+        phase: the statuses' offset ``d`` [s] (the first periodic status at ``status_period + phase``).
+        faults: the link's fault model (checked here).
+        position_upper: the joints' upper position limits [rad] (for the ``"position_out_of_range"``
+            corruption).
+        velocity_limit: the joints' velocity limits [rad/s] (for ``"velocity_over_limit"``).
+
+    Raises:
+        ValueError: as :meth:`LinkFaults.check`, or for a ``status_period`` not > 0.
+        TypeError: as :meth:`LinkFaults.check`, or for a ``status_period`` that is not a real number.
     """
 
     def __init__(self, num_joints: int, lcm: DrakeLcmInterface, channel: str, status_period: float, phase: float,

@@ -6,7 +6,17 @@ import numpy as np
 
 
 def settling_time(t: np.ndarray, error_norm: np.ndarray, threshold: float) -> float | None:
-    """The first sample time after which ``error_norm`` stays below ``threshold``; None if it never does."""
+    """The first sample time after which ``error_norm`` stays below ``threshold``; None if it never does.
+
+    Args:
+        t: the sample times [s].
+        error_norm: the error's norm at each sample.
+        threshold: the bound to stay below (same unit as ``error_norm``).
+
+    Returns:
+        the settling time [s] (``t[0]`` if the error is below from the start), or None when the last sample is
+        not below.
+    """
     above = np.flatnonzero(error_norm >= threshold)
     if above.size == 0:
         return float(t[0])
@@ -30,6 +40,14 @@ def joint_space_summary(logs: dict[str, np.ndarray], q_d: np.ndarray, beta: floa
     sample), ``min_estimate`` per joint, ``samples_below_beta`` (samples where some estimate < ``beta``),
     and the invariant of the ACPP claim, ``min_eig_M_plus_estimate`` (over all samples, of the nominal
     ``M + diag(a_hat)``) with ``samples_not_positive_definite``.
+
+    Args:
+        logs: the run's logs (``t``, ``q``, ``torque``, and where present the monitor's and ``estimate``).
+        q_d: the set-point [rad], ``(n,)``.
+        beta: the projection's lower bound [kg m^2] for ``samples_below_beta``, or None (left out).
+
+    Returns:
+        the summary fields, as plain floats, ints and lists.
     """
     error = np.linalg.norm(logs["q"] - q_d, axis=1)
     summary = {

@@ -62,6 +62,14 @@ class ArmSpec:
     with the file's ``<limit effort>`` (URDF; none: unlimited). ``reflected_inertia``: ``(joint, value)``
     pairs [kg m^2] (joints not named: the file's own, usually 0). ``packages``: ``(name, folder)`` pairs
     that resolve ``package://name/...`` URIs.
+
+    Args:
+        file: see above.
+        base: see above.
+        arm_joints: see above (None: every joint stays).
+        lock: ``(joint, value)`` pairs [rad or m] (see above).
+        reflected_inertia: see above.
+        packages: see above.
     """
 
     file: str
@@ -82,7 +90,13 @@ spec (:func:`read_arm_spec`), or an :class:`ArmSpec`."""
 
 @dataclass(frozen=True)
 class ActuatorSet:
-    """Rotor inertias ``eta`` [kg m^2] and gear ratios ``r`` of one arm, with where they came from."""
+    """Rotor inertias ``eta`` [kg m^2] and gear ratios ``r`` of one arm, with where they came from.
+
+    Args:
+        rotor_inertia: ``eta`` per joint [kg m^2].
+        gear_ratio: ``r`` per joint.
+        source: where the values came from.
+    """
 
     rotor_inertia: tuple[float, ...]
     gear_ratio: tuple[float, ...]
@@ -127,6 +141,15 @@ class Payload:
     solid sphere of radius ``radius``, ``2/5 m r^2``); ``radius`` also sizes its visual sphere. Its body,
     ``"payload"``, has its frame at ``body``'s origin, so its 10 inertial parameters
     (:mod:`acpp_drake.inertial`) add to ``body``'s.
+
+    Args:
+        mass: see above (> 0).
+        center_of_mass: see above.
+        inertia: see above (None: a solid sphere).
+        body: the body it is welded to (None: see above).
+        radius: see above [m] (> 0).
+
+    The values are checked where it is used (:meth:`spatial_inertia`).
     """
 
     mass: float
@@ -149,7 +172,14 @@ class Payload:
 def payload_body(plant: MultibodyPlant) -> str:
     """The body a :class:`Payload` is welded to by default: the last body (in Drake's body order, which is the
     order of :class:`~acpp_drake.inertial.InertialRegressor`'s parameters) with a positive mass; the last body
-    when none has one."""
+    when none has one.
+
+    Args:
+        plant: the plant (finalized or not).
+
+    Returns:
+        the body's name.
+    """
     massive = [i for i in range(1, plant.num_bodies()) if plant.get_body(BodyIndex(i)).default_mass() > 0]
     return plant.get_body(BodyIndex(massive[-1] if massive else plant.num_bodies() - 1)).name()
 
@@ -201,7 +231,18 @@ def models_directory() -> Path:
 
 def model_file(model: ModelSource) -> Path:
     """Path of a shipped model (``"lbr4p"`` or ``"planar3"``), of a URDF/SDF file given by path, or the
-    description file of an :class:`ArmSpec` (or of a YAML spec file)."""
+    description file of an :class:`ArmSpec` (or of a YAML spec file).
+
+    Args:
+        model: a shipped model's name, a URDF/SDFormat/YAML spec path, or an :class:`ArmSpec`.
+
+    Returns:
+        the description file's path.
+
+    Raises:
+        TypeError: if ``model`` is neither a name, a path nor an :class:`ArmSpec`.
+        ValueError: if it names no shipped model and no existing .urdf/.sdf file (or a bad spec file).
+    """
     spec = arm_spec(model)
     if spec is not None:
         model = spec.file
@@ -221,7 +262,17 @@ SPEC_KEYS = ("file", "base", "arm_joints", "lock", "reflected_inertia", "rotor_i
 
 
 def arm_spec(model) -> ArmSpec | None:
-    """The :class:`ArmSpec` of ``model`` (itself, or read from a ``.yaml``/``.yml`` spec file), or None."""
+    """The :class:`ArmSpec` of ``model`` (itself, or read from a ``.yaml``/``.yml`` spec file), or None.
+
+    Args:
+        model: any model source (:data:`ModelSource`) or other value.
+
+    Returns:
+        the spec, or None when ``model`` is neither a spec nor a YAML path.
+
+    Raises:
+        ValueError: as :func:`read_arm_spec`, for a YAML path.
+    """
     if isinstance(model, ArmSpec):
         return model
     if isinstance(model, (str, Path)) and Path(model).suffix.lower() in (".yaml", ".yml"):
@@ -240,6 +291,12 @@ def read_arm_spec(path: str | Path) -> ArmSpec:
         lock: {panda_finger_joint1: 0.02, panda_finger_joint2: 0.02}
         reflected_inertia: {panda_joint1: 0.6, panda_joint2: 0.6}
         packages: {example-robot-data: share/example-robot-data}
+
+    Args:
+        path: the YAML spec file.
+
+    Returns:
+        the spec, with ``file`` and the ``packages`` folders made absolute.
 
     Raises:
         ValueError: for a missing file, unknown keys, or values :func:`load_arm` refuses.
@@ -466,7 +523,18 @@ def file_reflected_inertia(model: ModelSource) -> np.ndarray:
     (generalized-velocity) order, whatever order its actuators are declared in; zero for a joint whose
     actuator declares none. Drake reads both values only inside ``<transmission><actuator>`` of a URDF
     (``drake:rotor_inertia``, ``drake:gear_ratio``; under ``<joint>`` they are silently ignored) and from
-    ``<drake:rotor_inertia>`` / ``<drake:gear_ratio>`` of an SDFormat joint."""
+    ``<drake:rotor_inertia>`` / ``<drake:gear_ratio>`` of an SDFormat joint.
+
+    Args:
+        model: a model file's path, a shipped model's name or an :class:`ArmSpec`.
+
+    Returns:
+        the reflected inertia per generalized velocity [kg m^2].
+
+    Raises:
+        TypeError: as :func:`model_file`.
+        ValueError: as :func:`model_file`.
+    """
     plant = MultibodyPlant(0.0)
     _load(plant, model, None)
     values = plant_reflected_inertia(plant)
@@ -480,7 +548,14 @@ def file_reflected_inertia(model: ModelSource) -> np.ndarray:
 
 def plant_reflected_inertia(plant: MultibodyPlant) -> np.ndarray:
     """The reflected rotor inertia that ``CalcMassMatrix`` of a finalized ``plant`` adds to its diagonal
-    (the actuators' defaults), per generalized velocity."""
+    (the actuators' defaults), per generalized velocity.
+
+    Args:
+        plant: a finalized plant.
+
+    Returns:
+        the reflected inertia per generalized velocity [kg m^2] (0 where no actuator declares one).
+    """
     values = np.zeros(plant.num_velocities())
     for index in plant.GetJointActuatorIndices():
         actuator = plant.get_joint_actuator(index)
@@ -490,7 +565,18 @@ def plant_reflected_inertia(plant: MultibodyPlant) -> np.ndarray:
 
 def effort_limits(model: ModelSource) -> np.ndarray:
     """The effort limit [N m] of every actuator that the model file declares (``<limit effort>``), in actuator
-    order; ``inf`` where it declares none. The true plants do not apply them (:func:`add_true_plant`)."""
+    order; ``inf`` where it declares none. The true plants do not apply them (:func:`add_true_plant`).
+
+    Args:
+        model: any model source (:data:`ModelSource`).
+
+    Returns:
+        the limits [N m], one per actuator.
+
+    Raises:
+        TypeError: as :func:`model_file`.
+        ValueError: as :func:`model_file`.
+    """
     plant = MultibodyPlant(0.0)
     _parse(plant, model)
     plant.Finalize()
@@ -515,6 +601,17 @@ def true_reflected_inertia(model: ModelSource = "lbr4p", actuator_set: str | Non
     For a shipped model the values come from ``actuator_set`` (default: the model's default set, see
     :data:`ACTUATOR_SETS`); for a model file given by path, from the file itself
     (:func:`file_reflected_inertia`), and ``actuator_set`` must be None.
+
+    Args:
+        model: any model source (:data:`ModelSource`).
+        actuator_set: a key of ``ACTUATOR_SETS[model]`` for a shipped model, or None (see above).
+        scale: a finite factor >= 0, a number or one per joint.
+
+    Returns:
+        the reflected inertia per joint [kg m^2].
+
+    Raises:
+        ValueError: for a bad ``scale``, an unknown ``actuator_set``, or one given for a model file.
     """
     scale = _check_scale(scale)
     sets = ACTUATOR_SETS.get(str(model)) if isinstance(model, str) else None
@@ -646,6 +743,24 @@ def add_true_plant(
     shipped model's name or the path of your own URDF/SDFormat file; for a file, the reflected inertia is
     the file's own (:func:`file_reflected_inertia`) times ``reflected_inertia_scale``, and ``actuator_set``
     must stay None.
+
+    Args:
+        builder: the DiagramBuilder to add to.
+        model: any model source (:data:`ModelSource`).
+        time_step: the plant's discrete time step [s] (0: continuous).
+        actuator_set: the named set of the true reflected inertia (:func:`true_reflected_inertia`), or None.
+        reflected_inertia_scale: a factor on the true reflected inertia (see above).
+        payload: a :class:`Payload` to weld, or None.
+        mass_scale: a factor (> 0) on every link mass.
+        inertia_scale: a factor (> 0) on every link's rotational inertia about its centre of mass.
+
+    Returns:
+        ``(plant, scene_graph)``, the finalized true plant and its SceneGraph.
+
+    Raises:
+        TypeError: for a bad model source, scale type or payload type.
+        ValueError: for a bad model, time step, scale or actuator set, a scale other than 1 of a model that is
+            not a URDF, or a payload on an unknown body or with bad values.
     """
     reflected = _true_plant_reflected_inertia(model, actuator_set, reflected_inertia_scale)
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=_check_time_step(time_step))
@@ -662,7 +777,18 @@ def make_true_plant(
     payload: Payload | None = None,
 ) -> MultibodyPlant:
     """A standalone finalized true plant, without geometry and without effort limits (the options are those of
-    :func:`add_true_plant`)."""
+    :func:`add_true_plant`).
+
+    Args:
+        model, time_step, actuator_set, reflected_inertia_scale, payload: as :func:`add_true_plant`.
+
+    Returns:
+        the finalized true plant.
+
+    Raises:
+        TypeError: as :func:`add_true_plant`.
+        ValueError: as :func:`add_true_plant`.
+    """
     reflected = _true_plant_reflected_inertia(model, actuator_set, reflected_inertia_scale)
     plant = MultibodyPlant(_check_time_step(time_step))
     _load(plant, model, reflected, payload=payload, keep_effort_limits=False)
@@ -682,6 +808,22 @@ def make_control_plant(
     ``mass_scale`` and ``inertia_scale`` make a deliberately wrong model (every link mass, and every
     rotational inertia about the centre of mass, scaled). The result is finalized and standalone; a
     controller keeps a reference to it, so it lives as long as the controller does.
+
+    Args:
+        model: any model source (:data:`ModelSource`).
+        reflected_inertia: None (zero), a scalar for every joint, or one value per generalized velocity
+            [kg m^2].
+        mass_scale: a factor (> 0) on every link mass (URDF only unless 1).
+        inertia_scale: a factor (> 0) on every link's rotational inertia about its centre of mass (likewise).
+        time_step: the plant's discrete time step [s] (0: continuous).
+
+    Returns:
+        the finalized control plant.
+
+    Raises:
+        TypeError: for a bad model source or a non-numeric value.
+        ValueError: for a bad model, time step or scale, a scale other than 1 of a model that is not a URDF, or
+            a ``reflected_inertia`` of the wrong length.
     """
     plant = MultibodyPlant(_check_time_step(time_step))
     _load(plant, model, 0.0 if reflected_inertia is None else reflected_inertia, mass_scale, inertia_scale)

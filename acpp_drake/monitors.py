@@ -49,6 +49,21 @@ class ConditionBound:
     with ``a`` at the worst corner of the box for that ``q`` (``corners``: ``"all"`` = every corner
     evaluated, exact for that ``q``; ``"greedy"`` = a local corner search); ``sampled_argmax_q`` and
     ``sampled_argmax_a`` are where it was found. The true maximum lies between ``sampled_max`` and ``bound``.
+
+    Args:
+        bound: see above.
+        sampled_max: see above.
+        lambda_max_bound: [kg m^2] see above.
+        lambda_min_bound: [kg m^2] see above.
+        links_lambda_min_bound: [kg m^2] see above.
+        trace_bound: [kg m^2] see above.
+        beta: the box's lower end [kg m^2].
+        beta_max: the box's upper end [kg m^2].
+        num_samples: the number of sampled ``q``.
+        seed: the sampling's seed.
+        corners: ``"all"`` or ``"greedy"`` (see above).
+        sampled_argmax_q: [rad] see above.
+        sampled_argmax_a: [kg m^2] see above.
     """
 
     bound: float
@@ -336,6 +351,21 @@ def condition_number_bound(
     Raises ``TypeError``/``ValueError`` naming the parameter: ``beta`` finite and > 0, ``beta_max`` finite and
     ``>= beta``, ``num_samples`` an integer >= 1, ``seed`` an integer >= 0, ``plant`` finalized (q and v of
     equal size).
+
+    Args:
+        plant: the finalized plant whose ``M(q)`` is bounded (see above).
+        beta: the box's lower end [kg m^2] (> 0).
+        beta_max: the box's upper end [kg m^2] (``>= beta``).
+        num_samples: the number of sampled ``q`` (an integer >= 1).
+        seed: the sampling's seed (an integer >= 0).
+
+    Returns:
+        the bound, the sampled maximum and their ingredients.
+
+    Raises:
+        TypeError: for an argument of the wrong kind (see above).
+        ValueError: for a bad value (see above), a joint other than revolute, prismatic or weld, a kinematic
+            loop, a body not connected to the world, or a non-finite spatial inertia.
     """
     validation.finalized_plant(plant, "plant")
     beta, beta_max = _check_box(beta, beta_max)
@@ -433,6 +463,16 @@ class InertiaConditioningMonitor(LeafSystem):
     ``estimated_condition_number`` (e.g. the :func:`condition_number_bound` of ``plant`` for the projection's
     box, which ``estimated_condition_number`` then never exceeds while the estimate stays in the box). It
     depends on no input.
+
+    Args:
+        plant: the model whose ``M`` is reported (finalized, fully actuated).
+        with_estimate: add the ``actuator_inertia_estimate`` input and the estimated outputs.
+        condition_bound: see above, or None.
+
+    Raises:
+        TypeError: for a plant that is not a MultibodyPlant or a ``condition_bound`` that is not a number.
+        ValueError: for a plant that is not finalized or not fully actuated, or a ``condition_bound`` given
+            without ``with_estimate``, not finite or below 1.
     """
 
     def __init__(
@@ -502,7 +542,20 @@ def estimated_min_eigenvalues(plant: MultibodyPlant, q, estimate) -> np.ndarray:
     ``estimate``), with ``M`` of ``plant``: the :class:`InertiaConditioningMonitor`'s
     ``estimated_min_eigenvalue`` computed after a run from its ``q`` and ``estimate`` logs, equal to it bit for
     bit (the same matrices, the same ``eigvalsh``). A loop run without the monitor (whose Python outputs cost
-    ~60 us per logged sample) gets the same number this way, for ~5-10 us per sample."""
+    ~60 us per logged sample) gets the same number this way, for ~5-10 us per sample.
+
+    Args:
+        plant: the finalized plant whose ``M`` is used.
+        q: the positions [rad], ``(samples, n)``.
+        estimate: the rotor-inertia estimates [kg m^2], ``(samples, n)``.
+
+    Returns:
+        the smallest eigenvalue at each sample [kg m^2], ``(samples,)``.
+
+    Raises:
+        TypeError: if ``plant`` is not a MultibodyPlant.
+        ValueError: if it is not finalized, or ``q`` or ``estimate`` has the wrong shape.
+    """
     validation.finalized_plant(plant)
     n = plant.num_positions()
     q, estimate = np.asarray(q, dtype=float), np.asarray(estimate, dtype=float)

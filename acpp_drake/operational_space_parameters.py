@@ -102,6 +102,17 @@ class InertialParameterBasis:
     random configurations which ``M_k`` vanish (those parameters are dropped) and that the basis
     reproduces ``CalcMassMatrix``; a model with a mass-matrix contribution it does not know raises.
     Massless bodies (zero spatial inertia, e.g. a tip marker) get no parameters.
+
+    Args:
+        plant: a finalized MultibodyPlant with as many positions as velocities.
+        num_probes: the number of random configurations probed (an integer >= 1).
+        seed: the seed of the probes' random generator.
+
+    Raises:
+        TypeError: if ``plant`` is not a MultibodyPlant.
+        ValueError: if the plant is not finalized or has more positions than velocities, ``num_probes`` is
+            not an integer >= 1, no parameter enters the mass matrix, or the basis does not reproduce
+            ``CalcMassMatrix``.
     """
 
     def __init__(self, plant: MultibodyPlant, *, num_probes: int = 3, seed: int = 0):
@@ -226,6 +237,13 @@ class InertialParameterBasis:
         angular velocity in the body frame and translational velocity for the joint velocity ``u``),
         ``M_mass u = J_v^T v_b``, ``u^T M_mass u = |v_b|^2``, ``M_Iii u = (e_i^T J_w^B)^T omega_b,i`` and
         ``u^T M_Iii u = omega_b,i^2``: sums of squares, so exactly ``>= 0`` (B3).
+
+        Args:
+            context: a context of the plant, holding the positions.
+            u: a joint velocity, ``(n,)``.
+
+        Returns:
+            ``(rows, values)``, ``(l, n)`` and ``(l,)``.
         """
         J = self._jacobians(context).reshape(-1, self.num_velocities)  # (6B, n): [J_w; J_v] of each body
         Ju = J @ u
@@ -236,13 +254,31 @@ class InertialParameterBasis:
         return rows, values
 
     def matrices(self, context) -> np.ndarray:
-        """``(l, n, n)``: the ``M_k(q)`` at the context's positions, in the order of ``parameter_names``."""
+        """``(l, n, n)``: the ``M_k(q)`` at the context's positions, in the order of ``parameter_names``.
+
+        Args:
+            context: a context of the plant, holding the positions.
+
+        Returns:
+            the basis matrices, ``(l, n, n)``.
+        """
         candidates, known = self._candidates(context, with_known=self._has_known)
         kept = candidates[self._kept]
         return np.concatenate([kept, known[None]]) if self._has_known else kept
 
     def mass_matrix(self, context, pi: np.ndarray) -> np.ndarray:
-        """``M(q, pi) = sum_k pi_k M_k(q)``."""
+        """``M(q, pi) = sum_k pi_k M_k(q)``.
+
+        Args:
+            context: a context of the plant, holding the positions.
+            pi: the parameters, ``(l,)``, in the order of ``parameter_names``.
+
+        Returns:
+            ``M``, ``(n, n)``.
+
+        Raises:
+            ValueError: if ``pi`` is not of shape ``(l,)``.
+        """
         return np.tensordot(_vector(pi, self.num_parameters, "pi"), self.matrices(context), axes=1)
 
     def _gravity_rows(self, context, rows: np.ndarray) -> np.ndarray:
@@ -265,6 +301,12 @@ class InertialParameterBasis:
 
         ``G`` is in the paper's sign convention (``M qddot + C qdot + G = tau``), i.e.
         ``-CalcGravityGeneralizedForces``. Only masses on which gravity does work are evaluated.
+
+        Args:
+            context: a context of the plant, holding the positions.
+
+        Returns:
+            ``G_k`` for each parameter, ``(l, n)`` [N m per unit of the parameter].
         """
         G = np.zeros((self.num_parameters, self.num_velocities))
         G[self.gravity_parameters] = self._gravity_rows(context, self.gravity_parameters)
@@ -297,6 +339,18 @@ class OperationalSpaceRegressors:
     ``psi_d`` is ``>= 0`` in every mass / rotational-inertia entry; the entry of the ``"known"`` parameter
     (products of inertia, reflected rotor inertia) may have either sign, but ``d = psi_d pi`` is ``> 0``
     away from kinematic singularities for any ``pi`` that gives a positive-definite ``M``.
+
+    Args:
+        plant: a finalized MultibodyPlant with ``n = m + 1`` velocities.
+        frame: the task frame (its name or the Frame itself).
+        task_rows: the world coordinates of the frame's origin that form ``x`` (``m`` of them).
+        basis: the inertial parameter basis of ``plant`` (None: built here).
+
+    Raises:
+        TypeError: as :class:`~acpp_drake.task_kinematics.TaskKinematics`, or if ``basis`` is not an
+            :class:`InertialParameterBasis`.
+        ValueError: as :class:`~acpp_drake.task_kinematics.TaskKinematics` and :class:`InertialParameterBasis`,
+            if ``n != m + 1``, or if ``basis`` was built for another plant.
     """
 
     def __init__(
@@ -345,12 +399,27 @@ class OperationalSpaceRegressors:
         return self._context
 
     def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
-        """Writes ``[q; v]`` (one call) and evaluates ``x``, ``J``, ``nv`` and the products ``M_k nv``."""
+        """Writes ``[q; v]`` (one call) and evaluates ``x``, ``J``, ``nv`` and the products ``M_k nv``.
+
+        Args:
+            q: the positions, ``(n,)``.
+            v: the velocities, ``(n,)``.
+
+        Raises:
+            ValueError: if ``q`` or ``v`` is not of shape ``(n,)``.
+        """
         n = self.num_velocities
         self.set_full_state(np.concatenate([_vector(q, n, "q"), _vector(v, n, "v")]))
 
     def set_full_state(self, state: np.ndarray) -> None:
-        """:meth:`set_state` from ``state = [q; v]`` in one vector."""
+        """:meth:`set_state` from ``state = [q; v]`` in one vector.
+
+        Args:
+            state: ``[q; v]``, ``(2 n,)``.
+
+        Raises:
+            ValueError: if ``state`` is not of shape ``(2 n,)``.
+        """
         context, kinematics = self._context, self.kinematics
         self.plant.SetPositionsAndVelocities(context, _vector(state, 2 * self.num_velocities, "state"))
         self.x = kinematics.position(context)
@@ -376,35 +445,92 @@ class OperationalSpaceRegressors:
         return self.det_JJt * self._s
 
     def d(self, phi_d: np.ndarray) -> float:
-        """``d(q, phi_d) = psi_d(q) phi_d``."""
+        """``d(q, phi_d) = psi_d(q) phi_d``.
+
+        Args:
+            phi_d: the parameters, ``(l,)``.
+
+        Returns:
+            ``d`` at the current state.
+
+        Raises:
+            ValueError: if ``phi_d`` is not of shape ``(l,)``.
+        """
         return float(self.psi_d() @ _vector(phi_d, self.num_parameters, "phi_d"))
 
     # -- Jbar_n, eqs (14)-(15) -----------------------------------------------------------------------------
     def psi_n(self, rho: np.ndarray) -> np.ndarray:
-        """``(m, l)``: ``Jbar_n^T(q, pi) rho = psi_n(q, rho) pi``; column k is ``Jbar_{n,k}^T rho`` (eq 15)."""
+        """``(m, l)``: ``Jbar_n^T(q, pi) rho = psi_n(q, rho) pi``; column k is ``Jbar_{n,k}^T rho`` (eq 15).
+
+        Args:
+            rho: a joint-space vector, ``(n,)`` (the law's ``tau_n``).
+
+        Returns:
+            ``psi_n(q, rho)``, ``(m, l)``.
+
+        Raises:
+            ValueError: if ``rho`` is not of shape ``(n,)``.
+        """
         rho = _vector(rho, self.num_velocities, "rho")
         # Jbar_{n,k}^T rho = P^T [(nv^T M_k nv) rho - M_k nv (nv . rho)]
         return self._P.T @ (np.outer(rho, self._s) - float(self.nv @ rho) * self._W.T)
 
     def psi_n_times(self, rho: np.ndarray, phi_n: np.ndarray) -> np.ndarray:
         """``(m,)``: ``psi_n(q, rho) phi_n = Jbar_n(q, phi_n)^T rho`` without forming ``psi_n``:
-        ``(s . phi_n) P^T rho - (nv . rho) P^T W^T phi_n`` with ``P = J^T adj(J J^T)``, ``W_k = M_k nv``."""
+        ``(s . phi_n) P^T rho - (nv . rho) P^T W^T phi_n`` with ``P = J^T adj(J J^T)``, ``W_k = M_k nv``.
+
+        Args:
+            rho: a joint-space vector, ``(n,)`` (not checked: the hot path).
+            phi_n: the parameters, ``(l,)`` (not checked).
+
+        Returns:
+            ``psi_n(q, rho) phi_n``, ``(m,)``.
+        """
         P = self._P
         return float(self._s @ phi_n) * (rho @ P) - float(self.nv @ rho) * ((phi_n @ self._W) @ P)
 
     def psi_n_transpose_times(self, rho: np.ndarray, nu: np.ndarray) -> np.ndarray:
-        """``(l,)``: ``psi_n(q, rho)^T nu = s (rho . P nu) - (nv . rho) W P nu`` without forming ``psi_n``."""
+        """``(l,)``: ``psi_n(q, rho)^T nu = s (rho . P nu) - (nv . rho) W P nu`` without forming ``psi_n``.
+
+        Args:
+            rho: a joint-space vector, ``(n,)`` (not checked: the hot path).
+            nu: a task-space vector, ``(m,)`` (not checked).
+
+        Returns:
+            ``psi_n(q, rho)^T nu``, ``(l,)``.
+        """
         P_nu = self._P @ nu
         return float(rho @ P_nu) * self._s - float(self.nv @ rho) * (self._W @ P_nu)
 
     def jbar_n(self, phi_n: np.ndarray) -> np.ndarray:
-        """``(n, m)``: ``Jbar_n = [(nv^T M nv) I - nv nv^T M] J^T adj(J J^T)`` with ``M = M(q, phi_n)`` (B2)."""
+        """``(n, m)``: ``Jbar_n = [(nv^T M nv) I - nv nv^T M] J^T adj(J J^T)`` with ``M = M(q, phi_n)`` (B2).
+
+        Args:
+            phi_n: the parameters, ``(l,)``.
+
+        Returns:
+            ``Jbar_n``, ``(n, m)``.
+
+        Raises:
+            ValueError: if ``phi_n`` is not of shape ``(l,)``.
+        """
         phi_n = _vector(phi_n, self.num_parameters, "phi_n")
         s, w = float(self._s @ phi_n), phi_n @ self._W
         return s * self._P - np.outer(self.nv, w @ self._P)
 
     def jbar_estimate(self, phi_d: np.ndarray, phi_n: np.ndarray) -> np.ndarray:
-        """``Jbar_hat = Jbar_n(q, phi_n) / d(q, phi_d)`` (eq 12 with estimates, as in eq 22)."""
+        """``Jbar_hat = Jbar_n(q, phi_n) / d(q, phi_d)`` (eq 12 with estimates, as in eq 22).
+
+        Args:
+            phi_d: the parameters of ``d``, ``(l,)``.
+            phi_n: the parameters of ``Jbar_n``, ``(l,)``.
+
+        Returns:
+            ``Jbar_hat``, ``(n, m)``.
+
+        Raises:
+            ValueError: if ``phi_d`` or ``phi_n`` is not of shape ``(l,)``.
+        """
         return self.jbar_n(phi_n) / self.d(phi_d)
 
     def jbar_true(self) -> np.ndarray:
@@ -414,7 +540,17 @@ class OperationalSpaceRegressors:
         return MinvJt @ np.linalg.inv(self.J @ MinvJt)
 
     def mass_matrix(self, pi: np.ndarray) -> np.ndarray:
-        """``M(q, pi) = sum_k pi_k M_k(q)`` at the current state."""
+        """``M(q, pi) = sum_k pi_k M_k(q)`` at the current state.
+
+        Args:
+            pi: the parameters, ``(l,)``.
+
+        Returns:
+            ``M``, ``(n, n)``.
+
+        Raises:
+            ValueError: if ``pi`` is not of shape ``(l,)``.
+        """
         return np.tensordot(_vector(pi, self.num_parameters, "pi"), self.M_k, axes=1)
 
     # -- gravity, eq (25) ----------------------------------------------------------------------------------
@@ -446,7 +582,17 @@ class OperationalSpaceRegressors:
         return columns.T
 
     def gravity_parameters(self, pi: np.ndarray) -> np.ndarray:
-        """``phi_g(pi)``: the products ``pi_k pi_l`` in the column order of ``psi_g`` (``gravity_parameter_names``)."""
+        """``phi_g(pi)``: the products ``pi_k pi_l`` in the column order of ``psi_g`` (``gravity_parameter_names``).
+
+        Args:
+            pi: the parameters, ``(l,)``.
+
+        Returns:
+            ``phi_g``, ``(l_g,)``.
+
+        Raises:
+            ValueError: if ``pi`` is not of shape ``(l,)``.
+        """
         pi = _vector(pi, self.num_parameters, "pi")
         return pi[self._pair_rows] * pi[self._pair_cols]
 
@@ -457,7 +603,15 @@ class OperationalSpaceRegressors:
 
 
 def num_robust_parameters(n: int, m: int) -> int:
-    """``L = m^2 n + m n(n+1)/2 + m(m+1)/2`` (ERRATA B6; the paper's ``2 l_M + m n(m+n)`` is wrong)."""
+    """``L = m^2 n + m n(n+1)/2 + m(m+1)/2`` (ERRATA B6; the paper's ``2 l_M + m n(m+n)`` is wrong).
+
+    Args:
+        n: the number of joints.
+        m: the task dimension.
+
+    Returns:
+        ``L``, the number of columns of the robust regressor.
+    """
     return m * m * n + m * n * (n + 1) // 2 + m * (m + 1) // 2
 
 
@@ -466,6 +620,16 @@ def psi_A(nu: np.ndarray, qdot: np.ndarray) -> np.ndarray:
 
     With ``A_ij = qdot^T a_ij`` (eq 27), ``A nu = psi_A theta_A`` where row ``i``'s block of ``theta_A`` is
     ``[a_i1; ...; a_im]`` (the paper's ``-(d Mdot_x + ddot M_x) nu / 2`` absorbs the 1/2 into theta; B5).
+
+    Args:
+        nu: the task-space velocity error, ``(m,)``.
+        qdot: the joint velocity, ``(n,)``.
+
+    Returns:
+        ``psi_A``, ``(m, m^2 n)``.
+
+    Raises:
+        ValueError: if ``nu`` or ``qdot`` is not a non-empty vector.
     """
     nu, qdot = _any_vector(nu, "nu"), _any_vector(qdot, "qdot")
     return _block_diagonal_rows(np.outer(nu, qdot).ravel(), nu.size)
@@ -486,7 +650,17 @@ def _monomial_index(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def quadratic_monomials(qdot: np.ndarray) -> np.ndarray:
-    """``([qdot_i^2], [qdot_i qdot_j, i < j])`` (below eq 30), pairs in the order (1,2), (1,3), ..., (n-1,n)."""
+    """``([qdot_i^2], [qdot_i qdot_j, i < j])`` (below eq 30), pairs in the order (1,2), (1,3), ..., (n-1,n).
+
+    Args:
+        qdot: the joint velocity, ``(n,)``.
+
+    Returns:
+        the ``n(n+1)/2`` monomials, squares first, in one vector.
+
+    Raises:
+        ValueError: if ``qdot`` is not a non-empty vector.
+    """
     qdot = _any_vector(qdot, "qdot")
     i, j = _monomial_index(qdot.size)
     return qdot[i] * qdot[j]
@@ -497,6 +671,16 @@ def psi_B(qdot: np.ndarray, m: int) -> np.ndarray:
 
     ``(B qdot)_i = qdot^T Q_i qdot`` with ``B_ij = qdot^T b_ij``; row ``i``'s block of ``theta_B`` holds
     ``Q_i,jj`` and ``Q_i,jk + Q_i,kj`` (``j < k``): ``n(n+1)/2`` entries, not ``n^2``.
+
+    Args:
+        qdot: the joint velocity, ``(n,)``.
+        m: the task dimension (an integer >= 1).
+
+    Returns:
+        ``psi_B``, ``(m, m n(n+1)/2)``.
+
+    Raises:
+        ValueError: if ``m`` is not an integer >= 1 or ``qdot`` is not a non-empty vector.
     """
     if isinstance(m, bool) or not isinstance(m, numbers.Integral) or m < 1:
         raise ValueError(f"m: must be an integer >= 1, got {m!r}")
@@ -517,6 +701,15 @@ def psi_C(alphadot: np.ndarray) -> np.ndarray:
     """``(m, m(m+1)/2)``: ``psi_C theta_C = Mbar alphadot`` for symmetric ``Mbar`` (eq 30).
 
     ``theta_C`` are the upper-triangular entries of ``Mbar`` in row order ``(11, 12, ..., 1m, 22, ..., mm)``.
+
+    Args:
+        alphadot: the derivative of the task reference velocity ``alpha``, ``(m,)``.
+
+    Returns:
+        ``psi_C``, ``(m, m(m+1)/2)``.
+
+    Raises:
+        ValueError: if ``alphadot`` is not a non-empty vector.
     """
     alphadot = _any_vector(alphadot, "alphadot")
     m = alphadot.size
@@ -536,6 +729,17 @@ def robust_regressor(nu: np.ndarray, qdot: np.ndarray, alphadot: np.ndarray) -> 
     """``psi = [psi_A(nu, qdot) psi_B(qdot) psi_C(alphadot)]`` (eqs 33-34), ``m x L`` (ERRATA B6).
 
     Filled in place, block by block (the same layout as :func:`psi_A`, :func:`psi_B`, :func:`psi_C`).
+
+    Args:
+        nu: the task-space velocity error, ``(m,)``.
+        qdot: the joint velocity, ``(n,)``.
+        alphadot: the derivative of the task reference velocity, ``(m,)``.
+
+    Returns:
+        ``psi``, ``(m, L)`` (:func:`num_robust_parameters`).
+
+    Raises:
+        ValueError: if an argument is not a non-empty vector, or ``alphadot`` and ``nu`` differ in length.
     """
     nu, qdot, alphadot = _any_vector(nu, "nu"), _any_vector(qdot, "qdot"), _any_vector(alphadot, "alphadot")
     m, n = nu.size, qdot.size
@@ -566,6 +770,14 @@ def robust_products(nu: np.ndarray, qdot: np.ndarray, alphadot: np.ndarray) -> t
 
     with ``c = |nu|^2 |qdot|^2 + (|qdot|^4 + sum qdot_i^4) / 2`` (``|psi_A row|^2 + |psi_B row|^2``) and
     ``o`` the elementwise product: O(m + n) work, no ``m x L`` matrix. No shape checks (the hot path).
+
+    Args:
+        nu: the task-space velocity error, ``(m,)``.
+        qdot: the joint velocity, ``(n,)``.
+        alphadot: the derivative of the task reference velocity, ``(m,)``.
+
+    Returns:
+        ``(|psi^T nu|, psi psi^T nu)``, a float and an ``(m,)`` array.
     """
     nn, qq, aa, na = float(nu @ nu), float(qdot @ qdot), float(alphadot @ alphadot), float(nu @ alphadot)
     qdot_squared, nu_alphadot = qdot * qdot, nu * alphadot

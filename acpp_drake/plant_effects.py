@@ -34,6 +34,17 @@ class PlantEffects:
     - ``encoder_counts``: q is measured as ``round(q / d) d`` with ``d = 2 pi / encoder_counts``.
     - ``delay``: the controller receives the measurement of the previous sample (one period of computation
       delay); without it, the measurement of the current sample.
+
+    Args:
+        effort_limits: True, False, or one limit per actuator [N m] (see above).
+        damping: one viscous coefficient per joint [N m s/rad], or None (see above).
+        position_noise: the standard deviation of the noise on q [rad] (>= 0).
+        velocity_noise: the standard deviation of the noise on v [rad/s] (>= 0).
+        encoder_counts: counts per revolution of the quantisation of q, or None (none).
+        delay: one sample of measurement delay (see above).
+        seed: the noise's seed (an integer >= 0).
+
+    The values are checked where a loop is built (:meth:`check`), not here.
     """
 
     effort_limits: bool | tuple[float, ...] = False
@@ -51,7 +62,18 @@ class PlantEffects:
 
     def check(self, plant_size: int, num_actuators: int) -> None:
         """Raises ``ValueError``/``TypeError`` naming the option for a bad value (``plant_size``: the number
-        of generalized velocities)."""
+        of generalized velocities).
+
+        Args:
+            plant_size: the number of generalized velocities (the size of ``damping``).
+            num_actuators: the number of actuators (the size of the ``effort_limits`` values).
+
+        Raises:
+            ValueError: for limits that are not > 0 or of the wrong size, a negative or missized damping, a
+                noise that is negative or not finite, ``encoder_counts`` not an integer >= 1, or a ``seed``
+                not an integer >= 0.
+            TypeError: for limits or damping that are not numeric, or a ``delay`` that is not a bool.
+        """
         if not isinstance(self.effort_limits, bool):
             validation.positive_vector(self.effort_limits, num_actuators, "effort_limits")
         if self.damping is not None and np.any(validation.vector(self.damping, plant_size, "damping") < 0):
@@ -72,7 +94,20 @@ class PlantEffects:
 
 def effort_limits(rated: np.ndarray, effects: PlantEffects) -> np.ndarray:
     """The per-actuator limits of ``effects`` (actuator order): ``rated`` (the model file's, e.g.
-    :func:`acpp_drake.models.effort_limits`) when True, else the given values."""
+    :func:`acpp_drake.models.effort_limits`) when True, else the given values.
+
+    Args:
+        rated: the model file's limits [N m], one per actuator.
+        effects: the options, whose ``effort_limits`` is True or the values (not False).
+
+    Returns:
+        the limits [N m], one per actuator.
+
+    Raises:
+        ValueError: when True but ``rated`` is not finite and > 0 everywhere, or for given values that are not
+            > 0 or of the wrong size.
+        TypeError: for given values that are not numeric.
+    """
     if effects.effort_limits is True:
         limits = np.asarray(rated, dtype=float)
         if not np.all(np.isfinite(limits)) or np.any(limits <= 0):
@@ -84,13 +119,31 @@ def effort_limits(rated: np.ndarray, effects: PlantEffects) -> np.ndarray:
 def saturated_samples(torque: np.ndarray, limits: np.ndarray) -> np.ndarray:
     """Per actuator, the number of samples (rows of ``torque``, what the law commanded) at which the torque
     exceeds its effort limit: where limits are applied, the samples the saturation clipped; where they are
-    not, those a real arm would have clipped (the model file's limits; ``inf`` counts nothing)."""
+    not, those a real arm would have clipped (the model file's limits; ``inf`` counts nothing).
+
+    Args:
+        torque: the commanded torques [N m], ``(samples, actuators)``.
+        limits: the effort limits [N m], one per actuator.
+
+    Returns:
+        the count per actuator, an integer array.
+    """
     return np.count_nonzero(np.abs(torque) > limits, axis=0)
 
 
 def apply_damping(plant: MultibodyPlant, plant_context, damping) -> None:
     """Sets each one-velocity joint's viscous damping (a parameter of the plant's context; Drake fixes the
-    default at ``Finalize``) from ``damping``, one value per generalized velocity."""
+    default at ``Finalize``) from ``damping``, one value per generalized velocity.
+
+    Args:
+        plant: the finalized plant.
+        plant_context: its context (changed in place).
+        damping: the viscous coefficients [N m s/rad], one per generalized velocity.
+
+    Raises:
+        ValueError: for a ``damping`` of the wrong length or with a non-finite entry.
+        TypeError: for a ``damping`` that is not numeric.
+    """
     values = validation.vector(damping, plant.num_velocities(), "damping")
     for index in plant.GetJointIndices():
         joint = plant.get_joint(index)
@@ -114,6 +167,16 @@ class MeasuredState(LeafSystem):
     sampling it at ``t_k`` sees the measurement of ``t_k``. With ``delay`` the measurement is stored by a
     periodic update at ``t_k`` and the output is the stored one: at ``t_k`` the controller sees that of
     ``t_k-1`` (the exact state before ``t_0``).
+
+    Args:
+        num_positions: the size of ``q``.
+        num_velocities: the size of ``v``.
+        period: the control period ``T`` [s] (the noise's sample index and the delay's update).
+        effects: the measurement options (noise, quantisation, delay, seed).
+
+    Raises:
+        TypeError: if ``period`` is not a real number.
+        ValueError: if ``period`` is not > 0.
     """
 
     def __init__(self, num_positions: int, num_velocities: int, period: float, effects: PlantEffects):
@@ -133,7 +196,15 @@ class MeasuredState(LeafSystem):
             self.DeclareVectorOutputPort("estimated_state", size, self._output)
 
     def measure(self, x: np.ndarray, time: float) -> np.ndarray:
-        """The measurement of the exact state ``x`` at ``time``."""
+        """The measurement of the exact state ``x`` at ``time``.
+
+        Args:
+            x: the exact state ``[q; v]``.
+            time: the time [s] (its control sample ``round(time / T)`` seeds the noise).
+
+        Returns:
+            the measured state, a new array.
+        """
         measured = np.array(x, dtype=float)
         if self._resolution is not None:
             measured[: self._n] = np.round(measured[: self._n] / self._resolution) * self._resolution

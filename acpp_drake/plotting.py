@@ -40,7 +40,17 @@ def _estimates(axis, logs, title, beta=None):
 
 
 def estimates_pair(plain, acpp, beta, path: Path) -> Path:
-    """Fig 1: plain adaptive law (a) against ACPP (b)."""
+    """Fig 1: plain adaptive law (a) against ACPP (b).
+
+    Args:
+        plain: the plain adaptive law's logs (``t``, ``estimate``).
+        acpp: the ACPP run's logs (``t``, ``estimate``).
+        beta: the projection's lower bound [kg m^2], drawn in (b).
+        path: the image file to write (its suffix picks the format).
+
+    Returns:
+        ``path``.
+    """
     figure, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     _estimates(axes[0], plain, "(a) plain adaptive law (9)-(10)")
     _estimates(axes[1], acpp, "(b) ACPP (9), (16)-(17)", beta)
@@ -50,7 +60,16 @@ def estimates_pair(plain, acpp, beta, path: Path) -> Path:
 
 def sampling_sweep(rows: dict[str, dict[float, dict]], betas: dict[str, float], path: Path) -> Path:
     """Fig 2: ACPP estimates for each sampling period (columns), one row per set-up; a run's logs None: it
-    diverged (the panel says so)."""
+    diverged (the panel says so).
+
+    Args:
+        rows: per set-up, the logs (``t``, ``estimate``) by period [s]; every set-up has the same periods.
+        betas: the projection's lower bound [kg m^2] per set-up.
+        path: the image file to write (its suffix picks the format).
+
+    Returns:
+        ``path``.
+    """
     periods = sorted(next(iter(rows.values())), reverse=True)
     figure, axes = plt.subplots(
         len(rows), len(periods), figsize=(3.6 * len(periods), 3.4 * len(rows)), squeeze=False, sharey="row"
@@ -72,7 +91,16 @@ def sampling_sweep(rows: dict[str, dict[float, dict]], betas: dict[str, float], 
 
 
 def error_norms(runs: dict[str, dict], q_d, path: Path) -> Path:
-    """Fig 3: joint-error norm, log scale."""
+    """Fig 3: joint-error norm, log scale.
+
+    Args:
+        runs: the logs (``t``, ``q``) by controller name (a key of ``COLORS``).
+        q_d: the set-point [rad].
+        path: the image file to write (its suffix picks the format).
+
+    Returns:
+        ``path``.
+    """
     figure, axis = plt.subplots(figsize=(7, 4))
     for name, logs in runs.items():
         style = "--" if name in ("adaptive", "drake_idc") else "-"
@@ -86,7 +114,16 @@ def error_norms(runs: dict[str, dict], q_d, path: Path) -> Path:
 
 
 def joint_configurations(runs: dict[str, dict], q_d, path: Path) -> Path:
-    """Fig 4: every joint against time, the desired value dashed."""
+    """Fig 4: every joint against time, the desired value dashed.
+
+    Args:
+        runs: the logs (``t``, ``q``) by controller name (a key of ``COLORS``).
+        q_d: the set-point [rad].
+        path: the image file to write (its suffix picks the format).
+
+    Returns:
+        ``path``.
+    """
     n = len(q_d)
     figure, axes = plt.subplots(2, (n + 1) // 2, figsize=(14, 6), sharex=True)
     for j, axis in enumerate(axes.flat):
@@ -105,7 +142,15 @@ def joint_configurations(runs: dict[str, dict], q_d, path: Path) -> Path:
 
 
 def singular_values(logs: dict, path: Path) -> Path:
-    """Fig 5: singular values of the nominal M(q) along a run."""
+    """Fig 5: singular values of the nominal M(q) along a run.
+
+    Args:
+        logs: the run's logs (``t``, ``singular_values``).
+        path: the image file to write (its suffix picks the format).
+
+    Returns:
+        ``path``.
+    """
     figure, axis = plt.subplots(figsize=(7, 4))
     for i in range(logs["singular_values"].shape[1]):
         axis.semilogy(logs["t"], logs["singular_values"][:, i], label=f"sigma_{i + 1}")
@@ -118,7 +163,16 @@ def singular_values(logs: dict, path: Path) -> Path:
 
 
 def condition_numbers(logs: dict, true_condition: np.ndarray | None, path: Path) -> Path:
-    """Fig 6: cond(M) against cond(M + M_m_hat) along the ACPP run (and the true plant's, if given)."""
+    """Fig 6: cond(M) against cond(M + M_m_hat) along the ACPP run (and the true plant's, if given).
+
+    Args:
+        logs: the run's logs (``t``, ``condition_number``, ``estimated_condition_number``).
+        true_condition: the true plant's condition number at each sample, or None.
+        path: the image file to write (its suffix picks the format).
+
+    Returns:
+        ``path``.
+    """
     figure, axis = plt.subplots(figsize=(7, 4))
     axis.semilogy(logs["t"], logs["condition_number"], label="cond(M(q)), nominal links only")
     axis.semilogy(logs["t"], logs["estimated_condition_number"], label="cond(M(q) + diag(a_hat)), ACPP")
@@ -133,7 +187,16 @@ def condition_numbers(logs: dict, true_condition: np.ndarray | None, path: Path)
 
 def sensitivity(table: dict[str, dict[str, dict]], path: Path) -> Path:
     """Settling time (1e-3) and final error per controller for each true-inertia variant; an entry with
-    ``diverged`` is marked so, with no bar."""
+    ``diverged`` is marked so, with no bar.
+
+    Args:
+        table: per variant, per controller name (a key of ``COLORS``), the summary fields
+            (``settling_time_1e-3``, ``final_error_norm``, and ``diverged`` for a run that did).
+        path: the image file to write (its suffix picks the format).
+
+    Returns:
+        ``path``.
+    """
     variants = list(table)
     controllers = list(next(iter(table.values())))
     figure, axes = plt.subplots(1, 2, figsize=(12, 4))
@@ -171,7 +234,16 @@ AOSC_LABELS = {
 
 
 def task_errors(logs: dict, m: int, path: Path) -> Path:
-    """AOSC fig 1: the components of z = x - x_d and nu = xdot - alpha."""
+    """AOSC fig 1: the components of z = x - x_d and nu = xdot - alpha.
+
+    Args:
+        logs: the run's logs (``t``, ``task_error``).
+        m: the task dimension.
+        path: the image file to write (its suffix picks the format).
+
+    Returns:
+        ``path``.
+    """
     figure, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     t, error = logs["t"], logs["task_error"]
     for i in range(m):
@@ -187,7 +259,16 @@ def task_errors(logs: dict, m: int, path: Path) -> Path:
 
 
 def estimate_norms(logs: dict, slices: dict, path: Path) -> Path:
-    """AOSC fig 2: the norms of phi_d_hat and phi_n_hat, and beta_hat."""
+    """AOSC fig 2: the norms of phi_d_hat and phi_n_hat, and beta_hat.
+
+    Args:
+        logs: the run's logs (``t``, ``parameter_estimates``).
+        slices: the controller's ``estimate_slices`` (``beta_hat``, ``phi_d_hat``, ``phi_n_hat``).
+        path: the image file to write (its suffix picks the format).
+
+    Returns:
+        ``path``.
+    """
     figure, axis = plt.subplots(figsize=(8, 4))
     estimates = logs["parameter_estimates"]
     axis.plot(logs["t"], np.linalg.norm(estimates[:, slices["phi_d_hat"]], axis=1), label="||phi_d_hat||")
@@ -201,7 +282,17 @@ def estimate_norms(logs: dict, slices: dict, path: Path) -> Path:
 
 
 def joint_signals(logs: dict, key: str, ylabel: str, path: Path) -> Path:
-    """AOSC figs 3-4: joint velocities or torques."""
+    """AOSC figs 3-4: joint velocities or torques.
+
+    Args:
+        logs: the run's logs (``t`` and ``key``).
+        key: the log to draw, one column per joint (e.g. ``v``, ``torque``).
+        ylabel: the vertical axis' label.
+        path: the image file to write (its suffix picks the format).
+
+    Returns:
+        ``path``.
+    """
     figure, axis = plt.subplots(figsize=(8, 4))
     for j in range(logs[key].shape[1]):
         axis.plot(logs["t"], logs[key][:, j], label=f"joint {j + 1}")
@@ -213,7 +304,17 @@ def joint_signals(logs: dict, key: str, ylabel: str, path: Path) -> Path:
 
 
 def denominator(t, d_hat, d_true, path: Path) -> Path:
-    """d_hat = psi_d phi_d_hat against the true d = psi_d pi along the run (ERRATA B2)."""
+    """d_hat = psi_d phi_d_hat against the true d = psi_d pi along the run (ERRATA B2).
+
+    Args:
+        t: the sample times [s].
+        d_hat: the estimated ``d`` at each sample.
+        d_true: the true ``d`` at each sample.
+        path: the image file to write (its suffix picks the format).
+
+    Returns:
+        ``path``.
+    """
     figure, axis = plt.subplots(figsize=(8, 4))
     axis.plot(t, d_true, label="true d = det(J J^T) nv^T M nv")
     axis.plot(t, d_hat, label="d_hat = psi_d phi_d_hat")
@@ -226,7 +327,16 @@ def denominator(t, d_hat, d_true, path: Path) -> Path:
 
 
 def task_error_comparison(runs: dict[str, dict], m: int, path: Path) -> Path:
-    """``|z|`` of every AOSC run, log scale."""
+    """``|z|`` of every AOSC run, log scale.
+
+    Args:
+        runs: the logs (``t``, ``task_error``) by run name.
+        m: the task dimension.
+        path: the image file to write (its suffix picks the format).
+
+    Returns:
+        ``path``.
+    """
     figure, axis = plt.subplots(figsize=(8, 4))
     for name, logs in runs.items():
         # Sample 0 is the state before the first update.

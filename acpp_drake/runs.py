@@ -74,6 +74,39 @@ class JointSpaceRun:
     logged sample: ~60 us, close to half of a compiled 1 kHz run); a study that needs only the smallest
     eigenvalue of ``M + diag(a_hat)`` leaves it out and computes that from the logs
     (:func:`~acpp_drake.monitors.estimated_min_eigenvalues`, the same numbers).
+
+    Args:
+        name: the run's name (the controller's, and the key of :func:`execute_all`'s result).
+        controller: the law (see above).
+        q0: the start posture [rad].
+        q_d: the set-point [rad] (the trajectory's centre with ``amplitudes``).
+        duration: the simulated time [s].
+        period: the law's sampling period [s].
+        kp: ``K_p`` [N m / rad].
+        kv: ``K_v`` [N m s / rad].
+        alpha: the sliding-variable gain [1/s] (the adaptive laws).
+        adaptation_gain: the rotor-inertia gain ``L`` (the full-parameter laws' ``rotor_gain``).
+        beta: the projections' lower bound [kg m^2].
+        beta_max: the box's upper bound [kg m^2] (``"acpp_box"``).
+        initial_estimate: the rotor-inertia estimates at the start [kg m^2], one per joint.
+        model: the arm, for the control and the true plant.
+        actuator_set, reflected_inertia_scale: the true plant's reflected inertia
+            (:func:`acpp_drake.models.add_true_plant`).
+        accuracy: the integrator's target accuracy.
+        replay_html: the path of a Meshcat replay to write, or None.
+        v0: the start velocity [rad/s] (see above).
+        amplitudes: [rad] see above.
+        frequencies: the angular frequencies [rad/s] (see above).
+        phases: [rad] see above.
+        payload: see above, or None.
+        bodies, parameter_gain, adapt_rotor_inertia, max_step, max_rate: the full-parameter laws' (see above).
+        upper_parameters, lower_fraction, metric, rotor_bounds, backend: likewise.
+        compiled: see above.
+        effects: see above, or None.
+        true_mass_scale, true_inertia_scale: factors on the true plant's link masses and rotational inertias.
+        monitor: see above.
+
+    The fields are checked where the run is built (:meth:`make_controller`, :meth:`execute`), not here.
     """
 
     name: str
@@ -182,6 +215,14 @@ class JointSpaceRun:
         return simulate(loop, np.array(self.q0), self.duration, v0=v0, accuracy=self.accuracy, replay_html=self.replay_html)
 
     def describe(self, logs) -> str:
+        """The run's line of :func:`execute_all`'s progress report: the final error, and a saturation note.
+
+        Args:
+            logs: :meth:`execute`'s logs.
+
+        Returns:
+            the line.
+        """
         n = len(self.q_d)
         return f"final |q - q_d| = {np.linalg.norm(logs['q'][-1] - logs['desired_state'][-1, :n]):.3g} rad" + _saturation(logs)
 
@@ -194,6 +235,32 @@ class OperationalSpaceRun:
     ``controller``: ``"aosc"`` (adaptive law), ``"aosc_frozen"`` (the same with adaptation off), or
     ``"osc"`` (Khatib's law with the model scaled by ``mass_scale``, ``inertia_scale``; 1, 1 is exact).
     Another arm: ``model``, its ``frame`` and ``task_rows`` (``n = m + 1``), a circle in space with ``axes``.
+
+    Args:
+        name: the run's name.
+        controller: see above.
+        q0: the start posture [rad].
+        duration: the simulated time [s].
+        period: the law's sampling period [s].
+        kz, knu: ``K_z``, ``K_nu`` of both laws.
+        gamma, gamma_d, gamma_n, epsilon, initial_beta, initial_phi_d, initial_phi_n, phi_d_min: the adaptive
+            law's (:class:`~acpp_drake.controllers.AdaptiveOperationalSpaceController`).
+        center: the circle's centre [m].
+        radius: its radius [m].
+        angular_frequency: its angular frequency [rad/s].
+        nullspace_amplitudes: the null-space torque's amplitudes [N m]
+            (:class:`~acpp_drake.trajectories.SinusoidalTorque`).
+        nullspace_frequency: its angular frequency [rad/s].
+        nullspace_phases: its phases [rad].
+        mass_scale, inertia_scale: the ``"osc"`` model's factors (see above).
+        model: the arm.
+        frame: the task frame.
+        task_rows: the world coordinates of the task.
+        axes: the circle's plane in space, or None (see above).
+        denominator_tolerance: the adaptive law's (see its class).
+        log_period: the loggers' period [s].
+        accuracy: the integrator's target accuracy.
+        replay_html: the path of a Meshcat replay to write, or None.
     """
 
     name: str
@@ -259,6 +326,14 @@ class OperationalSpaceRun:
         return simulate(loop, np.array(self.q0), self.duration, accuracy=self.accuracy, replay_html=self.replay_html)
 
     def describe(self, logs) -> str:
+        """The run's line of :func:`execute_all`'s progress report: the final task error.
+
+        Args:
+            logs: :meth:`execute`'s logs.
+
+        Returns:
+            the line.
+        """
         m = len(self.task_rows)
         return f"final |z| = {np.linalg.norm(logs['task_error'][-1, :m]):.3g} m"
 
@@ -286,6 +361,27 @@ class TaskSpaceRun:
     inertias in its own estimate instead, ``initial_rotor_inertia``). The circle: ``center`` (2 or 3 entries),
     ``radius``, ``angular_frequency`` and, in space, ``axes``. ``effort_limits`` saturates the true plant's
     actuators at the model file's efforts.
+
+    Args:
+        name: the run's name.
+        kind: see above.
+        model: the arm.
+        frame: the task frame.
+        task_rows: the world coordinates of the task.
+        q0: the start posture [rad].
+        duration: the simulated time [s].
+        period: the law's sampling period [s].
+        center: [m] see above.
+        radius: [m] see above.
+        angular_frequency: [rad/s] see above.
+        axes: see above, or None.
+        mass_scale, inertia_scale: see above.
+        reflected_inertia_scale: see above.
+        options: see above.
+        effort_limits: see above.
+        log_period: the loggers' period [s].
+        accuracy: the integrator's target accuracy.
+        replay_html: the path of a Meshcat replay to write, or None.
     """
 
     name: str
@@ -336,6 +432,14 @@ class TaskSpaceRun:
         return simulate(loop, np.array(self.q0), self.duration, accuracy=self.accuracy, replay_html=self.replay_html)
 
     def describe(self, logs) -> str:
+        """The run's line of :func:`execute_all`'s progress report: the final task error, and a saturation note.
+
+        Args:
+            logs: :meth:`execute`'s logs.
+
+        Returns:
+            the line.
+        """
         m = len(self.task_rows)
         return f"final |x - x_d| = {np.linalg.norm(logs['task_error'][-1, :m]):.3g} m" + _saturation(logs)
 
@@ -343,7 +447,12 @@ class TaskSpaceRun:
 @dataclass(frozen=True)
 class RunFailure:
     """A run whose simulation failed (``RuntimeError``: a diverging run, a non-finite torque, an integrator
-    that gave up): its name and the message, in place of its logs."""
+    that gave up): its name and the message, in place of its logs.
+
+    Args:
+        name: the run's name.
+        message: the error's message, on one line.
+    """
 
     name: str
     message: str
@@ -374,7 +483,18 @@ def _timed(run, record_failures: bool = False, reduce: Callable | None = None):
 def run_key(run, reduce: Callable | None = None) -> str:
     """A hash of the run's full specification and the library version (and of the ``reduce`` of
     :func:`execute_all`, by name and bound arguments, when there is one): the run's file name in a
-    :class:`RunStore` (the same spec under another library version, or reduced otherwise, is another run)."""
+    :class:`RunStore` (the same spec under another library version, or reduced otherwise, is another run).
+
+    Args:
+        run: a run spec (a dataclass).
+        reduce: the reducer of :func:`execute_all`, or None.
+
+    Returns:
+        20 hexadecimal digits.
+
+    Raises:
+        TypeError: if ``reduce`` is a lambda or a local function (its key would not be stable).
+    """
     fields = {"type": type(run).__name__, "version": __version__, "spec": _plain(dataclasses.asdict(run))}
     if reduce is not None:
         fields["reduce"] = _reducer_name(reduce)
@@ -420,7 +540,14 @@ class RunStore:
     them; :func:`run_key` with that ``reduce``) and ``folder/<key>.json`` (its
     spec, outcome and wall time), each atomically (a temporary file renamed into place), so an interrupted
     study loses no finished run and never leaves a half-written one. ``computed`` and ``reused`` list the
-    run names of this session."""
+    run names of this session.
+
+    Args:
+        folder: the store's folder (created if needed).
+
+    Raises:
+        ValueError: if the folder cannot be created.
+    """
 
     def __init__(self, folder: str | Path):
         self.folder = Path(folder)
@@ -436,10 +563,27 @@ class RunStore:
         return self.folder / f"{key}.npz", self.folder / f"{key}.json"
 
     def has(self, run, reduce: Callable | None = None) -> bool:
+        """Whether the store holds ``run`` (reduced by ``reduce``): its logs, or its recorded failure.
+
+        Args:
+            run: a run spec.
+            reduce: the reducer it was stored with, or None.
+
+        Returns:
+            True when it can be loaded.
+        """
         logs, meta = self._paths(run, reduce)
         return meta.is_file() and (logs.is_file() or json.loads(meta.read_text())["failed"] is not None)
 
     def save(self, run, logs, wall: float, reduce: Callable | None = None) -> None:
+        """Writes ``run``'s logs (or failure) and its spec, outcome and wall time, each atomically.
+
+        Args:
+            run: a run spec.
+            logs: its logs (a dict of arrays, reduced by ``reduce`` if given), or its :class:`RunFailure`.
+            wall: its wall time [s].
+            reduce: the reducer that made ``logs``, or None.
+        """
         logs_path, meta_path = self._paths(run, reduce)
         failed = logs.message if isinstance(logs, RunFailure) else None
         if failed is None:
@@ -453,6 +597,15 @@ class RunStore:
         os.replace(handle.name, meta_path)
 
     def load(self, run, reduce: Callable | None = None):
+        """What :meth:`save` wrote for ``run``.
+
+        Args:
+            run: a run spec.
+            reduce: the reducer it was stored with, or None.
+
+        Returns:
+            its logs (a dict of arrays), or its :class:`RunFailure`.
+        """
         logs_path, meta_path = self._paths(run, reduce)
         failed = json.loads(meta_path.read_text())["failed"]
         if failed is not None:
@@ -488,6 +641,27 @@ def execute_all(
     to what the caller keeps (a dict of arrays), in the worker: only that travels back and is stored, which
     a study that keeps a few numbers per run needs (a 25 s log at 1 kHz is ~10 MB to send and compress).
     The store keys a reduced run by its spec and its ``reduce`` (:func:`run_key`).
+
+    Args:
+        runs: the run specs (distinct names).
+        workers: the local processes (an integer >= 1; ignored with ``executor``).
+        progress: called with one line per finished run, or None.
+        record_failures: return a failed run as a :class:`RunFailure` instead of raising.
+        executor: where to run (see above), or None.
+        store: a :class:`RunStore` to write every finished run to, or None.
+        resume: read the runs already in ``store`` instead of computing them.
+        retries: how many times the unfinished runs of a dead local pool are submitted again.
+        reduce: see above, or None.
+
+    Returns:
+        each run's logs (or reduced logs, or :class:`RunFailure`), by name, in input order.
+
+    Raises:
+        ValueError: for a bad ``workers``, ``resume`` without a store, or repeated run names.
+        TypeError: for an ``executor`` or ``store`` of the wrong type, or a ``reduce`` that cannot be keyed in
+            a store.
+        RuntimeError: a run's failure, without ``record_failures``.
+        concurrent.futures.process.BrokenProcessPool: when the local pool still dies after ``retries``.
     """
     if executor is None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers: expected an integer >= 1, got {workers!r}")

@@ -115,7 +115,17 @@ class StatusChecks:
     joint at its limit, with encoder noise, is not a fault); ``velocity_margin``: the fraction by which an
     estimated speed may exceed the file's velocity limit (0: the limit itself); ``max_stamp_step``: how far
     ahead of the newest accepted status a stamp may be (statuses lost in an outage shorter than the
-    watchdog's timeout put the next one that far ahead; a stamp off by years is a fault)."""
+    watchdog's timeout put the next one that far ahead; a stamp off by years is a fault).
+
+    Args:
+        position_margin: [rad] see above (>= 0).
+        velocity_margin: see above (>= 0).
+        max_stamp_step: [s] see above (> 0).
+
+    Raises:
+        TypeError: if a bound is not a real number.
+        ValueError: if a margin is negative or not finite, or ``max_stamp_step`` is not > 0.
+    """
 
     position_margin: float = 0.05
     velocity_margin: float = 0.0
@@ -131,7 +141,16 @@ class StatusChecks:
 class Fault:
     """A latched fault: its ``kind`` (:data:`STATUS_KINDS` or :data:`TORQUE_KIND`), the controller's time it
     latched [s], the status ``stamp`` [s] (None for a torque fault), the ``field`` and ``joint`` (1-based)
-    it concerns (None where it does not apply), and the offending ``value`` (a NaN for a NaN)."""
+    it concerns (None where it does not apply), and the offending ``value`` (a NaN for a NaN).
+
+    Args:
+        kind: see above.
+        time: [s] see above.
+        stamp: [s] see above.
+        field: the status field (:data:`FIELDS`), ``"torque"`` for a torque fault, or None.
+        joint: see above.
+        value: see above.
+    """
 
     kind: str
     time: float
@@ -207,6 +226,19 @@ class StatusGuard(LeafSystem):
     watchdog still sees the link alive, ``measured_state`` still reports the arm) but the fault stays
     latched and the law parked; a later fault is not recorded. Discrete state: ``[accepted, stamp, latched, latch time,
     kind, field, joint, value, faulty stamp, q, v]``.
+
+    Args:
+        plant: the arm's model (finalized, one position per velocity): its joint count and the position and
+            velocity limits of the checks.
+        period: the periodic update's period [s] (the law's).
+        checks: the checks' bounds (None: :class:`StatusChecks`' defaults).
+        channel: the status channel's name, for the fault's log message.
+
+    Raises:
+        TypeError: if ``plant`` is not a MultibodyPlant, ``period`` not a real number, or ``checks`` not a
+            :class:`StatusChecks`.
+        ValueError: if the plant is not finalized or has more positions than velocities, or ``period`` is not
+            > 0.
     """
 
     _META = 9
@@ -248,7 +280,15 @@ class StatusGuard(LeafSystem):
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
 
     def inspect(self, data: bytes) -> _Inspected:
-        """The checks that need only the message: decoding, joint count, finiteness, position and speed."""
+        """The checks that need only the message: decoding, joint count, finiteness, position and speed.
+
+        Args:
+            data: the raw ``lcmt_iiwa_status`` bytes.
+
+        Returns:
+            ``[q; v]`` and the stamp [s] of a status that passed, or the fault ``(kind, field, joint, value)``
+            (the last result is memoised for the same bytes object).
+        """
         if self._memo is not None and self._memo[0] is data:
             return self._memo[1]
         result = self._inspect(data)
@@ -325,7 +365,14 @@ class StatusGuard(LeafSystem):
         discrete_state.set_value(self._state, state)
 
     def fault(self, context: Context) -> Fault | None:
-        """The latched fault in this system's ``context``, or None."""
+        """The latched fault in this system's ``context``, or None.
+
+        Args:
+            context: this system's context (e.g. ``GetMyContextFromRoot``).
+
+        Returns:
+            the fault, or None when none latched.
+        """
         state = context.get_discrete_state(self._state).value()
         return _status_fault(state) if state[2] else None
 
@@ -363,6 +410,16 @@ class CommandGuard(LeafSystem):
     ``fault`` is 1 while ``command`` is forced to zero. The periodic update at ``period`` (the law's) notes
     the command of the period that ends, counts it if the rate limit changed it, and latches a non-finite
     input. Discrete state: ``[latched, latch time, joint, value, rate-limited samples, c_prev]``.
+
+    Args:
+        effort_limits: ``e`` [N m], one per joint (> 0).
+        period: the periodic update's period ``T`` [s] (the law's).
+        torque_rate_limit: ``r`` [N m/s], a rate or one per joint (> 0), or None (no rate limit).
+
+    Raises:
+        TypeError: if a limit is not numeric, or ``torque_rate_limit`` is neither None, a number nor a sequence.
+        ValueError: if a limit or the period is not > 0 or not finite, or ``torque_rate_limit`` has the wrong
+            length.
     """
 
     _META = 5
@@ -440,18 +497,42 @@ class CommandGuard(LeafSystem):
         return Fault(TORQUE_KIND, float(state[1]), None, "torque", int(state[2]), float(state[3]))
 
     def fault(self, context: Context) -> Fault | None:
-        """The latched non-finite-command fault in this system's ``context``, or None."""
+        """The latched non-finite-command fault in this system's ``context``, or None.
+
+        Args:
+            context: this system's context.
+
+        Returns:
+            the fault, or None when none latched.
+        """
         state = context.get_discrete_state(self._state).value()
         return self._fault(state) if state[0] else None
 
     def rate_limited_samples(self, context: Context) -> int:
-        """How many periods' commands the rate limit changed, in this system's ``context``."""
+        """How many periods' commands the rate limit changed, in this system's ``context``.
+
+        Args:
+            context: this system's context.
+
+        Returns:
+            the count.
+        """
         return int(context.get_discrete_state(self._state).value()[4])
 
 
 def parking_switch(builder: DiagramBuilder, guard: StatusGuard, parked: OutputPort) -> tuple[OutputPort, InputPort]:
     """Adds the ``PortSwitch`` that feeds a law ``guard``'s ``measured_state``, or ``parked`` (the desired
-    ``[q_d; v_d]``) while ``guard`` selects it; returns ``(the switch's output, its measured input)``."""
+    ``[q_d; v_d]``) while ``guard`` selects it; returns ``(the switch's output, its measured input)``.
+
+    Args:
+        builder: the builder that holds ``guard``.
+        guard: the :class:`StatusGuard` whose ``state_selector`` drives the switch.
+        parked: the output port of the desired ``[q_d; v_d]``.
+
+    Returns:
+        ``(output, measured)``, the switch's output port (the law's ``estimated_state``) and its ``measured``
+        input port (already connected to ``guard``'s ``measured_state``).
+    """
     switch = builder.AddNamedSystem("parking_switch", PortSwitch(2 * guard.num_joints))
     measured, parked_input = switch.DeclareInputPort("measured"), switch.DeclareInputPort("parked")
     assert (measured.get_index(), parked_input.get_index()) == (guard.MEASURED, guard.PARKED)

@@ -45,7 +45,15 @@ def _plant(model) -> MultibodyPlant:
 
 
 def joint_ranges(model) -> tuple[np.ndarray, np.ndarray]:
-    """``(lower, upper)``: the position limits of every position, ``[-pi, pi]`` where a limit is not finite."""
+    """``(lower, upper)``: the position limits of every position, ``[-pi, pi]`` where a limit is not finite.
+
+    Args:
+        model: a model source (:data:`~acpp_drake.models.ModelSource`) or a finalized plant (for a model source, its
+            control plant).
+
+    Returns:
+        ``(lower, upper)`` [rad or m], one entry per position each.
+    """
     plant = _plant(model)
     lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
     unlimited = ~(np.isfinite(lower) & np.isfinite(upper))
@@ -53,19 +61,45 @@ def joint_ranges(model) -> tuple[np.ndarray, np.ndarray]:
 
 
 def set_point(model, fraction: float = STEP_FRACTION) -> tuple[np.ndarray, np.ndarray]:
-    """``(q0, q_d)``: ``c -+ fraction (u - l)`` about the range centres ``c``."""
+    """``(q0, q_d)``: ``c -+ fraction (u - l)`` about the range centres ``c``.
+
+    Args:
+        model: a model source (:data:`~acpp_drake.models.ModelSource`) or a finalized plant.
+        fraction: ``f``, the step's half-width as a fraction of each joint's range.
+
+    Returns:
+        ``(q0, q_d)``, one entry per position each.
+    """
     lower, upper = joint_ranges(model)
     centre, step = (lower + upper) / 2, fraction * (upper - lower)
     return centre - step, centre + step
 
 
 def working_posture(model) -> np.ndarray:
-    """The set-point's target ``q_d``: a posture away from the range centres."""
+    """The set-point's target ``q_d``: a posture away from the range centres.
+
+    Args:
+        model: a model source (:data:`~acpp_drake.models.ModelSource`) or a finalized plant.
+
+    Returns:
+        ``q_d`` of :func:`set_point`.
+    """
     return set_point(model)[1]
 
 
 def initial_rotor_estimate(model, q, beta: float, fraction: float = ESTIMATE_FRACTION) -> np.ndarray:
-    """``beta + fraction diag M(q)`` with ``M`` the links' mass matrix (no rotor inertia) at ``q``."""
+    """``beta + fraction diag M(q)`` with ``M`` the links' mass matrix (no rotor inertia) at ``q``.
+
+    Args:
+        model: a model source (:data:`~acpp_drake.models.ModelSource`) or a finalized plant (a plant's own
+            reflected inertia, if any, is in its ``M``).
+        q: the posture (the start, ``q0``).
+        beta: the projection's lower bound [kg m^2].
+        fraction: the share of ``diag M(q)``.
+
+    Returns:
+        the estimates [kg m^2], one per velocity.
+    """
     plant = _plant(model)
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, np.asarray(q, dtype=float))
@@ -88,7 +122,14 @@ def _depths(plant: MultibodyPlant) -> dict[str, tuple[int, int]]:
 
 
 def tip_body(model) -> str:
-    """The name of the body farthest from the world in joints (the later one in the file on a tie)."""
+    """The name of the body farthest from the world in joints (the later one in the file on a tie).
+
+    Args:
+        model: a model source (:data:`~acpp_drake.models.ModelSource`) or a finalized plant.
+
+    Returns:
+        the body's name.
+    """
     depths = _depths(_plant(model))
     return max(depths, key=depths.get)
 
@@ -104,7 +145,20 @@ def _tip_jacobian(plant: MultibodyPlant, frame: str, q) -> tuple[np.ndarray, np.
 
 def task_rows(model, frame: str | None = None, q=None, most: int | None = None) -> tuple[int, ...]:
     """The world position rows (0 x, 1 y, 2 z) the tip can move along at the working posture, at most
-    ``most`` (default ``n``): the ones of the largest Jacobian rows where there are more."""
+    ``most`` (default ``n``): the ones of the largest Jacobian rows where there are more.
+
+    Args:
+        model: a model source (:data:`~acpp_drake.models.ModelSource`) or a finalized plant.
+        frame: the task frame's name (None: :func:`tip_body`).
+        q: the posture (None: :func:`working_posture`).
+        most: the largest number of rows (None: the number of velocities).
+
+    Returns:
+        the rows, increasing.
+
+    Raises:
+        ValueError: if fewer than 2 rows move.
+    """
     plant = _plant(model)
     frame = tip_body(plant) if frame is None else frame
     q = working_posture(plant) if q is None else q
@@ -121,7 +175,21 @@ def task_rows(model, frame: str | None = None, q=None, most: int | None = None) 
 
 def circle_through_tip(model, frame: str | None = None, rows=None, q=None) -> dict:
     """``dict(center, radius, axes)`` of a circle through the tip's position at ``q`` (default: the working
-    posture): ``x_d(0)`` is that position; ``axes`` is None in the plane (2 rows)."""
+    posture): ``x_d(0)`` is that position; ``axes`` is None in the plane (2 rows).
+
+    Args:
+        model: a model source (:data:`~acpp_drake.models.ModelSource`) or a finalized plant.
+        frame: the task frame's name (None: :func:`tip_body`).
+        rows: the task rows (None: :func:`task_rows`).
+        q: the posture (None: :func:`working_posture`).
+
+    Returns:
+        ``center`` [m] (a tuple), ``radius`` [m] and ``axes`` (two tuples, or None), for
+        :class:`~acpp_drake.trajectories.CircleTaskTrajectory`.
+
+    Raises:
+        ValueError: as :func:`task_rows`, when ``rows`` is None.
+    """
     plant = _plant(model)
     frame = tip_body(plant) if frame is None else frame
     q = working_posture(plant) if q is None else np.asarray(q, dtype=float)
@@ -139,7 +207,15 @@ def circle_through_tip(model, frame: str | None = None, rows=None, q=None) -> di
 
 
 def nullspace_torque(model) -> dict:
-    """``dict(amplitudes, phases)`` of a null-space test torque: ``1e-3`` x the effort limits, ``0, pi/2, ...``."""
+    """``dict(amplitudes, phases)`` of a null-space test torque: ``1e-3`` x the effort limits, ``0, pi/2, ...``.
+
+    Args:
+        model: a model source (:data:`~acpp_drake.models.ModelSource`; not a plant: the limits are the file's).
+
+    Returns:
+        ``amplitudes`` [N m] and ``phases`` [rad], tuples with one entry per actuator, for
+        :class:`~acpp_drake.trajectories.SinusoidalTorque`.
+    """
     limits = models.effort_limits(model)
     return dict(amplitudes=tuple(float(x) for x in 1e-3 * limits), phases=tuple(0.0 if j == 0 else np.pi / 2 for j in range(limits.size)))
 
@@ -147,7 +223,24 @@ def nullspace_torque(model) -> dict:
 def complete_circle(model, frame: str, rows, q, center=None, radius=None, axes=None, keys=("center", "radius")) -> tuple:
     """``(center, radius, axes)``: the given ones, with :func:`circle_through_tip` filling a null ``center``
     (and a null ``radius`` or ``axes`` with it); a null ``radius`` with a given ``center`` raises ValueError
-    naming ``keys[1]``."""
+    naming ``keys[1]``.
+
+    Args:
+        model: a model source (:data:`~acpp_drake.models.ModelSource`) or a finalized plant.
+        frame: the task frame's name.
+        rows: the task rows (None: :func:`task_rows`).
+        q: the posture the circle goes through (None: :func:`working_posture`).
+        center: the circle's centre [m], or None (derived).
+        radius: its radius [m], or None (derived with a null ``center``).
+        axes: its plane's two orthonormal vectors, or None.
+        keys: the config keys of ``center`` and ``radius``, for the error message.
+
+    Returns:
+        ``(center, radius, axes)``.
+
+    Raises:
+        ValueError: if ``radius`` is None while ``center`` is given, or as :func:`circle_through_tip`.
+    """
     if center is None:
         circle = circle_through_tip(model, frame, rows, q)
         center = list(circle["center"])

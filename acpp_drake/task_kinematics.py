@@ -30,6 +30,15 @@ def generalized_cross_product(J: np.ndarray) -> np.ndarray:
 
     ``nv_i = (-1)^i det(J without column i)``, i.e. ``det([x^T; J]) = x . nv`` for every ``x``; hence
     ``J nv = 0`` and, by Cauchy-Binet, ``|nv|^2 = det(J J^T)``. For ``m = 2`` it is ``J[0] x J[1]``.
+
+    Args:
+        J: an ``(m, m + 1)`` matrix (a task Jacobian with one degree of redundancy).
+
+    Returns:
+        ``nv``, ``(m + 1,)``.
+
+    Raises:
+        ValueError: if ``J`` is not of shape ``(m, m + 1)``.
     """
     J = np.asarray(J, dtype=float)
     if J.ndim != 2 or J.shape[1] != J.shape[0] + 1:
@@ -54,7 +63,14 @@ def _cross_columns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def determinant(A: np.ndarray) -> float:
-    """``det(A)``, written out for the 1x1 and 2x2 matrices of planar tasks (numpy is slow on those)."""
+    """``det(A)``, written out for the 1x1 and 2x2 matrices of planar tasks (numpy is slow on those).
+
+    Args:
+        A: a square numpy array.
+
+    Returns:
+        the determinant.
+    """
     if A.shape == (1, 1):
         return float(A[0, 0])
     if A.shape == (2, 2):
@@ -63,7 +79,17 @@ def determinant(A: np.ndarray) -> float:
 
 
 def adjugate(A: np.ndarray) -> np.ndarray:
-    """The adjugate (transposed cofactor matrix) of a square matrix, defined also when it is singular."""
+    """The adjugate (transposed cofactor matrix) of a square matrix, defined also when it is singular.
+
+    Args:
+        A: a non-empty ``(m, m)`` matrix.
+
+    Returns:
+        ``adj(A)``, ``(m, m)`` (``A adj(A) = det(A) I``).
+
+    Raises:
+        ValueError: if ``A`` is not a non-empty square matrix.
+    """
     A = np.asarray(A, dtype=float)
     if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
         raise ValueError(f"A: expected a non-empty square matrix, got shape {A.shape}")
@@ -99,6 +125,19 @@ class TaskKinematics:
 
     ``x`` (eq 2's ``F(q)``), ``J = dx/dq`` (``m x n``, with respect to ``v``) and ``Jdot v`` (eq 3) are
     evaluated at whatever state the given context holds; the caller sets the state once per step.
+
+    Args:
+        plant: a finalized MultibodyPlant with as many positions as velocities.
+        frame: the task frame F: its name or the Frame itself (of ``plant``).
+        task_rows: the world coordinates of F's origin that form ``x`` (distinct, among 0, 1, 2).
+
+    Raises:
+        TypeError: if ``plant`` is not a MultibodyPlant, ``frame`` neither a name nor a Frame, or ``task_rows``
+            not a sequence of integers.
+        ValueError: if the plant is not finalized or has more positions than velocities, the frame is unknown
+            or not of this plant, its path from the world passes a joint other than revolute, prismatic or
+            weld, ``task_rows`` is empty, repeated or out of range, or the task Jacobian is rank deficient at
+            every probed configuration.
     """
 
     def __init__(self, plant: MultibodyPlant, frame: str | Frame, task_rows: Sequence[int]):
@@ -166,12 +205,26 @@ class TaskKinematics:
         return rows
 
     def position(self, context) -> np.ndarray:
-        """``x = S p_WF`` [m]."""
+        """``x = S p_WF`` [m].
+
+        Args:
+            context: a context of the plant, holding the positions.
+
+        Returns:
+            ``x``, ``(m,)`` [m].
+        """
         p_WF = self.plant.CalcPointsPositions(context, self.frame, self._origin, self._world)
         return p_WF[self._rows, 0]
 
     def jacobian(self, context) -> np.ndarray:
-        """``J`` (``m x n``): ``xdot = J v`` (eq 2)."""
+        """``J`` (``m x n``): ``xdot = J v`` (eq 2).
+
+        Args:
+            context: a context of the plant, holding the positions.
+
+        Returns:
+            ``J``, ``(m, n)``.
+        """
         Jv = self.plant.CalcJacobianTranslationalVelocity(
             context, JacobianWrtVariable.kV, self.frame, self._origin, self._world, self._world
         )
@@ -191,6 +244,13 @@ class TaskKinematics:
         = omega_j x (p - o_j) + S_j``, and the Jacobi identity) and ``d/dt z_j = omega_j x z_j`` for a
         prismatic one (``z_j = 0`` in the angular rows). Joints off the path have zero columns. The context's
         velocities are not read (``v`` is given), so a caller may pass any ``v``.
+
+        Args:
+            context: a context of the plant, holding the positions.
+            v: the generalized velocities, ``(n,)``.
+
+        Returns:
+            ``(J, Jdot)``, each ``(m, n)``.
         """
         Js = self.plant.CalcJacobianSpatialVelocity(
             context, JacobianWrtVariable.kV, self.frame, self._origin, self._world, self._world
@@ -205,7 +265,14 @@ class TaskKinematics:
         return Js[3:][self._rows], Jdot[self._rows]
 
     def bias_acceleration(self, context) -> np.ndarray:
-        """``Jdot v`` (``m``): ``xddot = J vdot + Jdot v`` (eq 3)."""
+        """``Jdot v`` (``m``): ``xddot = J vdot + Jdot v`` (eq 3).
+
+        Args:
+            context: a context of the plant, holding the positions and velocities.
+
+        Returns:
+            ``Jdot v``, ``(m,)`` [m/s^2].
+        """
         a = self.plant.CalcBiasTranslationalAcceleration(
             context, JacobianWrtVariable.kV, self.frame, self._origin, self._world, self._world
         )

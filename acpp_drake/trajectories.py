@@ -39,7 +39,20 @@ class ReusableSource(Diagram):
 
 
 def as_joint_trajectory(desired, num_positions: int) -> Trajectory:
-    """A Drake ``Trajectory`` of ``q_d(t)``: ``desired`` itself, or a constant one for a set-point vector."""
+    """A Drake ``Trajectory`` of ``q_d(t)``: ``desired`` itself, or a constant one for a set-point vector.
+
+    Args:
+        desired: a Drake ``Trajectory`` (``num_positions x 1``) or a set-point (a vector, or a scalar for
+            every joint).
+        num_positions: the size of ``q``.
+
+    Returns:
+        ``desired``, or a constant ``PiecewisePolynomial`` at the set-point.
+
+    Raises:
+        ValueError: for a trajectory of the wrong shape, a set-point of the wrong length or a non-finite entry.
+        TypeError: for a set-point that is not numeric.
+    """
     if isinstance(desired, Trajectory):
         if desired.rows() != num_positions or desired.cols() != 1:
             raise ValueError(
@@ -92,8 +105,15 @@ class SinusoidalJointTrajectory(ReusableSource):
         - desired_acceleration
 
     Args:
-        center: ``c`` (``n``). amplitudes: ``A`` (``n x K``). angular_frequencies: ``w`` (``K``, > 0, shared by
-            the joints, or ``n x K``). phases: ``p`` (``n x K``).
+        center: ``c`` [rad] (``n``).
+        amplitudes: ``A`` [rad] (``n x K``).
+        angular_frequencies: ``w`` [rad/s] (``K``, > 0, shared by the joints, or ``n x K``).
+        phases: ``p`` [rad] (``n x K``).
+
+    Raises:
+        ValueError: for an amplitude array whose size is not a multiple of ``n``, a frequency that is not > 0,
+            the wrong number of frequencies or phases, or a non-finite entry.
+        TypeError: for an argument that is not numeric.
 
     Every ``q_d,j`` stays within ``c_j +- sum_k |A_jk|`` (:attr:`reach`).
     """
@@ -147,6 +167,19 @@ class CircleTaskTrajectory(ReusableSource):
         - desired_task_trajectory
 
     The output is ``[x_d; xdot_d; xddot_d]`` (``3 d`` entries, ``d`` the size of ``c``).
+
+    Args:
+        center: ``c`` [m] (2 or 3 coordinates).
+        radius: ``r`` [m] (> 0).
+        angular_frequency: ``w`` [rad/s] (> 0).
+        phase: ``p`` [rad].
+        axes: ``(u, v)``, two orthonormal vectors of ``d`` coordinates (needed in space; None in the plane: the
+            coordinate axes).
+
+    Raises:
+        ValueError: for a centre of other than 2 or 3 coordinates, a radius or frequency not > 0, a circle in
+            space without ``axes``, or axes of the wrong shape or not orthonormal.
+        TypeError: for an argument that is not numeric.
     """
 
     def __init__(self, center=(0.0, 2.0), radius: float = 0.1, angular_frequency: float = 0.25, phase: float = 0.0, axes=None):
@@ -206,6 +239,15 @@ class SinusoidalTorque(ReusableSource):
         name: SinusoidalTorque
         output_ports:
         - nullspace_torque
+
+    Args:
+        amplitudes: ``a`` [N m], one per joint.
+        angular_frequencies: ``w`` [rad/s] (> 0; a scalar or one per joint).
+        phases: ``p`` [rad] (a scalar or one per joint).
+
+    Raises:
+        ValueError: for a frequency that is not > 0, a vector of the wrong length or a non-finite entry.
+        TypeError: for an argument that is not numeric.
     """
 
     def __init__(self, amplitudes, angular_frequencies, phases):

@@ -20,6 +20,15 @@ def acpp_euler_step(a_hat: np.ndarray, nu: np.ndarray, beta: float, period: floa
     the nominal one, so an estimate that starts above ``beta`` may end a step below it (Remark 3); the next
     step restores it to ``beta`` if its rate still points down, and otherwise lets it rise by its nominal
     rate, possibly over several samples. ``beta`` and ``period`` are assumed validated.
+
+    Args:
+        a_hat: the estimates ``a_hat[k]`` [kg m^2], ``(n,)``.
+        nu: the nominal rates ``nu_i`` [kg m^2 / s], ``(n,)``.
+        beta: the lower bound [kg m^2] (> 0).
+        period: the sampling period ``T`` [s].
+
+    Returns:
+        ``a_hat[k+1]``, a new ``(n,)`` array.
     """
     restore = (a_hat <= beta) & (nu <= 0.0)
     return np.where(restore, beta, a_hat + period * nu)
@@ -37,6 +46,15 @@ def box_euler_step(phi: np.ndarray, rate: np.ndarray, lower: np.ndarray, period:
     rate points out stay on the bound, every other component takes the nominal step. The box contains the
     true parameters when ``lower`` is below them, so the projection cannot increase the distance to them.
     An entry with ``lower = -inf`` takes the plain Euler step (the adaptive OSC steps all its estimates at once).
+
+    Args:
+        phi: the estimates at this sample.
+        rate: the nominal rates, the shape of ``phi``.
+        lower: the box's lower bounds (``-inf``: none), the shape of ``phi``.
+        period: the sampling period ``T`` [s].
+
+    Returns:
+        the estimates at the next sample, a new array.
     """
     return np.maximum(phi + period * rate, lower)
 
@@ -60,6 +78,18 @@ def natural_pseudo_inertia_step(P: np.ndarray, S: np.ndarray, step, max_step: fl
     estimate by more than a factor ``exp(max_step)`` in any direction (no overflow, no collapse to 0).
     ``P`` and ``S`` may be stacks ``(B, 4, 4)`` with ``step`` a scalar or one per body. Returns
     ``(P+, limited)`` (``limited`` a bool, or one per body).
+
+    Args:
+        P: the pseudo-inertia ``(4, 4)``, or a stack ``(B, 4, 4)``, positive definite.
+        S: the symmetric gradient matrix, the shape of ``P``.
+        step: ``gamma T``, a scalar or one per body.
+        max_step: the largest spectral radius of ``E`` [nepers].
+
+    Returns:
+        ``(P+, limited)``, see above.
+
+    Raises:
+        numpy.linalg.LinAlgError: if ``P`` is not numerically positive definite.
     """
     P_next, limited = _exponential_step(P, S, step, max_step)
     return 0.5 * (P_next + np.swapaxes(P_next, -1, -2)), limited
@@ -84,7 +114,22 @@ def natural_parameter_step(pi: np.ndarray, y: np.ndarray, step: np.ndarray, max_
     (``<S_b, V_k> = y_bk``), ``step`` ``(B,)`` = ``gamma_b T``. Returns ``(pi+, limited)``. ``compiled``: the
     same step per body in numba (:func:`acpp_drake.kernels.natural_steps`: 4x4 Cholesky, Jacobi eigen and
     exponential), equal to rounding; both raise ``numpy.linalg.LinAlgError`` for a ``P`` that is not
-    numerically positive definite."""
+    numerically positive definite.
+
+    Args:
+        pi: the bodies' parameters, ``(B, 10)``.
+        y: the gradients ``y_b``, ``(B, 10)``.
+        step: ``gamma_b T``, ``(B,)`` (or a scalar).
+        max_step: the largest geodesic step [nepers].
+        compiled: use the numba kernel (needs numba).
+
+    Returns:
+        ``(pi+, limited)``, the new parameters ``(B, 10)`` and per body whether ``max_step`` shortened its
+        step.
+
+    Raises:
+        numpy.linalg.LinAlgError: if a pseudo-inertia is not numerically positive definite.
+    """
     count = pi.shape[0]
     if compiled:
         steps = np.ascontiguousarray(np.broadcast_to(np.asarray(step, dtype=float), (count,)))
@@ -103,7 +148,18 @@ def natural_positive_step(a: np.ndarray, gradient: np.ndarray, step, max_step: f
     number): ``a+ = a exp(-gamma T a gradient)``, positive for every ``a > 0``; each exponent is limited to
     ``+-max_step`` (the step-size control of :func:`natural_pseudo_inertia_step`). ``step = gamma T``
     (scalar or per entry). Returns ``(a+, limited)`` with ``limited`` per entry. ``compiled``: the same in
-    numba (:func:`acpp_drake.kernels.positive_steps`)."""
+    numba (:func:`acpp_drake.kernels.positive_steps`).
+
+    Args:
+        a: the positive estimates, a 1-D array.
+        gradient: the gradients, the shape of ``a``.
+        step: ``gamma T``, a scalar or per entry.
+        max_step: the largest exponent [nepers].
+        compiled: use the numba kernel (needs numba).
+
+    Returns:
+        ``(a+, limited)``, two arrays the shape of ``a``.
+    """
     if compiled:
         out, limited = np.empty(a.size), np.empty(a.size, dtype=bool)
         steps = np.ascontiguousarray(np.broadcast_to(np.asarray(step, dtype=float), a.shape))
@@ -118,7 +174,14 @@ def log_det_metrics(P: np.ndarray) -> np.ndarray:
     """``(B, 10, 10)``: the Hessian of ``-log det P(pi)`` (the log-det metric) at pseudo-inertias ``P``
     ``(B, 4, 4)``, ``G_kl = tr(P^-1 V_k P^-1 V_l)`` for the unit pseudo-inertias ``V_k``. It is also the
     ``P``-weighted Frobenius inner product ``<L^-1 V_k L^-T, L^-1 V_l L^-T>`` (``P = L L^T``), the metric in
-    which :func:`project_pseudo_inertias` about the reference ``P`` is the Euclidean projection."""
+    which :func:`project_pseudo_inertias` about the reference ``P`` is the Euclidean projection.
+
+    Args:
+        P: the pseudo-inertias, ``(B, 4, 4)``, invertible.
+
+    Returns:
+        the metrics ``G``, ``(B, 10, 10)``.
+    """
     W = np.linalg.solve(np.asarray(P, dtype=float)[:, None], _BASIS[None])  # P^-1 V_k, (B, 10, 4, 4)
     return np.einsum("bkij,blji->bkl", W, W)
 
@@ -136,7 +199,17 @@ def project_pseudo_inertias(P: np.ndarray, reference_factor: np.ndarray, low: fl
     Pythagorean inequality): the natural law's Lyapunov function does not grow by the projection, as with
     ACPP's box (eqs 16-17) for the gradient law. It is also the Euclidean projection in the
     ``P_r``-weighted Frobenius metric (``|L_r^-1 (X - P) L_r^-T|_F``), and works on an indefinite ``P``.
-    Returns ``(projected P, projected)`` with ``projected`` one bool per body."""
+    Returns ``(projected P, projected)`` with ``projected`` one bool per body.
+
+    Args:
+        P: the pseudo-inertias, ``(B, 4, 4)``, symmetric.
+        reference_factor: the Cholesky factors ``L_r``, ``(B, 4, 4)``.
+        low: the lower factor of the set.
+        high: the upper factor of the set.
+
+    Returns:
+        ``(projected P, projected)``, see above (``P`` itself when no body is outside).
+    """
     R = np.linalg.solve(reference_factor, np.linalg.solve(reference_factor, P).swapaxes(-1, -2))  # L_r^-1 P L_r^-T (P symmetric)
     mu, V = np.linalg.eigh(0.5 * (R + R.swapaxes(-1, -2)))
     projected = (mu[:, 0] < low) | (mu[:, -1] > high)

@@ -26,7 +26,19 @@ def _as_float_array(value, name: str) -> np.ndarray:
 
 
 def positive_scalar(value, name: str) -> float:
-    """Returns ``value`` as a float after checking that it is a finite number > 0."""
+    """Returns ``value`` as a float after checking that it is a finite number > 0.
+
+    Args:
+        value: the number to check.
+        name: the parameter's name, the start of the error message.
+
+    Returns:
+        ``value`` as a float.
+
+    Raises:
+        TypeError: if ``value`` is not a real number (a bool is not).
+        ValueError: if ``value`` is not finite or not > 0.
+    """
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name}: expected a real number, got {type(value).__name__}")
     value = float(value)
@@ -36,7 +48,19 @@ def positive_scalar(value, name: str) -> float:
 
 
 def nonnegative_scalar(value, name: str) -> float:
-    """Returns ``value`` as a float after checking that it is a finite number >= 0."""
+    """Returns ``value`` as a float after checking that it is a finite number >= 0.
+
+    Args:
+        value: the number to check.
+        name: the parameter's name, the start of the error message.
+
+    Returns:
+        ``value`` as a float.
+
+    Raises:
+        TypeError: if ``value`` is not a real number (a bool is not).
+        ValueError: if ``value`` is not finite or is negative.
+    """
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name}: expected a real number, got {type(value).__name__}")
     value = float(value)
@@ -46,7 +70,20 @@ def nonnegative_scalar(value, name: str) -> float:
 
 
 def vector(value, size: int, name: str) -> np.ndarray:
-    """Returns ``value`` as a finite float vector of length ``size`` (a scalar is broadcast)."""
+    """Returns ``value`` as a finite float vector of length ``size`` (a scalar is broadcast).
+
+    Args:
+        value: a number or an array-like of numbers.
+        size: the expected length.
+        name: the parameter's name, the start of the error message.
+
+    Returns:
+        a new float array of shape ``(size,)``.
+
+    Raises:
+        TypeError: if ``value`` is None, a string or not convertible to floats.
+        ValueError: if an entry is not finite, or ``value`` is neither a scalar nor of shape ``(size,)``.
+    """
     array = _as_float_array(value, name)
     if array.ndim == 0:
         return np.full(size, float(array))
@@ -56,7 +93,20 @@ def vector(value, size: int, name: str) -> np.ndarray:
 
 
 def positive_vector(value, size: int, name: str) -> np.ndarray:
-    """Like :func:`vector`, and every entry must be > 0."""
+    """Like :func:`vector`, and every entry must be > 0.
+
+    Args:
+        value: a number or an array-like of numbers.
+        size: the expected length.
+        name: the parameter's name, the start of the error message.
+
+    Returns:
+        a new float array of shape ``(size,)``.
+
+    Raises:
+        TypeError: as :func:`vector`.
+        ValueError: as :func:`vector`, or if an entry is not > 0.
+    """
     array = vector(value, size, name)
     if np.any(array <= 0.0):
         raise ValueError(f"{name}: every entry must be > 0, got {array.tolist()}")
@@ -68,6 +118,19 @@ def gain_matrix(value, size: int, name: str) -> np.ndarray:
 
     Accepts a positive scalar (times the identity), a vector of positive diagonal entries, or a full
     matrix, which must be symmetric (to 1e-12 relative) and positive definite.
+
+    Args:
+        value: a scalar, a vector of length ``size`` or a ``(size, size)`` matrix.
+        size: the matrix's dimension.
+        name: the parameter's name, the start of the error message.
+
+    Returns:
+        a new ``(size, size)`` float array.
+
+    Raises:
+        TypeError: if ``value`` is not a number or an array of numbers.
+        ValueError: if an entry is not finite or not > 0 (scalar, vector), the shape is wrong, or the
+            matrix is not symmetric or not positive definite.
     """
     array = _as_float_array(value, name)
     if array.ndim < 2:
@@ -84,7 +147,20 @@ def gain_matrix(value, size: int, name: str) -> np.ndarray:
 
 
 def finalized_plant(plant, name: str = "plant") -> MultibodyPlant:
-    """Checks that ``plant`` is a finalized MultibodyPlant with q and v of equal, non-zero size."""
+    """Checks that ``plant`` is a finalized MultibodyPlant with q and v of equal, non-zero size.
+
+    Args:
+        plant: the plant to check.
+        name: the parameter's name, the start of the error message.
+
+    Returns:
+        ``plant`` itself.
+
+    Raises:
+        TypeError: if ``plant`` is not a MultibodyPlant.
+        ValueError: if it is not finalized, has fewer or more positions than velocities (a quaternion
+            floating base), or has no degrees of freedom.
+    """
     if not isinstance(plant, MultibodyPlant):
         raise TypeError(f"{name}: expected a pydrake MultibodyPlant, got {type(plant).__name__}")
     if not plant.is_finalized():
@@ -101,6 +177,18 @@ def fully_actuated_plant(plant, name: str = "plant") -> np.ndarray:
 
     Returns the transpose of the actuation matrix B (a permutation), which maps generalized forces to
     the plant's actuation vector.
+
+    Args:
+        plant: the plant to check.
+        name: the parameter's name, the start of the error message.
+
+    Returns:
+        ``B^T``, ``(n, n)`` with ``n`` the number of velocities.
+
+    Raises:
+        TypeError: as :func:`finalized_plant`.
+        ValueError: as :func:`finalized_plant`, or if the actuation matrix is not a permutation (not one
+            actuator per velocity).
     """
     n = finalized_plant(plant, name).num_velocities()
     actuation_matrix = plant.MakeActuationMatrix()

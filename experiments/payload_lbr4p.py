@@ -171,30 +171,10 @@ def prepare(argv=None):
     return config, arguments.out, specs, motion, payload
 
 
-def stacked_regressor(config, motion, step: float = 0.25) -> np.ndarray:
-    """``Y(q_d, qdot_d, qdot_d, qddot_d)`` with the rotor columns ``diag(qddot_d)``, stacked every ``step``
-    seconds along the desired motion (what the trajectory excites; 77 columns on the LBR4+)."""
-    regressor = inertial.InertialRegressor(models.make_control_plant(config.model))
-    source = SinusoidalJointTrajectory(np.array(config.center), motion["amplitudes"], motion["frequencies"], motion["phases"])
-    rows = []
-    for t in np.arange(0.0, config.duration, step):
-        q, v, a = desired_at(source, t)
-        rows.append(np.hstack([regressor.regressor(q, v, v, a), np.diag(a)]))
-    return np.vstack(rows)
-
-
-def identifiability(W: np.ndarray, columns: np.ndarray, parameter: int) -> dict:
-    """Rank of the stacked regressor restricted to ``columns``, and whether ``parameter`` (an index into
-    ``columns``) is identifiable: its unit vector's distance from the row space (0: identifiable)."""
-    sub = W[:, columns]
-    _, sigma, Vt = np.linalg.svd(sub, full_matrices=False)
-    tolerance = sigma[0] * max(sub.shape) * np.finfo(float).eps
-    rank = int(np.count_nonzero(sigma > tolerance))
-    basis = Vt[:rank]
-    unit = np.zeros(len(columns))
-    unit[parameter] = 1.0
-    residual = float(np.linalg.norm(unit - basis.T @ (basis @ unit)))
-    return {"columns": int(len(columns)), "rank": rank, "payload_mass_unidentifiable_residual": residual}
+def mass_identifiability(W, columns, parameter: int) -> dict:
+    """:func:`acpp_drake.inertial.identifiability` of link 7's mass (its residual under this report's name)."""
+    entry = inertial.identifiability(W, columns, parameter)
+    return {"columns": entry["columns"], "rank": entry["rank"], "payload_mass_unidentifiable_residual": entry["residual"]}
 
 
 def run_metrics(config, spec, logs, regressor, nominal, body: str) -> dict:
@@ -254,7 +234,8 @@ def execute(prepared) -> None:
     regressor = inertial.InertialRegressor(models.make_control_plant(config.model))
     nominal = regressor.parameters()
     payload_parameters = inertial.parameters_from_spatial_inertia(payload.spatial_inertia())
-    W = stacked_regressor(config, motion)
+    source = SinusoidalJointTrajectory(np.array(config.center), motion["amplitudes"], motion["frequencies"], motion["phases"])
+    W = inertial.stacked_regressor(regressor, [desired_at(source, t) for t in np.arange(0.0, config.duration, 0.25)])  # every 0.25 s
     b, columns = 10 * regressor.body_names().index(payload.body), regressor.num_parameters
     link7 = np.concatenate([np.arange(b, b + 10), np.arange(columns, W.shape[1])])
     results = {
@@ -272,8 +253,8 @@ def execute(prepared) -> None:
             "frequencies": [[float(x) for x in row] for row in motion["frequencies"]],
         },
         "identifiability": {
-            "all_bodies_and_rotors": identifiability(W, np.arange(W.shape[1]), b),
-            "link7_and_rotors": identifiability(W, link7, 0),
+            "all_bodies_and_rotors": mass_identifiability(W, np.arange(W.shape[1]), b),
+            "link7_and_rotors": mass_identifiability(W, link7, 0),
             "regressor_samples": int(W.shape[0] // len(config.center)),
         },
         "runs": {},

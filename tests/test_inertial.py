@@ -3,7 +3,7 @@ parameter, and the planar arm's Lagrangian written out by hand; pseudo-inertias 
 
 import numpy as np
 import pytest
-from pydrake.multibody.tree import SpatialInertia, UnitInertia
+from pydrake.multibody.tree import MultibodyForces, SpatialInertia, UnitInertia
 
 from acpp_drake import inertial, models, update_rules
 from acpp_drake.dynamics import RigidBodyTerms
@@ -260,3 +260,32 @@ def test_the_projection_lands_in_the_bounds_leaves_inside_points_alone_and_is_th
             assert log_det_divergence(candidate, P[k]) >= best - 1e-9
             # and the generalized Pythagorean inequality: the set's points get no farther by the projection
             assert log_det_divergence(candidate, X[k]) <= log_det_divergence(candidate, P[k]) + 1e-9
+
+
+def test_the_stacked_regressor_times_the_parameters_is_drakes_inverse_dynamics():
+    plant = models.make_control_plant("lbr4p")
+    regressor = InertialRegressor(plant)
+    rng = np.random.default_rng(4)
+    states = [tuple(rng.uniform(-1, 1, (3, 7))) for _ in range(3)]
+    rotors = rng.uniform(0.1, 2.0, 7)
+    W = inertial.stacked_regressor(regressor, states)
+    assert W.shape == (21, regressor.parameters().size + 7)
+    context = plant.CreateDefaultContext()
+    expected = []
+    for q, v, a in states:
+        plant.SetPositions(context, q)
+        plant.SetVelocities(context, v)
+        forces = MultibodyForces(plant)
+        plant.CalcForceElementsContribution(context, forces)
+        expected.append(plant.CalcInverseDynamics(context, a, forces) + rotors * a)
+    np.testing.assert_allclose(W @ np.hstack([regressor.parameters(), rotors]), np.hstack(expected), rtol=1e-10, atol=1e-9)
+    assert inertial.stacked_regressor(regressor, states, rotor_columns=False).shape == (21, regressor.parameters().size)
+
+
+def test_identifiability_is_the_distance_from_the_row_space():
+    W = np.array([[1.0, 1.0, 0.0], [2.0, 2.0, 3.0], [0.0, 0.0, 1.0]])  # columns 0 and 1 always move together
+    lumped = inertial.identifiability(W, [0, 1, 2], 0)
+    assert lumped["rank"] == 2 and lumped["columns"] == 3 and lumped["residual"] == pytest.approx(np.sqrt(0.5))
+    assert inertial.identifiability(W, [0, 1, 2], 2)["residual"] == pytest.approx(0.0, abs=1e-12)
+    assert inertial.identifiability(W, [0, 2], 0) == {"columns": 2, "rank": 2, "residual": pytest.approx(0.0, abs=1e-12)}
+

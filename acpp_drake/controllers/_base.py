@@ -46,6 +46,16 @@ class SampledController(LeafSystem):
     reads as zeros) and ``tau`` in generalized forces; it is mapped to the plant's actuator order here.
     Stacking costs one copy and buys one finiteness check for all ports and, for the laws that are linear
     in their inputs, one matrix product for every linear quantity of the law.
+
+    Args:
+        control_plant: the model the law computes with: a finalized, fully actuated MultibodyPlant (kept
+            alive by the controller).
+        period: the sampling period ``T`` [s].
+
+    Raises:
+        TypeError: if ``control_plant`` is not a MultibodyPlant or ``period`` not a real number.
+        ValueError: if ``control_plant`` is not finalized, not fully actuated (one actuator per velocity) or
+            has more positions than velocities, or ``period`` is not > 0.
     """
 
     def __init__(self, control_plant: MultibodyPlant, period: float):
@@ -157,6 +167,13 @@ class JointSpaceController(SampledController):
 
     Subclasses implement ``_control(context, u) -> (tau, [next group values])`` with the stacked inputs
     ``u = [q; v; q_d; v_d; qddot_d]`` (``5 n``); :meth:`_input_map` builds the matrices that act on it.
+
+    Args:
+        control_plant, period: as :class:`SampledController`.
+
+    Raises:
+        TypeError: as :class:`SampledController`.
+        ValueError: as :class:`SampledController`.
     """
 
     def __init__(self, control_plant: MultibodyPlant, period: float):

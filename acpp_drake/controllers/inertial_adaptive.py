@@ -111,7 +111,8 @@ class InertialParameterAdaptiveController(JointSpaceController):
     Args:
         control_plant: finalized, fully actuated model; it supplies the kinematics, the values of the bodies
             that are not adapted and the default initial estimates of those that are.
-        kp, kv: ``K_p``, ``K_v`` (positive scalar, diagonal, or SPD matrix). alpha: ``alpha`` > 0.
+        kp, kv: ``K_p``, ``K_v`` (positive scalar, diagonal, or SPD matrix).
+        alpha: ``alpha`` > 0 [1/s].
         period: sampling period ``T`` [s].
         bodies: ``"all"`` (every body a joint moves and that has mass: massless ones are skipped with a
             notice), a sequence of body names, or ``()`` (none: with
@@ -122,8 +123,9 @@ class InertialParameterAdaptiveController(JointSpaceController):
         initial_parameters: the adapted bodies' initial ``pi_hat`` (``10 x`` adapted bodies); default the
             control plant's. Natural: every body's pseudo-inertia must be positive definite.
         adapt_rotor_inertia: adapt ``a_hat`` (else it is held at ``initial_rotor_inertia``).
-        rotor_gain: ``L_m`` (scalar or per joint). initial_rotor_inertia: ``a_hat[0]`` [kg m^2] (> 0 for the
-            natural rule, >= 0 otherwise).
+        rotor_gain: ``L_m`` (scalar or per joint).
+        initial_rotor_inertia: ``a_hat[0]`` [kg m^2], scalar or per joint (> 0 for the natural rule, >= 0
+            otherwise).
         max_step: the natural rule's largest step per sample (> 0) [nepers].
         max_rate: the same limit per second instead (> 0) [nepers/s]: ``max_step = max_rate T``, so that the
             trust region allows the same change per second at every period; it replaces ``max_step``.
@@ -137,6 +139,13 @@ class InertialParameterAdaptiveController(JointSpaceController):
         rotor_bounds: ``(low, high)`` [kg m^2] of the rotor estimates (``0 < low <= a_hat[0] <= high``), or None.
         backend: the regressor's (:class:`~acpp_drake.inertial.InertialRegressor`): ``"auto"`` (compiled where
             it applies), ``"drake"`` or ``"numba"``; the same numbers to rounding.
+
+    Raises:
+        TypeError: for a plant that is not a MultibodyPlant, a gain or estimate that is not numeric, a flag that
+            is not a bool, or ``bodies`` neither ``"all"`` nor a sequence.
+        ValueError: for a plant that is not finalized or not fully actuated, a gain that is not positive (or a
+            matrix not symmetric positive definite), a vector of the wrong length, an unknown rule, metric,
+            backend or body name, or initial estimates, bounds or a ``lower_fraction`` the checks above reject.
     """
 
     def __init__(
@@ -228,6 +237,22 @@ class SlotineLiAdaptation:
     :func:`~acpp_drake.update_rules.acpp_euler_step`); ``adapt=False`` holds every estimate (a frozen law), and
     ``adaptation_start`` holds them at every sample before that time [s] (a start after the start-up
     transient: the Lyapunov argument holds from then on, with ``V`` at that time).
+
+    Args:
+        system: the controller that owns the state groups (its control plant and period are read).
+        bodies, rule, parameter_gain, initial_parameters, adapt_rotor_inertia, rotor_gain, initial_rotor_inertia:
+            as :class:`InertialParameterAdaptiveController`.
+        max_step, max_rate, upper_parameters, lower_fraction, rotor_bounds, metric, backend: likewise.
+        rotor_beta: the lower bound [kg m^2] of the ACPP projection of the rotor estimates (gradient rule, with
+            ``adapt_rotor_inertia``; not with ``rotor_bounds``), or None (none).
+        adapt: False holds every estimate at its initial value.
+        adaptation_start: the time [s] before which the estimates are held (>= 0).
+
+    Raises:
+        TypeError: as :class:`InertialParameterAdaptiveController`.
+        ValueError: as :class:`InertialParameterAdaptiveController`, and for a ``rotor_beta`` not > 0, above an
+            initial rotor estimate, or given with the natural rule or without ``adapt_rotor_inertia``, or a
+            negative ``adaptation_start``.
     """
 
     def __init__(
@@ -396,7 +421,23 @@ class SlotineLiAdaptation:
 
     def evaluate(self, context, x, qdot_r, qddot_r, s):
         """``(Y(x, qdot_r, qddot_r) pi_hat + diag(qddot_r) a_hat, [next pi_hat, next a_hat, [limited]])`` at
-        the state ``x = [q; v]`` and the sliding variable ``s = v - qdot_r`` (none of them is modified)."""
+        the state ``x = [q; v]`` and the sliding variable ``s = v - qdot_r`` (none of them is modified).
+
+        Args:
+            context: the owning system's context (its estimates and time are read).
+            x: the state ``[q; v]``, ``(2 n,)``.
+            qdot_r: the reference velocity, ``(n,)``.
+            qddot_r: the reference acceleration, ``(n,)``.
+            s: the sliding variable, ``(n,)``.
+
+        Returns:
+            ``(tau, next_values)``, the model term in generalized forces ``(n,)`` and the next value of each of
+            the three state groups.
+
+        Raises:
+            RuntimeError: if an estimate becomes non-finite or exceeds :data:`DIVERGENCE_FACTOR` times its
+                model scale, or a pseudo-inertia is no longer numerically positive definite.
+        """
         T, n = self._period, self._n
         pi_hat = context.get_discrete_state(self._parameters).get_value()
         a_hat = context.get_discrete_state(self._rotor).get_value()

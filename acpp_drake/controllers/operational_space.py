@@ -80,10 +80,18 @@ class OperationalSpaceController(_OperationalSpaceController):
 
     Args:
         control_plant: the model (finalized, fully actuated, ``n = m + 1`` not required).
-        frame: name of the task frame; ``task_rows``: world coordinates of its origin that form ``x``.
+        frame: name of the task frame.
+        task_rows: world coordinates of its origin that form ``x`` (distinct, among 0, 1, 2).
         kz, knu: ``K_z``, ``K_nu`` (positive scalar, diagonal, or SPD matrix).
         period: sampling period ``T`` [s].
         singularity_tolerance: a sample with ``det(J J^T)`` below it raises ``RuntimeError``.
+
+    Raises:
+        TypeError: for a plant that is not a MultibodyPlant, a frame that is not a name, ``task_rows`` that are
+            not integers, or a gain that is not numeric.
+        ValueError: for a plant that is not finalized or not fully actuated, an unknown frame, bad task rows
+            (see :class:`~acpp_drake.task_kinematics.TaskKinematics`), a gain that is not positive definite or
+            of the wrong size, or a period or tolerance not > 0.
     """
 
     def __init__(
@@ -168,11 +176,14 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
             values in this plant are not used.
         frame, task_rows: the task point and the world coordinates that form ``x`` (``m = n - 1``).
         kz, knu: ``K_z``, ``K_nu`` (positive scalar, diagonal, or SPD matrix).
-        gamma: ``gamma`` > 0 of (41). gamma_d, gamma_n, gamma_g: diagonals of ``Gamma_d``, ``Gamma_n``,
-            ``Gamma_g`` (positive scalar or vector).
+        gamma: ``gamma`` > 0 of (41).
+        gamma_d, gamma_n, gamma_g: diagonals of ``Gamma_d``, ``Gamma_n``, ``Gamma_g`` (positive scalar or
+            vector; ``gamma_g`` one per entry of ``phi_g``).
         epsilon: ``eps`` of (37), ``0 < eps < lambda_min(K_nu)`` (38).
-        initial_beta: ``beta_hat(0)`` > 0. initial_phi_d (>= phi_d_min), initial_phi_n, initial_phi_g: scalars
-            or vectors.
+        initial_beta: ``beta_hat(0)`` > 0.
+        initial_phi_d, initial_phi_n, initial_phi_g: the initial estimates (scalars or vectors;
+            ``initial_phi_d >= phi_d_min``). The ``"known"`` coefficient's entry of ``phi_d`` and ``phi_n`` is
+            set to 1 whatever is given.
         phi_d_min: the lower bound of the ``phi_d`` box (> 0, scalar or vector).
         period: sampling period ``T`` [s] (default 1 ms).
         adapt: False freezes every estimate at its initial value (the baseline of a non-adaptive law).
@@ -180,6 +191,12 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
         denominator_tolerance: a sample with ``d_hat = psi_d phi_d_hat`` below it raises ``RuntimeError``.
             ``d`` vanishes like ``det(J J^T)^2`` near a kinematic singularity and ``f_u`` grows like
             ``1 / d_hat``: this bounds the torque instead of letting it reach 1e9 N m near a singularity.
+
+    Raises:
+        TypeError: as :class:`OperationalSpaceController`, and for an ``adapt`` that is not a bool.
+        ValueError: as :class:`OperationalSpaceController`, and for an arm without exactly one degree of
+            redundancy, an ``epsilon`` not below ``lambda_min(K_nu)``, a gain, bound or ``initial_beta`` not
+            > 0, an estimate vector of the wrong length, or ``initial_phi_d`` below ``phi_d_min``.
     """
 
     def __init__(

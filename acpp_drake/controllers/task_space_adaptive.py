@@ -102,7 +102,8 @@ class TaskSpaceAdaptiveController(SampledController):
         control_plant: finalized, fully actuated model (``qdot = v``): kinematics, the values of the bodies
             that are not adapted and the default initial estimates of those that are.
         frame, task_rows: the task point (origin of ``frame``) and the world coordinates that form ``x``.
-        task_gain: ``Lambda`` (positive scalar, diagonal or SPD ``m x m``). kd: ``K`` (same, ``n x n``).
+        task_gain: ``Lambda`` [1/s] (positive scalar, diagonal or SPD ``m x m``).
+        kd: ``K`` [N m s / rad] (same, ``n x n``).
         period: sampling period ``T`` [s].
         rotor_beta: with ``rule="gradient"``, project the rotor estimates to ``>= rotor_beta`` (ACPP).
         adapt: False holds every estimate at its initial value (the frozen or the exact-model baseline).
@@ -115,11 +116,18 @@ class TaskSpaceAdaptiveController(SampledController):
         damping_threshold: manipulability below which the pseudo-inverse is damped (> singularity_tolerance).
         max_damping: ``lambda`` as ``w_J`` reaches 0 (> 0).
         singularity_tolerance: a sample with ``w_J`` below it raises ``RuntimeError``.
+        bodies, rule, parameter_gain, initial_parameters, adapt_rotor_inertia, rotor_gain, initial_rotor_inertia:
+            as for :class:`~acpp_drake.controllers.InertialParameterAdaptiveController`.
+        max_step, max_rate, upper_parameters, lower_fraction, rotor_bounds, metric, backend: likewise.
 
-    ``bodies``, ``rule``, ``parameter_gain``, ``initial_parameters``, ``adapt_rotor_inertia``, ``rotor_gain``,
-    ``initial_rotor_inertia``, ``max_step``, ``max_rate``, ``upper_parameters``, ``lower_fraction``,
-    ``rotor_bounds``, ``metric`` and ``backend`` are as for
-    :class:`~acpp_drake.controllers.InertialParameterAdaptiveController`.
+    Raises:
+        TypeError: for a plant that is not a MultibodyPlant, a frame, task rows, gain, estimate or flag of the
+            wrong kind, or ``joint_limits`` that is not a pair.
+        ValueError: for a plant that is not finalized, not fully actuated or with ``qdot != v``, more task
+            coordinates than joints, bad task rows or frame, a gain or tolerance that is not positive, a
+            ``damping_threshold`` not above ``singularity_tolerance``, an unknown null-space objective (or
+            ``nullspace_gain``/``joint_limits`` given with another one), infinite or empty joint limits for the
+            centring, or the checks of :class:`~acpp_drake.controllers.InertialParameterAdaptiveController`.
     """
 
     def __init__(
@@ -240,7 +248,22 @@ class TaskSpaceAdaptiveController(SampledController):
     def reference(self, q, v, trajectory, nullspace_reference=None) -> tuple[np.ndarray, np.ndarray, float]:
         """``(qdot_r, qddot_r, lambda)`` at the state ``(q, v)`` and ``[x_d; xdot_d; xddot_d]`` (class
         docstring); ``nullspace_reference`` ``[nu_0; nudot_0]`` with the ``"input"`` objective. Raises
-        ``RuntimeError`` past the singularity tolerance."""
+        ``RuntimeError`` past the singularity tolerance.
+
+        Args:
+            q: the positions [rad or m], ``(n,)``.
+            v: the velocities, ``(n,)``.
+            trajectory: ``[x_d; xdot_d; xddot_d]``, ``(3 m,)`` [m, m/s, m/s^2].
+            nullspace_reference: ``[nu_0; nudot_0]``, ``(2 n,)``; read only with the ``"input"`` objective.
+
+        Returns:
+            ``(qdot_r, qddot_r, lambda)``, two ``(n,)`` arrays and the pseudo-inverse's damping.
+
+        Raises:
+            TypeError: if an argument is not numeric (or ``nullspace_reference`` is None with ``"input"``).
+            ValueError: if an argument has the wrong length or a non-finite entry.
+            RuntimeError: if the manipulability is below ``singularity_tolerance``.
+        """
         n, m = self._n, self._m
         arguments = [validation.vector(q, n, "q"), validation.vector(v, n, "v"), validation.vector(trajectory, 3 * m, "trajectory")]
         if self._objective_name == "input":
