@@ -6,12 +6,17 @@ A real arm's programs import only the library: this module is what they share.
 """
 
 
+import contextlib
+import os
+import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
 from drake import lcmt_iiwa_command
 from pydrake.lcm import DrakeLcm, DrakeLcmInterface
+from pydrake.systems.analysis import Simulator
 
 from acpp_drake import cli, lcm, runs
 from acpp_drake.compiled import COMPILABLE, compile_controller
@@ -293,3 +298,118 @@ def timing(realtime_rate: float, wall_time: float, lateness: np.ndarray, interva
         "command_interval_error_ms": _ms(np.abs(intervals - period)),
         "commands_later_than_one_period": int(np.count_nonzero(lateness > period)),
     }
+
+
+def run_lcm_loop(config: LcmLoopConfig, compiled: bool, period: float, duration: float, realtime: bool) -> lcm.LcmRun:
+    """One run of the LCM loop of ``config``'s law and station in one Simulator, on a fresh ``memq://`` bus.
+
+    Args:
+        config: the LCM programs' config.
+        compiled: the law as Drake C++ systems (:mod:`acpp_drake.compiled`).
+        period: the law's sampling period [s].
+        duration: the simulated time [s].
+        realtime: pace the Simulator at real time.
+
+    Returns:
+        The run (:func:`acpp_drake.lcm.simulate_lcm_loop`).
+    """
+    loop = lcm.build_lcm_loop(make_law(config, compiled, period), np.array(config.q_d), station_options=station_options(config), **controller_options(config))
+    return lcm.simulate_lcm_loop(loop, np.array(config.q0), duration, accuracy=config.accuracy, target_realtime_rate=1.0 if realtime else None)
+
+
+def run_controller_alone(config: LcmLoopConfig, compiled: bool, period: float, duration: float, realtime: bool) -> dict:
+    """The LCM controller with no station: what the controller's process costs by itself.
+
+    On its ``memq://`` bus a scripted driver answers the commands with the status of the arm held at the target
+    ``q_d`` (at rest there the law computes everything it does in the loop, while its estimates stay put: held
+    at ``q0``, a full-parameter law's estimates would be driven open loop until its divergence guard stops it),
+    one every status period (as a driver reports every cycle).
+
+    Args:
+        config: the LCM programs' config.
+        compiled: the law as Drake C++ systems.
+        period: the law's sampling period [s].
+        duration: the simulated time [s].
+        realtime: pace the Simulator at real time.
+
+    Returns:
+        The commands' timing (:func:`timing`) and ``watchdog_trips``.
+    """
+    bus = DrakeLcm("memq://")
+    controller = lcm.build_lcm_controller(make_law(config, compiled, period), bus, np.array(config.q_d), **controller_options(config))
+    tap = lcm.LcmTap(bus, len(config.q0), config.status_channel, config.command_channel)
+    held, every, answered = np.concatenate([config.q_d, np.zeros(len(config.q_d))]), max(1, round(lcm.STATUS_PERIOD / period)), []
+
+    def driver(data: bytes) -> None:
+        answered.append(data)
+        if len(answered) % every == 0:
+            bus.Publish(config.status_channel, lcm.status_message(held[: len(config.q0)], held[len(config.q0):], len(answered) * period * 1e6))
+
+    bus.Subscribe(config.command_channel, driver)
+    bus.Publish(config.status_channel, lcm.status_message(held[: len(config.q0)], held[len(config.q0):], 0))
+    simulator = Simulator(controller)
+    if realtime:
+        simulator.set_target_realtime_rate(1.0)
+    with lcm.frozen_garbage() if realtime else contextlib.nullcontext():
+        start = time.perf_counter()
+        simulator.Initialize()
+        simulator.AdvanceTo(duration)
+        wall = time.perf_counter() - start
+    entry = timing(simulator.get_actual_realtime_rate(), wall, *lcm.command_timing(tap.messages[config.command_channel]), period)
+    return entry | {"watchdog_trips": int(controller.watchdog_report(simulator.get_context())["tripped"])}
+
+
+def busy_cpu_seconds() -> float | None:
+    """CPU seconds every process of this machine has used since boot (Linux's ``/proc/stat``).
+
+    Returns:
+        The seconds, or None where ``/proc/stat`` cannot be read.
+    """
+    try:
+        fields = [float(x) for x in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    except (OSError, ValueError):
+        return None
+    return (sum(fields[:8]) - fields[3] - fields[4]) / os.sysconf("SC_CLK_TCK")  # less idle and iowait
+
+
+def quietest(measure, config: LcmLoopConfig, label: str, program: str = "lcm_loop.py"):
+    """A paced measurement made on the machine's quietest moment among a few attempts.
+
+    ``measure()`` is made up to ``realtime_attempts`` times, until the machine's other processes used at most
+    ``quiet_cores`` meanwhile; the quietest attempt is kept (a loaded machine's pacing is not the loop's).
+
+    Args:
+        measure: the measurement (a paced run), called without arguments.
+        config: the LCM programs' config (``realtime_attempts``, ``quiet_cores``, ``realtime_duration``).
+        label: what is measured, for the line printed per attempt.
+        program: the program's name, the start of that line.
+
+    Returns:
+        ``(result, other processes' CPU [cores] or None, attempts)``.
+    """
+    attempts = []
+    while len(attempts) < config.realtime_attempts:
+        busy, own, wall = busy_cpu_seconds(), time.process_time(), time.perf_counter()
+        result = measure()
+        wall, own = time.perf_counter() - wall, time.process_time() - own
+        others = None if busy is None else max(0.0, (busy_cpu_seconds() - busy - own) / wall)
+        attempts.append((others, result))
+        print(f"{program}: real time, {label}, {config.realtime_duration:g} s: other processes "
+              f"{'?' if others is None else format(others, '.2f')} cores")  # fmt: skip
+        if others is None or others <= config.quiet_cores:
+            break
+    others, result = min(attempts, key=lambda attempt: attempt[0] or 0.0)
+    return result, others, len(attempts)
+
+
+def run_timing(run: lcm.LcmRun, period: float) -> dict:
+    """:func:`timing` of an LCM loop's run.
+
+    Args:
+        run: the run.
+        period: the law's sampling period [s].
+
+    Returns:
+        The timing entry.
+    """
+    return timing(run.realtime_rate, run.wall_time, run.command_lateness, run.command_intervals, period)

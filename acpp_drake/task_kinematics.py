@@ -277,3 +277,43 @@ class TaskKinematics:
             context, JacobianWrtVariable.kV, self.frame, self._origin, self._world, self._world
         )
         return a[self._rows, 0]
+
+
+def posture_reaching(kinematics: TaskKinematics, target, seed, nullspace_gain: float = 0.1, iterations: int = 100, tolerance: float = 1e-12) -> np.ndarray:
+    """A posture whose task point is ``target``, near ``seed``: Newton steps on the task with the seed as the
+    null-space target, ``q += J^+ (x_target - x(q)) + nullspace_gain (1 - J^+ J) (seed - q)``.
+
+    An undamped Gauss-Newton projection, deterministic to rounding (a reproduction's start posture must not
+    move with a solver's tolerances); for constraints (joint limits, collisions) use Drake's
+    ``InverseKinematics`` instead.
+
+    Args:
+        kinematics: the task point's kinematics.
+        target: the task point to reach, ``(m,)`` [m].
+        seed: the starting posture and the null-space target, ``(n,)`` [rad].
+        nullspace_gain: the pull towards ``seed`` in the null space per step, in [0, 1].
+        iterations: the most Newton steps.
+        tolerance: the task error at which to stop [m].
+
+    Returns:
+        The posture ``(n,)`` [rad].
+
+    Raises:
+        ValueError: no posture within ``tolerance`` after ``iterations`` steps (the target out of reach, or a
+            singular path from this seed).
+    """
+    plant = kinematics.plant
+    context = plant.CreateDefaultContext()
+    target = np.asarray(target, dtype=float)
+    seed = np.asarray(seed, dtype=float)
+    q = seed.copy()
+    for _ in range(iterations):
+        plant.SetPositions(context, q)
+        J = kinematics.jacobian(context)
+        error = target - kinematics.position(context)
+        if np.linalg.norm(error) < tolerance:
+            return q
+        Jp = np.linalg.pinv(J)
+        q = q + Jp @ error + nullspace_gain * (np.eye(len(q)) - Jp @ J) @ (seed - q)
+    raise ValueError(f"target: no posture reaches {target.tolist()} from this seed in {iterations} Newton steps")
+

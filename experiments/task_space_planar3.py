@@ -23,18 +23,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from acpp_drake import cli, models, runs, setups  # noqa: E402
-from acpp_drake.config import dump_config  # noqa: E402
-from acpp_drake.inertial import InertialRegressor, pseudo_inertias  # noqa: E402
-from acpp_drake.task_kinematics import TaskKinematics  # noqa: E402
-from acpp_drake.trajectories import CircleTaskTrajectory  # noqa: E402
-from acpp_drake.validation import positive_scalar, vector  # noqa: E402
+from acpp_drake import cli, models, runs, setups
+from acpp_drake.config import dump_config
+from acpp_drake.inertial import InertialRegressor, pseudo_inertias
+from acpp_drake.reports import task_space as task_space_report
+from acpp_drake.task_kinematics import TaskKinematics, posture_reaching
+from acpp_drake.trajectories import CircleTaskTrajectory
+from acpp_drake.validation import positive_scalar, vector
 
 PROGRAM = "task_space_planar3.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "task_space_planar3.yaml"
@@ -43,7 +40,7 @@ RUNS = (
     "slotine_li_natural", "slotine_li_gradient", "slotine_li_frozen", "slotine_li_exact", "task_space_acpp",
     "tee_yan", "khatib_exact", "khatib_wrong",
 )  # fmt: skip
-ADAPTIVE = ("slotine_li_natural", "slotine_li_gradient")
+ADAPTIVE = task_space_report.ADAPTIVE
 ARMS = {
     "planar3": dict(frame="planar3_tip", task_rows=(0, 1), bodies=("planar3_link_1", "planar3_link_2", "planar3_link_3")),
     "lbr4p": dict(frame="lbr4p_link_7", task_rows=(0, 1, 2), bodies=tuple(f"lbr4p_link_{i}" for i in range(1, 8))),
@@ -117,25 +114,16 @@ class TaskSpaceExperimentConfig:
 
 
 def start_posture(plant, arm: dict, config, trajectory: CircleTaskTrajectory) -> np.ndarray:
-    """The posture nearest ``q_seed`` (Newton steps on the task with the seed as the null-space target)
-    whose task point is ``start_offset`` outwards of ``x_d(0)``; ``arm`` is :func:`arm_setup`'s."""
+    """The posture nearest ``q_seed`` (:func:`acpp_drake.task_kinematics.posture_reaching`) whose task point is
+    ``start_offset`` outwards of ``x_d(0)``; ``arm`` is :func:`arm_setup`'s."""
     kinematics = TaskKinematics(plant, arm["frame"], arm["task_rows"])
-    context = plant.CreateDefaultContext()
-    m = kinematics.num_task
-    x_d0 = trajectory.GetOutputPort("desired_task_trajectory").Eval(trajectory.CreateDefaultContext())[:m]
+    x_d0 = trajectory.GetOutputPort("desired_task_trajectory").Eval(trajectory.CreateDefaultContext())[: kinematics.num_task]
     outwards = x_d0 - np.asarray(config.circle_center, dtype=float)
     target = x_d0 + config.start_offset * outwards / np.linalg.norm(outwards)
-    seed = np.asarray(config.q_seed, dtype=float)
-    q = seed.copy()
-    for _ in range(100):
-        plant.SetPositions(context, q)
-        J = kinematics.jacobian(context)
-        error = target - kinematics.position(context)
-        if np.linalg.norm(error) < 1e-12:
-            return q
-        Jp = np.linalg.pinv(J)
-        q = q + Jp @ error + 0.1 * (np.eye(len(q)) - Jp @ J) @ (seed - q)
-    raise ValueError(f"q_seed: no posture reaches {target.tolist()} (start_offset {config.start_offset:g} m off the circle) from this seed")
+    try:
+        return posture_reaching(kinematics, target, config.q_seed)
+    except ValueError:
+        raise ValueError(f"q_seed: no posture reaches {target.tolist()} (start_offset {config.start_offset:g} m off the circle) from this seed") from None
 
 
 def prepare(argv=None):
@@ -221,19 +209,6 @@ def prepare(argv=None):
     return config, out, specs
 
 
-def relative_model_error(regressor: InertialRegressor, bodies, true_pi, estimates, q) -> np.ndarray:
-    """``|M_hat(q) - M(q)|_F / |M(q)|_F`` per sample (links only: rotor inertias are not in ``pi``), with the
-    adapted ``bodies``' parameters from ``estimates`` and the others' at ``true_pi``."""
-    columns = np.concatenate([np.arange(10 * i, 10 * i + 10) for i, name in enumerate(regressor.body_names()) if name in bodies])
-    errors = []
-    for pi_hat, q_k in zip(estimates, q):
-        pi = true_pi.copy()
-        pi[columns] = pi_hat
-        M = regressor.mass_matrix(q_k, true_pi)
-        errors.append(np.linalg.norm(regressor.mass_matrix(q_k, pi) - M) / np.linalg.norm(M))
-    return np.array(errors)
-
-
 def execute(prepared) -> None:
     config, out, specs = prepared
     cli.prepare_output_folder(out)
@@ -269,7 +244,7 @@ def execute(prepared) -> None:
             smallest = np.linalg.eigvalsh(pseudo_inertias(estimates.reshape(-1, 10)))[:, 0].reshape(len(t), -1)
             entry["samples_physically_inconsistent"] = int(np.count_nonzero(smallest.min(axis=1) <= 0.0))
             entry["min_pseudo_inertia_eigenvalue"] = float(smallest.min())
-            saved[name]["model_error"] = relative_model_error(regressor, arm["bodies"], true_pi, saved[name]["inertial_parameter_estimate"], saved[name]["q"])
+            saved[name]["model_error"] = task_space_report.relative_model_error(regressor, arm["bodies"], true_pi, saved[name]["inertial_parameter_estimate"], saved[name]["q"])
             entry["relative_model_error_initial"] = float(saved[name]["model_error"][0])
             entry["relative_model_error_final"] = float(saved[name]["model_error"][-1])
             entry["limited_steps"] = int(run_logs["limited_steps"][-1])
@@ -290,138 +265,11 @@ def execute(prepared) -> None:
     for name, run_logs in saved.items():
         np.savez_compressed(out / "logs" / f"{name}.npz", **run_logs)
     true_masses = {body: true_pi[10 * regressor.body_names().index(body)] for body in arm["bodies"]}
-    figures(saved, names, m, config, out, true_masses, TaskKinematics(plant, arm["frame"], arm["task_rows"]))
+    task_space_report.figures(saved, names, m, config, out, true_masses, TaskKinematics(plant, arm["frame"], arm["task_rows"]))
     cli.write_json(results, out / "results.json")
     dump_config(config, out / "config.yaml")
-    (out / "REPORT.md").write_text(report(config, results, names), encoding="utf-8")
+    (out / "REPORT.md").write_text(task_space_report.report(config, results, names), encoding="utf-8")
     print(f"{PROGRAM}: wrote {out} in {time.perf_counter() - start:.1f} s")
-
-
-def figures(saved, names, m, config, out, true_masses, kinematics: TaskKinematics) -> None:
-    fig, ax = plt.subplots(figsize=(9, 5))
-    for name in names:
-        run = saved[name]
-        ax.semilogy(run["t"], np.maximum(np.linalg.norm(run["task_error"][:, :m], axis=1), 1e-12), label=name, lw=1)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("|x - x_d| [m]")
-    ax.set_title(f"Task error on the circle ({Path(config.model).stem}, r = {config.circle_radius:g} m, w = {config.circle_angular_frequency:g} rad/s)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
-    fig.tight_layout()
-    fig.savefig(out / "fig1_task_error.png", dpi=120)
-    plt.close(fig)
-
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
-    natural = saved["slotine_li_natural"]
-    for j in range(natural["q"].shape[1]):
-        axes[0].plot(natural["t"], natural["q"][:, j], label=f"q{j + 1}", lw=1)
-    axes[0].set_xlabel("t [s]")
-    axes[0].set_ylabel("q [rad]")
-    axes[0].set_title("slotine_li_natural: joint motion (task + null space)")
-    axes[0].legend(fontsize=8)
-    for name in [name for name in ("slotine_li_natural", "slotine_li_exact", "khatib_exact") if name in names]:
-        axes[1].plot(saved[name]["t"], np.maximum(null_speed(kinematics, saved[name]), 1e-12), label=name, lw=1)
-    axes[1].set_xlabel("t [s]")
-    axes[1].set_ylabel("|(I - J^+ J) qdot| [rad/s]")
-    axes[1].set_title("self-motion speed")
-    axes[1].set_yscale("log")
-    axes[1].legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "fig2_nullspace_motion.png", dpi=120)
-    plt.close(fig)
-
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
-    for name in ADAPTIVE:
-        axes[0].semilogy(saved[name]["t"], saved[name]["model_error"], label=name, lw=1)
-    axes[0].set_xlabel("t [s]")
-    axes[0].set_ylabel("|M_hat(q) - M(q)|_F / |M(q)|_F")
-    axes[0].set_title("estimated mass matrix along the run")
-    axes[0].legend(fontsize=8)
-    masses = natural["inertial_parameter_estimate"][:, ::10]
-    for b, ((body, mass), color) in enumerate(zip(true_masses.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"] * 2)):
-        axes[1].plot(natural["t"], masses[:, b], color=color, label=f"{body} mass", lw=1)
-        axes[1].axhline(mass, color=color, ls="--", lw=0.8)
-    axes[1].set_xlabel("t [s]")
-    axes[1].set_ylabel("m_hat [kg]")
-    axes[1].set_title("slotine_li_natural: link masses (dashed: true)")
-    axes[1].legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out / "fig3_estimates.png", dpi=120)
-    plt.close(fig)
-
-
-def null_speed(kinematics: TaskKinematics, run) -> np.ndarray:
-    """``|(I - J^+ J) qdot|`` at each of a run's saved samples (``J^+`` undamped)."""
-    plant = kinematics.plant
-    context = plant.CreateDefaultContext()
-    speeds = []
-    for q, v in zip(run["q"], run["v"]):
-        plant.SetPositions(context, q)
-        J = kinematics.jacobian(context)
-        speeds.append(np.linalg.norm(v - np.linalg.pinv(J) @ (J @ v)))
-    return np.array(speeds)
-
-
-def report(config, results, names) -> str:
-    """REPORT.md: the issue's bars with this run's numbers, and every law side by side."""
-    r = results["runs"]
-    natural, frozen = r["slotine_li_natural"], r["slotine_li_frozen"]
-    ratio = results["natural_over_frozen_rms"]
-    bar = 1e-3 if config.model == "planar3" else 2e-3
-    peak_ok = all(tau <= limit * (1 + 1e-12) for tau, limit in zip(natural["max_abs_torque_per_joint"], results["effort_limits"]))
-    saturated = sum(natural["saturated_samples"])
-
-    def verdict(ok):
-        return "met" if ok else "MISSED"
-
-    rows = [
-        f"| natural rms last 5 s >= 10x below frozen | {natural['rms_task_error_last_5s']:.3g} m vs {frozen['rms_task_error_last_5s']:.3g} m (ratio {ratio:.3g}) | {verdict(ratio <= 0.1)} |",
-        f"| natural rms last 5 s below {bar:g} m | {natural['rms_task_error_last_5s']:.3g} m | {verdict(natural['rms_task_error_last_5s'] < bar)} |",
-        f"| no physically inconsistent sample | {natural['samples_physically_inconsistent']} (min pseudo-inertia eigenvalue {natural['min_pseudo_inertia_eigenvalue']:.3g}) | {verdict(natural['samples_physically_inconsistent'] == 0)} |",
-        f"| peak torque within the effort limits | {', '.join(f'{v:.3g}' for v in natural['max_abs_torque_per_joint'])} N m vs {', '.join(f'{v:g}' for v in results['effort_limits'])}; {saturated} saturated actuator-samples | {verdict(peak_ok and saturated == 0)} |",
-    ]
-    table = ["| run | rms last 5 s [m] | max last 5 s [m] | peak torque [N m] | inconsistent samples | model error start -> end |", "|---|---|---|---|---|---|"]
-    for name in names:
-        e = r[name]
-        model = f"{e['relative_model_error_initial']:.3g} -> {e['relative_model_error_final']:.3g}" if "relative_model_error_final" in e else ""
-        inconsistent = "" if e["samples_physically_inconsistent"] is None else str(e["samples_physically_inconsistent"])
-        table.append(f"| {name} | {e['rms_task_error_last_5s']:.3g} | {e['max_task_error_last_5s']:.3g} | {e['max_abs_torque']:.3g} | {inconsistent} | {model} |")
-    tee_yan = (
-        f"`tee_yan`: K_z = {config.tee_yan_kz:g}, K_nu = {config.tee_yan_knu:g}, eps = {config.tee_yan_epsilon:g}, chosen so that its peak torque "
-        f"({r['tee_yan']['max_abs_torque']:.3g} N m) matches slotine_li_natural's ({natural['max_abs_torque']:.3g} N m); the AOSC paper's gains (2, 4, 1.6) "
-        f"command 50 times less; gamma = {config.tee_yan_gamma:g}, Gamma_d = {config.tee_yan_gamma_d:g}, Gamma_n = {config.tee_yan_gamma_n:g} are the paper's."
-        if "tee_yan" in r else "`tee_yan` is not run: Tee & Yan's law needs one degree of redundancy (n = m + 1)."
-    )
-    khatib = "Khatib's law has no null-space control: its self-motion is left undamped (fig 2)."
-    lines = [
-        f"# Task-space adaptive control report (generated by experiments/{PROGRAM})",
-        "",
-        f"Arm `{config.model}`, circle centre {tuple(config.circle_center)}, radius {config.circle_radius:g} m, angular frequency "
-        f"{config.circle_angular_frequency:g} rad/s, {config.duration:g} s at T = {config.period:g} s; start {config.start_offset:g} m off the circle "
-        f"(q0 = {', '.join(f'{v:.4f}' for v in results['q0'])}); every law's model has masses x{config.wrong_mass_scale:g} and inertias "
-        f"x{config.wrong_inertia_scale:g} (but `*_exact`); effort limits {'on' if config.effort_limits else 'off'}.",
-        "",
-        f"Slotine-Li gains: Lambda = {config.task_gain:g}, K = {config.kd:g}, natural gamma = {config.natural_gain:g} per body, gradient Gamma = "
-        f"{config.gradient_gain:g} per parameter, trust region {config.max_step:g} nepers per sample, null-space centring gain {config.nullspace_gain:g}. "
-        f"Khatib: K_z = {config.khatib_kz:g} (= Lambda, the same first-order task error dynamics), K_nu = {config.khatib_knu:g}. {khatib} {tee_yan}",
-        "",
-        "## Bars",
-        "",
-        "| bar | this run | verdict |",
-        "|---|---|---|",
-        *rows,
-        "",
-        "## Every law",
-        "",
-        *table,
-        "",
-        "Model error: `|M_hat(q) - M(q)|_F / |M(q)|_F` of the links along the run (the identifiable part of the "
-        "estimates; individual parameters need not converge).",
-        "",
-        *(f"Run `{name}` failed: {message}" for name, message in results["failed_runs"].items()),
-        "",
-    ]
-    return "\n".join(lines)
 
 
 def main(argv=None) -> None:

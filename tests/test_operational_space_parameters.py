@@ -484,3 +484,17 @@ def test_bad_input(planar3, planar3_regressors):
         parameters.robust_regressor(np.zeros(2), np.zeros(3), np.zeros(3))
     with pytest.raises(ValueError, match="m"):
         parameters.psi_B(np.zeros(3), 0)
+
+
+def test_posture_reaching_puts_the_task_point_on_the_target_and_refuses_an_unreachable_one(planar3):
+    kinematics = task_kinematics.TaskKinematics(planar3, "planar3_tip", (0, 1))
+    seed = np.array([0.3, 0.8, 0.6])
+    context = planar3.CreateDefaultContext()
+    planar3.SetPositions(context, seed)
+    target = kinematics.position(context) + np.array([0.05, -0.03])
+    q = task_kinematics.posture_reaching(kinematics, target, seed)
+    planar3.SetPositions(context, q)
+    np.testing.assert_allclose(kinematics.position(context), target, atol=1e-12)
+    assert np.linalg.norm(q - seed) < 0.5
+    with pytest.raises(ValueError, match="^target: no posture reaches"):
+        task_kinematics.posture_reaching(kinematics, np.array([10.0, 0.0]), seed)
