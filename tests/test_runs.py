@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from acpp_drake import runs
 from acpp_drake.runs import JointSpaceRun, RunStore, execute_all, run_key
 from runs_helpers import DiesOnce
 
@@ -126,3 +127,13 @@ def test_a_reducer_with_a_generator_expression_keys_the_same_in_every_process():
     ).format(root=str(Path(__file__).resolve().parent))
     names = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout for _ in range(2)}
     assert len(names) == 1 and "reduce_with_generator" in names.pop()
+
+
+def test_a_dask_address_is_checked_before_any_run():
+    assert runs.check_dask_address(None) is None
+    assert runs.check_dask_address("local:2") == "local:2" and runs.check_dask_address("tcp://10.0.0.1:8786") == "tcp://10.0.0.1:8786"
+    for bad in ("scheduler", "8786"):  # neither local:N nor host:port
+        with pytest.raises(ValueError, match="^--dask: expected a scheduler address"):
+            runs.check_dask_address(bad)
+    with runs.executor_for(None) as executor:
+        assert executor is None
