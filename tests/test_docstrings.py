@@ -128,3 +128,32 @@ def test_the_parser_reads_a_google_docstring():
     """
     assert documented_names(sections(doc)["Args"]) == {"first", "second", "third", "fourth"}
     assert set(sections(doc)) == {"Args", "Returns"}
+
+
+def _drawn_inputs(cls) -> dict[str, bool]:
+    """Each input port of the class docstring's ``pydrake_system`` block: is it marked ``(optional)``?"""
+    block = inspect.cleandoc(cls.__doc__).split(".. pydrake_system::", 1)[1]
+    ports = re.search(r"input_ports:\n((?:\s*- .*\n)+)", block + "\n")[1]
+    return {line.strip()[2:].split(" (")[0]: line.strip().endswith("(optional)") for line in ports.splitlines() if line.strip()}
+
+
+def _laws():
+    from acpp_drake import models
+    from acpp_drake.controllers import AdaptiveOperationalSpaceController, OperationalSpaceController, TaskSpaceAdaptiveController
+    from acpp_drake.runs import JointSpaceRun
+
+    yield from (JointSpaceRun(name=c, controller=c, q0=(0.0,) * 3, q_d=(0.1,) * 3, model="planar3", duration=1.0, period=0.01, kp=9.0, kv=6.0,
+                              initial_estimate=(0.1,) * 3).make_controller() for c in ("pd", "idfl", "acpp", "slotine_li_natural"))  # fmt: skip
+    planar3 = models.make_control_plant("planar3")
+    yield OperationalSpaceController(planar3, frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0)
+    yield AdaptiveOperationalSpaceController(planar3, frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0, gamma=0.5, gamma_d=0.1, gamma_n=0.8,
+                                             epsilon=1.6, initial_beta=0.01, initial_phi_d=0.5, phi_d_min=0.01)  # fmt: skip
+    yield TaskSpaceAdaptiveController(planar3, frame="planar3_tip", task_rows=(0, 1), task_gain=10.0, kd=50.0, period=1e-3, nullspace_objective="input")
+
+
+@pytest.mark.parametrize("law", list(_laws()), ids=lambda law: type(law).__name__ + "_" + law.get_name())
+def test_the_drawn_ports_are_the_systems_and_optional_ones_say_so(law):
+    """Each LeafSystem's ``pydrake_system`` block lists its input ports, those read as zero when unconnected
+    marked ``(optional)`` as Drake marks them."""
+    declared = {port.get_name(): default is not None for port, default in law._inputs}
+    assert _drawn_inputs(type(law)) == declared

@@ -61,7 +61,7 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
         input_ports:
         - estimated_state
         - desired_state
-        - desired_acceleration
+        - desired_acceleration (optional)
         output_ports:
         - actuation
         - actuator_inertia_estimate

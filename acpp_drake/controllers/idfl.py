@@ -21,7 +21,7 @@ class IDFLController(JointSpaceController):
         input_ports:
         - estimated_state
         - desired_state
-        - desired_acceleration
+        - desired_acceleration (optional)
         output_ports:
         - actuation
 

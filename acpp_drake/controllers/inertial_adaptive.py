@@ -95,7 +95,7 @@ class InertialParameterAdaptiveController(JointSpaceController):
         input_ports:
         - estimated_state
         - desired_state
-        - desired_acceleration
+        - desired_acceleration (optional)
         output_ports:
         - actuation
         - inertial_parameter_estimate

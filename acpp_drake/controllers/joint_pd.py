@@ -26,7 +26,7 @@ class PDController(JointSpaceController):
         input_ports:
         - estimated_state
         - desired_state
-        - desired_acceleration
+        - desired_acceleration (optional)
         output_ports:
         - actuation
 

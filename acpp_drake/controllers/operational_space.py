@@ -73,7 +73,7 @@ class OperationalSpaceController(_OperationalSpaceController):
         input_ports:
         - estimated_state
         - desired_task_trajectory
-        - nullspace_torque
+        - nullspace_torque (optional)
         output_ports:
         - actuation
         - task_error
@@ -162,7 +162,7 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
         input_ports:
         - estimated_state
         - desired_task_trajectory
-        - nullspace_torque
+        - nullspace_torque (optional)
         output_ports:
         - actuation
         - task_error

@@ -79,8 +79,8 @@ class TaskSpaceAdaptiveController(SampledController):
         input_ports:
         - estimated_state
         - desired_task_trajectory
-        - nullspace_torque
-        - nullspace_reference
+        - nullspace_torque (optional)
+        - nullspace_reference (nullspace_objective "input" only)
         output_ports:
         - actuation
         - inertial_parameter_estimate
