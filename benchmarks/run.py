@@ -1,6 +1,6 @@
 """Benchmarks: controller cost against Drake's C++ controllers, and how it grows with the number of joints.
 
-    python benchmarks/run.py [--json FILE] [--quick]
+    python benchmarks/run.py [--json FILE] [--quick] [--programs NAME ...]
 
 1. Closed loop: LBR4+, control at 1 kHz, 10 s simulated; wall time of each controller's loop over the same
    loop with Drake's C++ InverseDynamicsController (+ ZeroOrderHold, same control plant and gains), runs
@@ -8,7 +8,9 @@
 2. Per-step update cost [us] of each controller (the discrete update as the Simulator calls it), including
    the operational-space laws on the planar 3-link arm.
 3. Scaling with n-link chains (n = 3, 7, 14, 28): ACPP per-step cost against CalcMassMatrix.
-4. Wall time of the full experiment programs.
+4. Wall time of the experiment programs: every program's smoke run (``smoke_wall_s``, the runs the tests make,
+   timed here and never asserted there) and, without ``--quick``, three programs' shipped runs
+   (``experiment_wall_s``); ``--programs`` restricts it.
 5. The floor of a Python controller: a discrete update that only reads its ports and writes its state, and
    ACPP's five Drake calls alone, against the budget that a 1.2x closed loop would leave.
 6. The natural full-parameter update at 7 DoF (77 parameters) and its two largest parts, each called alone:
@@ -365,11 +367,12 @@ def program_wall(script: str, smoke: bool) -> float:
         return time.perf_counter() - start
 
 
-def experiment_wall(quick: bool) -> tuple[dict, dict]:
+def experiment_wall(quick: bool, programs=None) -> tuple[dict, dict]:
     """``(full, smoke)``: the shipped runs of :data:`FULL_RUNS` (none with ``quick``) and the smoke runs of
-    :data:`SMOKE_RUNS`, wall time [s] by program name."""
-    full = {} if quick else {script.removesuffix(".py"): program_wall(script, smoke=False) for script in FULL_RUNS}
-    smoke = {script.removesuffix(".py"): program_wall(script, smoke=True) for script in SMOKE_RUNS}
+    :data:`SMOKE_RUNS`, wall time [s] by program name; ``programs`` (names) restricts both to those."""
+    chosen = lambda scripts: [s for s in scripts if programs is None or s in programs]  # noqa: E731
+    full = {} if quick else {script.removesuffix(".py"): program_wall(script, smoke=False) for script in chosen(FULL_RUNS)}
+    smoke = {script.removesuffix(".py"): program_wall(script, smoke=True) for script in chosen(SMOKE_RUNS)}
     return full, smoke
 
 
@@ -377,6 +380,7 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, help="also write the figures to this JSON file")
     parser.add_argument("--quick", action="store_true", help="shorter runs and fewer repeats (smoke experiments)")
+    parser.add_argument("--programs", nargs="+", choices=SMOKE_RUNS, help="section 4: time only these programs (default: every one)")
     arguments = parser.parse_args(argv)
     quick = arguments.quick
     samples, rounds = (300, 3) if quick else (500, 15)
@@ -397,7 +401,7 @@ def main(argv=None) -> None:
         print(f"   {row['n']:3d} {row['acpp_us']:8.1f} {row['mass_matrix_us']:8.2f} {row['acpp_us'] / row['mass_matrix_us']:7.1f}")
     growth = rows[-1]["acpp_us"] / rows[0]["acpp_us"], rows[-1]["mass_matrix_us"] / rows[0]["mass_matrix_us"]
     print(f"   growth from n = {rows[0]['n']} to {rows[-1]['n']}: ACPP x{growth[0]:.2f}, CalcMassMatrix x{growth[1]:.2f}")
-    walls, smoke_walls = experiment_wall(quick)
+    walls, smoke_walls = experiment_wall(quick, arguments.programs)
     if walls:
         print("\n4. experiment wall time [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in walls.items()))
     print("\n4. smoke runs (--smoke), wall time [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in smoke_walls.items()))

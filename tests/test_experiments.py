@@ -116,7 +116,7 @@ def test_benchmark_program_runs_and_writes_every_figure(tmp_path):
     """Benchmarks are not tests: this keeps benchmarks/run.py working and asserts no timing."""
     figures = tmp_path / "benchmarks.json"
     result = subprocess.run(
-        [sys.executable, str(ROOT / "benchmarks" / "run.py"), "--quick", "--json", str(figures)],
+        [sys.executable, str(ROOT / "benchmarks" / "run.py"), "--quick", "--json", str(figures), "--programs", "stability_lbr4p.py"],
         capture_output=True, text=True, timeout=900,
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
@@ -127,7 +127,7 @@ def test_benchmark_program_runs_and_writes_every_figure(tmp_path):
     full = {"slotine_li_gradient_77", "slotine_li_natural_77", "task_space_gradient_77", "task_space_natural_77"}
     assert set(data["update_us"]) == controllers | {"aosc_planar3", "osc_planar3"} | full
     assert [row["n"] for row in data["scaling"]] == [3, 7, 14, 28]
-    assert set(data["experiment_wall_s"]) == {"acpp_lbr4p", "aosc_planar3", "payload_lbr4p"}
+    assert "experiment_wall_s" not in data and set(data["smoke_wall_s"]) == {"stability_lbr4p"}  # the smoke runs the tests make: timed there
     assert set(data["floor"]) == {"python_update_us", "acpp_drake_calls_us", "drake_idc_loop_step_us", "drake_update_us", "budget_1.2x_us"}
     assert set(data["natural_update_parts"]) == {"drake", "numba"}
     assert all(set(parts) == {"update_us", "wrench_maps_us", "pseudo_inertia_steps_us"} for parts in data["natural_update_parts"].values())
