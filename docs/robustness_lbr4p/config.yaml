@@ -1,3 +1,4 @@
+model: lbr4p
 q_d: [0.0, 1.5707963267948966, -1.5707963267948966, -1.7453292519943295, 0.0, 0.0,
   0.0]
 kp: 9.0
@@ -10,9 +11,9 @@ design: both
 gains: rule
 draws: 100
 seed: 0
-duration: 120.0
+duration: 600.0
 periods: [0.001, 0.005, 0.01, 0.025, 0.05]
-durations: [15.0, 25.0, 60.0, 120.0, 120.0]
+durations: [15.0, 60.0, 120.0, 300.0, 600.0]
 controllers: [idfl, pd, acpp, acpp_box, acpp_natural, adaptive, slotine_li_gradient,
   slotine_li_natural]
 actuator_inertia_controllers: [idfl, pd, acpp, acpp_box]
@@ -29,6 +30,7 @@ beta_max: 20.0
 accepted_error: 0.05
 sampling_margin: 0.25
 parameter_gain: 10.0
+parameter_rate: 0.35
 gradient_parameter_gain: 0.1
 gradient_metric: upper
 max_rate: 4.0
@@ -37,6 +39,7 @@ parameter_margin: 4.0
 lower_fraction: 1.0e-05
 rotor_bounds: [0.015, 20.0]
 compiled: true
+backend: auto
 accuracy: 1.0e-06
 workers: 2
 smoke_duration: 3.0
