@@ -27,6 +27,7 @@ from acpp_drake import models, runs  # noqa: E402
 from acpp_drake.inertial import InertialRegressor, pseudo_inertias  # noqa: E402
 from acpp_drake.metrics import joint_space_summary  # noqa: E402
 from acpp_drake.monitors import estimated_min_eigenvalues  # noqa: E402
+from acpp_drake.reports import save_figure  # noqa: E402
 
 RECORD_KEYS = ("settling_time", "final_error", "saturated_samples", "min_estimate", "min_eig_M_plus_estimate", "min_pseudo_inertia_eig")
 """What a record keeps of a run besides ``success`` and ``failed`` (:func:`run_outcome`)."""
@@ -424,12 +425,6 @@ def _panels(count: int):
     return plt.subplots(1, count, figsize=(6.5 * count, 4.5), squeeze=False)
 
 
-def _save(figure, path: Path) -> None:
-    figure.tight_layout()
-    figure.savefig(path, dpi=110)
-    plt.close(figure)
-
-
 def plot_success_rates(designs: Sequence[DesignOutcomes], summaries: Sequence[dict], periods: Sequence[float], titles: Sequence[str], path: Path) -> None:
     """Success rate per period with its 95 % interval, one panel per design, one line per law.
 
@@ -451,7 +446,7 @@ def plot_success_rates(designs: Sequence[DesignOutcomes], summaries: Sequence[di
         axis.set(xscale="log", xlabel="sampling period T [s]", ylabel="success rate (settles to 1e-3 rad), 95 % CI", ylim=(-0.05, 1.05), title=title)
         axis.grid(alpha=0.3, which="both")
         axis.legend(fontsize=7)
-    _save(figure, path)
+    save_figure(figure, path)
 
 
 def plot_settling_times(designs: Sequence[DesignOutcomes], path: Path) -> None:
@@ -470,7 +465,7 @@ def plot_settling_times(designs: Sequence[DesignOutcomes], path: Path) -> None:
         axis.set_xticks(range(len(design.laws)), design.laws, rotation=30, ha="right")
         axis.set(ylabel="settling time to 1e-3 rad [s] (runs that settle)", title=f"{design.name}: settling times")
         axis.grid(alpha=0.3)
-    _save(figure, path)
+    save_figure(figure, path)
 
 
 def plot_paired_differences(paired: dict, periods: Sequence[float], title: str, path: Path) -> None:
@@ -496,7 +491,7 @@ def plot_paired_differences(paired: dict, periods: Sequence[float], title: str, 
     axis.set(xscale="log", xlabel="sampling period T [s]", ylabel="paired settling-time difference [s], mean and 95 % CI", title=title)
     axis.grid(alpha=0.3, which="both")
     axis.legend(fontsize=8)
-    _save(figure, path)
+    save_figure(figure, path)
 
 
 def plot_min_eigenvalue_cdf(designs: Sequence[DesignOutcomes], path: Path) -> None:
@@ -521,4 +516,4 @@ def plot_min_eigenvalue_cdf(designs: Sequence[DesignOutcomes], path: Path) -> No
                  title=f"{design.name}: definiteness of the estimate ({outside} run(s) below -1)")  # fmt: skip
         axis.grid(alpha=0.3)
         axis.legend(fontsize=7)
-    _save(figure, path)
+    save_figure(figure, path)
