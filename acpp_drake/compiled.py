@@ -59,6 +59,7 @@ from pydrake.systems.primitives import (
 )
 
 from acpp_drake.controllers import AdaptiveActuatorInertiaController, IDFLController, PDController
+from acpp_drake.controllers._base import torque_runaway_message
 
 COMPILABLE = (IDFLController, PDController, AdaptiveActuatorInertiaController)
 
@@ -142,7 +143,7 @@ class CompiledController(Diagram):
             order = builder.AddNamedSystem("actuator_order", MatrixGain(to_actuation))
             builder.Connect(torque, order.get_input_port())
             torque = order.get_output_port()
-        hold = builder.AddNamedSystem("zero_order_hold", ZeroOrderHold(source.period, n))
+        hold = self._held = builder.AddNamedSystem("zero_order_hold", ZeroOrderHold(source.period, n))
         builder.Connect(torque, hold.get_input_port())
         builder.ExportOutput(hold.get_output_port(), "actuation")
 
@@ -167,7 +168,7 @@ class CompiledController(Diagram):
         B[:n, 2 * n : 3 * n] = B[:n, 3 * n : 4 * n] = order
         B[n:, 4 * n :] = np.eye(n)
         a0 = self.initial_estimate = source.GetOutputPort("actuator_inertia_estimate").Eval(source.CreateDefaultContext())
-        register = builder.AddNamedSystem(
+        register = self._held = builder.AddNamedSystem(
             "register",
             AffineSystem(
                 A=np.zeros((2 * n, 2 * n)), B=B, f0=np.zeros(2 * n), C=np.eye(2 * n), D=np.zeros((2 * n, 5 * n)),
@@ -196,6 +197,34 @@ class CompiledController(Diagram):
                 "actuator_inertia_estimate": ([("register", n, 2 * n)], None),
             },
         )
+
+    def held_torque_guard(self, root_context):
+        """The source law's torque guard (:class:`~acpp_drake.controllers.SampledController`: a torque
+        non-finite or beyond :data:`~acpp_drake.controllers.DIVERGENCE_FACTOR` times its effort limit raises),
+        which Drake's systems cannot raise, as a check of the torque this Diagram holds in ``root_context``:
+        :func:`~acpp_drake.diagrams.simulate` calls it after every integration step, so it sees every held
+        sample and fails the run with the Python law's message at the same sample.
+
+        Args:
+            root_context: the root context of the simulation holding this Diagram.
+
+        Returns:
+            a function of no arguments returning that message, or None while the held torque is within bounds.
+        """
+        source = self.source
+        held = self._held.GetMyContextFromRoot(root_context)
+        n, period, name = source.control_plant.num_velocities(), self.period, source.get_name()
+        order = np.eye(n) if source._to_actuation is None else source._to_actuation
+        limit = order @ source._torque_limit  # the bounds in actuator order, as the torque is held
+
+        def check():
+            torque = held.get_discrete_state_vector().get_value()[:n]
+            if (np.abs(torque) <= limit).all():  # False for NaN too
+                return None
+            sample = period * (np.ceil(held.get_time() / period - 1e-9) - 1)  # the update that computed it
+            return torque_runaway_message(name, sample, order.T @ torque, source._torque_limit)
+
+        return check
 
     def _exported(self) -> dict:
         """The compiled Diagram's inputs, as :func:`_add_signals` takes them."""

@@ -441,13 +441,14 @@ def simulate(
     simulator = Simulator(loop.diagram)
     simulator.get_mutable_integrator().set_target_accuracy(accuracy)
     context = simulator.get_mutable_context()
-    speeding = None
+    speeding = torque_guard = None
+    if isinstance(loop.controller, CompiledController):
+        torque_guard = loop.controller.held_torque_guard(context)
     if speed_limit_factor is not None:
         factor = validation.positive_scalar(speed_limit_factor, "speed_limit_factor")
         plant = loop.plant
         bound = factor * plant.GetVelocityUpperLimits()
         plant_context = plant.GetMyContextFromRoot(context)  # the monitor sees this same root context
-        succeeded, calls = EventStatus.Succeeded(), itertools.count()
 
         def speeding():
             """The divergence message if a joint is too fast now, else None."""
@@ -460,11 +461,18 @@ def simulate(
                 f"{factor:g} x its velocity limit {bound[joint] / factor:.3g}"
             )
 
+    failure = []  # the monitor's message, reported as it is (not inside the Simulator's own sentence)
+    if speeding is not None or torque_guard is not None:
+        succeeded, calls = EventStatus.Succeeded(), itertools.count()
+
         def monitor(root_context):
-            if next(calls) % SPEED_CHECK_STRIDE:  # call 0 is the initial state: it is checked
+            message = None if torque_guard is None else torque_guard()
+            if message is None and speeding is not None and not next(calls) % SPEED_CHECK_STRIDE:  # call 0: the initial state
+                message = speeding()
+            if message is None:
                 return succeeded
-            message = speeding()
-            return succeeded if message is None else EventStatus.Failed(plant, message)
+            failure.append(message)
+            return EventStatus.Failed(loop.diagram, message)  # (a Python Diagram subclass here crashes the Simulator's report)
 
         simulator.set_monitor(monitor)
     plant_context = loop.plant.GetMyMutableContextFromRoot(context)
@@ -478,7 +486,7 @@ def simulate(
             raise RuntimeError(message)
     except RuntimeError as error:
         raise RuntimeError(
-            f"{loop.controller.get_name()}: simulation failed at t = {context.get_time():.6g} s: {error}"
+            f"{loop.controller.get_name()}: simulation failed at t = {context.get_time():.6g} s: {failure[0] if failure else error}"
         ) from error
 
     logs = read_logs(loop.loggers, context, n)

@@ -364,6 +364,73 @@ def natural_steps(pi, y, step, max_step, basis, dual, inverse):
     return out, limited
 
 
+def project_parameters(pi, reference_factor, low, high, basis, inverse, out, projected):
+    """:func:`acpp_drake.update_rules.project_pseudo_inertias` from and to parameters: body ``b``'s
+    pseudo-inertia ``P = pi_b basis`` is projected onto ``low P_r <= P <= high P_r`` (``P_r = L_r L_r^T``) by
+    clipping the eigenvalues of ``L_r^-1 P L_r^-T`` (Jacobi), and written back as parameters (``inverse``);
+    a body inside the set is copied unchanged.
+
+    Args:
+        pi: the bodies' parameters, ``(B, 10)``.
+        reference_factor: the Cholesky factors ``L_r``, ``(B, 4, 4)``.
+        low: the lower factor of the set.
+        high: the upper factor of the set.
+        basis: ``(10, 16)``, parameters to the flattened pseudo-inertia.
+        inverse: ``(16, 10)``, a flattened symmetric pseudo-inertia to parameters.
+        out: written with the projected parameters, ``(B, 10)``.
+        projected: written with whether each body was outside the set, ``(B,)``.
+    """
+    P, Y, R, X = np.empty((4, 4)), np.empty((4, 4)), np.empty((4, 4)), np.empty(16)
+    for b in range(pi.shape[0]):
+        L = reference_factor[b]
+        for e in range(16):
+            t = 0.0
+            for k in range(10):
+                t += pi[b, k] * basis[k, e]
+            P[e // 4, e % 4] = t
+        for j in range(4):  # Y = L^-1 P (forward substitution, column by column)
+            for i in range(4):
+                t = P[i, j]
+                for k in range(i):
+                    t -= L[i, k] * Y[k, j]
+                Y[i, j] = t / L[i, i]
+        for j in range(4):  # R = L^-1 Y^T = L^-1 P L^-T (P symmetric)
+            for i in range(4):
+                t = Y[j, i]
+                for k in range(i):
+                    t -= L[i, k] * R[k, j]
+                R[i, j] = t / L[i, i]
+        for i in range(4):
+            for j in range(i + 1, 4):
+                R[i, j] = R[j, i] = 0.5 * (R[i, j] + R[j, i])
+        mu, V = _eigh4(R)
+        outside = mu.min() < low or mu.max() > high
+        projected[b] = outside
+        if not outside:
+            for k in range(10):
+                out[b, k] = pi[b, k]
+            continue
+        for k in range(4):
+            mu[k] = min(max(mu[k], low), high)
+        for i in range(4):  # LV = L V
+            for j in range(4):
+                t = 0.0
+                for k in range(i + 1):
+                    t += L[i, k] * V[k, j]
+                Y[i, j] = t
+        for i in range(4):  # X = LV diag(mu) LV^T
+            for j in range(4):
+                t = 0.0
+                for k in range(4):
+                    t += Y[i, k] * mu[k] * Y[j, k]
+                X[4 * i + j] = t
+        for k in range(10):
+            t = 0.0
+            for e in range(16):
+                t += X[e] * inverse[e, k]
+            out[b, k] = t
+
+
 def products(J, K, pi, rows, s, qddot_r, a_hat, tau, gradient):
     """Writes ``tau = sum_b J_b^T K_b pi_b + qddot_r a_hat`` (``Y pi + diag(qddot_r) a``) and, for the bodies
     ``rows``, ``gradient[i] = K_b^T (J_b s)`` (``Y_b^T s``): a law's two products of the regressor (float
@@ -450,6 +517,7 @@ if numba is not None:  # compiled on first call, then read from numba's on-disk 
     _cholesky4 = numba.njit(cache=True)(_cholesky4)
     _eigh4 = numba.njit(cache=True)(_eigh4)
     natural_steps = numba.njit(cache=True)(natural_steps)
+    project_parameters = numba.njit(cache=True)(project_parameters)
     products = numba.njit(cache=True)(products)
     positive_steps = numba.njit(cache=True)(positive_steps)
     within = numba.njit(cache=True)(within)

@@ -13,6 +13,8 @@ from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from acpp_drake import validation
 
+_NOISE_BLOCK = 1024  # MeasuredState draws its noise stream this many samples at a time, at least
+
 
 @dataclass(frozen=True)
 class PlantEffects:
@@ -29,8 +31,10 @@ class PlantEffects:
       :func:`~acpp_drake.diagrams.simulate` sets; a loop's diagram simulated otherwise needs
       :func:`apply_damping` on its context.
     - ``position_noise``, ``velocity_noise``: standard deviations [rad, rad/s] of white Gaussian noise on the
-      measured q and v, drawn per control sample ``k`` from ``numpy.random.default_rng([seed, k])``: the same
-      seed gives the same noise bit for bit, whatever else the diagram holds; 0 adds exactly nothing.
+      measured q and v, drawn per control sample ``k``: row ``k`` of the stream
+      ``numpy.random.default_rng(seed).standard_normal((K, n_q + n_v))`` (drawn once, in blocks, whatever the
+      order the samples are asked in), times the deviations: the same seed gives the same noise bit for bit,
+      whatever else the diagram holds; 0 adds exactly nothing.
     - ``encoder_counts``: q is measured as ``round(q / d) d`` with ``d = 2 pi / encoder_counts``.
     - ``delay``: the controller receives the measurement of the previous sample (one period of computation
       delay); without it, the measurement of the current sample.
@@ -186,6 +190,9 @@ class MeasuredState(LeafSystem):
         size = num_positions + num_velocities
         self._sigma = np.concatenate([np.full(num_positions, effects.position_noise), np.full(num_velocities, effects.velocity_noise)])
         self._resolution = None if effects.encoder_counts is None else 2 * np.pi / effects.encoder_counts
+        self._noisy = bool(np.any(self._sigma > 0))
+        self._generator = np.random.default_rng(effects.seed)
+        self._drawn = np.empty((0, size))  # the noise of samples 0, 1, ... drawn so far, unscaled
         self._state = self.DeclareVectorInputPort("state", size)
         if effects.delay:
             self._stored = self.DeclareDiscreteState(size)
@@ -200,18 +207,31 @@ class MeasuredState(LeafSystem):
 
         Args:
             x: the exact state ``[q; v]``.
-            time: the time [s] (its control sample ``round(time / T)`` seeds the noise).
+            time: the time [s], >= 0 (its control sample ``round(time / T)`` selects the noise's row).
 
         Returns:
             the measured state, a new array.
+
+        Raises:
+            ValueError: with noise, for a ``time`` before the first sample.
         """
         measured = np.array(x, dtype=float)
         if self._resolution is not None:
             measured[: self._n] = np.round(measured[: self._n] / self._resolution) * self._resolution
-        if np.any(self._sigma > 0):
+        if self._noisy:
             sample = int(round(time / self._period))
-            measured += self._sigma * np.random.default_rng([self._effects.seed, sample]).standard_normal(measured.size)
+            if sample < 0:
+                raise ValueError(f"time: the noise is drawn for samples from t = 0 on, got {time}")
+            measured += self._sigma * self._noise(sample)
         return measured
+
+    def _noise(self, sample: int) -> np.ndarray:
+        """Row ``sample`` of the seeded stream (class docstring), drawing the stream up to it (doubling)."""
+        drawn = len(self._drawn)
+        if sample >= drawn:
+            more = self._generator.standard_normal((max(sample + 1, 2 * drawn, _NOISE_BLOCK) - drawn, self._drawn.shape[1]))
+            self._drawn = np.concatenate([self._drawn, more])
+        return self._drawn[sample]
 
     def _output(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector(self.measure(self._state.Eval(context), context.get_time()))

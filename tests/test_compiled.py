@@ -148,3 +148,22 @@ def test_the_closed_loop_converts_to_autodiff_and_symbolic():
     # The law adds no continuous state to the loop (its symbolic update is stateless): only the arm's.
     assert diagram.CreateDefaultContext().num_continuous_states() == 14
     assert controller.CreateDefaultContext().num_continuous_states() == 0
+
+
+def test_a_compiled_law_fails_where_its_python_law_does():
+    """Drake's systems cannot raise: simulate checks the torque a compiled law holds after every step, so a run
+    whose torque runs away (ACPP natural with an absurd gain at T = 10 ms: 1e4 x the effort limit at
+    t = 1.23 s) fails at the same sample with the Python law's message, instead of running on until NaN."""
+    from acpp_drake.plant_effects import PlantEffects
+
+    spec = dict(
+        name="runaway", controller="acpp_natural", q0=(0.0, 0.52, 0.0, -1.75, 0.0, 0.0, 0.0), q_d=(0.0, 1.57, -1.57, -1.75, 0.0, 0.0, 0.0),
+        duration=3.0, period=0.01, kp=9.0, kv=6.0, adaptation_gain=50.0, initial_estimate=(0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02),
+        monitor=False, effects=PlantEffects(effort_limits=True),
+    )  # fmt: skip
+    messages = {}
+    for compiled in (False, True):
+        with pytest.raises(RuntimeError, match=r"runaway: simulation failed at t = 1\.23[0-9]* s: runaway: the torque of generalized velocity \d ran away at t = 1\.23 s") as failure:
+            JointSpaceRun(**spec, compiled=compiled).execute()
+        messages[compiled] = str(failure.value).split(" s: ", 1)[1]
+    assert messages[True] == messages[False]

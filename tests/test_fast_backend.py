@@ -142,3 +142,30 @@ def test_the_compiled_steps_equal_numpys():
     Y = regressor.regressor_at(x, w, a)
     np.testing.assert_allclose(tau, Y @ pi.reshape(-1) + a * a_hat, rtol=1e-13, atol=1e-13 * np.abs(tau).max())
     np.testing.assert_allclose(gradient, (Y.T @ s).reshape(-1, 10)[rows], rtol=1e-12, atol=1e-13 * np.abs(gradient).max())
+
+
+def test_the_compiled_projection_equals_numpys():
+    """kernels.project_parameters against update_rules.project_pseudo_inertias (from and to parameters) on
+    bodies inside the set (copied bit for bit), above it, below it and indefinite; and against the set's
+    definition: the projected L_r^-1 P L_r^-T has its eigenvalues in [low, high]."""
+    from acpp_drake.inertial import _BASIS_FLAT, _BASIS_INVERSE_C, parameters_from_pseudo_inertias, pseudo_inertias
+
+    reference = InertialRegressor(models.make_control_plant("lbr4p"), backend="drake").parameters().reshape(-1, 10)
+    factor = np.linalg.cholesky(pseudo_inertias(reference))
+    rng = np.random.default_rng(5)
+    low, high = 1e-3, 1.0
+    for scale, outside in ((0.5, False), (3.0, True), (1e-4, True), (-0.2, True)):  # inside; above; below; indefinite
+        Q = np.linalg.qr(rng.normal(size=(7, 4, 4)))[0]  # L_r^-1 P L_r^-T = scale Q diag(d) Q^T, d in [0.6, 1.4]
+        d = rng.uniform(0.6, 1.4, (7, 4)) * (np.array([1.0, 1.0, 1.0, -1.0]) if scale < 0 else 1.0)
+        pi = parameters_from_pseudo_inertias(factor @ (abs(scale) * (Q * d[:, None, :]) @ Q.swapaxes(-1, -2)) @ factor.swapaxes(-1, -2))
+        P, expected_projected = update_rules.project_pseudo_inertias(pseudo_inertias(pi), factor, low, high)
+        assert (expected_projected == outside).all()
+        expected = parameters_from_pseudo_inertias(P) if expected_projected.any() else pi
+        out, projected = np.empty_like(pi), np.empty(len(pi), dtype=bool)
+        kernels.project_parameters(pi, factor, low, high, _BASIS_FLAT, _BASIS_INVERSE_C, out, projected)
+        np.testing.assert_array_equal(projected, expected_projected)
+        np.testing.assert_allclose(out, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+        np.testing.assert_array_equal(out[~projected], pi[~projected])
+        inverse = np.linalg.inv(factor)
+        mu = np.linalg.eigvalsh(inverse @ pseudo_inertias(out) @ inverse.swapaxes(-1, -2))
+        assert mu.min() >= low * (1 - 1e-9) and mu.max() <= high * (1 + 1e-9)

@@ -83,6 +83,14 @@ def test_noise_is_seeded_reproducible_and_zero_noise_is_exact():
     assert np.array_equal(noisy.measure(x, 0.37), again.measure(x, 0.37))
     assert not np.array_equal(noisy.measure(x, 0.37), other.measure(x, 0.37))
     samples = np.array([noisy.measure(x, k * 0.01) - x for k in range(2000)])
+    # Sample k's noise is row k of the seeded stream times the deviations, whatever order the samples come in.
+    stream = np.random.default_rng(4).standard_normal((2500, 14)) * np.repeat([1e-3, 1e-2], 7)
+    np.testing.assert_array_equal(samples, (x + stream[:2000]) - x)
+    late = MeasuredState(7, 7, 0.01, PlantEffects(position_noise=1e-3, velocity_noise=1e-2, seed=4))
+    np.testing.assert_array_equal(late.measure(x, 24.99) - x, (x + stream[2499]) - x)
+    np.testing.assert_array_equal(late.measure(x, 0.37) - x, samples[37])
+    with pytest.raises(ValueError, match="time"):
+        late.measure(x, -0.02)
     np.testing.assert_allclose(samples[:, :7].std(), 1e-3, rtol=0.05)
     np.testing.assert_allclose(samples[:, 7:].std(), 1e-2, rtol=0.05)
     effects = PlantEffects(position_noise=1e-4, velocity_noise=1e-3, seed=1)

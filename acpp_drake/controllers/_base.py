@@ -19,6 +19,28 @@ scale (:class:`~acpp_drake.controllers.InertialParameterAdaptiveController`), ha
 naming it and the time, instead of commanding or computing with it."""
 
 
+def torque_runaway_message(name: str, time: float, generalized_force: np.ndarray, torque_limit: np.ndarray) -> str:
+    """What a law says when its torque is non-finite or beyond ``torque_limit`` (:data:`DIVERGENCE_FACTOR`
+    times the effort limits), the same words for a Python law and its compiled Diagram.
+
+    Args:
+        name: the law's name.
+        time: the sample's time [s].
+        generalized_force: the torque, one entry per generalized velocity.
+        torque_limit: the bounds it broke, likewise.
+
+    Returns:
+        the message.
+    """
+    if not np.all(np.isfinite(generalized_force)):
+        return f"{name}: the torque became non-finite at t = {time:.6g} s (diverging run?)"
+    j = int(np.argmax(np.abs(generalized_force) / torque_limit))
+    return (
+        f"{name}: the torque of generalized velocity {j} ran away at t = {time:.6g} s: {generalized_force[j]:.6g}, "
+        f"beyond {DIVERGENCE_FACTOR:g} x its effort limit {torque_limit[j] / DIVERGENCE_FACTOR:.3g} (diverging run)"
+    )
+
+
 class SampledController(LeafSystem):
     """A controller sampled at period ``T`` whose torque and estimates live in discrete state.
 
@@ -135,14 +157,7 @@ class SampledController(LeafSystem):
         return generalized_force, next_values
 
     def _raise_torque(self, context, generalized_force):
-        t = context.get_time()
-        if not np.all(np.isfinite(generalized_force)):
-            raise RuntimeError(f"{self.get_name()}: the torque became non-finite at t = {t:.6g} s (diverging run?)")
-        j = int(np.argmax(np.abs(generalized_force) / self._torque_limit))
-        raise RuntimeError(
-            f"{self.get_name()}: the torque of generalized velocity {j} ran away at t = {t:.6g} s: {generalized_force[j]:.6g}, "
-            f"beyond {DIVERGENCE_FACTOR:g} x its effort limit {self._torque_limit[j] / DIVERGENCE_FACTOR:.3g} (diverging run)"
-        )
+        raise RuntimeError(torque_runaway_message(self.get_name(), context.get_time(), generalized_force, self._torque_limit))
 
     def _raise_non_finite(self, context, inputs):
         start = 0

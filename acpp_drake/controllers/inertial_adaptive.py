@@ -12,7 +12,7 @@ from pydrake.multibody.plant import MultibodyPlant
 
 from acpp_drake import kernels, validation
 from acpp_drake.controllers._base import DIVERGENCE_FACTOR, JointSpaceController
-from acpp_drake.inertial import InertialRegressor, parameters_from_pseudo_inertias, pseudo_inertias
+from acpp_drake.inertial import _BASIS_FLAT, _BASIS_INVERSE_C, InertialRegressor, parameters_from_pseudo_inertias, pseudo_inertias
 from acpp_drake.update_rules import (
     acpp_euler_step,
     log_det_metrics,
@@ -506,6 +506,11 @@ class SlotineLiAdaptation:
         """``(pi_next inside the bounds of upper_parameters, projected per body)``."""
         if self._upper is None:
             return pi_next, np.zeros(len(pi_next) // 10, dtype=bool)
+        if self._compiled:
+            count = len(pi_next) // 10
+            out, projected = np.empty((count, 10)), np.empty(count, dtype=bool)
+            kernels.project_parameters(pi_next.reshape(count, 10), self._upper[0], float(self._upper[1]), 1.0, _BASIS_FLAT, _BASIS_INVERSE_C, out, projected)
+            return out.reshape(-1), projected
         P, projected = project_pseudo_inertias(pseudo_inertias(pi_next), self._upper[0], self._upper[1], 1.0)
         return (parameters_from_pseudo_inertias(P).reshape(-1) if projected.any() else pi_next), projected
 
