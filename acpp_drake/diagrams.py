@@ -441,16 +441,15 @@ def simulate(
     simulator = Simulator(loop.diagram)
     simulator.get_mutable_integrator().set_target_accuracy(accuracy)
     context = simulator.get_mutable_context()
-    speeding = torque_guard = None
-    if isinstance(loop.controller, CompiledController):
-        torque_guard = loop.controller.held_torque_guard(context)
+    torque_guard = loop.controller.held_torque_guard(context) if isinstance(loop.controller, CompiledController) else None
+    speeding = None
     if speed_limit_factor is not None:
         factor = validation.positive_scalar(speed_limit_factor, "speed_limit_factor")
         plant = loop.plant
         bound = factor * plant.GetVelocityUpperLimits()
         plant_context = plant.GetMyContextFromRoot(context)  # the monitor sees this same root context
 
-        def speeding():
+        def too_fast():
             """The divergence message if a joint is too fast now, else None."""
             speed = np.abs(plant.GetVelocities(plant_context))
             if not (speed > bound).any():
@@ -460,6 +459,8 @@ def simulate(
                 f"diverging run: joint {joint + 1} speed {speed[joint]:.3g} exceeds "
                 f"{factor:g} x its velocity limit {bound[joint] / factor:.3g}"
             )
+
+        speeding = too_fast
 
     failure = []  # the monitor's message, reported as it is (not inside the Simulator's own sentence)
     if speeding is not None or torque_guard is not None:
