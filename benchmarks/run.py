@@ -16,7 +16,8 @@
 6. The natural full-parameter update at 7 DoF (77 parameters) and its two largest parts, each called alone:
    the regressor's wrench maps (the kinematics) and the 7 pseudo-inertia steps, by backend.
 7. The full-parameter updates by backend (``full_parameter_update_us``: natural, gradient, task-space
-   natural, the default backend's and each backend's) and the natural law's closed loop at 1 kHz over Drake's
+   natural, and the natural law with the robustness study's bounds, ``natural_bounded``; the default
+   backend's and each backend's) and the natural law's closed loop at 1 kHz over Drake's
    InverseDynamicsController (``natural_full_parameter_over_drake_idc``).
 
 Every ratio is measured inside this one process run; the per-step figures (2, 3, 5, 6) are medians over
@@ -38,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from acpp_drake import kernels, models
+from acpp_drake import gains, kernels, models
 from acpp_drake.controllers import (
     AdaptiveOperationalSpaceController,
     JointSpaceController,
@@ -173,9 +174,15 @@ def fix_task_inputs(system, context):
 BACKENDS = ("drake", "numba") if kernels.available() else ("drake",)
 
 
-def full_parameter_run(controller: str, backend: str = "auto") -> JointSpaceRun:
-    """A full-parameter law on the LBR4+ at T = 5 ms: every body (70 parameters) and the 7 rotor inertias."""
-    return dataclasses.replace(joint_space_run(controller, 5e-3), initial_estimate=tuple(np.full(7, 0.5)), backend=backend)
+def full_parameter_run(controller: str, backend: str = "auto", bounded: bool = False) -> JointSpaceRun:
+    """A full-parameter law on the LBR4+ at T = 5 ms: every body (70 parameters) and the 7 rotor inertias;
+    ``bounded``: with the robustness study's bounds (pseudo-inertias under 4 x the largest plausible body,
+    rotor box, 4 nepers/s), so that every update also projects."""
+    run = dataclasses.replace(joint_space_run(controller, 5e-3), initial_estimate=tuple(np.full(7, 0.5)), backend=backend)
+    if not bounded:
+        return run
+    upper = tuple(float(x) for x in gains.largest_plausible_parameters("lbr4p", mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0.0, 0.0, 0.05), margin=4.0))
+    return dataclasses.replace(run, upper_parameters=upper, lower_fraction=1e-5, rotor_bounds=(0.015, 20.0), max_rate=4.0)
 
 
 def task_space_law(rule: str, backend: str = "auto") -> TaskSpaceAdaptiveController:
@@ -193,10 +200,11 @@ def full_parameter_updates(samples: int, rounds: int) -> dict:
     for backend in BACKENDS:
         for rule in ("natural", "gradient"):
             batches[f"{rule}_{backend}"] = update_batch(full_parameter_run(f"slotine_li_{rule}", backend).make_controller(), fix_joint_inputs(7), samples)
+        batches[f"natural_bounded_{backend}"] = update_batch(full_parameter_run("slotine_li_natural", backend, bounded=True).make_controller(), fix_joint_inputs(7), samples)
         batches[f"task_space_natural_{backend}"] = update_batch(task_space_law("natural", backend), fix_lbr_task_inputs, samples)
     costs = interleaved(batches, rounds)
     default = full_parameter_run("slotine_li_natural").make_controller().regressor.backend
-    return {**{name: costs[f"{name}_{default}"] for name in ("natural", "gradient", "task_space_natural")}, "default_backend": default, **costs}
+    return {**{name: costs[f"{name}_{default}"] for name in ("natural", "gradient", "task_space_natural", "natural_bounded")}, "default_backend": default, **costs}
 
 
 def natural_closed_loop(duration: float, repeats: int) -> dict:

@@ -133,7 +133,7 @@ def test_benchmark_program_runs_and_writes_every_figure(tmp_path):
     assert all(set(parts) == {"update_us", "wrench_maps_us", "pseudo_inertia_steps_us"} for parts in data["natural_update_parts"].values())
     updates = data["full_parameter_update_us"]
     assert updates["default_backend"] == "numba" and updates["natural"] == updates["natural_numba"] > 0
-    assert {f"{rule}_{backend}" for rule in ("natural", "gradient", "task_space_natural") for backend in ("drake", "numba")} < set(updates)
+    assert {f"{rule}_{backend}" for rule in ("natural", "gradient", "task_space_natural", "natural_bounded") for backend in ("drake", "numba")} < set(updates)
     assert data["natural_full_parameter_over_drake_idc"] > 0
 
 
