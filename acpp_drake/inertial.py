@@ -555,6 +555,38 @@ class InertialRegressor:
         Phi = (pi @ _SPATIAL_INERTIA).reshape(count, 6, 6)
         return np.einsum("bsn,bst,btm->nm", J, Phi, J)
 
+    def mass_matrices(self, q, pi) -> np.ndarray:
+        """:meth:`mass_matrix` at every row of ``q`` and ``pi`` (a run's logs), in one batched product.
+
+        Args:
+            q: the positions, ``(samples, n)``.
+            pi: the parameters, ``(samples, 10 B)``.
+
+        Returns:
+            ``M(q_k, pi_k)`` [kg m^2], ``(samples, n, n)``.
+
+        Raises:
+            ValueError: if ``q`` or ``pi`` has the wrong shape or a non-finite entry.
+        """
+        n, count = self.num_velocities, self.num_bodies
+        q, pi = np.asarray(q, dtype=float), np.asarray(pi, dtype=float)
+        if q.ndim != 2 or q.shape[1] != n or pi.shape != (len(q), self.num_parameters):
+            raise ValueError(f"q, pi: expected shapes (samples, {n}) and (samples, {self.num_parameters}), got {q.shape} and {pi.shape}")
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(pi))):
+            raise ValueError("q, pi: every entry must be finite")
+        J = np.empty((len(q), count, 6, n))
+        x = np.zeros(2 * n)
+        for k, row in enumerate(q):
+            x[:n] = row
+            if self._fast is not None:
+                J[k] = self._fast(x, self._zero, self._zero)[0]
+            else:
+                self.plant.SetPositions(self._context, row)
+                J[k] = body_jacobians(self.plant, self._context, self._frames, self._origins)
+        Phi = (pi.reshape(-1, 10) @ _SPATIAL_INERTIA).reshape(len(q), count, 6, 6)
+        PhiJ = np.matmul(Phi, J)  # (samples, B, 6, n)
+        return np.matmul(J.swapaxes(-1, -2), PhiJ).sum(axis=1)
+
     def regressor(self, q, v, qdot_r, qddot_r) -> np.ndarray:
         """``Y(q, v, qdot_r, qddot_r)`` (``n x 10 B``) with ``Y pi = M(q) qddot_r + C(q, v) qdot_r + g(q)``.
 

@@ -144,7 +144,10 @@ def outcome_arrays(q_d, model, logs) -> dict[str, np.ndarray]:
         pseudo = float(np.linalg.eigvalsh(pseudo_inertias(parameters[:, adapted].reshape(-1, 10)))[:, 0].min())
         parameters = parameters.reshape(len(logs["q"]), -1)
         rotors = logs["estimate"]
-        eig = min(np.linalg.eigvalsh(regressor.mass_matrix(q, pi) + np.diag(a))[0] for q, pi, a in zip(logs["q"], parameters, rotors))
+        rotors = np.asarray(rotors, dtype=float)
+        estimated = regressor.mass_matrices(logs["q"], parameters)
+        estimated[:, np.arange(rotors.shape[1]), np.arange(rotors.shape[1])] += rotors
+        eig = np.linalg.eigvalsh(estimated)[:, 0].min()
     elif "estimate" in logs:
         eig = estimated_min_eigenvalues(plant, logs["q"], logs["estimate"]).min()
     summary = joint_space_summary(logs, np.asarray(q_d))

@@ -203,7 +203,8 @@ def execute(prepared) -> None:
     start = time.perf_counter()
     os.environ.setdefault("DASK_TEMPORARY_DIRECTORY", str(out / "dask-scratch"))
     store = runs.RunStore(out / "runs")
-    specs = [spec for _, _, design_specs in plan.values() for spec in design_specs]
+    specs = sorted((spec for _, _, design_specs in plan.values() for spec in design_specs),  # costly first: no long tail
+                   key=lambda spec: (spec.controller in runs.FULL_PARAMETER_CONTROLLERS, spec.duration), reverse=True)  # fmt: skip
     print(f"{PROGRAM}: {', '.join(f'{d}: {len(v[0])} draws x {len(v[1])} laws' for d, v in plan.items())} = {len(specs)} runs")
     with runs.executor_for(arguments.dask) as executor:
         kept = runs.execute_all(specs, workers=config.workers, executor=executor, store=store, resume=arguments.resume,
@@ -217,8 +218,7 @@ def execute(prepared) -> None:
         "designs": {design.name: summarize(config, design) for design in designs},
     }
     if "model_errors" in plan:
-        results["designs"]["model_errors"]["gains"] = config.gains
-        results["designs"]["model_errors"]["rule_gains"] = {f"{T:g}": g.as_dict() for T, g in rules_of(config).items()}
+        results["designs"]["model_errors"].update(gains=config.gains, rule_gains={f"{T:g}": g.as_dict() for T, g in rules_of(config).items()})
     studies.write_runs_csv(designs, out / "runs.csv")
     figures(config, designs, results, out)
     cli.write_json(results, out / "results.json")  # no wall time in it: the same study gives the same bytes anywhere

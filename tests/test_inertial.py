@@ -213,6 +213,26 @@ def test_mass_matrix_of_the_parameters_is_drakes(model):
         np.testing.assert_allclose(regressor.mass_matrix(q, regressor.parameters()), plant.CalcMassMatrix(context), atol=1e-13)
 
 
+@pytest.mark.parametrize("backend", ["drake", "numba"])
+def test_mass_matrices_batch_the_mass_matrix(backend):
+    """The batched M(q_k, pi_k) of a run's logs: Drake's CalcMassMatrix at the model's parameters, and the
+    one-sample mass_matrix at perturbed ones; a bad shape names the arguments."""
+    plant = models.make_control_plant("lbr4p")
+    regressor, context = InertialRegressor(plant, backend=backend), plant.CreateDefaultContext()
+    rng = np.random.default_rng(2)
+    q = rng.uniform(-2, 2, (4, 7))
+    pi = np.tile(regressor.parameters(), (4, 1))
+    pi[2:] *= rng.uniform(0.5, 1.5, pi[2:].shape)
+    batched = regressor.mass_matrices(q, pi)
+    for k in range(2):
+        plant.SetPositions(context, q[k])
+        np.testing.assert_allclose(batched[k], plant.CalcMassMatrix(context), atol=1e-13)
+    for k in range(2, 4):
+        np.testing.assert_allclose(batched[k], regressor.mass_matrix(q[k], pi[k]), rtol=1e-14, atol=1e-14)
+    with pytest.raises(ValueError, match="q, pi"):
+        regressor.mass_matrices(q, pi[:3])
+
+
 def test_batched_conversions_equal_the_single_ones():
     rng = np.random.default_rng(8)
     pi = rng.normal(size=(5, 10))
