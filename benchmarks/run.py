@@ -26,6 +26,7 @@ rounds in which every compared batch runs once, in turn. Not a test: it prints f
 
 import argparse
 import dataclasses
+import functools
 import json
 import os
 import platform
@@ -366,12 +367,29 @@ SMOKE_RUNS = ("acpp_lbr4p.py", "aosc_planar3.py", "payload_lbr4p.py", "stability
 ``lcm_loop.py``'s): the smoke runs the tests make, timed here instead of asserted there."""
 
 
+@functools.cache
+def offline_cache() -> str:
+    """Drake's download cache with the stand-in of ``drake_models`` (:func:`acpp_drake.models.offline_package_cache`),
+    without which a program cannot parse a model under ``DRAKE_ALLOW_NETWORK=meshcat`` on a new machine."""
+    before = os.environ.get("TEST_TMPDIR")
+    folder = str(models.offline_package_cache())
+    if before is None:  # for the programs this starts, not for this process
+        del os.environ["TEST_TMPDIR"]
+    else:
+        os.environ["TEST_TMPDIR"] = before
+    return folder
+
+
 def program_wall(script: str, smoke: bool) -> float:
-    """Wall time [s] of one experiment program run as a user runs it (a subprocess writing to a scratch folder)."""
+    """Wall time [s] of one experiment program run as a user runs it (a subprocess writing to a scratch folder,
+    no network: ``DRAKE_ALLOW_NETWORK=meshcat`` with :func:`offline_cache`)."""
     with tempfile.TemporaryDirectory() as folder:
         start = time.perf_counter()
         arguments = [sys.executable, str(ROOT / "experiments" / script), "--out", folder] + (["--smoke"] if smoke else [])
-        subprocess.run(arguments, check=True, capture_output=True, env={**os.environ, "DRAKE_ALLOW_NETWORK": "meshcat"})
+        environment = {**os.environ, "DRAKE_ALLOW_NETWORK": "meshcat", "TEST_TMPDIR": offline_cache()}
+        result = subprocess.run(arguments, capture_output=True, text=True, env=environment)
+        if result.returncode:
+            raise RuntimeError(f"{script} exited with {result.returncode}:\n{result.stderr[-2000:]}")
         return time.perf_counter() - start
 
 
