@@ -58,6 +58,7 @@ from pydrake.systems.primitives import (
     ZeroOrderHold,
 )
 
+from acpp_drake import kernels
 from acpp_drake.controllers import AdaptiveActuatorInertiaController, IDFLController, PDController
 from acpp_drake.controllers._base import torque_runaway_message
 
@@ -215,11 +216,13 @@ class CompiledController(Diagram):
         held = self._held.GetMyContextFromRoot(root_context)
         n, period, name = source.control_plant.num_velocities(), self.period, source.get_name()
         order = np.eye(n) if source._to_actuation is None else source._to_actuation
-        limit = order @ source._torque_limit  # the bounds in actuator order, as the torque is held
+        limit = np.ascontiguousarray(order @ source._torque_limit)  # the bounds in actuator order, as the torque is held
+        # A view of the held torque in the context's own storage, read at every step without a Drake call.
+        torque = held.get_discrete_state_vector().get_value()[:n]
+        within = kernels.within if kernels.available() else (lambda values, limits, _: bool((np.abs(values) <= limits).all()))
 
         def check():
-            torque = held.get_discrete_state_vector().get_value()[:n]
-            if (np.abs(torque) <= limit).all():  # False for NaN too
+            if within(torque, limit, 1):  # False for NaN too
                 return None
             sample = period * (np.ceil(held.get_time() / period - 1e-9) - 1)  # the update that computed it
             return torque_runaway_message(name, sample, order.T @ torque, source._torque_limit)
