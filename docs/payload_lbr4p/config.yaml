@@ -1,3 +1,4 @@
+model: lbr4p
 center: [0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0]
 base_frequencies: [0.31, 0.73, 1.19]
 joint_frequency_step: 0.11
@@ -19,6 +20,7 @@ natural_gain: 1.0
 high_gain_factor: 10.0
 max_step: 0.02
 wide_max_step: 0.2
+backend: auto
 accuracy: 1.0e-08
 workers: 2
 smoke_duration: 5.0
