@@ -22,7 +22,9 @@ the body origin ``a = A_lin + w x v``. From these the per-body ``z = [alpha; a -
 Also compiled, for the laws of :mod:`acpp_drake.controllers.inertial_adaptive`: the two products ``Y pi`` and
 ``Y^T s`` from the wrench maps (:func:`products`), the natural steps of the pseudo-inertias and of the rotor
 inertias (:func:`natural_steps`, :func:`positive_steps`, called by :mod:`acpp_drake.inertial` with
-``compiled=True``) and the divergence guard's bound check (:func:`within`).
+``compiled=True``), the divergence guard's bound check (:func:`within`), the pseudo-inertia projection
+(:func:`project_parameters`) and the task point's ``x``, ``J`` and ``Jdot`` of the task-space law
+(:class:`TaskPoint`, for :class:`~acpp_drake.task_kinematics.TaskKinematics`).
 
 Compilation: ``cache=True`` (numba's on-disk cache, next to this file or in ``NUMBA_CACHE_DIR``): the first
 process on a machine compiles (a few seconds), every later one loads the cache (under a second).
@@ -237,6 +239,75 @@ def _wrench_maps(kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, bodies, g
             for r in range(12):
                 total += z[r] * wrench[r, e]
             K[b, e // 10, e % 10] = total
+
+
+def _task_point(kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, q, v, slot, p_BF, rows, path, R_W, p_W, J,
+                x_out, J_out, Jdot_out):  # fmt: skip
+    """Writes the task point's ``x`` (rows ``rows`` of ``p_WF``), ``J`` and ``Jdot`` (``m x n``, along
+    ``qdot = v``) for the point F fixed at ``p_BF`` in the body at ``slot``, through the work arrays ``R_W``,
+    ``p_W`` and ``J`` (slot 0 the world: identity, zero): :meth:`acpp_drake.task_kinematics.TaskKinematics.task_state`.
+
+    The body Jacobian ``J_B`` as in :func:`_wrench_maps`; the point's world columns ``J_j = R_WB (J_B,lin e_j
+    + J_B,ang e_j x p_BF)``, the joint axes ``z_j = R_WB J_B,ang e_j``, and along the path (base first)
+    ``Jdot_j = omega_j x J_j + z_j x S_j`` with ``omega_j`` the sum of ``z_k v_k`` before j and ``S_j`` that
+    of ``J_k v_k`` from j on (:meth:`~acpp_drake.task_kinematics.TaskKinematics.jacobian_and_derivative`).
+    """
+    count, n = kind.size, v.size
+    R, p, S = np.empty((3, 3)), np.empty(3), np.empty(6)
+    for k in range(count):
+        c, P, j = k + 1, parent[k], velocity[k]
+        _pose_of(kind[k], R_PF[k], p_PF[k], R_MC[k], p_MC[k], axis[k], q[j] if j >= 0 else 0.0, R, p)
+        for i in range(3):
+            p_W[c, i] = p_W[P, i] + R_W[P, i, 0] * p[0] + R_W[P, i, 1] * p[1] + R_W[P, i, 2] * p[2]
+            for l in range(3):
+                R_W[c, i, l] = R_W[P, i, 0] * R[0, l] + R_W[P, i, 1] * R[1, l] + R_W[P, i, 2] * R[2, l]
+        for column in range(n):
+            _transform(R, p, J[P, :, column], J[c, :, column])
+        if kind[k] != WELD:
+            for i in range(3):  # the motion subspace, as in _wrench_maps
+                S[i] = R_MC[k, 0, i] * axis[k, 0] + R_MC[k, 1, i] * axis[k, 1] + R_MC[k, 2, i] * axis[k, 2]
+            if kind[k] == REVOLUTE:
+                m0 = -(R_MC[k, 0, 0] * p_MC[k, 0] + R_MC[k, 1, 0] * p_MC[k, 1] + R_MC[k, 2, 0] * p_MC[k, 2])
+                m1 = -(R_MC[k, 0, 1] * p_MC[k, 0] + R_MC[k, 1, 1] * p_MC[k, 1] + R_MC[k, 2, 1] * p_MC[k, 2])
+                m2 = -(R_MC[k, 0, 2] * p_MC[k, 0] + R_MC[k, 1, 2] * p_MC[k, 1] + R_MC[k, 2, 2] * p_MC[k, 2])
+                S[3], S[4], S[5] = m1 * S[2] - m2 * S[1], m2 * S[0] - m0 * S[2], m0 * S[1] - m1 * S[0]
+            else:
+                S[3], S[4], S[5] = S[0], S[1], S[2]
+                S[0], S[1], S[2] = 0.0, 0.0, 0.0
+            for i in range(6):
+                J[c, i, j] += S[i]
+    b = slot
+    Z, Jp = np.empty((3, n)), np.empty((3, n))
+    for column in range(n):
+        w0, w1, w2 = J[b, 0, column], J[b, 1, column], J[b, 2, column]
+        u0 = J[b, 3, column] + w1 * p_BF[2] - w2 * p_BF[1]  # v_Bo + w x p_BF
+        u1 = J[b, 4, column] + w2 * p_BF[0] - w0 * p_BF[2]
+        u2 = J[b, 5, column] + w0 * p_BF[1] - w1 * p_BF[0]
+        for i in range(3):
+            Z[i, column] = R_W[b, i, 0] * w0 + R_W[b, i, 1] * w1 + R_W[b, i, 2] * w2
+            Jp[i, column] = R_W[b, i, 0] * u0 + R_W[b, i, 1] * u1 + R_W[b, i, 2] * u2
+    Jdot = np.zeros((3, n))
+    omega, tail = np.zeros(3), np.zeros(3)
+    for e in range(path.size):  # tail = sum over the whole path of J_k v_k, then S_j = tail - (sum before j)
+        j = path[e]
+        for i in range(3):
+            tail[i] += Jp[i, j] * v[j]
+    for e in range(path.size):
+        j = path[e]
+        a0, a1, a2 = Jp[0, j], Jp[1, j], Jp[2, j]
+        z0, z1, z2 = Z[0, j], Z[1, j], Z[2, j]
+        Jdot[0, j] = omega[1] * a2 - omega[2] * a1 + z1 * tail[2] - z2 * tail[1]
+        Jdot[1, j] = omega[2] * a0 - omega[0] * a2 + z2 * tail[0] - z0 * tail[2]
+        Jdot[2, j] = omega[0] * a1 - omega[1] * a0 + z0 * tail[1] - z1 * tail[0]
+        for i in range(3):
+            omega[i] += Z[i, j] * v[j]
+            tail[i] -= Jp[i, j] * v[j]
+    for r in range(rows.size):
+        i = rows[r]
+        x_out[r] = p_W[b, i] + R_W[b, i, 0] * p_BF[0] + R_W[b, i, 1] * p_BF[1] + R_W[b, i, 2] * p_BF[2]
+        for column in range(n):
+            J_out[r, column] = Jp[i, column]
+            Jdot_out[r, column] = Jdot[i, column]
 
 
 def _cholesky4(P):
@@ -514,6 +585,7 @@ if numba is not None:  # compiled on first call, then read from numba's on-disk 
     _pose_of = numba.njit(cache=True)(_pose_of)
     _transform = numba.njit(cache=True)(_transform)
     _wrench_maps = numba.njit(cache=True)(_wrench_maps)
+    _task_point = numba.njit(cache=True)(_task_point)
     _cholesky4 = numba.njit(cache=True)(_cholesky4)
     _eigh4 = numba.njit(cache=True)(_eigh4)
     natural_steps = numba.njit(cache=True)(natural_steps)
@@ -573,3 +645,39 @@ class WrenchMaps:
         """
         _wrench_maps(*self._arguments, x, w, a, *self._work, J, K)
         return J, K
+
+
+class TaskPoint:
+    """The compiled task kinematics of :class:`~acpp_drake.task_kinematics.TaskKinematics`: ``point(q, v) ->
+    (x, J, Jdot)`` for the origin of ``frame``, rows ``rows`` of its world position.
+
+    Args:
+        plant: the finalized plant.
+        frame: the task frame (a Frame of ``plant``).
+        rows: the world coordinates that form ``x``.
+        path: the velocity indices of the joints from the world to the frame's body, base first.
+
+    Raises:
+        UnsupportedTree: if numba is not installed, or as :func:`tree_of`.
+    """
+
+    def __init__(self, plant: MultibodyPlant, frame, rows, path):
+        if numba is None:
+            raise UnsupportedTree("numba is not installed (pip install 'acpp-drake[fast]')")
+        t = tree_of(plant, [frame.body()])
+        self._n = n = plant.num_velocities()
+        slots = t["kind"].size + 1
+        R_W = np.zeros((slots, 3, 3))
+        R_W[0] = np.eye(3)
+        p_BF = np.ascontiguousarray(frame.GetFixedPoseInBodyFrame().translation(), dtype=float)
+        self._arguments = (t["kind"], t["parent"], t["velocity"], t["R_PF"], t["p_PF"], t["R_MC"], t["p_MC"], t["axis"])
+        self._frame = (int(t["bodies"][0]), p_BF, np.array(rows, np.int64), np.array(path, np.int64))
+        self._work = (R_W, np.zeros((slots, 3)), np.zeros((slots, 6, n)))
+
+    def __call__(self, q: np.ndarray, v: np.ndarray):
+        """``(x, J, Jdot)`` at positions ``q`` and velocities ``v`` (float arrays; new arrays returned)."""
+        m = self._frame[2].size
+        x, J, Jdot = np.empty(m), np.empty((m, self._n)), np.empty((m, self._n))
+        _task_point(*self._arguments, q, v, *self._frame, *self._work, x, J, Jdot)
+        return x, J, Jdot
+

@@ -6,13 +6,15 @@ from __future__ import annotations
 
 import functools
 import numbers
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, FrameIndex, JacobianWrtVariable
 
-from acpp_drake import validation
+from acpp_drake import kernels, validation
+from acpp_drake.inertial import BACKENDS, BackendNotice
 
 # --------------------------------------------------------------------------------------------------------
 # Small dense helpers
@@ -130,17 +132,24 @@ class TaskKinematics:
         plant: a finalized MultibodyPlant with as many positions as velocities.
         frame: the task frame F: its name or the Frame itself (of ``plant``).
         task_rows: the world coordinates of F's origin that form ``x`` (distinct, among 0, 1, 2).
+        backend: :meth:`task_state`'s: ``"numba"`` compiled (:class:`~acpp_drake.kernels.TaskPoint`, a tree of
+            revolute, prismatic and weld joints, the ``fast`` extra), ``"drake"`` Drake's calls, ``"auto"``
+            the compiled one where it applies, else Drake's with a one-line
+            :class:`~acpp_drake.inertial.BackendNotice`; :attr:`backend` says which one runs.
 
     Raises:
         TypeError: if ``plant`` is not a MultibodyPlant, ``frame`` neither a name nor a Frame, or ``task_rows``
             not a sequence of integers.
-        ValueError: if the plant is not finalized or has more positions than velocities, the frame is unknown
+        ValueError: for an unknown ``backend`` or ``"numba"`` where it does not apply; if the plant is not
+            finalized or has more positions than velocities, the frame is unknown
             or not of this plant, its path from the world passes a joint other than revolute, prismatic or
             weld, ``task_rows`` is empty, repeated or out of range, or the task Jacobian is rank deficient at
             every probed configuration.
     """
 
-    def __init__(self, plant: MultibodyPlant, frame: str | Frame, task_rows: Sequence[int]):
+    def __init__(self, plant: MultibodyPlant, frame: str | Frame, task_rows: Sequence[int], backend: str = "auto"):
+        if not isinstance(backend, str) or backend not in BACKENDS:
+            raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
         self.plant = validation.finalized_plant(plant)
         self.frame = self._resolve_frame(plant, frame)
         self.task_rows = self._check_task_rows(task_rows)
@@ -150,6 +159,16 @@ class TaskKinematics:
         self._origin = np.zeros(3)
         self._world = plant.world_frame()
         self._path = self._kinematic_path(plant, self.frame)
+        self._context = plant.CreateDefaultContext()  # task_state's, on Drake's path
+        self._fast = None
+        if backend != "drake":
+            try:
+                self._fast = kernels.TaskPoint(plant, self.frame, self._rows, self._path)
+            except kernels.UnsupportedTree as reason:
+                if backend == "numba":
+                    raise ValueError(f"backend: 'numba' cannot evaluate this plant: {reason}") from None
+                warnings.warn(f"TaskKinematics: the compiled backend does not apply ({reason}); using Drake's", BackendNotice, stacklevel=2)
+        self.backend = "drake" if self._fast is None else "numba"
         context = plant.CreateDefaultContext()
         ranks = []
         for q in _probe_positions(plant, 3, 0):
@@ -263,6 +282,23 @@ class TaskKinematics:
         Jdot = np.zeros((3, self.num_velocities))
         Jdot[:, path] = _cross_columns(omega, Jp) + _cross_columns(z, S)
         return Js[3:][self._rows], Jdot[self._rows]
+
+    def task_state(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(x, J, Jdot)`` at positions ``q`` and velocities ``v``: :meth:`position` and
+        :meth:`jacobian_and_derivative` in one call, compiled with ``backend`` ``"numba"`` (the same numbers to
+        rounding), else on Drake's path in this object's own context.
+
+        Args:
+            q: the positions, ``(n,)``, a float array (not checked: the hot path).
+            v: the velocities, ``(n,)``, a float array.
+
+        Returns:
+            ``x`` ``(m,)`` [m], ``J`` and ``Jdot`` ``(m, n)``.
+        """
+        if self._fast is not None:
+            return self._fast(q, v)
+        self.plant.SetPositions(self._context, q)
+        return (self.position(self._context), *self.jacobian_and_derivative(self._context, v))
 
     def bias_acceleration(self, context) -> np.ndarray:
         """``Jdot v`` (``m``): ``xddot = J vdot + Jdot v`` (eq 3).

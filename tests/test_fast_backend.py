@@ -11,7 +11,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
 from acpp_drake import kernels, models, runs, update_rules
-from acpp_drake.inertial import BackendNotice, InertialRegressor
+from acpp_drake.inertial import BackendNotice, InertialRegressor, moving_bodies
 
 ROOT = Path(__file__).resolve().parents[1]
 ARMS = ["lbr4p", "planar3", ROOT / "tests/data/arm3_spatial.urdf", ROOT / "tests/data/arm4_limits.urdf",
@@ -169,3 +169,70 @@ def test_the_compiled_projection_equals_numpys():
         inverse = np.linalg.inv(factor)
         mu = np.linalg.eigvalsh(inverse @ pseudo_inertias(out) @ inverse.swapaxes(-1, -2))
         assert mu.min() >= low * (1 - 1e-9) and mu.max() <= high * (1 + 1e-9)
+
+
+def assert_task_backends_agree(plant, frame, rows, states: int, seed: int = 0):
+    from acpp_drake.task_kinematics import TaskKinematics
+
+    drake, fast = TaskKinematics(plant, frame, rows, backend="drake"), TaskKinematics(plant, frame, rows, backend="numba")
+    assert drake.backend == "drake" and fast.backend == "numba"
+    rng = np.random.default_rng(seed)
+    n = plant.num_velocities()
+    for _ in range(states):
+        q, v = rng.uniform(-2.0, 2.0, n), rng.uniform(-2.0, 2.0, n)
+        for name, expected, got in zip(("x", "J", "Jdot"), drake.task_state(q, v), fast.task_state(q, v)):
+            assert np.abs(got - expected).max() <= 1e-12 * max(np.abs(expected).max(), 1e-12), name
+
+
+@pytest.mark.parametrize("model", ARMS, ids=lambda m: Path(str(m)).stem)
+def test_the_compiled_task_kinematics_equal_drakes_on_every_arm(model):
+    """x, J and Jdot of the last body's origin (a point offset from it on the planar arm's tip frame)."""
+    plant = models.make_control_plant(model)
+    frame = "planar3_tip" if model == "planar3" else moving_bodies(plant)[-1].body_frame()
+    assert_task_backends_agree(plant, frame, (0, 1, 2) if plant.num_velocities() >= 4 else (0, 1), 300)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_the_compiled_task_kinematics_equal_drakes_on_random_trees(seed):
+    """A frame offset from a random body of a random tree (branches, prismatic joints, welds)."""
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.tree import FixedOffsetFrame
+
+    plant = MultibodyPlant(0.0)
+    Parser(plant).AddModelsFromString(random_tree_urdf(seed), "urdf")
+    body = plant.GetBodyByName(f"b{np.random.default_rng(seed).integers(3, 7)}")
+    frame = plant.AddFrame(FixedOffsetFrame("task", body.body_frame(), RigidTransform(np.random.default_rng(seed).uniform(-0.3, 0.3, 3))))
+    plant.Finalize()
+    assert_task_backends_agree(plant, frame, (0, 1, 2), 100, seed)
+
+
+def test_the_task_kinematics_backend_is_checked_and_falls_back_with_a_notice():
+    from acpp_drake.task_kinematics import TaskKinematics
+
+    with pytest.raises(ValueError, match=r"backend: expected one of \('auto', 'drake', 'numba'\), got 'gpu'"):
+        TaskKinematics(models.make_control_plant("planar3"), "planar3_tip", (0, 1), backend="gpu")
+    text = random_tree_urdf(0)
+    start = text.index('<joint name="j3" type="') + len('<joint name="j3" type="')
+    plant = plant_of(text[:start] + "planar" + text[text.index('"', start):])
+    with pytest.warns(BackendNotice, match=r"TaskKinematics: the compiled backend does not apply \(joint 'j3' is a planar joint"):
+        assert TaskKinematics(plant, "b2", (0, 1)).backend == "drake"  # j3, off its path, is planar
+    with pytest.raises(ValueError, match=r"backend: 'numba' cannot evaluate this plant"):
+        TaskKinematics(plant, "b2", (0, 1), backend="numba")
+
+
+def test_a_task_space_closed_loop_is_the_same_with_either_backend():
+    """4 s of the task-space natural law on the planar arm (compiled regressor and task kinematics against
+    Drake's path for both): every log equal to 1e-9 relative, and the estimates moved."""
+    logs = {}
+    for backend in ("drake", "numba"):
+        logs[backend] = runs.TaskSpaceRun(
+            name="circle", kind="slotine_li", model="planar3", frame="planar3_tip", task_rows=(0, 1), q0=(0.75, 0.8, 0.8),
+            duration=4.0, period=0.001, center=(0.0, 2.0), radius=0.1, angular_frequency=0.25,
+            options=(("task_gain", 10.0), ("kd", 50.0), ("rule", "natural"), ("parameter_gain", 1e7), ("max_step", 0.2),
+                     ("adaptation_start", 1.0), ("nullspace_objective", "none"), ("backend", backend)),
+        ).execute()  # fmt: skip
+    for key, value in logs["drake"].items():
+        scale = max(np.abs(value).max(), 1e-300)
+        assert np.abs(logs["numba"][key] - value).max() <= 1e-9 * scale, key
+    estimate = logs["drake"]["inertial_parameter_estimate"]
+    assert np.abs(estimate[-1] - estimate[0]).max() > 1e-3

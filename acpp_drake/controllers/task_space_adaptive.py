@@ -118,7 +118,9 @@ class TaskSpaceAdaptiveController(SampledController):
         singularity_tolerance: a sample with ``w_J`` below it raises ``RuntimeError``.
         bodies, rule, parameter_gain, initial_parameters, adapt_rotor_inertia, rotor_gain, initial_rotor_inertia:
             as for :class:`~acpp_drake.controllers.InertialParameterAdaptiveController`.
-        max_step, max_rate, upper_parameters, lower_fraction, rotor_bounds, metric, backend: likewise.
+        max_step, max_rate, upper_parameters, lower_fraction, rotor_bounds, metric: likewise.
+        backend: likewise, for the regressor and for the task kinematics
+            (:class:`~acpp_drake.task_kinematics.TaskKinematics`).
 
     Raises:
         TypeError: for a plant that is not a MultibodyPlant, a frame, task rows, gain, estimate or flag of the
@@ -166,7 +168,7 @@ class TaskSpaceAdaptiveController(SampledController):
         n = validation.fully_actuated_plant(control_plant, "control_plant").shape[0]
         if control_plant.num_positions() != n:
             raise ValueError("control_plant: the task-space law needs qdot = v (revolute and prismatic joints only)")
-        kinematics = TaskKinematics(control_plant, frame, task_rows)
+        kinematics = TaskKinematics(control_plant, frame, task_rows, backend=backend)
         super().__init__(control_plant, period)
         m = self._m = kinematics.num_task
         if m > n:
@@ -274,10 +276,8 @@ class TaskSpaceAdaptiveController(SampledController):
     def _reference(self, time, q, v, trajectory, nullspace_reference=None):
         """``(qdot_r, qddot_r, lambda, (x, xdot, J, A^-1))``: :meth:`reference` and what the torque reuses."""
         n, m = self._n, self._m
-        kinematics, context = self._kinematics, self._terms.context  # the model's own context (SampledController)
-        self.control_plant.SetPositions(context, q)
-        x = kinematics.position(context)
-        J, Jdot = kinematics.jacobian_and_derivative(context, v)
+        kinematics = self._kinematics
+        x, J, Jdot = kinematics.task_state(q, v)
         xdot = J @ v
         x_d, xdot_d, xddot_d = trajectory[:m], trajectory[m : 2 * m], trajectory[2 * m :]
         xdot_r = xdot_d - self._Lambda @ (x - x_d)
