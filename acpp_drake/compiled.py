@@ -86,17 +86,19 @@ class CompiledController(Diagram):
     Args:
         source: the Python law to compile: an :class:`~acpp_drake.controllers.IDFLController`,
             :class:`~acpp_drake.controllers.PDController` or
-            :class:`~acpp_drake.controllers.AdaptiveActuatorInertiaController` (not checked here:
-            :func:`compile_controller` checks it).
+            :class:`~acpp_drake.controllers.AdaptiveActuatorInertiaController`.
         has_desired_acceleration: whether the Diagram has a ``desired_acceleration`` input (False: the law
             reads zero there).
 
     Raises:
+        TypeError: if ``source`` is none of these laws.
         ValueError: for the adaptive law, if its control plant has more positions than velocities or a joint
             other than revolute, prismatic or weld.
     """
 
     def __init__(self, source: System, has_desired_acceleration: bool):
+        if not isinstance(source, COMPILABLE):
+            raise TypeError(f"source: expected one of {[law.__name__ for law in COMPILABLE]}, got {type(source).__name__}")
         super().__init__()
         self.period = source.period
         self.source = source

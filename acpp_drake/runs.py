@@ -657,7 +657,7 @@ def execute_all(
         each run's logs (or reduced logs, or :class:`RunFailure`), by name, in input order.
 
     Raises:
-        ValueError: for a bad ``workers``, ``resume`` without a store, or repeated run names.
+        ValueError: for a bad ``workers`` or ``retries``, ``resume`` without a store, or repeated run names.
         TypeError: for an ``executor`` or ``store`` of the wrong type, or a ``reduce`` that cannot be keyed in
             a store.
         RuntimeError: a run's failure, without ``record_failures``.
@@ -665,6 +665,8 @@ def execute_all(
     """
     if executor is None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers: expected an integer >= 1, got {workers!r}")
+    if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+        raise ValueError(f"retries: expected an integer >= 0, got {retries!r}")
     if executor is not None and not isinstance(executor, concurrent.futures.Executor):
         raise TypeError(f"executor: expected a concurrent.futures.Executor, got {type(executor).__name__}")
     if store is not None and not isinstance(store, RunStore):

@@ -17,6 +17,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.trajectories import PiecewisePolynomial
 
 from acpp_drake import diagrams, models
+from acpp_drake.compiled import CompiledController
 from acpp_drake.config import load_config
 from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
@@ -107,6 +108,8 @@ LIBRARY = [
     ("uncontrollable task rows", lambda: OperationalSpaceController(models.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1, 2), kz=2, knu=4), ValueError, "task_rows"),
     ("uncontrollable task rows, adaptive", aosc(task_rows=(0, 2)), ValueError, "task_rows"),
     ("workers not an integer", lambda: execute_all([], workers="2"), ValueError, "workers"),
+    ("negative retries", lambda: execute_all([], workers=1, retries=-1), ValueError, "retries"),
+    ("a law CompiledController does not know", lambda: CompiledController(SampledInverseDynamicsController(lbr4p(), kp=9, kv=6, period=0.025), True), TypeError, "source"),
 ]
 
 
