@@ -1111,7 +1111,8 @@ class LcmLoopRun:
             "statuses": {"published": int(logs["messages"][0]), "received": int(logs["messages"][1])},
             "link": dict(zip(FATES, (int(x) for x in logs["link_fates"]))),
         }
-        latch = entry["faults"][0]["time"] if entry["faults"] else entry["watchdog_trip_time"]
+        latches = [fault["time"] for fault in entry["faults"]] + ([entry["watchdog_trip_time"]] if entry["watchdog_trip_time"] is not None else [])
+        latch = min(latches) if latches else None  # the first of every fault and the watchdog's trip
         after = logs["t"] >= (np.inf if latch is None else latch + 1e-9)
         if after.any():
             entry["max_abs_command_after"] = float(np.abs(logs["command"][after]).max())

@@ -390,3 +390,23 @@ def test_the_lcm_programs_run_the_full_parameter_laws_with_their_settings(tmp_pa
     assert isinstance(law, InertialParameterAdaptiveController) and law.rule == "natural"
     assert law.max_step == pytest.approx(4.0 * config.period) and config.rotor_bounds == [0.015, 20.0]
     assert law.regressor.backend == "numba"
+
+
+def test_the_summary_measures_after_the_first_latch_whichever_guard_it_was():
+    """A watchdog trip at 0.2 s before a status fault at 0.5 s: 'after' starts at the trip (synthetic logs)."""
+    from acpp_drake.lossy_link import FATES
+    from acpp_drake.safety import FAULT_KINDS
+
+    t = np.arange(0.0, 1.0, 0.1)
+    q = np.tile(np.array(QD, dtype=float), (t.size, 1))
+    q[3:, 0] += np.arange(t.size - 3) * 0.01  # moves from the trip on, 0.03 rad by the fault, and then holds
+    q[6:, 0] = q[6, 0]
+    logs = {
+        "t": t, "q": q, "v": np.zeros_like(q), "command": np.zeros_like(q), "sampled_gravity": np.zeros_like(q),
+        "faults": np.array([[FAULT_KINDS.index(FAULT_KINDS[0]), 0.5, np.nan, 0, 1.0]]), "watchdog": np.array([1.0, 0.2]),
+        "messages": np.array([10, 10]), "link_fates": np.zeros(len(FATES)),
+    }  # fmt: skip
+    run = lcm.LcmLoopRun("latch", JointSpaceRun(name="x", controller="pd", q0=tuple(QD), q_d=tuple(QD), duration=1.0, period=0.005, kp=9.0, kv=6.0))
+    summary = run.summary(logs)
+    assert summary["watchdog_trip_time"] == 0.2 and summary["faults"][0]["time"] == 0.5
+    assert summary["max_motion_after"] == pytest.approx(0.03)  # from t = 0.3 (the first log after 0.2) to 0.6
