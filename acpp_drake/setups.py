@@ -33,7 +33,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable
 
-from acpp_drake import models
+from acpp_drake import models, validation
 
 STEP_FRACTION = 0.1
 ESTIMATE_FRACTION = 0.1
@@ -210,13 +210,27 @@ def nullspace_torque(model) -> dict:
     """``dict(amplitudes, phases)`` of a null-space test torque: ``1e-3`` x the effort limits, ``0, pi/2, ...``.
 
     Args:
-        model: a model source (:data:`~acpp_drake.models.ModelSource`; not a plant: the limits are the file's).
+        model: a model source (:data:`~acpp_drake.models.ModelSource`) or a finalized plant (its actuators'
+            limits).
 
     Returns:
         ``amplitudes`` [N m] and ``phases`` [rad], tuples with one entry per actuator, for
         :class:`~acpp_drake.trajectories.SinusoidalTorque`.
+
+    Raises:
+        ValueError: if an actuator has no finite, positive effort limit (the amplitudes are scaled by them), or
+            as :func:`~acpp_drake.models.effort_limits` for a bad model source.
     """
-    limits = models.effort_limits(model)
+    if isinstance(model, MultibodyPlant):
+        plant = validation.finalized_plant(model)
+        limits = np.array([plant.get_joint_actuator(i).effort_limit() for i in plant.GetJointActuatorIndices()])
+    else:
+        limits = models.effort_limits(model)
+    if not np.all(np.isfinite(limits) & (limits > 0)):
+        raise ValueError(
+            f"model: nullspace_torque scales its amplitudes by the effort limits, and actuators {np.flatnonzero(~(np.isfinite(limits) & (limits > 0))).tolist()} "
+            f"have none (limits {limits.tolist()} N m): declare <limit effort=...> in the file"
+        )
     return dict(amplitudes=tuple(float(x) for x in 1e-3 * limits), phases=tuple(0.0 if j == 0 else np.pi / 2 for j in range(limits.size)))
 
 

@@ -66,6 +66,19 @@ def test_tip_task_rows_and_circle():
     assert np.linalg.norm(J.T @ u) == pytest.approx(sigma[0], rel=1e-9)  # the best-manipulable direction
 
 
+def test_nullspace_torque_is_a_thousandth_of_the_limits_and_refuses_an_arm_without_them(tmp_path):
+    limits = models.effort_limits("planar3")
+    torque = setups.nullspace_torque("planar3")
+    assert torque["amplitudes"] == tuple(1e-3 * limits) and torque["phases"] == (0.0, np.pi / 2, np.pi / 2)
+    assert setups.nullspace_torque(models.make_control_plant("planar3")) == torque
+    unlimited = tmp_path / "unlimited.urdf"
+    text = models.model_file("planar3").read_text()
+    unlimited.write_text(text.replace('effort="', 'unused="'))
+    assert not np.isfinite(models.effort_limits(unlimited)).any()
+    with pytest.raises(ValueError, match=r"model: nullspace_torque scales its amplitudes by the effort limits, and actuators \[0, 1, 2\] have none"):
+        setups.nullspace_torque(unlimited)
+
+
 def test_payload_goes_on_the_last_body_with_a_mass():
     plant = models.make_true_plant(ARM4, payload=models.Payload(1.0, (0.0, 0.0, 0.0)))
     weld = [plant.get_joint(i) for i in plant.GetJointIndices() if plant.get_joint(i).child_body().name() == "payload"]
