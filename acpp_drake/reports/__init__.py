@@ -17,17 +17,18 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
-def save_figure(figure, path: Path) -> Path:
-    """Lays ``figure`` out tightly, writes it at 110 dpi and closes it.
+def save_figure(figure, path: Path, dpi: int = 110) -> Path:
+    """Lays ``figure`` out tightly, writes it at ``dpi`` and closes it.
 
     Args:
         figure: a Matplotlib figure.
         path: the image file to write (its suffix picks the format).
+        dpi: the resolution [dots per inch] (the task-space figures keep their 120).
 
     Returns:
         ``path``.
     """
     figure.tight_layout()
-    figure.savefig(path, dpi=110)
+    figure.savefig(path, dpi=dpi)
     plt.close(figure)
     return path

@@ -11,6 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from acpp_drake.reports import save_figure  # noqa: E402
+
 LABELS = {
     "idfl": "IDFL (links-only model)",
     "pd": "PD + C qdot + g (links only)",
@@ -44,9 +46,7 @@ def figures(saved, results, config, out: Path, names) -> None:
     axis.set_ylim(bottom=1e-4)  # the run starts on the trajectory: the error is 0 at t = 0
     axis.grid(alpha=0.3, which="both")
     axis.legend(fontsize=7, ncol=2)
-    figure.tight_layout()
-    figure.savefig(out / "fig1_tracking_error.png", dpi=110)
-    plt.close(figure)
+    save_figure(figure, out / "fig1_tracking_error.png")
 
     figure, axis = plt.subplots(figsize=(9, 4.5))
     nominal = results["payload"]["link7_nominal_mass"]
@@ -59,9 +59,7 @@ def figures(saved, results, config, out: Path, names) -> None:
     axis.set(xlabel="time [s]", ylabel="estimated mass of link 7 - nominal [kg]", title="Payload mass estimate")
     axis.grid(alpha=0.3)
     axis.legend(fontsize=8)
-    figure.tight_layout()
-    figure.savefig(out / "fig2_payload_mass.png", dpi=110)
-    plt.close(figure)
+    save_figure(figure, out / "fig2_payload_mass.png")
 
     figure, axes = plt.subplots(1, 2, figsize=(12, 4.5), sharey=True)
     for axis, name in zip(axes, ("natural_all", "gradient_all")):
@@ -78,9 +76,7 @@ def figures(saved, results, config, out: Path, names) -> None:
         axis.grid(alpha=0.3)
     axes[0].set_ylabel("smallest eigenvalue of each P_i (symlog)")
     axes[0].legend(fontsize=7)
-    figure.tight_layout()
-    figure.savefig(out / "fig3_pseudo_inertia_eigenvalues.png", dpi=110)
-    plt.close(figure)
+    save_figure(figure, out / "fig3_pseudo_inertia_eigenvalues.png")
 
     figure, axis = plt.subplots(figsize=(9, 4.5))
     for name in (name for name in names if name in saved):
@@ -90,9 +86,7 @@ def figures(saved, results, config, out: Path, names) -> None:
     axis.set(xlabel="time [s]", ylabel="lambda_min(M_hat(q) + diag(a_hat)) (symlog)", title="Smallest eigenvalue of the estimated mass matrix")
     axis.grid(alpha=0.3)
     axis.legend(fontsize=7, ncol=2)
-    figure.tight_layout()
-    figure.savefig(out / "fig4_min_eig_M_hat.png", dpi=110)
-    plt.close(figure)
+    save_figure(figure, out / "fig4_min_eig_M_hat.png")
 
 
 def _g(value) -> str:

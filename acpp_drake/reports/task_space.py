@@ -11,6 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from acpp_drake.reports import save_figure  # noqa: E402
+
 from acpp_drake.inertial import InertialRegressor  # noqa: E402
 from acpp_drake.task_kinematics import TaskKinematics  # noqa: E402
 
@@ -63,9 +65,7 @@ def figures(saved, names, m, config, out, true_masses, kinematics: TaskKinematic
     ax.set_title(f"Task error on the circle ({Path(config.model).stem}, r = {config.circle_radius:g} m, w = {config.circle_angular_frequency:g} rad/s)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, ncol=2)
-    fig.tight_layout()
-    fig.savefig(out / "fig1_task_error.png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "fig1_task_error.png", dpi=120)
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
     natural = saved["slotine_li_natural"]
@@ -82,9 +82,7 @@ def figures(saved, names, m, config, out, true_masses, kinematics: TaskKinematic
     axes[1].set_title("self-motion speed")
     axes[1].set_yscale("log")
     axes[1].legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "fig2_nullspace_motion.png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "fig2_nullspace_motion.png", dpi=120)
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
     for name in ADAPTIVE:
@@ -101,9 +99,7 @@ def figures(saved, names, m, config, out, true_masses, kinematics: TaskKinematic
     axes[1].set_ylabel("m_hat [kg]")
     axes[1].set_title("slotine_li_natural: link masses (dashed: true)")
     axes[1].legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out / "fig3_estimates.png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "fig3_estimates.png", dpi=120)
 
 
 def null_speed(kinematics: TaskKinematics, run) -> np.ndarray:
