@@ -365,6 +365,30 @@ def _eigh4(A):
     return mu, V
 
 
+def _congruence_parameters(L, V, scale, inverse, out):
+    """Writes into ``out`` (10) the parameters (``inverse``, 16 x 10) of the pseudo-inertia
+    ``(L V) diag(scale) (L V)^T``: the natural step's ``L expm(E) L^T`` and the projection's clipped
+    ``L_r V diag(mu) V^T L_r^T`` alike."""
+    LV, X = np.empty((4, 4)), np.empty(16)
+    for i in range(4):
+        for j in range(4):
+            t = 0.0
+            for k in range(4):
+                t += L[i, k] * V[k, j]
+            LV[i, j] = t
+    for i in range(4):
+        for j in range(4):
+            t = 0.0
+            for k in range(4):
+                t += LV[i, k] * scale[k] * LV[j, k]
+            X[4 * i + j] = t
+    for k in range(10):
+        t = 0.0
+        for e in range(16):
+            t += X[e] * inverse[e, k]
+        out[k] = t
+
+
 def natural_steps(pi, y, step, max_step, basis, dual, inverse):
     """:func:`acpp_drake.update_rules.natural_parameter_step` per body (``step`` one per body): ``P = L L^T`` (Cholesky), ``E = -step L^T
     S L`` limited to spectral radius ``max_step``, ``P+ = L expm(E) L^T``; ``basis`` (10, 16) maps ``pi`` to
@@ -384,7 +408,7 @@ def natural_steps(pi, y, step, max_step, basis, dual, inverse):
     count = pi.shape[0]
     out = np.empty((count, 10))
     limited = np.zeros(count, np.bool_)
-    P, S, E, LS, P_next = np.empty(16), np.empty(16), np.empty((4, 4)), np.empty((4, 4)), np.empty(16)
+    P, S, E, LS = np.empty(16), np.empty(16), np.empty((4, 4)), np.empty((4, 4))
     for b in range(count):
         for e in range(16):
             tp, ts = 0.0, 0.0
@@ -413,25 +437,7 @@ def natural_steps(pi, y, step, max_step, basis, dual, inverse):
         if radius > max_step:
             limited[b] = True
             mu = mu * (max_step / radius)
-        growth = np.exp(mu)
-        LV = np.empty((4, 4))
-        for i in range(4):
-            for j in range(4):
-                t = 0.0
-                for k in range(4):
-                    t += L[i, k] * V[k, j]
-                LV[i, j] = t
-        for i in range(4):
-            for j in range(4):
-                t = 0.0
-                for k in range(4):
-                    t += LV[i, k] * growth[k] * LV[j, k]
-                P_next[4 * i + j] = t
-        for k in range(10):
-            t = 0.0
-            for e in range(16):
-                t += P_next[e] * inverse[e, k]
-            out[b, k] = t
+        _congruence_parameters(L, V, np.exp(mu), inverse, out[b])
     return out, limited
 
 
@@ -451,7 +457,7 @@ def project_parameters(pi, reference_factor, low, high, basis, inverse, out, pro
         out: written with the projected parameters, ``(B, 10)``.
         projected: written with whether each body was outside the set, ``(B,)``.
     """
-    P, Y, R, X = np.empty((4, 4)), np.empty((4, 4)), np.empty((4, 4)), np.empty(16)
+    P, Y, R = np.empty((4, 4)), np.empty((4, 4)), np.empty((4, 4))
     for b in range(pi.shape[0]):
         L = reference_factor[b]
         for e in range(16):
@@ -483,23 +489,7 @@ def project_parameters(pi, reference_factor, low, high, basis, inverse, out, pro
             continue
         for k in range(4):
             mu[k] = min(max(mu[k], low), high)
-        for i in range(4):  # LV = L V
-            for j in range(4):
-                t = 0.0
-                for k in range(i + 1):
-                    t += L[i, k] * V[k, j]
-                Y[i, j] = t
-        for i in range(4):  # X = LV diag(mu) LV^T
-            for j in range(4):
-                t = 0.0
-                for k in range(4):
-                    t += Y[i, k] * mu[k] * Y[j, k]
-                X[4 * i + j] = t
-        for k in range(10):
-            t = 0.0
-            for e in range(16):
-                t += X[e] * inverse[e, k]
-            out[b, k] = t
+        _congruence_parameters(L, V, mu, inverse, out[b])
 
 
 def products(J, K, pi, rows, s, qddot_r, a_hat, tau, gradient):
@@ -588,6 +578,7 @@ if numba is not None:  # compiled on first call, then read from numba's on-disk 
     _task_point = numba.njit(cache=True)(_task_point)
     _cholesky4 = numba.njit(cache=True)(_cholesky4)
     _eigh4 = numba.njit(cache=True)(_eigh4)
+    _congruence_parameters = numba.njit(cache=True)(_congruence_parameters)
     natural_steps = numba.njit(cache=True)(natural_steps)
     project_parameters = numba.njit(cache=True)(project_parameters)
     products = numba.njit(cache=True)(products)
