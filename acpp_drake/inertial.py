@@ -547,13 +547,16 @@ class InertialRegressor:
         n, count = self.num_velocities, self.num_bodies
         pi = np.reshape(_vector_of(pi, self.num_parameters, "pi"), (count, 10))
         q = validation.vector(q, n, "q")
-        if self._fast is not None:
-            J = self._fast(np.concatenate([q, self._zero]), self._zero, self._zero)[0]
-        else:
-            self.plant.SetPositions(self._context, q)
-            J = body_jacobians(self.plant, self._context, self._frames, self._origins)
+        J = self._body_jacobians(q)
         Phi = (pi @ _SPATIAL_INERTIA).reshape(count, 6, 6)
         return np.einsum("bsn,bst,btm->nm", J, Phi, J)
+
+    def _body_jacobians(self, q: np.ndarray) -> np.ndarray:
+        """The bodies' Jacobians ``(B, 6, n)`` at ``Bo`` in ``B`` at positions ``q`` (either backend)."""
+        if self._fast is not None:
+            return self._fast(np.concatenate([q, self._zero]), self._zero, self._zero)[0]
+        self.plant.SetPositions(self._context, q)
+        return body_jacobians(self.plant, self._context, self._frames, self._origins)
 
     def mass_matrices(self, q, pi) -> np.ndarray:
         """:meth:`mass_matrix` at every row of ``q`` and ``pi`` (a run's logs), in one batched product.
@@ -574,15 +577,7 @@ class InertialRegressor:
             raise ValueError(f"q, pi: expected shapes (samples, {n}) and (samples, {self.num_parameters}), got {q.shape} and {pi.shape}")
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(pi))):
             raise ValueError("q, pi: every entry must be finite")
-        J = np.empty((len(q), count, 6, n))
-        x = np.zeros(2 * n)
-        for k, row in enumerate(q):
-            x[:n] = row
-            if self._fast is not None:
-                J[k] = self._fast(x, self._zero, self._zero)[0]
-            else:
-                self.plant.SetPositions(self._context, row)
-                J[k] = body_jacobians(self.plant, self._context, self._frames, self._origins)
+        J = np.array([self._body_jacobians(row) for row in q]).reshape(len(q), count, 6, n)
         Phi = (pi.reshape(-1, 10) @ _SPATIAL_INERTIA).reshape(len(q), count, 6, 6)
         PhiJ = np.matmul(Phi, J)  # (samples, B, 6, n)
         return np.matmul(J.swapaxes(-1, -2), PhiJ).sum(axis=1)

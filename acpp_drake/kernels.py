@@ -162,6 +162,22 @@ def _transform(R, p, m, out):
         out[3 + i] = R[0, i] * u0 + R[1, i] * u1 + R[2, i] * u2
 
 
+def _motion_subspace(kind, R_MC, p_MC, axis, S):
+    """Writes the motion subspace ``S`` (6) of a revolute or prismatic joint in its child body ``C``:
+    revolute ``[k_C; p_CM x k_C]``, prismatic ``[0; k_C]``, with ``k_C = R_CM k = R_MC^T k`` and ``p_CM =
+    -R_MC^T p_MC``."""
+    for i in range(3):
+        S[i] = R_MC[0, i] * axis[0] + R_MC[1, i] * axis[1] + R_MC[2, i] * axis[2]
+    if kind == REVOLUTE:
+        m0 = -(R_MC[0, 0] * p_MC[0] + R_MC[1, 0] * p_MC[1] + R_MC[2, 0] * p_MC[2])
+        m1 = -(R_MC[0, 1] * p_MC[0] + R_MC[1, 1] * p_MC[1] + R_MC[2, 1] * p_MC[2])
+        m2 = -(R_MC[0, 2] * p_MC[0] + R_MC[1, 2] * p_MC[1] + R_MC[2, 2] * p_MC[2])
+        S[3], S[4], S[5] = m1 * S[2] - m2 * S[1], m2 * S[0] - m0 * S[2], m0 * S[1] - m1 * S[0]
+    else:
+        S[3], S[4], S[5] = S[0], S[1], S[2]
+        S[0], S[1], S[2] = 0.0, 0.0, 0.0
+
+
 def _wrench_maps(kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, bodies, gravity, wrench, x, w, a,
                  R_W, V, A, J, J_out, K):  # fmt: skip
     """Writes ``J_out (B, 6, n)`` and ``K (B, 6, 10)`` of the regressor's bodies
@@ -177,16 +193,7 @@ def _wrench_maps(kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, bodies, g
             for l in range(3):
                 R_W[c, i, l] = R_W[P, i, 0] * R[0, l] + R_W[P, i, 1] * R[1, l] + R_W[P, i, 2] * R[2, l]
         if kind[k] != WELD:
-            for i in range(3):  # k_C = R_CM k = R_MC^T k
-                S[i] = R_MC[k, 0, i] * axis[k, 0] + R_MC[k, 1, i] * axis[k, 1] + R_MC[k, 2, i] * axis[k, 2]
-            if kind[k] == REVOLUTE:  # [k_C; p_CM x k_C] with p_CM = -R_MC^T p_MC
-                m0 = -(R_MC[k, 0, 0] * p_MC[k, 0] + R_MC[k, 1, 0] * p_MC[k, 1] + R_MC[k, 2, 0] * p_MC[k, 2])
-                m1 = -(R_MC[k, 0, 1] * p_MC[k, 0] + R_MC[k, 1, 1] * p_MC[k, 1] + R_MC[k, 2, 1] * p_MC[k, 2])
-                m2 = -(R_MC[k, 0, 2] * p_MC[k, 0] + R_MC[k, 1, 2] * p_MC[k, 1] + R_MC[k, 2, 2] * p_MC[k, 2])
-                S[3], S[4], S[5] = m1 * S[2] - m2 * S[1], m2 * S[0] - m0 * S[2], m0 * S[1] - m1 * S[0]
-            else:  # [0; k_C]
-                S[3], S[4], S[5] = S[0], S[1], S[2]
-                S[0], S[1], S[2] = 0.0, 0.0, 0.0
+            _motion_subspace(kind[k], R_MC[k], p_MC[k], axis[k], S)
         for column in range(n):
             _transform(R, p, J[P, :, column], J[c, :, column])
         if kind[k] != WELD:
@@ -264,16 +271,7 @@ def _task_point(kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, q, v, slot
         for column in range(n):
             _transform(R, p, J[P, :, column], J[c, :, column])
         if kind[k] != WELD:
-            for i in range(3):  # the motion subspace, as in _wrench_maps
-                S[i] = R_MC[k, 0, i] * axis[k, 0] + R_MC[k, 1, i] * axis[k, 1] + R_MC[k, 2, i] * axis[k, 2]
-            if kind[k] == REVOLUTE:
-                m0 = -(R_MC[k, 0, 0] * p_MC[k, 0] + R_MC[k, 1, 0] * p_MC[k, 1] + R_MC[k, 2, 0] * p_MC[k, 2])
-                m1 = -(R_MC[k, 0, 1] * p_MC[k, 0] + R_MC[k, 1, 1] * p_MC[k, 1] + R_MC[k, 2, 1] * p_MC[k, 2])
-                m2 = -(R_MC[k, 0, 2] * p_MC[k, 0] + R_MC[k, 1, 2] * p_MC[k, 1] + R_MC[k, 2, 2] * p_MC[k, 2])
-                S[3], S[4], S[5] = m1 * S[2] - m2 * S[1], m2 * S[0] - m0 * S[2], m0 * S[1] - m1 * S[0]
-            else:
-                S[3], S[4], S[5] = S[0], S[1], S[2]
-                S[0], S[1], S[2] = 0.0, 0.0, 0.0
+            _motion_subspace(kind[k], R_MC[k], p_MC[k], axis[k], S)
             for i in range(6):
                 J[c, i, j] += S[i]
     b = slot
@@ -574,6 +572,7 @@ def within(values, limits, group):
 if numba is not None:  # compiled on first call, then read from numba's on-disk cache
     _pose_of = numba.njit(cache=True)(_pose_of)
     _transform = numba.njit(cache=True)(_transform)
+    _motion_subspace = numba.njit(cache=True)(_motion_subspace)
     _wrench_maps = numba.njit(cache=True)(_wrench_maps)
     _task_point = numba.njit(cache=True)(_task_point)
     _cholesky4 = numba.njit(cache=True)(_cholesky4)

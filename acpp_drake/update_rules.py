@@ -109,6 +109,14 @@ def _exponential_step(P, S, step, max_step):
     return (LV * np.exp(mu)[..., None, :]) @ np.swapaxes(LV, -1, -2), limited
 
 
+def _per_entry(step, size: int) -> np.ndarray:
+    """``step`` (a scalar or one per entry) as the contiguous float array of ``size`` entries a kernel reads;
+    a law's own array of that shape is passed as it is (no copy per sample)."""
+    if isinstance(step, np.ndarray) and step.shape == (size,) and step.dtype == np.float64 and step.flags.c_contiguous:
+        return step
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(step, dtype=float), (size,)))
+
+
 def natural_parameter_step(pi: np.ndarray, y: np.ndarray, step: np.ndarray, max_step: float, compiled: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """:func:`natural_pseudo_inertia_step` from and to parameters: ``(B, 10)`` ``pi`` and gradients ``y``
     (``<S_b, V_k> = y_bk``), ``step`` ``(B,)`` = ``gamma_b T``. Returns ``(pi+, limited)``. ``compiled``: the
@@ -132,9 +140,8 @@ def natural_parameter_step(pi: np.ndarray, y: np.ndarray, step: np.ndarray, max_
     """
     count = pi.shape[0]
     if compiled:
-        steps = np.ascontiguousarray(np.broadcast_to(np.asarray(step, dtype=float), (count,)))
         return kernels.natural_steps(
-            np.ascontiguousarray(pi, dtype=float), np.ascontiguousarray(y, dtype=float), steps, float(max_step),
+            np.ascontiguousarray(pi, dtype=float), np.ascontiguousarray(y, dtype=float), _per_entry(step, count), float(max_step),
             _BASIS_FLAT, _DUAL_FLAT, _BASIS_INVERSE_C,
         )  # fmt: skip
     P = (pi @ _BASIS_FLAT).reshape(count, 4, 4)
@@ -162,8 +169,7 @@ def natural_positive_step(a: np.ndarray, gradient: np.ndarray, step, max_step: f
     """
     if compiled:
         out, limited = np.empty(a.size), np.empty(a.size, dtype=bool)
-        steps = np.ascontiguousarray(np.broadcast_to(np.asarray(step, dtype=float), a.shape))
-        kernels.positive_steps(np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(gradient, dtype=float), steps, float(max_step), out, limited)
+        kernels.positive_steps(np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(gradient, dtype=float), _per_entry(step, a.size), float(max_step), out, limited)
         return out, limited
     exponent = -step * a * gradient
     limited = np.abs(exponent) > max_step

@@ -12,7 +12,7 @@ from pydrake.multibody.plant import MultibodyPlant
 
 from acpp_drake import kernels, validation
 from acpp_drake.controllers._base import DIVERGENCE_FACTOR, JointSpaceController
-from acpp_drake.inertial import _BASIS_FLAT, _BASIS_INVERSE_C, _DUAL_FLAT, InertialRegressor, parameters_from_pseudo_inertias, pseudo_inertias
+from acpp_drake.inertial import _BASIS_FLAT, _BASIS_INVERSE_C, InertialRegressor, parameters_from_pseudo_inertias, pseudo_inertias
 from acpp_drake.update_rules import (
     acpp_euler_step,
     log_det_metrics,
@@ -367,7 +367,7 @@ class SlotineLiAdaptation:
             if not 0 < low <= high or np.any(a0 < low) or np.any(a0 > high):
                 raise ValueError(f"rotor_bounds: expected (low, high) with 0 < low <= initial_rotor_inertia <= high, got {list(rotor_bounds)}")
             self._rotor_bounds = (float(low), float(high))
-        # The compiled natural steps' constant inputs: gamma_b T per body and the rotors' gamma T / a0^2.
+        # The natural steps' constant inputs, made once: gamma_b T per body and the rotors' gamma T / a0^2.
         self._steps = (np.ascontiguousarray(period * self._gain), np.ascontiguousarray(period * self._rotor_gain * self._rotor_scale))
         # The divergence guard's bounds (DIVERGENCE_FACTOR): per rotor, per adapted body's pseudo-inertia.
         scale = float(np.max(np.diag(plant.CalcMassMatrix(plant.CreateDefaultContext()))))
@@ -486,23 +486,14 @@ class SlotineLiAdaptation:
         pi_next = pi_hat
         if self._adapted:
             try:
-                if self._compiled:  # natural_parameter_step's compiled path, its constant inputs made once
-                    pi_next, bodies_limited = kernels.natural_steps(
-                        pi_hat.reshape(-1, 10), gradient, self._steps[0], self._max_step, _BASIS_FLAT, _DUAL_FLAT, _BASIS_INVERSE_C
-                    )  # fmt: skip
-                else:
-                    pi_next, bodies_limited = natural_parameter_step(pi_hat.reshape(-1, 10), gradient, T * self._gain, self._max_step)
+                pi_next, bodies_limited = natural_parameter_step(pi_hat.reshape(-1, 10), gradient, self._steps[0], self._max_step, self._compiled)
             except np.linalg.LinAlgError:  # exact arithmetic keeps P positive definite; rounding cannot past cond ~1e16
                 self._raise_collapsed(context, pi_hat)
             pi_next, projected = self._project(pi_next.reshape(-1))
             limited += np.count_nonzero(projected | bodies_limited)
         a_next = a_hat
         if self._adapt_rotor:
-            if self._compiled:  # natural_positive_step's compiled path
-                a_next, rotors_limited = np.empty(n), np.empty(n, dtype=bool)
-                kernels.positive_steps(a_hat, rotor_gradient, self._steps[1], self._max_step, a_next, rotors_limited)
-            else:
-                a_next, rotors_limited = natural_positive_step(a_hat, rotor_gradient, T * self._rotor_gain * self._rotor_scale, self._max_step)
+            a_next, rotors_limited = natural_positive_step(a_hat, rotor_gradient, self._steps[1], self._max_step, self._compiled)
             if self._rotor_bounds is not None:
                 clipped = np.clip(a_next, *self._rotor_bounds)
                 rotors_limited = rotors_limited | (clipped != a_next)
