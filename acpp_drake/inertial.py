@@ -383,6 +383,51 @@ class BackendNotice(UserWarning):
     """``backend="auto"`` fell back to Drake's path (the message says why)."""
 
 
+def check_backend(backend) -> str:
+    """``backend`` if it is one of :data:`BACKENDS`.
+
+    Args:
+        backend: the option's value.
+
+    Returns:
+        ``backend``.
+
+    Raises:
+        ValueError: naming ``backend`` otherwise.
+    """
+    if not isinstance(backend, str) or backend not in BACKENDS:
+        raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
+    return backend
+
+
+def compiled_backend(backend: str, owner: str, build):
+    """The compiled evaluator ``build()`` for a checked ``backend`` (:func:`check_backend`), or None for
+    Drake's path: ``"drake"`` never builds it; ``"auto"`` falls back with a one-line :class:`BackendNotice`
+    from ``owner`` where :class:`~acpp_drake.kernels.UnsupportedTree` says it does not apply, ``"numba"``
+    raises there.
+
+    Args:
+        backend: ``"auto"``, ``"drake"`` or ``"numba"``.
+        owner: the class name the notice starts with.
+        build: a function of no arguments returning the compiled evaluator.
+
+    Returns:
+        the evaluator, or None.
+
+    Raises:
+        ValueError: for ``"numba"`` where the compiled backend does not apply.
+    """
+    if backend == "drake":
+        return None
+    try:
+        return build()
+    except kernels.UnsupportedTree as reason:
+        if backend == "numba":
+            raise ValueError(f"backend: 'numba' cannot evaluate this plant: {reason}") from None
+        warnings.warn(f"{owner}: the compiled backend does not apply ({reason}); using Drake's", BackendNotice, stacklevel=3)
+        return None
+
+
 class InertialRegressor:
     """The Slotine-Li regressor ``Y(q, v, qdot_r, qddot_r)`` of a finalized MultibodyPlant (module docstring).
 
@@ -408,8 +453,7 @@ class InertialRegressor:
     """
 
     def __init__(self, plant: MultibodyPlant, backend: str = "auto"):
-        if not isinstance(backend, str) or backend not in BACKENDS:
-            raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
+        check_backend(backend)
         self.plant = validation.finalized_plant(plant)
         self._bodies = moving_bodies(plant)
         if not self._bodies:
@@ -424,14 +468,7 @@ class InertialRegressor:
         self.num_velocities = plant.num_velocities()
         self.num_bodies = len(self._bodies)
         self.num_parameters = 10 * self.num_bodies
-        self._fast = None
-        if backend != "drake":
-            try:
-                self._fast = kernels.WrenchMaps(plant, self._bodies, self._gravity, _WRENCH)
-            except kernels.UnsupportedTree as reason:
-                if backend == "numba":
-                    raise ValueError(f"backend: 'numba' cannot evaluate this plant: {reason}") from None
-                warnings.warn(f"InertialRegressor: the compiled backend does not apply ({reason}); using Drake's", BackendNotice, stacklevel=2)
+        self._fast = compiled_backend(backend, "InertialRegressor", lambda: kernels.WrenchMaps(plant, self._bodies, self._gravity, _WRENCH))
         self.backend = "drake" if self._fast is None else "numba"
 
     def body_names(self) -> tuple[str, ...]:

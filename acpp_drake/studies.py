@@ -143,8 +143,7 @@ def outcome_arrays(q_d, model, logs) -> dict[str, np.ndarray]:
         parameters[:, adapted] = logs["inertial_parameter_estimate"].reshape(len(logs["q"]), -1, 10)
         pseudo = float(np.linalg.eigvalsh(pseudo_inertias(parameters[:, adapted].reshape(-1, 10)))[:, 0].min())
         parameters = parameters.reshape(len(logs["q"]), -1)
-        rotors = logs["estimate"]
-        rotors = np.asarray(rotors, dtype=float)
+        rotors = np.asarray(logs["estimate"], dtype=float)
         estimated = regressor.mass_matrices(logs["q"], parameters)
         estimated[:, np.arange(rotors.shape[1]), np.arange(rotors.shape[1])] += rotors
         eig = np.linalg.eigvalsh(estimated)[:, 0].min()

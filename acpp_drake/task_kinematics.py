@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import functools
 import numbers
-import warnings
 from collections.abc import Sequence
 
 import numpy as np
@@ -14,7 +13,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, FrameIndex, JacobianWrtVariable
 
 from acpp_drake import kernels, validation
-from acpp_drake.inertial import BACKENDS, BackendNotice
+from acpp_drake.inertial import check_backend, compiled_backend
 
 # --------------------------------------------------------------------------------------------------------
 # Small dense helpers
@@ -148,8 +147,7 @@ class TaskKinematics:
     """
 
     def __init__(self, plant: MultibodyPlant, frame: str | Frame, task_rows: Sequence[int], backend: str = "auto"):
-        if not isinstance(backend, str) or backend not in BACKENDS:
-            raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
+        check_backend(backend)
         self.plant = validation.finalized_plant(plant)
         self.frame = self._resolve_frame(plant, frame)
         self.task_rows = self._check_task_rows(task_rows)
@@ -159,17 +157,9 @@ class TaskKinematics:
         self._origin = np.zeros(3)
         self._world = plant.world_frame()
         self._path = self._kinematic_path(plant, self.frame)
-        self._context = plant.CreateDefaultContext()  # task_state's, on Drake's path
-        self._fast = None
-        if backend != "drake":
-            try:
-                self._fast = kernels.TaskPoint(plant, self.frame, self._rows, self._path)
-            except kernels.UnsupportedTree as reason:
-                if backend == "numba":
-                    raise ValueError(f"backend: 'numba' cannot evaluate this plant: {reason}") from None
-                warnings.warn(f"TaskKinematics: the compiled backend does not apply ({reason}); using Drake's", BackendNotice, stacklevel=2)
+        self._fast = compiled_backend(backend, "TaskKinematics", lambda: kernels.TaskPoint(plant, self.frame, self._rows, self._path))
         self.backend = "drake" if self._fast is None else "numba"
-        context = plant.CreateDefaultContext()
+        context = self._context = plant.CreateDefaultContext()  # the probes' here, task_state's on Drake's path
         ranks = []
         for q in _probe_positions(plant, 3, 0):
             plant.SetPositions(context, q)
