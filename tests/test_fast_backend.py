@@ -12,6 +12,7 @@ from pydrake.multibody.plant import MultibodyPlant
 
 from acpp_drake import kernels, models, runs, update_rules
 from acpp_drake.inertial import BackendNotice, InertialRegressor, moving_bodies
+from acpp_drake.task_kinematics import TaskKinematics
 
 ROOT = Path(__file__).resolve().parents[1]
 ARMS = ["lbr4p", "planar3", ROOT / "tests/data/arm3_spatial.urdf", ROOT / "tests/data/arm4_limits.urdf",
@@ -172,8 +173,6 @@ def test_the_compiled_projection_equals_numpys():
 
 
 def assert_task_backends_agree(plant, frame, rows, states: int, seed: int = 0):
-    from acpp_drake.task_kinematics import TaskKinematics
-
     drake, fast = TaskKinematics(plant, frame, rows, backend="drake"), TaskKinematics(plant, frame, rows, backend="numba")
     assert drake.backend == "drake" and fast.backend == "numba"
     rng = np.random.default_rng(seed)
@@ -207,8 +206,6 @@ def test_the_compiled_task_kinematics_equal_drakes_on_random_trees(seed):
 
 
 def test_the_task_kinematics_backend_is_checked_and_falls_back_with_a_notice():
-    from acpp_drake.task_kinematics import TaskKinematics
-
     with pytest.raises(ValueError, match=r"backend: expected one of \('auto', 'drake', 'numba'\), got 'gpu'"):
         TaskKinematics(models.make_control_plant("planar3"), "planar3_tip", (0, 1), backend="gpu")
     text = random_tree_urdf(0)

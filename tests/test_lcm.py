@@ -393,9 +393,8 @@ def test_the_lcm_programs_run_the_full_parameter_laws_with_their_settings(tmp_pa
 
 
 def test_the_summary_measures_after_the_first_latch_whichever_guard_it_was():
-    """A watchdog trip at 0.2 s before a status fault at 0.5 s: 'after' starts at the trip (synthetic logs)."""
+    """A watchdog trip at 0.2 s before a status fault (kind 0) at 0.5 s: 'after' starts at the trip (synthetic logs)."""
     from acpp_drake.lossy_link import FATES
-    from acpp_drake.safety import FAULT_KINDS
 
     t = np.arange(0.0, 1.0, 0.1)
     q = np.tile(np.array(QD, dtype=float), (t.size, 1))
@@ -403,7 +402,7 @@ def test_the_summary_measures_after_the_first_latch_whichever_guard_it_was():
     q[6:, 0] = q[6, 0]
     logs = {
         "t": t, "q": q, "v": np.zeros_like(q), "command": np.zeros_like(q), "sampled_gravity": np.zeros_like(q),
-        "faults": np.array([[FAULT_KINDS.index(FAULT_KINDS[0]), 0.5, np.nan, 0, 1.0]]), "watchdog": np.array([1.0, 0.2]),
+        "faults": np.array([[0, 0.5, np.nan, 0, 1.0]]), "watchdog": np.array([1.0, 0.2]),
         "messages": np.array([10, 10]), "link_fates": np.zeros(len(FATES)),
     }  # fmt: skip
     run = lcm.LcmLoopRun("latch", JointSpaceRun(name="x", controller="pd", q0=tuple(QD), q_d=tuple(QD), duration=1.0, period=0.005, kp=9.0, kv=6.0))
