@@ -248,6 +248,52 @@ def _wrench_maps(kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, bodies, g
             K[b, e // 10, e % 10] = total
 
 
+def _mass_matrices(kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, bodies, spatial, q, pi, J, M):
+    """Writes ``M[s] = sum_b J_b^T Phi_b J_b`` (:meth:`InertialRegressor.mass_matrices`) at each row ``s`` of
+    ``q`` ``(samples, n)`` with that row of ``pi`` ``(samples, 10 B)``: ``J_b`` the body Jacobian at ``Bo`` in
+    ``B`` (as :func:`_wrench_maps` forms it, in the work array ``J``, slot 0 the world: zero) and ``Phi_b`` the
+    spatial inertia about ``Bo`` in ``B``, its 36 entries ``pi_b spatial`` (``spatial`` ``(10, 36)``); ``M[s]``
+    exactly symmetric."""
+    count, n = kind.size, q.shape[1]
+    R, p, S = np.empty((3, 3)), np.empty(3), np.empty(6)
+    Phi, PhiJ = np.empty(36), np.empty((6, n))
+    for s in range(q.shape[0]):
+        for k in range(count):
+            c, P, j = k + 1, parent[k], velocity[k]
+            _pose_of(kind[k], R_PF[k], p_PF[k], R_MC[k], p_MC[k], axis[k], q[s, j] if j >= 0 else 0.0, R, p)
+            for column in range(n):
+                _transform(R, p, J[P, :, column], J[c, :, column])
+            if kind[k] != WELD:
+                _motion_subspace(kind[k], R_MC[k], p_MC[k], axis[k], S)
+                for i in range(6):
+                    J[c, i, j] += S[i]
+        for row in range(n):
+            for column in range(n):
+                M[s, row, column] = 0.0
+        for b in range(bodies.size):
+            c = bodies[b]
+            for e in range(36):
+                total = 0.0
+                for r in range(10):
+                    total += pi[s, 10 * b + r] * spatial[r, e]
+                Phi[e] = total
+            for i in range(6):
+                for column in range(n):
+                    total = 0.0
+                    for l in range(6):
+                        total += Phi[6 * i + l] * J[c, l, column]
+                    PhiJ[i, column] = total
+            for row in range(n):
+                for column in range(row, n):  # the upper triangle; the lower one mirrors it below
+                    total = 0.0
+                    for i in range(6):
+                        total += J[c, i, row] * PhiJ[i, column]
+                    M[s, row, column] += total
+        for row in range(n):
+            for column in range(row):
+                M[s, row, column] = M[s, column, row]
+
+
 def _task_point(kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, q, v, slot, p_BF, rows, path, R_W, p_W, J,
                 x_out, J_out, Jdot_out):  # fmt: skip
     """Writes the task point's ``x`` (rows ``rows`` of ``p_WF``), ``J`` and ``Jdot`` (``m x n``, along
@@ -574,6 +620,7 @@ if numba is not None:  # compiled on first call, then read from numba's on-disk 
     _transform = numba.njit(cache=True)(_transform)
     _motion_subspace = numba.njit(cache=True)(_motion_subspace)
     _wrench_maps = numba.njit(cache=True)(_wrench_maps)
+    _mass_matrices = numba.njit(cache=True)(_mass_matrices)
     _task_point = numba.njit(cache=True)(_task_point)
     _cholesky4 = numba.njit(cache=True)(_cholesky4)
     _eigh4 = numba.njit(cache=True)(_eigh4)
@@ -635,6 +682,15 @@ class WrenchMaps:
         """
         _wrench_maps(*self._arguments, x, w, a, *self._work, J, K)
         return J, K
+
+    def mass_matrices(self, q: np.ndarray, pi: np.ndarray, spatial: np.ndarray) -> np.ndarray:
+        """``M(q_s, pi_s)`` at every row of ``q`` ``(samples, n)`` and ``pi`` ``(samples, 10 B)`` in one call, a new
+        ``(samples, n, n)`` array; ``spatial`` ``(10, 36)`` maps a body's parameters to its spatial inertia about
+        ``Bo`` in ``B`` (row-major 6 x 6, angular first)."""
+        q, pi = (np.ascontiguousarray(value, dtype=float) for value in (q, pi))
+        M = np.empty((len(q), self._n, self._n))
+        _mass_matrices(*self._arguments[:9], np.ascontiguousarray(spatial, dtype=float), q, pi, np.zeros_like(self._work[3]), M)
+        return M
 
 
 class TaskPoint:

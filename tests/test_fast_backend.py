@@ -70,6 +70,9 @@ def assert_backends_agree(plant, states: int, seed: int = 0):
         M = drake.mass_matrix(q, pi)
         assert np.abs(fast.mass_matrix(q, pi) - M).max() <= 1e-12 * np.abs(M).max()
     assert worst <= 1e-12, worst
+    Q, P = rng.uniform(-2.0, 2.0, (50, n)), pi * rng.uniform(0.5, 1.5, (50, pi.size))  # a run's logs: batched
+    M = drake.mass_matrices(Q, P)
+    assert np.abs(fast.mass_matrices(Q, P) - M).max() <= 1e-12 * np.abs(M).max()
 
 
 @pytest.mark.parametrize("model", ARMS, ids=lambda m: Path(str(m)).stem)

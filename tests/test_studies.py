@@ -106,3 +106,22 @@ def test_the_full_estimate_definiteness_counts_the_link_estimates():
     assert float(kept["min_eig_M_plus_estimate"]) == pytest.approx(min(expected), rel=1e-9)
     assert min(expected) < 0  # the nominal M + diag(a_hat) is positive definite at every sample
     assert float(kept["min_pseudo_inertia_eig"]) < 0
+
+
+@pytest.mark.parametrize("model", ["lbr4p", "planar3"])
+def test_the_actuator_inertia_laws_definiteness_is_drakes_mass_matrix_plus_the_estimate(model):
+    """outcome_arrays' smallest eigenvalue of M(q_k) + diag(a_hat_k) for an ACPP law (compiled where numba is
+    installed): Drake's CalcMassMatrix per sample, to round-off."""
+    plant = models.make_control_plant(model)
+    n = plant.num_velocities()
+    rng = np.random.default_rng(3)
+    q, rotors = rng.uniform(-2, 2, (40, n)), rng.uniform(-0.5, 0.5, (40, n))  # some estimates below zero
+    logs = {"t": np.arange(40) * 0.01, "q": q, "v": np.zeros((40, n)), "desired_state": np.zeros((40, 2 * n)), "torque": np.zeros((40, n)), "estimate": rotors}
+    kept = studies.outcome_arrays(tuple(np.zeros(n)), model, logs)
+    context = plant.CreateDefaultContext()
+    expected = []
+    for row, a_hat in zip(q, rotors):
+        plant.SetPositions(context, row)
+        expected.append(np.linalg.eigvalsh(plant.CalcMassMatrix(context) + np.diag(a_hat))[0])
+    assert float(kept["min_eig_M_plus_estimate"]) == pytest.approx(min(expected), rel=1e-12, abs=1e-14)
+    assert float(kept["min_estimate"]) == rotors.min() and np.isnan(kept["min_pseudo_inertia_eig"])
