@@ -597,7 +597,7 @@ class InertialRegressor:
 
     def mass_matrices(self, q, pi) -> np.ndarray:
         """:meth:`mass_matrix` at every row of ``q`` and ``pi`` (a run's logs), in one batched product (on the
-        compiled backend one compiled loop over the samples, ~2 us each at 7 DoF; equal to round-off).
+        compiled backend one compiled loop over the samples, ~3 us each at 7 DoF; equal to round-off).
 
         Args:
             q: the positions, ``(samples, n)``.

@@ -684,9 +684,17 @@ class WrenchMaps:
         return J, K
 
     def mass_matrices(self, q: np.ndarray, pi: np.ndarray, spatial: np.ndarray) -> np.ndarray:
-        """``M(q_s, pi_s)`` at every row of ``q`` ``(samples, n)`` and ``pi`` ``(samples, 10 B)`` in one call, a new
-        ``(samples, n, n)`` array; ``spatial`` ``(10, 36)`` maps a body's parameters to its spatial inertia about
-        ``Bo`` in ``B`` (row-major 6 x 6, angular first)."""
+        """The mass matrices ``M(q_s, pi_s)`` of the regressor's bodies at every sample, in one compiled call.
+
+        Args:
+            q: the positions, ``(samples, n)``.
+            pi: the parameters, ``(samples, 10 B)``.
+            spatial: the ``(10, 36)`` map of a body's parameters to its spatial inertia about ``Bo`` in ``B``
+                (row-major 6 x 6, angular first; :class:`~acpp_drake.inertial.InertialRegressor`'s).
+
+        Returns:
+            ``M``, a new ``(samples, n, n)`` array.
+        """
         q, pi = (np.ascontiguousarray(value, dtype=float) for value in (q, pi))
         M = np.empty((len(q), self._n, self._n))
         _mass_matrices(*self._arguments[:9], np.ascontiguousarray(spatial, dtype=float), q, pi, np.zeros_like(self._work[3]), M)

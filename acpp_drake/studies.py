@@ -146,14 +146,9 @@ def outcome_arrays(q_d, model, logs) -> dict[str, np.ndarray]:
         parameters[:, adapted] = logs["inertial_parameter_estimate"].reshape(len(logs["q"]), -1, 10)
         pseudo = float(np.linalg.eigvalsh(pseudo_inertias(parameters[:, adapted].reshape(-1, 10)))[:, 0].min())
         parameters = parameters.reshape(len(logs["q"]), -1)
-        rotors = np.asarray(logs["estimate"], dtype=float)
-        estimated = regressor.mass_matrices(logs["q"], parameters)
-        estimated[:, np.arange(rotors.shape[1]), np.arange(rotors.shape[1])] += rotors
-        eig = np.linalg.eigvalsh(estimated)[:, 0].min()
-    elif "estimate" in logs and regressor.backend == "numba":  # M + diag(a_hat) batched and compiled (~5x the loop below)
-        estimated = regressor.mass_matrices(logs["q"], np.tile(regressor.parameters(), (len(logs["q"]), 1)))
-        estimated[:, np.arange(plant.num_velocities()), np.arange(plant.num_velocities())] += logs["estimate"]
-        eig = np.linalg.eigvalsh(estimated)[:, 0].min()
+        eig = _smallest_eigenvalue(regressor, logs["q"], parameters, logs["estimate"])
+    elif "estimate" in logs and regressor.backend == "numba":  # batched and compiled: ~2x the loop below
+        eig = _smallest_eigenvalue(regressor, logs["q"], np.tile(regressor.parameters(), (len(logs["q"]), 1)), logs["estimate"])
     elif "estimate" in logs:
         eig = estimated_min_eigenvalues(plant, logs["q"], logs["estimate"]).min()
     summary = joint_space_summary(logs, np.asarray(q_d))
@@ -166,6 +161,14 @@ def outcome_arrays(q_d, model, logs) -> dict[str, np.ndarray]:
         "min_eig_M_plus_estimate": np.array(float(eig)),
         "min_pseudo_inertia_eig": np.array(pseudo),
     }
+
+
+def _smallest_eigenvalue(regressor: InertialRegressor, q, parameters, rotors) -> float:
+    """The smallest eigenvalue of ``M(q_k, pi_k) + diag(a_hat_k)`` over every sample ``k`` (rows)."""
+    estimated = regressor.mass_matrices(q, parameters)
+    diagonal = np.arange(estimated.shape[1])
+    estimated[:, diagonal, diagonal] += np.asarray(rotors, dtype=float)
+    return float(np.linalg.eigvalsh(estimated)[:, 0].min())
 
 
 def run_outcome(kept) -> dict:
