@@ -178,6 +178,18 @@ def _motion_subspace(kind, R_MC, p_MC, axis, S):
         S[0], S[1], S[2] = 0.0, 0.0, 0.0
 
 
+def _child_jacobian(kind, R_MC, p_MC, axis, j, R, p, J_P, J_C, S):
+    """Writes the body Jacobian ``J_C`` (6 x n, at ``Co`` in ``C``) of a joint's child from its parent's ``J_P``:
+    ``X_CP J_P`` (``(R, p) = X_PC``) plus, but for a weld, the joint's motion subspace ``S`` (written too) in
+    velocity column ``j``."""
+    for column in range(J_P.shape[1]):
+        _transform(R, p, J_P[:, column], J_C[:, column])
+    if kind != WELD:
+        _motion_subspace(kind, R_MC, p_MC, axis, S)
+        for i in range(6):
+            J_C[i, j] += S[i]
+
+
 def _wrench_maps(kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, bodies, gravity, wrench, x, w, a,
                  R_W, V, A, J, J_out, K):  # fmt: skip
     """Writes ``J_out (B, 6, n)`` and ``K (B, 6, 10)`` of the regressor's bodies
@@ -192,13 +204,7 @@ def _wrench_maps(kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, bodies, g
         for i in range(3):
             for l in range(3):
                 R_W[c, i, l] = R_W[P, i, 0] * R[0, l] + R_W[P, i, 1] * R[1, l] + R_W[P, i, 2] * R[2, l]
-        if kind[k] != WELD:
-            _motion_subspace(kind[k], R_MC[k], p_MC[k], axis[k], S)
-        for column in range(n):
-            _transform(R, p, J[P, :, column], J[c, :, column])
-        if kind[k] != WELD:
-            for i in range(6):
-                J[c, i, j] += S[i]
+        _child_jacobian(kind[k], R_MC[k], p_MC[k], axis[k], j, R, p, J[P], J[c], S)
         for side in range(2):
             _transform(R, p, V[side, P], V[side, c])
             _transform(R, p, A[side, P], A[side, c])
@@ -261,12 +267,7 @@ def _mass_matrices(kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, bodies,
         for k in range(count):
             c, P, j = k + 1, parent[k], velocity[k]
             _pose_of(kind[k], R_PF[k], p_PF[k], R_MC[k], p_MC[k], axis[k], q[s, j] if j >= 0 else 0.0, R, p)
-            for column in range(n):
-                _transform(R, p, J[P, :, column], J[c, :, column])
-            if kind[k] != WELD:
-                _motion_subspace(kind[k], R_MC[k], p_MC[k], axis[k], S)
-                for i in range(6):
-                    J[c, i, j] += S[i]
+            _child_jacobian(kind[k], R_MC[k], p_MC[k], axis[k], j, R, p, J[P], J[c], S)
         for row in range(n):
             for column in range(n):
                 M[s, row, column] = 0.0
@@ -314,12 +315,7 @@ def _task_point(kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, q, v, slot
             p_W[c, i] = p_W[P, i] + R_W[P, i, 0] * p[0] + R_W[P, i, 1] * p[1] + R_W[P, i, 2] * p[2]
             for l in range(3):
                 R_W[c, i, l] = R_W[P, i, 0] * R[0, l] + R_W[P, i, 1] * R[1, l] + R_W[P, i, 2] * R[2, l]
-        for column in range(n):
-            _transform(R, p, J[P, :, column], J[c, :, column])
-        if kind[k] != WELD:
-            _motion_subspace(kind[k], R_MC[k], p_MC[k], axis[k], S)
-            for i in range(6):
-                J[c, i, j] += S[i]
+        _child_jacobian(kind[k], R_MC[k], p_MC[k], axis[k], j, R, p, J[P], J[c], S)
     b = slot
     Z, Jp = np.empty((3, n)), np.empty((3, n))
     for column in range(n):
@@ -619,6 +615,7 @@ if numba is not None:  # compiled on first call, then read from numba's on-disk 
     _pose_of = numba.njit(cache=True)(_pose_of)
     _transform = numba.njit(cache=True)(_transform)
     _motion_subspace = numba.njit(cache=True)(_motion_subspace)
+    _child_jacobian = numba.njit(cache=True)(_child_jacobian)
     _wrench_maps = numba.njit(cache=True)(_wrench_maps)
     _mass_matrices = numba.njit(cache=True)(_mass_matrices)
     _task_point = numba.njit(cache=True)(_task_point)
