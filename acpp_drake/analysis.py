@@ -52,9 +52,9 @@ class OnePeriodMap:
     residual: float
 
 
-def _loop(controller, model, q_d):
+def _loop(controller, model, q_d, true_plant):
     builder = DiagramBuilder()
-    plant = builder.AddNamedSystem("plant", models.make_true_plant(model))
+    plant = builder.AddNamedSystem("plant", models.make_true_plant(model, **(true_plant or {})))
     compiled = controller if isinstance(controller, CompiledController) else compile_controller(controller, has_desired_acceleration=False)
     law = builder.AddNamedSystem("controller", compiled)
     target = builder.AddNamedSystem("target", ConstantVectorSource(np.concatenate([q_d, np.zeros(len(q_d))])))
@@ -93,11 +93,15 @@ class SampledLoop:
             :class:`~acpp_drake.compiled.CompiledController` (compiled without ``desired_acceleration``).
         q_d: the set-point [rad], ``(n,)``.
         model: the arm whose true plant closes the loop (a shipped model's name, a path or an
-            :class:`~acpp_drake.models.ArmSpec`).
+            :class:`~acpp_drake.models.ArmSpec`), with every effect its file gives (joint damping included).
+        true_plant: options of :func:`~acpp_drake.models.make_true_plant` for that plant (``reflected_inertia_scale``,
+            ``mass_scale``, ``inertia_scale``, ``payload``), or None: the model's own.
     """
 
-    def __init__(self, controller, q_d, *, model: models.ModelSource = "lbr4p"):
-        self.diagram, self.compiled = _loop(controller, model, validation.vector(q_d, np.size(q_d), "q_d"))
+    def __init__(self, controller, q_d, *, model: models.ModelSource = "lbr4p", true_plant: dict | None = None):
+        if true_plant is not None and not isinstance(true_plant, dict):
+            raise TypeError(f"true_plant: expected a mapping of make_true_plant's options or None, got {type(true_plant).__name__}")
+        self.diagram, self.compiled = _loop(controller, model, validation.vector(q_d, np.size(q_d), "q_d"), true_plant)
         plant = self.diagram.GetSubsystemByName("plant")
         self.n = n = plant.num_velocities()
         self.period = self.compiled.period
@@ -158,17 +162,17 @@ class SampledLoop:
         )  # fmt: skip
 
 
-def one_period_map(controller, q_d, *, model: models.ModelSource = "lbr4p", **options) -> OnePeriodMap:
+def one_period_map(controller, q_d, *, model: models.ModelSource = "lbr4p", true_plant: dict | None = None, **options) -> OnePeriodMap:
     """:meth:`SampledLoop.one_period_map` of ``controller`` at ``q_d`` on the true plant of ``model``.
 
     Args:
-        controller, q_d, model: as :class:`SampledLoop`.
+        controller, q_d, model, true_plant: as :class:`SampledLoop`.
         **options: ``accuracy`` and ``steps_per_period`` of :meth:`SampledLoop.one_period_map`.
 
     Returns:
         the one-period map at the fixed point.
     """
-    return SampledLoop(controller, q_d, model=model).one_period_map(**options)
+    return SampledLoop(controller, q_d, model=model, true_plant=true_plant).one_period_map(**options)
 
 
 def spectral_radius_curve(make_controller, periods, q_d, *, model: models.ModelSource = "lbr4p") -> list[float]:

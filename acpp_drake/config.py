@@ -88,7 +88,16 @@ def _convert(key: str, value, annotation):
         options = typing.get_args(annotation)
         if value is None and type(None) in options:
             return None
-        (annotation,) = [option for option in options if option is not type(None)]
+        kinds = [option for option in options if option is not type(None)]
+        if len(kinds) > 1:  # e.g. str | list[float]: the first kind the value converts to
+            for kind in kinds:
+                try:
+                    return _convert(key, value, kind)
+                except TypeError:
+                    continue
+            names = " or ".join(getattr(kind, "__name__", str(kind)) for kind in kinds)
+            raise TypeError(f"config key '{key}': expected {names}, got {_describe(value)}")
+        (annotation,) = kinds
         origin = typing.get_origin(annotation)
     if origin is list:
         (item,) = typing.get_args(annotation)

@@ -169,6 +169,27 @@ class Payload:
         return SpatialInertia.MakeFromCentralInertia(mass, com, RotationalInertia(*moments))
 
 
+ARM_NAMES = {"lbr4p": "LBR4+", "planar3": "planar 3-link arm"}
+"""The display names of the shipped models."""
+
+
+def arm_name(model) -> str:
+    """The name a report gives the arm: a shipped model's display name (:data:`ARM_NAMES`), a spec file's or a
+    description file's stem, or the stem of an :class:`ArmSpec`'s file.
+
+    Args:
+        model: any model source.
+
+    Returns:
+        the name.
+    """
+    if isinstance(model, str) and model in ARM_NAMES:
+        return ARM_NAMES[model]
+    if isinstance(model, ArmSpec):
+        return Path(model.file).stem
+    return Path(str(model)).stem
+
+
 def payload_body(plant: MultibodyPlant) -> str:
     """The body a :class:`Payload` is welded to by default: the last body (in Drake's body order, which is the
     order of :class:`~acpp_drake.inertial.InertialRegressor`'s parameters) with a positive mass; the last body
@@ -775,12 +796,15 @@ def make_true_plant(
     actuator_set: str | None = None,
     reflected_inertia_scale: float = 1.0,
     payload: Payload | None = None,
+    mass_scale: float = 1.0,
+    inertia_scale: float = 1.0,
 ) -> MultibodyPlant:
     """A standalone finalized true plant, without geometry and without effort limits (the options are those of
     :func:`add_true_plant`).
 
     Args:
-        model, time_step, actuator_set, reflected_inertia_scale, payload: as :func:`add_true_plant`.
+        model, time_step, actuator_set, reflected_inertia_scale, payload, mass_scale, inertia_scale: as
+            :func:`add_true_plant`.
 
     Returns:
         the finalized true plant.
@@ -791,7 +815,7 @@ def make_true_plant(
     """
     reflected = _true_plant_reflected_inertia(model, actuator_set, reflected_inertia_scale)
     plant = MultibodyPlant(_check_time_step(time_step))
-    _load(plant, model, reflected, payload=payload, keep_effort_limits=False)
+    _load(plant, model, reflected, mass_scale, inertia_scale, payload=payload, keep_effort_limits=False)
     return plant
 
 

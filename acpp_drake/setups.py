@@ -7,9 +7,14 @@ by the rules here"; the shipped configs state the papers' values explicitly. The
 
 - **joint range**: the file's position limits; a joint without finite limits counts as ``[-pi, pi]``
   (:func:`joint_ranges`);
-- **set-point**: ``q0 = c - f (u - l)`` and ``q_d = c + f (u - l)`` with ``c`` the range centres and
-  ``f = 0.1`` (:data:`STEP_FRACTION`): a step of a fifth of every joint's range, away from the centre,
-  which for arms whose zero is a stretched-out posture is a kinematic singularity (:func:`set_point`);
+- **set-point**: ``q_d = c + f (u - l)`` with ``c`` the range centres and ``f = 0.1`` (:data:`STEP_FRACTION`),
+  away from the centre, which for arms whose zero is a stretched-out posture is a kinematic singularity; and
+  ``q0 = q_d - min(2 f (u - l), d_max)``: a step of a fifth of each joint's range, at most ``d_max = 0.5``
+  rad (:data:`STEP_LIMIT`), towards the centre (:func:`set_point`). The cap: on a 7-joint arm with +-2 pi
+  limits a fifth of the range is a 2.51 rad step on every joint, which saturated the shoulders and left
+  the light wrist links 1-4 mrad off after 120 s (their gravity error decays at about
+  ``Y_g Gamma Y_g^T / K_v``, ~0.01 /s); capped at 0.5 rad every draw of the same study settled (0.75 rad:
+  6 and 5 of 8, 1 rad: 6 and 2 of 8);
 - **working posture**: ``q_d`` of the set-point, the centre of sinusoids and the seed of task-space
   postures (:func:`working_posture`);
 - **initial rotor estimates**: ``beta + 0.1 diag M(q0)``, a tenth of the link inertia each joint sees at
@@ -36,6 +41,7 @@ from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable
 from acpp_drake import models, validation
 
 STEP_FRACTION = 0.1
+STEP_LIMIT = 0.5
 ESTIMATE_FRACTION = 0.1
 CIRCLE_RADIUS_FRACTION = 0.05
 
@@ -60,19 +66,25 @@ def joint_ranges(model) -> tuple[np.ndarray, np.ndarray]:
     return np.where(unlimited, -np.pi, lower), np.where(unlimited, np.pi, upper)
 
 
-def set_point(model, fraction: float = STEP_FRACTION) -> tuple[np.ndarray, np.ndarray]:
-    """``(q0, q_d)``: ``c -+ fraction (u - l)`` about the range centres ``c``.
+def set_point(model, fraction: float = STEP_FRACTION, largest_step: float = STEP_LIMIT) -> tuple[np.ndarray, np.ndarray]:
+    """``(q0, q_d)``: ``q_d = c + fraction (u - l)`` about the range centres ``c``, ``q0 = q_d - min(2 fraction
+    (u - l), largest_step)``.
 
     Args:
         model: a model source (:data:`~acpp_drake.models.ModelSource`) or a finalized plant.
-        fraction: ``f``, the step's half-width as a fraction of each joint's range.
+        fraction: ``f``, the target's offset from the centre as a fraction of each joint's range.
+        largest_step: ``d_max`` [rad or m], the largest step of any joint (> 0).
 
     Returns:
         ``(q0, q_d)``, one entry per position each.
+
+    Raises:
+        ValueError: for a ``largest_step`` that is not > 0.
     """
+    largest_step = validation.positive_scalar(largest_step, "largest_step")
     lower, upper = joint_ranges(model)
-    centre, step = (lower + upper) / 2, fraction * (upper - lower)
-    return centre - step, centre + step
+    q_d = (lower + upper) / 2 + fraction * (upper - lower)
+    return q_d - np.minimum(2 * fraction * (upper - lower), largest_step), q_d
 
 
 def working_posture(model) -> np.ndarray:

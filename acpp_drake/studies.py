@@ -50,8 +50,10 @@ def draw_true_plants(
     Per draw, in this order from ``numpy.random.default_rng(seed)``: a reflected-inertia scale per joint
     (log-uniform in ``inertia_scale_range``), a link-mass factor and a link-inertia factor (uniform in ``1 +-
     link_scale_spread``), a payload mass (uniform in ``payload_mass_range``), a noise level (uniform in [0, 1],
-    a fraction of the study's largest noise) and a period (uniform among ``periods``). The same seed gives
-    the same inertia scales and periods with or without ``exact_links``.
+    a fraction of the study's largest noise); then the periods: ``count`` entries that take every period
+    equally often (counts equal within one; the first ``count mod len(periods)`` periods once more), in an
+    order drawn by a permutation from the same generator. The same seed gives the same inertia scales and
+    periods with or without ``exact_links``.
 
     Args:
         seed: the generator's seed.
@@ -79,36 +81,13 @@ def draw_true_plants(
             "inertia_scale": float(rng.uniform(1 - spread, 1 + spread)),
             "payload_mass": float(rng.uniform(*payload_mass_range)),
             "noise_level": float(rng.uniform(0.0, 1.0)),
-            "period": float(periods[rng.integers(len(periods))]),
         }
         if exact_links:
             draw.update(mass_scale=1.0, inertia_scale=1.0, payload_mass=0.0, noise_level=0.0)
         draws.append(draw)
+    for draw, index in zip(draws, rng.permutation(np.arange(count) % len(periods))):
+        draw["period"] = float(periods[index])
     return draws
-
-
-def smallest_joint_inertia(model, q_d, inertia_scale_low: float, link_scale_spread: float) -> float:
-    """A lower bound of every joint's inertia over a study's draws (the gain rule's ``H_min``).
-
-    The smallest true reflected rotor inertia the draws allow; on an arm with a joint without rotor inertia,
-    the smallest diagonal of the links' mass matrix at ``q_d`` the link scales allow instead.
-
-    Args:
-        model: the arm (a shipped name or a file).
-        q_d: the set-point (``n``,) [rad].
-        inertia_scale_low: the smallest reflected-inertia scale of the draws.
-        link_scale_spread: the link factors' spread (the smallest factor is ``1 - link_scale_spread``).
-
-    Returns:
-        ``H_min`` [kg m^2].
-    """
-    smallest = float(inertia_scale_low * models.true_reflected_inertia(model).min())
-    if smallest > 0:
-        return smallest
-    plant = models.make_control_plant(model)
-    context = plant.CreateDefaultContext()
-    plant.SetPositions(context, q_d)
-    return float((1 - link_scale_spread) * np.diag(plant.CalcMassMatrix(context)).min())
 
 
 def outcome_arrays(q_d, model, logs) -> dict[str, np.ndarray]:
@@ -297,6 +276,95 @@ def summarize_laws(design: DesignOutcomes, periods: Sequence[float]) -> dict:
     return {"draws": len(design.draws), "per_controller": per_controller, "per_period": per_period}
 
 
+MIN_SUCCESS_RATE = 0.8
+"""The success rate a law needs over a design's draws (and per period, over that period's) to be recommended."""
+
+
+def _law_faults(entry: dict, rate: float | None, interval, failed: int, saturated: int, draws: int, threshold: float) -> str | None:
+    """Why a law cannot be recommended (None: it can)."""
+    if draws == 0:
+        return "no draw"
+    if failed:
+        return f"{failed} failed run(s) (diverged, raised or non-finite)"
+    if rate < threshold:
+        why = f"success {rate:.2f} [{interval[0]:.2f}, {interval[1]:.2f}] < {threshold:g}"
+        if saturated:
+            why += f", {saturated} run(s) saturated"
+        if entry.get("final_error_median") is not None:
+            why += f", final error median {entry['final_error_median']:.3g} rad"
+        return why
+    return None
+
+
+def recommend(summary: dict, *, threshold: float = MIN_SUCCESS_RATE, design: DesignOutcomes | None = None) -> dict:
+    """The law a design's results recommend, overall and per period, computed from :func:`summarize_laws`.
+
+    Laws are ranked by the lower end of the success rate's 95 % Wilson interval, then by the median settling
+    time (shorter first); a law with a failed run (diverged, raised, non-finite) cannot be recommended, nor
+    one whose success rate is below ``threshold``. When no law qualifies, ``recommended`` is None and
+    ``recommended_reason`` says why for each law.
+
+    Args:
+        summary: :func:`summarize_laws` of the design.
+        threshold: the smallest success rate a recommended law needs, in [0, 1].
+        design: the design's records, for the per-period failures and saturation (optional: without it the
+            per-period ranking counts only successes).
+
+    Returns:
+        ``recommended`` (a law or None), ``recommended_reason`` (a sentence), ``recommended_ci95`` (its
+        interval or None), ``runner_up`` (the next qualifying law by the ranking, or None) and
+        ``per_period_recommended`` (one law or None per period of ``summary["per_period"]["T"]``).
+    """
+    if not 0 <= threshold <= 1:
+        raise ValueError(f"threshold: must be in [0, 1], got {threshold}")
+    laws = summary["per_controller"]
+
+    def rank(law, interval, median):
+        return (-interval[0], np.inf if median is None else median, law)
+
+    ranked, faults = [], {}
+    for law, e in laws.items():
+        why = _law_faults(e, e["success_rate"], e["success_rate_ci95"], e["failed_runs"], e["runs_saturated"], summary["draws"], threshold)
+        if why is None:
+            ranked.append(rank(law, e["success_rate_ci95"], e["settling_time_median"]))
+        else:
+            faults[law] = why
+    ranked.sort()
+    best = ranked[0][2] if ranked else None
+    runner = ranked[1][2] if len(ranked) > 1 else None
+    if best is None:
+        reason = f"no law qualifies on this arm at these periods (a recommended law needs success >= {threshold:g} and no failed run): " + "; ".join(
+            f"{law}: {why}" for law, why in faults.items()
+        )
+    else:
+        e = laws[best]
+        ci = e["success_rate_ci95"]
+        reason = (f"{best}: success {e['success_rate']:.2f} (95 % CI [{ci[0]:.2f}, {ci[1]:.2f}]), the highest lower bound of the laws with no failed run"
+                  + (f", settling median {e['settling_time_median']:.3g} s" if e["settling_time_median"] is not None else "")
+                  + (f"; runner-up {runner} ({laws[runner]['success_rate']:.2f}, CI [{laws[runner]['success_rate_ci95'][0]:.2f}, "
+                     f"{laws[runner]['success_rate_ci95'][1]:.2f}])" if runner else "; no runner-up qualifies"))  # fmt: skip
+    per_period = []
+    for i, T in enumerate(summary["per_period"]["T"]):
+        candidates = []
+        for law, e in laws.items():
+            rate, interval = summary["per_period"][law][i], e["success_rate_per_period_ci95"][i]
+            if rate is None:
+                continue
+            failed = saturated = 0
+            if design is not None:
+                at = [r for d, r in zip(design.draws, design.records[law]) if d["period"] == T]
+                failed, saturated = sum(r["failed"] is not None for r in at), sum((r["saturated_samples"] or 0) > 0 for r in at)
+            if _law_faults({}, rate, interval, failed, saturated, 1, threshold) is None:
+                times = None
+                if design is not None:
+                    settled = [r["settling_time"] for d, r in zip(design.draws, design.records[law]) if d["period"] == T and r["success"]]
+                    times = float(np.median(settled)) if settled else None
+                candidates.append(rank(law, interval, times))
+        per_period.append(min(candidates)[2] if candidates else None)
+    return {"recommended": best, "recommended_reason": reason, "recommended_ci95": None if best is None else laws[best]["success_rate_ci95"],
+            "runner_up": runner, "per_period_recommended": per_period}  # fmt: skip
+
+
 def paired_settling_differences(design: DesignOutcomes, periods: Sequence[float], first: str, others: Sequence[str]) -> dict:
     """:func:`paired_difference` of settling times ``first - other`` per period, for each of ``others`` the design has.
 
@@ -381,16 +449,23 @@ def law_tables(summary: dict, periods: Sequence[float]) -> list[str]:
 
 
 def rule_gains_table(rule_gains: dict) -> list[str]:
-    """A Markdown table of the gain rule's choices per period, with its reasons.
+    """Markdown tables of the gain rule's choices per period: the gains per joint, then the reasons and every
+    joint whose accuracy bound is unmet.
 
     Args:
         rule_gains: ``{f"{T:g}": Gains.as_dict()}`` (:func:`acpp_drake.gains.rule_gains`).
 
     Returns:
-        The table's lines.
+        The tables' lines.
     """
-    lines = ["| T [s] | K_p | K_v | why K_v | natural gamma | why gamma |", "|---|---|---|---|---|---|"]
-    lines += [f"| {T} | {g['kp']:.3g} | {g['kv']:.3g} | {g['reasons']['kv']} | {g['parameter_gain']:.3g} | {g['reasons']['parameter_gain']} |"
+    joints = next(iter(rule_gains.values()))["joints"]
+    lines = ["| T [s] | gain | " + " | ".join(joints) + " |", "|---|---|" + "---|" * len(joints)]
+    for T, g in rule_gains.items():
+        for key, label in (("kv", "K_v [N m s/rad]"), ("kp", "K_p [N m/rad]"), ("static_error", "static error dg / K_p [rad]")):
+            if g.get(key):
+                lines.append(f"| {T} | {label} | " + " | ".join(f"{value:.3g}" for value in g[key]) + " |")
+    lines += ["", "| T [s] | why K_v | accuracy bound unmet on | natural gamma | why gamma |", "|---|---|---|---|---|"]
+    lines += [f"| {T} | {g['reasons']['kv']} | {', '.join(g['unmet']) or 'none'} | {g['parameter_gain']:.3g} | {g['reasons']['parameter_gain']} |"
               for T, g in rule_gains.items()]  # fmt: skip
     return lines
 

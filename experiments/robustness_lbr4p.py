@@ -1,15 +1,26 @@
-"""Monte Carlo robustness of the joint-space laws on the LBR4+, one question per design.
+"""Monte Carlo robustness of the joint-space laws on an arm (the LBR4+ by default), one question per design.
 
 - ``actuator_inertia`` (the ACPP paper's question): exact links, the true reflected rotor inertia scaled
   log-uniformly per joint in ``inertia_scale_range``, the paper's gains and task, no noise, no limits; per
   period, the paired settling-time differences ACPP - PD and ACPP - IDFL.
 - ``model_errors`` (a real arm's): link masses and inertias scaled (one factor each per draw), a payload on
-  link 7, measurement noise, effort limits, the reflected inertia as above; every law at the paper's gains or
-  the rule's (``gains``: :func:`acpp_drake.gains.rule_gains`), the full-parameter laws bounded (``upper_parameters``
-  from :func:`acpp_drake.gains.largest_plausible_parameters` x ``parameter_margin``, ``rotor_bounds``).
+  the last body with a mass, measurement noise, effort limits, the reflected inertia as above; every law at
+  the paper's gains or the rule's (``gains``: :func:`acpp_drake.gains.rule_gains`, one gain per joint), the
+  full-parameter laws bounded (``upper_parameters`` from :func:`acpp_drake.gains.largest_plausible_parameters`
+  x ``parameter_margin``, ``rotor_bounds``).
 
-Each draw (seeded, :mod:`acpp_drake.studies`) takes one period from ``periods`` and runs for that period's
-entry of ``durations``; a run succeeds when it settles to 1e-3 rad inside it without diverging or failing.
+What is not given is derived from the arm: the set-point (:func:`acpp_drake.setups.set_point`), the payload
+range (``payload_mass_range: null``: the largest payload whose gravity torque stays below
+``payload_torque_fraction`` of every joint's effort limit on the way from ``q0`` to ``q_d``, and that the
+limits can hold with the link error), the run length per period (``durations: null``: ``max(15 s, 12 000 T,
+20 tau)`` with ``tau`` the rule's slowest closed-loop time constant), the rotor bounds (``rotor_bounds: arm``:
+per joint ``[beta, 1.25 x the largest reflected inertia a draw allows]``).
+
+Each draw (seeded, :mod:`acpp_drake.studies`) takes one period from ``periods`` (every period equally often)
+and runs for that period's duration; a run succeeds when it settles to 1e-3 rad inside it without diverging
+or failing. The recommendation is computed from the results (:func:`acpp_drake.studies.recommend`): the law
+with the highest lower end of its success rate's 95 % interval, no failed run and a success rate of at least
+``min_success_rate``, overall and per period; None when no law qualifies, with the reasons.
 Runs go to local processes or a Dask scheduler (``--dask ADDRESS``, ``--dask local:N``); each finished run is
 stored in OUT/runs/ at once (``--resume`` computes only the missing ones). Writes to --out: results.json,
 runs.csv, REPORT.md, success_rate.png, settling_times.png, paired_differences.png, min_eigenvalue_cdf.png,
@@ -26,6 +37,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import ClassVar
 
+import numpy as np
+
 from acpp_drake import cli, gains, models, runs, studies
 from acpp_drake.config import AcppSetPointGains, dump_config, fill_set_point
 from acpp_drake.plant_effects import PlantEffects
@@ -41,7 +54,7 @@ DESIGNS = ("actuator_inertia", "model_errors")
 class RobustnessExperimentConfig(AcppSetPointGains):
     """SI units; the task and the paper's gains are the ACPP paper's."""
 
-    MODEL_KEYS: ClassVar[tuple[str, ...]] = ("q0", "q_d", "initial_estimate")  # another model: derived unless given
+    MODEL_KEYS: ClassVar[tuple[str, ...]] = ("q0", "q_d", "initial_estimate", "payload_mass_range")  # another model: derived unless given
 
     design: str = "both"
     gains: str = "rule"
@@ -50,13 +63,14 @@ class RobustnessExperimentConfig(AcppSetPointGains):
     seed: int = 0
     duration: float = 600.0  # a cap on every run's length (--smoke lowers it to smoke_duration)
     periods: list[float] = field(default_factory=lambda: [0.001, 0.005, 0.01, 0.025, 0.05])
-    durations: list[float] = field(default_factory=lambda: [15.0, 60.0, 120.0, 300.0, 600.0])
+    durations: list[float] | None = None  # per period; null: derived (module docstring)
     controllers: list[str] = field(default_factory=lambda: ["idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "slotine_li_gradient", "slotine_li_natural"])
     actuator_inertia_controllers: list[str] = field(default_factory=lambda: ["idfl", "pd", "acpp", "acpp_box"])
     actuator_inertia_duration: float = 20.0
     inertia_scale_range: list[float] = field(default_factory=lambda: [0.25, 4.0])
     link_scale_spread: float = 0.2
-    payload_mass_range: list[float] = field(default_factory=lambda: [0.0, 3.0])
+    payload_mass_range: list[float] | None = None  # kg; null: derived from the effort limits
+    payload_torque_fraction: float = 0.2  # the derived payload's gravity torque <= this x every effort limit
     payload_center_of_mass: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.05])
     max_position_noise: float = 1.0e-4
     max_velocity_noise: float = 1.0e-3
@@ -65,15 +79,21 @@ class RobustnessExperimentConfig(AcppSetPointGains):
     beta_max: float = 20.0
     accepted_error: float = 0.05
     sampling_margin: float = 0.25
+    coupled_margin: float = 1.0          # the gain rule's bound on the coupled arm's T lambda_max(K_v H^-1) (acpp_drake.gains)
     parameter_gain: float = 10.0
     parameter_rate: float | None = 0.35   # rule gains: the natural law's gamma = parameter_rate K_v (acpp_drake.gains)
+    natural_rate: float | None = 1.5      # rule gains: per body, gamma_b = natural_rate / rho_b (acpp_drake.gains.natural_body_gains); null: one gamma
+    gradient_rate: float | None = None    # rule gains, metric upper: the gradient law's gamma_b likewise at the bound; null: gradient_parameter_gain
     gradient_parameter_gain: float = 0.1
     gradient_metric: str = "upper"
     max_rate: float | None = 4.0
     max_step: float = 0.02
     parameter_margin: float | None = 4.0
     lower_fraction: float = 1.0e-5
-    rotor_bounds: list[float] | None = field(default_factory=lambda: [0.015, 20.0])
+    rotor_bounds: str | list[float] | None = "arm"  # arm: per joint [beta, 1.25 x largest truth]; [low, high]; null: none
+    rotor_bound_margin: float = 1.25
+    check_stability: bool = True         # the rule checks its gains on the sampled loop (acpp_drake.gains)
+    min_success_rate: float = 0.8        # a recommended law's success rate (acpp_drake.studies.recommend)
     compiled: bool = True
     backend: str = "auto"                 # the full-parameter laws' regressor: auto | drake | numba (acpp_drake.inertial)
     accuracy: float = 1.0e-6
@@ -98,22 +118,79 @@ def draw_plants(config, design: str) -> list[dict]:
 
 
 def rules_of(config) -> dict[float, gains.Gains]:
-    """The gain rule's gains per period for the study's model error (:func:`acpp_drake.gains.rule_gains`)."""
-    lower = studies.smallest_joint_inertia(config.model, config.q_d, config.inertia_scale_range[0], config.link_scale_spread)
+    """The gain rule's gains per period for the study's model error (:func:`acpp_drake.gains.rule_gains`), each
+    joint's inertia bounds from the arm over the postures from ``q0`` to ``q_d``."""
     return {period: gains.rule_gains(
-        config.model, config.q_d, period, inertia_lower_bound=lower, accepted_error=config.accepted_error, alpha=config.alpha,
-        mass_spread=config.link_scale_spread, payload_mass=config.payload_mass_range[1], payload_center_of_mass=config.payload_center_of_mass,
-        margin=config.sampling_margin, q0=config.q0, parameter_gain=config.parameter_gain, max_rate=config.max_rate, parameter_rate=config.parameter_rate,
+        config.model, config.q_d, period, reflected_inertia_scale=tuple(config.inertia_scale_range), accepted_error=config.accepted_error,
+        alpha=config.alpha, mass_spread=config.link_scale_spread, payload_mass=config.payload_mass_range[1],
+        payload_center_of_mass=config.payload_center_of_mass, margin=config.sampling_margin, coupled_margin=config.coupled_margin, q0=config.q0, parameter_gain=config.parameter_gain,
+        max_rate=config.max_rate, parameter_rate=config.parameter_rate, check_stability=config.check_stability,
     ) for period in config.periods}  # fmt: skip
 
 
+def derived_payload_range(config) -> list[float]:
+    """``[0, m]``: the largest payload ``m`` (rounded down to 0.01 kg) whose gravity torque stays below
+    ``payload_torque_fraction`` of every effort limit at the postures from ``q0`` to ``q_d``, and that the limits
+    hold with the links ``1 + link_scale_spread`` heavier (:func:`acpp_drake.gains.rule_gains`' check)."""
+    limits = models.effort_limits(config.model)
+    unloaded = models.make_control_plant(config.model)
+    loaded = models.make_true_plant(config.model, payload=models.Payload(1.0, tuple(config.payload_center_of_mass)), reflected_inertia_scale=0.0)
+    largest = np.inf
+    for q in gains.task_postures(config.q_d, config.q0):
+        links = np.abs(gains._gravity(unloaded, q))
+        per_kg = np.abs(gains._gravity(loaded, q) - gains._gravity(unloaded, q))
+        room = np.minimum(config.payload_torque_fraction * limits, limits - (1 + config.link_scale_spread) * links)
+        with np.errstate(divide="ignore"):
+            largest = min(largest, float(np.min(np.where(per_kg > 0, room / per_kg, np.inf))))
+    if not np.isfinite(largest):  # gravity loads no joint (a horizontal arm): no payload can be sized by the limits
+        return [0.0, 0.0]
+    if largest <= 0:
+        raise ValueError(f"payload_mass_range: no payload can be derived for {models.arm_name(config.model)} (the limits leave no room); give it")
+    return [0.0, float(np.floor(100 * largest) / 100)]
+
+
+def derived_durations(config, rules: dict) -> list[float]:
+    """Per period, ``max(15 s, 12 000 T, 20 tau)``, ``tau`` the rule's slowest closed-loop time constant at ``T``
+    (the paper's gains: ``1 / alpha``). With the rule, the sampling bound makes ``K_v`` and the natural
+    law's ``gamma`` proportional to ``1 / T``, so the feedback's and the adaptation's time constants grow with
+    ``T``: a fixed count of samples covers the same count of time constants at every period."""
+    durations = []
+    for T in config.periods:
+        tau = rules[T].time_constant if T in rules and rules[T].time_constant is not None else 1.0 / config.alpha
+        durations.append(float(min(config.duration, max(15.0, 12_000 * T, 20 * tau))))
+    return durations
+
+
+def rotor_bounds_of(config):
+    """The full-parameter laws' ``rotor_bounds``: per joint ``[beta, rotor_bound_margin x high x r_j]`` for
+    ``arm`` (``high`` the top of ``inertia_scale_range``, ``r`` the arm's reflected inertia), the given pair,
+    or None."""
+    if config.rotor_bounds is None:
+        return None
+    if config.rotor_bounds == "arm":
+        high = config.rotor_bound_margin * config.inertia_scale_range[1] * models.true_reflected_inertia(config.model)
+        initial = np.asarray(config.initial_estimate)
+        return (tuple(float(config.beta) for _ in high), tuple(float(h) for h in np.maximum(high, initial)))
+    if isinstance(config.rotor_bounds, str):
+        raise ValueError(f"rotor_bounds: expected arm, [low, high] or null, got {config.rotor_bounds!r}")
+    return tuple(vector(config.rotor_bounds, 2, "rotor_bounds"))
+
+
 def run_gains(config, design: str, period: float, rules: dict) -> dict:
-    """``kp``, ``kv``, ``alpha`` and the natural law's ``parameter_gain`` of a run: the paper's (and the config's
-    gamma), or the rule's (``rules``, :func:`rules_of`) for the model-error design."""
+    """``kp``, ``kv`` (per joint with the rule), ``alpha`` and the natural law's ``parameter_gain`` of a run: the
+    paper's (and the config's gamma), or the rule's (``rules``, :func:`rules_of`) for the model-error design."""
     if design == "actuator_inertia" or config.gains == "paper":
         return {"kp": config.kp, "kv": config.kv, "alpha": config.alpha, "parameter_gain": config.parameter_gain}
     gains_ = rules[period]
-    return {"kp": gains_.kp, "kv": gains_.kv, "alpha": gains_.alpha, "parameter_gain": gains_.parameter_gain}
+    gamma = gains_.parameter_gain
+    if config.natural_rate is not None:
+        gamma = _natural_gains(config.model, gains_.kv, tuple(config.q_d), tuple(config.q0), config.natural_rate, fallback=gamma)
+    return {"kp": gains_.kp, "kv": gains_.kv, "alpha": gains_.alpha, "parameter_gain": gamma}
+
+
+@functools.lru_cache(maxsize=None)
+def _natural_gains(model, kv, q_d, q0, rate, reference=None, fallback=None) -> tuple[float, ...]:
+    return gains.natural_body_gains(model, kv, gains.task_postures(q_d, q0), rate, reference, fallback)
 
 
 def make_run(config, design: str, draw: dict, controller: str, rules: dict, upper: tuple | None) -> runs.JointSpaceRun:
@@ -126,11 +203,14 @@ def make_run(config, design: str, draw: dict, controller: str, rules: dict, uppe
     duration = config.actuator_inertia_duration if not errors else config.durations[config.periods.index(draw["period"])]
     robust = {}
     if controller in runs.FULL_PARAMETER_CONTROLLERS:
-        robust = dict(upper_parameters=upper, lower_fraction=config.lower_fraction, rotor_bounds=None if config.rotor_bounds is None else tuple(config.rotor_bounds))
+        robust = dict(upper_parameters=upper, lower_fraction=config.lower_fraction, rotor_bounds=rotor_bounds_of(config))
         if controller == "slotine_li_natural":
             robust.update(max_rate=config.max_rate, max_step=config.max_step, parameter_gain=run_gains(config, design, draw["period"], rules)["parameter_gain"])
         else:
-            robust.update(parameter_gain=config.gradient_parameter_gain, metric=config.gradient_metric if upper is not None else "euclidean")
+            gamma = config.gradient_parameter_gain
+            if config.gradient_rate is not None and design == "model_errors" and config.gains == "rule" and upper is not None and config.gradient_metric == "upper":
+                gamma = _natural_gains(config.model, rules[draw["period"]].kv, tuple(config.q_d), tuple(config.q0), config.gradient_rate, upper)
+            robust.update(parameter_gain=gamma, metric=config.gradient_metric if upper is not None else "euclidean")
     return runs.JointSpaceRun(
         name=f"{design}_draw{draw['draw']:04d}_{controller}", controller=controller, q0=tuple(config.q0), q_d=tuple(config.q_d),
         duration=min(duration, config.duration), period=draw["period"],
@@ -161,17 +241,25 @@ def prepare(argv=None):
             raise ValueError(f"{key}: must be >= 1{' or null' if key != 'draws' else ''}, got {getattr(config, key)}")
     if not config.periods:
         raise ValueError("periods: needs at least one period")
-    vector(config.durations, len(config.periods), "durations")
-    for i, (period, duration) in enumerate(zip(config.periods, config.durations)):
+    for i, period in enumerate(config.periods):
         positive_scalar(period, f"periods[{i}]")
-        positive_scalar(duration, f"durations[{i}]")
+    if config.durations is not None:
+        vector(config.durations, len(config.periods), "durations")
+        for i, duration in enumerate(config.durations):
+            positive_scalar(duration, f"durations[{i}]")
     positive_scalar(config.actuator_inertia_duration, "actuator_inertia_duration")
+    positive_scalar(config.payload_torque_fraction, "payload_torque_fraction")
+    positive_scalar(config.rotor_bound_margin, "rotor_bound_margin")
+    if not 0 <= config.min_success_rate <= 1:
+        raise ValueError(f"min_success_rate: must be in [0, 1], got {config.min_success_rate}")
+    if not 0 <= config.link_scale_spread < 1:
+        raise ValueError(f"link_scale_spread: must be in [0, 1), got {config.link_scale_spread}")
+    if config.payload_mass_range is None:
+        config.payload_mass_range = derived_payload_range(config)
     for name in ("inertia_scale_range", "payload_mass_range"):
         low, high = vector(getattr(config, name), 2, name)
         if not 0 <= low <= high or (name == "inertia_scale_range" and low <= 0):
             raise ValueError(f"{name}: expected [low, high] with 0 < low <= high, got {getattr(config, name)}")
-    if not 0 <= config.link_scale_spread < 1:
-        raise ValueError(f"link_scale_spread: must be in [0, 1), got {config.link_scale_spread}")
     known = runs.CONTROLLERS + runs.FULL_PARAMETER_CONTROLLERS
     for key in ("controllers", "actuator_inertia_controllers"):
         names = getattr(config, key)
@@ -179,6 +267,8 @@ def prepare(argv=None):
             raise ValueError(f"{key}: expected distinct names among {known}, got {names}")
     runs.check_dask_address(arguments.dask)
     rules = rules_of(config) if config.gains == "rule" and config.design != "actuator_inertia" else {}
+    if config.durations is None:
+        config.durations = derived_durations(config, rules)
     upper = None
     if config.parameter_margin is not None:
         upper = tuple(float(x) for x in gains.largest_plausible_parameters(config.model, mass_spread=config.link_scale_spread, payload_mass=config.payload_mass_range[1],
@@ -194,11 +284,11 @@ def prepare(argv=None):
         for draws, laws, specs in plan.values():
             for spec in specs[: len(laws)]:
                 spec.make_controller()
-    return config, arguments, plan
+    return config, arguments, plan, rules
 
 
 def execute(prepared) -> None:
-    config, arguments, plan = prepared
+    config, arguments, plan, rules = prepared
     out = cli.prepare_output_folder(arguments.out)
     start = time.perf_counter()
     os.environ.setdefault("DASK_TEMPORARY_DIRECTORY", str(out / "dask-scratch"))
@@ -218,7 +308,7 @@ def execute(prepared) -> None:
         "designs": {design.name: summarize(config, design) for design in designs},
     }
     if "model_errors" in plan:
-        results["designs"]["model_errors"].update(gains=config.gains, rule_gains={f"{T:g}": g.as_dict() for T, g in rules_of(config).items()})
+        results["designs"]["model_errors"].update(gains=config.gains, rule_gains={f"{T:g}": g.as_dict() for T, g in rules.items()})
     studies.write_runs_csv(designs, out / "runs.csv")
     figures(config, designs, results, out)
     cli.write_json(results, out / "results.json")  # no wall time in it: the same study gives the same bytes anywhere
@@ -228,14 +318,16 @@ def execute(prepared) -> None:
 
 
 def summarize(config, design: studies.DesignOutcomes) -> dict:
-    """A design's summary: every law's (:func:`acpp_drake.studies.summarize_laws`), with the paired settling-time
-    differences ACPP - PD and ACPP - IDFL (actuator inertia) or the recommended full-parameter law (model errors)."""
+    """A design's summary: every law's (:func:`acpp_drake.studies.summarize_laws`), the recommendation computed
+    from it (:func:`acpp_drake.studies.recommend`: ``recommended``, ``recommended_reason``, ``recommended_ci95``,
+    ``runner_up``, ``per_period.recommended``), and the paired settling-time differences ACPP - PD and
+    ACPP - IDFL (actuator inertia)."""
     summary = studies.summarize_laws(design, config.periods)
+    choice = studies.recommend(summary, threshold=config.min_success_rate, design=design)
+    summary["per_period"]["recommended"] = choice.pop("per_period_recommended")
+    summary.update(choice)
     if design.name == "actuator_inertia":
         summary["paired_settling_differences"] = studies.paired_settling_differences(design, config.periods, "acpp", ("pd", "idfl"))
-    else:
-        full = [law for law in design.laws if law in runs.FULL_PARAMETER_CONTROLLERS]
-        summary["recommended"] = "slotine_li_natural" if "slotine_li_natural" in full else (full[0] if full else None)
     return summary
 
 
@@ -251,12 +343,32 @@ def figures(config, designs, results, out: Path) -> None:
     studies.plot_min_eigenvalue_cdf(designs, out / "min_eigenvalue_cdf.png")
 
 
+def _rotor_bounds_text(config) -> str:
+    if config.rotor_bounds is None:
+        return "no rotor bounds"
+    if config.rotor_bounds == "arm":
+        low, high = rotor_bounds_of(config)
+        return (f"rotor bounds per joint: low {low[0]:g} (beta), high [{', '.join(f'{h:.3g}' for h in high)}] kg m^2 "
+                f"({config.rotor_bound_margin:g} x the largest truth a draw allows)")
+    return f"rotor bounds {list(config.rotor_bounds)} kg m^2 on every joint"
+
+
+def recommendation_lines(summary: dict, periods) -> list[str]:
+    """The report's sentences on the recommendation (:func:`acpp_drake.studies.recommend`), overall and per period."""
+    best = summary["recommended"]
+    head = f"**Recommended: {best}**" if best else "**No law is recommended**"
+    per_T = ", ".join(f"T = {T:g} s: {law or 'none'}" for T, law in zip(periods, summary["per_period"]["recommended"]))
+    return [f"{head}: {summary['recommended_reason']}.", "", f"Per period: {per_T}."]
+
+
 def report(config, results, wall: float) -> str:
     counts = ", ".join(f"{design} {summary['draws']}" for design, summary in results["designs"].items())
+    arm = models.arm_name(config.model)
+    body = models.payload_body(models.make_control_plant(config.model))
     lines = [
-        f"# Robustness of the joint-space laws on the {'LBR4+' if config.model == 'lbr4p' else Path(config.model).stem} (generated by experiments/robustness_lbr4p.py)",
+        f"# Robustness of the joint-space laws on the {arm} (generated by experiments/robustness_lbr4p.py)",
         "",
-        f"Seed {config.seed}; draws: {counts}; each at one period drawn from {list(config.periods)} s. Reflected inertia "
+        f"Seed {config.seed}; draws: {counts}; each at one period of {list(config.periods)} s, every period equally often. Reflected inertia "
         f"x[{config.inertia_scale_range[0]:g}, {config.inertia_scale_range[1]:g}] log-uniform per joint in both designs. Runs computed "
         f"{results['study']['computed']}, reused {results['study']['reused']}, failed (diverged or raised) {results['study']['failed']}; "
         f"{wall:.0f} s of wall time on {os.cpu_count()} cores ({config.workers} worker processes). Per-run data: `runs.csv`.",
@@ -267,18 +379,19 @@ def report(config, results, wall: float) -> str:
                       f"Exact links, no payload, no noise, no effort limits, the paper's gains (K_p {config.kp:g}, K_v {config.kv:g}, alpha {config.alpha:g}) "
                       f"and set-point task, {config.actuator_inertia_duration:g} s per run."]  # fmt: skip
         else:
-            lines += ["", "## A real arm's model errors", "",
+            lines += ["", f"## The {arm}'s model errors", "",
                       f"Link masses and inertias x[{1 - config.link_scale_spread:g}, {1 + config.link_scale_spread:g}] (one factor each per draw), payload "
-                      f"{config.payload_mass_range[0]:g}-{config.payload_mass_range[1]:g} kg on link 7, noise up to {config.max_position_noise:g} rad / "
+                      f"{config.payload_mass_range[0]:g}-{config.payload_mass_range[1]:g} kg on {body}, noise up to {config.max_position_noise:g} rad / "
                       f"{config.max_velocity_noise:g} rad/s, effort limits {'on' if config.effort_limits else 'off'}; "
                       f"{'the paper' if config.gains == 'paper' else 'the rule'}'s gains (acpp_drake.gains; per T below); run length per T "
-                      f"{dict(zip(config.periods, config.durations))} s. The full-parameter laws: gradient (gain {config.gradient_parameter_gain:g}, metric {config.gradient_metric}) "
+                      f"{ {f'{T:g} s': f'{D:g} s' for T, D in zip(config.periods, config.durations)} }. The full-parameter laws: gradient (gain {config.gradient_parameter_gain:g}, metric {config.gradient_metric}) "
                       f"and natural (gamma {config.parameter_gain:g} if not the rule's per T below, trust region "
                       f"{f'{config.max_step:g} nepers per sample' if config.max_rate is None else f'{config.max_rate:g} nepers/s'}), both with "
                       f"{'no parameter bound' if config.parameter_margin is None else f'pseudo-inertias in [{config.lower_fraction:g}, 1] x those of the largest body the model error allows, x {config.parameter_margin:g}'}"
-                      f" and rotor_bounds {config.rotor_bounds} kg m^2. Recommended full-parameter law: **{summary['recommended']}**."]  # fmt: skip
+                      f" and {_rotor_bounds_text(config)}."]  # fmt: skip
             if "rule_gains" in summary and config.gains == "rule":
                 lines += ["", *studies.rule_gains_table(summary["rule_gains"])]
+        lines += ["", *recommendation_lines(summary, config.periods)]
         lines += ["", *studies.law_tables(summary, config.periods)]
         if design == "actuator_inertia":
             for key, per_T in summary["paired_settling_differences"].items():

@@ -193,7 +193,11 @@ def test_robustness_smoke_on_processes_and_dask_gives_the_same_results_and_resum
     assert set(designs) == {"actuator_inertia", "model_errors"}
     assert set(designs["actuator_inertia"]["per_controller"]) == {"idfl", "pd", "acpp", "acpp_box"}
     laws = {"idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "slotine_li_gradient", "slotine_li_natural"}
-    assert set(designs["model_errors"]["per_controller"]) == laws and designs["model_errors"]["recommended"] == "slotine_li_natural"
+    assert set(designs["model_errors"]["per_controller"]) == laws
+    for design in designs.values():  # 3 s runs settle nothing: no law qualifies, and the report says why
+        assert design["recommended"] is None and design["per_period"]["recommended"] == [None] * 5 and design["runner_up"] is None
+        assert design["recommended_reason"].startswith("no law qualifies on this arm at these periods")
+    assert "**No law is recommended**: no law qualifies" in (local / "REPORT.md").read_text()
     for design in designs.values():
         assert design["per_period"]["T"] == [0.001, 0.005, 0.01, 0.025, 0.05]
         for law, entry in design["per_controller"].items():
@@ -204,6 +208,10 @@ def test_robustness_smoke_on_processes_and_dask_gives_the_same_results_and_resum
     assert natural["failed_runs"] == 0 and natural["min_eig_estimate_min"] > 0 and natural["min_pseudo_inertia_eig_min"] > 0
     assert set(designs["actuator_inertia"]["paired_settling_differences"]) == {"acpp_minus_pd", "acpp_minus_idfl"}
     assert set(designs["model_errors"]["rule_gains"]) == {"0.001", "0.005", "0.01", "0.025", "0.05"}
+    for rule in designs["model_errors"]["rule_gains"].values():  # one gain per joint, K_p = alpha K_v
+        assert len(rule["kp"]) == len(rule["kv"]) == 7 and np.allclose(rule["kp"], 1.5 * np.array(rule["kv"]), rtol=1e-12)
+    counts = designs["model_errors"]["per_period"]["draws"]
+    assert sum(counts) == 2 and max(counts) == 1  # balanced: two draws at two different periods
     assert len((local / "runs.csv").read_text().splitlines()) == 25
     for name in ("success_rate.png", "settling_times.png", "paired_differences.png", "min_eigenvalue_cdf.png", "REPORT.md"):
         assert (local / name).stat().st_size > 500
@@ -274,6 +282,6 @@ def test_every_robustness_variant_config_prepares_its_runs(config, tmp_path):
     sys.path.insert(0, str(ROOT / "experiments"))
     import robustness_lbr4p
 
-    _, _, studies = robustness_lbr4p.prepare(["--config", str(config), "--out", str(tmp_path / "out")])
+    _, _, studies, _ = robustness_lbr4p.prepare(["--config", str(config), "--out", str(tmp_path / "out")])
     draws, laws, specs = studies["model_errors"]
     assert len(specs) == len(draws) * len(laws) and set(laws) <= {"slotine_li_gradient", "slotine_li_natural"}

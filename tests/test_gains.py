@@ -34,12 +34,13 @@ def test_the_gravity_error_bound_is_reached_at_the_corner_of_the_model_error():
 
 @pytest.mark.parametrize("period", [0.001, 0.005, 0.05])
 def test_kv_is_the_smaller_of_the_accuracy_and_the_sampling_bounds_and_kp_is_alpha_kv(period):
+    """With one inertia bound for every joint the rule is the scalar rule: K_v = min(dg_max / (alpha x), margin H / T)."""
     dg_max = gains.gravity_error_bound("lbr4p", QD, mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05)).max()
     chosen = gains.rule_gains("lbr4p", QD, period, inertia_lower_bound=0.348, mass_spread=0.2, payload_mass=3.0,
                               payload_center_of_mass=(0, 0, 0.05), accepted_error=0.05, alpha=1.5, margin=0.25)  # fmt: skip
     expected_kv = min(dg_max / (1.5 * 0.05), 0.25 * 0.348 / period)
-    assert chosen.kv == pytest.approx(expected_kv, rel=1e-12)
-    assert chosen.kp == pytest.approx(1.5 * expected_kv, rel=1e-12)
+    np.testing.assert_allclose(chosen.kv, np.full(7, expected_kv), rtol=1e-12)
+    np.testing.assert_allclose(chosen.kp, np.full(7, 1.5 * expected_kv), rtol=1e-12)
     assert set(chosen.reasons) == {"kp", "kv", "alpha", "adaptation_gain", "parameter_gain", "max_rate"}
     assert ("sampling bound" if expected_kv < dg_max / 0.075 else "accuracy bound") in chosen.reasons["kv"].split(",")[0]
 
@@ -47,22 +48,113 @@ def test_kv_is_the_smaller_of_the_accuracy_and_the_sampling_bounds_and_kp_is_alp
 def test_a_loose_sampling_bound_gives_the_accuracy_bound_and_the_first_torque_is_reported():
     chosen = gains.rule_gains("lbr4p", QD, 1e-5, inertia_lower_bound=0.348, mass_spread=0.2, payload_mass=3.0,
                               payload_center_of_mass=(0, 0, 0.05), q0=Q0)  # fmt: skip
-    assert chosen.kv == pytest.approx(17.4113 / 0.075, rel=1e-4)
+    np.testing.assert_allclose(chosen.kv, np.full(7, 17.4113 / 0.075), rtol=1e-4)
     assert chosen.reasons["kv"].startswith("accuracy bound")
     assert "saturates at first" in chosen.reasons["kp"]
-    assert chosen.as_dict()["kv"] == chosen.kv
+    assert chosen.as_dict()["kv"] == list(chosen.kv) and chosen.unmet == ()
+
+
+def link_mass_matrix(model, q):
+    plant = models.make_control_plant(model)
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q)
+    return plant.CalcMassMatrix(context)
+
+
+def test_the_inertia_bounds_are_the_links_diagonal_at_the_postures_plus_the_reflected_inertia():
+    postures = gains.task_postures(QD, Q0, count=5)
+    np.testing.assert_allclose(postures[[0, -1]], [Q0, QD], atol=1e-15)
+    diagonals = np.array([np.diag(link_mass_matrix("lbr4p", q)) for q in postures])
+    reflected = models.true_reflected_inertia("lbr4p")
+    low, high = gains.joint_inertia_bounds("lbr4p", postures, reflected_inertia_scale=(0.25, 4.0), mass_spread=0.2)
+    np.testing.assert_allclose(low, 0.8 * diagonals.min(axis=0) + 0.25 * reflected, rtol=1e-12)
+    np.testing.assert_allclose(high, 1.2 * diagonals.max(axis=0) + 4.0 * reflected, rtol=1e-12)
+    _, loaded = gains.joint_inertia_bounds("lbr4p", postures, reflected_inertia_scale=(0.25, 4.0), mass_spread=0.2, payload_mass=2.0,
+                                           payload_center_of_mass=(0, 0, 0.05))  # fmt: skip
+    truth = models.make_true_plant("lbr4p", payload=models.Payload(2.0, (0, 0, 0.05)), reflected_inertia_scale=0.0)
+    context = truth.CreateDefaultContext()
+    added = []
+    for q in postures:
+        truth.SetPositions(context, q)
+        added.append(np.diag(truth.CalcMassMatrix(context)) - np.diag(link_mass_matrix("lbr4p", q)))
+    np.testing.assert_allclose(loaded - high, np.max(added, axis=0), rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("period", [0.005, 0.01])
+def test_per_joint_gains_share_one_bandwidth_capped_by_sampling_and_the_coupled_arm(period):
+    """K_v,j = lambda H_lo,j with lambda = min(margin / T, max_j dg_j / (alpha x H_lo,j)), then scaled so that the
+    coupled arm's T lambda_max(K_v^1/2 H_lo(q)^-1 K_v^1/2) <= coupled_margin; K_p = alpha K_v; the static error
+    dg_j / K_p,j of each joint is reported, and a joint above x is named in a warning."""
+    options = dict(reflected_inertia_scale=(0.25, 4.0), mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05), q0=Q0)
+    with pytest.warns(gains.GainRuleWarning, match="lbr4p_joint_3"):
+        chosen = gains.rule_gains("lbr4p", QD, period, coupled_margin=0.3, **options)  # the LBR4+'s rho is 0.41
+    postures = gains.task_postures(QD, Q0)
+    low, high = gains.joint_inertia_bounds("lbr4p", postures, reflected_inertia_scale=(0.25, 4.0), mass_spread=0.2, payload_mass=3.0,
+                                           payload_center_of_mass=(0, 0, 0.05))  # fmt: skip
+    dg = gains.gravity_error_bound("lbr4p", QD, mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05))
+    bandwidth = min(0.25 / period, (dg / (1.5 * 0.05 * low)).max())
+    kv = bandwidth * low
+    reflected = models.true_reflected_inertia("lbr4p")
+    rho = max(period * np.linalg.eigvalsh(np.diag(np.sqrt(kv)) @ np.linalg.inv(0.8 * link_mass_matrix("lbr4p", q) + np.diag(0.25 * reflected))
+                                           @ np.diag(np.sqrt(kv)))[-1] for q in postures)  # fmt: skip
+    assert rho > 0.3  # the check bites at this margin
+    np.testing.assert_allclose(chosen.kv, kv * 0.3 / rho, rtol=1e-9)
+    np.testing.assert_allclose(chosen.kp, 1.5 * np.array(chosen.kv), rtol=1e-12)
+    np.testing.assert_allclose(chosen.static_error, dg / np.array(chosen.kp), rtol=1e-12)
+    assert chosen.coupled_ratio == pytest.approx(0.3) and chosen.time_constant == pytest.approx(max(1 / 1.5, (high / np.array(chosen.kv)).max()))
+    assert set(chosen.unmet) == {chosen.joints[j] for j in np.flatnonzero(dg / np.array(chosen.kp) > 0.05 * (1 + 1e-9))}
+    assert chosen.joints == tuple(f"lbr4p_joint_{i}" for i in range(1, 8))
+
+
+def test_the_stability_check_lowers_gains_that_the_sampled_loop_cannot_take():
+    """With the sampling margin at 1 (K_v T / H_lo = 1 on every joint) PD with C qdot + g on the lightest plant is
+    stable at 3 T and unstable at 4 T (the velocity loop's limit K_v T / H = 2); the check at 4 T lowers the gains
+    by 0.7 until the one-period map's spectral radius is below 1, the check at 3 T leaves them."""
+    options = dict(reflected_inertia_scale=(0.25, 4.0), mass_spread=0.2, margin=1.0, coupled_margin=1.0, q0=Q0)
+    unchecked = gains.rule_gains("lbr4p", QD, 0.01, **options)
+    assert gains.rule_gains("lbr4p", QD, 0.01, check_stability=True, period_margin=3.0, **options).kv == unchecked.kv
+    checked = gains.rule_gains("lbr4p", QD, 0.01, check_stability=True, period_margin=4.0, **options)
+    ratio = np.array(checked.kv) / np.array(unchecked.kv)
+    np.testing.assert_allclose(ratio, ratio[0], rtol=1e-12)
+    assert ratio[0] < 1 and np.isclose(np.log(ratio[0]) / np.log(0.7), round(np.log(ratio[0]) / np.log(0.7)))
+    assert "sampled loop stable at 4 T" in checked.reasons["kv"] and "x 0.7 (spectral radius" in checked.reasons["kv"]
+
+
+def test_natural_body_gains_give_every_body_one_rate_at_its_prior():
+    """gamma_b rho_b = rate, rho_b = max over postures and joints of Y_g,jb G(P_0,b)^-1 Y_g,jb^T / K_v,j, computed
+    here from finite differences of Drake's gravity (the regressor's row times the body's parameters is its
+    share of g) and the metric written from its definition tr(P^-1 V_k P^-1 V_l)."""
+    from acpp_drake.inertial import InertialRegressor, pseudo_inertias
+    from acpp_drake.update_rules import log_det_metrics
+
+    kv = np.linspace(40.0, 10.0, 7)
+    postures = gains.task_postures(QD, Q0, count=3)
+    gamma = np.array(gains.natural_body_gains("lbr4p", kv, postures, 2.0))
+    regressor = InertialRegressor(models.make_control_plant("lbr4p"))
+    prior = regressor.parameters().reshape(-1, 10)
+    adapted = np.flatnonzero(prior[:, 0] > 0)
+    rho = np.zeros(adapted.size)
+    for q in postures:
+        Y = regressor.regressor_at(np.concatenate([q, np.zeros(7)]), np.zeros(7), np.zeros(7)).reshape(7, -1, 10)
+        for i, b in enumerate(adapted):
+            metric = np.linalg.inv(log_det_metrics(pseudo_inertias(prior[b][None]))[0])
+            rho[i] = max(rho[i], max(Y[j, b] @ metric @ Y[j, b] / kv[j] for j in range(7)))
+    reached = rho > 0
+    np.testing.assert_allclose(gamma[reached] * rho[reached], 2.0, rtol=1e-9)
+    np.testing.assert_allclose(gamma[~reached], np.median(gamma[reached]), rtol=1e-12)
+    assert gamma[-1] / gamma[2] > 50  # the light last link (0.11 kg) against a 2.3 kg one
 
 
 @pytest.mark.parametrize("period", [0.001, 0.01, 0.05])
 def test_the_rules_adaptation_gain_is_proportional_to_kv(period):
-    """gamma = parameter_rate K_v: the same rate of the linearised adaptation gamma |Y|^2 / K_v at every period;
-    with parameter_rate None the given gamma passes through; the default rate is 0.35."""
+    """gamma = parameter_rate min_j K_v,j: the same rate of the linearised adaptation gamma |Y|^2 / K_v at every
+    period; with parameter_rate None the given gamma passes through; the default rate is 0.35."""
     options = dict(inertia_lower_bound=0.348, mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05))
     chosen = gains.rule_gains("lbr4p", QD, period, parameter_rate=0.35, parameter_gain=10.0, **options)
-    assert chosen.parameter_gain == pytest.approx(0.35 * chosen.kv, rel=1e-12)
-    assert chosen.reasons["parameter_gain"].startswith(f"parameter_rate K_v = 0.35 x {chosen.kv:.3g}")
+    assert chosen.parameter_gain == pytest.approx(0.35 * min(chosen.kv), rel=1e-12)
+    assert chosen.reasons["parameter_gain"].startswith(f"parameter_rate min_j K_v,j = 0.35 x {min(chosen.kv):.3g}")
     assert gains.rule_gains("lbr4p", QD, period, parameter_rate=None, parameter_gain=10.0, **options).parameter_gain == 10.0
-    assert gains.rule_gains("lbr4p", QD, period, **options).parameter_gain == pytest.approx(0.35 * chosen.kv, rel=1e-12)
+    assert gains.rule_gains("lbr4p", QD, period, **options).parameter_gain == pytest.approx(0.35 * min(chosen.kv), rel=1e-12)
     with pytest.raises(ValueError, match="parameter_rate"):
         gains.rule_gains("lbr4p", QD, period, parameter_rate=0.0, **options)
 
@@ -78,8 +170,12 @@ def test_the_paper_gains_stay_available():
         (dict(inertia_lower_bound=-1.0), "inertia_lower_bound"),
         (dict(accepted_error=0.0), "accepted_error"),
         (dict(margin=1.5), "margin"),
+        (dict(coupled_margin=0.0), "coupled_margin"),
+        (dict(period_margin=0.5), "period_margin"),
+        (dict(inertia_lower_bound=[0.3] * 6), "inertia_lower_bound"),
+        (dict(reflected_inertia_scale=(2.0, 1.0)), "reflected_inertia_scale"),
         (dict(mass_spread=-0.1), "mass_spread"),
-        (dict(payload_mass=500.0), "q_d: joint"),  # the effort limits cannot hold the target
+        (dict(payload_mass=500.0), "q_d: joint 3 \\(lbr4p_joint_3\\)"),  # the effort limits cannot hold the target
     ],
 )
 def test_bad_input_is_refused_naming_the_parameter(options, message):

@@ -76,6 +76,49 @@ def test_summaries_count_hand_made_records():
     assert paired["acpp_minus_pd"]["0.01"]["draws_both_settle"] == 1 and paired["acpp_minus_pd"]["0.01"]["only_second_settles"] == 1
 
 
+@pytest.mark.parametrize(("count", "periods"), [(8, [0.005, 0.01]), (7, [0.001, 0.005, 0.01]), (3, [0.001, 0.005, 0.01, 0.025, 0.05])])
+def test_draws_take_every_period_equally_often(count, periods):
+    draws = studies.draw_true_plants(11, count, 6, periods, inertia_scale_range=[0.25, 4.0], link_scale_spread=0.2, payload_mass_range=[0, 1])
+    counts = [sum(d["period"] == T for d in draws) for T in periods]
+    assert sum(counts) == count and max(counts) - min(counts) <= 1
+    assert [d["period"] for d in draws] != sorted(d["period"] for d in draws) or count < 3  # shuffled, not in blocks
+
+
+def design_of(records_by_law, periods):
+    draws = [{"draw": i, "period": T} for i, T in enumerate(periods)]
+    return studies.DesignOutcomes("d", draws, records_by_law)
+
+
+def test_the_recommendation_is_computed_from_the_results():
+    """Ranked by the lower end of the Wilson interval, then the median settling time; a law with a failed run or
+    below the threshold is not recommended; per period the same over that period's draws."""
+    periods = [0.005, 0.005, 0.005, 0.005, 0.01, 0.01, 0.01, 0.01]
+    design = design_of({
+        "natural": [record(10.0)] * 4 + [record(20.0)] * 3 + [record()],    # 7/8
+        "gradient": [record(30.0)] * 4 + [record(25.0)] * 4,                # 8/8, slower
+        "fast_but_failed": [record(1.0)] * 7 + [record(failed="diverged")],  # 7/8 with a failed run
+        "pd": [record()] * 8,
+    }, periods)  # fmt: skip
+    summary = studies.summarize_laws(design, [0.005, 0.01])
+    choice = studies.recommend(summary, design=design)
+    assert choice["recommended"] == "gradient" and choice["runner_up"] == "natural"
+    assert choice["recommended_ci95"] == studies.success_interval(8, 8)
+    assert "gradient: success 1.00" in choice["recommended_reason"] and "runner-up natural" in choice["recommended_reason"]
+    # at 5 ms three laws settle 4/4 with no failed run there: the fastest; at 10 ms only gradient settles 4/4
+    assert choice["per_period_recommended"] == ["fast_but_failed", "gradient"]
+    assert studies.recommend(summary, threshold=1.0, design=design)["runner_up"] is None
+
+
+def test_no_law_is_recommended_below_the_threshold_and_the_reason_says_why():
+    design = design_of({"natural": [record(5.0)] * 5 + [record()] * 3, "gradient": [record(4.0)] * 7 + [record(failed="torque ran away")]}, [0.005] * 8)
+    choice = studies.recommend(studies.summarize_laws(design, [0.005]), design=design)
+    assert choice["recommended"] is None and choice["recommended_ci95"] is None and choice["per_period_recommended"] == [None]
+    assert choice["recommended_reason"].startswith("no law qualifies on this arm at these periods")
+    assert "natural: success 0.62" in choice["recommended_reason"] and "gradient: 1 failed run(s)" in choice["recommended_reason"]
+    with pytest.raises(ValueError, match="threshold"):
+        studies.recommend(studies.summarize_laws(design, [0.005]), threshold=1.5)
+
+
 def test_a_failed_run_is_a_record_without_values():
     entry = studies.run_outcome(runs.RunFailure("x", "ValueError: diverged"))
     assert entry["success"] is False and entry["failed"] == "ValueError: diverged" and entry["settling_time"] is None

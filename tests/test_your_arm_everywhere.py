@@ -28,13 +28,18 @@ def urdf_limits(path: Path) -> tuple[np.ndarray, np.ndarray]:
     return np.array(lower), np.array(upper)
 
 
-def test_set_point_is_a_fifth_of_each_range_about_its_centre():
+def test_set_point_is_a_fifth_of_each_range_at_most_half_a_radian_towards_the_centre():
     lower, upper = urdf_limits(ARM4)
     q0, q_d = setups.set_point(ARM4)
-    np.testing.assert_allclose(q0, (lower + upper) / 2 - 0.1 * (upper - lower), rtol=0, atol=1e-15)
     np.testing.assert_allclose(q_d, (lower + upper) / 2 + 0.1 * (upper - lower), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(q_d - q0, np.minimum(0.2 * (upper - lower), 0.5), rtol=0, atol=1e-15)
     q0, q_d = setups.set_point(ROOT / "examples" / "models" / "my_arm.urdf")  # no position limits: [-pi, pi]
     np.testing.assert_allclose(q_d, np.full(3, 0.2 * np.pi))
+    np.testing.assert_allclose(q_d - q0, np.full(3, 0.5))  # a fifth of 2 pi (1.26 rad) capped
+    q0, q_d = setups.set_point(ARM4, largest_step=10.0)
+    np.testing.assert_allclose(q_d - q0, 0.2 * (upper - lower), atol=1e-15)
+    with pytest.raises(ValueError, match="largest_step"):
+        setups.set_point(ARM4, largest_step=0.0)
 
 
 def test_initial_estimate_is_beta_plus_a_tenth_of_the_link_inertia():

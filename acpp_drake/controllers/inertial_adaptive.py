@@ -136,7 +136,8 @@ class InertialParameterAdaptiveController(JointSpaceController):
         metric: gradient rule: ``"euclidean"`` (``Gamma`` diagonal, ``parameter_gain`` one per parameter) or
             ``"upper"`` (``Gamma_b = gamma_b G(P_up)^-1``, ``parameter_gain`` one per body; needs
             ``upper_parameters``).
-        rotor_bounds: ``(low, high)`` [kg m^2] of the rotor estimates (``0 < low <= a_hat[0] <= high``), or None.
+        rotor_bounds: ``(low, high)`` [kg m^2] of the rotor estimates, each a number or one per joint (``0 < low <=
+            a_hat[0] <= high`` on every joint), or None.
         backend: the regressor's (:class:`~acpp_drake.inertial.InertialRegressor`): ``"auto"`` (compiled where
             it applies), ``"drake"`` or ``"numba"``; the same numbers to rounding.
 
@@ -363,10 +364,15 @@ class SlotineLiAdaptation:
         if rotor_bounds is not None:
             if not adapt_rotor_inertia or rotor_beta is not None:
                 raise ValueError("rotor_bounds: bounds adapted rotor estimates (adapt_rotor_inertia=True, and not with rotor_beta)")
-            low, high = validation.vector(rotor_bounds, 2, "rotor_bounds")
-            if not 0 < low <= high or np.any(a0 < low) or np.any(a0 > high):
-                raise ValueError(f"rotor_bounds: expected (low, high) with 0 < low <= initial_rotor_inertia <= high, got {list(rotor_bounds)}")
-            self._rotor_bounds = (float(low), float(high))
+            if isinstance(rotor_bounds, (str, bytes)) or not hasattr(rotor_bounds, "__len__") or len(rotor_bounds) != 2:
+                raise ValueError(f"rotor_bounds: expected (low, high), each a number or one per joint, got {rotor_bounds!r}")
+            low, high = (validation.positive_vector(bound, n, f"rotor_bounds[{i}]") for i, bound in enumerate(rotor_bounds))
+            if np.any(low > high) or np.any(a0 < low) or np.any(a0 > high):
+                raise ValueError(
+                    f"rotor_bounds: expected (low, high) with 0 < low <= initial_rotor_inertia <= high on every joint, got {low.tolist()}, "
+                    f"{high.tolist()} for initial estimates {a0.tolist()}"
+                )
+            self._rotor_bounds = (low, high)
         # The natural steps' constant inputs, made once: gamma_b T per body and the rotors' gamma T / a0^2.
         self._steps = (np.ascontiguousarray(period * self._gain), np.ascontiguousarray(period * self._rotor_gain * self._rotor_scale))
         # The divergence guard's bounds (DIVERGENCE_FACTOR): per rotor, per adapted body's pseudo-inertia.
