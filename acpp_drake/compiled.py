@@ -119,7 +119,8 @@ class CompiledController(Diagram):
         self.set_name(f"compiled_{source.get_name()}")
 
     def _model_based(self, builder, source, n) -> None:
-        plant, to_actuation = source.control_plant, source._to_actuation
+        plant, to_actuation = _without_damping(source.control_plant), source._to_actuation
+        self._plants.append(plant)
         dynamics = builder.AddNamedSystem("inverse_dynamics", InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics))
         stacked = self._stacked()
         if isinstance(source, IDFLController):  # u = ID(q, v, a_q), a_q = qddot_d - K_v qtilde_dot - K_p qtilde (4)
@@ -331,6 +332,22 @@ def _doubled_plant(plant: MultibodyPlant):
             V[j, k * n + i] = 1.0
             F[i, j] = 1.0 if k == 0 else -1.0
     return doubled, P, V, F
+
+
+def _without_damping(plant: MultibodyPlant) -> MultibodyPlant:
+    """``plant`` itself, or, when a joint has damping, a finalized copy without it: Drake's ``InverseDynamics``
+    adds the joint damping ``D v`` to ``M vdot + C v + g``, which the Python laws (``CalcInverseDynamics``)
+    do not, so a compiled law on an arm with joint damping compensated it (on an arm with URDF damping, PD
+    was stable in simulation where its compiled one-period map was not, and the reverse)."""
+    damped = any(np.any(plant.get_joint(index).default_damping_vector() != 0) for index in plant.GetJointIndices())
+    if not damped:
+        return plant
+    copy = MultibodyPlant(0.0)
+    _, joints = _copy_into(plant, copy, "undamped")
+    copy.Finalize()
+    if any(copy.get_joint(index).velocity_start() != joint.velocity_start() for joint, index in joints):
+        raise ValueError("controller: compiling an arm with joint damping needs its joints in velocity order")
+    return copy
 
 
 def _copy_into(plant: MultibodyPlant, target: MultibodyPlant, name: str):

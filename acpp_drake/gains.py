@@ -42,7 +42,7 @@ saturates at first (``K_p |q0 - q_d|`` is reported against the limits when ``q0`
 
 Assumptions, stated: the error is dominated by gravity at the target (a set-point task; along a fast
 trajectory the inertial error adds ``dM qddot``); link masses scale by one factor within ``1 +- mass_spread``
-(so ``g`` scales with it), the payload sits at ``payload_center_of_mass`` of the last body; the inertia
+(so ``g`` scales with it), the payload sits at ``payload_center_of_mass`` of the payload body (:func:`~acpp_drake.models.payload_body`); the inertia
 bounds hold at the postures between ``q0`` and ``q_d`` (the straight line in joint space).
 
 The adaptation gain of the natural full-parameter law: ``gamma = parameter_rate K_v`` (``parameter_rate``
@@ -137,7 +137,7 @@ def gravity_error_bound(
 ) -> np.ndarray:
     """Per joint, the largest ``|g_true(q) - g_model(q)|`` [N m] when every link mass is off by one factor in
     ``[1 - mass_spread, 1 + mass_spread]`` and a payload of up to ``payload_mass`` kg sits at
-    ``payload_center_of_mass`` of the model's last body: ``mass_spread |g(q)| + payload_mass |g_1kg(q)|``
+    ``payload_center_of_mass`` of the payload body: ``mass_spread |g(q)| + payload_mass |g_1kg(q)|``
     (``g`` is linear in the masses and first moments, so the worst case is at a corner of the box).
 
     Args:
@@ -145,7 +145,7 @@ def gravity_error_bound(
         q: the posture [rad].
         mass_spread: the relative link-mass error (>= 0).
         payload_mass: the largest payload [kg] (>= 0).
-        payload_center_of_mass: its centre of mass [m] in the last body's frame.
+        payload_center_of_mass: its centre of mass [m] in the payload body's frame (:func:`~acpp_drake.models.payload_body`).
 
     Returns:
         the bound per joint [N m].
@@ -176,8 +176,8 @@ def largest_plausible_parameters(
 ) -> np.ndarray:
     """The parameters (10 per moving body with a mass, in :class:`~acpp_drake.inertial.InertialRegressor`
     order: the bodies ``bodies="all"`` adapts) of the largest body the stated model error allows, times
-    ``margin``: ``margin ((1 + mass_spread) pi_b + pi_payload)`` with the payload on the last body with a mass
-    (as :class:`~acpp_drake.models.Payload` places it). Its pseudo-inertias
+    ``margin``: ``margin ((1 + mass_spread) pi_b + pi_payload)`` with the payload on
+    :func:`~acpp_drake.models.payload_body` (as :class:`~acpp_drake.models.Payload` places it). Its pseudo-inertias
     bound every draw of that error from above in the Loewner order (scaling a body's mass and its rotational
     inertia about the centre of mass by factors up to ``1 + mass_spread`` scales the two positive
     semi-definite parts of its pseudo-inertia, a payload adds its own): the ``upper_parameters`` of
@@ -187,7 +187,7 @@ def largest_plausible_parameters(
         model: a shipped model's name or a URDF/SDFormat path (the control model).
         mass_spread: the relative link-mass error, in [0, 1).
         payload_mass: the largest payload [kg] (>= 0).
-        payload_center_of_mass: its centre of mass [m] in the frame of the last body with a mass.
+        payload_center_of_mass: its centre of mass [m] in the frame of :func:`~acpp_drake.models.payload_body`.
         margin: the factor on the result (>= 1).
 
     Returns:
@@ -205,13 +205,14 @@ def largest_plausible_parameters(
     margin = validation.positive_scalar(margin, "margin")
     if margin < 1:
         raise ValueError(f"margin: must be >= 1, got {margin}")
-    regressor = InertialRegressor(models.make_control_plant(model))
+    plant = models.make_control_plant(model)
+    regressor = InertialRegressor(plant)
     upper = (1 + spread) * regressor.parameters().reshape(-1, 10)
-    upper = upper[upper[:, 0] > 0]  # massless bodies (a tool frame) are not adapted
-    # The last row left is models.payload_body's: the last body with a mass in the same (Drake's) order.
+    massive = upper[:, 0] > 0  # massless bodies (a tool frame) are not adapted
     if payload_mass > 0:
         payload = models.Payload(payload_mass, tuple(validation.vector(payload_center_of_mass, 3, "payload_center_of_mass")))
-        upper[-1] += parameters_from_spatial_inertia(payload.spatial_inertia())
+        upper[list(regressor.body_names()).index(models.payload_body(plant))] += parameters_from_spatial_inertia(payload.spatial_inertia())
+    upper = upper[massive]
     return margin * upper.reshape(-1)
 
 
@@ -255,7 +256,7 @@ def joint_inertia_bounds(
     a model error: ``low_j = (1 - mass_spread) min_q M_links(q)_jj + s_lo r_j`` and ``high_j = (1 + mass_spread)
     max_q M_links(q)_jj + s_hi r_j + payload_mass max_q M_1kg(q)_jj``, with ``M_links`` the control model's
     mass matrix (links only), ``r`` the arm's reflected inertia, ``[s_lo, s_hi]`` its scale range and
-    ``M_1kg`` what a 1 kg payload at ``payload_center_of_mass`` of the last body adds.
+    ``M_1kg`` what a 1 kg payload at ``payload_center_of_mass`` of the payload body adds.
 
     Args:
         model: the arm (any model source).
@@ -263,7 +264,7 @@ def joint_inertia_bounds(
         reflected_inertia_scale: ``(s_lo, s_hi)``, the range of the true reflected inertia's scale.
         mass_spread: the relative link-mass and link-inertia error, in [0, 1).
         payload_mass: the largest payload [kg] (>= 0).
-        payload_center_of_mass: its centre of mass [m] in the last body's frame.
+        payload_center_of_mass: its centre of mass [m] in the payload body's frame (:func:`~acpp_drake.models.payload_body`).
 
     Returns:
         ``(low, high)`` [kg m^2], one entry per joint each.

@@ -191,9 +191,10 @@ def arm_name(model) -> str:
 
 
 def payload_body(plant: MultibodyPlant) -> str:
-    """The body a :class:`Payload` is welded to by default: the last body (in Drake's body order, which is the
-    order of :class:`~acpp_drake.inertial.InertialRegressor`'s parameters) with a positive mass; the last body
-    when none has one.
+    """The body a :class:`Payload` is welded to by default: the child body of the last joint with a velocity (in
+    velocity order: the arm's flange) when it has a positive mass; otherwise the last body (in Drake's body
+    order, the order of :class:`~acpp_drake.inertial.InertialRegressor`'s parameters) with a positive mass; the
+    last body when none has one. (The last body with a mass alone put a payload on a gripper's finger tip.)
 
     Args:
         plant: the plant (finalized or not).
@@ -201,6 +202,11 @@ def payload_body(plant: MultibodyPlant) -> str:
     Returns:
         the body's name.
     """
+    moving = [plant.get_joint(index) for index in plant.GetJointIndices() if plant.get_joint(index).num_velocities() > 0]
+    if moving:
+        flange = max(moving, key=lambda joint: joint.velocity_start()).child_body()
+        if flange.default_mass() > 0:
+            return flange.name()
     massive = [i for i in range(1, plant.num_bodies()) if plant.get_body(BodyIndex(i)).default_mass() > 0]
     return plant.get_body(BodyIndex(massive[-1] if massive else plant.num_bodies() - 1)).name()
 

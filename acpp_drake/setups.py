@@ -215,7 +215,55 @@ def circle_through_tip(model, frame: str | None = None, rows=None, q=None) -> di
         return dict(center=tuple(float(x) for x in point - radius * np.array([1.0, 0.0])), radius=radius, axes=None)
     U, _, _ = np.linalg.svd(J[list(rows)])
     u, v = U[:, 0], U[:, 1]
-    return dict(center=tuple(float(x) for x in point - radius * u), radius=radius, axes=(tuple(float(x) for x in u), tuple(float(x) for x in v)))
+    circle = dict(center=tuple(float(x) for x in point - radius * u), radius=radius, axes=(tuple(float(x) for x in u), tuple(float(x) for x in v)))
+    check_circle(plant, frame, rows, q, circle, base)
+    return circle
+
+
+def check_circle(plant: MultibodyPlant, frame: str, rows, q, circle: dict, base) -> None:
+    """Refuses a derived 3-D circle that the arm cannot follow: a circle with a point at or below the base
+    (``z`` of the first joint's frame, when ``z`` is a task row), or one whose points the tip cannot reach within
+    the joint limits (inverse kinematics by continuation from ``q``, 16 points round the circle:
+    :func:`~acpp_drake.task_kinematics.posture_reaching`).
+
+    Args:
+        plant: the finalized plant.
+        frame: the task frame's name.
+        rows: the task rows (3).
+        q: the posture the circle starts from [rad].
+        circle: ``center``, ``radius``, ``axes`` (:func:`circle_through_tip`).
+        base: the base's position in the world [m].
+
+    Raises:
+        ValueError: naming ``circle``, with the point and what to give instead.
+    """
+    from acpp_drake.task_kinematics import TaskKinematics, posture_reaching
+
+    rows = list(rows)
+    center, radius = np.asarray(circle["center"]), circle["radius"]
+    u, v = (np.asarray(axis) for axis in circle["axes"])
+    angles = np.linspace(0.0, 2 * np.pi, 17)[:-1]
+    points = center + radius * (np.cos(angles)[:, None] * u + np.sin(angles)[:, None] * v)
+    if 2 in rows:
+        lowest = float(points[:, rows.index(2)].min())
+        if lowest <= base[2]:
+            raise ValueError(
+                f"circle: the derived circle reaches z = {lowest:.3g} m, at or below the base (z = {base[2]:.3g} m): the working posture "
+                "puts the tip there; give center, radius and axes, or a posture q_d whose tip is above the base"
+            )
+    kinematics = TaskKinematics(plant, frame, rows, backend="drake")
+    lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+    posture = np.asarray(q, dtype=float)
+    for k, point in enumerate(points):
+        try:
+            posture = posture_reaching(kinematics, point, posture)
+        except ValueError:
+            posture = None
+        if posture is None or np.any(posture < lower - 1e-9) or np.any(posture > upper + 1e-9):
+            raise ValueError(
+                f"circle: the tip cannot reach point {k} of the derived circle ({np.round(point, 4).tolist()} m) within the joint limits "
+                f"from the working posture; give center, radius and axes, or another posture"
+            )
 
 
 def nullspace_torque(model) -> dict:

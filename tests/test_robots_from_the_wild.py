@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 import pytest
 
-from acpp_drake import models
+from acpp_drake import models, setups
 from acpp_drake.compiled import compile_controller
 from acpp_drake.controllers import AdaptiveActuatorInertiaController, InertialParameterAdaptiveController, TaskSpaceAdaptiveController
 from acpp_drake.diagrams import build_joint_space_loop, build_operational_space_loop, simulate
@@ -148,3 +148,10 @@ def test_a_yaml_spec_is_a_model_everywhere(tmp_path):
     spec_file.write_text(spec_file.read_text() + "colour: red\n")
     with pytest.raises(ValueError, match="unknown keys"):
         models.make_control_plant(spec_file)
+
+
+def test_a_derived_circle_below_the_base_is_refused():
+    """The UR5's working posture (range centres + a tenth of +-2 pi) points the tip 0.6 m below its base."""
+    plant = models.make_control_plant(arm("ur5"))
+    with pytest.raises(ValueError, match=r"^circle: the derived circle reaches z = -0.6\d* m, at or below the base"):
+        setups.circle_through_tip(plant)

@@ -71,6 +71,20 @@ def test_tip_task_rows_and_circle():
     assert np.linalg.norm(J.T @ u) == pytest.approx(sigma[0], rel=1e-9)  # the best-manipulable direction
 
 
+def test_a_derived_circle_the_tip_cannot_follow_is_refused():
+    """check_circle runs inverse kinematics round the circle: one 3 m across is out of the LBR4+'s reach."""
+    plant = models.make_control_plant("lbr4p")
+    circle = setups.circle_through_tip(plant)  # the derived one passes
+    base = np.zeros(3)
+    setups.check_circle(plant, setups.tip_body(plant), (0, 1, 2), setups.working_posture(plant), circle, base)
+    wide = dict(circle, radius=1.5)
+    with pytest.raises(ValueError, match=r"^circle: the (tip cannot reach point \d+|derived circle reaches z)"):
+        setups.check_circle(plant, setups.tip_body(plant), (0, 1, 2), setups.working_posture(plant), wide, base)
+    far = dict(circle, radius=0.5, center=tuple(np.array(circle["center"]) + [0, 0, 0.6]))
+    with pytest.raises(ValueError, match=r"^circle: the tip cannot reach point \d+ of the derived circle"):
+        setups.check_circle(plant, setups.tip_body(plant), (0, 1, 2), setups.working_posture(plant), far, base)
+
+
 def test_nullspace_torque_is_a_thousandth_of_the_limits_and_refuses_an_arm_without_them(tmp_path):
     limits = models.effort_limits("planar3")
     torque = setups.nullspace_torque("planar3")
