@@ -339,7 +339,8 @@ def _without_damping(plant: MultibodyPlant) -> MultibodyPlant:
     adds the joint damping ``D v`` to ``M vdot + C v + g``, which the Python laws (``CalcInverseDynamics``)
     do not, so a compiled law on an arm with joint damping compensated it (on an arm with URDF damping, PD
     was stable in simulation where its compiled one-period map was not, and the reverse)."""
-    damped = any(np.any(plant.get_joint(index).default_damping_vector() != 0) for index in plant.GetJointIndices())
+    moving = [plant.get_joint(index) for index in plant.GetJointIndices() if plant.get_joint(index).num_velocities() > 0]
+    damped = any(np.any(joint.default_damping_vector() != 0) for joint in moving)
     if not damped:
         return plant
     copy = MultibodyPlant(0.0)

@@ -192,7 +192,7 @@ def arm_name(model) -> str:
 
 def payload_body(plant: MultibodyPlant) -> str:
     """The body a :class:`Payload` is welded to by default: the child body of the last joint with a velocity (in
-    velocity order: the arm's flange) when it has a positive mass; otherwise the last body (in Drake's body
+    velocity order; before ``Finalize``, the last joint that is not a weld: the arm's flange) when it has a positive mass; otherwise the last body (in Drake's body
     order, the order of :class:`~acpp_drake.inertial.InertialRegressor`'s parameters) with a positive mass; the
     last body when none has one. (The last body with a mass alone put a payload on a gripper's finger tip.)
 
@@ -202,9 +202,12 @@ def payload_body(plant: MultibodyPlant) -> str:
     Returns:
         the body's name.
     """
-    moving = [plant.get_joint(index) for index in plant.GetJointIndices() if plant.get_joint(index).num_velocities() > 0]
+    if plant.is_finalized():
+        moving = sorted((plant.get_joint(i) for i in plant.GetJointIndices() if plant.get_joint(i).num_velocities() > 0), key=lambda j: j.velocity_start())
+    else:  # before Finalize a joint has no velocities yet: its kind and declaration order instead
+        moving = [plant.get_joint(i) for i in plant.GetJointIndices() if plant.get_joint(i).type_name() != "weld"]
     if moving:
-        flange = max(moving, key=lambda joint: joint.velocity_start()).child_body()
+        flange = moving[-1].child_body()
         if flange.default_mass() > 0:
             return flange.name()
     massive = [i for i in range(1, plant.num_bodies()) if plant.get_body(BodyIndex(i)).default_mass() > 0]

@@ -163,9 +163,9 @@ def test_every_program_runs_on_an_arm_it_ships_nothing_for(program, tmp_path):
     resolved = (tmp_path / "out" / "config.yaml").read_text()
     assert "arm4.urdf" in resolved
     assert results
-    if program == "robustness_lbr4p.py":  # the report speaks of the arm that ran
-        report = (tmp_path / "out" / "REPORT.md").read_text()
-        assert "LBR4+" not in report and "link 7" not in report
+    report = (tmp_path / "out" / "REPORT.md").read_text()
+    assert "LBR4+" not in report and "link 7" not in report  # the report speaks of the arm that ran
+    if program == "robustness_lbr4p.py":
         assert "on the arm4 (generated" in report and "kg on arm4_link_4" in report and "{'0.005 s': '25 s'}" in report
 
 

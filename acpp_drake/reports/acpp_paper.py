@@ -376,7 +376,7 @@ def report(config, results) -> str:
           f"final |q~_j|: {joints}; predicted time constants [s] {tau}; run {long['duration']:g} s long: final ||q~|| "
           f"{long['final_error_norm']:.2g}, error peak of its last quarter / second quarter {ratio:.3g}",
           verdict)
-    claim("Fig 6: cond(M) is close to 8e3", f"cond M(q0) = {m['cond_M_q0']:.3g}, cond M(q_d) = {m['cond_M_qd']:.3g}", "ERRATA A4: the CAD link set gives about 2e4 (link 7's axial inertia)")
+    claim("Fig 6: cond(M) is close to 8e3", f"cond M(q0) = {m['cond_M_q0']:.3g}, cond M(q_d) = {m['cond_M_qd']:.3g}", "ERRATA A4: the CAD link set gives about 2e4 (link 7's axial inertia)" if m["name"] == "lbr4p" else "the paper's figure is for the paper's arm; this is this arm's")
     claim("Fig 6: cond(M + M_m_hat) is close to 100", f"final {acpp['cond_M_plus_estimate_final']:.3g}; min eigenvalue of M + diag(a_hat) over the run {acpp['min_eig_M_plus_estimate']:.3g}, {acpp['samples_not_positive_definite']} samples not positive definite",
           "reproduced" if 30 <= acpp["cond_M_plus_estimate_final"] <= 300 else "not reproduced")
     claim("(beyond) the true plant's cond(M + M_m) at q_d", f"{m['cond_M_plus_true_Mm_qd']:.3g}", "the real arm is well conditioned: its rotors dominate")
