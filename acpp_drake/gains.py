@@ -383,6 +383,69 @@ def natural_body_gains(model: models.ModelSource, kv, postures, rate: float, ref
     return tuple(float(g) for g in gamma)
 
 
+def integral_settling_time(model: models.ModelSource, q_d, kp, alpha: float, upper_parameters, gain: float, initial_error,
+                           tolerance: float = 1e-3, horizon: float = 1e4) -> float:  # fmt: skip
+    """How long the adaptation's integral action takes to remove a gravity error at the set-point ``q_d``: the
+    time after which the linearised static error falls below ``tolerance``.
+
+    At rest near ``q_d`` the loop holds ``K_p qtilde = Y_g theta_tilde`` (``Y_g`` the gravity regressor at
+    ``q_d``) and the gradient law with ``metric="upper"`` moves ``theta_tilde' = -Gamma Y_g^T s`` with ``s = alpha
+    qtilde`` and ``Gamma = gain G(P_up)^-1`` (the natural metric at the bound), so ``theta_tilde(t) = exp(-A t)
+    theta_tilde(0)`` with ``A = alpha Gamma Y_g^T K_p^-1 Y_g`` and the error ``qtilde(t) = K_p^-1 Y_g theta_tilde(t)``.
+    The slowest modes of ``A`` alone say little (a light wrist's hardly excited directions take 10^3-10^5 s);
+    the error that the expected model error puts on them is what decides. Measured against the study's runs
+    (gradient law, 8 draws, T = 5 and 10 ms): the estimate is 1-6 s on the LBR4+ and the UR5 (medians 6-8 s),
+    54-93 s on the xArm7 (with 250 s runs every draw settled, median 128 s; with 60 and 120 s runs 3 of 8) and
+    80-100 s on the Z1 (median 32 s): a scale, within a factor of 3 either way.
+
+    Args:
+        model: the arm (the control model).
+        q_d: the set-point [rad].
+        kp: ``K_p`` per joint [N m / rad].
+        alpha: the sliding-variable gain [1/s].
+        upper_parameters: ``P_up``'s parameters, 10 per adapted body (:func:`largest_plausible_parameters`).
+        gain: the gradient law's ``gamma`` (one for every body).
+        initial_error: ``theta_tilde(0)``, 10 per adapted body (e.g. the link error and the largest payload).
+        tolerance: the error [rad] (the study's settling tolerance).
+        horizon: the longest time [s] looked at.
+
+    Returns:
+        the time [s] (``horizon`` when the error is still above ``tolerance`` then; 0 when it starts below).
+    """
+    from acpp_drake.inertial import InertialRegressor, pseudo_inertias
+    from acpp_drake.update_rules import log_det_metrics
+
+    plant = models.make_control_plant(model)
+    n = plant.num_velocities()
+    kp = validation.positive_vector(kp, n, "kp")
+    alpha, gain = validation.positive_scalar(alpha, "alpha"), validation.positive_scalar(gain, "gain")
+    regressor = InertialRegressor(plant)
+    adapted = np.flatnonzero(regressor.parameters().reshape(-1, 10)[:, 0] > 0)
+    upper = validation.vector(upper_parameters, 10 * adapted.size, "upper_parameters").reshape(-1, 10)
+    theta0 = validation.vector(initial_error, 10 * adapted.size, "initial_error")
+    Y = regressor.regressor_at(np.concatenate([validation.vector(q_d, n, "q_d"), np.zeros(n)]), np.zeros(n), np.zeros(n))
+    Y = Y.reshape(n, -1, 10)[:, adapted].reshape(n, -1)
+    blocks = gain * np.linalg.inv(log_det_metrics(pseudo_inertias(upper)))
+    Gamma = np.zeros((blocks.shape[0] * 10,) * 2)
+    for b, block in enumerate(blocks):
+        Gamma[10 * b : 10 * b + 10, 10 * b : 10 * b + 10] = block
+    # A = alpha Gamma Y^T K_p^-1 Y is similar to the symmetric S = alpha Gamma^1/2 Y^T K_p^-1 Y Gamma^1/2.
+    root = np.linalg.cholesky(Gamma)
+    S = alpha * root.T @ Y.T @ (Y / kp[:, None]) @ root
+    rates, modes = np.linalg.eigh(S)
+    coefficients = modes.T @ np.linalg.solve(root, theta0)
+    to_error = (Y / kp[:, None]) @ root @ modes
+
+    def error(t):
+        return float(np.linalg.norm(to_error @ (np.exp(-np.maximum(rates, 0.0) * t) * coefficients)))
+
+    times = np.concatenate([[0.0], np.geomspace(1e-2, horizon, 2000)])  # 0.5 % apart: the last crossing, not the first
+    above = np.flatnonzero([error(t) >= tolerance for t in times])
+    if above.size == 0:
+        return 0.0
+    return float(times[min(above[-1] + 1, times.size - 1)])
+
+
 def _stable_at(model, kp, kv, period: float, q_d, true_plant: dict) -> float:
     """The spectral radius of PD with ``C qdot + g`` at ``period`` on the true plant ``true_plant`` describes."""
     from acpp_drake.analysis import one_period_map
@@ -437,7 +500,8 @@ def rule_gains(
         parameter_rate: [rad / (N m s)] the rule's adaptation gain ``gamma = parameter_rate min_j K_v,j`` (module
             docstring); None: ``parameter_gain`` instead.
         check_stability: check the sampled loop of the lightest true plant at ``period_margin T`` and lower
-            the gains until it is stable (module docstring; ~1 s per check on a 7-joint arm).
+            the gains until it is stable (module docstring; ~0.1 s per check on a 7-joint arm); after 10 tries a
+            :class:`GainRuleWarning` says that no gain makes it stable, and the reason says so.
         period_margin: that check's factor on ``T`` (>= 1).
 
     Returns:
@@ -530,8 +594,17 @@ def rule_gains(
             kv = 0.7 * kv
             why_kv += f"; x 0.7 (spectral radius {radius:.4g} at {period_margin:g} T)"
         else:
-            raise ValueError(f"period: the sampled loop is not stable at {period_margin:g} x {T:g} s even with the gains lowered 10 times")
-        why_kv += f"; sampled loop stable at {period_margin:g} T (spectral radius {radius:.4g}, lightest true plant, PD)"
+            kv = kv / 0.7  # the last gains tried
+            warnings.warn(
+                GainRuleWarning(
+                    f"rule_gains: the sampled loop of PD with C qdot + g is not stable at {period_margin:g} x {T:g} s on the lightest true plant "
+                    f"even with the gains lowered 10 times (spectral radius {radius:.4g}): its model terms alone are unstable there; "
+                    "a shorter period is needed"
+                ),
+                stacklevel=2,
+            )
+        why_kv += (f"; sampled loop {'stable' if radius < 1.0 else 'NOT stable'} at {period_margin:g} T (spectral radius {radius:.4g}, "
+                   "lightest true plant, PD)")  # fmt: skip
     kp = alpha * kv
     static = dg / kp
     over = np.flatnonzero(static > x * (1 + 1e-9))  # the accuracy bound met exactly is met

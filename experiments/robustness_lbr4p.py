@@ -11,9 +11,10 @@
 
 What is not given is derived from the arm: the set-point (:func:`acpp_drake.setups.set_point`), the payload
 range (``payload_mass_range: null``: the largest payload whose gravity torque stays below
-``payload_torque_fraction`` of every joint's effort limit on the way from ``q0`` to ``q_d``, and that the
-limits can hold with the link error), the run length per period (``durations: null``: ``max(15 s, 12 000 T,
-20 tau)`` with ``tau`` the rule's slowest closed-loop time constant), the rotor bounds (``rotor_bounds: arm``:
+``payload_torque_fraction`` of every joint's effort limit at any posture, and that the limits can hold on the
+way from ``q0`` to ``q_d`` with the link error), the run length per period (``durations: null``: ``max(15 s, 12 000 T,
+20 tau, 3 t_int)`` with ``tau`` the rule's slowest closed-loop time constant and ``t_int`` the time the
+adaptation's integral action needs to remove the expected gravity error), the rotor bounds (``rotor_bounds: arm``:
 per joint ``[beta, 1.25 x the largest reflected inertia a draw allows]``).
 
 Each draw (seeded, :mod:`acpp_drake.studies`) takes one period from ``periods`` (every period equally often)
@@ -130,35 +131,75 @@ def rules_of(config) -> dict[float, gains.Gains]:
 
 def derived_payload_range(config) -> list[float]:
     """``[0, m]``: the largest payload ``m`` (rounded down to 0.01 kg) whose gravity torque stays below
-    ``payload_torque_fraction`` of every effort limit at the postures from ``q0`` to ``q_d``, and that the limits
-    hold with the links ``1 + link_scale_spread`` heavier (:func:`acpp_drake.gains.rule_gains`' check)."""
+    ``payload_torque_fraction`` of every joint's effort limit at any posture, ``m g d_j <= f tau_max,j`` with
+    ``d_j`` joint ``j``'s longest lever arm to the payload (the chain from its origin through every later
+    joint's origin to the payload's centre of mass, stretched out), and that the limits can hold at the
+    postures from ``q0`` to ``q_d`` with the links ``1 + link_scale_spread`` heavier
+    (:func:`acpp_drake.gains.rule_gains`' check). [0, 0] on an arm that gravity does not load (a horizontal arm)."""
     limits = models.effort_limits(config.model)
     unloaded = models.make_control_plant(config.model)
     loaded = models.make_true_plant(config.model, payload=models.Payload(1.0, tuple(config.payload_center_of_mass)), reflected_inertia_scale=0.0)
-    largest = np.inf
+    if not np.any([np.abs(gains._gravity(loaded, q) - gains._gravity(unloaded, q)).max() > 0 for q in gains.task_postures(config.q_d, config.q0)]):
+        return [0.0, 0.0]
+    largest = float(np.min(config.payload_torque_fraction * limits / (9.81 * lever_arms(config.model, config.payload_center_of_mass))))
     for q in gains.task_postures(config.q_d, config.q0):
         links = np.abs(gains._gravity(unloaded, q))
         per_kg = np.abs(gains._gravity(loaded, q) - gains._gravity(unloaded, q))
-        room = np.minimum(config.payload_torque_fraction * limits, limits - (1 + config.link_scale_spread) * links)
+        room = limits - (1 + config.link_scale_spread) * links
         with np.errstate(divide="ignore"):
             largest = min(largest, float(np.min(np.where(per_kg > 0, room / per_kg, np.inf))))
-    if not np.isfinite(largest):  # gravity loads no joint (a horizontal arm): no payload can be sized by the limits
-        return [0.0, 0.0]
     if largest <= 0:
         raise ValueError(f"payload_mass_range: no payload can be derived for {models.arm_name(config.model)} (the limits leave no room); give it")
     return [0.0, float(np.floor(100 * largest) / 100)]
 
 
-def derived_durations(config, rules: dict) -> list[float]:
-    """Per period, ``max(15 s, 12 000 T, 20 tau)``, ``tau`` the rule's slowest closed-loop time constant at ``T``
-    (the paper's gains: ``1 / alpha``). With the rule, the sampling bound makes ``K_v`` and the natural
-    law's ``gamma`` proportional to ``1 / T``, so the feedback's and the adaptation's time constants grow with
-    ``T``: a fixed count of samples covers the same count of time constants at every period."""
+def lever_arms(model, payload_center_of_mass) -> np.ndarray:
+    """Per joint (velocity order), the longest lever arm [m] of a payload at ``payload_center_of_mass`` of the
+    payload body: the sum of the distances between consecutive joint origins from that joint on, and from the
+    last one to the payload's centre of mass (each a rigid distance within one body)."""
+    plant = models.make_control_plant(model)
+    context = plant.CreateDefaultContext()
+    joints = sorted((plant.get_joint(i) for i in plant.GetJointIndices() if plant.get_joint(i).num_velocities() == 1), key=lambda j: j.velocity_start())
+    origins = [joint.frame_on_child().CalcPoseInWorld(context).translation() for joint in joints]
+    body = plant.GetBodyByName(models.payload_body(plant))
+    origins.append(plant.CalcPointsPositions(context, body.body_frame(), np.reshape(payload_center_of_mass, (3, 1)), plant.world_frame())[:, 0])
+    steps = np.linalg.norm(np.diff(origins, axis=0), axis=1)
+    return np.maximum(np.cumsum(steps[::-1])[::-1], 1e-3)
+
+
+def derived_durations(config, rules: dict, upper) -> list[float]:
+    """Per period, ``max(15 s, 12 000 T, 20 tau, 3 t_int)`` in whole seconds, capped at ``duration``: ``tau`` the rule's slowest
+    closed-loop time constant at ``T`` (the paper's gains: ``1 / alpha``), ``t_int`` the time the gradient law's
+    integral action takes to remove the expected gravity error at the target
+    (:func:`acpp_drake.gains.integral_settling_time`: the link error and the largest payload, the rule's ``K_p``,
+    ``Gamma`` at the bound ``upper``). With the rule, the sampling bound makes ``K_v`` and the natural law's
+    ``gamma`` proportional to ``1 / T``, so the feedback's and the adaptation's time constants grow with ``T``:
+    12 000 samples cover the same count of them at every period (the LBR4+'s runs); ``t_int`` is the arm's own,
+    54-93 s on the xArm7 against 1-6 s on the LBR4+."""
     durations = []
     for T in config.periods:
         tau = rules[T].time_constant if T in rules and rules[T].time_constant is not None else 1.0 / config.alpha
-        durations.append(float(min(config.duration, max(15.0, 12_000 * T, 20 * tau))))
+        integral = 0.0
+        if T in rules and upper is not None:
+            integral = gains.integral_settling_time(config.model, config.q_d, rules[T].kp, config.alpha, upper, config.gradient_parameter_gain,
+                                                    expected_error(config), horizon=config.duration)  # fmt: skip
+        durations.append(float(min(config.duration, np.ceil(max(15.0, 12_000 * T, 20 * tau, 3 * integral)))))  # whole seconds
     return durations
+
+
+def expected_error(config) -> np.ndarray:
+    """The parameter error a draw may have at most, 10 per adapted body: every link x ``link_scale_spread`` and
+    the largest payload on its body."""
+    from acpp_drake.inertial import InertialRegressor, parameters_from_spatial_inertia
+
+    plant = models.make_control_plant(config.model)
+    regressor = InertialRegressor(plant)
+    prior = regressor.parameters().reshape(-1, 10)
+    error = config.link_scale_spread * prior
+    if config.payload_mass_range[1] > 0:
+        payload = models.Payload(config.payload_mass_range[1], tuple(config.payload_center_of_mass))
+        error[list(regressor.body_names()).index(models.payload_body(plant))] += parameters_from_spatial_inertia(payload.spatial_inertia())
+    return error[prior[:, 0] > 0].reshape(-1)
 
 
 def rotor_bounds_of(config):
@@ -267,12 +308,12 @@ def prepare(argv=None):
             raise ValueError(f"{key}: expected distinct names among {known}, got {names}")
     runs.check_dask_address(arguments.dask)
     rules = rules_of(config) if config.gains == "rule" and config.design != "actuator_inertia" else {}
-    if config.durations is None:
-        config.durations = derived_durations(config, rules)
     upper = None
     if config.parameter_margin is not None:
         upper = tuple(float(x) for x in gains.largest_plausible_parameters(config.model, mass_spread=config.link_scale_spread, payload_mass=config.payload_mass_range[1],
                                                                           payload_center_of_mass=config.payload_center_of_mass, margin=config.parameter_margin))  # fmt: skip
+    if config.durations is None:
+        config.durations = derived_durations(config, rules, upper)
     plan = {}
     for design in DESIGNS if config.design == "both" else (config.design,):
         draws = draw_plants(config, design)

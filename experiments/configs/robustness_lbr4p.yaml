@@ -9,8 +9,8 @@ draws: 100                            # per design; each draw takes one period f
 model_errors_draws: null              # the model-error design's own count (null: draws); its runs cost ~10x more
 seed: 0
 periods: [0.001, 0.005, 0.01, 0.025, 0.05]
-durations: null                       # model_errors: run length per period; null: max(15 s, 12 000 T, 20 tau), tau the rule's slowest
-                                      # time constant (15, 60, 120, 300, 600 s here): K_v ~ 1/T (sampling bound), so the loop's time constants grow with T
+durations: null                       # model_errors: run length per period; null: max(15 s, 12 000 T, 20 tau, 3 t_int) (tau the rule's slowest
+                                      # time constant, t_int its integral action's time to remove the expected gravity error): 15, 60, 120, 300, 600 s here
 duration: 600.0                       # a cap on every run's length
 controllers: [idfl, pd, acpp, acpp_box, acpp_natural, adaptive, slotine_li_gradient, slotine_li_natural]
 actuator_inertia_controllers: [idfl, pd, acpp, acpp_box]
