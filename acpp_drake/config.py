@@ -95,7 +95,7 @@ def _convert(key: str, value, annotation):
                     return _convert(key, value, kind)
                 except TypeError:
                     continue
-            names = " or ".join(getattr(kind, "__name__", str(kind)) for kind in kinds)
+            names = " or ".join(kind.__name__ if isinstance(kind, type) else str(kind) for kind in kinds)
             raise TypeError(f"config key '{key}': expected {names}, got {_describe(value)}")
         (annotation,) = kinds
         origin = typing.get_origin(annotation)

@@ -285,3 +285,58 @@ def test_every_robustness_variant_config_prepares_its_runs(config, tmp_path):
     _, _, studies, _ = robustness_lbr4p.prepare(["--config", str(config), "--out", str(tmp_path / "out")])
     draws, laws, specs = studies["model_errors"]
     assert len(specs) == len(draws) * len(laws) and set(laws) <= {"slotine_li_gradient", "slotine_li_natural"}
+
+
+def robustness_prepared(tmp_path, text: str):
+    """The robustness program's prepared study for a config's text (nothing runs)."""
+    sys.path.insert(0, str(ROOT / "experiments"))
+    import robustness_lbr4p
+
+    config = tmp_path / "study.yaml"
+    config.write_text(text)
+    return robustness_lbr4p, robustness_lbr4p.prepare(["--config", str(config), "--out", str(tmp_path / "out")])
+
+
+def test_the_derived_payload_keeps_its_gravity_torque_a_fifth_of_every_limit_at_any_posture(tmp_path):
+    """m = min_j 0.2 tau_j / (g d_j), d_j the chain from joint j's origin through every later joint origin (the
+    URDF's <origin xyz> of each joint) to the payload's centre of mass: read here from the file's text."""
+    import xml.etree.ElementTree as ElementTree
+
+    module, (config, *_) = robustness_prepared(tmp_path, f"model: {ROOT / 'tests' / 'data' / 'arm4_limits.urdf'}\nperiods: [0.005]\n")
+    joints = [j for j in ElementTree.parse(ROOT / "tests" / "data" / "arm4_limits.urdf").getroot().iter("joint") if j.get("type") == "revolute"]
+    offsets = [np.linalg.norm([float(x) for x in j.find("origin").get("xyz").split()]) for j in joints]
+    com = np.linalg.norm(config.payload_center_of_mass)
+    levers = np.array([sum(offsets[j + 1 :]) + com for j in range(len(joints))])
+    limits = np.array([float(j.find("limit").get("effort")) for j in joints])
+    np.testing.assert_allclose(module.lever_arms(config.model, config.payload_center_of_mass), levers, rtol=1e-12)
+    assert config.payload_mass_range == [0.0, np.floor(100 * (0.2 * limits / (9.81 * levers)).min()) / 100]  # 1.91 kg: the levers bind here
+    _, (planar, *_) = robustness_prepared(tmp_path, "model: planar3\nperiods: [0.005]\n")
+    assert planar.payload_mass_range == [0.0, 0.0]  # a horizontal arm: gravity loads no joint
+
+
+def test_the_derived_durations_follow_the_periods_and_cover_the_integral_action(tmp_path):
+    module, (config, _, plan, rules) = robustness_prepared(tmp_path, f"model: {ROOT / 'tests' / 'data' / 'arm4_limits.urdf'}\nperiods: [0.005, 0.02]\ndraws: 4\n")
+    assert [sum(d["period"] == T for d in plan["model_errors"][0]) for T in (0.005, 0.02)] == [2, 2]
+    for T, duration in zip(config.periods, config.durations):
+        integral = module.gains.integral_settling_time(config.model, config.q_d, rules[T].kp, config.alpha, plan["model_errors"][2][-1].upper_parameters,
+                                                       config.gradient_parameter_gain, module.expected_error(config), horizon=config.duration)  # fmt: skip
+        assert duration == min(config.duration, np.ceil(max(15.0, 12_000 * T, 20 * rules[T].time_constant, 3 * integral)))
+    _, (lbr4p, *_) = robustness_prepared(tmp_path, "design: model_errors\n")
+    assert lbr4p.durations == [15.0, 60.0, 120.0, 300.0, 600.0]  # the LBR4+'s: 12 000 samples (at least 15 s)
+
+
+def test_a_config_key_of_several_types_takes_the_first_that_fits(tmp_path):
+    from dataclasses import dataclass
+
+    from acpp_drake.config import read_config
+
+    @dataclass
+    class Schema:
+        rotor_bounds: str | list[float] | None = "arm"
+
+    for text, value in (("rotor_bounds: arm", "arm"), ("rotor_bounds: [0.1, 2]", [0.1, 2.0]), ("rotor_bounds: null", None)):
+        (tmp_path / "c.yaml").write_text(text)
+        assert read_config(Schema, tmp_path / "c.yaml") == {"rotor_bounds": value}
+    (tmp_path / "c.yaml").write_text("rotor_bounds: 3")
+    with pytest.raises(TypeError, match=r"^config key 'rotor_bounds': expected str or list\[float\], got int 3"):
+        read_config(Schema, tmp_path / "c.yaml")

@@ -182,3 +182,31 @@ def test_bad_input_is_refused_naming_the_parameter(options, message):
     arguments = dict(period=0.005, inertia_lower_bound=0.348) | options
     with pytest.raises(ValueError, match=message):
         gains.rule_gains("lbr4p", QD, arguments.pop("period"), **arguments)
+
+
+def test_the_integral_settling_time_is_when_the_linearised_static_error_falls_below_the_tolerance():
+    """Against the matrix exponential (SciPy) of theta' = -alpha Gamma Y_g^T K_p^-1 Y_g theta, Gamma = gain G(P_up)^-1
+    block by block: the static error K_p^-1 Y_g theta(t) is above the tolerance just before the time and below
+    it from then on."""
+    from scipy.linalg import block_diag, expm
+
+    from acpp_drake.inertial import InertialRegressor, pseudo_inertias
+    from acpp_drake.update_rules import log_det_metrics
+
+    upper = gains.largest_plausible_parameters("lbr4p", mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05), margin=4.0)
+    regressor = InertialRegressor(models.make_control_plant("lbr4p"))
+    prior = regressor.parameters()
+    initial = 0.2 * prior
+    initial[-10:] += 3.0 * np.array([1.0, 0, 0, 0.05, 0, 0, 0, 0, 0, 0])  # 3 kg at (0, 0, 0.05): m, m c, and I_o below
+    initial[-10:][4:] += 3.0 * np.array([0.05**2, 0.05**2, 0.0, 0.0, 0.0, 0.0])  # I_xx, I_yy of a point mass at z = 0.05
+    kp = np.linspace(30.0, 10.0, 7)
+    t = gains.integral_settling_time("lbr4p", QD, kp, 1.5, upper, 0.05, initial, tolerance=1e-4)
+    Y = regressor.regressor_at(np.concatenate([QD, np.zeros(7)]), np.zeros(7), np.zeros(7))
+    Gamma = 0.05 * block_diag(*np.linalg.inv(log_det_metrics(pseudo_inertias(np.asarray(upper).reshape(-1, 10)))))
+    A = 1.5 * Gamma @ Y.T @ np.diag(1 / kp) @ Y
+
+    def error(time):
+        return np.linalg.norm(np.diag(1 / kp) @ Y @ expm(-A * time) @ initial)
+
+    assert 0 < t < 1e4 and error(0.99 * t) > 1e-4 > error(t) and error(3 * t) < 1e-4
+    assert gains.integral_settling_time("lbr4p", QD, kp, 1.5, upper, 0.05, initial, tolerance=10.0) == 0.0

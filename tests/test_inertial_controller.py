@@ -252,3 +252,22 @@ def test_the_upper_metric_gradient_step_is_gamma_times_the_inverse_log_det_metri
         InertialParameterAdaptiveController(plant, **GAINS, rule="gradient", metric="upper")
     with pytest.raises(ValueError, match="^metric:"):
         InertialParameterAdaptiveController(plant, **GAINS, rule="gradient", metric="fisher")
+
+
+@pytest.mark.parametrize("rule", ["gradient", "natural"])
+def test_rotor_bounds_per_joint_clip_each_joint_at_its_own_bounds(rule):
+    """(low, high) one per joint: the joints whose bounds pin their estimate at a_hat[0] keep it exactly, the others
+    move; a bound pair that excludes a joint's initial estimate is refused naming rotor_bounds."""
+    a0 = np.full(7, 0.5)
+    low, high = np.full(7, 0.01), np.full(7, 50.0)
+    low[[1, 4]] = high[[1, 4]] = 0.5
+    law = InertialParameterAdaptiveController(models.make_control_plant("lbr4p"), **{**GAINS, "rule": rule}, bodies=(),
+                                              initial_rotor_inertia=a0, rotor_bounds=(low, high))  # fmt: skip
+    q = np.array([0.1, 0.5, -0.2, -1.2, 0.3, 0.4, 0.1])
+    _, _, a_next, _ = one_update(law, q, np.full(7, 0.3), q + 0.2, np.zeros(7), np.full(7, 1.0))
+    assert a_next[1] == a_next[4] == 0.5 and np.all(np.delete(a_next, [1, 4]) != 0.5)
+    high[3] = 0.4
+    with pytest.raises(ValueError, match=r"^rotor_bounds: expected \(low, high\) with 0 < low <= initial_rotor_inertia <= high on every joint"):
+        InertialParameterAdaptiveController(models.make_control_plant("lbr4p"), **GAINS, bodies=(), initial_rotor_inertia=a0, rotor_bounds=(low, high))
+    with pytest.raises(ValueError, match=r"^rotor_bounds: expected \(low, high\)"):
+        InertialParameterAdaptiveController(models.make_control_plant("lbr4p"), **GAINS, bodies=(), initial_rotor_inertia=a0, rotor_bounds=(0.1, 1.0, 2.0))
