@@ -438,7 +438,7 @@ class InertialRegressor:
 
     ``backend``: ``"drake"`` evaluates the kinematics with Drake's calls (the reference); ``"numba"`` with
     the compiled recursion of :mod:`acpp_drake.kernels` over the same tree (read from the plant once; the
-    same numbers to rounding, ~10x faster; needs the ``fast`` extra and a tree of revolute, prismatic and
+    same numbers to rounding, ~10x faster; needs numba (a core dependency) and a tree of revolute, prismatic and
     weld joints); ``"auto"`` (default) the compiled one where it applies, else Drake's with a one-line
     :class:`BackendNotice`. :attr:`backend` says which one runs.
 

@@ -49,7 +49,7 @@ class UnsupportedTree(ValueError):
 
 
 def available() -> bool:
-    """Whether numba is importable (the ``fast`` extra)."""
+    """Whether numba is importable (a core dependency; a user may still run without it)."""
     return numba is not None
 
 
@@ -645,7 +645,7 @@ class WrenchMaps:
 
     def __init__(self, plant: MultibodyPlant, bodies, gravity: np.ndarray, wrench: np.ndarray):
         if numba is None:
-            raise UnsupportedTree("numba is not installed (pip install 'acpp-drake[fast]')")
+            raise UnsupportedTree("numba is not installed (a core dependency: pip install numba)")
         self._tree = tree_of(plant, bodies)
         self._gravity = np.ascontiguousarray(gravity, dtype=float)
         self._wrench = np.ascontiguousarray(wrench, dtype=float)
@@ -714,7 +714,7 @@ class TaskPoint:
 
     def __init__(self, plant: MultibodyPlant, frame, rows, path):
         if numba is None:
-            raise UnsupportedTree("numba is not installed (pip install 'acpp-drake[fast]')")
+            raise UnsupportedTree("numba is not installed (a core dependency: pip install numba)")
         t = tree_of(plant, [frame.body()])
         self._n = n = plant.num_velocities()
         slots = t["kind"].size + 1

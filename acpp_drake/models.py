@@ -250,6 +250,28 @@ def offline_package_cache() -> Path:
     return root
 
 
+def example_robot_data_folder() -> Path:
+    """The ``share/example-robot-data`` folder of the installed ``example-robot-data`` wheel (a test dependency:
+    the robot descriptions its makers ship, with ``package://example-robot-data/...`` URIs), found through the
+    package's own metadata (the wheel has no Python module), so it is right wherever pip put it.
+
+    Returns:
+        the folder (its ``robots/`` holds the descriptions; pass it as ``packages={"example-robot-data": folder}``).
+
+    Raises:
+        ValueError: when example-robot-data is not installed (``pip install '.[test]'``).
+    """
+    import importlib.metadata
+
+    try:
+        folder = Path(importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data"))
+    except importlib.metadata.PackageNotFoundError:
+        raise ValueError("example-robot-data is not installed: pip install example-robot-data (it is in the test extra)") from None
+    if not folder.is_dir():
+        raise ValueError(f"example-robot-data is installed but its share folder {str(folder)!r} is missing")
+    return folder
+
+
 def models_directory() -> Path:
     """The folder holding the URDF files, from a checkout (``<repo>/models``) or an installed wheel."""
     package = Path(__file__).resolve().parent

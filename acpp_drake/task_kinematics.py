@@ -132,7 +132,7 @@ class TaskKinematics:
         frame: the task frame F: its name or the Frame itself (of ``plant``).
         task_rows: the world coordinates of F's origin that form ``x`` (distinct, among 0, 1, 2).
         backend: :meth:`task_state`'s: ``"numba"`` compiled (:class:`~acpp_drake.kernels.TaskPoint`, a tree of
-            revolute, prismatic and weld joints, the ``fast`` extra), ``"drake"`` Drake's calls, ``"auto"``
+            revolute, prismatic and weld joints; numba is a core dependency), ``"drake"`` Drake's calls, ``"auto"``
             the compiled one where it applies, else Drake's with a one-line
             :class:`~acpp_drake.inertial.BackendNotice`; :attr:`backend` says which one runs.
 

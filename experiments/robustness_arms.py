@@ -12,7 +12,6 @@ interval, per period too), REPORT.md, success_by_arm.png, config.yaml, specs/ (t
     python experiments/robustness_arms.py [--config FILE] [--out DIR] [--smoke]
 """
 
-import importlib.metadata
 import json
 import sys
 import time
@@ -83,17 +82,9 @@ class RobustnessArmsConfig:
     smoke_draws: int = 2
 
 
-def description_folder() -> Path:
-    """example-robot-data's ``share`` folder (the package's own location; a test dependency)."""
-    try:
-        return Path(importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data"))
-    except importlib.metadata.PackageNotFoundError:
-        raise ValueError("arms: example-robot-data is not installed (pip install '.[test]'); keep only lbr4p and planar3") from None
-
-
 def write_spec(arm: str, folder: Path) -> Path:
     """The arm's spec (:func:`acpp_drake.models.read_arm_spec`) written to ``folder``/``arm``.yaml."""
-    share = description_folder()
+    share = models.example_robot_data_folder()
     file, base, joints, lock = DESCRIPTIONS[arm]
     spec = {"file": str(share / "robots" / file), "packages": {"example-robot-data": str(share)}, "lock": lock}
     if base is not None:
@@ -119,7 +110,7 @@ def prepare(argv=None):
     if config.draws < 1:
         raise ValueError(f"draws: must be >= 1, got {config.draws}")
     if any(arm in DESCRIPTIONS for arm in config.arms):
-        description_folder()
+        models.example_robot_data_folder()  # installed (the test extra), or a clear error now
     return config, arguments
 
 

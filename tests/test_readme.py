@@ -89,18 +89,28 @@ def test_version_is_the_package_metadata_and_the_changelog_has_it():
 
 
 def test_the_load_arm_snippet_runs_on_example_robot_data():
-    import importlib.metadata
+    """As written: it finds the descriptions through the package's metadata, wherever pip put them."""
     import warnings
 
     try:
-        share = importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
+        models.example_robot_data_folder()
+    except ValueError:
         pytest.skip("example-robot-data is a test dependency")
     snippet = re.search(r"becomes an arm in one call.*?```python\n(.*?)```", README, re.S).group(1)
+    assert "share/example-robot-data" not in snippet
     namespace = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the Panda's mimic finger constraint is dropped, with a notice
-        exec(compile(snippet.replace("share/example-robot-data", str(share)), "README load_arm", "exec"), namespace)
+        exec(compile(snippet, "README load_arm", "exec"), namespace)
     plant = namespace["plant"]
     assert plant.num_positions() == plant.num_actuators() == 7  # as the snippet's comment says
     np.testing.assert_allclose(models.true_reflected_inertia(namespace["panda"]), 0.4)
+
+
+def test_the_fast_path_and_the_progress_bars_are_core_dependencies():
+    """pip install . must give the compiled backend and the studies' progress bars (not an extra)."""
+    import tomllib
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    names = {re.split(r"[<>=\[ ]", requirement)[0] for requirement in project["dependencies"]}
+    assert {"drake", "numba", "tqdm"} <= names and "fast" not in project["optional-dependencies"]

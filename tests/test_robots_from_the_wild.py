@@ -1,7 +1,6 @@
 """Robot descriptions as their makers ship them (example-robot-data: Franka Panda, UR5, Unitree Z1, Kinova Gen2),
 loaded as arms with models.load_arm, and each law of the library on them for a few seconds."""
 
-import importlib.metadata
 import warnings
 
 import numpy as np
@@ -14,8 +13,8 @@ from acpp_drake.diagrams import build_joint_space_loop, build_operational_space_
 from acpp_drake.trajectories import CircleTaskTrajectory
 
 try:
-    SHARE = importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data")
-except importlib.metadata.PackageNotFoundError:
+    SHARE = models.example_robot_data_folder()
+except ValueError:
     SHARE = None
 pytestmark = pytest.mark.skipif(SHARE is None, reason="example-robot-data is a test dependency: pip install '.[test]'")
 
