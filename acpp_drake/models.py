@@ -455,13 +455,26 @@ def _spec(file, base=None, arm_joints=None, lock=None, reflected_inertia=None, r
     return ArmSpec(file, base, arm_joints, pairs["lock"], tuple(sorted(reflected.items())), pairs["packages"])
 
 
+def _number(value, name: str, joint) -> float:
+    """``value`` as a finite float, or a TypeError/ValueError naming the argument and the joint."""
+    where = f"{name}[{joint!r}]" if isinstance(joint, str) else f"{name}[{joint}]"
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{where}: expected a number, got {type(value).__name__} {value!r}; write the joint's value as a number")
+    if not math.isfinite(float(value)):
+        raise ValueError(f"{where}: expected a finite number, got {value!r}")
+    return float(value)
+
+
 def _by_joint(values, name: str, arm_joints) -> dict[str, float]:
-    """``{joint: value}`` from a mapping, or from a sequence in the order of ``arm_joints``."""
+    """``{joint: value}`` from a mapping, or from a sequence in the order of ``arm_joints``; a value that is not a
+    number raises naming the argument and the joint."""
     if isinstance(values, Mapping):
-        return {str(key): float(value) for key, value in values.items()}
+        return {str(key): _number(value, name, str(key)) for key, value in values.items()}
     if arm_joints is None:
         raise ValueError(f"{name}: a sequence needs arm_joints to say which joint each value is for; give a mapping by joint name")
-    values = [float(value) for value in values]
+    if isinstance(values, (str, bytes)):
+        raise TypeError(f"{name}: expected a mapping by joint name or a sequence of numbers, got {type(values).__name__} {values!r}")
+    values = [_number(value, name, joint) for joint, value in zip(arm_joints, values)] if len(values) == len(arm_joints) else list(values)
     if len(values) != len(arm_joints):
         raise ValueError(f"{name}: expected {len(arm_joints)} values (one per arm joint), got {len(values)}")
     return dict(zip(arm_joints, values))
@@ -534,7 +547,14 @@ def _shape(plant: MultibodyPlant, spec: ArmSpec, path: Path) -> None:
         if not plant.HasBodyNamed(spec.base):
             names = [plant.get_body(BodyIndex(index)).name() for index in range(plant.num_bodies())]
             raise ValueError(f"base: {str(path)!r} has no body named {spec.base!r}; its bodies: {names}")
-        plant.WeldFrames(plant.world_frame(), plant.GetBodyByName(spec.base).body_frame(), RigidTransform())
+        body = plant.GetBodyByName(spec.base)
+        held = [plant.get_joint(index) for index in plant.GetJointIndices() if plant.get_joint(index).child_body().index() == body.index()]
+        if held:
+            raise ValueError(
+                f"base: {spec.base!r} of {str(path)!r} is already attached by the file's joint {held[0].name()!r} "
+                f"({held[0].type_name()} from {held[0].parent_body().name()!r}); leave base out"
+            )
+        plant.WeldFrames(plant.world_frame(), body.body_frame(), RigidTransform())
     if plant.num_constraints():  # e.g. a mimic finger joint: a continuous plant cannot hold it, and Drake
         # removes no joint while any constraint exists
         warnings.warn(f"model: dropped {plant.num_constraints()} constraint(s) of {str(path)!r} (mimic joints): the arm's plant is continuous", stacklevel=1)
@@ -743,6 +763,12 @@ def _load(
     if not keep_effort_limits:
         plant.RemoveAllJointActuatorEffortLimits()
     plant.Finalize()
+    floating = sorted(plant.get_body(index).name() for index in plant.GetFloatingBaseBodies())
+    if floating:
+        raise ValueError(
+            f"model: {str(path)!r} has a floating base ({floating[0]!r} is free: 7 positions, 6 velocities, no actuator), so it is "
+            f"not a fixed-base arm; weld it to the world: models.load_arm(file, base={floating[0]!r}) or base: {floating[0]} in an arm spec"
+        )
     if reflected_inertia is None and spec is not None and spec.reflected_inertia:
         reflected_inertia = plant_reflected_inertia(plant)  # the file's own where the spec names no value
         for name, value in spec.reflected_inertia:

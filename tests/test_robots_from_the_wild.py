@@ -154,3 +154,20 @@ def test_a_derived_circle_below_the_base_is_refused():
     plant = models.make_control_plant(arm("ur5"))
     with pytest.raises(ValueError, match=r"^circle: the derived circle reaches z = -0.6\d* m, at or below the base"):
         setups.circle_through_tip(plant)
+
+
+def test_mistakes_in_a_description_are_named_before_anything_runs():
+    """A word for a number names the argument and the joint; a floating base says so and how to weld it; a base
+    the file already attaches says to leave it out."""
+    ur5, panda = SHARE / "robots" / ARMS["ur5"][0], SHARE / "robots" / ARMS["panda"][0]
+    packages = {"example-robot-data": SHARE}
+    with pytest.raises(TypeError, match=r"^reflected_inertia\['shoulder_pan_joint'\]: expected a number, got str 'abc'"):
+        models.load_arm(ur5, reflected_inertia={"shoulder_pan_joint": "abc"}, packages=packages)
+    with pytest.raises(TypeError, match=r"^gear_ratio\['elbow_joint'\]: expected a number"):
+        models.load_arm(ur5, arm_joints=JOINTS["ur5"], rotor_inertia=[1e-4] * 6, gear_ratio=[100, 100, None, 100, 100, 100], packages=packages)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the mimic finger constraint
+        with pytest.raises(ValueError, match=r"has a floating base \('panda_link0' is free.*load_arm\(file, base='panda_link0'\)"):
+            models.load_arm(panda, packages=packages)
+    with pytest.raises(ValueError, match=r"^base: 'base_link' of .* is already attached by the file's joint 'world_joint' \(weld from 'world'\); leave base out"):
+        models.load_arm(ur5, base="base_link", packages=packages)
