@@ -23,10 +23,14 @@ control plant alike.
 
 from __future__ import annotations
 
+import collections
+import contextlib
 import hashlib
 import json
+import logging
 import math
 import os
+import re
 import tempfile
 import warnings
 import xml.etree.ElementTree as ElementTree
@@ -368,7 +372,9 @@ def read_arm_spec(path: str | Path) -> ArmSpec:
         if not isinstance(data["packages"], dict):
             raise ValueError(f"packages: expected a mapping of package names to folders in {str(path)!r}")
         data["packages"] = {name: str(folder / location) for name, location in data["packages"].items()}
-    return _spec(**data)
+    spec = _spec(**data)
+    _check_packages(spec)
+    return spec
 
 
 def load_arm(
@@ -411,8 +417,23 @@ def load_arm(
     """
     spec = _spec(file=str(file), base=base, arm_joints=arm_joints, lock=lock, reflected_inertia=reflected_inertia,
                  rotor_inertia=rotor_inertia, gear_ratio=gear_ratio, packages=packages)  # fmt: skip
+    _check_packages(spec)
     make_control_plant(spec)  # every check that needs the parsed model
     return spec
+
+
+def _check_packages(spec: ArmSpec) -> None:
+    """Every ``package://NAME/`` the file refers to has a folder in ``packages`` (Drake's own packages aside): the
+    control plant parses no geometry, so without this check a missing folder shows only when a true plant with
+    its SceneGraph is built, as a parser error that names no remedy."""
+    path = Path(spec.file)
+    given = {name for name, _ in spec.packages} | {"drake", "drake_models"}
+    missing = sorted(set(re.findall(r"package://([^/\"'\s]+)/", path.read_text(encoding="utf-8", errors="replace"))) - given)
+    if missing:
+        raise ValueError(
+            f"packages: {str(path)!r} refers to package://{missing[0]}/... and no folder is given for "
+            f"{'it' if len(missing) == 1 else missing}; add packages: {{{missing[0]}: <its folder>}} to the arm spec (load_arm(..., packages=...))"
+        )
 
 
 def _spec(file, base=None, arm_joints=None, lock=None, reflected_inertia=None, rotor_inertia=None, gear_ratio=None, packages=None) -> ArmSpec:
@@ -523,12 +544,57 @@ def _parse(plant: MultibodyPlant, model: ModelSource, text: str | None = None) -
                 f"{path}:{line}: {tag} under <joint name='{joint}'> is ignored by Drake (it counts only inside "
                 "<transmission><actuator>): that joint's reflected inertia reads as 0", stacklevel=1,
             )  # fmt: skip
-    if text is None:
-        parser.AddModels(str(path))
-    else:
-        parser.AddModelsFromString(text, "urdf")
+    with _collapsed_parser_warnings(path):
+        try:
+            if text is None:
+                parser.AddModels(str(path))
+            else:
+                parser.AddModelsFromString(text, "urdf")
+        except RuntimeError as error:
+            missing = re.search(r"package://([^/'\"\s]+)", str(error))
+            if missing is None or "package" not in str(error).lower():
+                raise
+            raise ValueError(
+                f"model: {str(path)!r} refers to package://{missing.group(1)}/... and no folder is given for it; add "
+                f"packages: {{{missing.group(1)}: <its folder>}} to the arm spec (load_arm(..., packages=...)). Drake said: {' '.join(str(error).split())}"
+            ) from None
     if spec is not None:
         _shape(plant, spec, path)
+
+
+_REPORTED_PARSER_WARNINGS: set[str] = set()
+
+
+class _ParserWarnings(logging.Filter):
+    """Keeps Drake's parser warnings of one parse instead of letting them through, one message per record."""
+
+    def __init__(self):
+        super().__init__()
+        self.messages: list[str] = []
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if record.levelno == logging.WARNING:
+            self.messages.append(record.getMessage())
+            return False
+        return True
+
+
+@contextlib.contextmanager
+def _collapsed_parser_warnings(path: Path):
+    """Drake's parser warns once per element it ignores (56 lines for one arm, in every process that loads it):
+    collapsed here into one line per file per process that counts what was ignored and why."""
+    logger = logging.getLogger("drake")
+    kept = _ParserWarnings()
+    logger.addFilter(kept)
+    try:
+        yield
+    finally:
+        logger.removeFilter(kept)
+    if kept.messages and str(path) not in _REPORTED_PARSER_WARNINGS:
+        _REPORTED_PARSER_WARNINGS.add(str(path))
+        counts = collections.Counter(re.sub(r"^.*?warning: ", "", message) for message in kept.messages)
+        summary = "; ".join(f"{count} x {text.rstrip('.')}" for text, count in counts.most_common())
+        logger.warning(f"{path}: Drake's parser ignored {len(kept.messages)} element(s) (once per file and process): {summary}")
 
 
 def _joint_pose(joint, value: float) -> RigidTransform:

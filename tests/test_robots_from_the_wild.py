@@ -1,6 +1,8 @@
 """Robot descriptions as their makers ship them (example-robot-data: Franka Panda, UR5, Unitree Z1, Kinova Gen2),
 loaded as arms with models.load_arm, and each law of the library on them for a few seconds."""
 
+import subprocess
+import sys
 import warnings
 
 import numpy as np
@@ -171,3 +173,24 @@ def test_mistakes_in_a_description_are_named_before_anything_runs():
             models.load_arm(panda, packages=packages)
     with pytest.raises(ValueError, match=r"^base: 'base_link' of .* is already attached by the file's joint 'world_joint' \(weld from 'world'\); leave base out"):
         models.load_arm(ur5, base="base_link", packages=packages)
+
+
+def test_a_description_whose_meshes_need_a_package_says_which_at_load_time(tmp_path):
+    spec = tmp_path / "xarm7.yaml"
+    spec.write_text(f"file: {SHARE / 'robots' / 'xarm_description' / 'urdf' / 'xarm7.urdf'}\n")
+    with pytest.raises(ValueError, match=r"^packages: .*xarm7.urdf' refers to package://example-robot-data/\.\.\. and no folder is given for it; add packages: \{example-robot-data: <its folder>\}"):
+        models.make_control_plant(spec)
+
+
+def test_drakes_parser_warnings_are_one_line_per_file_and_process():
+    """The xArm7's URDF makes Drake warn 14 times per parse (joint friction, mechanical reductions) and the study
+    parses it for every plant: one line in all, which counts them."""
+    code = (
+        "from acpp_drake import models\n"
+        f"spec = models.load_arm({str(SHARE / 'robots' / 'xarm_description' / 'urdf' / 'xarm7.urdf')!r}, packages={{'example-robot-data': {str(SHARE)!r}}})\n"
+        "models.make_control_plant(spec); models.make_true_plant(spec); models.make_control_plant(spec, mass_scale=1.1)\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    lines = [line for line in result.stderr.splitlines() if "drake" in line.lower() and "warning" in line.lower()]
+    assert len(lines) == 1 and "Drake's parser ignored 14 element(s)" in lines[0] and "7 x A joint has specified a non-zero value for the 'friction'" in lines[0]
