@@ -480,10 +480,16 @@ def _timed(run, record_failures: bool = False, reduce: Callable | None = None):
         raise
 
 
+STORE_VERSION = 2
+"""The version of what a stored run means: raised when a change of the library changes the result of a run whose
+spec is the same (not at every release), so a store survives releases that change nothing it holds."""
+
+
 def run_key(run, reduce: Callable | None = None) -> str:
-    """A hash of the run's full specification and the library version (and of the ``reduce`` of
-    :func:`execute_all`, by name and bound arguments, when there is one): the run's file name in a
-    :class:`RunStore` (the same spec under another library version, or reduced otherwise, is another run).
+    """A hash of what decides the run's result: its type, :data:`STORE_VERSION`, every field of its spec that is
+    not at its default (a field added later with a default that changes nothing leaves every key as it was;
+    nested dataclasses likewise) and, when there is one, the ``reduce`` of :func:`execute_all` by name, code and
+    bound arguments. The run's file name in a :class:`RunStore`.
 
     Args:
         run: a run spec (a dataclass).
@@ -495,10 +501,33 @@ def run_key(run, reduce: Callable | None = None) -> str:
     Raises:
         TypeError: if ``reduce`` is a lambda or a local function (its key would not be stable).
     """
-    fields = {"type": type(run).__name__, "version": __version__, "spec": _plain(dataclasses.asdict(run))}
+    fields = {"type": type(run).__name__, "store": STORE_VERSION, "spec": _given_fields(run)}
     if reduce is not None:
         fields["reduce"] = _reducer_name(reduce)
     return hashlib.sha256(json.dumps(fields, sort_keys=True).encode()).hexdigest()[:20]
+
+
+def _given_fields(value):
+    """A dataclass as the plain mapping of its fields that differ from their defaults (recursively); anything
+    else as :func:`_plain` gives it."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        given = {}
+        for field in dataclasses.fields(value):
+            item = getattr(value, field.name)
+            if field.default is not dataclasses.MISSING:
+                default = field.default
+            elif field.default_factory is not dataclasses.MISSING:
+                default = field.default_factory()
+            else:
+                default = dataclasses.MISSING
+            if default is dataclasses.MISSING or _plain(_given_fields(item)) != _plain(_given_fields(default)):
+                given[field.name] = _given_fields(item)
+        return given
+    if isinstance(value, (list, tuple)):
+        return [_given_fields(item) for item in value]
+    if isinstance(value, dict):
+        return {key: _given_fields(item) for key, item in value.items()}
+    return _plain(value)
 
 
 def _reducer_name(reduce) -> str:

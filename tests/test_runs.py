@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from acpp_drake import runs
+from acpp_drake.plant_effects import PlantEffects
 from acpp_drake.runs import JointSpaceRun, RunStore, execute_all, run_key
 from runs_helpers import DiesOnce
 
@@ -137,3 +138,37 @@ def test_a_dask_address_is_checked_before_any_run():
             runs.check_dask_address(bad)
     with runs.executor_for(None) as executor:
         assert executor is None
+
+
+def test_a_store_written_before_a_new_defaulted_field_is_reused(tmp_path):
+    """The key holds the fields that differ from their defaults and the store version, not the library version:
+    a spec class that gains a field whose default changes nothing keys its runs as before; a field set away from
+    its default, a nested change or a new store version keys them anew."""
+    from acpp_drake import runs as module
+
+    @dataclasses.dataclass(frozen=True)
+    class Spec:
+        name: str
+        gain: float = 1.0
+        effects: PlantEffects | None = None
+
+    @dataclasses.dataclass(frozen=True)
+    class SpecWithNewField:
+        name: str
+        gain: float = 1.0
+        effects: PlantEffects | None = None
+        friction: float = 0.0  # added in a later release
+
+    SpecWithNewField.__name__ = Spec.__name__  # the same class, a release later
+    old, new = Spec("a", 2.0, PlantEffects(position_noise=1e-4)), SpecWithNewField("a", 2.0, PlantEffects(position_noise=1e-4))
+    assert run_key(old) == run_key(new)
+    assert run_key(SpecWithNewField("a", 2.0, PlantEffects(position_noise=1e-4), friction=0.1)) != run_key(old)
+    assert run_key(Spec("a", 2.0, PlantEffects(position_noise=2e-4))) != run_key(old) != run_key(Spec("a"))
+    assert run_key(Spec("a", 1.0)) == run_key(Spec("a"))  # a value given at its default is the default
+    version = module.STORE_VERSION
+    try:
+        module.STORE_VERSION = version + 1
+        bumped = run_key(old)
+    finally:
+        module.STORE_VERSION = version
+    assert bumped != run_key(old)
