@@ -88,6 +88,27 @@ def _check_controller(controller: System, inputs: tuple[str, ...], log_period) -
     return validation.positive_scalar(log_period, "log_period")
 
 
+def _joint_names(plant) -> list[str]:
+    moving = sorted((plant.get_joint(i) for i in plant.GetJointIndices() if plant.get_joint(i).num_velocities() > 0), key=lambda j: j.velocity_start())
+    return [joint.name() for joint in moving]
+
+
+def _check_same_arm(controller, plant, model) -> None:
+    """Refuses a controller whose control plant is another arm than the true plant (its moving joints' names in
+    velocity order differ): the same joint count of another arm runs silently and wrongly (an LBR4+ control
+    plant on another 7-joint arm ended 1.51 rad off)."""
+    source = getattr(controller, "source", controller)  # a compiled law: the law it was compiled from
+    control = getattr(source, "control_plant", None)
+    if control is None:
+        return
+    mine, theirs = _joint_names(control), _joint_names(plant)
+    if mine != theirs:
+        raise ValueError(
+            f"controller: its control plant's joints {mine} are not those of model {str(model)!r} {theirs}: it was built for another "
+            "arm; build the control plant with models.make_control_plant(model) of the same model"
+        )
+
+
 def _plant_in_loop(builder, controller, model, log_period, effects: PlantEffects | None = None, **plant_options):
     """Adds the true plant and ``controller`` in feedback (through the imperfections of ``effects``, if
     any), and the state and torque loggers (``torque`` commanded, ``applied_torque`` received by the plant).
@@ -100,6 +121,7 @@ def _plant_in_loop(builder, controller, model, log_period, effects: PlantEffects
             f"controller: its estimated_state input has {size} entries but model {str(model)!r} has "
             f"{plant.num_multibody_states()} states (was it built for another model?)"
         )
+    _check_same_arm(controller, plant, model)
     builder.AddSystem(controller)
     limits = None
     rated = models.effort_limits(model)

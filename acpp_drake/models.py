@@ -53,6 +53,8 @@ from pydrake.systems.framework import DiagramBuilder
 from acpp_drake import validation
 
 MODEL_FILES = {"lbr4p": "lbr4p.urdf", "planar3": "planar3.urdf"}
+LARGEST_REFLECTED_INERTIA = 200.0
+"""[kg m^2] Above this a reflected inertia of a spec is warned about as unphysical (a likely unit mistake)."""
 
 
 @dataclass(frozen=True)
@@ -473,6 +475,12 @@ def _spec(file, base=None, arm_joints=None, lock=None, reflected_inertia=None, r
     negative = [name for name, value in reflected.items() if not value >= 0 or not math.isfinite(value)]
     if negative:
         raise ValueError(f"reflected_inertia: every value must be finite and >= 0; not for {negative}")
+    huge = {name: value for name, value in reflected.items() if value > LARGEST_REFLECTED_INERTIA}
+    if huge:
+        warnings.warn(
+            f"reflected_inertia: {huge} kg m^2 is far beyond any arm's (the LBR4+'s largest is 4.4, a heavy industrial arm's tens): "
+            "a rotor inertia given where its reflected value was meant, or a gear ratio squared twice?", stacklevel=3,
+        )  # fmt: skip
     return ArmSpec(file, base, arm_joints, pairs["lock"], tuple(sorted(reflected.items())), pairs["packages"])
 
 
@@ -639,7 +647,11 @@ def _shape(plant: MultibodyPlant, spec: ArmSpec, path: Path) -> None:
         welded = [joint for joint in moving if joint.name() not in spec.arm_joints]
         moving = [joint for joint in moving if joint.name() in spec.arm_joints]  # before the others are removed
         for joint in welded:
-            pose = _joint_pose(joint, lock.get(joint.name(), 0.0))
+            value = lock.get(joint.name(), 0.0)
+            lower, upper = float(joint.position_lower_limits()[0]), float(joint.position_upper_limits()[0])
+            if joint.name() in lock and not lower <= value <= upper:
+                raise ValueError(f"lock[{joint.name()!r}]: {value:g} is outside the joint's limits [{lower:g}, {upper:g}] in {str(path)!r}")
+            pose = _joint_pose(joint, value)
             for index in list(plant.GetJointActuatorIndices()):
                 if plant.get_joint_actuator(index).joint().index() == joint.index():
                     plant.RemoveJointActuator(plant.get_joint_actuator(index))

@@ -10,7 +10,7 @@ import pytest
 
 from acpp_drake import models, setups
 from acpp_drake.compiled import compile_controller
-from acpp_drake.controllers import AdaptiveActuatorInertiaController, InertialParameterAdaptiveController, TaskSpaceAdaptiveController
+from acpp_drake.controllers import AdaptiveActuatorInertiaController, IDFLController, InertialParameterAdaptiveController, TaskSpaceAdaptiveController
 from acpp_drake.diagrams import build_joint_space_loop, build_operational_space_loop, simulate
 from acpp_drake.trajectories import CircleTaskTrajectory
 
@@ -194,3 +194,25 @@ def test_drakes_parser_warnings_are_one_line_per_file_and_process():
     assert result.returncode == 0, result.stderr[-2000:]
     lines = [line for line in result.stderr.splitlines() if "drake" in line.lower() and "warning" in line.lower()]
     assert len(lines) == 1 and "Drake's parser ignored 14 element(s)" in lines[0] and "7 x A joint has specified a non-zero value for the 'friction'" in lines[0]
+
+
+def test_a_control_plant_of_another_arm_with_as_many_joints_is_refused():
+    """The LBR4+'s control plant on the Panda (7 joints each) ran silently and ended 1.51 rad off."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        panda = arm("panda")
+    law = IDFLController(models.make_control_plant("lbr4p"), kp=9.0, kv=6.0, period=0.01)
+    with pytest.raises(ValueError, match=r"^controller: its control plant's joints \['lbr4p_joint_1'.* are not those of model .*\['panda_joint1'"):
+        build_joint_space_loop(law, np.zeros(7), model=panda)
+    build_joint_space_loop(IDFLController(models.make_control_plant(panda), kp=9.0, kv=6.0, period=0.01), np.zeros(7), model=panda)
+
+
+def test_a_lock_outside_the_joints_limits_is_refused_and_an_unphysical_inertia_is_warned_about():
+    panda = SHARE / "robots" / ARMS["panda"][0]
+    options = dict(base="panda_link0", arm_joints=PANDA, packages={"example-robot-data": SHARE})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # the mimic finger constraint
+        with pytest.raises(ValueError, match=r"^lock\['panda_finger_joint1'\]: 100 is outside the joint's limits \[0, 0.04\]"):
+            models.load_arm(panda, lock={"panda_finger_joint1": 100.0, "panda_finger_joint2": 0.02}, **options)
+    with pytest.warns(UserWarning, match=r"^reflected_inertia: \{'panda_joint1': 2000.0\} kg m\^2 is far beyond any arm's"):
+        models.load_arm(panda, lock={"panda_finger_joint1": 0.02, "panda_finger_joint2": 0.02}, reflected_inertia={"panda_joint1": 2000.0}, **options)
