@@ -68,7 +68,6 @@ import numpy as np
 from drake import lcmt_iiwa_command, lcmt_iiwa_status
 from pydrake.lcm import DrakeLcm, DrakeLcmInterface
 from pydrake.manipulation import (
-    IiwaCommandReceiver,
     IiwaCommandSender,
     IiwaControlMode,
     IiwaDriver,
@@ -78,6 +77,7 @@ from pydrake.manipulation import (
 )
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.controllers import InverseDynamics
+from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import (
     BasicVector,
     Context,
@@ -497,6 +497,90 @@ def build_lcm_controller(
     )  # fmt: skip
 
 
+class CommandDecoder(LeafSystem):
+    """The station's side of the command channel: decodes each ``lcmt_iiwa_command`` in Python and applies its
+    torque, or rejects it and keeps the last command that decoded.
+
+    .. pydrake_system::
+
+        name: CommandDecoder
+        input_ports:
+        - lcmt_iiwa_command
+        output_ports:
+        - torque
+        - rejected
+
+    The input is the newest message's bytes (an ``LcmSubscriberSystem`` with
+    :class:`~acpp_drake.safety.RawBytesSerializer`). A message is rejected when it does not decode (random or
+    truncated bytes: Drake's C++ decoder would abort the station's process), has another torque count than the
+    arm (or positions of another count: torque-only mode sends none), or holds a torque that is not finite; the station keeps publishing statuses, so the controller's
+    checks see the link alive. ``torque`` is the newest message's torque when it is good, the last good one
+    otherwise (zero before any), as Drake's ``IiwaCommandReceiver`` in torque-only mode reads it: no sample
+    of delay. ``rejected`` counts the rejected messages (a per-step update compares the bytes with the last
+    ones seen); each is logged as a warning (logger ``acpp_drake.lcm``).
+
+    Args:
+        num_joints: the arm's joint count.
+        channel: the command channel's name, for the log message.
+    """
+
+    def __init__(self, num_joints: int, channel: str = COMMAND_CHANNEL):
+        super().__init__()
+        self._n, self._channel = int(num_joints), channel
+        self._input = self.DeclareAbstractInputPort("lcmt_iiwa_command", AbstractValue.Make(b""))
+        # [last bytes seen, last good torque, rejected count]
+        self._state = self.DeclareAbstractState(AbstractValue.Make((b"", np.zeros(self._n), 0)))
+        self.DeclareVectorOutputPort("torque", self._n, self._torque, {self.all_sources_ticket()})
+        self.DeclareVectorOutputPort("rejected", 1, lambda c, out: out.SetAtIndex(0, self.rejected(c)), {self.all_sources_ticket()})
+        self.DeclarePerStepUnrestrictedUpdateEvent(self._update)
+
+    def decode(self, data: bytes):
+        """The torque of ``data``, or None for bytes the station rejects (see above).
+
+        Args:
+            data: one message's bytes.
+
+        Returns:
+            the torque (``num_joints``,) [N m], or None.
+        """
+        try:
+            message = lcmt_iiwa_command.decode(bytes(data))
+        except (ValueError, IndexError, OSError, struct.error):
+            return None
+        torque = np.asarray(message.joint_torque, dtype=float)
+        if message.num_torques != self._n or message.num_joints not in (0, self._n) or torque.shape != (self._n,) or not np.all(np.isfinite(torque)):
+            return None  # torque-only mode sends no positions (num_joints 0)
+        return torque
+
+    def rejected(self, context: Context) -> int:
+        """The messages rejected so far (see above).
+
+        Args:
+            context: this system's context.
+
+        Returns:
+            the count.
+        """
+        return int(context.get_abstract_state(0).get_value()[2])
+
+    def _torque(self, context: Context, output: BasicVector) -> None:
+        data = self._input.Eval(context)
+        torque = self.decode(data) if data else None
+        output.SetFromVector(context.get_abstract_state(0).get_value()[1] if torque is None else torque)
+
+    def _update(self, context: Context, state) -> None:
+        data = self._input.Eval(context)
+        seen, good, rejected = context.get_abstract_state(0).get_value()
+        if data == seen:
+            return
+        torque = self.decode(data) if data else None
+        if torque is None and data:
+            rejected += 1
+            _log.warning("station: rejected command %d on %s at t = %.6g s (%d bytes that are not an %d-joint lcmt_iiwa_command with finite torques)",
+                         rejected, self._channel, context.get_time(), len(data), self._n)  # fmt: skip
+        state.get_mutable_abstract_state(0).set_value((bytes(data), good if torque is None else torque, rejected))
+
+
 class LcmStation(Diagram):
     """The simulated station: the library's true plant behind Drake's ``SimIiwaDriver`` on LCM (see
     :func:`build_lcm_station`).
@@ -568,12 +652,11 @@ class LcmStation(Diagram):
         builder.Connect(applied, plant.get_actuation_input_port())
         self.damping = None if effects is None or effects.damping is None else np.array(effects.damping, dtype=float)
 
-        subscriber = builder.AddNamedSystem(
-            "command_subscriber", LcmSubscriberSystem.Make(command_channel, lcmt_iiwa_command, lcm, use_cpp_serializer=True)
-        )
+        # The command is decoded in Python: Drake's C++ decoder aborts the process on bytes that do not decode.
+        subscriber = builder.AddNamedSystem("command_subscriber", LcmSubscriberSystem(command_channel, RawBytesSerializer(), lcm))
         self.command_subscriber = subscriber
-        receiver = builder.AddNamedSystem("command_receiver", IiwaCommandReceiver(n, IiwaControlMode.kTorqueOnly))
-        builder.Connect(subscriber.get_output_port(), receiver.GetInputPort("lcmt_iiwa_command"))
+        receiver = self.command_receiver = builder.AddNamedSystem("command_receiver", CommandDecoder(n, command_channel))
+        builder.Connect(subscriber.get_output_port(), receiver.get_input_port())
         builder.Connect(receiver.GetOutputPort("torque"), driver.GetInputPort("torque"))
 
         if link_faults is None:
@@ -628,8 +711,20 @@ class LcmStation(Diagram):
         self.status_publisher.ForcedPublish(self.status_publisher.GetMyContextFromRoot(root_context))
 
     def commands_received(self) -> int:
-        """The number of command messages this station has received."""
+        """The number of command messages this station has received (the rejected ones included)."""
         return _message_count(self.command_subscriber)
+
+    def commands_rejected(self, root_context: Context) -> int:
+        """The number of command messages the station rejected (:class:`CommandDecoder`), in the Context of the
+        diagram holding it.
+
+        Args:
+            root_context: that diagram's root context.
+
+        Returns:
+            the count.
+        """
+        return self.command_receiver.rejected(self.command_receiver.GetMyContextFromRoot(root_context))
 
     def prepare(self, root_context: Context, q0, v0=None) -> None:
         """Sets the true plant's initial state ``[q0; v0]`` (``v0`` None: at rest) and its joint damping.

@@ -409,3 +409,40 @@ def test_the_summary_measures_after_the_first_latch_whichever_guard_it_was():
     summary = run.summary(logs)
     assert summary["watchdog_trip_time"] == 0.2 and summary["faults"][0]["time"] == 0.5
     assert summary["max_motion_after"] == pytest.approx(0.03)  # from t = 0.3 (the first log after 0.2) to 0.6
+
+
+def test_random_and_truncated_bytes_on_both_channels_crash_neither_side():
+    """Station and controller as two simulators on one bus, advanced in turn. After some of the controller's
+    commands a random or truncated message follows on the command channel: the station (which decodes in
+    Python: Drake's C++ decoder aborts the process) rejects each, keeps the last good torque and keeps
+    publishing statuses. A random status latches the controller's 'malformed' fault; it keeps running,
+    commanding zero torque."""
+    rng = np.random.default_rng(7)
+    bus = DrakeLcm("memq://")
+    station = lcm.build_lcm_station("lbr4p", bus)
+    controller = lcm.build_lcm_controller(acpp_spec().make_controller(), bus, QD, watchdog_timeout=0.05, status_wait=1.0)
+    tap = lcm.LcmTap(bus, 7)
+    station_sim, controller_sim = Simulator(station), Simulator(controller)
+    station.prepare(station_sim.get_mutable_context(), Q0)
+    station.publish_status(station_sim.get_mutable_context())
+    station_sim.Initialize()
+    controller_sim.Initialize()
+    good = lcmt_iiwa_command()
+    good.num_torques, good.joint_torque = 7, [0.0] * 7
+    bad_commands = 0
+    for k, t in enumerate(np.arange(1, 81) * T):
+        station_sim.AdvanceTo(t)
+        if k == 60:  # a status that does not decode
+            bus.Publish(lcm.STATUS_CHANNEL, rng.bytes(int(rng.integers(1, 200))))
+        controller_sim.AdvanceTo(t)
+        if k % 4 == 1 and k < 50:
+            data = good.encode()[: int(rng.integers(1, 60))] if k % 8 == 1 else rng.bytes(int(rng.integers(0, 300)))
+            bus.Publish(lcm.COMMAND_CHANNEL, data)
+            bad_commands += 1
+    assert station.commands_rejected(station_sim.get_context()) == bad_commands
+    statuses = tap.messages[lcm.STATUS_CHANNEL]
+    assert statuses[-1].utime == pytest.approx(79 * T + lcm.PHASE, abs=1e-6)  # the station published to the end
+    faults = controller.faults(controller_sim.get_context())
+    assert [fault.kind for fault in faults] == ["malformed"] and faults[0].time == pytest.approx(61 * T, abs=T + 1e-9)
+    after = [m.values for m in tap.messages[lcm.COMMAND_CHANNEL] if m.utime > 62 * T]
+    assert after and all(np.array_equal(values, np.zeros(7)) for values in after)
