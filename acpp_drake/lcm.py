@@ -118,6 +118,9 @@ and which message an update sees never hangs on rounding."""
 
 _log = logging.getLogger(__name__)
 
+STOP_SPEED = 0.01
+"""[rad/s] The damped stop after a fault ends, and holds the arm, once every joint is slower than this."""
+
 
 class StatusWatchdog(LeafSystem):
     """Passes the torque command while status messages keep arriving, and commands zero torque, latched,
@@ -329,7 +332,13 @@ class LcmController(Diagram):
         builder.Connect(state, gravity.get_input_port_estimated_state())
         held_gravity = builder.AddNamedSystem("sampled_gravity", ZeroOrderHold(self.period, n))
         builder.Connect(gravity.get_output_port_generalized_force(), held_gravity.get_input_port())
-        self.command_guard = builder.AddSystem(CommandGuard(self.effort_limits, self.period, torque_rate_limit))
+        # The damped stop after a fault: D = e / v_max per joint (the full effort only at the velocity limit).
+        speed_limits = gravity_plant.GetVelocityUpperLimits()
+        self.stop_damping = self.effort_limits / np.where(np.isfinite(speed_limits) & (speed_limits > 0), speed_limits, np.pi)
+        self.command_guard = builder.AddSystem(
+            CommandGuard(self.effort_limits, self.period, torque_rate_limit, stop_damping=self.stop_damping, stop_speed=STOP_SPEED)
+        )
+        builder.Connect(state, self.command_guard.GetInputPort("measured_state"))
         builder.Connect(controller.GetOutputPort("actuation"), self.command_guard.GetInputPort("torque"))
         builder.Connect(held_gravity.get_output_port(), self.command_guard.GetInputPort("gravity"))
         builder.Connect(self.status_guard.GetOutputPort("fault"), self.command_guard.GetInputPort("status_fault"))
@@ -434,8 +443,9 @@ def build_lcm_controller(
     into its ``desired_state`` (and ``desired_acceleration``, if it has one); its ``actuation``, clipped at
     ``effort_limits`` (True: the model file's; or one limit per joint [N m]), minus the driver's gravity
     compensation ``g(q)`` (links of ``model``, sampled with the law at its period), through the
-    :class:`~acpp_drake.safety.CommandGuard` (zero on a fault, ``torque_rate_limit`` [N m/s] per joint or
-    None, the message clipped at the effort limits), the :class:`StatusWatchdog` (``watchdog_timeout`` [s],
+    :class:`~acpp_drake.safety.CommandGuard` (a damped stop on a fault, ``D = e / v_max`` per joint from the
+    file's effort and velocity limits, then a hold where the arm stopped; ``torque_rate_limit`` [N m/s] per
+    joint or None, the message clipped at the effort limits), the :class:`StatusWatchdog` (``watchdog_timeout`` [s],
     > the law's period and the 5 ms status period), ``IiwaCommandSender`` in ``kTorqueOnly`` mode and an
     ``LcmPublisherSystem`` on ``command_channel`` at the law's period, :data:`PHASE` after each sample: the
     command leaves as soon as it is computed. :meth:`LcmController.faults` lists the latched faults.
@@ -1184,7 +1194,10 @@ class LcmLoopRun:
         latched faults (kind, time, value: a non-finite one as its string); the watchdog's trip time or None;
         how many logged commands were not finite, and how many asked for more than the effort limits
         (``command + sampled_gravity``); the statuses published and received; the link's fates; and, after the
-        first latch or trip, the largest command, joint motion and speed.
+        first latch or trip, the largest command, joint motion and speed; after a latched fault, the damped
+        stop's ``stop_time`` (until every speed is below :data:`STOP_SPEED`; None if it had not stopped by the
+        end), ``stop_distance``, ``speed_at_latch`` and ``stop_distance_bound`` (``max_j |v_j| H_j / D_j`` at the
+        latch: each joint's linear-damping stop alone, ``H_j`` the true plant's inertia).
 
         Args:
             logs: :meth:`execute`'s logs.
@@ -1213,7 +1226,31 @@ class LcmLoopRun:
             entry["max_abs_command_after"] = float(np.abs(logs["command"][after]).max())
             entry["max_motion_after"] = float(np.abs(logs["q"][after] - logs["q"][after][0]).max())
             entry["max_speed_after"] = float(np.abs(logs["v"][after]).max())
+        if entry["faults"] and after.any():  # the damped stop of a latched fault (the watchdog's trip commands zero)
+            entry.update(self._stop(logs, np.flatnonzero(after)[0], latch))
         return entry
+
+    def _stop(self, logs, first: int, latch: float) -> dict:
+        """The damped stop after the latch at ``latch`` (log index ``first``): its time and distance, and the bound
+        ``max_j |v_j| H_j / D_j`` from the speed at the latch, each joint alone (``H_j`` the true plant's inertia
+        there, ``D_j = e_j / v_max,j``)."""
+        speed = np.abs(logs["v"][first:]).max(axis=1)
+        still = np.flatnonzero(speed < STOP_SPEED)
+        end = first + (still[0] if still.size else speed.size - 1)
+        law = self.law
+        plant = models.make_true_plant(law.model, actuator_set=law.actuator_set, reflected_inertia_scale=law.reflected_inertia_scale)
+        context = plant.CreateDefaultContext()
+        plant.SetPositions(context, logs["q"][first])
+        inertia = np.diag(plant.CalcMassMatrix(context))
+        limits = models.effort_limits(law.model)
+        speed_limits = models.make_control_plant(law.model).GetVelocityUpperLimits()
+        damping = limits / np.where(np.isfinite(speed_limits) & (speed_limits > 0), speed_limits, np.pi)
+        return {
+            "stop_time": float(logs["t"][end] - latch) if still.size else None,
+            "stop_distance": float(np.abs(logs["q"][end] - logs["q"][first]).max()),
+            "stop_distance_bound": float((np.abs(logs["v"][first]) * inertia / damping).max()),
+            "speed_at_latch": float(np.abs(logs["v"][first]).max()),
+        }
 
     def describe(self, logs: dict[str, np.ndarray]) -> str:
         """The run's line of :func:`acpp_drake.runs.execute_all`'s progress report: the final error, the latched

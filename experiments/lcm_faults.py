@@ -4,8 +4,8 @@
 Runs, each a seeded acpp_drake.lcm.LcmLoopRun on worker processes: the fault-free loop; each drop rate x seed
 and each max_delay x seed (statuses held back 0 ... max_delay periods, in order), with settling time and final
 error against the fault-free loop, watchdog trips and faults; one run per corruption kind at corrupt_at, from rest at q_d
-(the arm settled), with the latch time and how still the arm holds on the driver's gravity compensation
-after; one run with an outage of outage_duration at outage_start (the watchdog's trip). Every command of every run
+(the arm settled), with the latch time and how still the damped stop holds the arm after; the same corruption
+while the arm moves, with the stop's time and distance against its bound; one run with an outage of outage_duration at outage_start (the watchdog's trip). Every command of every run
 is checked finite and within the effort limits. Writes to --out: results.json, REPORT.md, fig1_settling.png,
 fig2_latch.png, config.yaml, logs/*.npz and, with --meshcat, replay_corrupt_while_moving.html.
 
@@ -119,7 +119,8 @@ def execute(prepared) -> None:
             "expected_kind": expected, "bad_status_time": bad_status_time,
             "latency": None if fault is None else fault["time"] - bad_status_time,
             "within_one_status_period": bool(fault is not None) and fault["time"] - bad_status_time <= status_period + 1e-9,
-            **{key: entry.get(key) for key in ("max_abs_command_after", "max_motion_after", "max_speed_after", "watchdog_trip_time")},
+            **{key: entry.get(key) for key in ("max_abs_command_after", "max_motion_after", "max_speed_after", "watchdog_trip_time", "stop_time",
+                                               "stop_distance", "stop_distance_bound")},
         }  # fmt: skip
     moving = entries["corrupt_while_moving"]
     outage = entries["outage"]
@@ -136,7 +137,8 @@ def execute(prepared) -> None:
         "delays": {"max_delays": list(config.max_delays), "settling_time_1e-3": {d: {s: e["settling_time_1e-3"] for s, e in per.items()} for d, per in delays.items()},
                    "settling_ratio_worst": {d: _worst_ratio(per, base) for d, per in delays.items()}},  # fmt: skip
         "faults": faults,
-        "corrupt_while_moving": {key: moving.get(key) for key in ("faults", "max_abs_command_after", "max_speed_after", "max_motion_after")}
+        "corrupt_while_moving": {key: moving.get(key) for key in ("faults", "max_abs_command_after", "max_speed_after", "max_motion_after",
+                                                                 "stop_time", "stop_distance", "stop_distance_bound", "speed_at_latch")}
         | {"max_abs_command_before": float(np.abs(logs["corrupt_while_moving"]["command"][logs["corrupt_while_moving"]["t"] < config.corrupt_at]).max())},
         "outage": {"start": config.outage_start, "duration": config.outage_duration, "trip_time": trip,
                    "trip_after_outage_start": None if trip is None else trip - config.outage_start, "bound": bound,
@@ -267,10 +269,12 @@ def report(config: LcmFaultsConfig, results: dict, arguments) -> str:
     lines += [
         "",
         f"The same NaN position while the arm moves (from q0, the task's start): the command, up to {moving['max_abs_command_before']:.3g} N m "
-        f"before, is {moving['max_abs_command_after']:g} from the latch at {_t(moving['faults'][0]['time'] if moving['faults'] else None)}; "
-        f"the arm then coasts on the driver's gravity compensation at up to {moving['max_speed_after']:.3g} rad/s (the simulated arm has "
-        f"no friction; {moving['max_motion_after']:.3g} rad in the {config.event_duration - config.corrupt_at:g} s after): zero torque "
-        "stops the law, not the arm.",
+        f"before, is the damped stop from the latch at {_t(moving['faults'][0]['time'] if moving['faults'] else None)} (up to "
+        f"{moving['max_abs_command_after']:.3g} N m, `-D v` with `D = e / v_max` per joint, on the driver's gravity compensation): from "
+        f"{moving['speed_at_latch']:.3g} rad/s at the latch the arm stops in {_t(moving['stop_time'])} (every speed below "
+        f"{lcm.STOP_SPEED:g} rad/s) after {moving['stop_distance']:.3g} rad (bound from the speed at the latch, each joint's "
+        f"`|v| H / D` alone: {moving['stop_distance_bound']:.3g} rad), and is held there: {moving['max_motion_after']:.3g} rad of motion "
+        f"in the {config.event_duration - config.corrupt_at:g} s after the fault.",
         "",
         f"Outage of {1e3 * outage['duration']:g} ms at t = {outage['start']:g} s: the watchdog tripped "
         f"{'never' if outage['trip_after_outage_start'] is None else format(1e3 * outage['trip_after_outage_start'], '.1f') + ' ms'} after its start "

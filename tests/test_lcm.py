@@ -416,7 +416,7 @@ def test_random_and_truncated_bytes_on_both_channels_crash_neither_side():
     commands a random or truncated message follows on the command channel: the station (which decodes in
     Python: Drake's C++ decoder aborts the process) rejects each, keeps the last good torque and keeps
     publishing statuses. A random status latches the controller's 'malformed' fault; it keeps running,
-    commanding zero torque."""
+    commanding its damped stop."""
     rng = np.random.default_rng(7)
     bus = DrakeLcm("memq://")
     station = lcm.build_lcm_station("lbr4p", bus)
@@ -444,5 +444,5 @@ def test_random_and_truncated_bytes_on_both_channels_crash_neither_side():
     assert statuses[-1].utime == pytest.approx(79 * T + lcm.PHASE, abs=1e-6)  # the station published to the end
     faults = controller.faults(controller_sim.get_context())
     assert [fault.kind for fault in faults] == ["malformed"] and faults[0].time == pytest.approx(61 * T, abs=T + 1e-9)
-    after = [m.values for m in tap.messages[lcm.COMMAND_CHANNEL] if m.utime > 62 * T]
-    assert after and all(np.array_equal(values, np.zeros(7)) for values in after)
+    after = np.array([m.values for m in tap.messages[lcm.COMMAND_CHANNEL] if m.utime > 62 * T])
+    assert len(after) >= 15 and np.all(np.isfinite(after)) and np.all(np.abs(after) <= 2 * models.effort_limits("lbr4p"))

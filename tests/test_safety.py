@@ -180,6 +180,34 @@ def test_the_command_is_the_clipped_torque_minus_gravity_and_a_rate_limit_keeps_
     assert not free.GetOutputPort("command").Eval(context).any() and free.GetOutputPort("fault").Eval(context)[0] == 1.0
 
 
+def test_on_a_fault_the_guard_commands_a_damped_stop_then_holds_where_the_arm_stopped():
+    """-D v (kept in [-e - g, e - g]) while any speed is above stop_speed, then -2 D (q - q_stop) - D v from the
+    first update that sees every speed below it."""
+    D = np.linspace(50.0, 10.0, N)
+    guard = CommandGuard(EFFORT, T, stop_damping=D, stop_speed=0.01)
+    context = guard.CreateDefaultContext()
+    g = gravity(Q0)
+    guard.GetInputPort("torque").FixValue(context, np.full(N, 5.0))
+    guard.GetInputPort("gravity").FixValue(context, g)
+    guard.GetInputPort("status_fault").FixValue(context, [1.0])
+    v = np.linspace(-1.0, 1.0, N)
+    v[0] = 10.0  # asks 500 N m of joint 1: clipped
+    guard.GetInputPort("measured_state").FixValue(context, np.concatenate([Q0, v]))
+    np.testing.assert_allclose(guard.GetOutputPort("command").Eval(context), np.clip(-D * v, -EFFORT - g, EFFORT - g), rtol=0, atol=1e-12)
+    assert guard.GetOutputPort("command").Eval(context)[0] == -EFFORT[0] - g[0] and guard.stop_time(context) is None
+    context.SetTime(0.5)
+    slow = np.full(N, 0.005)
+    guard.GetInputPort("measured_state").FixValue(context, np.concatenate([Q0 + 0.1, slow]))
+    context.SetDiscreteState(guard.EvalUniquePeriodicDiscreteUpdate(context).get_vector(0).value())
+    assert guard.stop_time(context) == 0.5  # stopped at Q0 + 0.1: held there
+    q = Q0 + 0.1 + np.linspace(0.0, 0.01, N)
+    guard.GetInputPort("measured_state").FixValue(context, np.concatenate([q, slow]))
+    np.testing.assert_allclose(guard.GetOutputPort("command").Eval(context), -2 * D * (q - Q0 - 0.1) - D * slow, rtol=0, atol=1e-12)
+    guard.GetInputPort("status_fault").FixValue(context, [0.0])
+    assert guard.GetOutputPort("fault").Eval(context)[0] == 0.0  # no fault: the law's torque again
+    np.testing.assert_allclose(guard.GetOutputPort("command").Eval(context), np.full(N, 5.0) - g, atol=1e-12)
+
+
 def test_a_non_finite_torque_commands_zero_and_latches():
     guard = CommandGuard(EFFORT, T)
     context = guard.CreateDefaultContext()
@@ -305,7 +333,11 @@ def test_a_nan_in_any_field_of_a_status_never_reaches_the_command_channel(field)
     torques = np.array([command.joint_torque for command in commands])
     assert np.all(np.isfinite(torques)) and len(commands) >= 12
     assert [(fault.kind, fault.field) for fault in faults] == [("non_finite", field)]
-    assert np.abs(torques[:6]).max() > 0 and not torques[6:].any()  # zero from the command after the bad status
+    # From the command after the bad status, the damped stop from the newest good status (v = 0.1 on every joint,
+    # above the stop speed): -D v with D = e / v_max, the file's effort and velocity limits.
+    stop = -models.effort_limits("lbr4p") / models.make_control_plant("lbr4p").GetVelocityUpperLimits() * 0.1
+    assert np.abs(torques[:6] - stop).max() > 1.0
+    np.testing.assert_allclose(torques[6:], np.tile(stop, (len(torques) - 6, 1)), rtol=1e-12, atol=1e-12)
 
 
 def test_a_law_whose_torque_turns_nan_is_stopped_before_the_bus():
@@ -335,7 +367,10 @@ def test_each_corruption_over_the_loop_latches_its_fault_within_one_status_perio
     assert bad_status < run.faults[0].time <= bad_status + T
     published = loop.tap.messages[lcm.COMMAND_CHANNEL]
     assert all(np.all(np.isfinite(m.values)) for m in published) and not loop.tap.errors[lcm.COMMAND_CHANNEL]
-    assert all(not m.values.any() for m in published if m.utime > bad_status) and any(m.values.any() for m in published if m.utime < bad_status)
+    assert any(m.values.any() for m in published if m.utime < bad_status)
+    # after it the damped stop: the speed decays at about H / D (0.08 s on joint 3, 3.2 kg m^2 against 45 N m s/rad)
+    speed = np.abs(run.logs["v"][run.logs["t"] > 0.35]).max()
+    assert speed < 0.2 * np.abs(run.logs["v"][np.argmin(np.abs(run.logs["t"] - 0.2))]).max()
     assert not run.watchdog["tripped"]
 
 
