@@ -340,3 +340,22 @@ def test_a_config_key_of_several_types_takes_the_first_that_fits(tmp_path):
     (tmp_path / "c.yaml").write_text("rotor_bounds: 3")
     with pytest.raises(TypeError, match=r"^config key 'rotor_bounds': expected str or list\[float\], got int 3"):
         read_config(Schema, tmp_path / "c.yaml")
+
+
+def test_the_arms_study_smoke_writes_a_recommendation_per_arm(tmp_path):
+    pytest.importorskip("distributed")
+    config = tmp_path / "arms.yaml"
+    config.write_text("arms: [planar3, ur5]\n")
+    result = run("robustness_arms.py", "--smoke", "--config", config, "--out", tmp_path / "out")
+    assert result.returncode == 0, result.stderr[-3000:]
+    results = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert list(results["arms"]) == ["planar3", "ur5"] and results["periods"] == [0.005, 0.01]
+    laws = {"idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "slotine_li_gradient", "slotine_li_natural"}
+    for arm, entry in results["arms"].items():
+        assert (tmp_path / "out" / arm / "REPORT.md").is_file() and set(entry["per_controller"]) == laws
+        assert entry["recommended"] is None or entry["recommended"] in entry["per_controller"]
+        assert isinstance(entry["recommended_reason"], str) and len(entry["per_period_recommended"]) == 2
+    assert results["arms"]["ur5"]["name"] == "ur5" and results["arms"]["planar3"]["name"] == "planar 3-link arm"
+    report = (tmp_path / "out" / "REPORT.md").read_text()
+    assert "| [ur5](ur5/REPORT.md) |" in report and "LBR4+" not in report
+    assert (tmp_path / "out" / "success_by_arm.png").stat().st_size > 10_000 and (tmp_path / "out" / "specs" / "ur5.yaml").is_file()
