@@ -57,6 +57,20 @@ def test_compiled_law_equals_the_python_law_along_a_moving_reference(model):
         np.testing.assert_allclose(compiled["torque"], python["torque"], rtol=0, atol=1e-10 * max(1.0, np.abs(python["torque"]).max()), err_msg=law)
 
 
+@pytest.mark.parametrize("law", LAWS)
+def test_compiled_law_equals_the_python_law_with_one_gain_per_joint(law):
+    """The rule's gains are one per joint: the compiled input maps carry the diagonal gains as they are."""
+    q0, q_d = CASES["lbr4p"]
+    kv = (60.1, 95.6, 56.7, 39.0, 17.7, 17.7, 17.4)
+    spec = JointSpaceRun(name=law, controller=law, q0=q0, q_d=q_d, duration=1.0, period=0.005, kp=tuple(1.5 * np.array(kv)), kv=kv,
+                         initial_estimate=tuple(np.linspace(0.05, 0.1, 7)), beta=0.015, beta_max=3.0)  # fmt: skip
+    python = simulate(build_joint_space_loop(spec.make_controller(), np.array(q_d), monitor_plant=False), np.array(q0), 1.0)
+    compiled = simulate(build_joint_space_loop(spec.make_controller(), np.array(q_d), monitor_plant=False, compiled=True), np.array(q0), 1.0)
+    np.testing.assert_allclose(compiled["torque"], python["torque"], rtol=0, atol=1e-10 * max(1.0, np.abs(python["torque"]).max()))
+    scalar = simulate(build_joint_space_loop(run_spec(law, "lbr4p", 0.005, 1.0).make_controller(), np.array(q_d), monitor_plant=False), np.array(q0), 1.0)
+    assert np.abs(scalar["torque"] - python["torque"]).max() > 1.0  # the per-joint gains do change the law
+
+
 def test_ports_names_and_the_optional_acceleration():
     spec = run_spec("acpp", "lbr4p", 0.025, 1.0)
     compiled = compile_controller(spec.make_controller())
