@@ -296,3 +296,11 @@ def test_a_failing_run_is_recorded_and_the_others_complete():
     assert "FAILED: pd_T0.2: simulation failed at t = " in lines[0]
     with pytest.raises(RuntimeError, match="diverging run"):
         execute_all([diverging], workers=1, progress=None)
+
+
+def test_a_period_no_arm_loop_is_stable_at_is_refused_as_a_unit_mistake():
+    from acpp_drake.controllers import PDController
+
+    with pytest.raises(ValueError, match=r"^period: 25 s is longer than any sampled arm loop is stable at \(1 s at most\); periods are in seconds \(25 ms is 0.025 s\)"):
+        PDController(models.make_control_plant("lbr4p"), kp=9.0, kv=6.0, period=25)
+    PDController(models.make_control_plant("lbr4p"), kp=9.0, kv=6.0, period=0.8)  # the stability study's longest

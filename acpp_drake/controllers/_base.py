@@ -18,6 +18,11 @@ DIVERGENCE_FACTOR = 1.0e4
 scale (:class:`~acpp_drake.controllers.InertialParameterAdaptiveController`), has run away: the law raises,
 naming it and the time, instead of commanding or computing with it."""
 
+LONGEST_PERIOD = 1.0
+"""[s] The longest sampling period a law takes: a joint's sampled velocity loop needs ``K_v T / H < 2``, and the
+largest stable periods measured here are tenths of a second (the LBR4+'s PD 0.46 s); a longer one is a unit
+mistake (``period: 25`` meant milliseconds)."""
+
 
 def torque_runaway_message(name: str, time: float, generalized_force: np.ndarray, torque_limit: np.ndarray) -> str:
     """What a law says when its torque is non-finite or beyond ``torque_limit`` (:data:`DIVERGENCE_FACTOR`
@@ -86,6 +91,11 @@ class SampledController(LeafSystem):
         self.set_name(type(self).__name__)
         self._n = self._terms.num_velocities
         self._period = validation.positive_scalar(period, "period")
+        if self._period > LONGEST_PERIOD:
+            raise ValueError(
+                f"period: {self._period:g} s is longer than any sampled arm loop is stable at ({LONGEST_PERIOD:g} s at most); "
+                f"periods are in seconds ({self._period:g} ms is {self._period * 1e-3:g} s)"
+            )
         self._inputs: list = []
         self._groups: list = []
         # The actuation matrix B is a permutation (checked); None when it is the identity.
