@@ -220,8 +220,8 @@ def figures(logs: dict, config: LcmFaultsConfig, results: dict, q_d: np.ndarray,
         if latch is not None:
             axis.axvline(latch, color="k", linewidth=0.8, label="latch")
         axis.grid(alpha=0.3, which="both")
-    axes[0].set(ylabel="||q - q_d|| [rad] (0 drawn at 1e-12)", title="Joint error around the corrupted status: from rest at q_d it stays 0; moving, the arm coasts")
-    axes[1].set(xlabel="time [s]", ylabel="||command|| [N m]", title="Command sent: zero from the latch (the driver's gravity compensation alone)")
+    axes[0].set(ylabel="||q - q_d|| [rad] (0 drawn at 1e-12)", title="Joint error around the corrupted status: from rest at q_d it stays 0; moving, the damped stop holds it")
+    axes[1].set(xlabel="time [s]", ylabel="||command|| [N m]", title="Command sent: the damped stop from the latch (zero from rest; on the driver's gravity compensation)")
     axes[0].legend(fontsize=6, ncol=2)
     axes[1].legend(fontsize=6, ncol=2)
     figure.tight_layout()

@@ -20,6 +20,7 @@ actuator_inertia_duration: 20.0
 inertia_scale_range: [0.25, 4.0]
 link_scale_spread: 0.2
 payload_mass_range: [0.0, 3.0]
+payload_torque_fraction: 0.2
 payload_center_of_mass: [0.0, 0.0, 0.05]
 max_position_noise: 0.0001
 max_velocity_noise: 0.001
@@ -28,15 +29,20 @@ q0: [0.0, 0.5235987755982988, 0.0, -1.7453292519943295, 0.0, 0.0, 0.0]
 beta_max: 20.0
 accepted_error: 0.05
 sampling_margin: 0.25
+coupled_margin: 1.0
 parameter_gain: 10.0
 parameter_rate: 0.35
+natural_rate: 1.5
 gradient_parameter_gain: 0.1
 gradient_metric: upper
 max_rate: 4.0
 max_step: 0.02
 parameter_margin: 4.0
 lower_fraction: 1.0e-05
-rotor_bounds: [0.015, 20.0]
+rotor_bounds: arm
+rotor_bound_margin: 1.25
+check_stability: true
+min_success_rate: 0.8
 compiled: true
 backend: auto
 accuracy: 1.0e-06
