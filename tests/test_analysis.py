@@ -52,16 +52,18 @@ def test_the_predicted_largest_stable_period_of_pd_separates_decay_from_divergen
     assert 0.3 < critical < 0.55
     q0 = QD + 0.01
     for factor, stable in ((0.9, True), (1.1, False)):
-        controller = law("pd", factor * critical)
-        loop = build_joint_space_loop(controller, QD, monitor_plant=False)
-        try:
-            logs = simulate(loop, q0, 40.0)
-            error = np.linalg.norm(logs["q"] - QD, axis=1)
-            decayed = error[-1] < 0.1 * error[0]
-        except RuntimeError as failure:
-            assert "diverging run" in str(failure)
-            decayed = False
-        assert decayed == stable, factor
+        assert decays(build_joint_space_loop(law("pd", factor * critical), QD, monitor_plant=False), q0, QD) == stable, factor
+
+
+def decays(loop, q0, q_d) -> bool:
+    """Whether the error from ``q0`` falls below a tenth of its start in 40 s (a divergence: False)."""
+    try:
+        logs = simulate(loop, q0, 40.0)
+    except RuntimeError as failure:
+        assert "diverging run" in str(failure)
+        return False
+    error = np.linalg.norm(logs["q"] - q_d, axis=1)
+    return bool(error[-1] < 0.1 * error[0])
 
 
 def damped_arm(tmp_path):
@@ -108,12 +110,4 @@ def test_the_largest_stable_period_agrees_with_simulation_on_an_arm_with_joint_d
     critical = analysis.largest_stable_period(pd, q_d, 0.05, 0.4, model=model, tolerance=0.01)
     assert 0.06 < critical < 0.09
     for factor, stable in ((0.9, True), (1.1, False)):
-        loop = build_joint_space_loop(pd(factor * critical), q_d, model=model, monitor_plant=False)
-        try:
-            logs = simulate(loop, q_d + 0.01, 40.0)
-            error = np.linalg.norm(logs["q"] - q_d, axis=1)
-            decayed = error[-1] < 0.1 * error[0]
-        except RuntimeError as failure:
-            assert "diverging run" in str(failure)
-            decayed = False
-        assert decayed == stable, factor
+        assert decays(build_joint_space_loop(pd(factor * critical), q_d, model=model, monitor_plant=False), q_d + 0.01, q_d) == stable, factor
