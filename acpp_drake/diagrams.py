@@ -88,11 +88,6 @@ def _check_controller(controller: System, inputs: tuple[str, ...], log_period) -
     return validation.positive_scalar(log_period, "log_period")
 
 
-def _joint_names(plant) -> list[str]:
-    moving = sorted((plant.get_joint(i) for i in plant.GetJointIndices() if plant.get_joint(i).num_velocities() > 0), key=lambda j: j.velocity_start())
-    return [joint.name() for joint in moving]
-
-
 def _check_same_arm(controller, plant, model) -> None:
     """Refuses a controller whose control plant is another arm than the true plant (its moving joints' names in
     velocity order differ): the same joint count of another arm runs silently and wrongly (an LBR4+ control
@@ -101,7 +96,7 @@ def _check_same_arm(controller, plant, model) -> None:
     control = getattr(source, "control_plant", None)
     if control is None:
         return
-    mine, theirs = _joint_names(control), _joint_names(plant)
+    mine, theirs = list(models.joint_names(control)), list(models.joint_names(plant))
     if mine != theirs:
         raise ValueError(
             f"controller: its control plant's joints {mine} are not those of model {str(model)!r} {theirs}: it was built for another "

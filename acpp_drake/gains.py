@@ -67,6 +67,7 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import block_diag
 
 from acpp_drake import models, validation
 
@@ -156,14 +157,20 @@ def gravity_error_bound(
     """
     plant = models.make_control_plant(model)
     q = validation.vector(q, plant.num_positions(), "q")
+    return _gravity_terms(model, plant, q[None, :], mass_spread, payload_mass, payload_center_of_mass)[1][0]
+
+
+def _gravity_terms(model, plant, postures, mass_spread, payload_mass, payload_center_of_mass) -> tuple[np.ndarray, np.ndarray]:
+    """``(|g(q)|, the bound of gravity_error_bound at q)`` for each row of ``postures``, with the control plant
+    ``plant`` and one loaded plant for all of them."""
     spread = validation.nonnegative_scalar(mass_spread, "mass_spread")
     payload_mass = validation.nonnegative_scalar(payload_mass, "payload_mass")
-    links = _gravity(plant, q)
+    links = np.array([_gravity(plant, q) for q in postures])
     bound = spread * np.abs(links)
     if payload_mass > 0:
         loaded = models.make_true_plant(model, payload=models.Payload(1.0, tuple(validation.vector(payload_center_of_mass, 3, "payload_center_of_mass"))))
-        bound += payload_mass * np.abs(_gravity(loaded, q) - links)
-    return bound
+        bound += payload_mass * np.abs(np.array([_gravity(loaded, q) for q in postures]) - links)
+    return np.abs(links), bound
 
 
 def largest_plausible_parameters(
@@ -196,8 +203,6 @@ def largest_plausible_parameters(
     Raises:
         ValueError: for a spread outside [0, 1), a negative payload or a margin below 1.
     """
-    from acpp_drake.inertial import InertialRegressor, parameters_from_spatial_inertia
-
     spread = validation.nonnegative_scalar(mass_spread, "mass_spread")
     if spread >= 1:
         raise ValueError(f"mass_spread: must be in [0, 1), got {spread}")
@@ -205,15 +210,34 @@ def largest_plausible_parameters(
     margin = validation.positive_scalar(margin, "margin")
     if margin < 1:
         raise ValueError(f"margin: must be >= 1, got {margin}")
+    return margin * adapted_parameters(model, 1 + spread, payload_mass, payload_center_of_mass)
+
+
+def adapted_parameters(model: models.ModelSource, scale: float, payload_mass: float = 0.0, payload_center_of_mass=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """``scale pi_b`` of every body the full-parameter laws adapt (``bodies="all"``: the bodies with a mass, in
+    :class:`~acpp_drake.inertial.InertialRegressor` order), with a payload's parameters added to
+    :func:`~acpp_drake.models.payload_body`'s: the bound :func:`largest_plausible_parameters` scales, or a
+    study's largest parameter error (``scale`` the link spread).
+
+    Args:
+        model: the arm (its control model's parameters).
+        scale: the factor on every body's parameters.
+        payload_mass: the payload [kg] (>= 0; 0: none).
+        payload_center_of_mass: its centre of mass [m] in the payload body's frame.
+
+    Returns:
+        the parameters, 10 per adapted body, in one vector.
+    """
+    from acpp_drake.inertial import InertialRegressor, parameters_from_spatial_inertia
+
     plant = models.make_control_plant(model)
     regressor = InertialRegressor(plant)
-    upper = (1 + spread) * regressor.parameters().reshape(-1, 10)
-    massive = upper[:, 0] > 0  # massless bodies (a tool frame) are not adapted
-    if payload_mass > 0:
+    parameters = scale * regressor.parameters().reshape(-1, 10)
+    massive = parameters[:, 0] > 0  # massless bodies (a tool frame) are not adapted
+    if validation.nonnegative_scalar(payload_mass, "payload_mass") > 0:
         payload = models.Payload(payload_mass, tuple(validation.vector(payload_center_of_mass, 3, "payload_center_of_mass")))
-        upper[list(regressor.body_names()).index(models.payload_body(plant))] += parameters_from_spatial_inertia(payload.spatial_inertia())
-    upper = upper[massive]
-    return margin * upper.reshape(-1)
+        parameters[list(regressor.body_names()).index(models.payload_body(plant))] += parameters_from_spatial_inertia(payload.spatial_inertia())
+    return parameters[massive].reshape(-1)
 
 
 def task_postures(q_d, q0=None, count: int = 11) -> np.ndarray:
@@ -425,10 +449,7 @@ def integral_settling_time(model: models.ModelSource, q_d, kp, alpha: float, upp
     theta0 = validation.vector(initial_error, 10 * adapted.size, "initial_error")
     Y = regressor.regressor_at(np.concatenate([validation.vector(q_d, n, "q_d"), np.zeros(n)]), np.zeros(n), np.zeros(n))
     Y = Y.reshape(n, -1, 10)[:, adapted].reshape(n, -1)
-    blocks = gain * np.linalg.inv(log_det_metrics(pseudo_inertias(upper)))
-    Gamma = np.zeros((blocks.shape[0] * 10,) * 2)
-    for b, block in enumerate(blocks):
-        Gamma[10 * b : 10 * b + 10, 10 * b : 10 * b + 10] = block
+    Gamma = block_diag(*(gain * np.linalg.inv(log_det_metrics(pseudo_inertias(upper)))))
     # A = alpha Gamma Y^T K_p^-1 Y is similar to the symmetric S = alpha Gamma^1/2 Y^T K_p^-1 Y Gamma^1/2.
     root = np.linalg.cholesky(Gamma)
     S = alpha * root.T @ Y.T @ (Y / kp[:, None]) @ root
@@ -514,7 +535,7 @@ def rule_gains(
     """
     plant = models.make_control_plant(model)
     n = plant.num_positions()
-    joints = _joint_names(plant)
+    joints = models.joint_names(plant)
     q_d = validation.vector(q_d, n, "q_d")
     T = validation.positive_scalar(period, "period")
     x = validation.positive_scalar(accepted_error, "accepted_error")
@@ -542,8 +563,8 @@ def rule_gains(
         raise ValueError(f"reflected_inertia_scale: expected (low, high) with 0 <= low <= high, got {list(reflected_inertia_scale)}")
     error = dict(mass_spread=mass_spread, payload_mass=payload_mass, payload_center_of_mass=payload_center_of_mass)
     limits = models.effort_limits(model)
-    for q in postures:
-        holding = np.abs(_gravity(plant, q)) + gravity_error_bound(model, q, **error)
+    gravity, bounds = _gravity_terms(model, plant, postures, **error)
+    for q, holding in zip(postures, gravity + bounds):
         if np.any(holding > limits):
             joint = int(np.argmax(holding / limits))
             where = "the target" if np.array_equal(q, q_d) else f"the posture {np.round(q, 3).tolist()} on the way to it"
@@ -551,7 +572,7 @@ def rule_gains(
                 f"q_d: joint {joint + 1} ({joints[joint]}) needs up to {holding[joint]:.3g} N m to hold {where} under the expected "
                 f"model error, above its effort limit {limits[joint]:.3g} N m (lower payload_mass or mass_spread)"
             )
-    dg = gravity_error_bound(model, q_d, **error)
+    dg = bounds[-1]  # task_postures ends at q_d
     high = None
     if inertia_lower_bound is None:
         low, high = joint_inertia_bounds(model, postures, reflected_inertia_scale=(s_lo, s_hi), **error)
@@ -650,12 +671,3 @@ def rule_gains(
         static_error=tuple(float(v) for v in static), unmet=unmet, coupled_ratio=ratio, time_constant=time_constant,
     )  # fmt: skip
 
-
-def _joint_names(plant) -> tuple[str, ...]:
-    """The names of the joints with one velocity each, in velocity order."""
-    names = [""] * plant.num_velocities()
-    for index in plant.GetJointIndices():
-        joint = plant.get_joint(index)
-        for k in range(joint.num_velocities()):
-            names[joint.velocity_start() + k] = joint.name() if joint.num_velocities() == 1 else f"{joint.name()}[{k}]"
-    return tuple(names)

@@ -1152,7 +1152,8 @@ class LcmLoopRun:
     fault: kind index in :data:`acpp_drake.safety.FAULT_KINDS`, time, stamp or NaN, joint or 0, value),
     ``watchdog`` (``[tripped, trip time or NaN]``), ``rate_limited_samples``, ``messages`` (statuses
     published, statuses received, commands published), ``link_fates`` (the lossy link's ``fates`` in
-    :data:`acpp_drake.lossy_link.FATES` order; zeros without faults).
+    :data:`acpp_drake.lossy_link.FATES` order; zeros without faults), ``stop_damping`` (the controller's ``D``
+    of the damped stop, per joint).
 
     Args:
         name: the run's name (its key in :func:`acpp_drake.runs.execute_all`).
@@ -1186,6 +1187,7 @@ class LcmLoopRun:
             run.messages_published[loop.station.command_channel],
         ])  # fmt: skip
         logs["link_fates"] = np.array([0 if run.link_fates is None else run.link_fates[key] for key in FATES])
+        logs["stop_damping"] = loop.controller.stop_damping
         return logs
 
     def summary(self, logs: dict[str, np.ndarray]) -> dict:
@@ -1233,7 +1235,7 @@ class LcmLoopRun:
     def _stop(self, logs, first: int, latch: float) -> dict:
         """The damped stop after the latch at ``latch`` (log index ``first``): its time and distance, and the bound
         ``max_j |v_j| H_j / D_j`` from the speed at the latch, each joint alone (``H_j`` the true plant's inertia
-        there, ``D_j = e_j / v_max,j``)."""
+        there, ``D_j = e_j / v_max,j`` the controller's, logged by :meth:`execute`)."""
         speed = np.abs(logs["v"][first:]).max(axis=1)
         still = np.flatnonzero(speed < STOP_SPEED)
         end = first + (still[0] if still.size else speed.size - 1)
@@ -1242,9 +1244,7 @@ class LcmLoopRun:
         context = plant.CreateDefaultContext()
         plant.SetPositions(context, logs["q"][first])
         inertia = np.diag(plant.CalcMassMatrix(context))
-        limits = models.effort_limits(law.model)
-        speed_limits = models.make_control_plant(law.model).GetVelocityUpperLimits()
-        damping = limits / np.where(np.isfinite(speed_limits) & (speed_limits > 0), speed_limits, np.pi)
+        damping = logs["stop_damping"]  # the controller's own D (its effort limits may be lowered)
         return {
             "stop_time": float(logs["t"][end] - latch) if still.size else None,
             "stop_distance": float(np.abs(logs["q"][end] - logs["q"][first]).max()),

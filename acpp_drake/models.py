@@ -196,6 +196,24 @@ def arm_name(model) -> str:
     return Path(str(model)).stem
 
 
+def joint_names(plant: MultibodyPlant) -> tuple[str, ...]:
+    """The names of a finalized plant's generalized velocities, in velocity order: each one-velocity joint's
+    name (``name[k]`` for the velocities of a joint with several).
+
+    Args:
+        plant: the finalized plant.
+
+    Returns:
+        one name per velocity.
+    """
+    names = [""] * plant.num_velocities()
+    for index in plant.GetJointIndices():
+        joint = plant.get_joint(index)
+        for k in range(joint.num_velocities()):
+            names[joint.velocity_start() + k] = joint.name() if joint.num_velocities() == 1 else f"{joint.name()}[{k}]"
+    return tuple(names)
+
+
 def payload_body(plant: MultibodyPlant) -> str:
     """The body a :class:`Payload` is welded to by default: the child body of the last joint with a velocity (in
     velocity order; before ``Finalize``, the last joint that is not a weld: the arm's flange) when it has a positive mass; otherwise the last body (in Drake's body

@@ -89,7 +89,7 @@ def specs(config: LcmFaultsConfig) -> dict[str, lcm.LcmLoopRun]:
 
 def kept(logs: dict) -> dict:
     """What travels back from a worker: the logs the report and the figures read."""
-    return {key: logs[key] for key in ("t", "q", "v", "command", "sampled_gravity", "faults", "watchdog", "messages", "link_fates")}
+    return {key: logs[key] for key in ("t", "q", "v", "command", "sampled_gravity", "faults", "watchdog", "messages", "link_fates", "stop_damping")}
 
 
 def execute(prepared) -> None:

@@ -92,9 +92,7 @@ def write_spec(arm: str, folder: Path) -> Path:
     if joints is not None:
         spec["arm_joints"] = joints
     plant = models.make_control_plant(models.load_arm(spec["file"], base=base, arm_joints=joints, lock=lock, packages=spec["packages"]))
-    names = [plant.get_joint(index).name() for index in plant.GetJointIndices() if plant.get_joint(index).num_velocities() == 1]
-    names.sort(key=lambda name: plant.GetJointByName(name).velocity_start())
-    spec["reflected_inertia"] = dict(zip(names, REFLECTED_INERTIA[arm]))
+    spec["reflected_inertia"] = dict(zip(models.joint_names(plant), REFLECTED_INERTIA[arm]))
     path = folder / f"{arm}.yaml"
     path.write_text(yaml.safe_dump(spec, sort_keys=False), encoding="utf-8")
     return path

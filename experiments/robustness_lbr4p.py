@@ -139,15 +139,15 @@ def derived_payload_range(config) -> list[float]:
     limits = models.effort_limits(config.model)
     unloaded = models.make_control_plant(config.model)
     loaded = models.make_true_plant(config.model, payload=models.Payload(1.0, tuple(config.payload_center_of_mass)), reflected_inertia_scale=0.0)
-    if not np.any([np.abs(gains._gravity(loaded, q) - gains._gravity(unloaded, q)).max() > 0 for q in gains.task_postures(config.q_d, config.q0)]):
+    postures = gains.task_postures(config.q_d, config.q0)
+    links = np.array([gains._gravity(unloaded, q) for q in postures])
+    per_kg = np.abs(np.array([gains._gravity(loaded, q) for q in postures]) - links)
+    if not np.any(per_kg > 0):
         return [0.0, 0.0]
     largest = float(np.min(config.payload_torque_fraction * limits / (9.81 * lever_arms(config.model, config.payload_center_of_mass))))
-    for q in gains.task_postures(config.q_d, config.q0):
-        links = np.abs(gains._gravity(unloaded, q))
-        per_kg = np.abs(gains._gravity(loaded, q) - gains._gravity(unloaded, q))
-        room = limits - (1 + config.link_scale_spread) * links
-        with np.errstate(divide="ignore"):
-            largest = min(largest, float(np.min(np.where(per_kg > 0, room / per_kg, np.inf))))
+    room = limits - (1 + config.link_scale_spread) * np.abs(links)
+    with np.errstate(divide="ignore"):
+        largest = min(largest, float(np.min(np.where(per_kg > 0, room / per_kg, np.inf))))
     if largest <= 0:
         raise ValueError(f"payload_mass_range: no payload can be derived for {models.arm_name(config.model)} (the limits leave no room); give it")
     return [0.0, float(np.floor(100 * largest) / 100)]
@@ -189,17 +189,8 @@ def derived_durations(config, rules: dict, upper) -> list[float]:
 
 def expected_error(config) -> np.ndarray:
     """The parameter error a draw may have at most, 10 per adapted body: every link x ``link_scale_spread`` and
-    the largest payload on its body."""
-    from acpp_drake.inertial import InertialRegressor, parameters_from_spatial_inertia
-
-    plant = models.make_control_plant(config.model)
-    regressor = InertialRegressor(plant)
-    prior = regressor.parameters().reshape(-1, 10)
-    error = config.link_scale_spread * prior
-    if config.payload_mass_range[1] > 0:
-        payload = models.Payload(config.payload_mass_range[1], tuple(config.payload_center_of_mass))
-        error[list(regressor.body_names()).index(models.payload_body(plant))] += parameters_from_spatial_inertia(payload.spatial_inertia())
-    return error[prior[:, 0] > 0].reshape(-1)
+    the largest payload on its body (:func:`acpp_drake.gains.adapted_parameters`)."""
+    return gains.adapted_parameters(config.model, config.link_scale_spread, config.payload_mass_range[1], config.payload_center_of_mass)
 
 
 def rotor_bounds_of(config):

@@ -403,7 +403,7 @@ def test_the_summary_measures_after_the_first_latch_whichever_guard_it_was():
     logs = {
         "t": t, "q": q, "v": np.zeros_like(q), "command": np.zeros_like(q), "sampled_gravity": np.zeros_like(q),
         "faults": np.array([[0, 0.5, np.nan, 0, 1.0]]), "watchdog": np.array([1.0, 0.2]),
-        "messages": np.array([10, 10]), "link_fates": np.zeros(len(FATES)),
+        "messages": np.array([10, 10]), "link_fates": np.zeros(len(FATES)), "stop_damping": np.ones(7),
     }  # fmt: skip
     run = lcm.LcmLoopRun("latch", JointSpaceRun(name="x", controller="pd", q0=tuple(QD), q_d=tuple(QD), duration=1.0, period=0.005, kp=9.0, kv=6.0))
     summary = run.summary(logs)
