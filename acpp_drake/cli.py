@@ -12,9 +12,11 @@ import sys
 from pathlib import Path
 from typing import Callable, Iterator
 
-from acpp_drake import models
+from acpp_drake import arms
 from acpp_drake.config import load_config, read_config
 from acpp_drake.validation import positive_scalar
+
+__all__ = ["check_output_folder", "config_keys", "load_experiment", "parse_arguments", "prepare_output_folder", "resolve_model", "run_program", "write_json"]
 
 
 def parse_arguments(description: str, default_out: str, argv=None, extra: Callable | None = None) -> argparse.Namespace:
@@ -53,7 +55,7 @@ def load_experiment(schema: type, default_config: Path, default_out: str, descri
     ``--config`` overrides the keys of ``default_config`` (the shipped one) that it gives. A ``model`` in
     it other than the shipped config's (a relative path is read from the config file's folder) resets the
     schema's ``MODEL_KEYS`` (the arm-specific keys: start, target, estimates, ...) that it does not give to
-    the schema's defaults, null: derived from the model (:mod:`acpp_drake.setups`), so that a config of one
+    the schema's defaults, null: derived from the model (:mod:`acpp_drake.arms.setups`), so that a config of one
     line, ``model: my_arm.urdf``, runs the program on that arm. ``--smoke`` caps ``config.duration`` at ``config.smoke_duration``.
     Checks the keys every experiment config has (``duration``, ``accuracy``, ``workers``) and that the
     output folder could be created; nothing is written: the program creates the folder
@@ -114,12 +116,12 @@ def resolve_model(model: str, folder: Path) -> str:
     Raises:
         ValueError: if the file does not exist or is not a .urdf/.sdf/.yaml file.
     """
-    if model in models.MODEL_FILES:
+    if model in arms.MODEL_FILES:
         return model
     path = Path(model).expanduser()
     if not path.is_absolute() and (folder / path).is_file():
         path = folder / path
-    models.model_file(str(path))
+    arms.model_file(str(path))
     return str(path.resolve())
 
 

@@ -9,7 +9,10 @@ from pathlib import Path
 import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load
 
-from acpp_drake import models, setups, validation
+from acpp_drake import arms, validation
+from acpp_drake.arms import setups
+
+__all__ = ["AcppSetPointGains", "dump_config", "fill_set_point", "load_config", "read_config"]
 
 
 @dataclasses.dataclass
@@ -19,7 +22,7 @@ class AcppSetPointGains:
 
     ``model`` is the arm (a shipped name, a URDF/SDFormat file or a YAML arm spec; a relative path is read
     from the config file's folder). ``q_d`` and ``initial_estimate`` (and ``q0`` where a program has it) are
-    null by default: derived from the model by :mod:`acpp_drake.setups` (the set-point about the joint-range
+    null by default: derived from the model by :mod:`acpp_drake.arms.setups` (the set-point about the joint-range
     centres, the estimates a tenth of the links' inertia at the start); the shipped configs give the paper's.
 
     Args:
@@ -46,7 +49,7 @@ class AcppSetPointGains:
 
 def fill_set_point(config) -> None:
     """Replaces a null ``q0``/``q_d``/``initial_estimate`` of ``config`` by the values derived from
-    ``config.model`` (:mod:`acpp_drake.setups`) and checks every one has one entry per joint, naming the key.
+    ``config.model`` (:mod:`acpp_drake.arms.setups`) and checks every one has one entry per joint, naming the key.
 
     Args:
         config: an experiment config (an :class:`AcppSetPointGains` or one that derives from it), changed in
@@ -56,7 +59,7 @@ def fill_set_point(config) -> None:
         ValueError: if one of the three keys has the wrong number of entries or a non-finite one.
         TypeError: if one of them holds something other than numbers.
     """
-    plant = models.make_control_plant(config.model)
+    plant = arms.make_control_plant(config.model)
     n = plant.num_velocities()
     q0, q_d = setups.set_point(plant)
     derived = {"q0": q0, "q_d": q_d}

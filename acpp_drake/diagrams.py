@@ -16,12 +16,14 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, PortDataType, System
 from pydrake.systems.primitives import LogVectorOutput, Saturation, VectorLogSink
 
-from acpp_drake import models, validation
-from acpp_drake.compiled import CompiledController, compile_controller
+from acpp_drake import arms, validation
+from acpp_drake.analysis.monitors import InertiaConditioningMonitor
+from acpp_drake.arms.effects import MeasuredState, PlantEffects, applied_effort_limits, apply_damping, saturated_samples
 from acpp_drake.controllers import SampledInverseDynamicsController
-from acpp_drake.monitors import InertiaConditioningMonitor
-from acpp_drake.plant_effects import MeasuredState, PlantEffects, apply_damping, effort_limits, saturated_samples
+from acpp_drake.controllers.compiled import CompiledController, compile_controller
 from acpp_drake.trajectories import JointTrajectorySource, ReusableSource
+
+__all__ = ["ClosedLoop", "ESTIMATE_PORT", "SPEED_CHECK_STRIDE", "build_joint_space_loop", "build_operational_space_loop", "log_outputs", "read_logs", "simulate", "write_replay"]
 
 ESTIMATE_PORT = "actuator_inertia_estimate"
 SPEED_CHECK_STRIDE = 10
@@ -50,9 +52,9 @@ class ClosedLoop:
     plant: MultibodyPlant
     controller: System
     loggers: dict[str, VectorLogSink]
-    model: models.ModelSource
+    model: arms.ModelSource
     monitor: InertiaConditioningMonitor | None = None
-    payload: models.Payload | None = None
+    payload: arms.Payload | None = None
     effort_limits: np.ndarray | None = None
     damping: np.ndarray | None = None
     rated_effort_limits: np.ndarray | None = None
@@ -96,11 +98,11 @@ def _check_same_arm(controller, plant, model) -> None:
     control = getattr(source, "control_plant", None)
     if control is None:
         return
-    mine, theirs = list(models.joint_names(control)), list(models.joint_names(plant))
+    mine, theirs = list(arms.joint_names(control)), list(arms.joint_names(plant))
     if mine != theirs:
         raise ValueError(
             f"controller: its control plant's joints {mine} are not those of model {str(model)!r} {theirs}: it was built for another "
-            "arm; build the control plant with models.make_control_plant(model) of the same model"
+            "arm; build the control plant with arms.make_control_plant(model) of the same model"
         )
 
 
@@ -109,7 +111,7 @@ def _plant_in_loop(builder, controller, model, log_period, effects: PlantEffects
     any), and the state and torque loggers (``torque`` commanded, ``applied_torque`` received by the plant).
     Returns ``(plant, loggers, effort limits or None, the limits saturation counts against, damping or None,
     the measured-state output port that feeds the controller)``."""
-    plant, _ = models.add_true_plant(builder, model, **plant_options)
+    plant, _ = arms.add_true_plant(builder, model, **plant_options)
     size = controller.GetInputPort("estimated_state").size()
     if size != plant.num_multibody_states():
         raise ValueError(
@@ -119,7 +121,7 @@ def _plant_in_loop(builder, controller, model, log_period, effects: PlantEffects
     _check_same_arm(controller, plant, model)
     builder.AddSystem(controller)
     limits = None
-    rated = models.effort_limits(model)
+    rated = arms.rated_effort_limits(model)
     measured = plant.get_state_output_port()
     actuation = controller.GetOutputPort("actuation")
     if effects is None:
@@ -138,7 +140,7 @@ def _plant_in_loop(builder, controller, model, log_period, effects: PlantEffects
             measured = sensor.get_output_port()
         builder.Connect(measured, controller.GetInputPort("estimated_state"))
         if effects.effort_limits is not False:
-            limits = effort_limits(rated, effects)
+            limits = applied_effort_limits(rated, effects)
             saturation = builder.AddNamedSystem("effort_limits", Saturation(-limits, limits))
             builder.Connect(actuation, saturation.get_input_port())
             actuation = saturation.get_output_port()
@@ -156,10 +158,10 @@ def build_joint_space_loop(
     controller: System,
     desired,
     *,
-    model: models.ModelSource = "lbr4p",
+    model: arms.ModelSource = "lbr4p",
     actuator_set: str | None = None,
     reflected_inertia_scale: float = 1.0,
-    payload: models.Payload | None = None,
+    payload: arms.Payload | None = None,
     true_mass_scale: float = 1.0,
     true_inertia_scale: float = 1.0,
     effects: PlantEffects | None = None,
@@ -176,9 +178,9 @@ def build_joint_space_loop(
     output, the estimate is logged and fed to the monitor. ``desired`` is a set-point vector, a Drake
     ``Trajectory`` of ``q_d(t)``, or a System with outputs ``desired_state`` and ``desired_acceleration``
     (e.g. :class:`~acpp_drake.trajectories.SinusoidalJointTrajectory`). ``payload``
-    (:class:`~acpp_drake.models.Payload`) is welded into the true plant only, ``true_mass_scale`` and
-    ``true_inertia_scale`` scale its links (:func:`~acpp_drake.models.add_true_plant`); ``effects``
-    (:class:`~acpp_drake.plant_effects.PlantEffects`) adds effort limits, damping and an imperfect
+    (:class:`~acpp_drake.arms.plants.Payload`) is welded into the true plant only, ``true_mass_scale`` and
+    ``true_inertia_scale`` scale its links (:func:`~acpp_drake.arms.plants.add_true_plant`); ``effects``
+    (:class:`~acpp_drake.arms.effects.PlantEffects`) adds effort limits, damping and an imperfect
     measurement. Every loop logs the commanded ``torque`` and the ``applied_torque`` (equal without limits:
     the true plant never clamps) and counts, per actuator, the samples whose command exceeded the limits in
     ``saturated_samples`` (the model file's limits when none are applied).
@@ -189,17 +191,17 @@ def build_joint_space_loop(
     ``inertial_parameter_estimate``), and the monitor's ``singular_values``,
     ``condition_number``, ``estimated_condition_number``, ``estimated_min_eigenvalue``. The monitor reports
     ``M`` of ``monitor_plant`` (default: the link-only control plant of ``model``); ``monitor_plant=False``
-    leaves it out. ``condition_bound`` (a number or a :class:`~acpp_drake.monitors.ConditionBound`, e.g.
-    from :func:`~acpp_drake.monitors.condition_number_bound` for a ``"box"`` law) is logged beside the
+    leaves it out. ``condition_bound`` (a number or a :class:`~acpp_drake.analysis.monitors.ConditionBound`, e.g.
+    from :func:`~acpp_drake.analysis.monitors.condition_number_bound` for a ``"box"`` law) is logged beside the
     measured condition number as ``estimated_condition_number_bound``. With ``compiled``, the controller (a
-    law :func:`~acpp_drake.compiled.compile_controller` accepts) runs as a Diagram of Drake's C++ systems;
+    law :func:`~acpp_drake.controllers.compiled.compile_controller` accepts) runs as a Diagram of Drake's C++ systems;
     ``loop.controller`` is then that Diagram.
 
     Args:
         controller: the joint-space controller (see above).
         desired: the set-point, ``Trajectory`` or source System (see above).
         model: the arm of the true plant (a shipped name, a URDF/SDFormat path or an
-            :class:`~acpp_drake.models.ArmSpec`).
+            :class:`~acpp_drake.arms.specs.ArmSpec`).
         actuator_set: the true reflected inertia's named set (shipped models only; None: the model's default).
         reflected_inertia_scale: a factor on the true reflected inertia (a number or one per joint).
         payload: welded into the true plant (see above), or None.
@@ -215,7 +217,7 @@ def build_joint_space_loop(
 
     Raises:
         TypeError: if ``controller`` is not a System (or not compilable with ``compiled``), ``compiled`` is not
-            a bool, or ``effects`` is not a :class:`~acpp_drake.plant_effects.PlantEffects`.
+            a bool, or ``effects`` is not a :class:`~acpp_drake.arms.effects.PlantEffects`.
         ValueError: if the controller lacks a port, does not fit the model's state size or has no period
             (without ``log_period``), ``desired`` does not fit or is already in another Diagram, ``effects``
             does not fit the plant, or ``condition_bound`` is given for a controller without an estimate; also
@@ -258,7 +260,7 @@ def build_joint_space_loop(
     monitor = None
     if monitor_plant is not False:
         if monitor_plant is None:
-            monitor_plant = models.make_control_plant(model)  # the monitor keeps it alive
+            monitor_plant = arms.make_control_plant(model)  # the monitor keeps it alive
         if condition_bound is not None and not has_estimate:
             raise ValueError("condition_bound: the controller has no actuator_inertia_estimate to bound")
         monitor = builder.AddSystem(
@@ -339,7 +341,7 @@ def build_operational_space_loop(
     task_trajectory: System,
     nullspace_torque: System | None = None,
     *,
-    model: models.ModelSource = "planar3",
+    model: arms.ModelSource = "planar3",
     log_period: float | None = None,
     effects: PlantEffects | None = None,
     nullspace_reference: System | None = None,
@@ -376,7 +378,7 @@ def build_operational_space_loop(
 
     Raises:
         TypeError: if ``controller`` or a source is not a System, or ``effects`` is not a
-            :class:`~acpp_drake.plant_effects.PlantEffects`.
+            :class:`~acpp_drake.arms.effects.PlantEffects`.
         ValueError: if the controller lacks a port (or one a given source feeds), does not fit the model's state
             size or has no period (without ``log_period``), a source has neither the named output nor a single
             one or is already in another Diagram, or ``effects`` does not fit the plant.
@@ -519,14 +521,14 @@ def simulate(
 
 
 def write_replay(
-    model: models.ModelSource, t: np.ndarray, q: np.ndarray, path: str | Path, frames_per_second: float = 32.0,
-    payload: models.Payload | None = None,
+    model: arms.ModelSource, t: np.ndarray, q: np.ndarray, path: str | Path, frames_per_second: float = 32.0,
+    payload: arms.Payload | None = None,
 ) -> Path:  # fmt: skip
     """Writes the motion ``q(t)`` of ``model`` as a self-contained Meshcat HTML replay (headless).
 
     The frames are drawn from the samples nearest to a ``frames_per_second`` grid, through a visualizer of
     the model's geometry outside any simulated diagram. The camera is the shipped model's
-    (:data:`models.CAMERA_POSES`); for a model file it frames the body origins over the whole motion. The page needs no server: the Meshcat server this
+    (:data:`arms.CAMERA_POSES`); for a model file it frames the body origins over the whole motion. The page needs no server: the Meshcat server this
     starts on localhost only builds it, and its "listening for connections" message is not shown.
 
     Args:
@@ -541,7 +543,7 @@ def write_replay(
         ``path`` as a ``Path``.
     """
     builder = DiagramBuilder()
-    plant, scene_graph = models.add_true_plant(builder, model, payload=payload)
+    plant, scene_graph = arms.add_true_plant(builder, model, payload=payload)
     drake_logger = logging.getLogger("drake")  # pydrake routes Drake's C++ log messages here
     level = drake_logger.level
     drake_logger.setLevel(max(level, logging.WARNING))
@@ -556,8 +558,8 @@ def write_replay(
     visualizer_context = visualizer.GetMyContextFromRoot(context)
     frames = np.arange(t[0], t[-1] + 0.5 / frames_per_second, 1.0 / frames_per_second)
     samples = [q[min(np.searchsorted(t, time), len(t) - 1)] for time in frames]
-    if str(model) in models.CAMERA_POSES:
-        position, target = models.CAMERA_POSES[str(model)]
+    if str(model) in arms.CAMERA_POSES:
+        position, target = arms.CAMERA_POSES[str(model)]
     else:
         position, target = _framing_camera(plant, plant_context, samples)
     meshcat.SetCameraPose(np.array(position), np.array(target))

@@ -21,6 +21,8 @@ from pydrake.trajectories import PiecewisePolynomial, Trajectory
 
 from acpp_drake import validation
 
+__all__ = ["CircleTaskTrajectory", "JointTrajectorySource", "ReusableSource", "SinusoidalJointTrajectory", "SinusoidalTorque", "as_joint_trajectory"]
+
 
 class ReusableSource(Diagram):
     """A source Diagram that records its constructor's arguments, so that :meth:`copy` builds an equal one."""

@@ -1,6 +1,6 @@
 """The two routes to a fast Slotine-Li regressor, measured on the same inputs: Pinocchio's
-``computeJointTorqueRegressor`` (three calls, polarised as in :mod:`acpp_drake.inertial`) against
-acpp_drake's compiled backend (:mod:`acpp_drake.kernels`) and Drake's path, on the LBR4+.
+``computeJointTorqueRegressor`` (three calls, polarised as in :mod:`acpp_drake.adaptation`) against
+acpp_drake's compiled backend (:mod:`acpp_drake.adaptation`) and Drake's path, on the LBR4+.
 
     pip install pin   # not a dependency of the project: only this comparison needs it
     python benchmarks/regressor_routes.py
@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from acpp_drake import inertial, models
+from acpp_drake import adaptation, arms
 
 try:
     import pinocchio as pin
@@ -23,7 +23,7 @@ except ImportError:
 
 
 def main() -> None:
-    model = pin.buildModelFromUrdf(str(models.model_file("lbr4p")))
+    model = pin.buildModelFromUrdf(str(arms.model_file("lbr4p")))
     data = model.createData()
     samples = 500
     inputs = np.random.default_rng(0).uniform(-1, 1, (samples, 4, 7))  # q, v, qdot_r, qddot_r
@@ -36,8 +36,8 @@ def main() -> None:
         Y += pin.computeJointTorqueRegressor(model, data, q, zero, zero)
         return Y
 
-    fast = inertial.InertialRegressor(models.make_control_plant("lbr4p"), backend="numba")
-    drake = inertial.InertialRegressor(models.make_control_plant("lbr4p"), backend="drake")
+    fast = adaptation.InertialRegressor(arms.make_control_plant("lbr4p"), backend="numba")
+    drake = adaptation.InertialRegressor(arms.make_control_plant("lbr4p"), backend="drake")
     pin_pi = np.concatenate([model.inertias[j].toDynamicParameters() for j in range(1, model.njoints)])
     q, v, w, a = inputs[0]
     tau = drake.regressor(q, v, w, a) @ drake.parameters()

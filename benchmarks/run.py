@@ -40,17 +40,18 @@ from pathlib import Path
 
 import numpy as np
 
-from acpp_drake import gains, kernels, models
+from acpp_drake import analysis, arms
+from acpp_drake.adaptation import kernels, step_kernels
 from acpp_drake.controllers import (
     AdaptiveOperationalSpaceController,
     JointSpaceController,
     OperationalSpaceController,
     TaskSpaceAdaptiveController,
 )
-from acpp_drake.dynamics import RigidBodyTerms
-from acpp_drake.update_rules import natural_parameter_step
+from acpp_drake.arms.dynamics import RigidBodyTerms
+from acpp_drake.adaptation.update_rules import natural_parameter_step
 from acpp_drake.diagrams import build_joint_space_loop, simulate
-from acpp_drake.runs import CONTROLLERS, FULL_PARAMETER_CONTROLLERS, JointSpaceRun
+from acpp_drake.studies.specs import CONTROLLERS, FULL_PARAMETER_CONTROLLERS, JointSpaceRun
 
 ROOT = Path(__file__).resolve().parents[1]
 Q0 = (0.0, np.pi / 6, 0.0, -5 * np.pi / 9, 0.0, 0.0, 0.0)
@@ -70,7 +71,7 @@ COMPILED = ("idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive")
 
 
 def closed_loop(duration: float, repeats: int) -> dict:
-    """Wall time of each controller's closed loop (no monitor), Python and compiled (acpp_drake.compiled),
+    """Wall time of each controller's closed loop (no monitor), Python and compiled (acpp_drake.controllers.compiled),
     interleaved, median of ``repeats``."""
     variants = [(name, False) for name in CONTROLLERS] + [(name, True) for name in COMPILED]
     times = {variant: [] for variant in variants}
@@ -182,14 +183,14 @@ def full_parameter_run(controller: str, backend: str = "auto", bounded: bool = F
     run = dataclasses.replace(joint_space_run(controller, 5e-3), initial_estimate=tuple(np.full(7, 0.5)), backend=backend)
     if not bounded:
         return run
-    upper = tuple(float(x) for x in gains.largest_plausible_parameters("lbr4p", mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0.0, 0.0, 0.05), margin=4.0))
+    upper = tuple(float(x) for x in analysis.largest_plausible_parameters("lbr4p", mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0.0, 0.0, 0.05), margin=4.0))
     return dataclasses.replace(run, upper_parameters=upper, lower_fraction=1e-5, rotor_bounds=(0.015, 20.0), max_rate=4.0)
 
 
 def task_space_law(rule: str, backend: str = "auto") -> TaskSpaceAdaptiveController:
     """The task-space law on the LBR4+: 70 link parameters, 7 rotors, m = 3."""
     return TaskSpaceAdaptiveController(
-        models.make_control_plant("lbr4p"), frame="lbr4p_link_7", task_rows=(0, 1, 2), task_gain=10.0, kd=50.0,
+        arms.make_control_plant("lbr4p"), frame="lbr4p_link_7", task_rows=(0, 1, 2), task_gain=10.0, kd=50.0,
         rule=rule, bodies=[f"lbr4p_link_{i}" for i in range(1, 8)], initial_rotor_inertia=0.5, backend=backend,
     )  # fmt: skip
 
@@ -228,13 +229,13 @@ def update_costs(samples: int, rounds: int) -> dict:
     task = dict(frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0)
     batches["aosc_planar3"] = update_batch(
         AdaptiveOperationalSpaceController(
-            models.make_control_plant("planar3"), gamma=0.5, gamma_d=0.1, gamma_n=0.8, epsilon=1.6,
+            arms.make_control_plant("planar3"), gamma=0.5, gamma_d=0.1, gamma_n=0.8, epsilon=1.6,
             initial_beta=0.01, initial_phi_d=0.5, phi_d_min=0.01, **task,
         ),  # fmt: skip
         fix_task_inputs,
         samples,
     )
-    batches["osc_planar3"] = update_batch(OperationalSpaceController(models.make_control_plant("planar3"), **task), fix_task_inputs, samples)
+    batches["osc_planar3"] = update_batch(OperationalSpaceController(arms.make_control_plant("planar3"), **task), fix_task_inputs, samples)
     for name in FULL_PARAMETER_CONTROLLERS:
         batches[f"{name}_77"] = update_batch(full_parameter_run(name).make_controller(), fix_joint_inputs(7), samples)
     for rule in ("gradient", "natural"):
@@ -279,7 +280,7 @@ def scaling(sizes, samples: int, rounds: int) -> list[dict]:
             path.write_text(chain_urdf(n))
             run = joint_space_run("acpp", 1e-3, model=str(path), n=n)
             batches[("acpp", n)] = update_batch(run.make_controller(), fix_joint_inputs(n), samples)
-            plant = models.make_control_plant(path)
+            plant = arms.make_control_plant(path)
             context = plant.CreateDefaultContext()
             q = np.random.default_rng(0).uniform(-1, 1, n)
 
@@ -300,7 +301,7 @@ class _NoOpController(JointSpaceController):
 
 
 def floor(samples: int, rounds: int, loop: dict) -> dict:
-    terms = RigidBodyTerms(models.make_control_plant("lbr4p"))
+    terms = RigidBodyTerms(arms.make_control_plant("lbr4p"))
     mean_state, half_difference, a = np.random.default_rng(1).uniform(-1, 1, (3, 14))
 
     def drake_calls(i):
@@ -309,7 +310,7 @@ def floor(samples: int, rounds: int, loop: dict) -> dict:
 
     costs = interleaved(
         {
-            "python_update": update_batch(_NoOpController(models.make_control_plant("lbr4p"), 1e-3), fix_joint_inputs(7), samples),
+            "python_update": update_batch(_NoOpController(arms.make_control_plant("lbr4p"), 1e-3), fix_joint_inputs(7), samples),
             "acpp_drake_calls": call_batch(drake_calls, samples),
             "drake_update": update_batch(joint_space_run("drake_idc", 1e-3).make_controller(), fix_joint_inputs(7), samples),
         },
@@ -369,10 +370,10 @@ SMOKE_RUNS = ("acpp_lbr4p.py", "aosc_planar3.py", "payload_lbr4p.py", "stability
 
 @functools.cache
 def offline_cache() -> str:
-    """Drake's download cache with the stand-in of ``drake_models`` (:func:`acpp_drake.models.offline_package_cache`),
+    """Drake's download cache with the stand-in of ``drake_models`` (:func:`acpp_drake.arms.specs.offline_package_cache`),
     without which a program cannot parse a model under ``DRAKE_ALLOW_NETWORK=meshcat`` on a new machine."""
     before = os.environ.get("TEST_TMPDIR")
-    folder = str(models.offline_package_cache())
+    folder = str(arms.offline_package_cache())
     if before is None:  # for the programs this starts, not for this process
         del os.environ["TEST_TMPDIR"]
     else:

@@ -9,7 +9,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE / "_ext"))
 
 import acpp_drake  # noqa: E402
-from acpp_drake.models import offline_package_cache  # noqa: E402
+from acpp_drake.arms.specs import offline_package_cache  # noqa: E402
 
 if os.environ.get("DRAKE_ALLOW_NETWORK") is not None:  # CI: the tutorial's Parser needs Drake's cache stand-in
     offline_package_cache()

@@ -19,7 +19,7 @@ Run it from the repository root (about 2 s):
 Writes to ``--out`` (default ``out/examples/acpp_own_arm``): ``acpp_own_arm.png`` (joint errors and
 estimates) and ``results.json`` (final error, final estimate, true reflected inertia).
 To use your own robot, give ``--model`` (a URDF/SDFormat file or a YAML arm spec, see
-``acpp_drake.models.load_arm``): the trajectory is then derived from it (:func:`derived_motion`: the centre
+``acpp_drake.arms.plants.load_arm``): the trajectory is then derived from it (:func:`derived_motion`: the centre
 of each joint's range, amplitudes a tenth of the range, one frequency per joint), or adapt ``Q_CENTER``,
 ``AMPLITUDE``, ``FREQUENCY`` for the shipped file.
 """
@@ -35,7 +35,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from pydrake.trajectories import PiecewisePolynomial  # noqa: E402
 
-from acpp_drake import diagrams, models, setups  # noqa: E402
+from acpp_drake import diagrams, arms
+from acpp_drake.arms import setups  # noqa: E402
 from acpp_drake.controllers import AdaptiveActuatorInertiaController  # noqa: E402
 
 MODEL = Path(__file__).resolve().parent / "models" / "my_arm.urdf"
@@ -49,7 +50,7 @@ FREQUENCY = np.array([0.8, 1.1, 1.5])
 
 def derived_motion(model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(centre, amplitude, frequency)`` for any arm: the joint ranges' centres, a tenth of each range
-    (:func:`acpp_drake.setups.joint_ranges`: ``[-pi, pi]`` where unlimited), ``0.8 (1 + 0.35 j)`` rad/s."""
+    (:func:`acpp_drake.arms.setups.joint_ranges`: ``[-pi, pi]`` where unlimited), ``0.8 (1 + 0.35 j)`` rad/s."""
     lower, upper = setups.joint_ranges(model)
     return (lower + upper) / 2, 0.1 * (upper - lower), 0.8 * (1.0 + 0.35 * np.arange(lower.size))
 
@@ -80,7 +81,7 @@ def main(argv=None) -> None:
 
     # The controller's model: the same links, reflected rotor inertia set to zero. The controller keeps a
     # reference to this plant, so it lives as long as the controller does.
-    control_plant = models.make_control_plant(model)
+    control_plant = arms.make_control_plant(model)
     n = control_plant.num_velocities()
     controller = AdaptiveActuatorInertiaController(
         control_plant,
@@ -105,7 +106,7 @@ def main(argv=None) -> None:
     error = logs["q"] - q_d
     error_norm = np.linalg.norm(error, axis=1)
     estimate = logs["estimate"][-1]
-    true_inertia = models.true_reflected_inertia(model)  # rotor_inertia * gear_ratio^2 from the file
+    true_inertia = arms.true_reflected_inertia(model)  # rotor_inertia * gear_ratio^2 from the file
 
     print(f"model: {Path(model).name}, {n} joints, T = {controller.period:g} s, {arguments.duration:g} s simulated")
     print(f"max |q - q_d| after the first 2 s: {error_norm[t >= min(2.0, t[-1] / 2)].max():.3g} rad")

@@ -2,7 +2,7 @@
 
 What it shows:
 
-- ``InertiaConditioningMonitor`` (``acpp_drake.monitors``) inside a closed loop: ``build_joint_space_loop``
+- ``InertiaConditioningMonitor`` (``acpp_drake.analysis.monitors``) inside a closed loop: ``build_joint_space_loop``
   adds one on the plant given as ``monitor_plant`` (here, explicitly, the link-only control plant) and
   logs its outputs: ``condition_number`` = cond(M(q)) and, fed with the controller's
   ``actuator_inertia_estimate``, ``estimated_condition_number`` = cond(M(q) + diag(a_hat)) and
@@ -17,7 +17,7 @@ Run it from the repository root (about 3 s):
     python examples/conditioning_monitor.py [--model FILE] [--out DIR] [--duration SECONDS]
 
 With ``--model`` (your URDF/SDFormat file or YAML arm spec) the set-point and the initial estimates are
-derived from it (:mod:`acpp_drake.setups`: a step about the joint ranges' centres, a tenth of the links'
+derived from it (:mod:`acpp_drake.arms.setups`: a step about the joint ranges' centres, a tenth of the links'
 inertia plus beta).
 
 Writes to ``--out`` (default ``out/examples/conditioning_monitor``): ``condition_numbers.png`` and
@@ -34,9 +34,10 @@ matplotlib.use("Agg")  # headless: write PNG files, never open a window
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from acpp_drake import diagrams, models, setups  # noqa: E402
+from acpp_drake import diagrams, arms
+from acpp_drake.arms import setups  # noqa: E402
 from acpp_drake.controllers import AdaptiveActuatorInertiaController  # noqa: E402
-from acpp_drake.monitors import InertiaConditioningMonitor  # noqa: E402
+from acpp_drake.analysis.monitors import InertiaConditioningMonitor  # noqa: E402
 
 # The ACPP paper's section 4 set-up [rad].
 Q0 = np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0])
@@ -64,7 +65,7 @@ def main(argv=None) -> None:
     arguments.out.mkdir(parents=True, exist_ok=True)
 
     model = arguments.model
-    control_plant = models.make_control_plant(model)  # links only: the paper's nominal model
+    control_plant = arms.make_control_plant(model)  # links only: the paper's nominal model
     q0, q_d, estimate = Q0, Q_D, [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02]
     if model != "lbr4p":
         q0, q_d = setups.set_point(control_plant)
@@ -75,7 +76,7 @@ def main(argv=None) -> None:
     )  # fmt: skip
     # The monitor reports M(q) of monitor_plant. The default is this same link-only model; it is given
     # explicitly here to show where it comes from (the monitor keeps a reference to it).
-    monitor_plant = models.make_control_plant(model)
+    monitor_plant = arms.make_control_plant(model)
     loop = diagrams.build_joint_space_loop(controller, q_d, model=model, monitor_plant=monitor_plant)
     logs = diagrams.simulate(loop, q0, arguments.duration)
 
@@ -86,7 +87,7 @@ def main(argv=None) -> None:
     min_eig_estimate = logs["estimated_min_eigenvalue"]
 
     # A second monitor, on the true plant (links + reflected rotor inertia), used outside the diagram.
-    true_monitor = InertiaConditioningMonitor(models.make_true_plant(model), with_estimate=False)
+    true_monitor = InertiaConditioningMonitor(arms.make_true_plant(model), with_estimate=False)
     cond_true = condition_along(true_monitor, np.hstack([logs["q"], logs["v"]]))
     # The link-only model at the set-point itself.
     cond_links_at_qd = condition_along(InertiaConditioningMonitor(monitor_plant, with_estimate=False), [np.concatenate([q_d, np.zeros(len(q_d))])])[0]
@@ -124,7 +125,7 @@ def main(argv=None) -> None:
     # only has to make the loop converge, not to identify M_m, and it ends far below the truth.
     joints = np.arange(1, len(q0) + 1)
     axes[1].bar(joints - 0.2, logs["estimate"][-1], width=0.4, label="final estimate a_hat")
-    axes[1].bar(joints + 0.2, models.true_reflected_inertia(model), width=0.4, label="true eta r^2" + (" (Ott 2008 set)" if model == "lbr4p" else ""))
+    axes[1].bar(joints + 0.2, arms.true_reflected_inertia(model), width=0.4, label="true eta r^2" + (" (Ott 2008 set)" if model == "lbr4p" else ""))
     axes[1].axhline(sigma_min[-1], color="k", linestyle=":", linewidth=1, label="sigma_min(M(q)), link-only, final")
     axes[1].set_yscale("log")
     axes[1].set_axisbelow(True)

@@ -2,12 +2,12 @@
 
 What it shows:
 
-- ``acpp_drake.runs.JointSpaceRun``: a frozen, picklable description of one closed-loop run (controller
+- ``acpp_drake.studies.specs.JointSpaceRun``: a frozen, picklable description of one closed-loop run (controller
   kind and gains, set-point, horizon); ``dataclasses.replace`` makes the variants of a sweep;
-- ``acpp_drake.runs.execute_all(runs, workers=2)``: each worker process builds its own diagram from the
+- ``acpp_drake.studies.executor.execute_all(runs, workers=2)``: each worker process builds its own diagram from the
   spec and simulates it; the logs come back keyed by run name, in input order, with the same numbers as
   a serial run (``workers=1``);
-- ``acpp_drake.metrics``: the final error and the settling times of each run, printed as a table.
+- ``acpp_drake.analysis.metrics``: the final error and the settling times of each run, printed as a table.
 
 Worker processes are started with "spawn" and re-import this file, so everything that starts runs is
 under ``if __name__ == "__main__":``.
@@ -32,10 +32,12 @@ matplotlib.use("Agg")  # headless: write PNG files, never open a window
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from acpp_drake import metrics, runs, setups  # noqa: E402
+from acpp_drake.analysis import metrics
+from acpp_drake import studies
+from acpp_drake.arms import setups  # noqa: E402
 
 # The ACPP paper's section 4 set-up: q0 and q_d [rad], gains, beta and initial estimate [kg m^2].
-BASE = runs.JointSpaceRun(
+BASE = studies.JointSpaceRun(
     name="acpp_base",
     controller="acpp",
     q0=(0.0, np.pi / 6, 0.0, -5 * np.pi / 9, 0.0, 0.0, 0.0),
@@ -57,7 +59,7 @@ def main(argv=None) -> None:
     parser.add_argument("--duration", type=float, default=BASE.duration, help="simulated time [s] (default 20)")
     parser.add_argument("--workers", type=int, default=2, help="processes (default 2; 1 runs in this process)")
     parser.add_argument("--model", default="lbr4p", help="the arm: lbr4p (default, the paper's set-up), a URDF/SDFormat file or a YAML arm "
-                        "spec (its set-point and initial estimates derived by acpp_drake.setups)")
+                        "spec (its set-point and initial estimates derived by acpp_drake.arms.setups)")
     parser.add_argument("--out", type=Path, default=Path("out/examples/parameter_sweep"), help="output folder")
     arguments = parser.parse_args(argv)
     arguments.out.mkdir(parents=True, exist_ok=True)
@@ -73,7 +75,7 @@ def main(argv=None) -> None:
     ]
     for spec in specs:
         spec.make_controller()  # checks every gain here, before any worker starts
-    logs = runs.execute_all(specs, workers=arguments.workers)  # prints one line per finished run
+    logs = studies.execute_all(specs, workers=arguments.workers)  # prints one line per finished run
 
     q_d = np.array(base.q_d)
     table = {}

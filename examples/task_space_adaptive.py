@@ -29,9 +29,9 @@ matplotlib.use("Agg")  # headless: write PNG files, never open a window
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from acpp_drake import diagrams, models  # noqa: E402
+from acpp_drake import diagrams, arms  # noqa: E402
 from acpp_drake.controllers import TaskSpaceAdaptiveController  # noqa: E402
-from acpp_drake.inertial import pseudo_inertias  # noqa: E402
+from acpp_drake.adaptation.parameters import pseudo_inertias  # noqa: E402
 from acpp_drake.trajectories import CircleTaskTrajectory  # noqa: E402
 
 MODEL, FRAME, TASK_ROWS = "planar3", "planar3_tip", (0, 1)
@@ -58,7 +58,7 @@ def parse(argv):
 
 def run(arguments, exact: bool, adapt: bool) -> dict[str, np.ndarray]:
     """One closed loop of the law; ``exact``: the true links as its model, else masses and inertias x0.5."""
-    plant = models.make_control_plant(MODEL) if exact else models.make_control_plant(MODEL, mass_scale=0.5, inertia_scale=0.5)
+    plant = arms.make_control_plant(MODEL) if exact else arms.make_control_plant(MODEL, mass_scale=0.5, inertia_scale=0.5)
     controller = TaskSpaceAdaptiveController(
         plant,  # kinematics, and the initial estimates of the adapted links
         frame=FRAME,

@@ -39,7 +39,7 @@ matplotlib.use("Agg")  # headless: write PNG files, never open a window
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from acpp_drake import diagrams, models  # noqa: E402
+from acpp_drake import diagrams, arms  # noqa: E402
 from acpp_drake.controllers import OperationalSpaceController  # noqa: E402
 from acpp_drake.trajectories import CircleTaskTrajectory  # noqa: E402
 
@@ -86,7 +86,7 @@ def run(control_plant, arguments) -> dict[str, np.ndarray]:
 
 def tip_positions(q: np.ndarray) -> np.ndarray:
     """World (x, y) of the task frame for each row of joint angles ``q``, by Drake's kinematics."""
-    plant = models.make_true_plant(MODEL)
+    plant = arms.make_true_plant(MODEL)
     context = plant.CreateDefaultContext()
     frame = plant.GetFrameByName(FRAME)
     points = []
@@ -121,8 +121,8 @@ def main(argv=None) -> None:
     wrong_label = f"wrong model (masses x{arguments.mass_scale:g}, inertias x{arguments.inertia_scale:g})"
     labels = {"exact": "exact model", "wrong": wrong_label}
     plants = {
-        "exact": models.make_control_plant(MODEL),
-        "wrong": models.make_control_plant(MODEL, mass_scale=arguments.mass_scale, inertia_scale=arguments.inertia_scale),
+        "exact": arms.make_control_plant(MODEL),
+        "wrong": arms.make_control_plant(MODEL, mass_scale=arguments.mass_scale, inertia_scale=arguments.inertia_scale),
     }
     settle_from = arguments.duration / 2  # the metrics use the second half of the run
     results, curves, paths = {}, {}, {}

@@ -8,7 +8,7 @@ Simulation 3 (figs 3-6): IDFL, PD and ACPP, plus the plain adaptive law and Drak
 Sensitivity: simulation 3 again with the true reflected inertia scaled and with the alternative actuator set.
 
 ``model`` (default the LBR4+) is any arm; its start, target and initial estimates are the paper's in the
-shipped config and derived from the model where a config leaves them out (:mod:`acpp_drake.setups`).
+shipped config and derived from the model where a config leaves them out (:mod:`acpp_drake.arms.setups`).
 The true plant is continuous; every controller is sampled at T. Writes to --out: results.json, REPORT.md,
 fig*.png, sensitivity.png, config.yaml (the resolved config), logs/*.npz and, with --meshcat,
 replay_<controller>.html for simulation 3.
@@ -25,10 +25,10 @@ from typing import ClassVar
 
 import numpy as np
 
-from acpp_drake import cli, models, runs
+from acpp_drake import cli, arms, studies
 from acpp_drake.reports import acpp_paper
 from acpp_drake.config import AcppSetPointGains, dump_config, fill_set_point
-from acpp_drake.metrics import joint_space_summary
+from acpp_drake.analysis.metrics import joint_space_summary
 from acpp_drake.validation import positive_scalar
 
 PROGRAM = "acpp_lbr4p.py"
@@ -68,7 +68,7 @@ class Plan:
 
     def __init__(self, config: AcppExperimentConfig, out: Path, meshcat: bool):
         self.config, self.out, self.meshcat = config, out, meshcat
-        self.specs: dict[str, runs.JointSpaceRun] = {}
+        self.specs: dict[str, studies.JointSpaceRun] = {}
 
     def request(self, controller, *, period=None, beta=None, initial_estimate=None, actuator_set=None,
                 scale=None, duration=None, replay=False, keys=None) -> str:  # fmt: skip
@@ -90,7 +90,7 @@ class Plan:
         if controller == "acpp":
             name += f"_beta{beta:g}"
         if name not in self.specs:
-            spec = runs.JointSpaceRun(
+            spec = studies.JointSpaceRun(
                 name=name, controller=controller, q0=tuple(c.q0), q_d=tuple(c.q_d), duration=duration,
                 period=period, kp=c.kp, kv=c.kv, alpha=c.alpha, adaptation_gain=c.adaptation_gain, beta=beta,
                 initial_estimate=initial_estimate, actuator_set=actuator_set, reflected_inertia_scale=scale,
@@ -113,13 +113,13 @@ def prepare(argv=None):
         positive_scalar(period, f"sweep_periods[{i}]")
     if config.duration < 10 * max([positive_scalar(config.period, "period"), *config.sweep_periods]):
         raise ValueError(f"duration: must be at least 10 sampling periods, got {config.duration:g} s")
-    models.true_reflected_inertia(config.model, config.actuator_set, config.reflected_inertia_scale)
+    arms.true_reflected_inertia(config.model, config.actuator_set, config.reflected_inertia_scale)
     for i, scale in enumerate(config.sensitivity_scales):
         with cli.config_keys({"reflected_inertia_scale": f"sensitivity_scales[{i}]"}):
-            models.true_reflected_inertia(config.model, config.actuator_set, scale)
+            arms.true_reflected_inertia(config.model, config.actuator_set, scale)
     for i, name in enumerate(config.sensitivity_actuator_sets):
         with cli.config_keys({"actuator_set": f"sensitivity_actuator_sets[{i}]"}):
-            models.true_reflected_inertia(config.model, name)
+            arms.true_reflected_inertia(config.model, name)
     out = arguments.out
     plan = Plan(config, out, arguments.meshcat)
     layout = {
@@ -149,7 +149,7 @@ def summarize(config, logs, q_d, controller, beta=None):
     """The results.json fields of one run; adaptive runs count the samples below ``beta`` (default the config's).
     A run that diverged (a sweep's or a variant's: on a light arm a long period can be unstable) gets
     ``diverged`` with the simulator's message and no numbers."""
-    if isinstance(logs, runs.RunFailure):
+    if isinstance(logs, studies.RunFailure):
         return {"diverged": logs.message, "settling_time_1e-3": None, "settling_time_1e-6": None, "final_error_norm": None}
     if controller in ("acpp", "adaptive") and beta is None:
         beta = config.beta
@@ -164,21 +164,21 @@ def execute(prepared) -> None:
     cli.prepare_output_folder(out)
     start = time.perf_counter()
     print(f"{PROGRAM}: {len(plan.specs)} distinct runs of {config.duration:g} s on {config.workers} processes")
-    logs = runs.execute_all(list(plan.specs.values()), workers=config.workers, record_failures=True)
+    logs = studies.execute_all(list(plan.specs.values()), workers=config.workers, record_failures=True)
     nominal = [*layout["simulation_1"].values(), *layout["simulation_3"].values(), layout["idfl_long"]]
     for name in nominal:  # the paper's own set-up must run: its failure is the program's
-        if isinstance(logs[name], runs.RunFailure):
+        if isinstance(logs[name], studies.RunFailure):
             raise RuntimeError(f"run {name} failed: {logs[name].message}")
     q_d = np.array(config.q_d)
-    control = models.make_control_plant(config.model)
-    true = models.make_true_plant(config.model, actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale)
+    control = arms.make_control_plant(config.model)
+    true = arms.make_true_plant(config.model, actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale)
     results = {
         "model": {
             "cond_M_q0": float(acpp_paper.mass_matrix_conditions(control, config.q0)[0]),
             "cond_M_qd": float(acpp_paper.mass_matrix_conditions(control, config.q_d)[0]),
             "cond_M_plus_true_Mm_qd": float(acpp_paper.mass_matrix_conditions(true, config.q_d)[0]),
             "name": config.model,
-            "true_reflected_inertia": [float(a) for a in models.true_reflected_inertia(config.model, config.actuator_set, config.reflected_inertia_scale)],
+            "true_reflected_inertia": [float(a) for a in arms.true_reflected_inertia(config.model, config.actuator_set, config.reflected_inertia_scale)],
             "actuator_set": config.actuator_set,
             "reflected_inertia_scale": config.reflected_inertia_scale,
         },
@@ -231,7 +231,7 @@ def execute(prepared) -> None:
         results["sensitivity"][label] = {
             "actuator_set": actuator_set,
             "reflected_inertia_scale": scale,
-            "true_reflected_inertia": [float(a) for a in models.true_reflected_inertia(config.model, actuator_set, scale)],
+            "true_reflected_inertia": [float(a) for a in arms.true_reflected_inertia(config.model, actuator_set, scale)],
             **entry,
         }
     for label, entry in table.items():
@@ -242,13 +242,13 @@ def execute(prepared) -> None:
             comparison["ordering_by_settling_1e-3"] = ordering
 
     (out / "logs").mkdir(exist_ok=True)
-    for name, run_logs in ((n, r) for n, r in logs.items() if not isinstance(r, runs.RunFailure)):
+    for name, run_logs in ((n, r) for n, r in logs.items() if not isinstance(r, studies.RunFailure)):
         np.savez_compressed(out / "logs" / f"{name}.npz", **run_logs)
     s1 = layout["simulation_1"]
     acpp_paper.estimates_pair(logs[s1["adaptive"]], logs[s1["acpp"]], config.beta, out / "fig1_estimates.png")
     sweep_rows = {
         f"{setup} (beta = {results['simulation_2'][setup]['beta']:g})": {
-            T: None if isinstance(logs[run], runs.RunFailure) else logs[run] for T, run in by_period.items()
+            T: None if isinstance(logs[run], studies.RunFailure) else logs[run] for T, run in by_period.items()
         }
         for setup, by_period in layout["simulation_2"].items()
     }

@@ -19,10 +19,12 @@ from typing import ClassVar
 
 import numpy as np
 
-from acpp_drake import cli, models, runs, setups
+from acpp_drake import cli, arms, studies
+from acpp_drake.arms import setups
 from acpp_drake.reports import aosc_paper
 from acpp_drake.config import dump_config
-from acpp_drake.operational_space_parameters import OperationalSpaceRegressors, num_robust_parameters
+from acpp_drake.adaptation.operational_space import OperationalSpaceRegressors
+from acpp_drake.adaptation.robust_regressor import num_robust_parameters
 from acpp_drake.validation import positive_scalar, vector
 
 PROGRAM = "aosc_planar3.py"
@@ -40,7 +42,7 @@ CONFIG_KEYS = {
 @dataclass
 class AoscExperimentConfig:
     """The paper's section IV set-up (SI units); the arm-specific keys null: derived from ``model``
-    (:mod:`acpp_drake.setups`: the tip of the longest chain, ``n - 1`` task rows, the working posture, a
+    (:mod:`acpp_drake.arms.setups`: the tip of the longest chain, ``n - 1`` task rows, the working posture, a
     circle through the tip there, a null-space torque of 1e-3 x the effort limits; ``phi_d_hat(0)`` half the
     model's ``phi_d``, its box's bound a hundredth of that, the denominator's tolerance 1e-4 x the model's ``d``
     at ``q0``: the law's numbers scale with the arm, ``d`` like ``det(M)`` and ``det(J J^T)``)."""
@@ -117,7 +119,7 @@ def prepare(argv=None):
     specs = []
     for name in RUNS:
         replay = str(out / f"replay_{name}.html") if arguments.meshcat else None
-        spec = runs.OperationalSpaceRun(name=name, replay_html=replay, **kinds[name], **common)
+        spec = studies.OperationalSpaceRun(name=name, replay_html=replay, **kinds[name], **common)
         with cli.config_keys(CONFIG_KEYS):
             spec.make_controller()  # every gain and source parameter is checked before any process starts
             spec.make_sources()
@@ -126,8 +128,8 @@ def prepare(argv=None):
 
 
 def derive(config) -> None:
-    """Fills the null arm-specific keys of ``config`` from its model (:mod:`acpp_drake.setups`)."""
-    plant = models.make_control_plant(config.model)
+    """Fills the null arm-specific keys of ``config`` from its model (:mod:`acpp_drake.arms.setups`)."""
+    plant = arms.make_control_plant(config.model)
     n = plant.num_velocities()
     config.frame = setups.tip_body(plant) if config.frame is None else config.frame
     if config.q0 is None:
@@ -169,15 +171,15 @@ def execute(prepared) -> None:
     cli.prepare_output_folder(out)
     start = time.perf_counter()
     print(f"{PROGRAM}: {len(specs)} runs of {config.duration:g} s at T = {config.period:g} s on {config.workers} processes")
-    logs = runs.execute_all(specs, workers=config.workers, record_failures=True)
-    failed = {name: run.message for name, run in logs.items() if isinstance(run, runs.RunFailure)}
+    logs = studies.execute_all(specs, workers=config.workers, record_failures=True)
+    failed = {name: run.message for name, run in logs.items() if isinstance(run, studies.RunFailure)}
     if set(failed) & {"osc_exact", "osc_wrong"} or (config.model == "planar3" and failed):
         raise RuntimeError("; ".join(f"run {name} failed: {message}" for name, message in failed.items()))
     logs = {name: run for name, run in logs.items() if name not in failed}  # off the paper's arm a law may diverge
     m = len(config.task_rows)
     window_start = min(20.0, config.duration / 2)
     slices = specs[RUNS.index("aosc")].make_controller().estimate_slices
-    regressors = OperationalSpaceRegressors(models.make_true_plant(config.model), config.frame, tuple(config.task_rows))
+    regressors = OperationalSpaceRegressors(arms.make_true_plant(config.model), config.frame, tuple(config.task_rows))
     results = {
         "model": {
             "parameter_names": list(regressors.parameter_names),

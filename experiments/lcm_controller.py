@@ -1,12 +1,12 @@
 """A joint-space law of the library on Drake's iiwa LCM interface, as one real-time process: the ACPP
-paper's set-point task (the law and gains of --config) behind acpp_drake.lcm.build_lcm_controller, for a
+paper's set-point task (the law and gains of --config) behind acpp_drake.hardware.controller.build_lcm_controller, for a
 real arm's driver (drake-iiwa-driver in torque-only mode) or for experiments/lcm_station.py.
 
 It waits up to status_wait seconds for a first lcmt_iiwa_status on status_channel (exit 1 if none comes),
 then runs duration seconds in real time, publishing torque-only lcmt_iiwa_command on command_channel at the
 law's period: the law's torque clipped at the model file's effort limits, minus the driver's gravity
 compensation. Every status is checked before the law sees it, and the command after it
-(acpp_drake.safety): a status that does not decode, has another joint count, a non-finite value, a stamp
+(acpp_drake.hardware.safety): a status that does not decode, has another joint count, a non-finite value, a stamp
 going backwards or jumping ahead, a position outside the limits or a speed over them, or a non-finite torque,
 commands zero torque, latched, and the program exits 1 at the end of the run naming the fault (stderr,
 results.json "faults"). Its watchdog commands zero torque, latched, once no new status has arrived for
@@ -26,11 +26,11 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from acpp_drake import cli, lcm
+from acpp_drake import cli, hardware
 from acpp_drake.config import dump_config
 from acpp_drake.diagrams import log_outputs, read_logs, write_replay
-from acpp_drake.lcm_config import LcmLoopConfig, check_config, controller_options, lcm_url_option, make_law, make_lcm, publish_zero_torque, timing
-from acpp_drake.metrics import joint_space_summary
+from acpp_drake.hardware.config import LcmLoopConfig, check_config, controller_options, lcm_url_option, make_law, make_lcm, publish_zero_torque, timing
+from acpp_drake.analysis.metrics import joint_space_summary
 
 PROGRAM = "lcm_controller.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_loop.yaml"
@@ -47,13 +47,13 @@ def execute(prepared) -> None:
     out = cli.prepare_output_folder(arguments.out)
     bus = make_lcm(arguments.lcm_url)
     law = make_law(config, config.compiled)
-    controller = lcm.build_lcm_controller(law, bus, np.array(config.q_d), **controller_options(config))
+    controller = hardware.build_lcm_controller(law, bus, np.array(config.q_d), **controller_options(config))
     builder = DiagramBuilder()
     builder.AddSystem(controller)
-    loggers = log_outputs(builder, controller, controller.period, names=lcm.LOG_NAMES)
+    loggers = log_outputs(builder, controller, controller.period, names=hardware.LOG_NAMES)
     diagram = builder.Build()
     n = controller.effort_limits.size
-    tap = lcm.LcmTap(bus, n, config.status_channel, config.command_channel)
+    tap = hardware.LcmTap(bus, n, config.status_channel, config.command_channel)
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(1.0)
     context = simulator.get_mutable_context()
@@ -61,7 +61,7 @@ def execute(prepared) -> None:
           f"{bus.get_lcm_url()}; waiting up to {config.status_wait:g} s for a status on {config.status_channel}", flush=True)  # fmt: skip
     start = time.perf_counter()
     try:
-        with lcm.frozen_garbage():
+        with hardware.frozen_garbage():
             simulator.Initialize()
             print(f"{PROGRAM}: status received; commanding on {config.command_channel} for {config.duration:g} s", flush=True)
             simulator.AdvanceTo(config.duration)
@@ -86,7 +86,7 @@ def execute(prepared) -> None:
         "faults": [fault.as_dict() for fault in controller.faults(context)],
         "rate_limited_samples": controller.rate_limited_samples(context),
         "max_abs_torque": measured["max_abs_torque"],
-        "timing": timing(simulator.get_actual_realtime_rate(), wall, *lcm.command_timing(commands), controller.period),
+        "timing": timing(simulator.get_actual_realtime_rate(), wall, *hardware.command_timing(commands), controller.period),
     }
     (out / "logs").mkdir(exist_ok=True)
     np.savez_compressed(out / "logs" / "controller.npz", **logs)

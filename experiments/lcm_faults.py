@@ -1,7 +1,7 @@
 """The hardware path under faults: the ACPP set-point task over memq:// at T = 5 ms with a lossy status link
-(acpp_drake.lossy_link) against the controller's checks and watchdog (acpp_drake.safety).
+(acpp_drake.hardware.lossy_link) against the controller's checks and watchdog (acpp_drake.hardware.safety).
 
-Runs, each a seeded acpp_drake.lcm.LcmLoopRun on worker processes: the fault-free loop; each drop rate x seed
+Runs, each a seeded acpp_drake.hardware.loop.LcmLoopRun on worker processes: the fault-free loop; each drop rate x seed
 and each max_delay x seed (statuses held back 0 ... max_delay periods, in order), with settling time and final
 error against the fault-free loop, watchdog trips and faults; one run per corruption kind at corrupt_at, from rest at q_d
 (the arm settled), with the latch time and how still the damped stop holds the arm after; the same corruption
@@ -23,11 +23,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from acpp_drake import cli, lcm, models, runs  # noqa: E402
+from acpp_drake import cli, hardware, arms, studies  # noqa: E402
 from acpp_drake.config import dump_config  # noqa: E402
 from acpp_drake.diagrams import write_replay  # noqa: E402
-from acpp_drake.lcm_config import LcmLoopConfig, check_config, controller_options, law_spec  # noqa: E402
-from acpp_drake.lossy_link import CORRUPTIONS, LinkFaults, first_status_at_or_after  # noqa: E402
+from acpp_drake.hardware.config import LcmLoopConfig, check_config, controller_options, law_spec  # noqa: E402
+from acpp_drake.hardware.lossy_link import CORRUPTIONS, LinkFaults, first_status_at_or_after  # noqa: E402
 
 PROGRAM = "lcm_faults.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_faults.yaml"
@@ -67,23 +67,23 @@ def prepare(argv=None):
     return config, arguments
 
 
-def specs(config: LcmFaultsConfig) -> dict[str, lcm.LcmLoopRun]:
+def specs(config: LcmFaultsConfig) -> dict[str, hardware.LcmLoopRun]:
     options = tuple(controller_options(config).items())
     law = law_spec(config)
     event_law = replace(law, q0=tuple(config.q_d), duration=config.event_duration)
-    run = {"fault_free": lcm.LcmLoopRun("fault_free", law, None, options)}
+    run = {"fault_free": hardware.LcmLoopRun("fault_free", law, None, options)}
     for rate in (rate for rate in config.drop_rates if rate != 0.0):
         for seed in config.seeds:
-            run[f"drop_{rate:g}_seed_{seed}"] = lcm.LcmLoopRun(f"drop_{rate:g}_seed_{seed}", law, LinkFaults(seed=seed, drop=rate), options)
+            run[f"drop_{rate:g}_seed_{seed}"] = hardware.LcmLoopRun(f"drop_{rate:g}_seed_{seed}", law, LinkFaults(seed=seed, drop=rate), options)
     for delay in config.max_delays:
         for seed in config.seeds:
-            run[f"delay_{delay}_seed_{seed}"] = lcm.LcmLoopRun(f"delay_{delay}_seed_{seed}", law, LinkFaults(seed=seed, max_delay=delay), options)
+            run[f"delay_{delay}_seed_{seed}"] = hardware.LcmLoopRun(f"delay_{delay}_seed_{seed}", law, LinkFaults(seed=seed, max_delay=delay), options)
     for kind in CORRUPTIONS:
-        run[f"corrupt_{kind}"] = lcm.LcmLoopRun(f"corrupt_{kind}", event_law, LinkFaults(corruption=kind, corrupt_at=config.corrupt_at), options)
+        run[f"corrupt_{kind}"] = hardware.LcmLoopRun(f"corrupt_{kind}", event_law, LinkFaults(corruption=kind, corrupt_at=config.corrupt_at), options)
     moving = LinkFaults(corruption="nan_position", corrupt_at=config.corrupt_at)
-    run["corrupt_while_moving"] = lcm.LcmLoopRun("corrupt_while_moving", replace(law, duration=config.event_duration), moving, options)
+    run["corrupt_while_moving"] = hardware.LcmLoopRun("corrupt_while_moving", replace(law, duration=config.event_duration), moving, options)
     outage = LinkFaults(outage_start=config.outage_start, outage_duration=config.outage_duration)
-    run["outage"] = lcm.LcmLoopRun("outage", event_law, outage, options)
+    run["outage"] = hardware.LcmLoopRun("outage", event_law, outage, options)
     return run
 
 
@@ -96,10 +96,10 @@ def execute(prepared) -> None:
     config, arguments = prepared
     out = cli.prepare_output_folder(arguments.out)
     start = time.perf_counter()
-    q_d, status_period = np.array(config.q_d), lcm.STATUS_PERIOD
+    q_d, status_period = np.array(config.q_d), hardware.STATUS_PERIOD
     every = specs(config)
     print(f"{PROGRAM}: {len(every)} runs of the LCM loop on {config.workers} processes")
-    logs = runs.execute_all(list(every.values()), workers=config.workers, reduce=kept)
+    logs = studies.execute_all(list(every.values()), workers=config.workers, reduce=kept)
     entries = {name: every[name].summary(run_logs) for name, run_logs in logs.items()}
     base = entries["fault_free"]["settling_time_1e-3"]
     drop_rates = [float(rate) for rate in config.drop_rates]
@@ -109,7 +109,7 @@ def execute(prepared) -> None:
 
     drops = {f"{rate:g}": ({"fault_free": entries["fault_free"]} if rate == 0.0 else seeds_of(f"drop_{rate:g}")) for rate in drop_rates}
     delays = {str(delay): seeds_of(f"delay_{delay}") for delay in config.max_delays}
-    bad_status_time = first_status_at_or_after(config.corrupt_at, status_period, lcm.PHASE) * status_period + lcm.PHASE
+    bad_status_time = first_status_at_or_after(config.corrupt_at, status_period, hardware.PHASE) * status_period + hardware.PHASE
     faults = {}
     for kind, expected in CORRUPTIONS.items():
         entry = entries[f"corrupt_{kind}"]
@@ -234,8 +234,8 @@ def report(config: LcmFaultsConfig, results: dict, arguments) -> str:
     lines = [
         "# The hardware path under faults (generated by experiments/lcm_faults.py)",
         "",
-        f"`python experiments/lcm_faults.py{' --smoke' if arguments.smoke else ''}`: {config.controller} on the {models.arm_name(config.model)}'s set-point task over "
-        f"memq:// at T = {config.period * 1e3:g} ms, statuses every {lcm.STATUS_PERIOD * 1e3:g} ms through a seeded lossy link; "
+        f"`python experiments/lcm_faults.py{' --smoke' if arguments.smoke else ''}`: {config.controller} on the {arms.arm_name(config.model)}'s set-point task over "
+        f"memq:// at T = {config.period * 1e3:g} ms, statuses every {hardware.STATUS_PERIOD * 1e3:g} ms through a seeded lossy link; "
         f"watchdog {config.watchdog_timeout * 1e3:g} ms. {len(results['runs'])} runs in {results['wall_time_s']:.0f} s of wall time on "
         f"{config.workers} processes.",
         "",
@@ -272,7 +272,7 @@ def report(config: LcmFaultsConfig, results: dict, arguments) -> str:
         f"before, is the damped stop from the latch at {_t(moving['faults'][0]['time'] if moving['faults'] else None)} (up to "
         f"{moving['max_abs_command_after']:.3g} N m, `-D v` with `D = e / v_max` per joint, on the driver's gravity compensation): from "
         f"{moving['speed_at_latch']:.3g} rad/s at the latch the arm stops in {_t(moving['stop_time'])} (every speed below "
-        f"{lcm.STOP_SPEED:g} rad/s) after {moving['stop_distance']:.3g} rad (bound from the speed at the latch, each joint's "
+        f"{hardware.STOP_SPEED:g} rad/s) after {moving['stop_distance']:.3g} rad (bound from the speed at the latch, each joint's "
         f"`|v| H / D` alone: {moving['stop_distance_bound']:.3g} rad), and is held there: {moving['max_motion_after']:.3g} rad of motion "
         f"in the {config.event_duration - config.corrupt_at:g} s after the fault.",
         "",

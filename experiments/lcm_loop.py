@@ -1,11 +1,11 @@
 """The ACPP paper's set-point task on the LBR4+ over Drake's iiwa LCM interface: the simulated station and the
 LCM controller in one process over an in-memory LCM (memq://), against the direct diagram.
 
-The law (ACPP by default) runs behind acpp_drake.lcm.build_lcm_controller; the station
-(acpp_drake.lcm.build_lcm_station) is the library's true plant behind Drake's SimIiwaDriver, publishing
+The law (ACPP by default) runs behind acpp_drake.hardware.controller.build_lcm_controller; the station
+(acpp_drake.hardware.station.build_lcm_station) is the library's true plant behind Drake's SimIiwaDriver, publishing
 status every 5 ms. The same law is also run, from the same spec, in the direct diagram
 (acpp_drake.diagrams.build_joint_space_loop) and in the direct diagram with a one-sample measurement delay
-(PlantEffects(delay=True)), the LCM loop's timing; and compiled (acpp_drake.compiled). With --realtime the
+(PlantEffects(delay=True)), the LCM loop's timing; and compiled (acpp_drake.controllers.compiled). With --realtime the
 loop is also paced at real time (Simulator.set_target_realtime_rate(1)) for each law (Python, compiled) at
 each of realtime_periods (200 Hz and 1 kHz): achieved rate, and the wall-clock lateness of every command.
 Writes to --out: results.json, REPORT.md, fig*.png, config.yaml, logs/*.npz and, with --meshcat,
@@ -21,22 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
-from acpp_drake import cli, lcm, runs
-from acpp_drake.compiled import COMPILABLE
+from acpp_drake import cli, hardware, studies
+from acpp_drake.controllers.compiled import COMPILABLE
 from acpp_drake.config import dump_config
 from acpp_drake.diagrams import write_replay
-from acpp_drake.lcm_config import (
-    LcmLoopConfig,
-    check_config,
-    law_spec,
-    make_law,
-    quietest,
-    run_controller_alone,
-    run_lcm_loop,
-    run_timing,
-)
-from acpp_drake.metrics import joint_space_summary
-from acpp_drake.plant_effects import PlantEffects
+from acpp_drake.hardware.config import LcmLoopConfig, check_config, law_spec, make_law, quietest, run_controller_alone, run_lcm_loop, run_timing
+from acpp_drake.analysis.metrics import joint_space_summary
+from acpp_drake.arms.effects import PlantEffects
 from acpp_drake.reports import lcm_loop as lcm_report
 from acpp_drake.validation import positive_scalar
 
@@ -63,7 +54,7 @@ def prepare(argv=None):
         raise ValueError("realtime_periods: needs at least one period for --realtime")
     for i, period in enumerate(config.realtime_periods):
         with cli.config_keys({"period": f"realtime_periods[{i}]", "watchdog_timeout": "watchdog_timeout"}):
-            lcm.StatusWatchdog(len(config.q0), positive_scalar(period, "period"), config.watchdog_timeout)
+            hardware.StatusWatchdog(len(config.q0), positive_scalar(period, "period"), config.watchdog_timeout)
             make_law(config, False, period)
     return config, arguments
 
@@ -84,7 +75,7 @@ def difference(a: dict, b: dict) -> dict:
     return settle
 
 
-def lcm_entry(run: lcm.LcmRun, q_d, beta) -> dict:
+def lcm_entry(run: hardware.LcmRun, q_d, beta) -> dict:
     return {
         **summary(run.logs, q_d, beta),
         "messages_published": run.messages_published,
@@ -107,7 +98,7 @@ def execute(prepared) -> None:
     q_d = np.array(config.q_d)
     print(f"{PROGRAM}: direct diagram, without and with a one-sample delay, on {config.workers} processes")
     direct_specs = [law_spec(config, name="direct"), law_spec(config, effects=PlantEffects(delay=True), name="direct_delayed")]
-    direct = runs.execute_all(direct_specs, workers=config.workers)
+    direct = studies.execute_all(direct_specs, workers=config.workers)
     print(f"{PROGRAM}: LCM loop over memq://, {config.controller} at T = {config.period * 1e3:g} ms, {config.duration:g} s")
     python_run = run_lcm_loop(config, False, config.period, config.duration, realtime=False)
     compiled_run = run_lcm_loop(config, True, config.period, config.duration, realtime=False) if isinstance(make_law(config, False), COMPILABLE) else None
@@ -123,7 +114,7 @@ def execute(prepared) -> None:
         "messages_published": main["messages_published"],
         "watchdog_trips": main["watchdog_trips"],
         "task": {"controller": config.controller, "period": config.period, "duration": config.duration,
-                 "status_period": lcm.STATUS_PERIOD, "phase": lcm.PHASE, "q0": list(config.q0), "q_d": list(config.q_d)},
+                 "status_period": hardware.STATUS_PERIOD, "phase": hardware.PHASE, "q0": list(config.q0), "q_d": list(config.q_d)},
         "lcm": main,
         "direct": summary(direct["direct"], q_d, config.beta),
         "direct_delayed": summary(direct["direct_delayed"], q_d, config.beta),

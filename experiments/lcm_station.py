@@ -1,9 +1,9 @@
 """The simulated station as one real-time process: the LBR4+ true plant (links + reflected rotor inertia)
-behind Drake's SimIiwaDriver in torque-only mode (acpp_drake.lcm.build_lcm_station), publishing
+behind Drake's SimIiwaDriver in torque-only mode (acpp_drake.hardware.station.build_lcm_station), publishing
 lcmt_iiwa_status every 5 ms and applying the lcmt_iiwa_command torques it receives: the stand-in for
 drake-iiwa-driver and the arm, for experiments/lcm_controller.py.
 
-With link_faults in the config, its statuses go through a seeded lossy link (acpp_drake.lossy_link: dropped,
+With link_faults in the config, its statuses go through a seeded lossy link (acpp_drake.hardware.lossy_link: dropped,
 duplicated, reordered, delayed, corrupted, an outage). Start it first: it runs in real time for duration +
 station_lead seconds from q0 (the controller waits up to status_wait seconds for a first status, and its
 watchdog trips once the station has stopped). Until a command arrives the driver applies its gravity
@@ -21,11 +21,11 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from acpp_drake import cli, lcm, models
+from acpp_drake import cli, hardware, arms
 from acpp_drake.config import dump_config
 from acpp_drake.diagrams import log_outputs, read_logs, write_replay
-from acpp_drake.lcm_config import LcmLoopConfig, check_config, lcm_url_option, make_lcm, station_options
-from acpp_drake.plant_effects import saturated_samples
+from acpp_drake.hardware.config import LcmLoopConfig, check_config, lcm_url_option, make_lcm, station_options
+from acpp_drake.arms.effects import saturated_samples
 
 PROGRAM = "lcm_station.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_loop.yaml"
@@ -34,7 +34,7 @@ DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_loop.yaml"
 def prepare(argv=None):
     arguments, config = cli.load_experiment(LcmLoopConfig, DEFAULT_CONFIG, "out/lcm_station", __doc__.splitlines()[0], argv, lcm_url_option)
     check_config(config)
-    models.true_reflected_inertia(config.model, config.actuator_set, config.reflected_inertia_scale)
+    arms.true_reflected_inertia(config.model, config.actuator_set, config.reflected_inertia_scale)
     return config, arguments
 
 
@@ -42,14 +42,14 @@ def execute(prepared) -> None:
     config, arguments = prepared
     out = cli.prepare_output_folder(arguments.out)
     bus = make_lcm(arguments.lcm_url)
-    station = lcm.build_lcm_station(
+    station = hardware.build_lcm_station(
         config.model, bus, status_channel=config.status_channel, command_channel=config.command_channel, **station_options(config)
     )  # fmt: skip
     builder = DiagramBuilder()
     builder.AddSystem(station)
-    loggers = log_outputs(builder, station, station.status_period, names=lcm.LOG_NAMES)
+    loggers = log_outputs(builder, station, station.status_period, names=hardware.LOG_NAMES)
     diagram = builder.Build()
-    tap = lcm.LcmTap(bus, station.plant.num_velocities(), config.status_channel, config.command_channel)
+    tap = hardware.LcmTap(bus, station.plant.num_velocities(), config.status_channel, config.command_channel)
     simulator = Simulator(diagram)
     simulator.get_mutable_integrator().set_target_accuracy(config.accuracy)
     simulator.set_target_realtime_rate(1.0)
@@ -59,7 +59,7 @@ def execute(prepared) -> None:
     print(f"{PROGRAM}: station on {bus.get_lcm_url()}: status on {config.status_channel} every {station.status_period * 1e3:g} ms, "
           f"commands on {config.command_channel}, for {horizon:g} s in real time", flush=True)  # fmt: skip
     station.publish_status(context)
-    with lcm.frozen_garbage():
+    with hardware.frozen_garbage():
         start = time.perf_counter()
         simulator.Initialize()
         simulator.AdvanceTo(horizon)

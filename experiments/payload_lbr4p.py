@@ -13,8 +13,8 @@ fig3_pseudo_inertia_eigenvalues.png, fig4_min_eig_M_hat.png, config.yaml, logs/*
 replay_<run>.html for the natural link-7 run and PD.
 
 On an arm of your own (``model``), "link 7" stands for the payload's body, the arm's last body with a mass
-(:func:`acpp_drake.models.payload_body`; the run and result names keep ``link7``), and ``center``
-defaults to the working posture of :mod:`acpp_drake.setups`.
+(:func:`acpp_drake.arms.plants.payload_body`; the run and result names keep ``link7``), and ``center``
+defaults to the working posture of :mod:`acpp_drake.arms.setups`.
 
     python experiments/payload_lbr4p.py [--config FILE] [--out DIR] [--smoke] [--meshcat]
 """
@@ -27,7 +27,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from acpp_drake import cli, inertial, models, runs, setups
+from acpp_drake import cli, adaptation, arms, studies
+from acpp_drake.arms import setups
 from acpp_drake.config import dump_config
 from acpp_drake.reports import payload as payload_report
 from acpp_drake.trajectories import SinusoidalJointTrajectory
@@ -61,7 +62,7 @@ class PayloadExperimentConfig:
     """SI units; the joint trajectory is ``center + sum_k A_j sin(w_jk t + p_jk)`` with ``w_jk =
     base_frequencies_k (1 + joint_frequency_step j)`` (j = 0..6) and ``A_j = reach_j / K``,
     ``reach_j = min(reach_fraction x distance of center_j to its nearer joint limit, max_reach)``; ``center``
-    null: the model's working posture (:mod:`acpp_drake.setups`)."""
+    null: the model's working posture (:mod:`acpp_drake.arms.setups`)."""
 
     MODEL_KEYS: ClassVar[tuple[str, ...]] = ("center",)  # another model: derived unless given
     model: str = "lbr4p"
@@ -86,7 +87,7 @@ class PayloadExperimentConfig:
     high_gain_factor: float = 10.0
     max_step: float = 0.02
     wide_max_step: float = 0.2
-    backend: str = "auto"  # the full-parameter laws' regressor: auto | drake | numba (acpp_drake.inertial)
+    backend: str = "auto"  # the full-parameter laws' regressor: auto | drake | numba (acpp_drake.adaptation)
     accuracy: float = 1e-8
     workers: int = 2
     smoke_duration: float = 5.0
@@ -95,7 +96,7 @@ class PayloadExperimentConfig:
 
 def trajectory(config: PayloadExperimentConfig) -> dict:
     """The sinusoids' amplitudes, frequencies, phases, the start ``[q0; v0]`` on the trajectory, and its reach."""
-    plant = models.make_control_plant(config.model)
+    plant = arms.make_control_plant(config.model)
     n = plant.num_positions()
     if config.center is None:
         config.center = [float(x) for x in setups.working_posture(plant)]
@@ -138,8 +139,8 @@ def prepare(argv=None):
     if config.saved_log_stride < 1:
         raise ValueError(f"saved_log_stride: must be >= 1, got {config.saved_log_stride}")
     positive_scalar(config.high_gain_factor, "high_gain_factor")
-    body = models.payload_body(models.make_control_plant(config.model))
-    payload = models.Payload(config.payload_mass, tuple(config.payload_center_of_mass), body=body, radius=config.payload_radius)
+    body = arms.payload_body(arms.make_control_plant(config.model))
+    payload = arms.Payload(config.payload_mass, tuple(config.payload_center_of_mass), body=body, radius=config.payload_radius)
     with cli.config_keys({"payload.mass": "payload_mass", "payload.center_of_mass": "payload_center_of_mass", "payload.radius": "payload_radius"}):
         payload.spatial_inertia()
     common = dict(
@@ -161,7 +162,7 @@ def prepare(argv=None):
             keys["parameter_gain"] = gain_key
             keys["max_step"] = "wide_max_step" if wide else "max_step"
         replay = str(arguments.out / f"replay_{name}.html") if arguments.meshcat and name in REPLAYS else None
-        spec = runs.JointSpaceRun(name=name, controller=controller, replay_html=replay, **common, **extra)
+        spec = studies.JointSpaceRun(name=name, controller=controller, replay_html=replay, **common, **extra)
         with cli.config_keys(keys):
             spec.make_controller()  # every gain is checked before any process starts
         specs.append(spec)
@@ -169,8 +170,8 @@ def prepare(argv=None):
 
 
 def mass_identifiability(W, columns, parameter: int) -> dict:
-    """:func:`acpp_drake.inertial.identifiability` of link 7's mass (its residual under this report's name)."""
-    entry = inertial.identifiability(W, columns, parameter)
+    """:func:`acpp_drake.adaptation.regressor.identifiability` of link 7's mass (its residual under this report's name)."""
+    entry = adaptation.identifiability(W, columns, parameter)
     return {"columns": entry["columns"], "rank": entry["rank"], "payload_mass_unidentifiable_residual": entry["residual"]}
 
 
@@ -193,7 +194,7 @@ def run_metrics(config, spec, logs, regressor, nominal, body: str) -> dict:
         columns = np.array([10 * names.index(b) + k for b in controller.adapted_bodies for k in range(10)])
         estimates = logs["inertial_parameter_estimate"]
         pi[:, columns] = estimates
-        smallest = np.linalg.eigvalsh(inertial.pseudo_inertias(estimates.reshape(-1, 10)))[:, 0].reshape(samples, -1)
+        smallest = np.linalg.eigvalsh(adaptation.pseudo_inertias(estimates.reshape(-1, 10)))[:, 0].reshape(samples, -1)
         logs["smallest_pseudo_inertia_eigenvalue"] = smallest
         entry["samples_physically_inconsistent"] = int(np.count_nonzero(smallest.min(axis=1) <= 0.0))
         entry["limited_steps"] = int(logs["limited_steps"][-1])
@@ -227,12 +228,12 @@ def execute(prepared) -> None:
     cli.prepare_output_folder(out)
     start = time.perf_counter()
     print(f"{PROGRAM}: {len(specs)} runs of {config.duration:g} s at T = {config.period:g} s on {config.workers} processes")
-    logs = runs.execute_all(specs, workers=config.workers, record_failures=True)
-    regressor = inertial.InertialRegressor(models.make_control_plant(config.model))
+    logs = studies.execute_all(specs, workers=config.workers, record_failures=True)
+    regressor = adaptation.InertialRegressor(arms.make_control_plant(config.model))
     nominal = regressor.parameters()
-    payload_parameters = inertial.parameters_from_spatial_inertia(payload.spatial_inertia())
+    payload_parameters = adaptation.parameters_from_spatial_inertia(payload.spatial_inertia())
     source = SinusoidalJointTrajectory(np.array(config.center), motion["amplitudes"], motion["frequencies"], motion["phases"])
-    W = inertial.stacked_regressor(regressor, [desired_at(source, t) for t in np.arange(0.0, config.duration, 0.25)])  # every 0.25 s
+    W = adaptation.stacked_regressor(regressor, [desired_at(source, t) for t in np.arange(0.0, config.duration, 0.25)])  # every 0.25 s
     b, columns = 10 * regressor.body_names().index(payload.body), regressor.num_parameters
     link7 = np.concatenate([np.arange(b, b + 10), np.arange(columns, W.shape[1])])
     results = {
@@ -258,11 +259,11 @@ def execute(prepared) -> None:
     }
     by_name = {spec.name: spec for spec in specs}
     for name in RUNS:
-        if isinstance(logs[name], runs.RunFailure):
+        if isinstance(logs[name], studies.RunFailure):
             results["runs"][name] = dict.fromkeys(METRICS) | {"failed": logs[name].message}
         else:
             results["runs"][name] = run_metrics(config, by_name[name], logs[name], regressor, nominal, payload.body) | {"failed": None}
-    logs = {name: run_logs for name, run_logs in logs.items() if not isinstance(run_logs, runs.RunFailure)}
+    logs = {name: run_logs for name, run_logs in logs.items() if not isinstance(run_logs, studies.RunFailure)}
     saved = {name: {key: value[:: config.saved_log_stride] for key, value in run_logs.items()} for name, run_logs in logs.items()}
     (out / "logs").mkdir(exist_ok=True)
     for name, run_logs in saved.items():

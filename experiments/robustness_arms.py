@@ -28,7 +28,7 @@ import yaml  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import robustness_lbr4p  # noqa: E402
 
-from acpp_drake import cli, models  # noqa: E402
+from acpp_drake import cli, arms  # noqa: E402
 from acpp_drake.config import dump_config  # noqa: E402
 from acpp_drake.reports import save_figure  # noqa: E402
 
@@ -83,16 +83,16 @@ class RobustnessArmsConfig:
 
 
 def write_spec(arm: str, folder: Path) -> Path:
-    """The arm's spec (:func:`acpp_drake.models.read_arm_spec`) written to ``folder``/``arm``.yaml."""
-    share = models.example_robot_data_folder()
+    """The arm's spec (:func:`acpp_drake.arms.specs.read_arm_spec`) written to ``folder``/``arm``.yaml."""
+    share = arms.example_robot_data_folder()
     file, base, joints, lock = DESCRIPTIONS[arm]
     spec = {"file": str(share / "robots" / file), "packages": {"example-robot-data": str(share)}, "lock": lock}
     if base is not None:
         spec["base"] = base
     if joints is not None:
         spec["arm_joints"] = joints
-    plant = models.make_control_plant(models.load_arm(spec["file"], base=base, arm_joints=joints, lock=lock, packages=spec["packages"]))
-    spec["reflected_inertia"] = dict(zip(models.joint_names(plant), REFLECTED_INERTIA[arm]))
+    plant = arms.make_control_plant(arms.load_arm(spec["file"], base=base, arm_joints=joints, lock=lock, packages=spec["packages"]))
+    spec["reflected_inertia"] = dict(zip(arms.joint_names(plant), REFLECTED_INERTIA[arm]))
     path = folder / f"{arm}.yaml"
     path.write_text(yaml.safe_dump(spec, sort_keys=False), encoding="utf-8")
     return path
@@ -108,7 +108,7 @@ def prepare(argv=None):
     if config.draws < 1:
         raise ValueError(f"draws: must be >= 1, got {config.draws}")
     if any(arm in DESCRIPTIONS for arm in config.arms):
-        models.example_robot_data_folder()  # installed (the test extra), or a clear error now
+        arms.example_robot_data_folder()  # installed (the test extra), or a clear error now
     return config, arguments
 
 
@@ -136,7 +136,7 @@ def execute(prepared) -> None:
         robustness_lbr4p.execute(robustness_lbr4p.prepare(argv))
         design = json.loads((out / arm / "results.json").read_text(encoding="utf-8"))["designs"]["model_errors"]
         results["arms"][arm] = {
-            "name": models.arm_name(model),
+            "name": arms.arm_name(model),
             "recommended": design["recommended"],
             "recommended_reason": design["recommended_reason"],
             "recommended_ci95": design["recommended_ci95"],

@@ -5,11 +5,11 @@
   period, the paired settling-time differences ACPP - PD and ACPP - IDFL.
 - ``model_errors`` (a real arm's): link masses and inertias scaled (one factor each per draw), a payload on
   the last body with a mass, measurement noise, effort limits, the reflected inertia as above; every law at
-  the paper's gains or the rule's (``gains``: :func:`acpp_drake.gains.rule_gains`, one gain per joint), the
-  full-parameter laws bounded (``upper_parameters`` from :func:`acpp_drake.gains.largest_plausible_parameters`
+  the paper's gains or the rule's (``gains``: :func:`acpp_drake.analysis.gain_rule.rule_gains`, one gain per joint), the
+  full-parameter laws bounded (``upper_parameters`` from :func:`acpp_drake.analysis.model_error.largest_plausible_parameters`
   x ``parameter_margin``, ``rotor_bounds``).
 
-What is not given is derived from the arm: the set-point (:func:`acpp_drake.setups.set_point`), the payload
+What is not given is derived from the arm: the set-point (:func:`acpp_drake.arms.setups.set_point`), the payload
 range (``payload_mass_range: null``: the largest payload whose gravity torque stays below
 ``payload_torque_fraction`` of every joint's effort limit at any posture, and that the limits can hold on the
 way from ``q0`` to ``q_d`` with the link error), the run length per period (``durations: null``: ``max(15 s, 12 000 T,
@@ -19,7 +19,7 @@ per joint ``[beta, 1.25 x the largest reflected inertia a draw allows]``).
 
 Each draw (seeded, :mod:`acpp_drake.studies`) takes one period from ``periods`` (every period equally often)
 and runs for that period's duration; a run succeeds when it settles to 1e-3 rad inside it without diverging
-or failing. The recommendation is computed from the results (:func:`acpp_drake.studies.recommend`): the law
+or failing. The recommendation is computed from the results (:func:`acpp_drake.studies.robustness.recommend`): the law
 with the highest lower end of its success rate's 95 % interval, no failed run and a success rate of at least
 ``min_success_rate``, overall and per period; None when no law qualifies, with the reasons.
 Runs go to local processes or a Dask scheduler (``--dask ADDRESS``, ``--dask local:N``); each finished run is
@@ -40,9 +40,9 @@ from typing import ClassVar
 
 import numpy as np
 
-from acpp_drake import cli, gains, models, runs, studies
+from acpp_drake import cli, analysis, arms, studies
 from acpp_drake.config import AcppSetPointGains, dump_config, fill_set_point
-from acpp_drake.plant_effects import PlantEffects
+from acpp_drake.arms.effects import PlantEffects
 from acpp_drake.validation import positive_scalar, vector
 
 PROGRAM = "robustness_lbr4p.py"
@@ -80,10 +80,10 @@ class RobustnessExperimentConfig(AcppSetPointGains):
     beta_max: float = 20.0
     accepted_error: float = 0.05
     sampling_margin: float = 0.25
-    coupled_margin: float = 1.0          # the gain rule's bound on the coupled arm's T lambda_max(K_v H^-1) (acpp_drake.gains)
+    coupled_margin: float = 1.0          # the gain rule's bound on the coupled arm's T lambda_max(K_v H^-1) (acpp_drake.analysis)
     parameter_gain: float = 10.0
-    parameter_rate: float | None = 0.35   # rule gains: the natural law's gamma = parameter_rate K_v (acpp_drake.gains)
-    natural_rate: float | None = 1.5      # rule gains: per body, gamma_b = natural_rate / rho_b (acpp_drake.gains.natural_body_gains); null: one gamma
+    parameter_rate: float | None = 0.35   # rule gains: the natural law's gamma = parameter_rate K_v (acpp_drake.analysis)
+    natural_rate: float | None = 1.5      # rule gains: per body, gamma_b = natural_rate / rho_b (acpp_drake.analysis.model_error.natural_body_gains); null: one gamma
     gradient_rate: float | None = None    # rule gains, metric upper: the gradient law's gamma_b likewise at the bound; null: gradient_parameter_gain
     gradient_parameter_gain: float = 0.1
     gradient_metric: str = "upper"
@@ -93,10 +93,10 @@ class RobustnessExperimentConfig(AcppSetPointGains):
     lower_fraction: float = 1.0e-5
     rotor_bounds: str | list[float] | None = "arm"  # arm: per joint [beta, 1.25 x largest truth]; [low, high]; null: none
     rotor_bound_margin: float = 1.25
-    check_stability: bool = True         # the rule checks its gains on the sampled loop (acpp_drake.gains)
-    min_success_rate: float = 0.8        # a recommended law's success rate (acpp_drake.studies.recommend)
+    check_stability: bool = True         # the rule checks its gains on the sampled loop (acpp_drake.analysis)
+    min_success_rate: float = 0.8        # a recommended law's success rate (acpp_drake.studies.robustness.recommend)
     compiled: bool = True
-    backend: str = "auto"                 # the full-parameter laws' regressor: auto | drake | numba (acpp_drake.inertial)
+    backend: str = "auto"                 # the full-parameter laws' regressor: auto | drake | numba (acpp_drake.adaptation)
     accuracy: float = 1.0e-6
     workers: int = 2
     smoke_duration: float = 3.0
@@ -109,7 +109,7 @@ def extra_arguments(parser) -> None:
 
 
 def draw_plants(config, design: str) -> list[dict]:
-    """The seeded draws of ``design`` (:func:`acpp_drake.studies.draw_true_plants`; the same seed gives both
+    """The seeded draws of ``design`` (:func:`acpp_drake.studies.robustness.draw_true_plants`; the same seed gives both
     designs the same inertia scales and periods); the actuator-inertia design keeps the links exact."""
     count = config.model_errors_draws if design == "model_errors" and config.model_errors_draws is not None else config.draws
     return studies.draw_true_plants(
@@ -118,10 +118,10 @@ def draw_plants(config, design: str) -> list[dict]:
     )  # fmt: skip
 
 
-def rules_of(config) -> dict[float, gains.Gains]:
-    """The gain rule's gains per period for the study's model error (:func:`acpp_drake.gains.rule_gains`), each
+def rules_of(config) -> dict[float, analysis.Gains]:
+    """The gain rule's gains per period for the study's model error (:func:`acpp_drake.analysis.gain_rule.rule_gains`), each
     joint's inertia bounds from the arm over the postures from ``q0`` to ``q_d``."""
-    return {period: gains.rule_gains(
+    return {period: analysis.rule_gains(
         config.model, config.q_d, period, reflected_inertia_scale=tuple(config.inertia_scale_range), accepted_error=config.accepted_error,
         alpha=config.alpha, mass_spread=config.link_scale_spread, payload_mass=config.payload_mass_range[1],
         payload_center_of_mass=config.payload_center_of_mass, margin=config.sampling_margin, coupled_margin=config.coupled_margin, q0=config.q0, parameter_gain=config.parameter_gain,
@@ -135,13 +135,13 @@ def derived_payload_range(config) -> list[float]:
     ``d_j`` joint ``j``'s longest lever arm to the payload (the chain from its origin through every later
     joint's origin to the payload's centre of mass, stretched out), and that the limits can hold at the
     postures from ``q0`` to ``q_d`` with the links ``1 + link_scale_spread`` heavier
-    (:func:`acpp_drake.gains.rule_gains`' check). [0, 0] on an arm that gravity does not load (a horizontal arm)."""
-    limits = models.effort_limits(config.model)
-    unloaded = models.make_control_plant(config.model)
-    loaded = models.make_true_plant(config.model, payload=models.Payload(1.0, tuple(config.payload_center_of_mass)), reflected_inertia_scale=0.0)
-    postures = gains.task_postures(config.q_d, config.q0)
-    links = np.array([gains._gravity(unloaded, q) for q in postures])
-    per_kg = np.abs(np.array([gains._gravity(loaded, q) for q in postures]) - links)
+    (:func:`acpp_drake.analysis.gain_rule.rule_gains`' check). [0, 0] on an arm that gravity does not load (a horizontal arm)."""
+    limits = arms.rated_effort_limits(config.model)
+    unloaded = arms.make_control_plant(config.model)
+    loaded = arms.make_true_plant(config.model, payload=arms.Payload(1.0, tuple(config.payload_center_of_mass)), reflected_inertia_scale=0.0)
+    postures = analysis.task_postures(config.q_d, config.q0)
+    links = np.array([analysis.gravity_torque(unloaded, q) for q in postures])
+    per_kg = np.abs(np.array([analysis.gravity_torque(loaded, q) for q in postures]) - links)
     if not np.any(per_kg > 0):
         return [0.0, 0.0]
     largest = float(np.min(config.payload_torque_fraction * limits / (9.81 * lever_arms(config.model, config.payload_center_of_mass))))
@@ -149,7 +149,7 @@ def derived_payload_range(config) -> list[float]:
     with np.errstate(divide="ignore"):
         largest = min(largest, float(np.min(np.where(per_kg > 0, room / per_kg, np.inf))))
     if largest <= 0:
-        raise ValueError(f"payload_mass_range: no payload can be derived for {models.arm_name(config.model)} (the limits leave no room); give it")
+        raise ValueError(f"payload_mass_range: no payload can be derived for {arms.arm_name(config.model)} (the limits leave no room); give it")
     return [0.0, float(np.floor(100 * largest) / 100)]
 
 
@@ -157,11 +157,11 @@ def lever_arms(model, payload_center_of_mass) -> np.ndarray:
     """Per joint (velocity order), the longest lever arm [m] of a payload at ``payload_center_of_mass`` of the
     payload body: the sum of the distances between consecutive joint origins from that joint on, and from the
     last one to the payload's centre of mass (each a rigid distance within one body)."""
-    plant = models.make_control_plant(model)
+    plant = arms.make_control_plant(model)
     context = plant.CreateDefaultContext()
     joints = sorted((plant.get_joint(i) for i in plant.GetJointIndices() if plant.get_joint(i).num_velocities() == 1), key=lambda j: j.velocity_start())
     origins = [joint.frame_on_child().CalcPoseInWorld(context).translation() for joint in joints]
-    body = plant.GetBodyByName(models.payload_body(plant))
+    body = plant.GetBodyByName(arms.payload_body(plant))
     origins.append(plant.CalcPointsPositions(context, body.body_frame(), np.reshape(payload_center_of_mass, (3, 1)), plant.world_frame())[:, 0])
     steps = np.linalg.norm(np.diff(origins, axis=0), axis=1)
     return np.maximum(np.cumsum(steps[::-1])[::-1], 1e-3)
@@ -171,7 +171,7 @@ def derived_durations(config, rules: dict, upper) -> list[float]:
     """Per period, ``max(15 s, 12 000 T, 20 tau, 3 t_int)`` in whole seconds, capped at ``duration``: ``tau`` the rule's slowest
     closed-loop time constant at ``T`` (the paper's gains: ``1 / alpha``), ``t_int`` the time the gradient law's
     integral action takes to remove the expected gravity error at the target
-    (:func:`acpp_drake.gains.integral_settling_time`: the link error and the largest payload, the rule's ``K_p``,
+    (:func:`acpp_drake.analysis.model_error.integral_settling_time`: the link error and the largest payload, the rule's ``K_p``,
     ``Gamma`` at the bound ``upper``). With the rule, the sampling bound makes ``K_v`` and the natural law's
     ``gamma`` proportional to ``1 / T``, so the feedback's and the adaptation's time constants grow with ``T``:
     12 000 samples cover the same count of them at every period (the LBR4+'s runs); ``t_int`` is the arm's own,
@@ -181,7 +181,7 @@ def derived_durations(config, rules: dict, upper) -> list[float]:
         tau = rules[T].time_constant if T in rules and rules[T].time_constant is not None else 1.0 / config.alpha
         integral = 0.0
         if T in rules and upper is not None:
-            integral = gains.integral_settling_time(config.model, config.q_d, rules[T].kp, config.alpha, upper, config.gradient_parameter_gain,
+            integral = analysis.integral_settling_time(config.model, config.q_d, rules[T].kp, config.alpha, upper, config.gradient_parameter_gain,
                                                     expected_error(config), horizon=config.duration)  # fmt: skip
         durations.append(float(min(config.duration, np.ceil(max(15.0, 12_000 * T, 20 * tau, 3 * integral)))))  # whole seconds
     return durations
@@ -189,8 +189,8 @@ def derived_durations(config, rules: dict, upper) -> list[float]:
 
 def expected_error(config) -> np.ndarray:
     """The parameter error a draw may have at most, 10 per adapted body: every link x ``link_scale_spread`` and
-    the largest payload on its body (:func:`acpp_drake.gains.adapted_parameters`)."""
-    return gains.adapted_parameters(config.model, config.link_scale_spread, config.payload_mass_range[1], config.payload_center_of_mass)
+    the largest payload on its body (:func:`acpp_drake.analysis.model_error.adapted_parameters`)."""
+    return analysis.adapted_parameters(config.model, config.link_scale_spread, config.payload_mass_range[1], config.payload_center_of_mass)
 
 
 def rotor_bounds_of(config):
@@ -200,7 +200,7 @@ def rotor_bounds_of(config):
     if config.rotor_bounds is None:
         return None
     if config.rotor_bounds == "arm":
-        high = config.rotor_bound_margin * config.inertia_scale_range[1] * models.true_reflected_inertia(config.model)
+        high = config.rotor_bound_margin * config.inertia_scale_range[1] * arms.true_reflected_inertia(config.model)
         initial = np.asarray(config.initial_estimate)
         return (tuple(float(config.beta) for _ in high), tuple(float(h) for h in np.maximum(high, initial)))
     if isinstance(config.rotor_bounds, str):
@@ -222,19 +222,19 @@ def run_gains(config, design: str, period: float, rules: dict) -> dict:
 
 @functools.lru_cache(maxsize=None)
 def _natural_gains(model, kv, q_d, q0, rate, reference=None, fallback=None) -> tuple[float, ...]:
-    return gains.natural_body_gains(model, kv, gains.task_postures(q_d, q0), rate, reference, fallback)
+    return analysis.natural_body_gains(model, kv, analysis.task_postures(q_d, q0), rate, reference, fallback)
 
 
-def make_run(config, design: str, draw: dict, controller: str, rules: dict, upper: tuple | None) -> runs.JointSpaceRun:
+def make_run(config, design: str, draw: dict, controller: str, rules: dict, upper: tuple | None) -> studies.JointSpaceRun:
     """One run of the study: ``draw``'s true plant under ``controller``; ``rules`` (:func:`rules_of`) and ``upper``
     (the full-parameter laws' ``upper_parameters``) computed once per study."""
-    payload = models.Payload(draw["payload_mass"], tuple(config.payload_center_of_mass)) if draw["payload_mass"] > 0 else None
+    payload = arms.Payload(draw["payload_mass"], tuple(config.payload_center_of_mass)) if draw["payload_mass"] > 0 else None
     errors = design == "model_errors"
     effects = PlantEffects(effort_limits=config.effort_limits and errors, position_noise=draw["noise_level"] * config.max_position_noise,
                            velocity_noise=draw["noise_level"] * config.max_velocity_noise, seed=config.seed * 100_000 + draw["draw"])  # fmt: skip
     duration = config.actuator_inertia_duration if not errors else config.durations[config.periods.index(draw["period"])]
     robust = {}
-    if controller in runs.FULL_PARAMETER_CONTROLLERS:
+    if controller in studies.FULL_PARAMETER_CONTROLLERS:
         robust = dict(upper_parameters=upper, lower_fraction=config.lower_fraction, rotor_bounds=rotor_bounds_of(config))
         if controller == "slotine_li_natural":
             robust.update(max_rate=config.max_rate, max_step=config.max_step, parameter_gain=run_gains(config, design, draw["period"], rules)["parameter_gain"])
@@ -243,7 +243,7 @@ def make_run(config, design: str, draw: dict, controller: str, rules: dict, uppe
             if config.gradient_rate is not None and design == "model_errors" and config.gains == "rule" and upper is not None and config.gradient_metric == "upper":
                 gamma = _natural_gains(config.model, rules[draw["period"]].kv, tuple(config.q_d), tuple(config.q0), config.gradient_rate, upper)
             robust.update(parameter_gain=gamma, metric=config.gradient_metric if upper is not None else "euclidean")
-    return runs.JointSpaceRun(
+    return studies.JointSpaceRun(
         name=f"{design}_draw{draw['draw']:04d}_{controller}", controller=controller, q0=tuple(config.q0), q_d=tuple(config.q_d),
         duration=min(duration, config.duration), period=draw["period"],
         **{key: value for key, value in run_gains(config, design, draw["period"], rules).items() if key != "parameter_gain"},
@@ -292,16 +292,16 @@ def prepare(argv=None):
         low, high = vector(getattr(config, name), 2, name)
         if not 0 <= low <= high or (name == "inertia_scale_range" and low <= 0):
             raise ValueError(f"{name}: expected [low, high] with 0 < low <= high, got {getattr(config, name)}")
-    known = runs.CONTROLLERS + runs.FULL_PARAMETER_CONTROLLERS
+    known = studies.CONTROLLERS + studies.FULL_PARAMETER_CONTROLLERS
     for key in ("controllers", "actuator_inertia_controllers"):
         names = getattr(config, key)
         if not names or [c for c in names if c not in known] or len(set(names)) != len(names):
             raise ValueError(f"{key}: expected distinct names among {known}, got {names}")
-    runs.check_dask_address(arguments.dask)
+    studies.check_dask_address(arguments.dask)
     rules = rules_of(config) if config.gains == "rule" and config.design != "actuator_inertia" else {}
     upper = None
     if config.parameter_margin is not None:
-        upper = tuple(float(x) for x in gains.largest_plausible_parameters(config.model, mass_spread=config.link_scale_spread, payload_mass=config.payload_mass_range[1],
+        upper = tuple(float(x) for x in analysis.largest_plausible_parameters(config.model, mass_spread=config.link_scale_spread, payload_mass=config.payload_mass_range[1],
                                                                           payload_center_of_mass=config.payload_center_of_mass, margin=config.parameter_margin))  # fmt: skip
     if config.durations is None:
         config.durations = derived_durations(config, rules, upper)
@@ -324,13 +324,13 @@ def execute(prepared) -> None:
     out = cli.prepare_output_folder(arguments.out)
     start = time.perf_counter()
     os.environ.setdefault("DASK_TEMPORARY_DIRECTORY", str(out / "dask-scratch"))
-    store = runs.RunStore(out / "runs")
+    store = studies.RunStore(out / "runs")
     specs = sorted((spec for _, _, design_specs in plan.values() for spec in design_specs),  # costly first: no long tail
-                   key=lambda spec: (spec.controller in runs.FULL_PARAMETER_CONTROLLERS, spec.duration), reverse=True)  # fmt: skip
+                   key=lambda spec: (spec.controller in studies.FULL_PARAMETER_CONTROLLERS, spec.duration), reverse=True)  # fmt: skip
     print(f"{PROGRAM}: {', '.join(f'{d}: {len(v[0])} draws x {len(v[1])} laws' for d, v in plan.items())} = {len(specs)} runs")
-    with runs.executor_for(arguments.dask) as executor:
-        kept = runs.execute_all(specs, workers=config.workers, executor=executor, store=store, resume=arguments.resume,
-                                record_failures=True, progress=runs.progress_printer(len(specs)),
+    with studies.executor_for(arguments.dask) as executor:
+        kept = studies.execute_all(specs, workers=config.workers, executor=executor, store=store, resume=arguments.resume,
+                                record_failures=True, progress=studies.progress_printer(len(specs)),
                                 reduce=functools.partial(studies.outcome_arrays, tuple(config.q_d), specs[0].model))  # fmt: skip
     designs = [studies.DesignOutcomes(design, draws, {law: [studies.run_outcome(kept[f"{design}_draw{d['draw']:04d}_{law}"]) for d in draws] for law in laws})
                for design, (draws, laws, _) in plan.items()]  # fmt: skip
@@ -350,8 +350,8 @@ def execute(prepared) -> None:
 
 
 def summarize(config, design: studies.DesignOutcomes) -> dict:
-    """A design's summary: every law's (:func:`acpp_drake.studies.summarize_laws`), the recommendation computed
-    from it (:func:`acpp_drake.studies.recommend`: ``recommended``, ``recommended_reason``, ``recommended_ci95``,
+    """A design's summary: every law's (:func:`acpp_drake.studies.robustness.summarize_laws`), the recommendation computed
+    from it (:func:`acpp_drake.studies.robustness.recommend`: ``recommended``, ``recommended_reason``, ``recommended_ci95``,
     ``runner_up``, ``per_period.recommended``), and the paired settling-time differences ACPP - PD and
     ACPP - IDFL (actuator inertia)."""
     summary = studies.summarize_laws(design, config.periods)
@@ -391,11 +391,11 @@ def _natural_text(config) -> str:
     if config.natural_rate is None:
         return "the rule's gamma per T below"
     return (f"per body gamma_b = natural_rate / rho_b, every body's integral action at its prior at {config.natural_rate:g} /s: "
-            "acpp_drake.gains.natural_body_gains")
+            "acpp_drake.analysis.model_error.natural_body_gains")
 
 
 def recommendation_lines(summary: dict, periods) -> list[str]:
-    """The report's sentences on the recommendation (:func:`acpp_drake.studies.recommend`), overall and per period."""
+    """The report's sentences on the recommendation (:func:`acpp_drake.studies.robustness.recommend`), overall and per period."""
     best = summary["recommended"]
     head = f"**Recommended: {best}**" if best else "**No law is recommended**"
     per_T = ", ".join(f"T = {T:g} s: {law or 'none'}" for T, law in zip(periods, summary["per_period"]["recommended"]))
@@ -404,8 +404,8 @@ def recommendation_lines(summary: dict, periods) -> list[str]:
 
 def report(config, results, wall: float) -> str:
     counts = ", ".join(f"{design} {summary['draws']}" for design, summary in results["designs"].items())
-    arm = models.arm_name(config.model)
-    body = models.payload_body(models.make_control_plant(config.model))
+    arm = arms.arm_name(config.model)
+    body = arms.payload_body(arms.make_control_plant(config.model))
     lines = [
         f"# Robustness of the joint-space laws on the {arm} (generated by experiments/robustness_lbr4p.py)",
         "",
@@ -424,7 +424,7 @@ def report(config, results, wall: float) -> str:
                       f"Link masses and inertias x[{1 - config.link_scale_spread:g}, {1 + config.link_scale_spread:g}] (one factor each per draw), payload "
                       f"{config.payload_mass_range[0]:g}-{config.payload_mass_range[1]:g} kg on {body}, noise up to {config.max_position_noise:g} rad / "
                       f"{config.max_velocity_noise:g} rad/s, effort limits {'on' if config.effort_limits else 'off'}; "
-                      f"{'the paper' if config.gains == 'paper' else 'the rule'}'s gains (acpp_drake.gains; per T below); run length per T "
+                      f"{'the paper' if config.gains == 'paper' else 'the rule'}'s gains (acpp_drake.analysis; per T below); run length per T "
                       f"{ {f'{T:g} s': f'{D:g} s' for T, D in zip(config.periods, config.durations)} }. The full-parameter laws: gradient (gain {config.gradient_parameter_gain:g}, metric {config.gradient_metric}) "
                       f"and natural ({_natural_text(config)}, trust region "
                       f"{f'{config.max_step:g} nepers per sample' if config.max_rate is None else f'{config.max_rate:g} nepers/s'}), both with "

@@ -2,10 +2,10 @@
 ACPP at the ACPP paper's set-point and gains, the largest stable period of each, and simulations just below
 and just above it that check the prediction (the paper's A8 divergence, ERRATA A8).
 
-The map is the exact Jacobian of one period of the true plant with the compiled law (acpp_drake.analysis),
+The map is the exact Jacobian of one period of the true plant with the compiled law (acpp_drake.analysis.stability),
 by AutoDiff; ACPP's estimates sit at the paper's initial values (they are neutral at a set-point, so
 stability is judged on the arm's block). On an arm of your own (``model``) the set-point and estimates are
-derived from the model where the config leaves them out (:mod:`acpp_drake.setups`), and the bisection bracket
+derived from the model where the config leaves them out (:mod:`acpp_drake.arms.setups`), and the bisection bracket
 is widened until it holds the crossing. Writes to --out: results.json, REPORT.md, spectral_radius.png,
 config.yaml.
 
@@ -24,7 +24,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from acpp_drake import analysis, cli, runs  # noqa: E402
+from acpp_drake import cli, analysis, studies  # noqa: E402
 from acpp_drake.config import AcppSetPointGains, dump_config, fill_set_point  # noqa: E402
 from acpp_drake.validation import positive_scalar  # noqa: E402
 
@@ -51,8 +51,8 @@ class StabilityExperimentConfig(AcppSetPointGains):
     smoke_duration: float = 10.0
 
 
-def spec(config, law: str, period: float, duration: float, q0, v0=()) -> runs.JointSpaceRun:
-    return runs.JointSpaceRun(
+def spec(config, law: str, period: float, duration: float, q0, v0=()) -> studies.JointSpaceRun:
+    return studies.JointSpaceRun(
         name=f"{law}_T{period:.6g}", controller=law, q0=tuple(q0), v0=tuple(v0), q_d=tuple(config.q_d), duration=duration,
         period=period, kp=config.kp, kv=config.kv, alpha=config.alpha, adaptation_gain=config.adaptation_gain,
         beta=config.beta, initial_estimate=tuple(config.initial_estimate), accuracy=config.accuracy, model=config.model,
@@ -94,7 +94,7 @@ def dominant_mode(config, law: str, period: float, q_d) -> tuple[np.ndarray, np.
 def outcome(logs_or_failure, q_d, predicted: float, period: float) -> dict:
     """Stable when the error's peak over the last 10 s is below its peak over the first 10 s."""
     entry = {"predicted_growth_per_period": predicted, "predicted_growth_over_run": None}
-    if isinstance(logs_or_failure, runs.RunFailure):
+    if isinstance(logs_or_failure, studies.RunFailure):
         return entry | {"stable": False, "diverged": True, "message": logs_or_failure.message, "error_growth": None}
     t = logs_or_failure["t"]
     error = np.linalg.norm(logs_or_failure["q"] - np.asarray(q_d), axis=1)
@@ -121,7 +121,7 @@ def execute(prepared) -> None:
         for side, factor in (("below", 1.0 - config.check_margin), ("above", 1.0 + config.check_margin)):
             dq, dv, predicted = dominant_mode(config, law, factor * critical, q_d)
             checks.append((law, side, predicted, spec(config, law, factor * critical, config.duration, q_d + dq, dv)))
-    logs = runs.execute_all([c[3] for c in checks], workers=config.workers, record_failures=True)
+    logs = studies.execute_all([c[3] for c in checks], workers=config.workers, record_failures=True)
     for law, side, predicted, run in checks:
         entry = outcome(logs[run.name], q_d, predicted, run.period) | {"period": run.period}
         entry["agrees"] = entry["stable"] == (side == "below")

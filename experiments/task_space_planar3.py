@@ -3,7 +3,7 @@
 One circle per run of the program (config keys ``circle_*``); ``model: planar3`` (default: the AOSC paper's
 horizontal 3-link arm and circle), ``model: lbr4p`` (the LBR4+ tracking a 3-D circle with the position of
 link 7's origin) or your own arm (a file or a YAML arm spec: the tip of its longest chain tracks a circle
-through its position at the working posture, every body with a mass adapted, :mod:`acpp_drake.setups`). Every controller starts from the same wrong model (masses and inertias x
+through its position at the working posture, every body with a mass adapted, :mod:`acpp_drake.arms.setups`). Every controller starts from the same wrong model (masses and inertias x
 ``wrong_mass_scale``, ``wrong_inertia_scale``) and from a posture whose task point is ``start_offset`` off the
 circle (radially outwards from ``x_d(0)``), with the true plant's actuators saturated at the model file's
 efforts. Runs: ``slotine_li_natural`` / ``_gradient`` (every link's 10 parameters by the natural or the
@@ -25,11 +25,13 @@ from typing import ClassVar
 
 import numpy as np
 
-from acpp_drake import cli, models, runs, setups
+from acpp_drake import cli, arms, studies
+from acpp_drake.arms import setups
 from acpp_drake.config import dump_config
-from acpp_drake.inertial import InertialRegressor, pseudo_inertias
+from acpp_drake.adaptation.regressor import InertialRegressor
+from acpp_drake.adaptation.parameters import pseudo_inertias
 from acpp_drake.reports import task_space as task_space_report
-from acpp_drake.task_kinematics import TaskKinematics, posture_reaching
+from acpp_drake.adaptation.task_kinematics import TaskKinematics, posture_reaching
 from acpp_drake.trajectories import CircleTaskTrajectory
 from acpp_drake.validation import positive_scalar, vector
 
@@ -52,10 +54,10 @@ LBR4P_GAINS = {"natural_gain": 10.0, "gradient_gain": 100.0}  # configs/task_spa
 
 def arm_setup(model: str) -> dict:
     """``frame``, ``task_rows`` and adapted ``bodies`` of a shipped arm, or derived for another
-    (:mod:`acpp_drake.setups`: the tip of the longest chain, its moving world rows, every body with a mass)."""
+    (:mod:`acpp_drake.arms.setups`: the tip of the longest chain, its moving world rows, every body with a mass)."""
     if model in ARMS:
         return ARMS[model]
-    plant = models.make_control_plant(model)
+    plant = arms.make_control_plant(model)
     frame = setups.tip_body(plant)
     bodies = tuple(name for name in InertialRegressor(plant).body_names() if plant.GetBodyByName(name).default_mass() > 0)
     return dict(frame=frame, task_rows=setups.task_rows(plant, frame), bodies=bodies)
@@ -63,7 +65,7 @@ def arm_setup(model: str) -> dict:
 
 @dataclass
 class TaskSpaceExperimentConfig:
-    """SI units. The arm-specific keys null: derived from ``model`` (:mod:`acpp_drake.setups`: the circle
+    """SI units. The arm-specific keys null: derived from ``model`` (:mod:`acpp_drake.arms.setups`: the circle
     through the tip at the working posture, the seed that posture, the joint ranges for the centring, and the
     LBR4+ config's gains, for arms of a few kilograms per link)."""
 
@@ -107,14 +109,14 @@ class TaskSpaceExperimentConfig:
     effort_limits: bool = True
     log_period: float = 0.001
     saved_log_stride: int = 10
-    backend: str = "auto"  # the Slotine-Li laws' regressor: auto | drake | numba (acpp_drake.inertial)
+    backend: str = "auto"  # the Slotine-Li laws' regressor: auto | drake | numba (acpp_drake.adaptation)
     accuracy: float = 1.0e-8
     workers: int = 2
     smoke_duration: float = 6.0
 
 
 def start_posture(plant, arm: dict, config, trajectory: CircleTaskTrajectory) -> np.ndarray:
-    """The posture nearest ``q_seed`` (:func:`acpp_drake.task_kinematics.posture_reaching`) whose task point is
+    """The posture nearest ``q_seed`` (:func:`acpp_drake.adaptation.task_kinematics.posture_reaching`) whose task point is
     ``start_offset`` outwards of ``x_d(0)``; ``arm`` is :func:`arm_setup`'s."""
     kinematics = TaskKinematics(plant, arm["frame"], arm["task_rows"])
     x_d0 = trajectory.GetOutputPort("desired_task_trajectory").Eval(trajectory.CreateDefaultContext())[: kinematics.num_task]
@@ -130,7 +132,7 @@ def prepare(argv=None):
     arguments, config = cli.load_experiment(TaskSpaceExperimentConfig, DEFAULT_CONFIG, "out/task_space_planar3", __doc__.splitlines()[0], argv)
     arm = arm_setup(config.model)
     m = len(arm["task_rows"])
-    plant = models.make_control_plant(config.model)
+    plant = arms.make_control_plant(config.model)
     n = plant.num_velocities()
     if config.q_seed is None:
         config.q_seed = [float(x) for x in setups.working_posture(plant)]
@@ -166,7 +168,7 @@ def prepare(argv=None):
     )  # fmt: skip
     # The wrong model scales the rotor inertias like the masses; where the arm has none (planar3) they are
     # neither modelled nor adapted (the natural rule cannot start from 0).
-    rotors = models.true_reflected_inertia(config.model)
+    rotors = arms.true_reflected_inertia(config.model)
     has_rotors = bool(np.all(rotors > 0))
     links = dict(mass_scale=config.wrong_mass_scale, inertia_scale=config.wrong_inertia_scale)  # rotors in a_hat
     wrong = dict(links, reflected_inertia_scale=config.wrong_mass_scale)  # rotors in the model's mass matrix
@@ -202,7 +204,7 @@ def prepare(argv=None):
             continue  # Tee & Yan's law is for one degree of redundancy
         kind, scale, options = kinds[name]
         replay = str(out / f"replay_{name}.html") if arguments.meshcat and name == "slotine_li_natural" else None
-        spec = runs.TaskSpaceRun(name=name, kind=kind, options=tuple(options.items()), replay_html=replay, **scale, **common)
+        spec = studies.TaskSpaceRun(name=name, kind=kind, options=tuple(options.items()), replay_html=replay, **scale, **common)
         with cli.config_keys({"parameter_gain": "natural_gain" if name == "slotine_li_natural" else "gradient_gain", "joint_limits": "joint_limits_lower"}):
             spec.make_controller()  # every gain is checked before any process starts
         specs.append(spec)
@@ -216,12 +218,12 @@ def execute(prepared) -> None:
     arm = arm_setup(config.model)
     m = len(arm["task_rows"])
     print(f"{PROGRAM}: {len(specs)} runs of {config.duration:g} s at T = {config.period:g} s on {config.workers} processes ({config.model})")
-    logs = runs.execute_all(specs, workers=config.workers, record_failures=True)
-    failures = {name: run_logs.message for name, run_logs in logs.items() if isinstance(run_logs, runs.RunFailure)}
+    logs = studies.execute_all(specs, workers=config.workers, record_failures=True)
+    failures = {name: run_logs.message for name, run_logs in logs.items() if isinstance(run_logs, studies.RunFailure)}
     for name in failures:
         del logs[name]
     names = [spec.name for spec in specs if spec.name not in failures]
-    plant = models.make_control_plant(config.model)  # the true links: the reference of every figure below
+    plant = arms.make_control_plant(config.model)  # the true links: the reference of every figure below
     regressor = InertialRegressor(plant)
     true_pi = regressor.parameters()
     results = {"arm": config.model, "q0": list(specs[0].q0), "runs": {}}
@@ -259,7 +261,7 @@ def execute(prepared) -> None:
             raise RuntimeError(f"{PROGRAM}: run {name} failed: {failures[name]}")
     results["natural_over_frozen_rms"] = r["slotine_li_natural"]["rms_task_error_last_5s"] / r["slotine_li_frozen"]["rms_task_error_last_5s"]
     results["gradient_over_frozen_rms"] = r["slotine_li_gradient"]["rms_task_error_last_5s"] / r["slotine_li_frozen"]["rms_task_error_last_5s"]
-    results["effort_limits"] = [float(v) for v in models.effort_limits(config.model)]
+    results["effort_limits"] = [float(v) for v in arms.rated_effort_limits(config.model)]
 
     (out / "logs").mkdir(exist_ok=True)
     for name, run_logs in saved.items():

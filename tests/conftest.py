@@ -9,7 +9,7 @@ any use of ``drake_models`` would fail loudly instead.
 
 import os
 
-from acpp_drake.models import offline_package_cache
+from acpp_drake.arms.specs import offline_package_cache
 
 os.environ["DRAKE_ALLOW_NETWORK"] = "meshcat"
 os.environ.setdefault("MPLBACKEND", "Agg")

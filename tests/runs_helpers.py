@@ -4,7 +4,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from acpp_drake.runs import JointSpaceRun
+from acpp_drake.studies.specs import JointSpaceRun
 
 
 @dataclass(frozen=True)

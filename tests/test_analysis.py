@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from acpp_drake import analysis, models, setups
-from acpp_drake.compiled import compile_controller
+from acpp_drake import analysis, arms
+from acpp_drake.arms import setups
+from acpp_drake.controllers.compiled import compile_controller
 from acpp_drake.diagrams import build_joint_space_loop, simulate
-from acpp_drake.runs import JointSpaceRun
+from acpp_drake.studies.specs import JointSpaceRun
 
 QD = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
 A0 = (0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02)
@@ -79,7 +80,7 @@ def test_the_compiled_law_equals_the_python_law_on_an_arm_with_joint_damping(nam
     """Drake's InverseDynamics adds the joint damping D v; the Python laws (M a + C v + g) do not, and neither
     may the compiled ones (the old compiled law compensated the damping by 3 N m on every moving joint here)."""
     model = damped_arm(tmp_path)
-    plant = models.make_control_plant(model)
+    plant = arms.make_control_plant(model)
     assert [plant.GetJointByName(f"arm4_joint_{i}").default_damping() for i in range(1, 5)] == [3.0] * 4
     q_d = setups.working_posture(model)
     law = JointSpaceRun(name=name, controller=name, q0=tuple(q_d), q_d=tuple(q_d), duration=1.0, period=0.01, kp=9.0, kv=6.0,

@@ -16,8 +16,8 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.trajectories import PiecewisePolynomial
 
-from acpp_drake import diagrams, models
-from acpp_drake.compiled import CompiledController
+from acpp_drake import diagrams, arms
+from acpp_drake.controllers.compiled import CompiledController
 from acpp_drake.config import load_config
 from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
@@ -28,8 +28,9 @@ from acpp_drake.controllers import (
     SampledInverseDynamicsController,
 )
 from acpp_drake.diagrams import build_joint_space_loop, simulate
-from acpp_drake.plant_effects import PlantEffects
-from acpp_drake.runs import JointSpaceRun, execute_all
+from acpp_drake.arms.effects import PlantEffects
+from acpp_drake.studies.specs import JointSpaceRun
+from acpp_drake.studies.executor import execute_all
 from acpp_drake.trajectories import CircleTaskTrajectory, JointTrajectorySource, SinusoidalTorque
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -37,12 +38,12 @@ DATA = ROOT / "tests" / "data"
 
 
 def lbr4p():
-    return models.make_control_plant("lbr4p")
+    return arms.make_control_plant("lbr4p")
 
 
 def unfinalized():
     plant = MultibodyPlant(0.0)
-    Parser(plant).AddModels(str(models.model_file("lbr4p")))
+    Parser(plant).AddModels(str(arms.model_file("lbr4p")))
     return plant
 
 
@@ -67,7 +68,7 @@ def adaptive(**change):
 
 
 def aosc(**change):
-    return lambda: AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), **{**AOSC, **change})
+    return lambda: AdaptiveOperationalSpaceController(arms.make_control_plant("planar3"), **{**AOSC, **change})
 
 
 LIBRARY = [
@@ -86,15 +87,15 @@ LIBRARY = [
     ("projection not a string", adaptive(projection=1), TypeError, "projection"),
     ("alpha a bool", adaptive(alpha=True), TypeError, "alpha"),
     ("plant not finalized", lambda: IDFLController(unfinalized(), kp=9, kv=6, period=0.025), ValueError, "control_plant"),
-    ("plant not fully actuated", lambda: PDController(models.make_control_plant(DATA / "no_actuators.urdf"), kp=9, kv=6, period=0.025), ValueError, "control_plant"),
+    ("plant not fully actuated", lambda: PDController(arms.make_control_plant(DATA / "no_actuators.urdf"), kp=9, kv=6, period=0.025), ValueError, "control_plant"),
     ("floating base", lambda: IDFLController(floating(), kp=9, kv=6, period=0.025), ValueError, "control_plant"),
     ("not a plant", lambda: IDFLController("lbr4p", kp=9, kv=6, period=0.025), TypeError, "control_plant"),
     ("Drake IDC kp <= 0", lambda: SampledInverseDynamicsController(lbr4p(), kp=-9, kv=6, period=0.025), ValueError, "kp"),
-    ("missing model file", lambda: models.make_control_plant(ROOT / "models" / "missing.urdf"), ValueError, "model"),
-    ("unknown model name", lambda: models.make_true_plant("kuka"), ValueError, "model"),
-    ("unknown actuator set", lambda: models.make_true_plant("lbr4p", actuator_set="ott2009"), ValueError, "actuator_set"),
-    ("negative reflected-inertia scale", lambda: models.make_true_plant("lbr4p", reflected_inertia_scale=-2.0), ValueError, "reflected_inertia_scale"),
-    ("reflected inertia of the wrong size", lambda: models.make_control_plant("lbr4p", reflected_inertia=[0.1] * 6), ValueError, "reflected_inertia"),
+    ("missing model file", lambda: arms.make_control_plant(ROOT / "models" / "missing.urdf"), ValueError, "model"),
+    ("unknown model name", lambda: arms.make_true_plant("kuka"), ValueError, "model"),
+    ("unknown actuator set", lambda: arms.make_true_plant("lbr4p", actuator_set="ott2009"), ValueError, "actuator_set"),
+    ("negative reflected-inertia scale", lambda: arms.make_true_plant("lbr4p", reflected_inertia_scale=-2.0), ValueError, "reflected_inertia_scale"),
+    ("reflected inertia of the wrong size", lambda: arms.make_control_plant("lbr4p", reflected_inertia=[0.1] * 6), ValueError, "reflected_inertia"),
     ("set-point of the wrong size", lambda: JointTrajectorySource(np.zeros(6), 7), ValueError, "desired"),
     ("trajectory of the wrong size", lambda: JointTrajectorySource(PiecewisePolynomial(np.zeros((3, 1))), 7), ValueError, "desired"),
     ("eps >= lambda_min(K_nu)", aosc(epsilon=4.0), ValueError, "epsilon"),
@@ -104,8 +105,8 @@ LIBRARY = [
     ("circle radius <= 0", lambda: CircleTaskTrajectory(radius=0.0), ValueError, "radius"),
     ("null-space frequency <= 0", lambda: SinusoidalTorque([0.1] * 3, 0.0, 0.0), ValueError, "angular_frequencies"),
     ("unknown run controller", lambda: JointSpaceRun("x", "lqr", (0,) * 7, (0,) * 7, 1.0, 0.025, 9, 6).make_controller(), ValueError, "controller"),
-    ("controller for another model", lambda: build_joint_space_loop(PDController(models.make_control_plant("planar3"), kp=9, kv=6, period=0.025), np.zeros(7)), ValueError, "controller"),
-    ("uncontrollable task rows", lambda: OperationalSpaceController(models.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1, 2), kz=2, knu=4), ValueError, "task_rows"),
+    ("controller for another model", lambda: build_joint_space_loop(PDController(arms.make_control_plant("planar3"), kp=9, kv=6, period=0.025), np.zeros(7)), ValueError, "controller"),
+    ("uncontrollable task rows", lambda: OperationalSpaceController(arms.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1, 2), kz=2, knu=4), ValueError, "task_rows"),
     ("uncontrollable task rows, adaptive", aosc(task_rows=(0, 2)), ValueError, "task_rows"),
     ("workers not an integer", lambda: execute_all([], workers="2"), ValueError, "workers"),
     ("negative retries", lambda: execute_all([], workers=1, retries=-1), ValueError, "retries"),
@@ -177,7 +178,7 @@ def test_diverging_run_stops_with_the_controller_and_the_time():
 
 def test_the_speed_check_covers_the_initial_and_the_final_state(monkeypatch):
     """Between the initial and the final state the speed is checked every SPEED_CHECK_STRIDE steps only."""
-    plant = models.make_control_plant("lbr4p")
+    plant = arms.make_control_plant("lbr4p")
     limit = plant.GetVelocityUpperLimits()[4]
     push = np.zeros(7)
     push[4] = 3.0  # the set-point drives joint 5 faster
@@ -281,7 +282,7 @@ def test_a_rejected_program_run_creates_no_folder(tmp_path):
 
 
 def test_a_failing_run_is_recorded_and_the_others_complete():
-    from acpp_drake.runs import RunFailure
+    from acpp_drake.studies.executor import RunFailure
 
     diverging = JointSpaceRun(
         name="pd_T0.2", controller="pd", q0=(0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0),
@@ -302,5 +303,5 @@ def test_a_period_no_arm_loop_is_stable_at_is_refused_as_a_unit_mistake():
     from acpp_drake.controllers import PDController
 
     with pytest.raises(ValueError, match=r"^period: 25 s is longer than any sampled arm loop is stable at \(1 s at most\); periods are in seconds \(25 ms is 0.025 s\)"):
-        PDController(models.make_control_plant("lbr4p"), kp=9.0, kv=6.0, period=25)
-    PDController(models.make_control_plant("lbr4p"), kp=9.0, kv=6.0, period=0.8)  # the stability study's longest
+        PDController(arms.make_control_plant("lbr4p"), kp=9.0, kv=6.0, period=25)
+    PDController(arms.make_control_plant("lbr4p"), kp=9.0, kv=6.0, period=0.8)  # the stability study's longest

@@ -12,7 +12,7 @@ import pytest
 from pydrake.multibody.tree import BodyIndex
 from pydrake.trajectories import PiecewisePolynomial
 
-from acpp_drake import diagrams, models
+from acpp_drake import diagrams, arms
 from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
     IDFLController,
@@ -20,7 +20,7 @@ from acpp_drake.controllers import (
     SampledInverseDynamicsController,
 )
 from acpp_drake.diagrams import build_joint_space_loop, simulate
-from acpp_drake.metrics import joint_space_summary
+from acpp_drake.analysis.metrics import joint_space_summary
 
 Q0 = np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0])
 QD = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
@@ -29,7 +29,7 @@ T = 0.025
 
 
 def make(name):
-    plant = models.make_control_plant("lbr4p")
+    plant = arms.make_control_plant("lbr4p")
     adaptive = dict(kp=9, kv=6, alpha=1.5, adaptation_gain=0.15, initial_estimate=A0, period=T)
     return {
         "idfl": lambda: IDFLController(plant, kp=9, kv=6, period=T),
@@ -85,8 +85,8 @@ def test_adaptive_law_tracks_a_moving_trajectory():
         times, samples, np.full(7, 0.2), np.full(7, 0.2 * np.cos(6.0))
     )
     controller = AdaptiveActuatorInertiaController(
-        models.make_control_plant("lbr4p"), kp=9, kv=6, alpha=1.5, adaptation_gain=0.15,
-        initial_estimate=models.true_reflected_inertia(), period=0.005, projection="positive", beta=0.015,
+        arms.make_control_plant("lbr4p"), kp=9, kv=6, alpha=1.5, adaptation_gain=0.15,
+        initial_estimate=arms.true_reflected_inertia(), period=0.005, projection="positive", beta=0.015,
     )  # fmt: skip
     loop = build_joint_space_loop(controller, trajectory)
     logs = simulate(loop, trajectory.value(0.0).ravel(), 5.0, v0=trajectory.EvalDerivative(0.0, 1).ravel())
@@ -124,7 +124,7 @@ def test_replay_frames_the_arm_and_starts_quietly(tmp_path, model, q):
     assert result.returncode == 0, result.stderr
     assert result.stdout == "" and "listening" not in result.stderr
     blobs = [base64.b64decode(b) for b in re.findall(r"base64,([A-Za-z0-9+/=]+)", (tmp_path / "r.html").read_text())]
-    position, target = models.CAMERA_POSES[model]
+    position, target = arms.CAMERA_POSES[model]
     (camera,) = [b for b in blobs if b"/Cameras/default/rotated/<object>" in b and b"position" in b]
     (set_target,) = [b for b in blobs if b"set_target" in b]
     assert _command_value(camera) == pytest.approx([position[0], position[2], -position[1]])
@@ -161,7 +161,7 @@ def test_replay_of_a_model_file_frames_every_body_over_the_motion(tmp_path):
     (set_target,) = [b for b in blobs if b"set_target" in b]
     from_y_up = lambda p: np.array([p[0], -p[2], p[1]])  # noqa: E731
     position, target = from_y_up(_command_value(camera)), from_y_up(_command_value(set_target))
-    plant = models.make_control_plant(arm)
+    plant = arms.make_control_plant(arm)
     context = plant.CreateDefaultContext()
     axis = (target - position) / np.linalg.norm(target - position)
     for sample in q:
@@ -188,17 +188,17 @@ def test_sinusoidal_joint_trajectory_is_the_sum_with_exact_derivatives():
 
 
 def test_a_run_with_a_payload_and_an_exciting_trajectory_keeps_the_natural_estimates_physical():
-    from acpp_drake import inertial
-    from acpp_drake.runs import JointSpaceRun
+    from acpp_drake import adaptation
+    from acpp_drake.studies.specs import JointSpaceRun
 
     amplitudes = tuple(tuple(row) for row in 0.2 * np.ones((7, 2)))
     run = JointSpaceRun(
         name="natural", controller="slotine_li_natural", q0=tuple(QD), q_d=tuple(QD), duration=1.0, period=0.005,
         kp=100.0, kv=20.0, alpha=2.0, initial_estimate=tuple(np.full(7, 0.5)), amplitudes=amplitudes,
         frequencies=(0.5, 1.3), phases=tuple(tuple(row) for row in np.zeros((7, 2))), parameter_gain=2.0,
-        payload=models.Payload(3.0, (0.08, 0.0, 0.05)), v0=tuple((amplitudes * np.array([0.5, 1.3])).sum(axis=1)),
+        payload=arms.Payload(3.0, (0.08, 0.0, 0.05)), v0=tuple((amplitudes * np.array([0.5, 1.3])).sum(axis=1)),
     )  # fmt: skip
     logs = run.execute()
     estimates = logs["inertial_parameter_estimate"].reshape(-1, 10)
-    assert np.linalg.eigvalsh(inertial.pseudo_inertias(estimates))[:, 0].min() > 0
+    assert np.linalg.eigvalsh(adaptation.pseudo_inertias(estimates))[:, 0].min() > 0
     assert np.linalg.norm(logs["q"][-1] - logs["desired_state"][-1, :7]) < 0.1

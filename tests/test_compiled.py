@@ -6,11 +6,11 @@ import pytest
 from pydrake.autodiffutils import InitializeAutoDiff, ExtractGradient
 from pydrake.systems.framework import DiagramBuilder
 
-from acpp_drake import models
-from acpp_drake.compiled import compile_controller
+from acpp_drake import arms
+from acpp_drake.controllers.compiled import compile_controller
 from acpp_drake.controllers import AdaptiveOperationalSpaceController, InertialParameterAdaptiveController
 from acpp_drake.diagrams import build_joint_space_loop, simulate
-from acpp_drake.runs import JointSpaceRun
+from acpp_drake.studies.specs import JointSpaceRun
 from reference import ROOT_ARM3
 
 LAWS = ["idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive"]
@@ -112,12 +112,12 @@ def test_without_the_acceleration_port_every_law_reads_zero_there(model):
 
 
 def test_laws_that_cannot_be_compiled_are_refused():
-    plant = models.make_control_plant("lbr4p")
+    plant = arms.make_control_plant("lbr4p")
     with pytest.raises(TypeError, match="^controller: only IDFLController, PDController, AdaptiveActuatorInertiaController"):
         compile_controller(InertialParameterAdaptiveController(plant, kp=9, kv=6, alpha=1.5, period=0.01))
     with pytest.raises(TypeError, match="^controller: "):
         compile_controller(AdaptiveOperationalSpaceController(
-            models.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1), kz=2, knu=4, gamma=0.5,
+            arms.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1), kz=2, knu=4, gamma=0.5,
             gamma_d=0.1, gamma_n=0.8, epsilon=1.6, initial_beta=0.01, initial_phi_d=0.5, phi_d_min=0.01))  # fmt: skip
 
 
@@ -149,7 +149,7 @@ def test_autodiff_torque_derivative_equals_finite_differences(law):
 def test_the_closed_loop_converts_to_autodiff_and_symbolic():
     spec = run_spec("acpp", "lbr4p", 0.025, 1.0)
     builder = DiagramBuilder()
-    plant = builder.AddSystem(models.make_true_plant("lbr4p"))
+    plant = builder.AddSystem(arms.make_true_plant("lbr4p"))
     controller = builder.AddSystem(compile_controller(spec.make_controller(), has_desired_acceleration=False))
     from pydrake.systems.primitives import ConstantVectorSource
 
@@ -168,7 +168,7 @@ def test_a_compiled_law_fails_where_its_python_law_does():
     """Drake's systems cannot raise: simulate checks the torque a compiled law holds after every step, so a run
     whose torque runs away (ACPP natural with an absurd gain at T = 10 ms: 1e4 x the effort limit at
     t = 1.23 s) fails at the same sample with the Python law's message, instead of running on until NaN."""
-    from acpp_drake.plant_effects import PlantEffects
+    from acpp_drake.arms.effects import PlantEffects
 
     spec = dict(
         name="runaway", controller="acpp_natural", q0=(0.0, 0.52, 0.0, -1.75, 0.0, 0.0, 0.0), q_d=(0.0, 1.57, -1.57, -1.75, 0.0, 0.0, 0.0),

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from pydrake.systems.controllers import InverseDynamicsController
 
-from acpp_drake import models
+from acpp_drake import arms
 from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
     IDFLController,
@@ -12,7 +12,7 @@ from acpp_drake.controllers import (
     PDController,
     SampledInverseDynamicsController,
 )
-from acpp_drake.update_rules import acpp_euler_step
+from acpp_drake.adaptation.update_rules import acpp_euler_step
 from reference import ROOT_ARM3, christoffel_matrix, gravity
 
 PERIOD = 0.025
@@ -43,7 +43,7 @@ def one_update(system, q, v, q_d, v_d, a_d=None, estimate=None):
 
 
 def reference_model(model):
-    plant = models.make_control_plant(model)
+    plant = arms.make_control_plant(model)
     context = plant.CreateDefaultContext()
 
     def terms(q, v):
@@ -62,7 +62,7 @@ def test_idfl_is_equations_3_and_4(model):
     n = plant.num_velocities()
     B = plant.MakeActuationMatrix()
     Kp, Kv = spd(n, 1), spd(n, 2)
-    controller = IDFLController(models.make_control_plant(model), kp=Kp, kv=Kv, period=PERIOD)
+    controller = IDFLController(arms.make_control_plant(model), kp=Kp, kv=Kv, period=PERIOD)
     for seed in range(3):
         q, v, q_d, v_d, a_d = random_inputs(n, seed)
         M, C, g = terms(q, v)
@@ -78,7 +78,7 @@ def test_pd_is_equation_5_plus_acceleration_feedforward(model):
     n = plant.num_velocities()
     B = plant.MakeActuationMatrix()
     Kp, Kv = spd(n, 3), np.arange(1.0, n + 1)
-    controller = PDController(models.make_control_plant(model), kp=Kp, kv=Kv, period=PERIOD)
+    controller = PDController(arms.make_control_plant(model), kp=Kp, kv=Kv, period=PERIOD)
     for seed in range(3):
         q, v, q_d, v_d, a_d = random_inputs(n, seed)
         M, C, g = terms(q, v)
@@ -102,7 +102,7 @@ def test_adaptive_law_is_equations_9_and_10_with_errata_a1_a2(model, projection)
     beta_max = 0.21 if projection == "box" else None
     max_step = 0.05 if projection == "natural" else None
     controller = AdaptiveActuatorInertiaController(
-        models.make_control_plant(model),
+        arms.make_control_plant(model),
         kp=Kp, kv=Kv, alpha=alpha, adaptation_gain=gamma, initial_estimate=a_hat,
         period=PERIOD, projection=projection, beta=beta, beta_max=beta_max, max_step=max_step,
     )  # fmt: skip
@@ -146,10 +146,10 @@ def test_adaptive_law_is_equations_9_and_10_with_errata_a1_a2(model, projection)
 def test_idfl_equals_drakes_inverse_dynamics_controller():
     n = 7
     kp, kv = np.linspace(5, 11, n), np.linspace(2, 8, n)
-    control_plant = models.make_control_plant("lbr4p")
+    control_plant = arms.make_control_plant("lbr4p")
     ours = IDFLController(control_plant, kp=kp, kv=kv, period=PERIOD)
     drake = InverseDynamicsController(control_plant, kp=kp, ki=np.zeros(n), kd=kv, has_reference_acceleration=True)
-    sampled = SampledInverseDynamicsController(models.make_control_plant("lbr4p"), kp=kp, kv=kv, period=PERIOD)
+    sampled = SampledInverseDynamicsController(arms.make_control_plant("lbr4p"), kp=kp, kv=kv, period=PERIOD)
     for seed in range(5):
         q, v, q_d, v_d, a_d = random_inputs(n, seed)
         context = drake.CreateDefaultContext()
@@ -182,10 +182,10 @@ def test_projection_in_the_controller_keeps_beta_where_the_plain_law_goes_negati
     q, v = -np.ones(7), np.full(7, 0.1)  # s = 0.1 - 1.5 < 0 and qddot_r = -0.15 < 0: nu = -gamma qddot_r s < 0
     gains = dict(kp=9, kv=6, alpha=1.5, adaptation_gain=0.15, period=PERIOD)
     acpp = AdaptiveActuatorInertiaController(
-        models.make_control_plant("lbr4p"), initial_estimate=beta, projection="positive", beta=beta, **gains
+        arms.make_control_plant("lbr4p"), initial_estimate=beta, projection="positive", beta=beta, **gains
     )
     plain = AdaptiveActuatorInertiaController(
-        models.make_control_plant("lbr4p"), initial_estimate=5e-4, projection="none", **gains
+        arms.make_control_plant("lbr4p"), initial_estimate=5e-4, projection="none", **gains
     )
     _, estimate = one_update(acpp, q, v, q_d, v_d)
     np.testing.assert_array_equal(estimate, np.full(7, beta))
@@ -196,7 +196,7 @@ def test_projection_in_the_controller_keeps_beta_where_the_plain_law_goes_negati
 
 
 def test_non_finite_input_is_reported_at_that_sample():
-    controller = IDFLController(models.make_control_plant("lbr4p"), kp=9, kv=6, period=PERIOD)
+    controller = IDFLController(arms.make_control_plant("lbr4p"), kp=9, kv=6, period=PERIOD)
     q = np.zeros(7)
     q[3] = np.nan
     with pytest.raises(RuntimeError, match=r"IDFLController: input port 'estimated_state'.*t = 0 s"):
@@ -233,7 +233,7 @@ def test_bad_gains_are_rejected_at_construction(kwargs, match):
     )  # fmt: skip
     arguments.update(kwargs)
     with pytest.raises((ValueError, TypeError), match=match) as error:
-        AdaptiveActuatorInertiaController(models.make_control_plant("lbr4p"), **arguments)
+        AdaptiveActuatorInertiaController(arms.make_control_plant("lbr4p"), **arguments)
     if "kp" in kwargs and np.ndim(kwargs["kp"]) == 2:
         assert "symmetric" in str(error.value)
 
@@ -255,7 +255,7 @@ class _GravityCompensatedPD(JointSpaceController):
 
 def test_a_user_law_on_the_base_class():
     """The extension point: stacked inputs, _input_map, an extra state group, the actuator order."""
-    plant = models.make_control_plant(ROOT_ARM3)
+    plant = arms.make_control_plant(ROOT_ARM3)
     n = plant.num_velocities()
     Kp, Kv = spd(n, 1), spd(n, 2)
     law = _GravityCompensatedPD(plant, Kp, Kv)
@@ -273,7 +273,7 @@ def test_a_torque_beyond_the_divergence_bound_raises_naming_the_joint_and_the_ti
     its first sample (limits of the LBR4+ URDF: 176 N m on joint 1)."""
     from acpp_drake.controllers._base import DIVERGENCE_FACTOR
 
-    plant = models.make_control_plant("lbr4p")
+    plant = arms.make_control_plant("lbr4p")
     law = PDController(plant, kp=DIVERGENCE_FACTOR * 176.0 * 10, kv=1.0, period=0.01)
     context = law.CreateDefaultContext()
     law.GetInputPort("estimated_state").FixValue(context, np.zeros(14))

@@ -99,7 +99,7 @@ CALLABLES = sorted(public_callables(), key=lambda entry: entry[0])
 def test_the_walk_finds_the_library():
     names = {name for name, _, _ in CALLABLES}
     assert len(CALLABLES) > 200
-    assert {"acpp_drake.gains.rule_gains", "acpp_drake.controllers.acpp.AdaptiveActuatorInertiaController"} <= names
+    assert {"acpp_drake.analysis.gain_rule.rule_gains", "acpp_drake.controllers.acpp.AdaptiveActuatorInertiaController"} <= names
 
 
 @pytest.mark.parametrize("name, function, docs", CALLABLES, ids=[entry[0] for entry in CALLABLES])
@@ -138,13 +138,13 @@ def _drawn_inputs(cls) -> dict[str, bool]:
 
 
 def _laws():
-    from acpp_drake import models
+    from acpp_drake import arms
     from acpp_drake.controllers import AdaptiveOperationalSpaceController, OperationalSpaceController, TaskSpaceAdaptiveController
-    from acpp_drake.runs import JointSpaceRun
+    from acpp_drake.studies.specs import JointSpaceRun
 
     yield from (JointSpaceRun(name=c, controller=c, q0=(0.0,) * 3, q_d=(0.1,) * 3, model="planar3", duration=1.0, period=0.01, kp=9.0, kv=6.0,
                               initial_estimate=(0.1,) * 3).make_controller() for c in ("pd", "idfl", "acpp", "slotine_li_natural"))  # fmt: skip
-    planar3 = models.make_control_plant("planar3")
+    planar3 = arms.make_control_plant("planar3")
     yield OperationalSpaceController(planar3, frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0)
     yield AdaptiveOperationalSpaceController(planar3, frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0, gamma=0.5, gamma_d=0.1, gamma_n=0.8,
                                              epsilon=1.6, initial_beta=0.01, initial_phi_d=0.5, phi_d_min=0.01)  # fmt: skip

@@ -3,14 +3,14 @@
 import numpy as np
 import pytest
 
-from acpp_drake import models
-from acpp_drake.dynamics import RigidBodyTerms
+from acpp_drake import arms
+from acpp_drake.arms.dynamics import RigidBodyTerms
 from reference import ROOT_ARM3, christoffel_matrix, gravity, mass_matrix_partials
 
 
 @pytest.mark.parametrize("model", ["lbr4p", ROOT_ARM3])
 def test_polarised_coriolis_is_christoffel_form(model):
-    plant = models.make_control_plant(model)
+    plant = arms.make_control_plant(model)
     terms = RigidBodyTerms(plant)
     n = plant.num_velocities()
     rng = np.random.default_rng(3)

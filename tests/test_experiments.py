@@ -318,7 +318,7 @@ def test_the_derived_durations_follow_the_periods_and_cover_the_integral_action(
     module, (config, _, plan, rules) = robustness_prepared(tmp_path, f"model: {ROOT / 'tests' / 'data' / 'arm4_limits.urdf'}\nperiods: [0.005, 0.02]\ndraws: 4\n")
     assert [sum(d["period"] == T for d in plan["model_errors"][0]) for T in (0.005, 0.02)] == [2, 2]
     for T, duration in zip(config.periods, config.durations):
-        integral = module.gains.integral_settling_time(config.model, config.q_d, rules[T].kp, config.alpha, plan["model_errors"][2][-1].upper_parameters,
+        integral = module.analysis.integral_settling_time(config.model, config.q_d, rules[T].kp, config.alpha, plan["model_errors"][2][-1].upper_parameters,
                                                        config.gradient_parameter_gain, module.expected_error(config), horizon=config.duration)  # fmt: skip
         assert duration == min(config.duration, np.ceil(max(15.0, 12_000 * T, 20 * rules[T].time_constant, 3 * integral)))
     _, (lbr4p, *_) = robustness_prepared(tmp_path, "design: model_errors\n")

@@ -1,4 +1,4 @@
-"""The compiled regressor backend (acpp_drake.kernels) against Drake's path: per evaluation on every shipped
+"""The compiled regressor backend (acpp_drake.adaptation) against Drake's path: per evaluation on every shipped
 arm, the test arms and random trees (branches, prismatic joints, welds, links declared children first), and
 over a closed loop; the fallback and its notice."""
 
@@ -10,9 +10,11 @@ import pytest
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from acpp_drake import kernels, models, runs, update_rules
-from acpp_drake.inertial import BackendNotice, InertialRegressor, moving_bodies
-from acpp_drake.task_kinematics import TaskKinematics
+from acpp_drake.adaptation import kernels, step_kernels, update_rules
+from acpp_drake import arms, studies
+from acpp_drake.adaptation.backends import BackendNotice
+from acpp_drake.adaptation.regressor import InertialRegressor, moving_bodies
+from acpp_drake.adaptation.task_kinematics import TaskKinematics
 
 ROOT = Path(__file__).resolve().parents[1]
 ARMS = ["lbr4p", "planar3", ROOT / "tests/data/arm3_spatial.urdf", ROOT / "tests/data/arm4_limits.urdf",
@@ -77,7 +79,7 @@ def assert_backends_agree(plant, states: int, seed: int = 0):
 
 @pytest.mark.parametrize("model", ARMS, ids=lambda m: Path(str(m)).stem)
 def test_the_compiled_regressor_equals_drakes_on_every_arm(model):
-    assert_backends_agree(models.make_control_plant(model), 1000)
+    assert_backends_agree(arms.make_control_plant(model), 1000)
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -86,7 +88,7 @@ def test_the_compiled_regressor_equals_drakes_on_random_trees(seed):
 
 
 def test_bad_backend_names_the_parameter():
-    plant = models.make_control_plant("planar3")
+    plant = arms.make_control_plant("planar3")
     with pytest.raises(ValueError, match=r"backend: expected one of \('auto', 'drake', 'numba'\), got 'cuda'"):
         InertialRegressor(plant, backend="cuda")
 
@@ -104,18 +106,18 @@ def test_an_unsupported_joint_falls_back_with_a_notice():
 def test_the_default_is_the_compiled_backend_without_a_notice():
     with warnings.catch_warnings():
         warnings.simplefilter("error", BackendNotice)
-        assert InertialRegressor(models.make_control_plant("lbr4p")).backend == "numba"
+        assert InertialRegressor(arms.make_control_plant("lbr4p")).backend == "numba"
 
 
 @pytest.mark.parametrize("controller", ["slotine_li_natural", "slotine_li_gradient"])
 def test_a_closed_loop_is_the_same_with_either_backend(controller):
     """10 s of the full-parameter law on the LBR4+ (T = 5 ms): every log equal to 1e-9 relative."""
-    base = runs.JointSpaceRun(
+    base = studies.JointSpaceRun(
         name="loop", controller=controller, q0=(0.0, 0.5, 0.0, -1.7, 0.0, 0.0, 0.0), q_d=(0.0, 1.5, -1.5, -1.7, 0.0, 0.3, 0.0),
         duration=10.0, period=0.005, kp=9.0, kv=6.0, initial_estimate=(0.5,) * 7, parameter_gain=1.0 if controller.endswith("natural") else 0.1,
         max_rate=4.0, monitor=False,
     )  # fmt: skip
-    logs = {backend: runs.JointSpaceRun(**{**base.__dict__, "backend": backend}).execute() for backend in ("drake", "numba")}
+    logs = {backend: studies.JointSpaceRun(**{**base.__dict__, "backend": backend}).execute() for backend in ("drake", "numba")}
     for key, value in logs["drake"].items():
         scale = max(np.abs(value).max(), 1e-300)
         assert np.abs(logs["numba"][key] - value).max() <= 1e-9 * scale, key
@@ -124,8 +126,8 @@ def test_a_closed_loop_is_the_same_with_either_backend(controller):
 
 def test_the_compiled_steps_equal_numpys():
     """The pseudo-inertia and rotor steps (with and without the trust region acting) and the regressor's
-    two products against the numpy forms of acpp_drake.inertial."""
-    regressor = InertialRegressor(models.make_control_plant("lbr4p"), backend="drake")
+    two products against the numpy forms of acpp_drake.adaptation."""
+    regressor = InertialRegressor(arms.make_control_plant("lbr4p"), backend="drake")
     pi = regressor.parameters().reshape(-1, 10)
     rng = np.random.default_rng(3)
     for size in (1e-3, 1.0, 30.0):  # small steps, and steps the trust region limits
@@ -142,19 +144,19 @@ def test_the_compiled_steps_equal_numpys():
     J, K = regressor.wrench_maps_at(x, w, a)
     s, a_hat, rows = rng.normal(size=7), rng.uniform(0.1, 1, 7), np.array([1, 4, 6])
     tau, gradient = np.empty(7), np.empty((3, 10))
-    kernels.products(J, K, pi, rows, s, a, a_hat, tau, gradient)
+    step_kernels.products(J, K, pi, rows, s, a, a_hat, tau, gradient)
     Y = regressor.regressor_at(x, w, a)
     np.testing.assert_allclose(tau, Y @ pi.reshape(-1) + a * a_hat, rtol=1e-13, atol=1e-13 * np.abs(tau).max())
     np.testing.assert_allclose(gradient, (Y.T @ s).reshape(-1, 10)[rows], rtol=1e-12, atol=1e-13 * np.abs(gradient).max())
 
 
 def test_the_compiled_projection_equals_numpys():
-    """kernels.project_parameters against update_rules.project_pseudo_inertias (from and to parameters) on
+    """step_kernels.project_parameters against update_rules.project_pseudo_inertias (from and to parameters) on
     bodies inside the set (copied bit for bit), above it, below it and indefinite; and against the set's
     definition: the projected L_r^-1 P L_r^-T has its eigenvalues in [low, high]."""
-    from acpp_drake.inertial import _BASIS_FLAT, _BASIS_INVERSE_C, parameters_from_pseudo_inertias, pseudo_inertias
+    from acpp_drake.adaptation.parameters import BASIS_FLAT, BASIS_INVERSE_C, parameters_from_pseudo_inertias, pseudo_inertias
 
-    reference = InertialRegressor(models.make_control_plant("lbr4p"), backend="drake").parameters().reshape(-1, 10)
+    reference = InertialRegressor(arms.make_control_plant("lbr4p"), backend="drake").parameters().reshape(-1, 10)
     factor = np.linalg.cholesky(pseudo_inertias(reference))
     rng = np.random.default_rng(5)
     low, high = 1e-3, 1.0
@@ -166,7 +168,7 @@ def test_the_compiled_projection_equals_numpys():
         assert (expected_projected == outside).all()
         expected = parameters_from_pseudo_inertias(P) if expected_projected.any() else pi
         out, projected = np.empty_like(pi), np.empty(len(pi), dtype=bool)
-        kernels.project_parameters(pi, factor, low, high, _BASIS_FLAT, _BASIS_INVERSE_C, out, projected)
+        step_kernels.project_parameters(pi, factor, low, high, BASIS_FLAT, BASIS_INVERSE_C, out, projected)
         np.testing.assert_array_equal(projected, expected_projected)
         np.testing.assert_allclose(out, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
         np.testing.assert_array_equal(out[~projected], pi[~projected])
@@ -189,7 +191,7 @@ def assert_task_backends_agree(plant, frame, rows, states: int, seed: int = 0):
 @pytest.mark.parametrize("model", ARMS, ids=lambda m: Path(str(m)).stem)
 def test_the_compiled_task_kinematics_equal_drakes_on_every_arm(model):
     """x, J and Jdot of the last body's origin (a point offset from it on the planar arm's tip frame)."""
-    plant = models.make_control_plant(model)
+    plant = arms.make_control_plant(model)
     frame = "planar3_tip" if model == "planar3" else moving_bodies(plant)[-1].body_frame()
     assert_task_backends_agree(plant, frame, (0, 1, 2) if plant.num_velocities() >= 4 else (0, 1), 300)
 
@@ -210,7 +212,7 @@ def test_the_compiled_task_kinematics_equal_drakes_on_random_trees(seed):
 
 def test_the_task_kinematics_backend_is_checked_and_falls_back_with_a_notice():
     with pytest.raises(ValueError, match=r"backend: expected one of \('auto', 'drake', 'numba'\), got 'gpu'"):
-        TaskKinematics(models.make_control_plant("planar3"), "planar3_tip", (0, 1), backend="gpu")
+        TaskKinematics(arms.make_control_plant("planar3"), "planar3_tip", (0, 1), backend="gpu")
     text = random_tree_urdf(0)
     start = text.index('<joint name="j3" type="') + len('<joint name="j3" type="')
     plant = plant_of(text[:start] + "planar" + text[text.index('"', start):])
@@ -225,7 +227,7 @@ def test_a_task_space_closed_loop_is_the_same_with_either_backend():
     Drake's path for both): every log equal to 1e-9 relative, and the estimates moved."""
     logs = {}
     for backend in ("drake", "numba"):
-        logs[backend] = runs.TaskSpaceRun(
+        logs[backend] = studies.TaskSpaceRun(
             name="circle", kind="slotine_li", model="planar3", frame="planar3_tip", task_rows=(0, 1), q0=(0.75, 0.8, 0.8),
             duration=4.0, period=0.001, center=(0.0, 2.0), radius=0.1, angular_frequency=0.25,
             options=(("task_gain", 10.0), ("kd", 50.0), ("rule", "natural"), ("parameter_gain", 1e7), ("max_step", 0.2),

@@ -1,9 +1,9 @@
-"""The gain rule of acpp_drake.gains against its stated formulas, with the gravity error computed independently."""
+"""The gain rule of acpp_drake.analysis against its stated formulas, with the gravity error computed independently."""
 
 import numpy as np
 import pytest
 
-from acpp_drake import gains, models
+from acpp_drake import analysis, arms
 
 QD = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
 Q0 = np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0])
@@ -18,13 +18,13 @@ def gravity(plant, q):
 def test_the_gravity_error_bound_is_reached_at_the_corner_of_the_model_error():
     """The bound is the error of the true plant with every mass x (1 + spread) and the heaviest payload on
     the joints where both errors have the same sign, and no corner exceeds it."""
-    bound = gains.gravity_error_bound("lbr4p", QD, mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05))
-    nominal = gravity(models.make_control_plant("lbr4p"), QD)
+    bound = analysis.gravity_error_bound("lbr4p", QD, mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05))
+    nominal = gravity(arms.make_control_plant("lbr4p"), QD)
     corners = []
     for scale in (0.8, 1.2):
-        heavy = models.make_control_plant("lbr4p", mass_scale=scale)  # g depends on masses and first moments only
+        heavy = arms.make_control_plant("lbr4p", mass_scale=scale)  # g depends on masses and first moments only
         for mass in (0.0, 3.0):
-            payload = gravity(models.make_true_plant("lbr4p", payload=models.Payload(mass, (0, 0, 0.05))), QD) - nominal if mass else 0.0
+            payload = gravity(arms.make_true_plant("lbr4p", payload=arms.Payload(mass, (0, 0, 0.05))), QD) - nominal if mass else 0.0
             corners.append(np.abs(gravity(heavy, QD) - nominal + payload))
     corners = np.array(corners)
     assert np.all(corners <= bound + 1e-9)
@@ -35,8 +35,8 @@ def test_the_gravity_error_bound_is_reached_at_the_corner_of_the_model_error():
 @pytest.mark.parametrize("period", [0.001, 0.005, 0.05])
 def test_kv_is_the_smaller_of_the_accuracy_and_the_sampling_bounds_and_kp_is_alpha_kv(period):
     """With one inertia bound for every joint the rule is the scalar rule: K_v = min(dg_max / (alpha x), margin H / T)."""
-    dg_max = gains.gravity_error_bound("lbr4p", QD, mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05)).max()
-    chosen = gains.rule_gains("lbr4p", QD, period, inertia_lower_bound=0.348, mass_spread=0.2, payload_mass=3.0,
+    dg_max = analysis.gravity_error_bound("lbr4p", QD, mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05)).max()
+    chosen = analysis.rule_gains("lbr4p", QD, period, inertia_lower_bound=0.348, mass_spread=0.2, payload_mass=3.0,
                               payload_center_of_mass=(0, 0, 0.05), accepted_error=0.05, alpha=1.5, margin=0.25)  # fmt: skip
     expected_kv = min(dg_max / (1.5 * 0.05), 0.25 * 0.348 / period)
     np.testing.assert_allclose(chosen.kv, np.full(7, expected_kv), rtol=1e-12)
@@ -46,7 +46,7 @@ def test_kv_is_the_smaller_of_the_accuracy_and_the_sampling_bounds_and_kp_is_alp
 
 
 def test_a_loose_sampling_bound_gives_the_accuracy_bound_and_the_first_torque_is_reported():
-    chosen = gains.rule_gains("lbr4p", QD, 1e-5, inertia_lower_bound=0.348, mass_spread=0.2, payload_mass=3.0,
+    chosen = analysis.rule_gains("lbr4p", QD, 1e-5, inertia_lower_bound=0.348, mass_spread=0.2, payload_mass=3.0,
                               payload_center_of_mass=(0, 0, 0.05), q0=Q0)  # fmt: skip
     np.testing.assert_allclose(chosen.kv, np.full(7, 17.4113 / 0.075), rtol=1e-4)
     assert chosen.reasons["kv"].startswith("accuracy bound")
@@ -55,23 +55,23 @@ def test_a_loose_sampling_bound_gives_the_accuracy_bound_and_the_first_torque_is
 
 
 def link_mass_matrix(model, q):
-    plant = models.make_control_plant(model)
+    plant = arms.make_control_plant(model)
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, q)
     return plant.CalcMassMatrix(context)
 
 
 def test_the_inertia_bounds_are_the_links_diagonal_at_the_postures_plus_the_reflected_inertia():
-    postures = gains.task_postures(QD, Q0, count=5)
+    postures = analysis.task_postures(QD, Q0, count=5)
     np.testing.assert_allclose(postures[[0, -1]], [Q0, QD], atol=1e-15)
     diagonals = np.array([np.diag(link_mass_matrix("lbr4p", q)) for q in postures])
-    reflected = models.true_reflected_inertia("lbr4p")
-    low, high = gains.joint_inertia_bounds("lbr4p", postures, reflected_inertia_scale=(0.25, 4.0), mass_spread=0.2)
+    reflected = arms.true_reflected_inertia("lbr4p")
+    low, high = analysis.joint_inertia_bounds("lbr4p", postures, reflected_inertia_scale=(0.25, 4.0), mass_spread=0.2)
     np.testing.assert_allclose(low, 0.8 * diagonals.min(axis=0) + 0.25 * reflected, rtol=1e-12)
     np.testing.assert_allclose(high, 1.2 * diagonals.max(axis=0) + 4.0 * reflected, rtol=1e-12)
-    _, loaded = gains.joint_inertia_bounds("lbr4p", postures, reflected_inertia_scale=(0.25, 4.0), mass_spread=0.2, payload_mass=2.0,
+    _, loaded = analysis.joint_inertia_bounds("lbr4p", postures, reflected_inertia_scale=(0.25, 4.0), mass_spread=0.2, payload_mass=2.0,
                                            payload_center_of_mass=(0, 0, 0.05))  # fmt: skip
-    truth = models.make_true_plant("lbr4p", payload=models.Payload(2.0, (0, 0, 0.05)), reflected_inertia_scale=0.0)
+    truth = arms.make_true_plant("lbr4p", payload=arms.Payload(2.0, (0, 0, 0.05)), reflected_inertia_scale=0.0)
     context = truth.CreateDefaultContext()
     added = []
     for q in postures:
@@ -86,15 +86,15 @@ def test_per_joint_gains_share_one_bandwidth_capped_by_sampling_and_the_coupled_
     coupled arm's T lambda_max(K_v^1/2 H_lo(q)^-1 K_v^1/2) <= coupled_margin; K_p = alpha K_v; the static error
     dg_j / K_p,j of each joint is reported, and a joint above x is named in a warning."""
     options = dict(reflected_inertia_scale=(0.25, 4.0), mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05), q0=Q0)
-    with pytest.warns(gains.GainRuleWarning, match="lbr4p_joint_3"):
-        chosen = gains.rule_gains("lbr4p", QD, period, coupled_margin=0.3, **options)  # the LBR4+'s rho is 0.41
-    postures = gains.task_postures(QD, Q0)
-    low, high = gains.joint_inertia_bounds("lbr4p", postures, reflected_inertia_scale=(0.25, 4.0), mass_spread=0.2, payload_mass=3.0,
+    with pytest.warns(analysis.GainRuleWarning, match="lbr4p_joint_3"):
+        chosen = analysis.rule_gains("lbr4p", QD, period, coupled_margin=0.3, **options)  # the LBR4+'s rho is 0.41
+    postures = analysis.task_postures(QD, Q0)
+    low, high = analysis.joint_inertia_bounds("lbr4p", postures, reflected_inertia_scale=(0.25, 4.0), mass_spread=0.2, payload_mass=3.0,
                                            payload_center_of_mass=(0, 0, 0.05))  # fmt: skip
-    dg = gains.gravity_error_bound("lbr4p", QD, mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05))
+    dg = analysis.gravity_error_bound("lbr4p", QD, mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05))
     bandwidth = min(0.25 / period, (dg / (1.5 * 0.05 * low)).max())
     kv = bandwidth * low
-    reflected = models.true_reflected_inertia("lbr4p")
+    reflected = arms.true_reflected_inertia("lbr4p")
     rho = max(period * np.linalg.eigvalsh(np.diag(np.sqrt(kv)) @ np.linalg.inv(0.8 * link_mass_matrix("lbr4p", q) + np.diag(0.25 * reflected))
                                            @ np.diag(np.sqrt(kv)))[-1] for q in postures)  # fmt: skip
     assert rho > 0.3  # the check bites at this margin
@@ -111,9 +111,9 @@ def test_the_stability_check_lowers_gains_that_the_sampled_loop_cannot_take():
     stable at 3 T and unstable at 4 T (the velocity loop's limit K_v T / H = 2); the check at 4 T lowers the gains
     by 0.7 until the one-period map's spectral radius is below 1, the check at 3 T leaves them."""
     options = dict(reflected_inertia_scale=(0.25, 4.0), mass_spread=0.2, margin=1.0, coupled_margin=1.0, q0=Q0)
-    unchecked = gains.rule_gains("lbr4p", QD, 0.01, **options)
-    assert gains.rule_gains("lbr4p", QD, 0.01, check_stability=True, period_margin=3.0, **options).kv == unchecked.kv
-    checked = gains.rule_gains("lbr4p", QD, 0.01, check_stability=True, period_margin=4.0, **options)
+    unchecked = analysis.rule_gains("lbr4p", QD, 0.01, **options)
+    assert analysis.rule_gains("lbr4p", QD, 0.01, check_stability=True, period_margin=3.0, **options).kv == unchecked.kv
+    checked = analysis.rule_gains("lbr4p", QD, 0.01, check_stability=True, period_margin=4.0, **options)
     ratio = np.array(checked.kv) / np.array(unchecked.kv)
     np.testing.assert_allclose(ratio, ratio[0], rtol=1e-12)
     assert ratio[0] < 1 and np.isclose(np.log(ratio[0]) / np.log(0.7), round(np.log(ratio[0]) / np.log(0.7)))
@@ -124,13 +124,14 @@ def test_natural_body_gains_give_every_body_one_rate_at_its_prior():
     """gamma_b rho_b = rate, rho_b = max over postures and joints of Y_g,jb G(P_0,b)^-1 Y_g,jb^T / K_v,j, computed
     here from finite differences of Drake's gravity (the regressor's row times the body's parameters is its
     share of g) and the metric written from its definition tr(P^-1 V_k P^-1 V_l)."""
-    from acpp_drake.inertial import InertialRegressor, pseudo_inertias
-    from acpp_drake.update_rules import log_det_metrics
+    from acpp_drake.adaptation.regressor import InertialRegressor
+    from acpp_drake.adaptation.parameters import pseudo_inertias
+    from acpp_drake.adaptation.update_rules import log_det_metrics
 
     kv = np.linspace(40.0, 10.0, 7)
-    postures = gains.task_postures(QD, Q0, count=3)
-    gamma = np.array(gains.natural_body_gains("lbr4p", kv, postures, 2.0))
-    regressor = InertialRegressor(models.make_control_plant("lbr4p"))
+    postures = analysis.task_postures(QD, Q0, count=3)
+    gamma = np.array(analysis.natural_body_gains("lbr4p", kv, postures, 2.0))
+    regressor = InertialRegressor(arms.make_control_plant("lbr4p"))
     prior = regressor.parameters().reshape(-1, 10)
     adapted = np.flatnonzero(prior[:, 0] > 0)
     rho = np.zeros(adapted.size)
@@ -150,17 +151,17 @@ def test_the_rules_adaptation_gain_is_proportional_to_kv(period):
     """gamma = parameter_rate min_j K_v,j: the same rate of the linearised adaptation gamma |Y|^2 / K_v at every
     period; with parameter_rate None the given gamma passes through; the default rate is 0.35."""
     options = dict(inertia_lower_bound=0.348, mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05))
-    chosen = gains.rule_gains("lbr4p", QD, period, parameter_rate=0.35, parameter_gain=10.0, **options)
+    chosen = analysis.rule_gains("lbr4p", QD, period, parameter_rate=0.35, parameter_gain=10.0, **options)
     assert chosen.parameter_gain == pytest.approx(0.35 * min(chosen.kv), rel=1e-12)
     assert chosen.reasons["parameter_gain"].startswith(f"parameter_rate min_j K_v,j = 0.35 x {min(chosen.kv):.3g}")
-    assert gains.rule_gains("lbr4p", QD, period, parameter_rate=None, parameter_gain=10.0, **options).parameter_gain == 10.0
-    assert gains.rule_gains("lbr4p", QD, period, **options).parameter_gain == pytest.approx(0.35 * min(chosen.kv), rel=1e-12)
+    assert analysis.rule_gains("lbr4p", QD, period, parameter_rate=None, parameter_gain=10.0, **options).parameter_gain == 10.0
+    assert analysis.rule_gains("lbr4p", QD, period, **options).parameter_gain == pytest.approx(0.35 * min(chosen.kv), rel=1e-12)
     with pytest.raises(ValueError, match="parameter_rate"):
-        gains.rule_gains("lbr4p", QD, period, parameter_rate=0.0, **options)
+        analysis.rule_gains("lbr4p", QD, period, parameter_rate=0.0, **options)
 
 
 def test_the_paper_gains_stay_available():
-    assert gains.PAPER_GAINS == {"kp": 9.0, "kv": 6.0, "alpha": 1.5, "adaptation_gain": 0.15}
+    assert analysis.PAPER_GAINS == {"kp": 9.0, "kv": 6.0, "alpha": 1.5, "adaptation_gain": 0.15}
 
 
 @pytest.mark.parametrize(
@@ -181,7 +182,7 @@ def test_the_paper_gains_stay_available():
 def test_bad_input_is_refused_naming_the_parameter(options, message):
     arguments = dict(period=0.005, inertia_lower_bound=0.348) | options
     with pytest.raises(ValueError, match=message):
-        gains.rule_gains("lbr4p", QD, arguments.pop("period"), **arguments)
+        analysis.rule_gains("lbr4p", QD, arguments.pop("period"), **arguments)
 
 
 def test_the_integral_settling_time_is_when_the_linearised_static_error_falls_below_the_tolerance():
@@ -190,17 +191,18 @@ def test_the_integral_settling_time_is_when_the_linearised_static_error_falls_be
     it from then on."""
     from scipy.linalg import block_diag, expm
 
-    from acpp_drake.inertial import InertialRegressor, pseudo_inertias
-    from acpp_drake.update_rules import log_det_metrics
+    from acpp_drake.adaptation.regressor import InertialRegressor
+    from acpp_drake.adaptation.parameters import pseudo_inertias
+    from acpp_drake.adaptation.update_rules import log_det_metrics
 
-    upper = gains.largest_plausible_parameters("lbr4p", mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05), margin=4.0)
-    regressor = InertialRegressor(models.make_control_plant("lbr4p"))
+    upper = analysis.largest_plausible_parameters("lbr4p", mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05), margin=4.0)
+    regressor = InertialRegressor(arms.make_control_plant("lbr4p"))
     prior = regressor.parameters()
     initial = 0.2 * prior
     initial[-10:] += 3.0 * np.array([1.0, 0, 0, 0.05, 0, 0, 0, 0, 0, 0])  # 3 kg at (0, 0, 0.05): m, m c, and I_o below
     initial[-10:][4:] += 3.0 * np.array([0.05**2, 0.05**2, 0.0, 0.0, 0.0, 0.0])  # I_xx, I_yy of a point mass at z = 0.05
     kp = np.linspace(30.0, 10.0, 7)
-    t = gains.integral_settling_time("lbr4p", QD, kp, 1.5, upper, 0.05, initial, tolerance=1e-4)
+    t = analysis.integral_settling_time("lbr4p", QD, kp, 1.5, upper, 0.05, initial, tolerance=1e-4)
     Y = regressor.regressor_at(np.concatenate([QD, np.zeros(7)]), np.zeros(7), np.zeros(7))
     Gamma = 0.05 * block_diag(*np.linalg.inv(log_det_metrics(pseudo_inertias(np.asarray(upper).reshape(-1, 10)))))
     A = 1.5 * Gamma @ Y.T @ np.diag(1 / kp) @ Y
@@ -209,4 +211,4 @@ def test_the_integral_settling_time_is_when_the_linearised_static_error_falls_be
         return np.linalg.norm(np.diag(1 / kp) @ Y @ expm(-A * time) @ initial)
 
     assert 0 < t < 1e4 and error(0.99 * t) > 1e-4 > error(t) and error(3 * t) < 1e-4
-    assert gains.integral_settling_time("lbr4p", QD, kp, 1.5, upper, 0.05, initial, tolerance=10.0) == 0.0
+    assert analysis.integral_settling_time("lbr4p", QD, kp, 1.5, upper, 0.05, initial, tolerance=10.0) == 0.0

@@ -5,9 +5,10 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import MultibodyForces, SpatialInertia, UnitInertia
 
-from acpp_drake import inertial, models, update_rules
-from acpp_drake.dynamics import RigidBodyTerms
-from acpp_drake.inertial import InertialRegressor
+from acpp_drake import adaptation, arms
+from acpp_drake.adaptation import update_rules
+from acpp_drake.arms.dynamics import RigidBodyTerms
+from acpp_drake.adaptation.regressor import InertialRegressor
 from reference import ROOT_ARM3
 
 MODELS = ["lbr4p", "planar3", ROOT_ARM3]
@@ -21,7 +22,7 @@ def random_state(n, seed):
 @pytest.mark.parametrize("model", MODELS)
 def test_regressor_times_the_plants_parameters_is_the_passivity_form(model):
     """``Y pi = M a + C(q, v) w + g`` (Christoffel C, ERRATA A2) with the plant's own parameters."""
-    plant = models.make_control_plant(model)
+    plant = arms.make_control_plant(model)
     regressor, terms = InertialRegressor(plant), RigidBodyTerms(plant)
     pi = regressor.parameters()
     n = plant.num_velocities()
@@ -33,11 +34,11 @@ def test_regressor_times_the_plants_parameters_is_the_passivity_form(model):
 
 
 def test_bodies_are_those_a_joint_moves():
-    assert InertialRegressor(models.make_control_plant("lbr4p")).body_names() == tuple(f"lbr4p_link_{i}" for i in range(1, 8))
-    names = InertialRegressor(models.make_control_plant("planar3")).body_names()
+    assert InertialRegressor(arms.make_control_plant("lbr4p")).body_names() == tuple(f"lbr4p_link_{i}" for i in range(1, 8))
+    names = InertialRegressor(arms.make_control_plant("planar3")).body_names()
     assert names == ("planar3_link_1", "planar3_link_2", "planar3_link_3", "planar3_tip")  # the tip is welded to link 3
-    regressor = InertialRegressor(models.make_control_plant("lbr4p"))
-    assert regressor.parameter_names()[:10] == tuple(f"lbr4p_link_1.{name}" for name in inertial.PARAMETER_NAMES)
+    regressor = InertialRegressor(arms.make_control_plant("lbr4p"))
+    assert regressor.parameter_names()[:10] == tuple(f"lbr4p_link_1.{name}" for name in adaptation.PARAMETER_NAMES)
 
 
 def _dynamics(plant, context, q, v, w, a, step=1e-6):
@@ -56,7 +57,7 @@ def _dynamics(plant, context, q, v, w, a, step=1e-6):
 
 @pytest.mark.parametrize("model", ["lbr4p", ROOT_ARM3])
 def test_each_column_is_the_change_of_the_dynamics_with_that_parameter(model):
-    plant = models.make_control_plant(model)
+    plant = arms.make_control_plant(model)
     regressor = InertialRegressor(plant)
     n = plant.num_velocities()
     q, v, w, a = random_state(n, 7)
@@ -65,7 +66,7 @@ def test_each_column_is_the_change_of_the_dynamics_with_that_parameter(model):
     context = plant.CreateDefaultContext()
     rng = np.random.default_rng(3)
     for body_number, body in enumerate(bodies):
-        nominal = inertial.parameters_from_spatial_inertia(body.CalcSpatialInertiaInBodyFrame(context))
+        nominal = adaptation.parameters_from_spatial_inertia(body.CalcSpatialInertiaInBodyFrame(context))
         for k in rng.choice(10, 4, replace=False):  # four parameters of every body
             h = 1e-3 * max(1.0, abs(nominal[k]))
             sides = []
@@ -80,7 +81,7 @@ def test_each_column_is_the_change_of_the_dynamics_with_that_parameter(model):
 
 def _unchecked_spatial_inertia(pi_i):
     """A SpatialInertia from the 10 parameters, also where a perturbation makes it slightly unphysical."""
-    m, G = pi_i[0], inertial.rotational_inertia_matrix(pi_i) / pi_i[0]
+    m, G = pi_i[0], adaptation.rotational_inertia_matrix(pi_i) / pi_i[0]
     unit = UnitInertia(G[0, 0], G[1, 1], G[2, 2], G[0, 1], G[0, 2], G[1, 2])
     return SpatialInertia(m, pi_i[1:4] / m, unit, skip_validity_check=True)
 
@@ -108,7 +109,7 @@ def planar_mass_matrices(q):
 
 
 def test_planar_regressor_equals_the_hand_written_lagrangian():
-    plant = models.make_control_plant("planar3")
+    plant = arms.make_control_plant("planar3")
     regressor = InertialRegressor(plant)
     q, v, w, a = random_state(3, 11)
     Y = regressor.regressor(q, v, w, a)
@@ -121,52 +122,52 @@ def test_planar_regressor_equals_the_hand_written_lagrangian():
         d = np.array([partials[k][key] for k in range(3)])  # d[k] = dM_k/dq_k
         c = 0.5 * (np.einsum("kij->ijk", d) + np.einsum("jik->ijk", d) - d)
         expected = M_k @ a + np.einsum("ijk,j,k->i", c, v, w)  # no gravity in the horizontal plane
-        column = 10 * key[0] + inertial.PARAMETER_NAMES.index(key[1])
+        column = 10 * key[0] + adaptation.PARAMETER_NAMES.index(key[1])
         np.testing.assert_allclose(Y[:, column], expected, atol=1e-8)
-    in_plane = [10 * b + inertial.PARAMETER_NAMES.index(p) for b in range(4) for p in ("m", "mcx", "mcy", "Izz")]
+    in_plane = [10 * b + adaptation.PARAMETER_NAMES.index(p) for b in range(4) for p in ("m", "mcx", "mcy", "Izz")]
     others = np.setdiff1d(np.arange(40), in_plane)
     np.testing.assert_array_equal(Y[:, others], 0.0)  # out-of-plane moments do no work on this arm
 
 
 def test_pseudo_inertia_and_spatial_inertia_conversions():
-    plant = models.make_control_plant("lbr4p")
+    plant = arms.make_control_plant("lbr4p")
     regressor = InertialRegressor(plant)
     context = plant.CreateDefaultContext()
     for number, pi_i in enumerate(regressor.parameters().reshape(-1, 10)):
-        P = inertial.pseudo_inertia(pi_i)
-        np.testing.assert_allclose(inertial.parameters_from_pseudo_inertia(P), pi_i, atol=1e-15)
+        P = adaptation.pseudo_inertia(pi_i)
+        np.testing.assert_allclose(adaptation.parameters_from_pseudo_inertia(P), pi_i, atol=1e-15)
         body = plant.GetBodyByName(regressor.body_names()[number])
         M = body.CalcSpatialInertiaInBodyFrame(context)
-        np.testing.assert_allclose(inertial.spatial_inertia(pi_i).CopyToFullMatrix6(), M.CopyToFullMatrix6(), atol=1e-15)
+        np.testing.assert_allclose(adaptation.spatial_inertia(pi_i).CopyToFullMatrix6(), M.CopyToFullMatrix6(), atol=1e-15)
         # Sigma = integral of r r^T dm about Bo: for the body's own point masses, it is the second moment.
         m, c = pi_i[0], pi_i[1:4] / pi_i[0]
         I_cm = M.Shift(c).CalcRotationalInertia().CopyToFullMatrix3()
         np.testing.assert_allclose(P[:3, :3], 0.5 * np.trace(I_cm) * np.eye(3) - I_cm + m * np.outer(c, c), atol=1e-14)
-        assert inertial.is_physically_consistent(pi_i)
+        assert adaptation.is_physically_consistent(pi_i)
 
 
 def test_physical_consistency_is_the_pseudo_inertia_being_positive_definite():
     ball = np.array([2.0, 0.0, 0.0, 0.0, 0.08, 0.08, 0.08, 0.0, 0.0, 0.0])  # 2 kg, I = 2/5 m r^2, r = 0.316 m
-    assert inertial.is_physically_consistent(ball)
-    assert not inertial.is_physically_consistent(ball * [-1, 1, 1, 1, 1, 1, 1, 1, 1, 1])  # negative mass
+    assert adaptation.is_physically_consistent(ball)
+    assert not adaptation.is_physically_consistent(ball * [-1, 1, 1, 1, 1, 1, 1, 1, 1, 1])  # negative mass
     triangle = ball.copy()
     triangle[4] = 0.2  # I_xx > I_yy + I_zz: no mass distribution has it, though every entry is positive
-    assert np.all(np.linalg.eigvalsh(inertial.rotational_inertia_matrix(triangle)) > 0)
-    assert not inertial.is_physically_consistent(triangle)
+    assert np.all(np.linalg.eigvalsh(adaptation.rotational_inertia_matrix(triangle)) > 0)
+    assert not adaptation.is_physically_consistent(triangle)
     far = ball.copy()
     far[1] = 2.0 * 1.0  # centre of mass 1 m away but the inertia of a 0.3 m ball about Bo: impossible
-    assert not inertial.is_physically_consistent(far)
+    assert not adaptation.is_physically_consistent(far)
     with pytest.raises(ValueError, match="^pi_i: expected the 10 parameters"):
-        inertial.pseudo_inertia(np.zeros(9))
+        adaptation.pseudo_inertia(np.zeros(9))
     with pytest.raises(ValueError, match="^pi_i: not a physically valid spatial inertia"):
-        inertial.spatial_inertia(triangle)
+        adaptation.spatial_inertia(triangle)
 
 
 def test_dual_matrix_pairs_with_the_unit_pseudo_inertias():
     y = np.random.default_rng(0).normal(size=10)
-    S = inertial.dual_matrix(y)
+    S = adaptation.dual_matrix(y)
     np.testing.assert_allclose(S, S.T)
-    np.testing.assert_allclose([np.trace(S @ inertial.pseudo_inertia(e)) for e in np.eye(10)], y, atol=1e-13)
+    np.testing.assert_allclose([np.trace(S @ adaptation.pseudo_inertia(e)) for e in np.eye(10)], y, atol=1e-13)
 
 
 def test_natural_step_keeps_the_pseudo_inertia_positive_definite_and_follows_the_law():
@@ -204,7 +205,7 @@ def test_natural_positive_step():
 
 @pytest.mark.parametrize("model", MODELS)
 def test_mass_matrix_of_the_parameters_is_drakes(model):
-    plant = models.make_control_plant(model)
+    plant = arms.make_control_plant(model)
     regressor = InertialRegressor(plant)
     context = plant.CreateDefaultContext()
     for seed in range(3):
@@ -217,7 +218,7 @@ def test_mass_matrix_of_the_parameters_is_drakes(model):
 def test_mass_matrices_batch_the_mass_matrix(backend):
     """The batched M(q_k, pi_k) of a run's logs: Drake's CalcMassMatrix at the model's parameters, and the
     one-sample mass_matrix at perturbed ones; a bad shape names the arguments."""
-    plant = models.make_control_plant("lbr4p")
+    plant = arms.make_control_plant("lbr4p")
     regressor, context = InertialRegressor(plant, backend=backend), plant.CreateDefaultContext()
     rng = np.random.default_rng(2)
     q = rng.uniform(-2, 2, (4, 7))
@@ -236,10 +237,10 @@ def test_mass_matrices_batch_the_mass_matrix(backend):
 def test_batched_conversions_equal_the_single_ones():
     rng = np.random.default_rng(8)
     pi = rng.normal(size=(5, 10))
-    P = inertial.pseudo_inertias(pi.reshape(-1))
-    np.testing.assert_allclose(P, [inertial.pseudo_inertia(row) for row in pi], atol=1e-15)
-    np.testing.assert_allclose(inertial.parameters_from_pseudo_inertias(P), pi, atol=1e-14)
-    np.testing.assert_allclose(inertial.dual_matrices(pi), [inertial.dual_matrix(row) for row in pi], atol=1e-14)
+    P = adaptation.pseudo_inertias(pi.reshape(-1))
+    np.testing.assert_allclose(P, [adaptation.pseudo_inertia(row) for row in pi], atol=1e-15)
+    np.testing.assert_allclose(adaptation.parameters_from_pseudo_inertias(P), pi, atol=1e-14)
+    np.testing.assert_allclose(adaptation.dual_matrices(pi), [adaptation.dual_matrix(row) for row in pi], atol=1e-14)
     A = rng.normal(size=(5, 4, 4))
     S = rng.normal(size=(5, 4, 4))
     stacked, limited = update_rules.natural_pseudo_inertia_step(A @ np.swapaxes(A, 1, 2) + np.eye(4), S + np.swapaxes(S, 1, 2), np.linspace(0.1, 2, 5), 0.8)
@@ -283,12 +284,12 @@ def test_the_projection_lands_in_the_bounds_leaves_inside_points_alone_and_is_th
 
 
 def test_the_stacked_regressor_times_the_parameters_is_drakes_inverse_dynamics():
-    plant = models.make_control_plant("lbr4p")
+    plant = arms.make_control_plant("lbr4p")
     regressor = InertialRegressor(plant)
     rng = np.random.default_rng(4)
     states = [tuple(rng.uniform(-1, 1, (3, 7))) for _ in range(3)]
     rotors = rng.uniform(0.1, 2.0, 7)
-    W = inertial.stacked_regressor(regressor, states)
+    W = adaptation.stacked_regressor(regressor, states)
     assert W.shape == (21, regressor.parameters().size + 7)
     context = plant.CreateDefaultContext()
     expected = []
@@ -299,13 +300,13 @@ def test_the_stacked_regressor_times_the_parameters_is_drakes_inverse_dynamics()
         plant.CalcForceElementsContribution(context, forces)
         expected.append(plant.CalcInverseDynamics(context, a, forces) + rotors * a)
     np.testing.assert_allclose(W @ np.hstack([regressor.parameters(), rotors]), np.hstack(expected), rtol=1e-10, atol=1e-9)
-    assert inertial.stacked_regressor(regressor, states, rotor_columns=False).shape == (21, regressor.parameters().size)
+    assert adaptation.stacked_regressor(regressor, states, rotor_columns=False).shape == (21, regressor.parameters().size)
 
 
 def test_identifiability_is_the_distance_from_the_row_space():
     W = np.array([[1.0, 1.0, 0.0], [2.0, 2.0, 3.0], [0.0, 0.0, 1.0]])  # columns 0 and 1 always move together
-    lumped = inertial.identifiability(W, [0, 1, 2], 0)
+    lumped = adaptation.identifiability(W, [0, 1, 2], 0)
     assert lumped["rank"] == 2 and lumped["columns"] == 3 and lumped["residual"] == pytest.approx(np.sqrt(0.5))
-    assert inertial.identifiability(W, [0, 1, 2], 2)["residual"] == pytest.approx(0.0, abs=1e-12)
-    assert inertial.identifiability(W, [0, 2], 0) == {"columns": 2, "rank": 2, "residual": pytest.approx(0.0, abs=1e-12)}
+    assert adaptation.identifiability(W, [0, 1, 2], 2)["residual"] == pytest.approx(0.0, abs=1e-12)
+    assert adaptation.identifiability(W, [0, 2], 0) == {"columns": 2, "rank": 2, "residual": pytest.approx(0.0, abs=1e-12)}
 

@@ -1,4 +1,4 @@
-"""The hardware path over Drake's iiwa LCM interface (acpp_drake.lcm), on in-memory LCM only (memq://): no
+"""The hardware path over Drake's iiwa LCM interface (acpp_drake.hardware), on in-memory LCM only (memq://): no
 test sends network traffic.
 
 Each check is against independent numbers: the gravity torque of a separate plant, the law evaluated on its
@@ -19,17 +19,17 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from acpp_drake import lcm, models
-from acpp_drake.compiled import compile_controller
+from acpp_drake import hardware, arms
+from acpp_drake.controllers.compiled import compile_controller
 from acpp_drake.controllers import PDController
-from acpp_drake.metrics import joint_space_summary
-from acpp_drake.plant_effects import MeasuredState, PlantEffects
-from acpp_drake.runs import JointSpaceRun
+from acpp_drake.analysis.metrics import joint_space_summary
+from acpp_drake.arms.effects import MeasuredState, PlantEffects
+from acpp_drake.studies.specs import JointSpaceRun
 
 ROOT = Path(__file__).resolve().parents[1]
 Q0 = np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0])
 QD = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
-T = lcm.STATUS_PERIOD  # the law at the driver's period, as in the ACPP experiment over LCM
+T = hardware.STATUS_PERIOD  # the law at the driver's period, as in the ACPP experiment over LCM
 
 
 def acpp_spec(duration=20.0, period=T, effects=None) -> JointSpaceRun:
@@ -42,7 +42,7 @@ def acpp_spec(duration=20.0, period=T, effects=None) -> JointSpaceRun:
 
 def gravity(q) -> np.ndarray:
     """``g(q)`` of M qddot + C qdot + g = tau, from a plant of the file's links (Drake returns -g)."""
-    plant = models.make_control_plant("lbr4p")
+    plant = arms.make_control_plant("lbr4p")
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, q)
     return -plant.CalcGravityGeneralizedForces(context)
@@ -51,8 +51,8 @@ def gravity(q) -> np.ndarray:
 @pytest.fixture(scope="module")
 def acpp_over_lcm():
     """The ACPP set-point task over LCM, 20 s at 5 ms, and the direct diagram without and with a one-sample delay."""
-    loop = lcm.build_lcm_loop(acpp_spec().make_controller(), QD)
-    run = lcm.simulate_lcm_loop(loop, Q0, 20.0)
+    loop = hardware.build_lcm_loop(acpp_spec().make_controller(), QD)
+    run = hardware.simulate_lcm_loop(loop, Q0, 20.0)
     return loop, run, acpp_spec().execute(), acpp_spec(effects=PlantEffects(delay=True)).execute()
 
 
@@ -62,23 +62,23 @@ def test_the_lcm_loop_settles_like_the_direct_loop_with_the_same_delay(acpp_over
     assert lcm_summary["final_error_norm"] < 1e-6
     # Over LCM a torque is computed from the status of the previous sample: the direct diagram with a one-sample
     # delay is the same loop, but for the gravity term, which the driver evaluates at the current q.
-    assert abs(lcm_summary["settling_time_1e-3"] - delayed_summary["settling_time_1e-3"]) <= lcm.STATUS_PERIOD
-    assert abs(lcm_summary["settling_time_1e-6"] - delayed_summary["settling_time_1e-6"]) <= lcm.STATUS_PERIOD
+    assert abs(lcm_summary["settling_time_1e-3"] - delayed_summary["settling_time_1e-3"]) <= hardware.STATUS_PERIOD
+    assert abs(lcm_summary["settling_time_1e-6"] - delayed_summary["settling_time_1e-6"]) <= hardware.STATUS_PERIOD
     # Against the ideal direct diagram (no latency at all) the delay costs a few status periods, not more.
-    assert abs(lcm_summary["settling_time_1e-3"] - direct_summary["settling_time_1e-3"]) <= 6 * lcm.STATUS_PERIOD
+    assert abs(lcm_summary["settling_time_1e-3"] - direct_summary["settling_time_1e-3"]) <= 6 * hardware.STATUS_PERIOD
     assert np.abs(run.logs["q"] - delayed["q"]).max() < 0.02
 
 
 def test_every_message_decodes_and_is_received(acpp_over_lcm):
     loop, run, _, _ = acpp_over_lcm
-    statuses = 1 + int((20.0 - lcm.PHASE) // lcm.STATUS_PERIOD)  # the initial one, then one every 5 ms + PHASE
+    statuses = 1 + int((20.0 - hardware.PHASE) // hardware.STATUS_PERIOD)  # the initial one, then one every 5 ms + PHASE
     commands = int(round(20.0 / T))  # one per law sample, PHASE after it
-    assert run.messages_published == {lcm.STATUS_CHANNEL: statuses, lcm.COMMAND_CHANNEL: commands} == run.messages_received
-    assert run.decode_errors == {lcm.STATUS_CHANNEL: 0, lcm.COMMAND_CHANNEL: 0}
+    assert run.messages_published == {hardware.STATUS_CHANNEL: statuses, hardware.COMMAND_CHANNEL: commands} == run.messages_received
+    assert run.decode_errors == {hardware.STATUS_CHANNEL: 0, hardware.COMMAND_CHANNEL: 0}
     assert run.watchdog == {"tripped": False, "trip_time": None, "last_status_seen_at": pytest.approx(20.0 - T)}
-    stamps = np.array([m.utime for m in loop.tap.messages[lcm.STATUS_CHANNEL]])
-    np.testing.assert_allclose(stamps, np.concatenate([[0.0], np.arange(1, statuses) * lcm.STATUS_PERIOD + lcm.PHASE]), atol=1e-6)
-    np.testing.assert_allclose([m.utime for m in loop.tap.messages[lcm.COMMAND_CHANNEL]], np.arange(commands) * T + lcm.PHASE, atol=1e-6)
+    stamps = np.array([m.utime for m in loop.tap.messages[hardware.STATUS_CHANNEL]])
+    np.testing.assert_allclose(stamps, np.concatenate([[0.0], np.arange(1, statuses) * hardware.STATUS_PERIOD + hardware.PHASE]), atol=1e-6)
+    np.testing.assert_allclose([m.utime for m in loop.tap.messages[hardware.COMMAND_CHANNEL]], np.arange(commands) * T + hardware.PHASE, atol=1e-6)
 
 
 def test_which_status_a_torque_uses_and_what_the_arm_receives(acpp_over_lcm):
@@ -86,8 +86,8 @@ def test_which_status_a_torque_uses_and_what_the_arm_receives(acpp_over_lcm):
     t_0); the command u_k - g(q_s) on the bus from t_k + PHASE; the arm gets it plus g at its current q."""
     loop, run, _, _ = acpp_over_lcm
     logs = run.logs
-    statuses = [m.values for m in loop.tap.messages[lcm.STATUS_CHANNEL]]
-    commands = [m.values for m in loop.tap.messages[lcm.COMMAND_CHANNEL]]
+    statuses = [m.values for m in loop.tap.messages[hardware.STATUS_CHANNEL]]
+    commands = [m.values for m in loop.tap.messages[hardware.COMMAND_CHANNEL]]
     law = acpp_spec().make_controller()
     context = law.CreateDefaultContext()
     law.GetInputPort("desired_state").FixValue(context, np.concatenate([QD, np.zeros(7)]))
@@ -106,8 +106,8 @@ def test_which_status_a_torque_uses_and_what_the_arm_receives(acpp_over_lcm):
 
 
 def test_the_compiled_law_over_lcm_equals_the_python_law():
-    python = lcm.simulate_lcm_loop(lcm.build_lcm_loop(acpp_spec().make_controller(), QD), Q0, 1.0)
-    compiled = lcm.simulate_lcm_loop(lcm.build_lcm_loop(compile_controller(acpp_spec().make_controller()), QD), Q0, 1.0)
+    python = hardware.simulate_lcm_loop(hardware.build_lcm_loop(acpp_spec().make_controller(), QD), Q0, 1.0)
+    compiled = hardware.simulate_lcm_loop(hardware.build_lcm_loop(compile_controller(acpp_spec().make_controller()), QD), Q0, 1.0)
     np.testing.assert_allclose(compiled.logs["q"], python.logs["q"], rtol=0, atol=1e-10)
     np.testing.assert_allclose(compiled.logs["command"], python.logs["command"], rtol=0, atol=1e-8)
     assert compiled.messages_published == python.messages_published
@@ -117,10 +117,10 @@ def test_the_command_is_the_clipped_law_torque_minus_the_drivers_gravity():
     """One status by hand; the controller alone: the command on the bus is clip(u_0) - g(q) with the law's u_0."""
     bus = DrakeLcm("memq://")
     limits = np.full(7, 2.0)
-    controller = lcm.build_lcm_controller(acpp_spec(period=0.01).make_controller(), bus, QD, effort_limits=tuple(limits), status_wait=1.0)
-    tap = lcm.LcmTap(bus, 7)
+    controller = hardware.build_lcm_controller(acpp_spec(period=0.01).make_controller(), bus, QD, effort_limits=tuple(limits), status_wait=1.0)
+    tap = hardware.LcmTap(bus, 7)
     q, v = Q0 + 0.05, np.linspace(-0.2, 0.2, 7)
-    bus.Publish(lcm.STATUS_CHANNEL, lcm.status_message(q, v, utime=123_000))
+    bus.Publish(hardware.STATUS_CHANNEL, hardware.status_message(q, v, utime=123_000))
     simulator = Simulator(controller)
     simulator.Initialize()  # receives the status
     simulator.AdvanceTo(0.005)  # past the update at 0 and the command at PHASE
@@ -133,9 +133,9 @@ def test_the_command_is_the_clipped_law_torque_minus_the_drivers_gravity():
     u0 = law.EvalUniquePeriodicDiscreteUpdate(law_context).get_vector(0).CopyToVector()
     assert np.abs(u0).max() > 2.0 and np.abs(u0).min() < 2.0  # some joints clipped, some not
     expected = np.clip(u0, -limits, limits) - gravity(q)
-    (message,) = tap.messages[lcm.COMMAND_CHANNEL]
+    (message,) = tap.messages[hardware.COMMAND_CHANNEL]
     np.testing.assert_allclose(message.values, expected, rtol=1e-12, atol=1e-12)
-    assert message.utime == pytest.approx(lcm.PHASE, abs=1e-6)  # stamped with the controller's clock
+    assert message.utime == pytest.approx(hardware.PHASE, abs=1e-6)  # stamped with the controller's clock
     np.testing.assert_allclose(controller.GetOutputPort("command").Eval(context), expected, rtol=1e-12, atol=1e-12)
     np.testing.assert_array_equal(controller.GetOutputPort("estimated_state").Eval(context), np.concatenate([q, v]))
     assert controller.status_received() == 1 and controller.watchdog_report(context)["tripped"] is False
@@ -145,33 +145,33 @@ def test_a_stopped_station_trips_the_watchdog_and_the_command_goes_to_zero(caplo
     """Station and controller as two simulators on one bus, advanced in turn 5 ms at a time, like two
     processes; the station stops at 0.3 s and the controller goes on alone."""
     bus, timeout = DrakeLcm("memq://"), 0.022
-    station = lcm.build_lcm_station("lbr4p", bus)
-    controller = lcm.build_lcm_controller(acpp_spec().make_controller(), bus, QD, watchdog_timeout=timeout, status_wait=1.0)
+    station = hardware.build_lcm_station("lbr4p", bus)
+    controller = hardware.build_lcm_controller(acpp_spec().make_controller(), bus, QD, watchdog_timeout=timeout, status_wait=1.0)
     builder = DiagramBuilder()
     builder.AddSystem(controller)
     tripped_log = LogVectorOutput(controller.GetOutputPort("watchdog_tripped"), builder, T)
-    tap = lcm.LcmTap(bus, 7)
+    tap = hardware.LcmTap(bus, 7)
     station_sim, controller_sim = Simulator(station), Simulator(builder.Build())
     station.prepare(station_sim.get_mutable_context(), Q0)
     station.publish_status(station_sim.get_mutable_context())
     station_sim.Initialize()
     controller_sim.Initialize()
     stop = 0.3
-    with caplog.at_level(logging.WARNING, logger="acpp_drake.lcm"):
+    with caplog.at_level(logging.WARNING, logger="acpp_drake.hardware"):
         for t in np.arange(1, 121) * T:
             if t <= stop + 1e-9:
                 station_sim.AdvanceTo(t)
             controller_sim.AdvanceTo(t)
     context = controller_sim.get_context()
     report = controller.watchdog_report(context)
-    last_status = tap.messages[lcm.STATUS_CHANNEL][-1].utime
-    assert last_status == pytest.approx(stop - T + lcm.PHASE, abs=1e-6)  # the status of 0.3 + PHASE was never sent
+    last_status = tap.messages[hardware.STATUS_CHANNEL][-1].utime
+    assert last_status == pytest.approx(stop - T + hardware.PHASE, abs=1e-6)  # the status of 0.3 + PHASE was never sent
     assert report["tripped"] and report["last_status_seen_at"] > last_status
     # The first update more than the timeout after the newest status was first seen; within the timeout of
     # the last status, up to the sampling (one period to see it, one to notice).
     assert timeout < report["trip_time"] - report["last_status_seen_at"] <= timeout + T + 1e-9
     assert report["trip_time"] - last_status <= timeout + 2 * T
-    commands = tap.messages[lcm.COMMAND_CHANNEL]
+    commands = tap.messages[hardware.COMMAND_CHANNEL]
     after = [m.values for m in commands if m.utime > report["trip_time"]]
     before = [m.values for m in commands if m.utime < report["trip_time"]]
     assert len(after) > 10 and all(np.array_equal(values, np.zeros(7)) for values in after)
@@ -184,8 +184,8 @@ def test_a_stopped_station_trips_the_watchdog_and_the_command_goes_to_zero(caplo
 def test_the_station_holds_still_on_gravity_compensation_and_its_status_carries_the_seeded_noise():
     bus = DrakeLcm("memq://")
     effects = PlantEffects(position_noise=1e-3, velocity_noise=1e-2, seed=7, damping=(0.5,) * 7)
-    station = lcm.build_lcm_station("lbr4p", bus, effects=effects)
-    tap = lcm.LcmTap(bus, 7)
+    station = hardware.build_lcm_station("lbr4p", bus, effects=effects)
+    tap = hardware.LcmTap(bus, 7)
     builder = DiagramBuilder()
     builder.AddSystem(station)
     applied = LogVectorOutput(station.GetOutputPort("applied_torque"), builder, T)
@@ -196,8 +196,8 @@ def test_the_station_holds_still_on_gravity_compensation_and_its_status_carries_
     simulator.AdvanceTo(0.1)
     np.testing.assert_array_equal(station.GetOutputPort("state").Eval(station.GetMyContextFromRoot(context)), np.concatenate([Q0, np.zeros(7)]))  # no command: held
     np.testing.assert_allclose(applied.FindLog(context).data().T, np.tile(gravity(Q0), (21, 1)), rtol=1e-12, atol=1e-12)  # t = 0, 5, ..., 100 ms
-    sensor = MeasuredState(7, 7, lcm.STATUS_PERIOD, effects)
-    for message in tap.messages[lcm.STATUS_CHANNEL]:
+    sensor = MeasuredState(7, 7, hardware.STATUS_PERIOD, effects)
+    for message in tap.messages[hardware.STATUS_CHANNEL]:
         np.testing.assert_array_equal(message.values, sensor.measure(np.concatenate([Q0, np.zeros(7)]), message.utime))
     joint = station.plant.GetJointByName("lbr4p_joint_2")
     assert joint.GetDamping(station.plant.GetMyContextFromRoot(context)) == 0.5
@@ -205,34 +205,34 @@ def test_the_station_holds_still_on_gravity_compensation_and_its_status_carries_
 
 def test_lowered_effort_limits_clip_what_the_driver_applies():
     bus = DrakeLcm("memq://")
-    station = lcm.build_lcm_station("lbr4p", bus, effects=PlantEffects(effort_limits=(5.0,) * 7))
+    station = hardware.build_lcm_station("lbr4p", bus, effects=PlantEffects(effort_limits=(5.0,) * 7))
     np.testing.assert_array_equal(station.effort_limits, np.full(7, 5.0))
     simulator = Simulator(station)
     station.prepare(simulator.get_mutable_context(), Q0)
     np.testing.assert_allclose(station.GetOutputPort("applied_torque").Eval(simulator.get_context()), np.clip(gravity(Q0), -5.0, 5.0), atol=1e-12)
-    assert lcm.build_lcm_station("lbr4p", bus).effort_limits.tolist() == [176.0, 176.0, 100.0, 100.0, 100.0, 38.0, 38.0]  # the URDF's
+    assert hardware.build_lcm_station("lbr4p", bus).effort_limits.tolist() == [176.0, 176.0, 100.0, 100.0, 100.0, 38.0, 38.0]  # the URDF's
 
 
 def test_bad_arguments_name_the_parameter():
     bus = DrakeLcm("memq://")
     with pytest.raises(ValueError, match="^watchdog_timeout: must exceed the law's period"):
-        lcm.build_lcm_controller(acpp_spec(period=0.01).make_controller(), bus, QD, watchdog_timeout=0.008)
+        hardware.build_lcm_controller(acpp_spec(period=0.01).make_controller(), bus, QD, watchdog_timeout=0.008)
     with pytest.raises(ValueError, match="^watchdog_timeout: must exceed the driver's status period"):
-        lcm.build_lcm_controller(acpp_spec(period=0.001).make_controller(), bus, QD, watchdog_timeout=0.004)
+        hardware.build_lcm_controller(acpp_spec(period=0.001).make_controller(), bus, QD, watchdog_timeout=0.004)
     with pytest.raises(ValueError, match="^status_wait: must be finite and > 0"):
-        lcm.build_lcm_controller(acpp_spec().make_controller(), bus, QD, status_wait=0.0)
+        hardware.build_lcm_controller(acpp_spec().make_controller(), bus, QD, status_wait=0.0)
     with pytest.raises(ValueError, match="^effort_limits: every entry must be > 0"):
-        lcm.build_lcm_controller(acpp_spec().make_controller(), bus, QD, effort_limits=(-1.0,) * 7)
+        hardware.build_lcm_controller(acpp_spec().make_controller(), bus, QD, effort_limits=(-1.0,) * 7)
     with pytest.raises(ValueError, match="^command_channel: expected a non-empty channel name"):
-        lcm.build_lcm_controller(acpp_spec().make_controller(), bus, QD, command_channel="")
+        hardware.build_lcm_controller(acpp_spec().make_controller(), bus, QD, command_channel="")
     with pytest.raises(TypeError, match="^lcm: expected a DrakeLcm"):
-        lcm.build_lcm_controller(acpp_spec().make_controller(), "memq://", QD)
+        hardware.build_lcm_controller(acpp_spec().make_controller(), "memq://", QD)
     with pytest.raises(ValueError, match="^desired: expected a scalar or a vector of length 7"):
-        lcm.build_lcm_controller(acpp_spec().make_controller(), bus, QD[:3])
+        hardware.build_lcm_controller(acpp_spec().make_controller(), bus, QD[:3])
     with pytest.raises(ValueError, match="^effects: delay is not offered by the station"):
-        lcm.build_lcm_station("lbr4p", bus, effects=PlantEffects(delay=True))
+        hardware.build_lcm_station("lbr4p", bus, effects=PlantEffects(delay=True))
     with pytest.raises(ValueError, match="^status_period: must be finite and > 0"):
-        lcm.build_lcm_station("lbr4p", bus, status_period=-0.005)
+        hardware.build_lcm_station("lbr4p", bus, status_period=-0.005)
 
 
 SWAPPED = """<?xml version="1.0"?>
@@ -252,15 +252,15 @@ SWAPPED = """<?xml version="1.0"?>
 def test_a_model_whose_actuators_are_not_in_joint_order_is_refused(tmp_path):
     path = tmp_path / "swapped.urdf"
     path.write_text(SWAPPED)
-    law = PDController(models.make_control_plant(path), kp=1.0, kv=1.0, period=0.01)
+    law = PDController(arms.make_control_plant(path), kp=1.0, kv=1.0, period=0.01)
     with pytest.raises(ValueError, match="^model: .* declares its actuators in another order than its joints"):
-        lcm.build_lcm_controller(law, DrakeLcm("memq://"), [0.0, 0.0], model=path)
+        hardware.build_lcm_controller(law, DrakeLcm("memq://"), [0.0, 0.0], model=path)
 
 
 def test_the_watchdog_alone_against_ages_counted_in_periods():
     """pydrake style: FixValue the inputs, one update at a time, against the rule restated here."""
     period, timeout = 0.01, 0.03
-    watchdog = lcm.StatusWatchdog(2, period=period, watchdog_timeout=timeout)
+    watchdog = hardware.StatusWatchdog(2, period=period, watchdog_timeout=timeout)
     context = watchdog.CreateDefaultContext()
     watchdog.GetInputPort("torque").FixValue(context, [1.5, -2.0])
     watchdog.GetInputPort("status_time").FixValue(context, [7.0])
@@ -283,7 +283,7 @@ def test_the_watchdog_alone_against_ages_counted_in_periods():
 def test_paced_runs_leave_the_objects_alive_at_their_start_to_the_garbage_collector():
     assert gc.get_freeze_count() == 0
     with pytest.raises(RuntimeError):
-        with lcm.frozen_garbage():
+        with hardware.frozen_garbage():
             assert gc.get_freeze_count() > 1000  # every object alive now, pydrake's included
             raise RuntimeError("a failed run")
     assert gc.get_freeze_count() == 0
@@ -300,7 +300,7 @@ def test_the_station_program_runs_on_memq_and_the_controller_program_waits_then_
     assert station.returncode == 0, station.stderr
     assert (tmp_path / "station" / "replay_station.html").stat().st_size > 100_000
     results = json.loads((tmp_path / "station" / "results.json").read_text())
-    assert results["messages_published"] == {"IIWA_STATUS": 1 + int((0.3 - lcm.PHASE) // lcm.STATUS_PERIOD)}
+    assert results["messages_published"] == {"IIWA_STATUS": 1 + int((0.3 - hardware.PHASE) // hardware.STATUS_PERIOD)}
     assert results["messages_received"] == {"IIWA_COMMAND": 0} and results["lcm_url"] == "memq://"
     assert results["final_error_norm"] == pytest.approx(np.linalg.norm(Q0 - QD))  # gravity compensation holds it
     waiting = run_program("lcm_controller.py", "--smoke", "--config", short, "--lcm-url", "memq://", "--out", tmp_path / "controller")
@@ -327,14 +327,14 @@ def test_the_controller_program_commands_a_scripted_driver_until_it_stops(tmp_pa
     def driver(data):
         received.append(lcmt_iiwa_command.decode(data))
         if len(received) <= 60:
-            bus.Publish(lcm.STATUS_CHANNEL, lcm.status_message(Q0, np.zeros(7), utime=5000 * len(received)))
+            bus.Publish(hardware.STATUS_CHANNEL, hardware.status_message(Q0, np.zeros(7), utime=5000 * len(received)))
 
-    bus.Subscribe(lcm.COMMAND_CHANNEL, driver)
-    spy = lcm.LcmTap(bus, 7)  # memq keeps a message only for a channel somebody listens to
-    bus.Publish(lcm.STATUS_CHANNEL, lcm.status_message(Q0, np.zeros(7), utime=0))
+    bus.Subscribe(hardware.COMMAND_CHANNEL, driver)
+    spy = hardware.LcmTap(bus, 7)  # memq keeps a message only for a channel somebody listens to
+    bus.Publish(hardware.STATUS_CHANNEL, hardware.status_message(Q0, np.zeros(7), utime=0))
     config = tmp_path / "config.yaml"
     config.write_text("smoke_duration: 0.6\nstatus_wait: 1.0\nwatchdog_timeout: 0.05\n")
-    with caplog.at_level(logging.WARNING, logger="acpp_drake.lcm"):
+    with caplog.at_level(logging.WARNING, logger="acpp_drake.hardware"):
         lcm_controller.main(["--smoke", "--meshcat", "--config", str(config), "--lcm-url", "memq://", "--out", str(tmp_path / "out")])
     assert "WATCHDOG TRIPPED" in capsys.readouterr().out
     assert (tmp_path / "out" / "replay_measured.html").stat().st_size > 100_000
@@ -351,7 +351,7 @@ def test_the_controller_program_commands_a_scripted_driver_until_it_stops(tmp_pa
     assert list(received[-1].joint_torque) == [0.0] * 7
     assert all(command.num_joints == 0 and command.num_torques == 7 for command in received)  # torque-only
     assert any("watchdog: no new status" in record.message for record in caplog.records)
-    assert len(spy.messages[lcm.STATUS_CHANNEL]) == 61 and not spy.errors[lcm.STATUS_CHANNEL]
+    assert len(spy.messages[hardware.STATUS_CHANNEL]) == 61 and not spy.errors[hardware.STATUS_CHANNEL]
     np.testing.assert_array_equal(np.load(tmp_path / "out" / "logs" / "controller.npz")["measured_state"][-1], np.concatenate([Q0, np.zeros(7)]))
 
 
@@ -394,7 +394,7 @@ def test_the_lcm_programs_run_the_full_parameter_laws_with_their_settings(tmp_pa
 
 def test_the_summary_measures_after_the_first_latch_whichever_guard_it_was():
     """A watchdog trip at 0.2 s before a status fault (kind 0) at 0.5 s: 'after' starts at the trip (synthetic logs)."""
-    from acpp_drake.lossy_link import FATES
+    from acpp_drake.hardware.lossy_link import FATES
 
     t = np.arange(0.0, 1.0, 0.1)
     q = np.tile(np.array(QD, dtype=float), (t.size, 1))
@@ -405,7 +405,7 @@ def test_the_summary_measures_after_the_first_latch_whichever_guard_it_was():
         "faults": np.array([[0, 0.5, np.nan, 0, 1.0]]), "watchdog": np.array([1.0, 0.2]),
         "messages": np.array([10, 10]), "link_fates": np.zeros(len(FATES)), "stop_damping": np.ones(7),
     }  # fmt: skip
-    run = lcm.LcmLoopRun("latch", JointSpaceRun(name="x", controller="pd", q0=tuple(QD), q_d=tuple(QD), duration=1.0, period=0.005, kp=9.0, kv=6.0))
+    run = hardware.LcmLoopRun("latch", JointSpaceRun(name="x", controller="pd", q0=tuple(QD), q_d=tuple(QD), duration=1.0, period=0.005, kp=9.0, kv=6.0))
     summary = run.summary(logs)
     assert summary["watchdog_trip_time"] == 0.2 and summary["faults"][0]["time"] == 0.5
     assert summary["max_motion_after"] == pytest.approx(0.03)  # from t = 0.3 (the first log after 0.2) to 0.6
@@ -419,9 +419,9 @@ def test_random_and_truncated_bytes_on_both_channels_crash_neither_side():
     commanding its damped stop."""
     rng = np.random.default_rng(7)
     bus = DrakeLcm("memq://")
-    station = lcm.build_lcm_station("lbr4p", bus)
-    controller = lcm.build_lcm_controller(acpp_spec().make_controller(), bus, QD, watchdog_timeout=0.05, status_wait=1.0)
-    tap = lcm.LcmTap(bus, 7)
+    station = hardware.build_lcm_station("lbr4p", bus)
+    controller = hardware.build_lcm_controller(acpp_spec().make_controller(), bus, QD, watchdog_timeout=0.05, status_wait=1.0)
+    tap = hardware.LcmTap(bus, 7)
     station_sim, controller_sim = Simulator(station), Simulator(controller)
     station.prepare(station_sim.get_mutable_context(), Q0)
     station.publish_status(station_sim.get_mutable_context())
@@ -433,16 +433,16 @@ def test_random_and_truncated_bytes_on_both_channels_crash_neither_side():
     for k, t in enumerate(np.arange(1, 81) * T):
         station_sim.AdvanceTo(t)
         if k == 60:  # a status that does not decode
-            bus.Publish(lcm.STATUS_CHANNEL, rng.bytes(int(rng.integers(1, 200))))
+            bus.Publish(hardware.STATUS_CHANNEL, rng.bytes(int(rng.integers(1, 200))))
         controller_sim.AdvanceTo(t)
         if k % 4 == 1 and k < 50:
             data = good.encode()[: int(rng.integers(1, 60))] if k % 8 == 1 else rng.bytes(int(rng.integers(0, 300)))
-            bus.Publish(lcm.COMMAND_CHANNEL, data)
+            bus.Publish(hardware.COMMAND_CHANNEL, data)
             bad_commands += 1
     assert station.commands_rejected(station_sim.get_context()) == bad_commands
-    statuses = tap.messages[lcm.STATUS_CHANNEL]
-    assert statuses[-1].utime == pytest.approx(79 * T + lcm.PHASE, abs=1e-6)  # the station published to the end
+    statuses = tap.messages[hardware.STATUS_CHANNEL]
+    assert statuses[-1].utime == pytest.approx(79 * T + hardware.PHASE, abs=1e-6)  # the station published to the end
     faults = controller.faults(controller_sim.get_context())
     assert [fault.kind for fault in faults] == ["malformed"] and faults[0].time == pytest.approx(61 * T, abs=T + 1e-9)
-    after = np.array([m.values for m in tap.messages[lcm.COMMAND_CHANNEL] if m.utime > 62 * T])
-    assert len(after) >= 15 and np.all(np.isfinite(after)) and np.all(np.abs(after) <= 2 * models.effort_limits("lbr4p"))
+    after = np.array([m.values for m in tap.messages[hardware.COMMAND_CHANNEL] if m.utime > 62 * T])
+    assert len(after) >= 15 and np.all(np.isfinite(after)) and np.all(np.abs(after) <= 2 * arms.rated_effort_limits("lbr4p"))

@@ -14,8 +14,9 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame, RevoluteJoint, RotationalInertia, SpatialInertia
 
-from acpp_drake import models, monitors
-from acpp_drake.monitors import ConditionBound, InertiaConditioningMonitor, condition_number_bound
+from acpp_drake import arms
+from acpp_drake.analysis import monitors
+from acpp_drake.analysis.monitors import ConditionBound, InertiaConditioningMonitor, condition_number_bound
 from reference import ROOT_ARM3
 
 BETA, BETA_MAX = 0.015, 5.0
@@ -110,11 +111,11 @@ def check_sampled_max_is_attained(plant, result):
 
 
 CASES = {
-    "lbr4p": lambda: models.make_control_plant("lbr4p"),
-    "lbr4p_true": lambda: models.make_true_plant("lbr4p"),
-    "planar3": lambda: models.make_control_plant("planar3"),
-    "arm3": lambda: models.make_control_plant(ROOT_ARM3),
-    "arm3_true": lambda: models.make_true_plant(ROOT_ARM3),
+    "lbr4p": lambda: arms.make_control_plant("lbr4p"),
+    "lbr4p_true": lambda: arms.make_true_plant("lbr4p"),
+    "planar3": lambda: arms.make_control_plant("planar3"),
+    "arm3": lambda: arms.make_control_plant(ROOT_ARM3),
+    "arm3_true": lambda: arms.make_true_plant(ROOT_ARM3),
     "revolute_prismatic": lambda: parse(revolute_prismatic_urdf('<limit effort="1" velocity="1" lower="0.2" upper="0.5"/>')),
 }
 
@@ -138,7 +139,7 @@ def test_bound_holds_at_random_q_and_estimates_and_at_the_corners(case):
 
 
 def test_lbr4p_bound_for_the_acpp_box_and_a_smaller_beta_max():
-    plant = models.make_control_plant("lbr4p")
+    plant = arms.make_control_plant("lbr4p")
     small = condition_number_bound(plant, BETA, 0.5, num_samples=150)
     large = condition_number_bound(plant, BETA, BETA_MAX, num_samples=150)
     check_bound_holds(plant, small, count=20, seed=5)
@@ -269,7 +270,7 @@ def test_revolute_prismatic_arm_matches_the_hand_formula_and_an_unbounded_travel
 
 
 def test_planar3_lambda_max_bound_is_attained_stretched_and_its_floor_is_the_hand_one():
-    plant = models.make_control_plant("planar3")
+    plant = arms.make_control_plant("planar3")
     result = condition_number_bound(plant, BETA, BETA_MAX, num_samples=100)
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, np.zeros(3))  # stretched: every CoM on one line, all axes parallel
@@ -284,7 +285,7 @@ def test_planar3_lambda_max_bound_is_attained_stretched_and_its_floor_is_the_han
 
 
 def test_sampled_max_is_reproducible_and_the_greedy_corner_search_is_a_lower_bound(monkeypatch):
-    plant = models.make_control_plant(ROOT_ARM3)
+    plant = arms.make_control_plant(ROOT_ARM3)
     exact = condition_number_bound(plant, BETA, BETA_MAX, num_samples=60, seed=4)
     assert condition_number_bound(plant, BETA, BETA_MAX, num_samples=60, seed=4) == exact
     assert condition_number_bound(plant, BETA, BETA_MAX, num_samples=60, seed=5).sampled_max != exact.sampled_max
@@ -296,7 +297,7 @@ def test_sampled_max_is_reproducible_and_the_greedy_corner_search_is_a_lower_bou
 
 
 def test_bad_inputs_name_the_parameter():
-    plant = models.make_control_plant("planar3")
+    plant = arms.make_control_plant("planar3")
     cases = [
         (dict(beta=0.0), ValueError, "beta: "),
         (dict(beta=-1.0), ValueError, "beta: "),
@@ -329,7 +330,7 @@ def test_bad_inputs_name_the_parameter():
 
 
 def test_monitor_reports_the_bound_as_a_constant_output_only_when_asked():
-    plant = models.make_control_plant("lbr4p")
+    plant = arms.make_control_plant("lbr4p")
     result = condition_number_bound(plant, BETA, BETA_MAX, num_samples=50)
     existing = ["singular_values", "condition_number", "estimated_condition_number", "estimated_min_eigenvalue"]
     plain = InertiaConditioningMonitor(plant)
@@ -361,7 +362,7 @@ def test_monitor_reports_the_bound_as_a_constant_output_only_when_asked():
 
 
 def test_monitor_rejects_a_bad_condition_bound():
-    plant = models.make_control_plant("planar3")
+    plant = arms.make_control_plant("planar3")
     with pytest.raises(ValueError, match="^condition_bound: needs with_estimate=True"):
         InertiaConditioningMonitor(plant, with_estimate=False, condition_bound=10.0)
     for value, error in ((0.5, ValueError), (float("inf"), ValueError), (float("nan"), ValueError), ("10", TypeError), (True, TypeError)):
@@ -373,10 +374,10 @@ def test_the_joint_space_loop_logs_the_bound_beside_the_measured_condition_numbe
     from acpp_drake.controllers import AdaptiveActuatorInertiaController
     from acpp_drake.diagrams import build_joint_space_loop, simulate
 
-    plant = models.make_control_plant("lbr4p")
+    plant = arms.make_control_plant("lbr4p")
     bound = monitors.condition_number_bound(plant, 0.015, 5.0, num_samples=50)
     controller = AdaptiveActuatorInertiaController(
-        models.make_control_plant("lbr4p"), kp=9, kv=6, alpha=1.5, adaptation_gain=0.15,
+        arms.make_control_plant("lbr4p"), kp=9, kv=6, alpha=1.5, adaptation_gain=0.15,
         initial_estimate=[0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02], period=0.025, projection="box", beta=0.015, beta_max=5.0,
     )  # fmt: skip
     q_d = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
@@ -390,12 +391,12 @@ def test_estimated_min_eigenvalues_from_the_logs_equal_the_monitor_bit_for_bit_a
     from acpp_drake.diagrams import build_joint_space_loop, simulate
 
     controller = AdaptiveActuatorInertiaController(
-        models.make_control_plant("lbr4p"), kp=9, kv=6, alpha=1.5, adaptation_gain=0.15,
+        arms.make_control_plant("lbr4p"), kp=9, kv=6, alpha=1.5, adaptation_gain=0.15,
         initial_estimate=[0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02], period=0.01, projection="none",
     )  # fmt: skip
     q_d = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
     logs = simulate(build_joint_space_loop(controller, q_d), np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0]), 1.0)
-    plant = models.make_control_plant("lbr4p")
+    plant = arms.make_control_plant("lbr4p")
     minimum = monitors.estimated_min_eigenvalues(plant, logs["q"], logs["estimate"])
     np.testing.assert_array_equal(minimum, logs["estimated_min_eigenvalue"])
     context = plant.CreateDefaultContext()
@@ -410,7 +411,7 @@ def test_estimated_min_eigenvalues_from_the_logs_equal_the_monitor_bit_for_bit_a
 
 
 def test_monitor_outputs_equal_numpy_on_drakes_mass_matrix_and_follow_each_input():
-    plant = models.make_control_plant("lbr4p")
+    plant = arms.make_control_plant("lbr4p")
     monitor = InertiaConditioningMonitor(plant)
     context = monitor.CreateDefaultContext()
     rng = np.random.default_rng(3)

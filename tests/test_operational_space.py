@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from acpp_drake import models, operational_space_parameters
+from acpp_drake import arms, adaptation
 from acpp_drake.controllers import AdaptiveOperationalSpaceController, OperationalSpaceController
 from acpp_drake.diagrams import build_operational_space_loop, simulate
-from acpp_drake.operational_space_parameters import OperationalSpaceRegressors
+from acpp_drake.adaptation.operational_space import OperationalSpaceRegressors
 from acpp_drake.trajectories import CircleTaskTrajectory, SinusoidalTorque
 from reference import christoffel_matrix
 
@@ -80,7 +80,7 @@ def random_case(seed):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_adaptive_update_is_equations_37_and_41_to_44(seed):
-    controller = AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), **TASK, **PAPER)
+    controller = AdaptiveOperationalSpaceController(arms.make_control_plant("planar3"), **TASK, **PAPER)
     names = controller.parameter_names
     assert sorted(names) == sorted(basis(np.zeros(3)))
     q, v, trajectory, tau_n = random_case(seed)
@@ -135,7 +135,7 @@ def test_adaptive_update_is_equations_37_and_41_to_44(seed):
 def test_phi_d_on_its_bound_stays_there_when_pushed_down():
     """With z = 0, tau_n = 0 and phi_n_hat = 0, nu^T f_u = -(K_nu |nu|^2 + nu^T robust) / d_hat < 0, so every
     phi_d rate points down (psi_d >= 0): entries on the bound stay exactly on it, the others step down."""
-    controller = AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), **TASK, **PAPER)
+    controller = AdaptiveOperationalSpaceController(arms.make_control_plant("planar3"), **TASK, **PAPER)
     q, v = np.array([0.7, 0.8, 0.6]), np.array([0.2, -0.1, 0.3])
     x, J = kinematics(q)
     trajectory = np.concatenate([x, [0.0, 0.0, 0.0, 0.0]])
@@ -149,7 +149,7 @@ def test_phi_d_on_its_bound_stays_there_when_pushed_down():
 
 
 def test_frozen_adaptation_keeps_the_initial_estimates():
-    controller = AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), adapt=False, **TASK, **PAPER)
+    controller = AdaptiveOperationalSpaceController(arms.make_control_plant("planar3"), adapt=False, **TASK, **PAPER)
     q, v, trajectory, tau_n = random_case(3)
     context = fix_inputs(controller, q, v, trajectory, tau_n)
     initial = context.get_discrete_state(2).CopyToVector()
@@ -160,7 +160,7 @@ def test_frozen_adaptation_keeps_the_initial_estimates():
 
 @pytest.mark.parametrize("mass_scale, inertia_scale", [(1.0, 1.0), (1.5, 0.5)])
 def test_classic_osc_update_is_khatibs_law(mass_scale, inertia_scale):
-    model = models.make_control_plant("planar3", mass_scale=mass_scale, inertia_scale=inertia_scale)
+    model = arms.make_control_plant("planar3", mass_scale=mass_scale, inertia_scale=inertia_scale)
     controller = OperationalSpaceController(model, **TASK, kz=2.0, knu=4.0)
     q, v, trajectory, tau_n = random_case(4)
     context = fix_inputs(controller, q, v, trajectory, tau_n)
@@ -180,7 +180,7 @@ def test_classic_osc_update_is_khatibs_law(mass_scale, inertia_scale):
 
 def test_near_singular_denominator_is_a_clear_error_not_a_huge_torque():
     """d vanishes like det(J J^T)^2: at det(J J^T) = 5e-4 the torque would reach 1e9 N m."""
-    controller = AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), **TASK, **PAPER)
+    controller = AdaptiveOperationalSpaceController(arms.make_control_plant("planar3"), **TASK, **PAPER)
     context = fix_inputs(controller, np.array([0.4, 5e-3, 5e-3]), np.zeros(3), np.array([0.0, 2.0, 0, 0, 0, 0]), np.zeros(3))
     with pytest.raises(RuntimeError, match=r"d_hat = psi_d phi_d_hat = .* < denominator_tolerance at t = 0 s"):
         controller.EvalUniquePeriodicDiscreteUpdate(context)
@@ -188,8 +188,8 @@ def test_near_singular_denominator_is_a_clear_error_not_a_huge_torque():
 
 def test_singular_jacobian_is_a_clear_error():
     for controller in (
-        AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), **TASK, **PAPER),
-        OperationalSpaceController(models.make_control_plant("planar3"), **TASK, kz=2, knu=4),
+        AdaptiveOperationalSpaceController(arms.make_control_plant("planar3"), **TASK, **PAPER),
+        OperationalSpaceController(arms.make_control_plant("planar3"), **TASK, kz=2, knu=4),
     ):
         context = fix_inputs(controller, np.zeros(3), np.zeros(3), np.array([3.0, 0, 0, 0, 0, 0]), np.zeros(3))
         with pytest.raises(RuntimeError, match=r"kinematic singularity at t = 0 s"):
@@ -215,17 +215,17 @@ def test_singular_jacobian_is_a_clear_error():
 def test_bad_adaptive_gains_are_rejected(change, match):
     arguments = {**TASK, **PAPER, **change}
     with pytest.raises((ValueError, TypeError), match=match):
-        AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), **arguments)
+        AdaptiveOperationalSpaceController(arms.make_control_plant("planar3"), **arguments)
 
 
 def test_short_closed_loops_stay_bounded_and_osc_tracks():
     torque = lambda: SinusoidalTorque([0.1, 0.1, 0.02], 1.0, [0.0, np.pi / 2, np.pi / 2])  # noqa: E731
-    adaptive = AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), **TASK, **PAPER)
+    adaptive = AdaptiveOperationalSpaceController(arms.make_control_plant("planar3"), **TASK, **PAPER)
     logs = simulate(build_operational_space_loop(adaptive, CircleTaskTrajectory(), torque(), log_period=0.01), [np.pi / 4] * 3, 3.0)
     z = np.linalg.norm(logs["task_error"][:, :2], axis=1)
     assert z[-1] < z[1] and np.abs(logs["torque"]).max() < 5.0
     assert logs["parameter_estimates"][:, 1:6].min() >= 0.01
-    osc = OperationalSpaceController(models.make_control_plant("planar3"), **TASK, kz=2, knu=4)
+    osc = OperationalSpaceController(arms.make_control_plant("planar3"), **TASK, kz=2, knu=4)
     logs = simulate(build_operational_space_loop(osc, CircleTaskTrajectory(), torque(), log_period=0.01), [np.pi / 4] * 3, 6.0)
     assert np.linalg.norm(logs["task_error"][-1, :2]) < 1e-4
 
@@ -257,14 +257,14 @@ def arm3_drake_terms(plant, q, v):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_adaptive_update_on_a_spatial_arm_with_gravity(seed):
-    plant = models.make_true_plant(ARM3_SPATIAL)
+    plant = arms.make_true_plant(ARM3_SPATIAL)
     controller = AdaptiveOperationalSpaceController(
         plant, **ARM3, kz=KZ, knu=KNU, gamma=0.5, gamma_d=0.15, gamma_n=0.8, gamma_g=0.3, epsilon=1.0,
         initial_beta=0.3, initial_phi_d=0.5, phi_d_min=0.01, period=1e-2, denominator_tolerance=1e-9,
     )  # fmt: skip
     names, slices = controller.parameter_names, controller.estimate_slices
     assert "known" in names and slices["phi_g_hat"].stop > slices["phi_g_hat"].start  # gravity does work
-    reference = OperationalSpaceRegressors(models.make_true_plant(ARM3_SPATIAL), ARM3["frame"], ARM3["task_rows"])
+    reference = OperationalSpaceRegressors(arms.make_true_plant(ARM3_SPATIAL), ARM3["frame"], ARM3["task_rows"])
     q, v, trajectory, tau_n = arm3_case(seed)
     context = fix_inputs(controller, q, v, trajectory, tau_n)
     rng = np.random.default_rng(20 + seed)
@@ -287,7 +287,7 @@ def test_adaptive_update_on_a_spatial_arm_with_gravity(seed):
     nv = np.cross(J[0], J[1])
     psi_d = np.array([np.linalg.det(J @ J.T) * nv @ Mk @ nv for Mk in reference.M_k])  # (13), B2
     psi_n, psi_g = reference.psi_n(tau_n), -reference.psi_g()
-    psi = operational_space_parameters.robust_regressor(nu, v, alphadot)
+    psi = adaptation.robust_regressor(nu, v, alphadot)
     w = psi.T @ nu
     d_hat = psi_d @ phi_d
     robust = psi @ w * beta**2 / (np.linalg.norm(w) * beta + 1.0 * nu @ nu)
@@ -307,7 +307,7 @@ def test_adaptive_update_on_a_spatial_arm_with_gravity(seed):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_classic_osc_on_a_spatial_arm_with_gravity(seed):
-    plant = models.make_true_plant(ARM3_SPATIAL)
+    plant = arms.make_true_plant(ARM3_SPATIAL)
     controller = OperationalSpaceController(plant, **ARM3, kz=KZ, knu=KNU)
     q, v, trajectory, tau_n = arm3_case(seed)
     context = fix_inputs(controller, q, v, trajectory, tau_n)
@@ -328,7 +328,7 @@ def test_logs_read_the_initial_state_at_sample_0():
     the first torque divides by, the first task error that of q0 (no placeholder zeros); the torque held
     before t_0 is zero, as with Drake's ZeroOrderHold, and the estimates are the initial ones."""
     q0 = np.array([np.pi / 4] * 3)
-    controller = AdaptiveOperationalSpaceController(models.make_control_plant("planar3"), **TASK, **PAPER)
+    controller = AdaptiveOperationalSpaceController(arms.make_control_plant("planar3"), **TASK, **PAPER)
     loop = build_operational_space_loop(controller, CircleTaskTrajectory(center=(0.0, 2.0), radius=0.1), log_period=T)
     logs = simulate(loop, q0, 5 * T)
     x, J = kinematics(q0)
@@ -355,7 +355,7 @@ def test_a_nullspace_source_with_a_state_input_is_fed_the_measured_state():
             self.DeclareVectorInputPort("estimated_state", 6)
             self.DeclareVectorOutputPort("nullspace_torque", 3, lambda context, out: out.SetFromVector(-2.0 * self.get_input_port().Eval(context)[3:]))
 
-    controller = OperationalSpaceController(models.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0)
+    controller = OperationalSpaceController(arms.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0)
     loop = build_operational_space_loop(controller, CircleTaskTrajectory(), JointDamping(), model="planar3")
     logs = simulate(loop, np.full(3, np.pi / 4), 0.05)
     np.testing.assert_allclose(logs["nullspace_torque"], -2.0 * logs["v"], atol=1e-15)

@@ -1,4 +1,4 @@
-"""The AOSC parameterisations (acpp_drake.operational_space_parameters) and task kinematics against numpy.
+"""The AOSC parameterisations (acpp_drake.adaptation) and task kinematics against numpy.
 
 References are independent of the module: the planar arm's analytic kinematics and inertia matrices
 (ERRATA B7), ``CalcMassMatrix`` / ``CalcGravityGeneralizedForces`` of the plant, and eqs (5), (16), (17),
@@ -13,8 +13,9 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import RotationalInertia, SpatialInertia
 
-from acpp_drake import models, task_kinematics
-from acpp_drake import operational_space_parameters as parameters
+from acpp_drake import arms
+from acpp_drake.adaptation import task_kinematics
+from acpp_drake import adaptation as parameters
 
 ARM3_SPATIAL = Path(__file__).resolve().parent / "data" / "arm3_spatial.urdf"
 PLANAR3_TRUE = {
@@ -87,7 +88,7 @@ def d_b2(M, J):
 
 def vertical_planar3() -> MultibodyPlant:
     """planar3 with horizontal joint axes (y): the arm moves in the x-z plane and gravity does work."""
-    text = models.model_file("planar3").read_text().replace('axis xyz="0 0 1"', 'axis xyz="0 1 0"')
+    text = arms.model_file("planar3").read_text().replace('axis xyz="0 0 1"', 'axis xyz="0 1 0"')
     plant = MultibodyPlant(0.0)
     Parser(plant).AddModelsFromString(text, "urdf")
     plant.Finalize()
@@ -96,7 +97,7 @@ def vertical_planar3() -> MultibodyPlant:
 
 @pytest.fixture(scope="module")
 def planar3():
-    return models.make_control_plant("planar3")
+    return arms.make_control_plant("planar3")
 
 
 @pytest.fixture(scope="module")
@@ -112,7 +113,7 @@ def vertical_regressors():
 @pytest.fixture(scope="module")
 def spatial_regressors():
     """A 3-DoF spatial arm with off-axis CoMs, products of inertia, rotor inertia and gravity doing work."""
-    return parameters.OperationalSpaceRegressors(models.make_true_plant(ARM3_SPATIAL), "arm3_link_3", (0, 2))
+    return parameters.OperationalSpaceRegressors(arms.make_true_plant(ARM3_SPATIAL), "arm3_link_3", (0, 2))
 
 
 @pytest.fixture
@@ -143,11 +144,11 @@ def test_planar3_parameters_are_the_five_of_the_paper(planar3):
 @pytest.mark.parametrize(
     "make",
     [
-        lambda: models.make_control_plant("planar3"),
-        lambda: models.make_control_plant("lbr4p"),
-        lambda: models.make_true_plant("lbr4p"),
+        lambda: arms.make_control_plant("planar3"),
+        lambda: arms.make_control_plant("lbr4p"),
+        lambda: arms.make_true_plant("lbr4p"),
         vertical_planar3,
-        lambda: models.make_true_plant(ARM3_SPATIAL),
+        lambda: arms.make_true_plant(ARM3_SPATIAL),
     ],
     ids=["planar3", "lbr4p-control", "lbr4p-true", "planar3-vertical", "arm3-spatial"],
 )
@@ -169,7 +170,7 @@ def test_basis_sums_to_mass_matrix_and_is_psd(make):
 
 @pytest.mark.parametrize(
     "make",
-    [lambda: models.make_control_plant("planar3"), lambda: models.make_true_plant("lbr4p"), lambda: models.make_true_plant(ARM3_SPATIAL)],
+    [lambda: arms.make_control_plant("planar3"), lambda: arms.make_true_plant("lbr4p"), lambda: arms.make_true_plant(ARM3_SPATIAL)],
     ids=["planar3", "lbr4p-true", "arm3-spatial"],
 )
 def test_basis_products_equal_the_matrices_times_u(make):
@@ -199,7 +200,7 @@ def test_planar3_basis_equals_analytic_matrices(planar3):
 
 
 def test_lbr4p_basis_drops_the_fixed_base_and_puts_rotor_inertia_in_known():
-    control, true = models.make_control_plant("lbr4p"), models.make_true_plant("lbr4p")
+    control, true = arms.make_control_plant("lbr4p"), arms.make_true_plant("lbr4p")
     basis_c, basis_t = parameters.InertialParameterBasis(control), parameters.InertialParameterBasis(true)
     assert basis_c.parameter_names == basis_t.parameter_names
     assert not any(name.startswith("lbr4p_link_0.") for name in basis_c.parameter_names)
@@ -209,7 +210,7 @@ def test_lbr4p_basis_drops_the_fixed_base_and_puts_rotor_inertia_in_known():
     control.SetPositions(context_c, q)
     true.SetPositions(context_t, q)
     known_difference = basis_t.matrices(context_t)[-1] - basis_c.matrices(context_c)[-1]
-    np.testing.assert_allclose(known_difference, np.diag(models.true_reflected_inertia("lbr4p")), atol=1e-15)
+    np.testing.assert_allclose(known_difference, np.diag(arms.true_reflected_inertia("lbr4p")), atol=1e-15)
     np.testing.assert_array_equal(basis_t.matrices(context_t)[:-1], basis_c.matrices(context_c)[:-1])
 
 
@@ -456,7 +457,7 @@ def test_psi_C_layout_matches_eq30():
 
 def test_bad_input(planar3, planar3_regressors):
     with pytest.raises(ValueError, match="task_rows"):  # n = 7, m = 3
-        parameters.OperationalSpaceRegressors(models.make_control_plant("lbr4p"), "lbr4p_link_7", (0, 1, 2))
+        parameters.OperationalSpaceRegressors(arms.make_control_plant("lbr4p"), "lbr4p_link_7", (0, 1, 2))
     with pytest.raises(ValueError, match="task_rows"):  # n = 3, m = 3
         parameters.OperationalSpaceRegressors(planar3, "planar3_tip", (0, 1, 2))
     with pytest.raises(ValueError, match="frame"):

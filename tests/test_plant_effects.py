@@ -3,18 +3,18 @@
 import numpy as np
 import pytest
 
-from acpp_drake import models
+from acpp_drake import arms
 from acpp_drake.controllers import JointSpaceController, PDController
 from acpp_drake.diagrams import build_joint_space_loop, simulate
-from acpp_drake.plant_effects import MeasuredState, PlantEffects
-from acpp_drake.runs import JointSpaceRun
+from acpp_drake.arms.effects import MeasuredState, PlantEffects
+from acpp_drake.studies.specs import JointSpaceRun
 
 Q0 = np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0])
 QD = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
 
 
 def pd(kp=9.0, kv=6.0, period=0.01, model="lbr4p"):
-    return PDController(models.make_control_plant(model), kp=kp, kv=kv, period=period)
+    return PDController(arms.make_control_plant(model), kp=kp, kv=kv, period=period)
 
 
 def test_a_saturated_torque_equals_the_limit_and_the_run_says_so():
@@ -30,9 +30,9 @@ def test_a_saturated_torque_equals_the_limit_and_the_run_says_so():
 
 def test_without_limits_the_plant_applies_the_commanded_torque_and_the_run_counts_what_a_real_arm_would_clip():
     """Drake's MultibodyPlant clamps at a URDF's effort in every mode: the true plant must not."""
-    limits = models.effort_limits("lbr4p")
+    limits = arms.rated_effort_limits("lbr4p")
     np.testing.assert_array_equal(limits, [176.0, 176.0, 100.0, 100.0, 100.0, 38.0, 38.0])
-    plant = models.make_true_plant("lbr4p")
+    plant = arms.make_true_plant("lbr4p")
     assert all(np.isinf(plant.get_joint_actuator(i).effort_limit()) for i in plant.GetJointActuatorIndices())
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, Q0)
@@ -129,10 +129,10 @@ class _Coast(JointSpaceController):
 def test_damping_dissipates_the_kinetic_energy_it_should():
     """Planar arm coasting (zero torque, no gravity in its plane): d KE/dt = -v^T D v."""
     damping = (0.3, 0.2, 0.1)
-    law = _Coast(models.make_control_plant("planar3"), 1e-3)
+    law = _Coast(arms.make_control_plant("planar3"), 1e-3)
     loop = build_joint_space_loop(law, np.zeros(3), model="planar3", effects=PlantEffects(damping=damping), monitor_plant=False)
     logs = simulate(loop, np.array([0.3, 0.2, 0.1]), 1.0, v0=np.array([1.0, -0.5, 0.8]), accuracy=1e-10)
-    plant = models.make_control_plant("planar3")
+    plant = arms.make_control_plant("planar3")
     context = plant.CreateDefaultContext()
     energy = []
     for q, v in zip(logs["q"], logs["v"]):

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from acpp_drake import models
+from acpp_drake import arms
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
@@ -29,7 +29,7 @@ def test_example_composes_acpp_into_a_diagram(capsys):
     # The text quotes the estimate and how far below the truth it is.
     quoted = re.search(r"it\nreads `\[([0-9. ]+)\]` kg m², ([0-9]+) to ([0-9]+) times below", README)
     np.testing.assert_allclose(estimate, np.array(quoted.group(1).split(), dtype=float), atol=5e-4)
-    ratio = models.true_reflected_inertia("lbr4p") / estimate
+    ratio = arms.true_reflected_inertia("lbr4p") / estimate
     assert (round(ratio.min()), round(ratio.max())) == (int(quoted.group(2)), int(quoted.group(3)))
 
 
@@ -57,7 +57,7 @@ def test_the_urdf_snippet_counts_inside_the_transmission_only(tmp_path, placemen
         bare = re.sub(r"<actuator name=\"joint_1_motor\">.*?</actuator>", '<actuator name="joint_1_motor"/>', snippet, flags=re.S)
         path.write_text(ARM.format(under_joint=tags, transmission=bare))
         expected = 0.0  # silently ignored
-    assert models.true_reflected_inertia(path) == pytest.approx([expected], rel=1e-12, abs=0.0)
+    assert arms.true_reflected_inertia(path) == pytest.approx([expected], rel=1e-12, abs=0.0)
 
 
 def test_every_cited_erratum_is_explained_in_the_shipped_errata():
@@ -93,7 +93,7 @@ def test_the_load_arm_snippet_runs_on_example_robot_data():
     import warnings
 
     try:
-        models.example_robot_data_folder()
+        arms.example_robot_data_folder()
     except ValueError:
         pytest.skip("example-robot-data is a test dependency")
     snippet = re.search(r"becomes an arm in one call.*?```python\n(.*?)```", README, re.S).group(1)
@@ -104,7 +104,7 @@ def test_the_load_arm_snippet_runs_on_example_robot_data():
         exec(compile(snippet, "README load_arm", "exec"), namespace)
     plant = namespace["plant"]
     assert plant.num_positions() == plant.num_actuators() == 7  # as the snippet's comment says
-    np.testing.assert_allclose(models.true_reflected_inertia(namespace["panda"]), 0.4)
+    np.testing.assert_allclose(arms.true_reflected_inertia(namespace["panda"]), 0.4)
 
 
 def test_the_fast_path_and_the_progress_bars_are_core_dependencies():

@@ -8,9 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from acpp_drake import runs
-from acpp_drake.plant_effects import PlantEffects
-from acpp_drake.runs import JointSpaceRun, RunStore, execute_all, run_key
+from acpp_drake import studies
+from acpp_drake.arms.effects import PlantEffects
+from acpp_drake.studies.specs import JointSpaceRun
+from acpp_drake.studies.executor import RunStore, execute_all, run_key
 from runs_helpers import DiesOnce
 
 Q0 = (0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0)
@@ -123,20 +124,20 @@ def test_a_reducer_with_a_generator_expression_keys_the_same_in_every_process():
     import sys
 
     code = (
-        "import functools, sys; sys.path.insert(0, {root!r}); import runs_helpers; from acpp_drake import runs;"
-        "print(runs._reducer_name(functools.partial(runs_helpers.reduce_with_generator, 2.0)))"
+        "import functools, sys; sys.path.insert(0, {root!r}); import runs_helpers; from acpp_drake.studies import executor;"
+        "print(executor._reducer_name(functools.partial(runs_helpers.reduce_with_generator, 2.0)))"
     ).format(root=str(Path(__file__).resolve().parent))
     names = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout for _ in range(2)}
     assert len(names) == 1 and "reduce_with_generator" in names.pop()
 
 
 def test_a_dask_address_is_checked_before_any_run():
-    assert runs.check_dask_address(None) is None
-    assert runs.check_dask_address("local:2") == "local:2" and runs.check_dask_address("tcp://10.0.0.1:8786") == "tcp://10.0.0.1:8786"
+    assert studies.check_dask_address(None) is None
+    assert studies.check_dask_address("local:2") == "local:2" and studies.check_dask_address("tcp://10.0.0.1:8786") == "tcp://10.0.0.1:8786"
     for bad in ("scheduler", "8786"):  # neither local:N nor host:port
         with pytest.raises(ValueError, match="^--dask: expected a scheduler address"):
-            runs.check_dask_address(bad)
-    with runs.executor_for(None) as executor:
+            studies.check_dask_address(bad)
+    with studies.executor_for(None) as executor:
         assert executor is None
 
 
@@ -144,7 +145,7 @@ def test_a_store_written_before_a_new_defaulted_field_is_reused(tmp_path):
     """The key holds the fields that differ from their defaults and the store version, not the library version:
     a spec class that gains a field whose default changes nothing keys its runs as before; a field set away from
     its default, a nested change or a new store version keys them anew."""
-    from acpp_drake import runs as module
+    from acpp_drake.studies import executor as module
 
     @dataclasses.dataclass(frozen=True)
     class Spec:

@@ -1,5 +1,5 @@
-"""The hardware path under faults: the controller's status and command checks (acpp_drake.safety) and the
-station's lossy link (acpp_drake.lossy_link), on in-memory LCM only (memq://).
+"""The hardware path under faults: the controller's status and command checks (acpp_drake.hardware.safety) and the
+station's lossy link (acpp_drake.hardware.lossy_link), on in-memory LCM only (memq://).
 
 Each check is against independent numbers: messages built with lcm-gen's own type, the limits read from the
 URDF's XML, the gravity torque of a separate plant, the bytes of Drake's own IiwaStatusSender."""
@@ -22,22 +22,22 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
 
-from acpp_drake import lcm, models
-from acpp_drake.compiled import compile_controller
+from acpp_drake import hardware, arms
+from acpp_drake.controllers.compiled import compile_controller
 from acpp_drake.controllers import PDController
-from acpp_drake.lossy_link import CORRUPTIONS, LinkFaults
-from acpp_drake.safety import FIELDS, CommandGuard, StatusChecks, StatusGuard
+from acpp_drake.hardware.lossy_link import CORRUPTIONS, LinkFaults
+from acpp_drake.hardware.safety import FIELDS, CommandGuard, StatusChecks, StatusGuard
 
 ROOT = Path(__file__).resolve().parents[1]
 N = 7
-T = lcm.STATUS_PERIOD
+T = hardware.STATUS_PERIOD
 Q0 = np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0])
 QD = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
 
 
 def urdf_limits():
     """``(lower, upper, velocity, effort)`` of the LBR4+'s joints, read from the URDF's XML."""
-    root = ET.parse(models.model_file("lbr4p")).getroot()
+    root = ET.parse(arms.model_file("lbr4p")).getroot()
     limits = [joint.find("limit") for joint in root.iter("joint") if joint.get("type") == "revolute"]
     return tuple(np.array([float(limit.get(key)) for limit in limits]) for key in ("lower", "upper", "velocity", "effort"))
 
@@ -59,7 +59,7 @@ def message(q=Q0, v=np.zeros(N), utime=5000, **fields) -> bytes:
 
 @pytest.fixture(scope="module")
 def guard():
-    return StatusGuard(models.make_control_plant("lbr4p"), T, StatusChecks(position_margin=0.05, velocity_margin=0.1, max_stamp_step=1.0))
+    return StatusGuard(arms.make_control_plant("lbr4p"), T, StatusChecks(position_margin=0.05, velocity_margin=0.1, max_stamp_step=1.0))
 
 
 def outputs(guard, context):
@@ -110,7 +110,7 @@ def test_every_check_latches_its_fault_and_parks_the_law(guard, label, data, kin
     good = np.concatenate([Q0, np.zeros(N)])
     step(guard, context, message(Q0, np.zeros(N), utime=0))
     context.SetTime(0.005)
-    with caplog.at_level(logging.WARNING, logger="acpp_drake.safety"):
+    with caplog.at_level(logging.WARNING, logger="acpp_drake.hardware.safety"):
         measured, fault, selector, _ = step(guard, context, data)
     np.testing.assert_array_equal(measured, good)  # the faulty values never leave the guard
     assert fault == 1.0 and selector == StatusGuard.PARKED
@@ -143,7 +143,7 @@ def test_stamps_may_repeat_and_advance_but_not_go_back_or_jump(guard, step_us, k
 
 
 def gravity(q):
-    plant = models.make_control_plant("lbr4p")
+    plant = arms.make_control_plant("lbr4p")
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, q)
     return -plant.CalcGravityGeneralizedForces(context)
@@ -234,7 +234,7 @@ def test_bad_options_name_the_parameter():
     with pytest.raises(ValueError, match="max_stamp_step"):
         StatusChecks(max_stamp_step=0.0)
     with pytest.raises(TypeError, match="checks"):
-        lcm.build_lcm_controller(PDController(models.make_control_plant("lbr4p"), kp=1.0, kv=1.0, period=T), DrakeLcm("memq://"), QD, checks={"position_margin": 1})
+        hardware.build_lcm_controller(PDController(arms.make_control_plant("lbr4p"), kp=1.0, kv=1.0, period=T), DrakeLcm("memq://"), QD, checks={"position_margin": 1})
     for faults, name in ((LinkFaults(drop=1.5), "drop"), (LinkFaults(max_delay=-1), "max_delay"), (LinkFaults(corruption="bitrot"), "corruption"),
                          (LinkFaults(corrupt_at=1.0), "corruption"), (LinkFaults(seed=-2), "seed")):  # fmt: skip
         with pytest.raises(ValueError, match=f"^{name}:"):
@@ -245,8 +245,8 @@ def raw_statuses(link_faults, duration=1.0):
     """The raw status bytes a station publishes over ``duration`` s (controller-less, zero commands)."""
     bus = DrakeLcm("memq://")
     got = []
-    bus.Subscribe(lcm.STATUS_CHANNEL, got.append)
-    station = lcm.build_lcm_station("lbr4p", bus, link_faults=link_faults)
+    bus.Subscribe(hardware.STATUS_CHANNEL, got.append)
+    station = hardware.build_lcm_station("lbr4p", bus, link_faults=link_faults)
     simulator = Simulator(station)
     context = simulator.get_mutable_context()
     station.prepare(context, Q0 + 0.1, np.linspace(-0.2, 0.2, N))
@@ -263,7 +263,7 @@ def stamps(statuses):
 def test_a_perfect_link_publishes_the_bytes_of_drakes_status_sender():
     drake, _ = raw_statuses(None)
     perfect, _ = raw_statuses(LinkFaults())
-    assert len(drake) == len(perfect) == 1 + int((1.0 - lcm.PHASE) // T) and drake == perfect
+    assert len(drake) == len(perfect) == 1 + int((1.0 - hardware.PHASE) // T) and drake == perfect
 
 
 def test_the_lossy_link_is_deterministic_per_seed_and_does_what_it_says():
@@ -271,7 +271,7 @@ def test_the_lossy_link_is_deterministic_per_seed_and_does_what_it_says():
     again, _ = raw_statuses(LinkFaults(seed=4, drop=0.2, max_delay=3), 2.0)
     other, _ = raw_statuses(LinkFaults(seed=5, drop=0.2, max_delay=3), 2.0)
     assert first == again and first != other
-    periodic = int((2.0 - lcm.PHASE) // T)  # the statuses at j T + PHASE <= 2 s, j >= 1
+    periodic = int((2.0 - hardware.PHASE) // T)  # the statuses at j T + PHASE <= 2 s, j >= 1
     fates = station.link.fates
     assert fates["dropped"] + fates["kept"] == periodic and abs(fates["dropped"] - 0.2 * periodic) < 4 * np.sqrt(periodic * 0.16)
     sent = stamps(first)
@@ -305,22 +305,22 @@ def scripted(law, statuses, **options):
     """The controller alone on memq://, answered by ``statuses`` (one per period, the first at start);
     returns the decoded commands it published and the controller's faults."""
     bus = DrakeLcm("memq://")
-    controller = lcm.build_lcm_controller(law, bus, QD, status_wait=1.0, **options)
+    controller = hardware.build_lcm_controller(law, bus, QD, status_wait=1.0, **options)
     commands = []
-    bus.Subscribe(lcm.COMMAND_CHANNEL, lambda data: commands.append(lcmt_iiwa_command.decode(data)))
-    bus.Publish(lcm.STATUS_CHANNEL, statuses[0])
+    bus.Subscribe(hardware.COMMAND_CHANNEL, lambda data: commands.append(lcmt_iiwa_command.decode(data)))
+    bus.Publish(hardware.STATUS_CHANNEL, statuses[0])
     simulator = Simulator(controller)
     simulator.Initialize()
     for k, data in enumerate(statuses[1:], start=1):
-        simulator.AdvanceTo(k * law.period - lcm.PHASE / 2)
-        bus.Publish(lcm.STATUS_CHANNEL, data)
+        simulator.AdvanceTo(k * law.period - hardware.PHASE / 2)
+        bus.Publish(hardware.STATUS_CHANNEL, data)
     simulator.AdvanceTo(len(statuses) * law.period)
     bus.HandleSubscriptions(0)
     return commands, controller.faults(simulator.get_context())
 
 
 def pd_law(period=T):
-    return PDController(models.make_control_plant("lbr4p"), kp=9.0, kv=6.0, period=period)  # the paper's gains: well inside the speed limits
+    return PDController(arms.make_control_plant("lbr4p"), kp=9.0, kv=6.0, period=period)  # the paper's gains: well inside the speed limits
 
 
 @pytest.mark.parametrize("field", FIELDS)
@@ -335,7 +335,7 @@ def test_a_nan_in_any_field_of_a_status_never_reaches_the_command_channel(field)
     assert [(fault.kind, fault.field) for fault in faults] == [("non_finite", field)]
     # From the command after the bad status, the damped stop from the newest good status (v = 0.1 on every joint,
     # above the stop speed): -D v with D = e / v_max, the file's effort and velocity limits.
-    stop = -models.effort_limits("lbr4p") / models.make_control_plant("lbr4p").GetVelocityUpperLimits() * 0.1
+    stop = -arms.rated_effort_limits("lbr4p") / arms.make_control_plant("lbr4p").GetVelocityUpperLimits() * 0.1
     assert np.abs(torques[:6] - stop).max() > 1.0
     np.testing.assert_allclose(torques[6:], np.tile(stop, (len(torques) - 6, 1)), rtol=1e-12, atol=1e-12)
 
@@ -360,13 +360,13 @@ def test_the_rate_limit_bounds_every_step_of_the_command_on_the_bus():
 
 @pytest.mark.parametrize("kind", list(CORRUPTIONS))
 def test_each_corruption_over_the_loop_latches_its_fault_within_one_status_period(kind):
-    loop = lcm.build_lcm_loop(pd_law(), QD, station_options=dict(link_faults=LinkFaults(corruption=kind, corrupt_at=0.2)))
-    run = lcm.simulate_lcm_loop(loop, Q0, 0.4)
-    bad_status = 0.2 + lcm.PHASE
+    loop = hardware.build_lcm_loop(pd_law(), QD, station_options=dict(link_faults=LinkFaults(corruption=kind, corrupt_at=0.2)))
+    run = hardware.simulate_lcm_loop(loop, Q0, 0.4)
+    bad_status = 0.2 + hardware.PHASE
     assert [fault.kind for fault in run.faults] == [CORRUPTIONS[kind]]
     assert bad_status < run.faults[0].time <= bad_status + T
-    published = loop.tap.messages[lcm.COMMAND_CHANNEL]
-    assert all(np.all(np.isfinite(m.values)) for m in published) and not loop.tap.errors[lcm.COMMAND_CHANNEL]
+    published = loop.tap.messages[hardware.COMMAND_CHANNEL]
+    assert all(np.all(np.isfinite(m.values)) for m in published) and not loop.tap.errors[hardware.COMMAND_CHANNEL]
     assert any(m.values.any() for m in published if m.utime < bad_status)
     # after it the damped stop: the speed decays at about H / D (0.08 s on joint 3, 3.2 kg m^2 against 45 N m s/rad)
     speed = np.abs(run.logs["v"][run.logs["t"] > 0.35]).max()
@@ -375,8 +375,8 @@ def test_each_corruption_over_the_loop_latches_its_fault_within_one_status_perio
 
 
 def test_a_200_ms_outage_trips_the_watchdog_within_its_timeout_and_two_periods():
-    loop = lcm.build_lcm_loop(pd_law(), QD, station_options=dict(link_faults=LinkFaults(outage_start=0.2, outage_duration=0.2)))
-    run = lcm.simulate_lcm_loop(loop, Q0, 0.5)
+    loop = hardware.build_lcm_loop(pd_law(), QD, station_options=dict(link_faults=LinkFaults(outage_start=0.2, outage_duration=0.2)))
+    run = hardware.simulate_lcm_loop(loop, Q0, 0.5)
     assert run.watchdog["tripped"] and 0.2 + 0.05 < run.watchdog["trip_time"] <= 0.2 + 0.05 + 2 * T
     assert not run.faults  # statuses that stop are the watchdog's, not a check's
 
@@ -384,7 +384,7 @@ def test_a_200_ms_outage_trips_the_watchdog_within_its_timeout_and_two_periods()
 def gravity_bound():
     """An upper bound of every |g_i(q)| over all q: g0 times the links' mass times the distance bound from
     any joint to any link's centre of mass (the sum of the URDF's joint offsets and the largest com offset)."""
-    root = ET.parse(models.model_file("lbr4p")).getroot()
+    root = ET.parse(arms.model_file("lbr4p")).getroot()
     offsets = sum(np.linalg.norm([float(x) for x in joint.find("origin").get("xyz").split()]) for joint in root.iter("joint") if joint.find("origin") is not None)
     inertials = [link.find("inertial") for link in root.iter("link") if link.find("inertial") is not None]
     mass = sum(float(inertial.find("mass").get("value")) for inertial in inertials)
@@ -438,11 +438,11 @@ def test_fuzz_tens_of_thousands_of_malformed_statuses_never_make_a_bad_command()
     limits exactly."""
     bus = DrakeLcm("memq://")
     builder = DiagramBuilder()
-    controller = builder.AddSystem(lcm.build_lcm_controller(compile_controller(pd_law()), bus, QD, status_wait=1.0))
+    controller = builder.AddSystem(hardware.build_lcm_controller(compile_controller(pd_law()), bus, QD, status_wait=1.0))
     loggers = {name: LogVectorOutput(controller.GetOutputPort(name), builder, T) for name in ("command", "sampled_gravity")}
     diagram = builder.Build()
     commands = []
-    bus.Subscribe(lcm.COMMAND_CHANNEL, commands.append)
+    bus.Subscribe(hardware.COMMAND_CHANNEL, commands.append)
     bound = EFFORT + gravity_bound()
     fed = []
 
@@ -451,11 +451,11 @@ def test_fuzz_tens_of_thousands_of_malformed_statuses_never_make_a_bad_command()
     @given(st.permutations(range(PER_EXAMPLE)), st.lists(st.tuples(st.sampled_from(GARBLINGS), st.integers(0, 2**32 - 1)),
                                                           min_size=PER_EXAMPLE, max_size=PER_EXAMPLE))  # fmt: skip
     def feed(order, draws):
-        bus.Publish(lcm.STATUS_CHANNEL, message(Q0, np.zeros(N), utime=0))
+        bus.Publish(hardware.STATUS_CHANNEL, message(Q0, np.zeros(N), utime=0))
         simulator = Simulator(diagram)
         simulator.Initialize()
         for k, (position, (kind, seed)) in enumerate(zip(order, draws), start=1):
-            bus.Publish(lcm.STATUS_CHANNEL, garbled(kind, seed, 5000 * (position + 1)))
+            bus.Publish(hardware.STATUS_CHANNEL, garbled(kind, seed, 5000 * (position + 1)))
             simulator.AdvanceTo(k * T)
         context = simulator.get_context()
         asked = sum(loggers[name].FindLog(context).data() for name in loggers)
@@ -501,11 +501,11 @@ def test_the_controller_program_exits_non_zero_naming_the_fault(tmp_path, monkey
         q = Q0.copy()
         if len(answered) == 10:
             q[1] = np.nan
-        bus.Publish(lcm.STATUS_CHANNEL, message(q, np.zeros(N), utime=5000 * len(answered)))
+        bus.Publish(hardware.STATUS_CHANNEL, message(q, np.zeros(N), utime=5000 * len(answered)))
 
-    bus.Subscribe(lcm.COMMAND_CHANNEL, driver)
-    bus.Subscribe(lcm.STATUS_CHANNEL, lambda data: None)  # memq keeps a message only for a channel somebody listens to
-    bus.Publish(lcm.STATUS_CHANNEL, message(Q0, np.zeros(N), utime=0))
+    bus.Subscribe(hardware.COMMAND_CHANNEL, driver)
+    bus.Subscribe(hardware.STATUS_CHANNEL, lambda data: None)  # memq keeps a message only for a channel somebody listens to
+    bus.Publish(hardware.STATUS_CHANNEL, message(Q0, np.zeros(N), utime=0))
     config = tmp_path / "config.yaml"
     config.write_text("smoke_duration: 0.2\nstatus_wait: 1.0\n")
     with pytest.raises(SystemExit) as exit_code:
@@ -518,7 +518,7 @@ def test_the_controller_program_exits_non_zero_naming_the_fault(tmp_path, monkey
 
 def test_a_config_gives_the_station_a_lossy_link_and_names_a_bad_key(tmp_path):
     from acpp_drake.config import load_config
-    from acpp_drake.lcm_config import LcmLoopConfig
+    from acpp_drake.hardware.config import LcmLoopConfig
 
     good = tmp_path / "good.yaml"
     good.write_text("link_faults:\n  seed: 3\n  drop: 0.1\n  corruption: garbage\n  corrupt_at: 1.0\n")
@@ -536,7 +536,7 @@ def test_a_config_gives_the_station_a_lossy_link_and_names_a_bad_key(tmp_path):
 @pytest.mark.slow
 def test_the_station_program_takes_a_lossy_link_from_its_config_and_writes_it_back(tmp_path):
     from acpp_drake.config import load_config
-    from acpp_drake.lcm_config import LcmLoopConfig
+    from acpp_drake.hardware.config import LcmLoopConfig
 
     config = tmp_path / "lossy.yaml"
     config.write_text("smoke_duration: 0.3\nstation_lead: 0.0\nlink_faults:\n  seed: 2\n  drop: 0.3\n")
@@ -544,6 +544,6 @@ def test_the_station_program_takes_a_lossy_link_from_its_config_and_writes_it_ba
                              "--lcm-url", "memq://", "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=900)  # fmt: skip
     assert result.returncode == 0, result.stderr
     link = json.loads((tmp_path / "out" / "results.json").read_text())["link_faults"]
-    periodic = int((0.3 - lcm.PHASE) // T)
+    periodic = int((0.3 - hardware.PHASE) // T)
     assert link["kept"] + link["dropped"] == periodic and link["statuses_sent"] == 1 + link["kept"] and link["dropped"] > 0
     assert load_config(LcmLoopConfig, tmp_path / "out" / "config.yaml").link_faults == LinkFaults(seed=2, drop=0.3)

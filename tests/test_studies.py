@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 
-from acpp_drake import inertial, models, runs, studies
+from acpp_drake import adaptation, arms, studies
 
 
 def test_the_success_interval_is_wilsons_score_interval():
@@ -120,15 +120,15 @@ def test_no_law_is_recommended_below_the_threshold_and_the_reason_says_why():
 
 
 def test_a_failed_run_is_a_record_without_values():
-    entry = studies.run_outcome(runs.RunFailure("x", "ValueError: diverged"))
+    entry = studies.run_outcome(studies.RunFailure("x", "ValueError: diverged"))
     assert entry["success"] is False and entry["failed"] == "ValueError: diverged" and entry["settling_time"] is None
 
 
 def test_the_full_estimate_definiteness_counts_the_link_estimates():
     """outcome_arrays' smallest eigenvalue of M(pi_hat) + diag(a_hat), against Drake's mass matrix of a context
     whose bodies carry the estimated parameters (the nominal M + diag(a_hat) would miss a bad link estimate)."""
-    plant = models.make_control_plant("lbr4p")
-    pi = inertial.InertialRegressor(plant).parameters()
+    plant = arms.make_control_plant("lbr4p")
+    pi = adaptation.InertialRegressor(plant).parameters()
     bad = pi.copy()
     bad[50] = bad[60] = -5.0  # links 6 and 7 with negative masses (the gradient law at 50 ms made link 7 -0.32 kg)
     rng = np.random.default_rng(0)
@@ -140,8 +140,8 @@ def test_the_full_estimate_definiteness_counts_the_link_estimates():
     expected = []
     for k, parameters in enumerate(logs["inertial_parameter_estimate"]):
         context = plant.CreateDefaultContext()
-        for name, pi_i in zip(inertial.InertialRegressor(plant).body_names(), parameters.reshape(-1, 10)):
-            G = inertial.rotational_inertia_matrix(pi_i) / pi_i[0]
+        for name, pi_i in zip(adaptation.InertialRegressor(plant).body_names(), parameters.reshape(-1, 10)):
+            G = adaptation.rotational_inertia_matrix(pi_i) / pi_i[0]
             unit = UnitInertia(G[0, 0], G[1, 1], G[2, 2], G[0, 1], G[0, 2], G[1, 2])
             plant.GetBodyByName(name).SetSpatialInertiaInBodyFrame(context, SpatialInertia(pi_i[0], pi_i[1:4] / pi_i[0], unit, True))
         plant.SetPositions(context, q[k])
@@ -155,7 +155,7 @@ def test_the_full_estimate_definiteness_counts_the_link_estimates():
 def test_the_actuator_inertia_laws_definiteness_is_drakes_mass_matrix_plus_the_estimate(model):
     """outcome_arrays' smallest eigenvalue of M(q_k) + diag(a_hat_k) for an ACPP law (compiled where numba is
     installed): Drake's CalcMassMatrix per sample, to round-off."""
-    plant = models.make_control_plant(model)
+    plant = arms.make_control_plant(model)
     n = plant.num_velocities()
     rng = np.random.default_rng(3)
     q, rotors = rng.uniform(-2, 2, (40, n)), rng.uniform(-0.5, 0.5, (40, n))  # some estimates below zero

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from acpp_drake import models
+from acpp_drake import arms
 from acpp_drake.controllers import TaskSpaceAdaptiveController
 from acpp_drake.diagrams import build_operational_space_loop, simulate
-from acpp_drake.inertial import pseudo_inertias
-from acpp_drake.task_kinematics import TaskKinematics
+from acpp_drake.adaptation.parameters import pseudo_inertias
+from acpp_drake.adaptation.task_kinematics import TaskKinematics
 from acpp_drake.trajectories import CircleTaskTrajectory
 from reference import ROOT_ARM3, christoffel_matrix
 
@@ -24,7 +24,7 @@ CASES = {"planar3": PLANAR, "lbr4p": LBR}
 
 @pytest.mark.parametrize("model, frame, rows", [("lbr4p", "lbr4p_link_7", (0, 1, 2)), ("planar3", "planar3_tip", (0, 1)), (ROOT_ARM3, "arm3_link_3", (0, 2))])
 def test_jacobian_derivative_is_drakes_bias_acceleration_polarised_and_the_derivative_of_j(model, frame, rows):
-    plant = models.make_control_plant(model)
+    plant = arms.make_control_plant(model)
     kinematics = TaskKinematics(plant, frame, rows)
     context = plant.CreateDefaultContext()
     rng = np.random.default_rng(3)
@@ -53,7 +53,7 @@ def test_jacobian_derivative_is_drakes_bias_acceleration_polarised_and_the_deriv
 def make(model, plant=None, **change):
     options = dict(task_gain=10.0, kd=50.0, period=1e-3, nullspace_gain=0.5, **CASES[model])
     options.update(change)
-    return TaskSpaceAdaptiveController(plant or models.make_control_plant(model), **options)
+    return TaskSpaceAdaptiveController(plant or arms.make_control_plant(model), **options)
 
 
 def update(controller, state, trajectory, tau_n=None, a_hat=None):
@@ -83,7 +83,7 @@ def numpy_reference(plant, frame, rows, q, v, trajectory, Lambda, weights, centr
 
 @pytest.mark.parametrize("model", ["planar3", "lbr4p"])
 def test_one_update_is_the_task_space_slotine_li_law(model):
-    plant = models.make_control_plant(model)
+    plant = arms.make_control_plant(model)
     controller = make(model, plant, rule="gradient", parameter_gain=0.7, rotor_gain=0.3, initial_rotor_inertia=0.02)
     n, m = plant.num_velocities(), len(CASES[model]["task_rows"])
     rng = np.random.default_rng(5)
@@ -212,8 +212,8 @@ def test_with_the_exact_model_and_no_adaptation_it_tracks_the_circle_and_a_wrong
         logs = simulate(loop, np.array([0.8, 0.75, 0.8]), 3.0)
         return np.linalg.norm(logs["task_error"][logs["t"] >= 2.5, :2], axis=1).max()
 
-    exact = run(models.make_control_plant("planar3"))
-    wrong = run(models.make_control_plant("planar3", mass_scale=0.5, inertia_scale=0.5))
+    exact = run(arms.make_control_plant("planar3"))
+    wrong = run(arms.make_control_plant("planar3", mass_scale=0.5, inertia_scale=0.5))
     assert exact < 1e-6 < wrong
     assert wrong > 20 * exact
 
@@ -221,7 +221,7 @@ def test_with_the_exact_model_and_no_adaptation_it_tracks_the_circle_and_a_wrong
 def test_natural_adaptation_keeps_every_estimate_physically_consistent_through_a_start_up_transient():
     # A high gain through the start-up transient (5 cm off the circle at Lambda = 10) moves the masses by
     # factors: each sample's pseudo-inertias must stay positive definite all the same.
-    wrong = models.make_control_plant("planar3", mass_scale=0.5, inertia_scale=0.5)
+    wrong = arms.make_control_plant("planar3", mass_scale=0.5, inertia_scale=0.5)
     controller = make("planar3", wrong, rule="natural", parameter_gain=[20.0, 20.0, 20.0], adapt_rotor_inertia=False, initial_rotor_inertia=0.0)
     loop = build_operational_space_loop(controller, CircleTaskTrajectory((0.0, 2.0), 0.1, 1.0), model="planar3")
     logs = simulate(loop, np.array([0.8, 0.75, 0.8]), 3.0)
@@ -233,7 +233,7 @@ def test_natural_adaptation_keeps_every_estimate_physically_consistent_through_a
 
 
 def test_estimates_are_held_before_the_adaptation_start_and_move_after_it():
-    wrong = models.make_control_plant("planar3", mass_scale=0.5, inertia_scale=0.5)
+    wrong = arms.make_control_plant("planar3", mass_scale=0.5, inertia_scale=0.5)
     controller = make("planar3", wrong, rule="natural", parameter_gain=1e3, adapt_rotor_inertia=False, initial_rotor_inertia=0.0, adaptation_start=0.05)
     loop = build_operational_space_loop(controller, CircleTaskTrajectory((0.0, 2.0), 0.1, 1.0), model="planar3")
     logs = simulate(loop, np.array([0.8, 0.75, 0.8]), 0.1)
@@ -248,7 +248,7 @@ def test_tee_yan_estimate_names_line_up_with_its_estimate_output():
     from acpp_drake.controllers import AdaptiveOperationalSpaceController
 
     controller = AdaptiveOperationalSpaceController(
-        models.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0, gamma=0.5,
+        arms.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0, gamma=0.5,
         gamma_d=0.1, gamma_n=0.8, epsilon=1.6, initial_beta=0.01, initial_phi_d=0.5, phi_d_min=0.01,
     )  # fmt: skip
     size = controller.GetOutputPort("parameter_estimates").Eval(controller.CreateDefaultContext()).size
@@ -260,6 +260,6 @@ def test_tee_yan_estimate_names_line_up_with_its_estimate_output():
 def test_bodies_all_skips_the_massless_tip_with_a_notice():
     """The planar arm's tip frame is a massless body: 'all' adapts the three links and says so."""
     with pytest.warns(UserWarning, match=r"bodies='all': \['planar3_tip'\] have no mass and are not adapted"):
-        law = TaskSpaceAdaptiveController(models.make_control_plant("planar3"), **{**PLANAR, "bodies": "all"}, task_gain=5.0, kd=5.0,
+        law = TaskSpaceAdaptiveController(arms.make_control_plant("planar3"), **{**PLANAR, "bodies": "all"}, task_gain=5.0, kd=5.0,
                                           rule="natural", adapt_rotor_inertia=False)  # fmt: skip
     assert "planar3_tip" not in " ".join(law.parameter_names) and len(law.parameter_names) == 30

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from acpp_drake.update_rules import acpp_euler_step, box_euler_step
+from acpp_drake.adaptation.update_rules import acpp_euler_step, box_euler_step
 
 RNG = np.random.default_rng(20261213)
 

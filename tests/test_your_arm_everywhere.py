@@ -1,4 +1,4 @@
-"""Your arm through every program: the set-up rules of acpp_drake.setups against the model's own numbers,
+"""Your arm through every program: the set-up rules of acpp_drake.arms.setups against the model's own numbers,
 the config overlay (a one-line ``model:`` config), and every experiment program and example run on a test
 arm no program ships a setting for (tests/data/arm4_limits.urdf)."""
 
@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from acpp_drake import cli, models, setups
+from acpp_drake import cli, arms
+from acpp_drake.arms import setups
 
 ROOT = Path(__file__).resolve().parents[1]
 ARM4 = ROOT / "tests" / "data" / "arm4_limits.urdf"
@@ -43,7 +44,7 @@ def test_set_point_is_a_fifth_of_each_range_at_most_half_a_radian_towards_the_ce
 
 
 def test_initial_estimate_is_beta_plus_a_tenth_of_the_link_inertia():
-    plant = models.make_control_plant(ARM4)
+    plant = arms.make_control_plant(ARM4)
     q = np.array([0.3, -0.2, 0.5, 0.1])
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, q)
@@ -53,10 +54,10 @@ def test_initial_estimate_is_beta_plus_a_tenth_of_the_link_inertia():
 
 
 def test_tip_task_rows_and_circle():
-    assert setups.tip_body(ARM4) == "arm4_tool" and models.payload_body(models.make_control_plant(ARM4)) == "arm4_link_4"
+    assert setups.tip_body(ARM4) == "arm4_tool" and arms.payload_body(arms.make_control_plant(ARM4)) == "arm4_link_4"
     assert setups.tip_body("planar3") == "planar3_tip" and setups.task_rows("planar3") == (0, 1)
     assert setups.task_rows(ARM4) == (0, 1, 2) and len(setups.task_rows(ARM4, most=2)) == 2
-    plant = models.make_control_plant(ARM4)
+    plant = arms.make_control_plant(ARM4)
     q = setups.working_posture(plant)
     circle = setups.circle_through_tip(plant)
     context = plant.CreateDefaultContext()
@@ -73,7 +74,7 @@ def test_tip_task_rows_and_circle():
 
 def test_a_derived_circle_the_tip_cannot_follow_is_refused():
     """check_circle runs inverse kinematics round the circle: one 3 m across is out of the LBR4+'s reach."""
-    plant = models.make_control_plant("lbr4p")
+    plant = arms.make_control_plant("lbr4p")
     circle = setups.circle_through_tip(plant)  # the derived one passes
     base = np.zeros(3)
     setups.check_circle(plant, setups.tip_body(plant), (0, 1, 2), setups.working_posture(plant), circle, base)
@@ -86,20 +87,20 @@ def test_a_derived_circle_the_tip_cannot_follow_is_refused():
 
 
 def test_nullspace_torque_is_a_thousandth_of_the_limits_and_refuses_an_arm_without_them(tmp_path):
-    limits = models.effort_limits("planar3")
+    limits = arms.rated_effort_limits("planar3")
     torque = setups.nullspace_torque("planar3")
     assert torque["amplitudes"] == tuple(1e-3 * limits) and torque["phases"] == (0.0, np.pi / 2, np.pi / 2)
-    assert setups.nullspace_torque(models.make_control_plant("planar3")) == torque
+    assert setups.nullspace_torque(arms.make_control_plant("planar3")) == torque
     unlimited = tmp_path / "unlimited.urdf"
-    text = models.model_file("planar3").read_text()
+    text = arms.model_file("planar3").read_text()
     unlimited.write_text(text.replace('effort="', 'unused="'))
-    assert not np.isfinite(models.effort_limits(unlimited)).any()
+    assert not np.isfinite(arms.rated_effort_limits(unlimited)).any()
     with pytest.raises(ValueError, match=r"model: nullspace_torque scales its amplitudes by the effort limits, and actuators \[0, 1, 2\] have none"):
         setups.nullspace_torque(unlimited)
 
 
 def test_payload_goes_on_the_last_body_with_a_mass():
-    plant = models.make_true_plant(ARM4, payload=models.Payload(1.0, (0.0, 0.0, 0.0)))
+    plant = arms.make_true_plant(ARM4, payload=arms.Payload(1.0, (0.0, 0.0, 0.0)))
     weld = [plant.get_joint(i) for i in plant.GetJointIndices() if plant.get_joint(i).child_body().name() == "payload"]
     assert weld[0].parent_body().name() == "arm4_link_4"
 

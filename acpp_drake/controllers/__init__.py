@@ -6,16 +6,19 @@ from acpp_drake.controllers.drake_idc import SampledInverseDynamicsController
 from acpp_drake.controllers.idfl import IDFLController
 from acpp_drake.controllers.inertial_adaptive import RULES, InertialParameterAdaptiveController
 from acpp_drake.controllers.joint_pd import PDController
-from acpp_drake.controllers.task_space_adaptive import NULLSPACE_OBJECTIVES, TaskSpaceAdaptiveController
 from acpp_drake.controllers.operational_space import (
     AdaptiveOperationalSpaceController,
     OperationalSpaceController,
 )
+from acpp_drake.controllers.task_space_adaptive import NULLSPACE_OBJECTIVES, TaskSpaceAdaptiveController
+from acpp_drake.controllers.compiled import COMPILABLE, CompiledController, compile_controller  # last: it builds on the laws
 
 __all__ = [
     "AdaptiveActuatorInertiaController",
     "AdaptiveOperationalSpaceController",
     "BelowBetaWarning",
+    "COMPILABLE",
+    "CompiledController",
     "DIVERGENCE_FACTOR",
     "IDFLController",
     "InertialParameterAdaptiveController",
@@ -28,4 +31,5 @@ __all__ = [
     "SampledController",
     "SampledInverseDynamicsController",
     "TaskSpaceAdaptiveController",
+    "compile_controller",
 ]

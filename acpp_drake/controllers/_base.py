@@ -9,7 +9,9 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
 from acpp_drake import validation
-from acpp_drake.dynamics import RigidBodyTerms
+from acpp_drake.arms.dynamics import RigidBodyTerms
+
+__all__ = ["DIVERGENCE_FACTOR", "JointSpaceController", "LONGEST_PERIOD", "SampledController", "torque_runaway_message"]
 
 _sum = np.add.reduce  # ndarray.sum without its Python wrapper (this runs on every sample)
 

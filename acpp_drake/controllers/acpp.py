@@ -9,9 +9,10 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
 from acpp_drake import validation
+from acpp_drake.adaptation.update_rules import acpp_euler_step, natural_positive_step
 from acpp_drake.controllers._base import JointSpaceController
-from acpp_drake.update_rules import natural_positive_step
-from acpp_drake.update_rules import acpp_euler_step
+
+__all__ = ["AdaptiveActuatorInertiaController", "BelowBetaWarning", "PROJECTIONS"]
 
 
 class BelowBetaWarning(UserWarning):
@@ -31,24 +32,24 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
 
         u = -K_v qtilde_dot - K_p qtilde + M(q) qddot_r + C(q, qdot) qdot_r + g(q) + diag(qddot_r) a_hat,
 
-    where ``C`` is the Christoffel form recovered by polarisation (ERRATA A2, :mod:`acpp_drake.dynamics`).
+    where ``C`` is the Christoffel form recovered by polarisation (ERRATA A2, :mod:`acpp_drake.arms.dynamics`).
     The nominal adaptation rate is eq (10), ``nu = -L_m diag(qddot_r) s``, integrated by Euler at ``T``:
 
     - ``projection="none"``: ``a_hat[k+1] = a_hat[k] + T nu[k]``, the paper's plain law (9)-(10), which
       lets estimates go negative;
-    - ``projection="positive"``: ACPP, eqs (15)-(17) (ERRATA A7, :func:`acpp_drake.update_rules.acpp_euler_step`):
+    - ``projection="positive"``: ACPP, eqs (15)-(17) (ERRATA A7, :func:`acpp_drake.adaptation.update_rules.acpp_euler_step`):
       an estimate at or below ``beta`` whose rate points further down lands exactly on ``beta``; one from
       above may end a step below ``beta``, and even below zero (Remark 3);
     - ``projection="box"``: the Euler step projected onto ``[beta, beta_max]``, ``a_hat[k+1] =
       clip(a_hat[k] + T nu[k], beta, beta_max)``: every sample lies in the box, so
-      ``M(q) + diag(a_hat) >= beta`` and :func:`acpp_drake.monitors.condition_number_bound` bounds its
+      ``M(q) + diag(a_hat) >= beta`` and :func:`acpp_drake.analysis.monitors.condition_number_bound` bounds its
       condition number at every sample. The projection onto a convex set containing the true ``a_m`` does
       not increase the distance to it, so the Lyapunov argument (11)-(14) holds for the sampled law too;
     - ``projection="natural"``: the log-det geometry of a positive number, ``da/dt = (a / a_hat[0])^2 nu``
       (the plain law's rate at the initial estimate, scaled by ``(a / a_hat[0])^2``; its Lyapunov function
       uses the Bregman divergence of ``-log a`` instead of ``(a - a_m)^2 / 2``), stepped exactly along the
       exponential map, ``a[k+1] = a[k] exp(T a[k] nu[k] / a_hat[0]^2)``
-      (:func:`acpp_drake.update_rules.natural_positive_step`): positive at every sample without any
+      (:func:`acpp_drake.adaptation.update_rules.natural_positive_step`): positive at every sample without any
       projection; each exponent is limited to ``+-max_step`` so that no sample changes an estimate by
       more than a factor ``exp(max_step)``.
 

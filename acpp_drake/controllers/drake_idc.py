@@ -10,6 +10,8 @@ from pydrake.systems.primitives import ZeroOrderHold
 
 from acpp_drake import validation
 
+__all__ = ["SampledInverseDynamicsController"]
+
 
 class SampledInverseDynamicsController(Diagram):
     """Drake's ``InverseDynamicsController`` (``ki = 0``) followed by a ``ZeroOrderHold`` at ``period``.

@@ -7,6 +7,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from acpp_drake import validation
 from acpp_drake.controllers._base import JointSpaceController
 
+__all__ = ["IDFLController"]
+
 
 class IDFLController(JointSpaceController):
     """``u = M(q) a_q + C(q, qdot) qdot + g(q)`` (3) with ``a_q = qddot_d - K_v qtilde_dot - K_p qtilde`` (4).

@@ -10,16 +10,25 @@ from collections.abc import Sequence
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
-from acpp_drake import kernels, validation
-from acpp_drake.controllers._base import DIVERGENCE_FACTOR, JointSpaceController
-from acpp_drake.inertial import _BASIS_FLAT, _BASIS_INVERSE_C, InertialRegressor, parameters_from_pseudo_inertias, pseudo_inertias
-from acpp_drake.update_rules import (
+from acpp_drake import validation
+from acpp_drake.adaptation import step_kernels
+from acpp_drake.adaptation.parameters import (
+    BASIS_FLAT,
+    BASIS_INVERSE_C,
+    parameters_from_pseudo_inertias,
+    pseudo_inertias,
+)
+from acpp_drake.adaptation.regressor import InertialRegressor
+from acpp_drake.adaptation.update_rules import (
     acpp_euler_step,
     log_det_metrics,
     natural_parameter_step,
     natural_positive_step,
     project_pseudo_inertias,
 )
+from acpp_drake.controllers._base import DIVERGENCE_FACTOR, JointSpaceController
+
+__all__ = ["InertialParameterAdaptiveController", "RULES", "SlotineLiAdaptation"]
 
 _sum = np.add.reduce
 
@@ -31,7 +40,7 @@ class InertialParameterAdaptiveController(JointSpaceController):
 
     With ``qtilde = q - q_d``, ``qdot_r = qdot_d - alpha qtilde``, ``qddot_r = qddot_d - alpha qtilde_dot``
     and ``s = qdot - qdot_r`` (the ACPP law's, eq 6), and ``Y`` the regressor of
-    :class:`~acpp_drake.inertial.InertialRegressor` (``Y pi = M qddot_r + C(q, qdot) qdot_r + g``),
+    :class:`~acpp_drake.adaptation.regressor.InertialRegressor` (``Y pi = M qddot_r + C(q, qdot) qdot_r + g``),
 
         u = Y(q, qdot, qdot_r, qddot_r) pi_hat + diag(qddot_r) a_hat - K_v qtilde_dot - K_p qtilde,
 
@@ -44,7 +53,7 @@ class InertialParameterAdaptiveController(JointSpaceController):
     - ``rule="natural"``: the log-det (Bregman) geometry (Lee, Kwon & Park 2018; Wensing & Slotine 2020):
       for each adapted body ``dP_i/dt = -gamma_i P_i S_i P_i`` with ``P_i`` its pseudo-inertia and ``S_i``
       the symmetric matrix with ``<S_i, V_k> = (Y_i^T s)_k``, stepped along the exponential map
-      (:func:`~acpp_drake.update_rules.natural_pseudo_inertia_step`), so that every ``P_i`` is positive
+      (:func:`~acpp_drake.adaptation.update_rules.natural_pseudo_inertia_step`), so that every ``P_i`` is positive
       definite at EVERY sample, not only in continuous time; rotor inertias by the scalar form
       ``da/dt = -(L_m / a_hat[0]^2) a^2 qddot_r s`` (the gradient law's rate at the initial estimate), stepped
       as ``a exp(.)`` (positive without projection). Both limit one sample's geodesic step to ``max_step``
@@ -55,8 +64,8 @@ class InertialParameterAdaptiveController(JointSpaceController):
 
     - ``upper_parameters`` (both rules): every adapted body's pseudo-inertia is kept in ``lower_fraction
       P_up <= P <= P_up`` (Loewner order), ``P_up`` the pseudo-inertia of ``upper_parameters`` (the largest
-      body the user finds plausible, e.g. :func:`acpp_drake.gains.largest_plausible_parameters`), by clipping
-      the eigenvalues of ``L_up^-1 P L_up^-T`` (:func:`~acpp_drake.update_rules.project_pseudo_inertias`); and
+      body the user finds plausible, e.g. :func:`acpp_drake.analysis.model_error.largest_plausible_parameters`), by clipping
+      the eigenvalues of ``L_up^-1 P L_up^-T`` (:func:`~acpp_drake.adaptation.update_rules.project_pseudo_inertias`); and
       ``rotor_bounds = (low, high)`` keeps the rotor estimates in ``[low, high]`` (a clip). For the natural
       rule both are the log-det (Bregman) projection, so with the truth inside the bounds the Lyapunov
       function below does not grow by a projection; for the gradient rule they are the projection in the
@@ -103,7 +112,7 @@ class InertialParameterAdaptiveController(JointSpaceController):
         - limited_steps
 
     ``inertial_parameter_estimate`` lines up one to one with :attr:`parameter_names` (10 per adapted
-    body, ``[m, m c, I_Bo]`` in the body frame: :data:`acpp_drake.inertial.PARAMETER_NAMES`); it and
+    body, ``[m, m c, I_Bo]`` in the body frame: :data:`acpp_drake.adaptation.parameters.PARAMETER_NAMES`); it and
     ``actuator_inertia_estimate`` are the estimates the next torque uses. ``limited_steps`` counts the
     natural steps that the trust region shortened so far (per body or rotor and sample). Sampling
     semantics: :class:`~acpp_drake.controllers.SampledController`.
@@ -138,7 +147,7 @@ class InertialParameterAdaptiveController(JointSpaceController):
             ``upper_parameters``).
         rotor_bounds: ``(low, high)`` [kg m^2] of the rotor estimates, each a number or one per joint (``0 < low <=
             a_hat[0] <= high`` on every joint), or None.
-        backend: the regressor's (:class:`~acpp_drake.inertial.InertialRegressor`): ``"auto"`` (compiled where
+        backend: the regressor's (:class:`~acpp_drake.adaptation.regressor.InertialRegressor`): ``"auto"`` (compiled where
             it applies), ``"drake"`` or ``"numba"``; the same numbers to rounding.
 
     Raises:
@@ -235,7 +244,7 @@ class SlotineLiAdaptation:
     ``actuator_inertia_estimate`` and ``limited_steps``; :meth:`evaluate` returns their next values.
     The rules, gains and their checks: :class:`InertialParameterAdaptiveController`; ``rotor_beta`` (the
     gradient rule only) projects the rotor estimates as ACPP does (eqs 15-17,
-    :func:`~acpp_drake.update_rules.acpp_euler_step`); ``adapt=False`` holds every estimate (a frozen law), and
+    :func:`~acpp_drake.adaptation.update_rules.acpp_euler_step`); ``adapt=False`` holds every estimate (a frozen law), and
     ``adaptation_start`` holds them at every sample before that time [s] (a start after the start-up
     transient: the Lyapunov argument holds from then on, with ``V`` at that time).
 
@@ -459,7 +468,7 @@ class SlotineLiAdaptation:
         if self._compiled:  # the same products (below) in one call
             J, K, tau, gradient = self._buffers
             self._regressor.wrench_maps_into(x, qdot_r, qddot_r, J, K)
-            kernels.products(J, K, pi.reshape(-1, 10), self._rows, s, qddot_r, a_hat, tau, gradient)
+            step_kernels.products(J, K, pi.reshape(-1, 10), self._rows, s, qddot_r, a_hat, tau, gradient)
             tau = tau.copy()
         else:
             J, K = self._regressor.wrench_maps_at(x, qdot_r, qddot_r)  # Y = sum_b J_b^T K_b, never formed
@@ -515,7 +524,7 @@ class SlotineLiAdaptation:
         if self._compiled:
             count = len(pi_next) // 10
             out, projected = np.empty((count, 10)), np.empty(count, dtype=bool)
-            kernels.project_parameters(pi_next.reshape(count, 10), self._upper[0], float(self._upper[1]), 1.0, _BASIS_FLAT, _BASIS_INVERSE_C, out, projected)
+            step_kernels.project_parameters(pi_next.reshape(count, 10), self._upper[0], float(self._upper[1]), 1.0, BASIS_FLAT, BASIS_INVERSE_C, out, projected)
             return out.reshape(-1), projected
         P, projected = project_pseudo_inertias(pseudo_inertias(pi_next), self._upper[0], self._upper[1], 1.0)
         return (parameters_from_pseudo_inertias(P).reshape(-1) if projected.any() else pi_next), projected
@@ -533,7 +542,7 @@ class SlotineLiAdaptation:
 
     def _guard(self, context, pi_next, a_next) -> None:
         """Raises when an estimate is non-finite or beyond :data:`DIVERGENCE_FACTOR` times its model scale."""
-        if self._compiled and kernels.within(a_next, self._rotor_limit, 1) and kernels.within(pi_next, self._parameter_limit, 10):
+        if self._compiled and step_kernels.within(a_next, self._rotor_limit, 1) and step_kernels.within(pi_next, self._parameter_limit, 10):
             return
         sizes = np.abs(pi_next.reshape(-1, 10)).max(axis=1, initial=0.0)
         rotors_ok = np.all(np.abs(a_next) <= self._rotor_limit)  # False for NaN too
@@ -546,7 +555,7 @@ class SlotineLiAdaptation:
             raise RuntimeError(
                 f"{self._owner_name()}: the rotor-inertia estimate of {self.actuator_names[j]} ran away at t = {t:.6g} s: "
                 f"{a_next[j]:.6g} kg m^2, beyond {DIVERGENCE_FACTOR:g} x its model scale {self._rotor_limit[j] / DIVERGENCE_FACTOR:.3g} "
-                "(lower the adaptation gains, bound the estimates: rotor_bounds, or raise the feedback gains: acpp_drake.gains)"
+                "(lower the adaptation gains, bound the estimates: rotor_bounds, or raise the feedback gains: acpp_drake.analysis)"
             )
         ratio = np.where(np.isfinite(sizes), sizes / self._parameter_limit, np.inf)
         b = int(np.argmax(ratio))
@@ -555,5 +564,5 @@ class SlotineLiAdaptation:
             f"{self._owner_name()}: the inertial-parameter estimate of {self.adapted_bodies[b]} ran away at t = {t:.6g} s: "
             f"{self.parameter_names[10 * b + k]} = {pi_next[10 * b + k]:.6g}, beyond {DIVERGENCE_FACTOR:g} x its prior's largest parameter "
             f"{self._parameter_limit[b] / DIVERGENCE_FACTOR:.3g} (SI units) "
-            "(lower parameter_gain, bound the estimates: upper_parameters, or raise the feedback gains: acpp_drake.gains)"
+            "(lower parameter_gain, bound the estimates: upper_parameters, or raise the feedback gains: acpp_drake.analysis)"
         )

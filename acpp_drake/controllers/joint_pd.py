@@ -7,6 +7,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from acpp_drake import validation
 from acpp_drake.controllers._base import JointSpaceController
 
+__all__ = ["PDController"]
+
 
 class PDController(JointSpaceController):
     """``u = -K_p qtilde - K_v qtilde_dot + M(q) qddot_d + C(q, qdot) qdot + g(q)``.

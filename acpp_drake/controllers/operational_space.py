@@ -8,10 +8,13 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
 from acpp_drake import validation
+from acpp_drake.adaptation.operational_space import KNOWN_PARAMETER, OperationalSpaceRegressors
+from acpp_drake.adaptation.robust_regressor import robust_products
+from acpp_drake.adaptation.task_kinematics import TaskKinematics, adjugate, determinant
+from acpp_drake.adaptation.update_rules import box_euler_step
 from acpp_drake.controllers._base import SampledController
-from acpp_drake.update_rules import box_euler_step
-from acpp_drake.operational_space_parameters import KNOWN_PARAMETER, OperationalSpaceRegressors, robust_products
-from acpp_drake.task_kinematics import TaskKinematics, adjugate, determinant
+
+__all__ = ["AdaptiveOperationalSpaceController", "OperationalSpaceController"]
 
 
 class _OperationalSpaceController(SampledController):
@@ -90,7 +93,7 @@ class OperationalSpaceController(_OperationalSpaceController):
         TypeError: for a plant that is not a MultibodyPlant, a frame that is not a name, ``task_rows`` that are
             not integers, or a gain that is not numeric.
         ValueError: for a plant that is not finalized or not fully actuated, an unknown frame, bad task rows
-            (see :class:`~acpp_drake.task_kinematics.TaskKinematics`), a gain that is not positive definite or
+            (see :class:`~acpp_drake.adaptation.task_kinematics.TaskKinematics`), a gain that is not positive definite or
             of the wrong size, or a period or tolerance not > 0.
     """
 
@@ -131,7 +134,7 @@ class OperationalSpaceController(_OperationalSpaceController):
 class AdaptiveOperationalSpaceController(_OperationalSpaceController):
     """Tee & Yan's adaptive operational-space law for an arm with one degree of redundancy (``n = m + 1``).
 
-    Per sample, with the regressors of :class:`~acpp_drake.operational_space_parameters.OperationalSpaceRegressors`
+    Per sample, with the regressors of :class:`~acpp_drake.adaptation.operational_space.OperationalSpaceRegressors`
     (ERRATA B2: ``d = psi_d phi_d``, ``Jbar_n^T rho = psi_n(rho) phi_n``, both linear; B1: Property 4 and
     eq 48 are not used) and ``psi = [psi_A psi_B psi_C](nu, qdot, alphadot)`` (eqs 29-30, B6)::
 

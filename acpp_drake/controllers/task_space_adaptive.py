@@ -9,9 +9,11 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
 from acpp_drake import validation
+from acpp_drake.adaptation.task_kinematics import TaskKinematics, adjugate, determinant
 from acpp_drake.controllers._base import SampledController
 from acpp_drake.controllers.inertial_adaptive import SlotineLiAdaptation
-from acpp_drake.task_kinematics import TaskKinematics, adjugate, determinant
+
+__all__ = ["NULLSPACE_OBJECTIVES", "TaskSpaceAdaptiveController"]
 
 NULLSPACE_OBJECTIVES = ("joint_limit_centring", "none", "input")
 
@@ -19,7 +21,7 @@ NULLSPACE_OBJECTIVES = ("joint_limit_centring", "none", "input")
 class TaskSpaceAdaptiveController(SampledController):
     """Slotine-Li adaptive control with a task-space reference, for an arm with ``n >= m`` joints.
 
-    With the task point ``x = S p_WF(q)`` (:class:`~acpp_drake.task_kinematics.TaskKinematics`), ``J = dx/dq``,
+    With the task point ``x = S p_WF(q)`` (:class:`~acpp_drake.adaptation.task_kinematics.TaskKinematics`), ``J = dx/dq``,
     ``e = x - x_d`` and ``Lambda`` symmetric positive definite, the reference is
 
         xdot_r  = xdot_d - Lambda e,            xddot_r = xddot_d - Lambda (xdot - xdot_d),
@@ -32,11 +34,11 @@ class TaskSpaceAdaptiveController(SampledController):
         qddot_r = Jdot^T y + J^T A^-1 (xddot_r - Jdot nu_0 - J nudot_0 - Adot y) + nudot_0,
         Adot    = Jdot J^T + J Jdot^T + d(lambda^2)/dt I,
 
-    ``Jdot`` from :meth:`~acpp_drake.task_kinematics.TaskKinematics.jacobian_and_derivative`. The torque is
+    ``Jdot`` from :meth:`~acpp_drake.adaptation.task_kinematics.TaskKinematics.jacobian_and_derivative`. The torque is
 
         tau = Y(q, qdot, qdot_r, qddot_r) pi_hat + diag(qddot_r) a_hat - K s + (I - J^T A^-1 J) tau_n,
 
-    with ``Y`` the Slotine-Li regressor (:class:`~acpp_drake.inertial.InertialRegressor`) and the estimates
+    with ``Y`` the Slotine-Li regressor (:class:`~acpp_drake.adaptation.regressor.InertialRegressor`) and the estimates
     stepped per sample by the rules of :class:`~acpp_drake.controllers.InertialParameterAdaptiveController`
     (the shared :class:`~acpp_drake.controllers.inertial_adaptive.SlotineLiAdaptation`): ``"gradient"``
     (textbook, unconstrained) or ``"natural"`` (every pseudo-inertia positive definite at every sample).
@@ -120,7 +122,7 @@ class TaskSpaceAdaptiveController(SampledController):
             as for :class:`~acpp_drake.controllers.InertialParameterAdaptiveController`.
         max_step, max_rate, upper_parameters, lower_fraction, rotor_bounds, metric: likewise.
         backend: likewise, for the regressor and for the task kinematics
-            (:class:`~acpp_drake.task_kinematics.TaskKinematics`).
+            (:class:`~acpp_drake.adaptation.task_kinematics.TaskKinematics`).
 
     Raises:
         TypeError: for a plant that is not a MultibodyPlant, a frame, task rows, gain, estimate or flag of the
@@ -235,7 +237,7 @@ class TaskSpaceAdaptiveController(SampledController):
 
     @property
     def regressor(self):
-        """The :class:`~acpp_drake.inertial.InertialRegressor` of the control plant."""
+        """The :class:`~acpp_drake.adaptation.regressor.InertialRegressor` of the control plant."""
         return self._adaptation.regressor
 
     @property

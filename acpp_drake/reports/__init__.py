@@ -16,6 +16,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+__all__ = ["save_figure"]
+
 
 def save_figure(figure, path: Path, dpi: int = 110) -> Path:
     """Lays ``figure`` out tightly, writes it at ``dpi`` and closes it.

@@ -12,8 +12,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from acpp_drake import models  # noqa: E402
+from acpp_drake import arms  # noqa: E402
 from acpp_drake.reports import save_figure  # noqa: E402
+
+__all__ = ["COLORS", "LABELS", "SENSITIVITY_CONTROLLERS", "condition_numbers", "error_norms", "estimates_pair", "idfl_time_constants", "joint_configurations", "mass_matrix_conditions", "ordering_text", "report", "sampling_sweep", "sensitivity", "singular_values", "smoothness"]
 
 COLORS = {"idfl": "tab:red", "pd": "tab:blue", "acpp": "tab:green", "adaptive": "tab:orange", "drake_idc": "black"}
 LABELS = {
@@ -54,7 +56,7 @@ def idfl_time_constants(model, actuator_set, reflected_inertia_scale: float, kp:
 
     Args:
         model: the arm (a shipped name or a file).
-        actuator_set: the true reflected inertia's actuator set (:func:`acpp_drake.models.true_reflected_inertia`).
+        actuator_set: the true reflected inertia's actuator set (:func:`acpp_drake.arms.plants.true_reflected_inertia`).
         reflected_inertia_scale: its scale.
         kp, kv: IDFL's outer-loop gains [1/s^2, 1/s].
         q_d: the posture where ``M`` is taken [rad].
@@ -62,11 +64,11 @@ def idfl_time_constants(model, actuator_set, reflected_inertia_scale: float, kp:
     Returns:
         ``1 / (slowest decay rate)`` per joint [s].
     """
-    plant = models.make_control_plant(model)
+    plant = arms.make_control_plant(model)
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, q_d)
     diagonal = np.diag(plant.CalcMassMatrix(context))
-    r = diagonal / (diagonal + models.true_reflected_inertia(model, actuator_set, reflected_inertia_scale))
+    r = diagonal / (diagonal + arms.true_reflected_inertia(model, actuator_set, reflected_inertia_scale))
     constants = []
     for ratio in r:
         roots = np.roots([1.0, ratio * kv, ratio * kp])

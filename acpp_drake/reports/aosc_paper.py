@@ -13,6 +13,8 @@ import numpy as np  # noqa: E402
 
 from acpp_drake.reports import save_figure  # noqa: E402
 
+__all__ = ["AOSC_LABELS", "denominator", "estimate_norms", "joint_signals", "report", "task_error_comparison", "task_errors"]
+
 
 AOSC_LABELS = {
     "aosc": "adaptive OSC (Tee & Yan)",

@@ -11,10 +11,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from acpp_drake.adaptation.regressor import InertialRegressor  # noqa: E402
+from acpp_drake.adaptation.task_kinematics import TaskKinematics  # noqa: E402
 from acpp_drake.reports import save_figure  # noqa: E402
 
-from acpp_drake.inertial import InertialRegressor  # noqa: E402
-from acpp_drake.task_kinematics import TaskKinematics  # noqa: E402
+__all__ = ["ADAPTIVE", "figures", "null_speed", "relative_model_error", "report"]
 
 ADAPTIVE = ("slotine_li_natural", "slotine_li_gradient")
 """The full-parameter runs, whose model error fig 3 draws."""

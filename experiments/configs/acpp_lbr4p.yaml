@@ -21,6 +21,6 @@ sensitivity_actuator_sets: [iiwa14_estimate]
 accuracy: 1.0e-8
 workers: 2
 smoke_duration: 2.0
-compiled: false         # true: every law as Drake C++ systems (acpp_drake.compiled); the same numbers to
+compiled: false         # true: every law as Drake C++ systems (acpp_drake.controllers.compiled); the same numbers to
                         # 3e-11, but at T = 25 ms the plant integration dominates and the compiled loop
                         # (more systems per step) is slower: 21 s against 19 s for this experiment

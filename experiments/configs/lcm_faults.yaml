@@ -15,13 +15,13 @@ period: 0.005
 duration: 12.0          # the drop and delay runs (fault-free settling to 1e-3 rad: 9.63 s)
 actuator_set: ott2008
 watchdog_timeout: 0.05
-position_margin: 0.05   # the controller's status checks (acpp_drake.safety.StatusChecks)
+position_margin: 0.05   # the controller's status checks (acpp_drake.hardware.safety.StatusChecks)
 velocity_margin: 0.0
 max_stamp_step: 1.0
 drop_rates: [0.0, 0.01, 0.05, 0.1, 0.2]   # fraction of statuses lost
 max_delays: [1, 2, 3]   # each status held back 0 ... max_delay status periods, in order
 seeds: [0, 1, 2]
-corrupt_at: 1.0         # one corruption per kind (acpp_drake.lossy_link.CORRUPTIONS)
+corrupt_at: 1.0         # one corruption per kind (acpp_drake.hardware.lossy_link.CORRUPTIONS)
 outage_start: 1.0
 outage_duration: 0.2
 event_duration: 2.0     # the corruption and outage runs' length; they start at rest at q_d (the arm settled)

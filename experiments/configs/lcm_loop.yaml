@@ -4,7 +4,7 @@
 model: lbr4p            # a shipped name, a URDF/SDFormat file or a YAML arm spec (a relative path: from this folder)
 q0: [0.0, 0.5235987755982988, 0.0, -1.7453292519943295, 0.0, 0.0, 0.0]         # [0, pi/6, 0, -5pi/9, 0, 0, 0]
 q_d: [0.0, 1.5707963267948966, -1.5707963267948966, -1.7453292519943295, 0.0, 0.0, 0.0]  # [0, pi/2, -pi/2, -5pi/9, 0, 0, 0]
-controller: acpp        # any joint-space law of acpp_drake.runs.CONTROLLERS
+controller: acpp        # any joint-space law of acpp_drake.studies.specs.CONTROLLERS
 kp: 9.0
 kv: 6.0
 alpha: 1.5
@@ -17,11 +17,11 @@ actuator_set: ott2008   # the true plant's reflected rotor inertia (the URDF's o
 reflected_inertia_scale: 1.0
 watchdog_timeout: 0.05  # zero torque, latched, once no new status has arrived for this long
 status_wait: 10.0       # wall-clock seconds the controller waits for a first status before it gives up
-position_margin: 0.05   # the status checks (acpp_drake.safety): positions within the file's limits + this,
+position_margin: 0.05   # the status checks (acpp_drake.hardware.safety): positions within the file's limits + this,
 velocity_margin: 0.0    # speeds within its velocity limits x (1 + this), stamps at most max_stamp_step ahead
 max_stamp_step: 1.0
 torque_rate_limit: null # [N m/s] per joint (libfranka enforces 1000 on a Panda); null: none
-link_faults: null       # the station's seeded lossy status link (acpp_drake.lossy_link.LinkFaults); null: perfect
+link_faults: null       # the station's seeded lossy status link (acpp_drake.hardware.lossy_link.LinkFaults); null: perfect
 status_channel: IIWA_STATUS
 command_channel: IIWA_COMMAND
 compiled: false         # lcm_controller.py: run the law as Drake C++ systems (lcm_loop.py runs both)

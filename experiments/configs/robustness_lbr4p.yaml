@@ -4,7 +4,7 @@ model: lbr4p                          # a shipped name, a URDF/SDFormat file or 
 q0: [0.0, 0.5235987755982988, 0.0, -1.7453292519943295, 0.0, 0.0, 0.0]         # the ACPP paper's [0, pi/6, 0, -5pi/9, 0, 0, 0]
 q_d: [0.0, 1.5707963267948966, -1.5707963267948966, -1.7453292519943295, 0.0, 0.0, 0.0]  # [0, pi/2, -pi/2, -5pi/9, 0, 0, 0]
 design: both                          # actuator_inertia | model_errors | both
-gains: rule                           # model_errors design: paper | rule (acpp_drake.gains.rule_gains)
+gains: rule                           # model_errors design: paper | rule (acpp_drake.analysis.gain_rule.rule_gains)
 draws: 100                            # per design; each draw takes one period from periods, every period equally often
 model_errors_draws: null              # the model-error design's own count (null: draws); its runs cost ~10x more
 seed: 0

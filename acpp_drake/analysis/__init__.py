@@ -1,0 +1,41 @@
+"""What is computed about a loop: metrics of a run, the conditioning monitors, the stability of the sampled
+loop, the model error a law starts from, and the gain rule.
+"""
+
+from acpp_drake.analysis.gain_rule import (
+    PAPER_GAINS,
+    GainRuleWarning,
+    Gains,
+    coupled_ratio,
+    joint_inertia_bounds,
+    rule_gains,
+    task_postures,
+)
+from acpp_drake.analysis.metrics import joint_space_summary, settling_time
+from acpp_drake.analysis.model_error import (
+    adapted_parameters,
+    gravity_error_bound,
+    gravity_terms,
+    gravity_torque,
+    integral_settling_time,
+    largest_plausible_parameters,
+    natural_body_gains,
+)
+from acpp_drake.analysis.monitors import (
+    EIGENVALUE_MARGIN,
+    MAX_ENUMERATED_CORNERS_DIMENSION,
+    ROUNDING_MARGIN,
+    ConditionBound,
+    InertiaConditioningMonitor,
+    condition_number_bound,
+    estimated_min_eigenvalues,
+)
+from acpp_drake.analysis.stability import (
+    OnePeriodMap,
+    SampledLoop,
+    largest_stable_period,
+    one_period_map,
+    spectral_radius_curve,
+)
+
+__all__ = ["joint_space_summary", "settling_time", "ConditionBound", "EIGENVALUE_MARGIN", "InertiaConditioningMonitor", "MAX_ENUMERATED_CORNERS_DIMENSION", "ROUNDING_MARGIN", "condition_number_bound", "estimated_min_eigenvalues", "OnePeriodMap", "SampledLoop", "largest_stable_period", "one_period_map", "spectral_radius_curve", "adapted_parameters", "gravity_error_bound", "gravity_terms", "gravity_torque", "integral_settling_time", "largest_plausible_parameters", "natural_body_gains", "GainRuleWarning", "Gains", "PAPER_GAINS", "coupled_ratio", "joint_inertia_bounds", "rule_gains", "task_postures"]
