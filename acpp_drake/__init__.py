@@ -24,7 +24,8 @@ that handles it and the test that shows it, in ``docs/ERRATA.md`` of the project
 
 __version__ = "0.2.0.dev0"
 
-from acpp_drake.analysis import (  # noqa: E402 (after __version__, which the studies' store reads)
+from acpp_drake.adaptation import InertialRegressor
+from acpp_drake.analysis import (
     Gains,
     InertiaConditioningMonitor,
     SampledLoop,
@@ -32,7 +33,7 @@ from acpp_drake.analysis import (  # noqa: E402 (after __version__, which the st
     natural_body_gains,
     rule_gains,
 )
-from acpp_drake.arms import (  # noqa: E402
+from acpp_drake.arms import (
     ArmSpec,
     Payload,
     PlantEffects,
@@ -42,8 +43,7 @@ from acpp_drake.arms import (  # noqa: E402
     make_true_plant,
     read_arm_spec,
 )
-from acpp_drake.adaptation import InertialRegressor  # noqa: E402
-from acpp_drake.controllers import (  # noqa: E402
+from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
     AdaptiveOperationalSpaceController,
     IDFLController,
@@ -54,10 +54,10 @@ from acpp_drake.controllers import (  # noqa: E402
     TaskSpaceAdaptiveController,
     compile_controller,
 )
-from acpp_drake.diagrams import build_joint_space_loop, build_operational_space_loop, simulate  # noqa: E402
-from acpp_drake.hardware import build_lcm_controller, build_lcm_station, simulate_lcm_loop  # noqa: E402
-from acpp_drake.studies import JointSpaceRun, draw_true_plants, execute_all, recommend, summarize_laws  # noqa: E402
-from acpp_drake.trajectories import CircleTaskTrajectory, SinusoidalJointTrajectory  # noqa: E402
+from acpp_drake.diagrams import build_joint_space_loop, build_operational_space_loop, simulate
+from acpp_drake.hardware import build_lcm_controller, build_lcm_station, simulate_lcm_loop
+from acpp_drake.studies import JointSpaceRun, draw_true_plants, execute_all, recommend, summarize_laws
+from acpp_drake.trajectories import CircleTaskTrajectory, SinusoidalJointTrajectory
 
 __all__ = [
     "AdaptiveActuatorInertiaController",

@@ -9,14 +9,23 @@ import json
 import os
 import re
 import sys
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Callable, Iterator
 
 from acpp_drake import arms
 from acpp_drake.config import load_config, read_config
 from acpp_drake.validation import positive_scalar
 
-__all__ = ["check_output_folder", "config_keys", "load_experiment", "parse_arguments", "prepare_output_folder", "resolve_model", "run_program", "write_json"]
+__all__ = [
+    "check_output_folder",
+    "config_keys",
+    "load_experiment",
+    "parse_arguments",
+    "prepare_output_folder",
+    "resolve_model",
+    "run_program",
+    "write_json",
+]
 
 
 def parse_arguments(description: str, default_out: str, argv=None, extra: Callable | None = None) -> argparse.Namespace:
@@ -33,23 +42,27 @@ def parse_arguments(description: str, default_out: str, argv=None, extra: Callab
     """
     parser = argparse.ArgumentParser(description=description)
     parser.add_argument(
-        "--config", type=Path,
+        "--config",
+        type=Path,
         help="YAML file overriding keys of the shipped config (unknown keys rejected); a model: other than the "
         "shipped one derives the arm-specific keys it does not give from that model",
-    )  # fmt: skip
+    )
     parser.add_argument("--out", type=Path, default=Path(default_out), help=f"output folder (default {default_out})")
     parser.add_argument("--smoke", action="store_true", help="short horizons, for a quick check of the pipeline")
     parser.add_argument(
-        "--meshcat", action="store_true",
+        "--meshcat",
+        action="store_true",
         help="also write Meshcat replays (replay_<run>.html): self-contained web pages that play the logged motion "
         "in any browser, offline; drawn from the logs after the runs, so they do not change any result",
-    )  # fmt: skip
+    )
     if extra is not None:
         extra(parser)
     return parser.parse_args(argv)
 
 
-def load_experiment(schema: type, default_config: Path, default_out: str, description: str, argv=None, extra: Callable | None = None):
+def load_experiment(
+    schema: type, default_config: Path, default_out: str, description: str, argv=None, extra: Callable | None = None
+):
     """Parses the command line and loads the experiment's config: ``(arguments, config)``.
 
     ``--config`` overrides the keys of ``default_config`` (the shipped one) that it gives. A ``model`` in
@@ -150,7 +163,7 @@ def config_keys(keys: dict[str, str]) -> Iterator[None]:
         match = re.match(r"([A-Za-z_][A-Za-z0-9_]*): ", str(error))
         if match is None or match.group(1) not in keys:
             raise
-        raise type(error)(f"{keys[match.group(1)]}: {str(error)[match.end():]}") from None
+        raise type(error)(f"{keys[match.group(1)]}: {str(error)[match.end() :]}") from None
 
 
 def check_output_folder(path: Path) -> Path:

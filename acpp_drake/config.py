@@ -121,7 +121,9 @@ def _convert(key: str, value, annotation):
         return value
     if dataclasses.is_dataclass(annotation):  # a nested mapping: every key checked as the top level's
         if not isinstance(value, dict):
-            raise TypeError(f"config key '{key}': expected a mapping of {annotation.__name__}'s keys, got {_describe(value)}")
+            raise TypeError(
+                f"config key '{key}': expected a mapping of {annotation.__name__}'s keys, got {_describe(value)}"
+            )
         hints, fields = typing.get_type_hints(annotation), {f.name for f in dataclasses.fields(annotation)}
         unknown = sorted(set(value) - fields)
         if unknown:

@@ -23,7 +23,17 @@ from acpp_drake.controllers import SampledInverseDynamicsController
 from acpp_drake.controllers.compiled import CompiledController, compile_controller
 from acpp_drake.trajectories import JointTrajectorySource, ReusableSource
 
-__all__ = ["ClosedLoop", "ESTIMATE_PORT", "SPEED_CHECK_STRIDE", "build_joint_space_loop", "build_operational_space_loop", "log_outputs", "read_logs", "simulate", "write_replay"]
+__all__ = [
+    "ESTIMATE_PORT",
+    "SPEED_CHECK_STRIDE",
+    "ClosedLoop",
+    "build_joint_space_loop",
+    "build_operational_space_loop",
+    "log_outputs",
+    "read_logs",
+    "simulate",
+    "write_replay",
+]
 
 ESTIMATE_PORT = "actuator_inertia_estimate"
 SPEED_CHECK_STRIDE = 10
@@ -72,7 +82,9 @@ def _add_source(builder: DiagramBuilder, source: System, name: str):
     except RuntimeError as error:
         if "already" not in str(error):
             raise
-        raise ValueError(f"{name}: this System is already part of another Diagram (a System belongs to one); pass a new one") from None
+        raise ValueError(
+            f"{name}: this System is already part of another Diagram (a System belongs to one); pass a new one"
+        ) from None
 
 
 def _check_controller(controller: System, inputs: tuple[str, ...], log_period) -> float:
@@ -234,17 +246,26 @@ def build_joint_space_loop(
     log_period = _check_controller(controller, ("estimated_state", "desired_state"), log_period)
     builder = DiagramBuilder()
     plant, loggers, limits, rated, damping, _ = _plant_in_loop(
-        builder, controller, model, log_period, effects, actuator_set=actuator_set,
-        reflected_inertia_scale=reflected_inertia_scale, payload=payload, mass_scale=true_mass_scale,
+        builder,
+        controller,
+        model,
+        log_period,
+        effects,
+        actuator_set=actuator_set,
+        reflected_inertia_scale=reflected_inertia_scale,
+        payload=payload,
+        mass_scale=true_mass_scale,
         inertia_scale=true_inertia_scale,
-    )  # fmt: skip
+    )
     n = plant.num_positions()
     if isinstance(desired, System):
         for name in ("desired_state", "desired_acceleration"):
             if not desired.HasOutputPort(name):
                 raise ValueError(f"desired: a source System needs an output named '{name}'")
         if desired.GetOutputPort("desired_state").size() != 2 * n:
-            raise ValueError(f"desired: its desired_state has {desired.GetOutputPort('desired_state').size()} entries, expected {2 * n}")
+            raise ValueError(
+                f"desired: its desired_state has {desired.GetOutputPort('desired_state').size()} entries, expected {2 * n}"
+            )
         source = _add_source(builder, desired, "desired")
     else:
         source = builder.AddSystem(JointTrajectorySource(desired, n))
@@ -400,11 +421,22 @@ def build_operational_space_loop(
         source = _add_source(builder, source, name)
         output = _named_output(source, name, name)
         builder.Connect(output, controller.GetInputPort(name))
-        if source.HasInputPort("estimated_state"):  # a state feedback (e.g. null-space damping): what the controller measures
+        if source.HasInputPort(
+            "estimated_state"
+        ):  # a state feedback (e.g. null-space damping): what the controller measures
             builder.Connect(measured, source.GetInputPort("estimated_state"))
         loggers[name] = LogVectorOutput(output, builder, log_period)
     loggers.update(log_outputs(builder, controller, log_period, skip=("actuation",)))
-    return ClosedLoop(builder.Build(), plant, controller, loggers, model, effort_limits=limits, damping=damping, rated_effort_limits=rated)
+    return ClosedLoop(
+        builder.Build(),
+        plant,
+        controller,
+        loggers,
+        model,
+        effort_limits=limits,
+        damping=damping,
+        rated_effort_limits=rated,
+    )
 
 
 def simulate(
@@ -460,7 +492,9 @@ def simulate(
     simulator = Simulator(loop.diagram)
     simulator.get_mutable_integrator().set_target_accuracy(accuracy)
     context = simulator.get_mutable_context()
-    torque_guard = loop.controller.held_torque_guard(context) if isinstance(loop.controller, CompiledController) else None
+    torque_guard = (
+        loop.controller.held_torque_guard(context) if isinstance(loop.controller, CompiledController) else None
+    )
     speeding = None
     if speed_limit_factor is not None:
         factor = validation.positive_scalar(speed_limit_factor, "speed_limit_factor")
@@ -487,12 +521,16 @@ def simulate(
 
         def monitor(root_context):
             message = None if torque_guard is None else torque_guard()
-            if message is None and speeding is not None and not next(calls) % SPEED_CHECK_STRIDE:  # call 0: the initial state
+            if (
+                message is None and speeding is not None and not next(calls) % SPEED_CHECK_STRIDE
+            ):  # call 0: the initial state
                 message = speeding()
             if message is None:
                 return succeeded
             failure.append(message)
-            return EventStatus.Failed(loop.diagram, message)  # (a Python Diagram subclass here crashes the Simulator's report)
+            return EventStatus.Failed(
+                loop.diagram, message
+            )  # (a Python Diagram subclass here crashes the Simulator's report)
 
         simulator.set_monitor(monitor)
     plant_context = loop.plant.GetMyMutableContextFromRoot(context)
@@ -521,9 +559,13 @@ def simulate(
 
 
 def write_replay(
-    model: arms.ModelSource, t: np.ndarray, q: np.ndarray, path: str | Path, frames_per_second: float = 32.0,
+    model: arms.ModelSource,
+    t: np.ndarray,
+    q: np.ndarray,
+    path: str | Path,
+    frames_per_second: float = 32.0,
     payload: arms.Payload | None = None,
-) -> Path:  # fmt: skip
+) -> Path:
     """Writes the motion ``q(t)`` of ``model`` as a self-contained Meshcat HTML replay (headless).
 
     The frames are drawn from the samples nearest to a ``frames_per_second`` grid, through a visualizer of

@@ -21,7 +21,14 @@ from pydrake.trajectories import PiecewisePolynomial, Trajectory
 
 from acpp_drake import validation
 
-__all__ = ["CircleTaskTrajectory", "JointTrajectorySource", "ReusableSource", "SinusoidalJointTrajectory", "SinusoidalTorque", "as_joint_trajectory"]
+__all__ = [
+    "CircleTaskTrajectory",
+    "JointTrajectorySource",
+    "ReusableSource",
+    "SinusoidalJointTrajectory",
+    "SinusoidalTorque",
+    "as_joint_trajectory",
+]
 
 
 class ReusableSource(Diagram):
@@ -184,7 +191,9 @@ class CircleTaskTrajectory(ReusableSource):
         TypeError: for an argument that is not numeric.
     """
 
-    def __init__(self, center=(0.0, 2.0), radius: float = 0.1, angular_frequency: float = 0.25, phase: float = 0.0, axes=None):
+    def __init__(
+        self, center=(0.0, 2.0), radius: float = 0.1, angular_frequency: float = 0.25, phase: float = 0.0, axes=None
+    ):
         super().__init__(center, radius, angular_frequency, phase, axes=axes)
         center = np.asarray(center, dtype=float)
         if center.shape not in ((2,), (3,)):

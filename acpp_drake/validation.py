@@ -12,7 +12,15 @@ import numbers
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
-__all__ = ["finalized_plant", "fully_actuated_plant", "gain_matrix", "nonnegative_scalar", "positive_scalar", "positive_vector", "vector"]
+__all__ = [
+    "finalized_plant",
+    "fully_actuated_plant",
+    "gain_matrix",
+    "nonnegative_scalar",
+    "positive_scalar",
+    "positive_vector",
+    "vector",
+]
 
 
 def _as_float_array(value, name: str) -> np.ndarray:

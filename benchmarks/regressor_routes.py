@@ -41,12 +41,18 @@ def main() -> None:
     pin_pi = np.concatenate([model.inertias[j].toDynamicParameters() for j in range(1, model.njoints)])
     q, v, w, a = inputs[0]
     tau = drake.regressor(q, v, w, a) @ drake.parameters()
-    print(f"Y pi, Pinocchio against Drake's path: {np.abs(pinocchio_regressor(q, v, w, a) @ pin_pi - tau).max() / np.abs(tau).max():.1e} (relative)")
+    print(
+        f"Y pi, Pinocchio against Drake's path: {np.abs(pinocchio_regressor(q, v, w, a) @ pin_pi - tau).max() / np.abs(tau).max():.1e} (relative)"
+    )
     routes = {
         "Pinocchio, 3 x computeJointTorqueRegressor (Y formed)": lambda i: pinocchio_regressor(*inputs[i]),
         "acpp_drake numba, regressor (Y formed)": lambda i: fast.regressor(*inputs[i]),
-        "acpp_drake numba, wrench maps (what the laws use)": lambda i: fast.wrench_maps_at(np.concatenate(inputs[i, :2]), inputs[i, 2], inputs[i, 3]),
-        "acpp_drake drake, wrench maps": lambda i: drake.wrench_maps_at(np.concatenate(inputs[i, :2]), inputs[i, 2], inputs[i, 3]),
+        "acpp_drake numba, wrench maps (what the laws use)": lambda i: fast.wrench_maps_at(
+            np.concatenate(inputs[i, :2]), inputs[i, 2], inputs[i, 3]
+        ),
+        "acpp_drake drake, wrench maps": lambda i: drake.wrench_maps_at(
+            np.concatenate(inputs[i, :2]), inputs[i, 2], inputs[i, 3]
+        ),
     }
     for name, route in routes.items():
         route(0)

@@ -41,15 +41,15 @@ from pathlib import Path
 import numpy as np
 
 from acpp_drake import analysis, arms
-from acpp_drake.adaptation import kernels, step_kernels
+from acpp_drake.adaptation import kernels
+from acpp_drake.adaptation.update_rules import natural_parameter_step
+from acpp_drake.arms.dynamics import RigidBodyTerms
 from acpp_drake.controllers import (
     AdaptiveOperationalSpaceController,
     JointSpaceController,
     OperationalSpaceController,
     TaskSpaceAdaptiveController,
 )
-from acpp_drake.arms.dynamics import RigidBodyTerms
-from acpp_drake.adaptation.update_rules import natural_parameter_step
 from acpp_drake.diagrams import build_joint_space_loop, simulate
 from acpp_drake.studies.specs import CONTROLLERS, FULL_PARAMETER_CONTROLLERS, JointSpaceRun
 
@@ -63,8 +63,18 @@ def joint_space_run(controller: str, period: float, model: str = "lbr4p", n: int
     q0 = Q0 if n == 7 else tuple(np.full(n, 0.1))
     q_d = QD if n == 7 else tuple(np.full(n, 0.3))
     estimate = A0 if n == 7 else tuple(np.full(n, 0.05))
-    return JointSpaceRun(name=controller, controller=controller, q0=q0, q_d=q_d, duration=1.0, period=period,
-                         kp=9.0, kv=6.0, initial_estimate=estimate, model=model)  # fmt: skip
+    return JointSpaceRun(
+        name=controller,
+        controller=controller,
+        q0=q0,
+        q_d=q_d,
+        duration=1.0,
+        period=period,
+        kp=9.0,
+        kv=6.0,
+        initial_estimate=estimate,
+        model=model,
+    )
 
 
 COMPILED = ("idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive")
@@ -77,7 +87,9 @@ def closed_loop(duration: float, repeats: int) -> dict:
     times = {variant: [] for variant in variants}
     for _ in range(repeats):
         for name, compiled in variants:
-            loop = build_joint_space_loop(joint_space_run(name, 1e-3).make_controller(), np.array(QD), monitor_plant=False, compiled=compiled)
+            loop = build_joint_space_loop(
+                joint_space_run(name, 1e-3).make_controller(), np.array(QD), monitor_plant=False, compiled=compiled
+            )
             start = time.perf_counter()
             simulate(loop, np.array(Q0), duration)
             times[name, compiled].append(time.perf_counter() - start)
@@ -86,8 +98,13 @@ def closed_loop(duration: float, repeats: int) -> dict:
     base = wall["drake_idc"]
     ratios = {f"{name}_over_drake_idc": wall[name] / base for name in CONTROLLERS}
     compiled = {name: median[name, True] / base for name in COMPILED}
-    return {"wall_s": wall, "ratios": ratios, "compiled_over_drake_idc": compiled,
-            "compiled_wall_s": {name: median[name, True] for name in COMPILED}, "steps": round(duration / 1e-3)}  # fmt: skip
+    return {
+        "wall_s": wall,
+        "ratios": ratios,
+        "compiled_over_drake_idc": compiled,
+        "compiled_wall_s": {name: median[name, True] for name in COMPILED},
+        "steps": round(duration / 1e-3),
+    }
 
 
 def interleaved(batches: dict, rounds: int) -> dict:
@@ -180,19 +197,35 @@ def full_parameter_run(controller: str, backend: str = "auto", bounded: bool = F
     """A full-parameter law on the LBR4+ at T = 5 ms: every body (70 parameters) and the 7 rotor inertias;
     ``bounded``: with the robustness study's bounds (pseudo-inertias under 4 x the largest plausible body,
     rotor box, 4 nepers/s), so that every update also projects."""
-    run = dataclasses.replace(joint_space_run(controller, 5e-3), initial_estimate=tuple(np.full(7, 0.5)), backend=backend)
+    run = dataclasses.replace(
+        joint_space_run(controller, 5e-3), initial_estimate=tuple(np.full(7, 0.5)), backend=backend
+    )
     if not bounded:
         return run
-    upper = tuple(float(x) for x in analysis.largest_plausible_parameters("lbr4p", mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0.0, 0.0, 0.05), margin=4.0))
-    return dataclasses.replace(run, upper_parameters=upper, lower_fraction=1e-5, rotor_bounds=(0.015, 20.0), max_rate=4.0)
+    upper = tuple(
+        float(x)
+        for x in analysis.largest_plausible_parameters(
+            "lbr4p", mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0.0, 0.0, 0.05), margin=4.0
+        )
+    )
+    return dataclasses.replace(
+        run, upper_parameters=upper, lower_fraction=1e-5, rotor_bounds=(0.015, 20.0), max_rate=4.0
+    )
 
 
 def task_space_law(rule: str, backend: str = "auto") -> TaskSpaceAdaptiveController:
     """The task-space law on the LBR4+: 70 link parameters, 7 rotors, m = 3."""
     return TaskSpaceAdaptiveController(
-        arms.make_control_plant("lbr4p"), frame="lbr4p_link_7", task_rows=(0, 1, 2), task_gain=10.0, kd=50.0,
-        rule=rule, bodies=[f"lbr4p_link_{i}" for i in range(1, 8)], initial_rotor_inertia=0.5, backend=backend,
-    )  # fmt: skip
+        arms.make_control_plant("lbr4p"),
+        frame="lbr4p_link_7",
+        task_rows=(0, 1, 2),
+        task_gain=10.0,
+        kd=50.0,
+        rule=rule,
+        bodies=[f"lbr4p_link_{i}" for i in range(1, 8)],
+        initial_rotor_inertia=0.5,
+        backend=backend,
+    )
 
 
 def full_parameter_updates(samples: int, rounds: int) -> dict:
@@ -201,12 +234,27 @@ def full_parameter_updates(samples: int, rounds: int) -> dict:
     batches = {}
     for backend in BACKENDS:
         for rule in ("natural", "gradient"):
-            batches[f"{rule}_{backend}"] = update_batch(full_parameter_run(f"slotine_li_{rule}", backend).make_controller(), fix_joint_inputs(7), samples)
-        batches[f"natural_bounded_{backend}"] = update_batch(full_parameter_run("slotine_li_natural", backend, bounded=True).make_controller(), fix_joint_inputs(7), samples)
-        batches[f"task_space_natural_{backend}"] = update_batch(task_space_law("natural", backend), fix_lbr_task_inputs, samples)
+            batches[f"{rule}_{backend}"] = update_batch(
+                full_parameter_run(f"slotine_li_{rule}", backend).make_controller(), fix_joint_inputs(7), samples
+            )
+        batches[f"natural_bounded_{backend}"] = update_batch(
+            full_parameter_run("slotine_li_natural", backend, bounded=True).make_controller(),
+            fix_joint_inputs(7),
+            samples,
+        )
+        batches[f"task_space_natural_{backend}"] = update_batch(
+            task_space_law("natural", backend), fix_lbr_task_inputs, samples
+        )
     costs = interleaved(batches, rounds)
     default = full_parameter_run("slotine_li_natural").make_controller().regressor.backend
-    return {**{name: costs[f"{name}_{default}"] for name in ("natural", "gradient", "task_space_natural", "natural_bounded")}, "default_backend": default, **costs}
+    return {
+        **{
+            name: costs[f"{name}_{default}"]
+            for name in ("natural", "gradient", "task_space_natural", "natural_bounded")
+        },
+        "default_backend": default,
+        **costs,
+    }
 
 
 def natural_closed_loop(duration: float, repeats: int) -> dict:
@@ -215,7 +263,11 @@ def natural_closed_loop(duration: float, repeats: int) -> dict:
     times = {"slotine_li_natural": [], "drake_idc": []}
     for _ in range(repeats):
         for name in times:
-            run = dataclasses.replace(full_parameter_run(name), period=1e-3) if name != "drake_idc" else joint_space_run(name, 1e-3)
+            run = (
+                dataclasses.replace(full_parameter_run(name), period=1e-3)
+                if name != "drake_idc"
+                else joint_space_run(name, 1e-3)
+            )
             loop = build_joint_space_loop(run.make_controller(), np.array(QD), monitor_plant=False)
             start = time.perf_counter()
             simulate(loop, np.array(Q0), duration)
@@ -225,17 +277,29 @@ def natural_closed_loop(duration: float, repeats: int) -> dict:
 
 
 def update_costs(samples: int, rounds: int) -> dict:
-    batches = {name: update_batch(joint_space_run(name, 1e-3).make_controller(), fix_joint_inputs(7), samples) for name in CONTROLLERS}
+    batches = {
+        name: update_batch(joint_space_run(name, 1e-3).make_controller(), fix_joint_inputs(7), samples)
+        for name in CONTROLLERS
+    }
     task = dict(frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0)
     batches["aosc_planar3"] = update_batch(
         AdaptiveOperationalSpaceController(
-            arms.make_control_plant("planar3"), gamma=0.5, gamma_d=0.1, gamma_n=0.8, epsilon=1.6,
-            initial_beta=0.01, initial_phi_d=0.5, phi_d_min=0.01, **task,
-        ),  # fmt: skip
+            arms.make_control_plant("planar3"),
+            gamma=0.5,
+            gamma_d=0.1,
+            gamma_n=0.8,
+            epsilon=1.6,
+            initial_beta=0.01,
+            initial_phi_d=0.5,
+            phi_d_min=0.01,
+            **task,
+        ),
         fix_task_inputs,
         samples,
     )
-    batches["osc_planar3"] = update_batch(OperationalSpaceController(arms.make_control_plant("planar3"), **task), fix_task_inputs, samples)
+    batches["osc_planar3"] = update_batch(
+        OperationalSpaceController(arms.make_control_plant("planar3"), **task), fix_task_inputs, samples
+    )
     for name in FULL_PARAMETER_CONTROLLERS:
         batches[f"{name}_77"] = update_batch(full_parameter_run(name).make_controller(), fix_joint_inputs(7), samples)
     for rule in ("gradient", "natural"):
@@ -244,8 +308,12 @@ def update_costs(samples: int, rounds: int) -> dict:
 
 
 def fix_lbr_task_inputs(system, context):
-    system.GetInputPort("estimated_state").FixValue(context, np.array([0.1, 0.6, -0.2, -1.2, 0.3, 0.7, 0.1, *np.full(7, 0.1)]))
-    system.GetInputPort("desired_task_trajectory").FixValue(context, np.array([-0.6, 0.0, 0.5, 0.0, 0.04, 0.0, 0.0, 0.0, -0.016]))
+    system.GetInputPort("estimated_state").FixValue(
+        context, np.array([0.1, 0.6, -0.2, -1.2, 0.3, 0.7, 0.1, *np.full(7, 0.1)])
+    )
+    system.GetInputPort("desired_task_trajectory").FixValue(
+        context, np.array([-0.6, 0.0, 0.5, 0.0, 0.04, 0.0, 0.0, 0.0, -0.016])
+    )
 
 
 def chain_urdf(n: int) -> str:
@@ -269,7 +337,11 @@ def chain_urdf(n: int) -> str:
             "</actuator></transmission>"
         )
         parent = f"chain_link_{i}"
-    return '<?xml version="1.0"?><robot name="chain" xmlns:drake="http://drake.mit.edu">' + "".join(links + joints) + "</robot>"
+    return (
+        '<?xml version="1.0"?><robot name="chain" xmlns:drake="http://drake.mit.edu">'
+        + "".join(links + joints)
+        + "</robot>"
+    )
 
 
 def scaling(sizes, samples: int, rounds: int) -> list[dict]:
@@ -310,9 +382,13 @@ def floor(samples: int, rounds: int, loop: dict) -> dict:
 
     costs = interleaved(
         {
-            "python_update": update_batch(_NoOpController(arms.make_control_plant("lbr4p"), 1e-3), fix_joint_inputs(7), samples),
+            "python_update": update_batch(
+                _NoOpController(arms.make_control_plant("lbr4p"), 1e-3), fix_joint_inputs(7), samples
+            ),
             "acpp_drake_calls": call_batch(drake_calls, samples),
-            "drake_update": update_batch(joint_space_run("drake_idc", 1e-3).make_controller(), fix_joint_inputs(7), samples),
+            "drake_update": update_batch(
+                joint_space_run("drake_idc", 1e-3).make_controller(), fix_joint_inputs(7), samples
+            ),
         },
         rounds,
     )
@@ -362,8 +438,16 @@ def natural_update_parts(samples: int, rounds: int, backend: str = "drake") -> d
 
 FULL_RUNS = ("acpp_lbr4p.py", "aosc_planar3.py", "payload_lbr4p.py")
 """The experiments section 4 times in their shipped configuration (without ``--quick``)."""
-SMOKE_RUNS = ("acpp_lbr4p.py", "aosc_planar3.py", "payload_lbr4p.py", "stability_lbr4p.py", "task_space_planar3.py",
-              "robustness_lbr4p.py", "lcm_loop.py", "lcm_faults.py")  # fmt: skip
+SMOKE_RUNS = (
+    "acpp_lbr4p.py",
+    "aosc_planar3.py",
+    "payload_lbr4p.py",
+    "stability_lbr4p.py",
+    "task_space_planar3.py",
+    "robustness_lbr4p.py",
+    "lcm_loop.py",
+    "lcm_faults.py",
+)
 """Every experiment program with a ``--smoke`` configuration (the station and controller programs run inside
 ``lcm_loop.py``'s): the smoke runs the tests make, timed here instead of asserted there."""
 
@@ -386,7 +470,9 @@ def program_wall(script: str, smoke: bool) -> float:
     no network: ``DRAKE_ALLOW_NETWORK=meshcat`` with :func:`offline_cache`)."""
     with tempfile.TemporaryDirectory() as folder:
         start = time.perf_counter()
-        arguments = [sys.executable, str(ROOT / "experiments" / script), "--out", folder] + (["--smoke"] if smoke else [])
+        arguments = [sys.executable, str(ROOT / "experiments" / script), "--out", folder] + (
+            ["--smoke"] if smoke else []
+        )
         environment = {**os.environ, "DRAKE_ALLOW_NETWORK": "meshcat", "TEST_TMPDIR": offline_cache()}
         result = subprocess.run(arguments, capture_output=True, text=True, env=environment)
         if result.returncode:
@@ -398,7 +484,9 @@ def experiment_wall(quick: bool, programs=None) -> tuple[dict, dict]:
     """``(full, smoke)``: the shipped runs of :data:`FULL_RUNS` (none with ``quick``) and the smoke runs of
     :data:`SMOKE_RUNS`, wall time [s] by program name; ``programs`` (names) restricts both to those."""
     chosen = lambda scripts: [s for s in scripts if programs is None or s in programs]  # noqa: E731
-    full = {} if quick else {script.removesuffix(".py"): program_wall(script, smoke=False) for script in chosen(FULL_RUNS)}
+    full = (
+        {} if quick else {script.removesuffix(".py"): program_wall(script, smoke=False) for script in chosen(FULL_RUNS)}
+    )
     smoke = {script.removesuffix(".py"): program_wall(script, smoke=True) for script in chosen(SMOKE_RUNS)}
     return full, smoke
 
@@ -407,17 +495,23 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, help="also write the figures to this JSON file")
     parser.add_argument("--quick", action="store_true", help="shorter runs and fewer repeats (smoke experiments)")
-    parser.add_argument("--programs", nargs="+", choices=SMOKE_RUNS, help="section 4: time only these programs (default: every one)")
+    parser.add_argument(
+        "--programs", nargs="+", choices=SMOKE_RUNS, help="section 4: time only these programs (default: every one)"
+    )
     arguments = parser.parse_args(argv)
     quick = arguments.quick
     samples, rounds = (300, 3) if quick else (500, 15)
-    print(f"machine: {platform.processor() or platform.machine()}, {platform.python_implementation()} {platform.python_version()}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {platform.python_implementation()} {platform.python_version()}"
+    )
     loop = closed_loop(2.0 if quick else 10.0, 3 if quick else 9)
     print("\n1. closed loop, LBR4+, 1 kHz, median wall time [s] and ratio over Drake's InverseDynamicsController")
     for name in CONTROLLERS:
         print(f"   {name:10s} {loop['wall_s'][name]:7.3f} s   x{loop['ratios'][f'{name}_over_drake_idc']:.2f}")
     for name in COMPILED:
-        print(f"   compiled {name:10s} {loop['compiled_wall_s'][name]:7.3f} s   x{loop['compiled_over_drake_idc'][name]:.2f}")
+        print(
+            f"   compiled {name:10s} {loop['compiled_wall_s'][name]:7.3f} s   x{loop['compiled_over_drake_idc'][name]:.2f}"
+        )
     costs = update_costs(samples, rounds)
     print("\n2. per-step update cost [us]")
     for name, value in costs.items():
@@ -425,9 +519,13 @@ def main(argv=None) -> None:
     rows = scaling([3, 7, 14, 28], samples, rounds)
     print("\n3. scaling: n, ACPP update [us], CalcMassMatrix [us], ratio")
     for row in rows:
-        print(f"   {row['n']:3d} {row['acpp_us']:8.1f} {row['mass_matrix_us']:8.2f} {row['acpp_us'] / row['mass_matrix_us']:7.1f}")
+        print(
+            f"   {row['n']:3d} {row['acpp_us']:8.1f} {row['mass_matrix_us']:8.2f} {row['acpp_us'] / row['mass_matrix_us']:7.1f}"
+        )
     growth = rows[-1]["acpp_us"] / rows[0]["acpp_us"], rows[-1]["mass_matrix_us"] / rows[0]["mass_matrix_us"]
-    print(f"   growth from n = {rows[0]['n']} to {rows[-1]['n']}: ACPP x{growth[0]:.2f}, CalcMassMatrix x{growth[1]:.2f}")
+    print(
+        f"   growth from n = {rows[0]['n']} to {rows[-1]['n']}: ACPP x{growth[0]:.2f}, CalcMassMatrix x{growth[1]:.2f}"
+    )
     walls, smoke_walls = experiment_wall(quick, arguments.programs)
     if walls:
         print("\n4. experiment wall time [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in walls.items()))
@@ -436,12 +534,20 @@ def main(argv=None) -> None:
     print("\n5. floor [us]: " + ", ".join(f"{k.removesuffix('_us')} {v:.1f}" for k, v in limits.items()))
     parts = {backend: natural_update_parts(samples, rounds, backend) for backend in BACKENDS}
     for backend, part in parts.items():
-        print(f"\n6. natural full-parameter update at 7 DoF and its parts alone [us], {backend}: " + ", ".join(f"{k.removesuffix('_us')} {v:.1f}" for k, v in part.items()))
+        print(
+            f"\n6. natural full-parameter update at 7 DoF and its parts alone [us], {backend}: "
+            + ", ".join(f"{k.removesuffix('_us')} {v:.1f}" for k, v in part.items())
+        )
     updates = full_parameter_updates(samples, rounds)
     natural_loop = natural_closed_loop(2.0 if quick else 10.0, 3 if quick else 5)
-    print("\n7. full-parameter update [us] by backend: " + ", ".join(f"{k} {v:.1f}" if isinstance(v, float) else f"{k} {v}" for k, v in updates.items()))
-    print(f"   natural full-parameter law, closed loop at 1 kHz: {natural_loop['wall_s']['slotine_li_natural']:.2f} s, "
-          f"x{natural_loop['natural_full_parameter_over_drake_idc']:.2f} Drake's IDC ({natural_loop['wall_s']['drake_idc']:.2f} s)")
+    print(
+        "\n7. full-parameter update [us] by backend: "
+        + ", ".join(f"{k} {v:.1f}" if isinstance(v, float) else f"{k} {v}" for k, v in updates.items())
+    )
+    print(
+        f"   natural full-parameter law, closed loop at 1 kHz: {natural_loop['wall_s']['slotine_li_natural']:.2f} s, "
+        f"x{natural_loop['natural_full_parameter_over_drake_idc']:.2f} Drake's IDC ({natural_loop['wall_s']['drake_idc']:.2f} s)"
+    )
     if arguments.json:
         figures = {
             **loop["ratios"],

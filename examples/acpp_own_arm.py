@@ -31,13 +31,13 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")  # headless: write PNG files, never open a window
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from pydrake.trajectories import PiecewisePolynomial  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from pydrake.trajectories import PiecewisePolynomial
 
-from acpp_drake import diagrams, arms
-from acpp_drake.arms import setups  # noqa: E402
-from acpp_drake.controllers import AdaptiveActuatorInertiaController  # noqa: E402
+from acpp_drake import arms, diagrams
+from acpp_drake.arms import setups
+from acpp_drake.controllers import AdaptiveActuatorInertiaController
 
 MODEL = Path(__file__).resolve().parent / "models" / "my_arm.urdf"
 
@@ -55,7 +55,9 @@ def derived_motion(model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return (lower + upper) / 2, 0.1 * (upper - lower), 0.8 * (1.0 + 0.35 * np.arange(lower.size))
 
 
-def moving_trajectory(duration: float, center=Q_CENTER, amplitude=AMPLITUDE, frequency=FREQUENCY) -> PiecewisePolynomial:
+def moving_trajectory(
+    duration: float, center=Q_CENTER, amplitude=AMPLITUDE, frequency=FREQUENCY
+) -> PiecewisePolynomial:
     """A cubic spline through samples of the sinusoids every 0.1 s, with their exact end velocities.
 
     Its second derivative is continuous, so the desired acceleration the controller gets (Drake's
@@ -71,7 +73,12 @@ def moving_trajectory(duration: float, center=Q_CENTER, amplitude=AMPLITUDE, fre
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--model", type=Path, default=MODEL, help="your arm: a URDF/SDFormat file or a YAML arm spec (default: my_arm.urdf)")
+    parser.add_argument(
+        "--model",
+        type=Path,
+        default=MODEL,
+        help="your arm: a URDF/SDFormat file or a YAML arm spec (default: my_arm.urdf)",
+    )
     parser.add_argument("--out", type=Path, default=Path("out/examples/acpp_own_arm"), help="output folder")
     parser.add_argument("--duration", type=float, default=20.0, help="simulated time [s] (default 20)")
     arguments = parser.parse_args(argv)
@@ -117,7 +124,9 @@ def main(argv=None) -> None:
 
     figure, axes = plt.subplots(1, 2, figsize=(11, 4))
     for joint in range(n):
-        axes[0].semilogy(t[1:], np.abs(error[1:, joint]), linewidth=0.8, alpha=0.8, label=f"|q - q_d|, joint {joint + 1}")
+        axes[0].semilogy(
+            t[1:], np.abs(error[1:, joint]), linewidth=0.8, alpha=0.8, label=f"|q - q_d|, joint {joint + 1}"
+        )
     axes[0].semilogy(t[1:], error_norm[1:], "k", linewidth=1.5, label="||q - q_d||")
     axes[0].set_title("tracking error (zero at t = 0, not drawn)")
     axes[0].set_xlabel("time [s]")
@@ -127,8 +136,13 @@ def main(argv=None) -> None:
     axes[0].legend(fontsize=8)
     for joint in range(n):
         (line,) = axes[1].plot(t, logs["estimate"][:, joint], label=f"a_hat, joint {joint + 1}")
-        axes[1].axhline(true_inertia[joint], color=line.get_color(), linestyle="--", linewidth=1,
-                        label=f"true eta r^2, joint {joint + 1}")  # fmt: skip
+        axes[1].axhline(
+            true_inertia[joint],
+            color=line.get_color(),
+            linestyle="--",
+            linewidth=1,
+            label=f"true eta r^2, joint {joint + 1}",
+        )
     axes[1].axhline(controller.beta, color="k", linestyle=":", linewidth=1, label=f"beta = {controller.beta:g}")
     axes[1].set_title("ACPP estimate of the reflected rotor inertia")
     axes[1].set_xlabel("time [s]")

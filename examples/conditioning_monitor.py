@@ -31,13 +31,13 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")  # headless: write PNG files, never open a window
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from acpp_drake import diagrams, arms
-from acpp_drake.arms import setups  # noqa: E402
-from acpp_drake.controllers import AdaptiveActuatorInertiaController  # noqa: E402
-from acpp_drake.analysis.monitors import InertiaConditioningMonitor  # noqa: E402
+from acpp_drake import arms, diagrams
+from acpp_drake.analysis.monitors import InertiaConditioningMonitor
+from acpp_drake.arms import setups
+from acpp_drake.controllers import AdaptiveActuatorInertiaController
 
 # The ACPP paper's section 4 set-up [rad].
 Q0 = np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0])
@@ -58,7 +58,9 @@ def condition_along(monitor: InertiaConditioningMonitor, states: np.ndarray) -> 
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--model", default="lbr4p", help="the arm: lbr4p (default), a URDF/SDFormat file or a YAML arm spec")
+    parser.add_argument(
+        "--model", default="lbr4p", help="the arm: lbr4p (default), a URDF/SDFormat file or a YAML arm spec"
+    )
     parser.add_argument("--out", type=Path, default=Path("out/examples/conditioning_monitor"), help="output folder")
     parser.add_argument("--duration", type=float, default=20.0, help="simulated time [s] (default 20)")
     arguments = parser.parse_args(argv)
@@ -71,9 +73,16 @@ def main(argv=None) -> None:
         q0, q_d = setups.set_point(control_plant)
         estimate = setups.initial_rotor_estimate(control_plant, q0, beta=0.015)
     controller = AdaptiveActuatorInertiaController(
-        control_plant, kp=9.0, kv=6.0, alpha=1.5, adaptation_gain=0.15, initial_estimate=estimate, period=0.025,
-        projection="positive", beta=0.015,
-    )  # fmt: skip
+        control_plant,
+        kp=9.0,
+        kv=6.0,
+        alpha=1.5,
+        adaptation_gain=0.15,
+        initial_estimate=estimate,
+        period=0.025,
+        projection="positive",
+        beta=0.015,
+    )
     # The monitor reports M(q) of monitor_plant. The default is this same link-only model; it is given
     # explicitly here to show where it comes from (the monitor keeps a reference to it).
     monitor_plant = arms.make_control_plant(model)
@@ -90,7 +99,9 @@ def main(argv=None) -> None:
     true_monitor = InertiaConditioningMonitor(arms.make_true_plant(model), with_estimate=False)
     cond_true = condition_along(true_monitor, np.hstack([logs["q"], logs["v"]]))
     # The link-only model at the set-point itself.
-    cond_links_at_qd = condition_along(InertiaConditioningMonitor(monitor_plant, with_estimate=False), [np.concatenate([q_d, np.zeros(len(q_d))])])[0]
+    cond_links_at_qd = condition_along(
+        InertiaConditioningMonitor(monitor_plant, with_estimate=False), [np.concatenate([q_d, np.zeros(len(q_d))])]
+    )[0]
 
     final_error = float(np.linalg.norm(logs["q"][-1] - q_d))
     results = {
@@ -110,7 +121,9 @@ def main(argv=None) -> None:
     print(f"cond(M(q))                 link-only model: {cond_links[0]:.3g} at q0, {cond_links_at_qd:.3g} at q_d")
     print(f"cond(M(q) + diag(a_hat))   final: {cond_estimate[-1]:.3g} (max along the run {cond_estimate.max():.3g})")
     print(f"cond(M(q) + M_m)           true plant, final: {cond_true[-1]:.3g}")
-    print(f"min eigenvalue of M + diag(a_hat) over the run: {min_eig_estimate.min():.3g} kg m^2 (> 0: positive definite)")
+    print(
+        f"min eigenvalue of M + diag(a_hat) over the run: {min_eig_estimate.min():.3g} kg m^2 (> 0: positive definite)"
+    )
 
     figure, axes = plt.subplots(1, 2, figsize=(11, 4))
     axes[0].semilogy(t, cond_links, label="cond(M(q)), link-only model")
@@ -125,7 +138,12 @@ def main(argv=None) -> None:
     # only has to make the loop converge, not to identify M_m, and it ends far below the truth.
     joints = np.arange(1, len(q0) + 1)
     axes[1].bar(joints - 0.2, logs["estimate"][-1], width=0.4, label="final estimate a_hat")
-    axes[1].bar(joints + 0.2, arms.true_reflected_inertia(model), width=0.4, label="true eta r^2" + (" (Ott 2008 set)" if model == "lbr4p" else ""))
+    axes[1].bar(
+        joints + 0.2,
+        arms.true_reflected_inertia(model),
+        width=0.4,
+        label="true eta r^2" + (" (Ott 2008 set)" if model == "lbr4p" else ""),
+    )
     axes[1].axhline(sigma_min[-1], color="k", linestyle=":", linewidth=1, label="sigma_min(M(q)), link-only, final")
     axes[1].set_yscale("log")
     axes[1].set_axisbelow(True)

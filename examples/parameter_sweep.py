@@ -29,12 +29,12 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")  # headless: write PNG files, never open a window
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from acpp_drake.analysis import metrics
 from acpp_drake import studies
-from acpp_drake.arms import setups  # noqa: E402
+from acpp_drake.analysis import metrics
+from acpp_drake.arms import setups
 
 # The ACPP paper's section 4 set-up: q0 and q_d [rad], gains, beta and initial estimate [kg m^2].
 BASE = studies.JointSpaceRun(
@@ -58,8 +58,12 @@ def main(argv=None) -> None:
     parser.add_argument("--periods", type=float, nargs="+", default=[0.05, 0.025, 0.01, 0.005], help="T [s]")
     parser.add_argument("--duration", type=float, default=BASE.duration, help="simulated time [s] (default 20)")
     parser.add_argument("--workers", type=int, default=2, help="processes (default 2; 1 runs in this process)")
-    parser.add_argument("--model", default="lbr4p", help="the arm: lbr4p (default, the paper's set-up), a URDF/SDFormat file or a YAML arm "
-                        "spec (its set-point and initial estimates derived by acpp_drake.arms.setups)")
+    parser.add_argument(
+        "--model",
+        default="lbr4p",
+        help="the arm: lbr4p (default, the paper's set-up), a URDF/SDFormat file or a YAML arm "
+        "spec (its set-point and initial estimates derived by acpp_drake.arms.setups)",
+    )
     parser.add_argument("--out", type=Path, default=Path("out/examples/parameter_sweep"), help="output folder")
     arguments = parser.parse_args(argv)
     arguments.out.mkdir(parents=True, exist_ok=True)
@@ -68,7 +72,9 @@ def main(argv=None) -> None:
     if arguments.model != "lbr4p":
         q0, q_d = setups.set_point(arguments.model)
         estimate = setups.initial_rotor_estimate(arguments.model, q0, BASE.beta)
-        base = dataclasses.replace(BASE, model=arguments.model, q0=tuple(q0), q_d=tuple(q_d), initial_estimate=tuple(estimate))
+        base = dataclasses.replace(
+            BASE, model=arguments.model, q0=tuple(q0), q_d=tuple(q_d), initial_estimate=tuple(estimate)
+        )
     specs = [
         dataclasses.replace(base, name=f"acpp_T{period:g}", period=period, duration=arguments.duration)
         for period in arguments.periods
@@ -79,17 +85,24 @@ def main(argv=None) -> None:
 
     q_d = np.array(base.q_d)
     table = {}
-    print(f"\n{'T [s]':>7} | {'final |q - q_d| [rad]':>21} | {'settles to 1e-3 [s]':>19} | "
-          f"{'settles to 1e-6 [s]':>19} | {'max |tau| [N m]':>15} | {'min a_hat [kg m^2]':>18} | {'samples < beta':>14}")  # fmt: skip
+    print(
+        f"\n{'T [s]':>7} | {'final |q - q_d| [rad]':>21} | {'settles to 1e-3 [s]':>19} | "
+        f"{'settles to 1e-6 [s]':>19} | {'max |tau| [N m]':>15} | {'min a_hat [kg m^2]':>18} | {'samples < beta':>14}"
+    )
     print("-" * 133)
     for spec in specs:
         run_logs = logs[spec.name]
         summary = metrics.joint_space_summary(run_logs, q_d, beta=spec.beta)
         table[spec.name] = {"period": spec.period, **summary}
-        settle = ["never" if summary[key] is None else f"{summary[key]:.2f}" for key in ("settling_time_1e-3", "settling_time_1e-6")]
-        print(f"{spec.period:>7g} | {summary['final_error_norm']:>21.3g} | {settle[0]:>19} | {settle[1]:>19} | "
-              f"{max(summary['max_abs_torque']):>15.3g} | {min(summary['min_estimate']):>18.3g} | "
-              f"{summary['samples_below_beta']:>14}")  # fmt: skip
+        settle = [
+            "never" if summary[key] is None else f"{summary[key]:.2f}"
+            for key in ("settling_time_1e-3", "settling_time_1e-6")
+        ]
+        print(
+            f"{spec.period:>7g} | {summary['final_error_norm']:>21.3g} | {settle[0]:>19} | {settle[1]:>19} | "
+            f"{max(summary['max_abs_torque']):>15.3g} | {min(summary['min_estimate']):>18.3g} | "
+            f"{summary['samples_below_beta']:>14}"
+        )
 
     # The right panel shows the joint whose estimate dips lowest in any run. The projection keeps an
     # estimate that is at or below beta from falling further, but one Euler step from above beta can
@@ -102,7 +115,13 @@ def main(argv=None) -> None:
         axes[0].semilogy(run_logs["t"], error, label=f"T = {spec.period * 1e3:g} ms")
         axes[1].plot(run_logs["t"], run_logs["estimate"][:, joint], label=f"T = {spec.period * 1e3:g} ms")
     for threshold in (1e-3, 1e-6):
-        axes[0].axhline(threshold, color="0.5", linestyle=":", linewidth=1, label="settling thresholds" if threshold == 1e-3 else None)
+        axes[0].axhline(
+            threshold,
+            color="0.5",
+            linestyle=":",
+            linewidth=1,
+            label="settling thresholds" if threshold == 1e-3 else None,
+        )
     axes[0].set_title("ACPP joint error on the LBR4+")
     axes[0].set_xlabel("time [s]")
     axes[0].set_ylabel("||q - q_d|| [rad]")

@@ -26,13 +26,13 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")  # headless: write PNG files, never open a window
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from acpp_drake import diagrams, arms  # noqa: E402
-from acpp_drake.controllers import TaskSpaceAdaptiveController  # noqa: E402
-from acpp_drake.adaptation.parameters import pseudo_inertias  # noqa: E402
-from acpp_drake.trajectories import CircleTaskTrajectory  # noqa: E402
+from acpp_drake import arms, diagrams
+from acpp_drake.adaptation.parameters import pseudo_inertias
+from acpp_drake.controllers import TaskSpaceAdaptiveController
+from acpp_drake.trajectories import CircleTaskTrajectory
 
 MODEL, FRAME, TASK_ROWS = "planar3", "planar3_tip", (0, 1)
 LINKS = ("planar3_link_1", "planar3_link_2", "planar3_link_3")  # the tip body is massless: not adapted
@@ -42,7 +42,9 @@ REACH = (0.2, 2.8)  # [m] the circle must stay inside this annulus (full reach i
 
 def parse(argv):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--center", type=float, nargs=2, default=[0.0, 2.0], metavar=("X", "Y"), help="circle centre [m] (default 0 2)")
+    parser.add_argument(
+        "--center", type=float, nargs=2, default=[0.0, 2.0], metavar=("X", "Y"), help="circle centre [m] (default 0 2)"
+    )
     parser.add_argument("--radius", type=float, default=0.1, help="circle radius [m] (default 0.1)")
     parser.add_argument("--angular-frequency", type=float, default=0.25, help="[rad/s] (default 0.25)")
     parser.add_argument("--duration", type=float, default=40.0, help="simulated time [s] (default 40)")
@@ -58,7 +60,9 @@ def parse(argv):
 
 def run(arguments, exact: bool, adapt: bool) -> dict[str, np.ndarray]:
     """One closed loop of the law; ``exact``: the true links as its model, else masses and inertias x0.5."""
-    plant = arms.make_control_plant(MODEL) if exact else arms.make_control_plant(MODEL, mass_scale=0.5, inertia_scale=0.5)
+    plant = (
+        arms.make_control_plant(MODEL) if exact else arms.make_control_plant(MODEL, mass_scale=0.5, inertia_scale=0.5)
+    )
     controller = TaskSpaceAdaptiveController(
         plant,  # kinematics, and the initial estimates of the adapted links
         frame=FRAME,
@@ -84,7 +88,11 @@ def run(arguments, exact: bool, adapt: bool) -> dict[str, np.ndarray]:
 def main(argv=None) -> None:
     arguments = parse(argv)
     arguments.out.mkdir(parents=True, exist_ok=True)
-    cases = {"natural": dict(exact=False, adapt=True), "frozen": dict(exact=False, adapt=False), "exact": dict(exact=True, adapt=False)}
+    cases = {
+        "natural": dict(exact=False, adapt=True),
+        "frozen": dict(exact=False, adapt=False),
+        "exact": dict(exact=True, adapt=False),
+    }
     results, curves = {}, {}
     for name, case in cases.items():
         logs = run(arguments, **case)
@@ -98,17 +106,23 @@ def main(argv=None) -> None:
             "final_link_masses": [float(m) for m in logs["inertial_parameter_estimate"][-1, ::10]],
         }
         curves[name] = (logs["t"], error)
-        print(f"{name}: rms |x - x_d| over the last 5 s {results[name]['rms_error_last_5s']:.3g} m, "
-              f"max |tau| {results[name]['max_abs_torque']:.3g} N m, smallest pseudo-inertia eigenvalue "
-              f"{results[name]['min_pseudo_inertia_eigenvalue']:.3g}")  # fmt: skip
+        print(
+            f"{name}: rms |x - x_d| over the last 5 s {results[name]['rms_error_last_5s']:.3g} m, "
+            f"max |tau| {results[name]['max_abs_torque']:.3g} N m, smallest pseudo-inertia eigenvalue "
+            f"{results[name]['min_pseudo_inertia_eigenvalue']:.3g}"
+        )
     ratio = results["frozen"]["rms_error_last_5s"] / results["natural"]["rms_error_last_5s"]
-    print(f"adaptation lowers the error {ratio:.3g}-fold (true link masses 0.5 kg each, final estimates {results['natural']['final_link_masses']})")
+    print(
+        f"adaptation lowers the error {ratio:.3g}-fold (true link masses 0.5 kg each, final estimates {results['natural']['final_link_masses']})"
+    )
 
     figure, axis = plt.subplots(figsize=(8, 4.5))
     for name, (t, error) in curves.items():
         axis.semilogy(t, np.maximum(error, 1e-12), label=name, linewidth=1)
     axis.axvline(3.0, color="k", linestyle=":", linewidth=0.8, label="adaptation starts")
-    axis.set_title(f"Task-space Slotine-Li, natural rule, circle r = {arguments.radius:g} m, w = {arguments.angular_frequency:g} rad/s")
+    axis.set_title(
+        f"Task-space Slotine-Li, natural rule, circle r = {arguments.radius:g} m, w = {arguments.angular_frequency:g} rad/s"
+    )
     axis.set_xlabel("time [s]")
     axis.set_ylabel("task error ||x - x_d|| [m]")
     axis.grid(alpha=0.3, which="both")
@@ -116,8 +130,13 @@ def main(argv=None) -> None:
     figure.tight_layout()
     figure.savefig(arguments.out / "task_space_adaptive.png", dpi=110)
     plt.close(figure)
-    payload = {"center": list(arguments.center), "radius": arguments.radius, "angular_frequency": arguments.angular_frequency,
-               "duration": arguments.duration, **results}  # fmt: skip
+    payload = {
+        "center": list(arguments.center),
+        "radius": arguments.radius,
+        "angular_frequency": arguments.angular_frequency,
+        "duration": arguments.duration,
+        **results,
+    }
     (arguments.out / "results.json").write_text(json.dumps(payload, indent=2) + "\n")
     print(f"wrote {arguments.out / 'task_space_adaptive.png'} and results.json")
 

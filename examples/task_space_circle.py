@@ -36,12 +36,12 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")  # headless: write PNG files, never open a window
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from acpp_drake import diagrams, arms  # noqa: E402
-from acpp_drake.controllers import OperationalSpaceController  # noqa: E402
-from acpp_drake.trajectories import CircleTaskTrajectory  # noqa: E402
+from acpp_drake import arms, diagrams
+from acpp_drake.controllers import OperationalSpaceController
+from acpp_drake.trajectories import CircleTaskTrajectory
 
 MODEL = "planar3"
 FRAME = "planar3_tip"  # the task point, a frame of the URDF
@@ -52,8 +52,14 @@ REACH = (0.2, 2.8)  # [m] the circle must stay inside this annulus (full reach i
 
 def parse(argv):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--center", type=float, nargs=2, default=[0.3, 2.0], metavar=("X", "Y"),
-                        help="circle centre [m] (default 0.3 2.0)")  # fmt: skip
+    parser.add_argument(
+        "--center",
+        type=float,
+        nargs=2,
+        default=[0.3, 2.0],
+        metavar=("X", "Y"),
+        help="circle centre [m] (default 0.3 2.0)",
+    )
     parser.add_argument("--radius", type=float, default=0.3, help="circle radius [m] (default 0.3)")
     parser.add_argument("--angular-frequency", type=float, default=0.5, help="[rad/s] (default 0.5)")
     parser.add_argument("--duration", type=float, default=20.0, help="simulated time [s] (default 20)")
@@ -131,9 +137,11 @@ def main(argv=None) -> None:
         curves[key] = summary(logs, settle_from)
         results[key] = curves[key]["numbers"]
         paths[key] = tip_positions(logs["q"])
-        print(f"{labels[key]}: |z| {results[key]['initial_error_norm']:.3g} m at the start, max "
-              f"{results[key]['max_error_norm_after_settling']:.3g} m after {settle_from:g} s, "
-              f"final {results[key]['final_error_norm']:.3g} m; max |qdot| {results[key]['max_abs_joint_speed']:.3g} rad/s")  # fmt: skip
+        print(
+            f"{labels[key]}: |z| {results[key]['initial_error_norm']:.3g} m at the start, max "
+            f"{results[key]['max_error_norm_after_settling']:.3g} m after {settle_from:g} s, "
+            f"final {results[key]['final_error_norm']:.3g} m; max |qdot| {results[key]['max_abs_joint_speed']:.3g} rad/s"
+        )
     desired = logs["desired_task_trajectory"][:, : len(TASK_ROWS)]  # the same circle in both runs
     ratio = results["wrong"]["max_error_norm_after_settling"] / results["exact"]["max_error_norm_after_settling"]
     print(f"the wrong model's error is {ratio:.3g} x the exact model's (max |z| after {settle_from:g} s)")
@@ -151,7 +159,9 @@ def main(argv=None) -> None:
     axes[0].legend(fontsize=8)
     for key, curve in curves.items():
         axes[1].semilogy(curve["t"], curve["z_norm"], label=labels[key])
-    axes[1].set_title(f"Khatib's law, T = 1 ms, circle r = {arguments.radius:g} m, w = {arguments.angular_frequency:g} rad/s")
+    axes[1].set_title(
+        f"Khatib's law, T = 1 ms, circle r = {arguments.radius:g} m, w = {arguments.angular_frequency:g} rad/s"
+    )
     axes[1].set_xlabel("time [s]")
     axes[1].set_ylabel("task error ||x - x_d|| [m]")
     axes[1].grid(alpha=0.3, which="both")
@@ -161,10 +171,14 @@ def main(argv=None) -> None:
     plt.close(figure)
 
     payload = {
-        "center": list(arguments.center), "radius": arguments.radius,
-        "angular_frequency": arguments.angular_frequency, "duration": arguments.duration,
-        "mass_scale": arguments.mass_scale, "inertia_scale": arguments.inertia_scale, **results,
-    }  # fmt: skip
+        "center": list(arguments.center),
+        "radius": arguments.radius,
+        "angular_frequency": arguments.angular_frequency,
+        "duration": arguments.duration,
+        "mass_scale": arguments.mass_scale,
+        "inertia_scale": arguments.inertia_scale,
+        **results,
+    }
     (arguments.out / "results.json").write_text(json.dumps(payload, indent=2) + "\n")
     print(f"wrote {arguments.out / 'task_space_circle.png'} and results.json")
 

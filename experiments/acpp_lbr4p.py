@@ -25,10 +25,10 @@ from typing import ClassVar
 
 import numpy as np
 
-from acpp_drake import cli, arms, studies
-from acpp_drake.reports import acpp_paper
-from acpp_drake.config import AcppSetPointGains, dump_config, fill_set_point
+from acpp_drake import arms, cli, studies
 from acpp_drake.analysis.metrics import joint_space_summary
+from acpp_drake.config import AcppSetPointGains, dump_config, fill_set_point
+from acpp_drake.reports import acpp_paper
 from acpp_drake.validation import positive_scalar
 
 PROGRAM = "acpp_lbr4p.py"
@@ -40,7 +40,13 @@ class AcppExperimentConfig(AcppSetPointGains):
     """The paper's section 4 set-up (angles in rad, inertias in kg m^2, times in s); ``q0``, ``q_d``,
     ``initial_estimate`` null: derived from the model; ``actuator_set`` null: the model's own."""
 
-    MODEL_KEYS: ClassVar[tuple[str, ...]] = ("q0", "q_d", "initial_estimate", "actuator_set", "sensitivity_actuator_sets")  # another model: derived unless given
+    MODEL_KEYS: ClassVar[tuple[str, ...]] = (
+        "q0",
+        "q_d",
+        "initial_estimate",
+        "actuator_set",
+        "sensitivity_actuator_sets",
+    )  # another model: derived unless given
 
     q0: list[float] | None = None
     period: float = 0.025
@@ -70,8 +76,19 @@ class Plan:
         self.config, self.out, self.meshcat = config, out, meshcat
         self.specs: dict[str, studies.JointSpaceRun] = {}
 
-    def request(self, controller, *, period=None, beta=None, initial_estimate=None, actuator_set=None,
-                scale=None, duration=None, replay=False, keys=None) -> str:  # fmt: skip
+    def request(
+        self,
+        controller,
+        *,
+        period=None,
+        beta=None,
+        initial_estimate=None,
+        actuator_set=None,
+        scale=None,
+        duration=None,
+        replay=False,
+        keys=None,
+    ) -> str:
         """The name of the run with these settings (the config's where None), added if new. ``keys`` maps
         the library parameters that come from other config keys to those keys, for error messages."""
         c = self.config
@@ -91,21 +108,38 @@ class Plan:
             name += f"_beta{beta:g}"
         if name not in self.specs:
             spec = studies.JointSpaceRun(
-                name=name, controller=controller, q0=tuple(c.q0), q_d=tuple(c.q_d), duration=duration,
-                period=period, kp=c.kp, kv=c.kv, alpha=c.alpha, adaptation_gain=c.adaptation_gain, beta=beta,
-                initial_estimate=initial_estimate, actuator_set=actuator_set, reflected_inertia_scale=scale,
-                accuracy=c.accuracy, compiled=c.compiled, model=c.model,
-            )  # fmt: skip
+                name=name,
+                controller=controller,
+                q0=tuple(c.q0),
+                q_d=tuple(c.q_d),
+                duration=duration,
+                period=period,
+                kp=c.kp,
+                kv=c.kv,
+                alpha=c.alpha,
+                adaptation_gain=c.adaptation_gain,
+                beta=beta,
+                initial_estimate=initial_estimate,
+                actuator_set=actuator_set,
+                reflected_inertia_scale=scale,
+                accuracy=c.accuracy,
+                compiled=c.compiled,
+                model=c.model,
+            )
             with cli.config_keys(keys or {}):
                 spec.make_controller()  # every gain is checked before any process starts
             self.specs[name] = spec
         if replay and self.meshcat:
-            self.specs[name] = dataclasses.replace(self.specs[name], replay_html=str(self.out / f"replay_{controller}.html"))
+            self.specs[name] = dataclasses.replace(
+                self.specs[name], replay_html=str(self.out / f"replay_{controller}.html")
+            )
         return name
 
 
 def prepare(argv=None):
-    arguments, config = cli.load_experiment(AcppExperimentConfig, DEFAULT_CONFIG, "out/acpp_lbr4p", __doc__.splitlines()[0], argv)
+    arguments, config = cli.load_experiment(
+        AcppExperimentConfig, DEFAULT_CONFIG, "out/acpp_lbr4p", __doc__.splitlines()[0], argv
+    )
     fill_set_point(config)
     if len(config.sweep_periods) == 0:
         raise ValueError("sweep_periods: needs at least one period")
@@ -127,8 +161,13 @@ def prepare(argv=None):
         "simulation_2": {
             "paper_setup": {T: plan.request("acpp", period=T) for T in config.sweep_periods},
             "beta_1e-3": {
-                T: plan.request("acpp", period=T, beta=config.sweep_beta, initial_estimate=[config.sweep_initial_estimate] * len(config.q_d),
-                                keys={"beta": "sweep_beta", "initial_estimate": "sweep_initial_estimate"})
+                T: plan.request(
+                    "acpp",
+                    period=T,
+                    beta=config.sweep_beta,
+                    initial_estimate=[config.sweep_initial_estimate] * len(config.q_d),
+                    keys={"beta": "sweep_beta", "initial_estimate": "sweep_initial_estimate"},
+                )
                 for T in config.sweep_periods
             },
         },
@@ -150,7 +189,12 @@ def summarize(config, logs, q_d, controller, beta=None):
     A run that diverged (a sweep's or a variant's: on a light arm a long period can be unstable) gets
     ``diverged`` with the simulator's message and no numbers."""
     if isinstance(logs, studies.RunFailure):
-        return {"diverged": logs.message, "settling_time_1e-3": None, "settling_time_1e-6": None, "final_error_norm": None}
+        return {
+            "diverged": logs.message,
+            "settling_time_1e-3": None,
+            "settling_time_1e-6": None,
+            "final_error_norm": None,
+        }
     if controller in ("acpp", "adaptive") and beta is None:
         beta = config.beta
     summary = joint_space_summary(logs, q_d, beta)
@@ -171,14 +215,19 @@ def execute(prepared) -> None:
             raise RuntimeError(f"run {name} failed: {logs[name].message}")
     q_d = np.array(config.q_d)
     control = arms.make_control_plant(config.model)
-    true = arms.make_true_plant(config.model, actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale)
+    true = arms.make_true_plant(
+        config.model, actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale
+    )
     results = {
         "model": {
             "cond_M_q0": float(acpp_paper.mass_matrix_conditions(control, config.q0)[0]),
             "cond_M_qd": float(acpp_paper.mass_matrix_conditions(control, config.q_d)[0]),
             "cond_M_plus_true_Mm_qd": float(acpp_paper.mass_matrix_conditions(true, config.q_d)[0]),
             "name": config.model,
-            "true_reflected_inertia": [float(a) for a in arms.true_reflected_inertia(config.model, config.actuator_set, config.reflected_inertia_scale)],
+            "true_reflected_inertia": [
+                float(a)
+                for a in arms.true_reflected_inertia(config.model, config.actuator_set, config.reflected_inertia_scale)
+            ],
             "actuator_set": config.actuator_set,
             "reflected_inertia_scale": config.reflected_inertia_scale,
         },
@@ -194,15 +243,26 @@ def execute(prepared) -> None:
             "beta": beta,
             "initial_estimate": list(plan.specs[next(iter(by_period.values()))].initial_estimate),
             "T": list(by_period),
-            **{key: [e.get(key) for e in entries] for key in (
-                "negative_joints", "min_estimate", "samples_below_beta", "final_error_norm", "min_eig_M_plus_estimate",
-                "samples_not_positive_definite", "diverged")},
+            **{
+                key: [e.get(key) for e in entries]
+                for key in (
+                    "negative_joints",
+                    "min_estimate",
+                    "samples_below_beta",
+                    "final_error_norm",
+                    "min_eig_M_plus_estimate",
+                    "samples_not_positive_definite",
+                    "diverged",
+                )
+            },
         }
     sim3 = {name: logs[run] for name, run in layout["simulation_3"].items()}
     for name, run_logs in sim3.items():
         results["simulation_3"][name] = summarize(config, run_logs, q_d, name)
     idfl = results["simulation_3"]["idfl"]
-    idfl["predicted_time_constant_per_joint"] = acpp_paper.idfl_time_constants(config.model, config.actuator_set, config.reflected_inertia_scale, config.kp, config.kv, q_d)
+    idfl["predicted_time_constant_per_joint"] = acpp_paper.idfl_time_constants(
+        config.model, config.actuator_set, config.reflected_inertia_scale, config.kp, config.kv, q_d
+    )
     # ERRATA A6: does the IDFL error still decay? Its slowest oscillation (joint 5) lasts about 28 s, longer
     # than any window of the paper's run, so the same run is repeated 8x longer and the error peaks of its
     # second and fourth quarters are compared.
@@ -219,23 +279,29 @@ def execute(prepared) -> None:
     }
     comparison = {
         "idfl_vs_drake_idc_max_abs_state_difference": float(
-            np.abs(np.hstack([sim3["idfl"]["q"] - sim3["drake_idc"]["q"], sim3["idfl"]["v"] - sim3["drake_idc"]["v"]])).max()
+            np.abs(
+                np.hstack([sim3["idfl"]["q"] - sim3["drake_idc"]["q"], sim3["idfl"]["v"] - sim3["drake_idc"]["v"]])
+            ).max()
         )
     }
     results["comparisons"] = {"simulation_3": comparison}
     baseline = {name: results["simulation_3"][name] for name in SENSITIVITY_CONTROLLERS}
     table = {f"{config.actuator_set or 'file'} x{config.reflected_inertia_scale:g} (default)": baseline}
-    for (label, actuator_set, scale) in variants:
+    for label, actuator_set, scale in variants:
         entry = {name: summarize(config, logs[run], q_d, name) for name, run in layout["sensitivity"][label].items()}
         table[label] = entry
         results["sensitivity"][label] = {
             "actuator_set": actuator_set,
             "reflected_inertia_scale": scale,
-            "true_reflected_inertia": [float(a) for a in arms.true_reflected_inertia(config.model, actuator_set, scale)],
+            "true_reflected_inertia": [
+                float(a) for a in arms.true_reflected_inertia(config.model, actuator_set, scale)
+            ],
             **entry,
         }
     for label, entry in table.items():
-        ordering = sorted(entry, key=lambda n: (entry[n]["settling_time_1e-3"] is None, entry[n]["settling_time_1e-3"] or 0.0))
+        ordering = sorted(
+            entry, key=lambda n: (entry[n]["settling_time_1e-3"] is None, entry[n]["settling_time_1e-3"] or 0.0)
+        )
         if label in results["sensitivity"]:
             results["sensitivity"][label]["ordering_by_settling_1e-3"] = ordering
         else:
@@ -255,9 +321,13 @@ def execute(prepared) -> None:
     betas = {label: results["simulation_2"][setup]["beta"] for label, setup in zip(sweep_rows, layout["simulation_2"])}
     acpp_paper.sampling_sweep(sweep_rows, betas, out / "fig2_sampling_sweep.png")
     acpp_paper.error_norms(sim3, q_d, out / "fig3_error_norm.png")
-    acpp_paper.joint_configurations({n: sim3[n] for n in ("idfl", "pd", "acpp")}, q_d, out / "fig4_joint_configurations.png")
+    acpp_paper.joint_configurations(
+        {n: sim3[n] for n in ("idfl", "pd", "acpp")}, q_d, out / "fig4_joint_configurations.png"
+    )
     acpp_paper.singular_values(sim3["idfl"], out / "fig5_singular_values_idfl.png")
-    acpp_paper.condition_numbers(sim3["acpp"], acpp_paper.mass_matrix_conditions(true, sim3["acpp"]["q"]), out / "fig6_condition_numbers.png")
+    acpp_paper.condition_numbers(
+        sim3["acpp"], acpp_paper.mass_matrix_conditions(true, sim3["acpp"]["q"]), out / "fig6_condition_numbers.png"
+    )
     acpp_paper.sensitivity(table, out / "sensitivity.png")
     cli.write_json(results, out / "results.json")
     dump_config(config, out / "config.yaml")

@@ -19,12 +19,12 @@ from typing import ClassVar
 
 import numpy as np
 
-from acpp_drake import cli, arms, studies
-from acpp_drake.arms import setups
-from acpp_drake.reports import aosc_paper
-from acpp_drake.config import dump_config
+from acpp_drake import arms, cli, studies
 from acpp_drake.adaptation.operational_space import OperationalSpaceRegressors
 from acpp_drake.adaptation.robust_regressor import num_robust_parameters
+from acpp_drake.arms import setups
+from acpp_drake.config import dump_config
+from acpp_drake.reports import aosc_paper
 from acpp_drake.validation import positive_scalar, vector
 
 PROGRAM = "aosc_planar3.py"
@@ -34,9 +34,12 @@ DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "aosc_planar3.yam
 RUNS = ("aosc", "aosc_frozen", "osc_exact", "osc_wrong")
 # Library parameters whose config key has another name (the others share the name).
 CONFIG_KEYS = {
-    "mass_scale": "wrong_mass_scale", "inertia_scale": "wrong_inertia_scale", "amplitudes": "nullspace_amplitudes",
-    "angular_frequencies": "nullspace_frequency", "phases": "nullspace_phases",
-}  # fmt: skip
+    "mass_scale": "wrong_mass_scale",
+    "inertia_scale": "wrong_inertia_scale",
+    "amplitudes": "nullspace_amplitudes",
+    "angular_frequencies": "nullspace_frequency",
+    "phases": "nullspace_phases",
+}
 
 
 @dataclass
@@ -48,9 +51,18 @@ class AoscExperimentConfig:
     at ``q0``: the law's numbers scale with the arm, ``d`` like ``det(M)`` and ``det(J J^T)``)."""
 
     MODEL_KEYS: ClassVar[tuple[str, ...]] = (
-        "frame", "task_rows", "q0", "center", "radius", "circle_axes", "nullspace_amplitudes", "nullspace_phases",
-        "initial_phi_d", "phi_d_min", "denominator_tolerance",
-    )  # another model: derived unless given  # fmt: skip
+        "frame",
+        "task_rows",
+        "q0",
+        "center",
+        "radius",
+        "circle_axes",
+        "nullspace_amplitudes",
+        "nullspace_phases",
+        "initial_phi_d",
+        "phi_d_min",
+        "denominator_tolerance",
+    )  # another model: derived unless given
     model: str = "planar3"
     frame: str | None = None
     task_rows: list[int] | None = None
@@ -85,7 +97,9 @@ class AoscExperimentConfig:
 
 
 def prepare(argv=None):
-    arguments, config = cli.load_experiment(AoscExperimentConfig, DEFAULT_CONFIG, "out/aosc_planar3", __doc__.splitlines()[0], argv)
+    arguments, config = cli.load_experiment(
+        AoscExperimentConfig, DEFAULT_CONFIG, "out/aosc_planar3", __doc__.splitlines()[0], argv
+    )
     derive(config)
     n = len(config.q0)
     vector(config.q0, n, "q0")
@@ -98,22 +112,44 @@ def prepare(argv=None):
         raise ValueError(f"duration: must be at least 10 control and logging periods, got {config.duration:g} s")
     steps = config.log_period / positive_scalar(config.period, "period")
     if positive_scalar(config.log_period, "log_period") < config.period or abs(steps - round(steps)) > 1e-9:
-        raise ValueError(f"log_period: must be a whole number of periods ({config.period:g} s), got {config.log_period:g}")
+        raise ValueError(
+            f"log_period: must be a whole number of periods ({config.period:g} s), got {config.log_period:g}"
+        )
     out = arguments.out
     common = dict(
-        q0=tuple(config.q0), duration=config.duration, period=config.period, kz=config.kz, knu=config.knu,
-        gamma=config.gamma, gamma_d=config.gamma_d, gamma_n=config.gamma_n, epsilon=config.epsilon,
-        initial_beta=config.initial_beta, initial_phi_d=tuple(config.initial_phi_d), initial_phi_n=config.initial_phi_n,
-        phi_d_min=tuple(config.phi_d_min), denominator_tolerance=config.denominator_tolerance, center=tuple(config.center), radius=config.radius,
-        angular_frequency=config.angular_frequency, nullspace_amplitudes=tuple(config.nullspace_amplitudes),
-        nullspace_frequency=config.nullspace_frequency, nullspace_phases=tuple(config.nullspace_phases),
-        log_period=config.log_period, accuracy=config.accuracy, model=config.model, frame=config.frame,
-        task_rows=tuple(config.task_rows), axes=None if config.circle_axes is None else tuple(map(tuple, config.circle_axes)),
-    )  # fmt: skip
+        q0=tuple(config.q0),
+        duration=config.duration,
+        period=config.period,
+        kz=config.kz,
+        knu=config.knu,
+        gamma=config.gamma,
+        gamma_d=config.gamma_d,
+        gamma_n=config.gamma_n,
+        epsilon=config.epsilon,
+        initial_beta=config.initial_beta,
+        initial_phi_d=tuple(config.initial_phi_d),
+        initial_phi_n=config.initial_phi_n,
+        phi_d_min=tuple(config.phi_d_min),
+        denominator_tolerance=config.denominator_tolerance,
+        center=tuple(config.center),
+        radius=config.radius,
+        angular_frequency=config.angular_frequency,
+        nullspace_amplitudes=tuple(config.nullspace_amplitudes),
+        nullspace_frequency=config.nullspace_frequency,
+        nullspace_phases=tuple(config.nullspace_phases),
+        log_period=config.log_period,
+        accuracy=config.accuracy,
+        model=config.model,
+        frame=config.frame,
+        task_rows=tuple(config.task_rows),
+        axes=None if config.circle_axes is None else tuple(map(tuple, config.circle_axes)),
+    )
     kinds = {
         "aosc": dict(controller="aosc"),
         "osc_exact": dict(controller="osc"),
-        "osc_wrong": dict(controller="osc", mass_scale=config.wrong_mass_scale, inertia_scale=config.wrong_inertia_scale),
+        "osc_wrong": dict(
+            controller="osc", mass_scale=config.wrong_mass_scale, inertia_scale=config.wrong_inertia_scale
+        ),
         "aosc_frozen": dict(controller="aosc_frozen"),
     }
     specs = []
@@ -149,7 +185,9 @@ def derive(config) -> None:
     if config.denominator_tolerance is None:
         config.denominator_tolerance = float(1e-4 * regressors.psi_d() @ regressors.pi_true)
     torque = setups.nullspace_torque(config.model)
-    config.nullspace_amplitudes = list(torque["amplitudes"]) if config.nullspace_amplitudes is None else config.nullspace_amplitudes
+    config.nullspace_amplitudes = (
+        list(torque["amplitudes"]) if config.nullspace_amplitudes is None else config.nullspace_amplitudes
+    )
     config.nullspace_phases = list(torque["phases"]) if config.nullspace_phases is None else config.nullspace_phases
 
 
@@ -170,7 +208,9 @@ def execute(prepared) -> None:
     config, out, specs = prepared
     cli.prepare_output_folder(out)
     start = time.perf_counter()
-    print(f"{PROGRAM}: {len(specs)} runs of {config.duration:g} s at T = {config.period:g} s on {config.workers} processes")
+    print(
+        f"{PROGRAM}: {len(specs)} runs of {config.duration:g} s at T = {config.period:g} s on {config.workers} processes"
+    )
     logs = studies.execute_all(specs, workers=config.workers, record_failures=True)
     failed = {name: run.message for name, run in logs.items() if isinstance(run, studies.RunFailure)}
     if set(failed) & {"osc_exact", "osc_wrong"} or (config.model == "planar3" and failed):
@@ -188,7 +228,10 @@ def execute(prepared) -> None:
         },
         "runs": {},
     }
-    saved = {name: {key: value[:: config.saved_log_stride] for key, value in run_logs.items()} for name, run_logs in logs.items()}
+    saved = {
+        name: {key: value[:: config.saved_log_stride] for key, value in run_logs.items()}
+        for name, run_logs in logs.items()
+    }
     for name in RUNS:
         if name in failed:
             results["runs"][name] = {"diverged": failed[name]}
@@ -236,7 +279,9 @@ def execute(prepared) -> None:
         aosc_paper.estimate_norms(adaptive, slices, out / "fig2_estimate_norms.png")
         aosc_paper.joint_signals(adaptive, "v", "joint velocity qdot [rad/s]", out / "fig3_joint_velocities.png")
         aosc_paper.joint_signals(adaptive, "torque", "joint torque tau [N m]", out / "fig4_joint_torques.png")
-        aosc_paper.denominator(adaptive["t"], adaptive["denominator_estimate"], adaptive["d_true"], out / "fig5_d_hat.png")
+        aosc_paper.denominator(
+            adaptive["t"], adaptive["denominator_estimate"], adaptive["d_true"], out / "fig5_d_hat.png"
+        )
     aosc_paper.task_error_comparison(saved, m, out / "comparison_task_error.png")
     cli.write_json(results, out / "results.json")
     dump_config(config, out / "config.yaml")

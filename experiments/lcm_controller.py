@@ -27,17 +27,28 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from acpp_drake import cli, hardware
+from acpp_drake.analysis.metrics import joint_space_summary
 from acpp_drake.config import dump_config
 from acpp_drake.diagrams import log_outputs, read_logs, write_replay
-from acpp_drake.hardware.config import LcmLoopConfig, check_config, controller_options, lcm_url_option, make_law, make_lcm, publish_zero_torque, timing
-from acpp_drake.analysis.metrics import joint_space_summary
+from acpp_drake.hardware.config import (
+    LcmLoopConfig,
+    check_config,
+    controller_options,
+    lcm_url_option,
+    make_law,
+    make_lcm,
+    publish_zero_torque,
+    timing,
+)
 
 PROGRAM = "lcm_controller.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_loop.yaml"
 
 
 def prepare(argv=None):
-    arguments, config = cli.load_experiment(LcmLoopConfig, DEFAULT_CONFIG, "out/lcm_controller", __doc__.splitlines()[0], argv, lcm_url_option)
+    arguments, config = cli.load_experiment(
+        LcmLoopConfig, DEFAULT_CONFIG, "out/lcm_controller", __doc__.splitlines()[0], argv, lcm_url_option
+    )
     check_config(config)
     return config, arguments
 
@@ -57,13 +68,19 @@ def execute(prepared) -> None:
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(1.0)
     context = simulator.get_mutable_context()
-    print(f"{PROGRAM}: {config.controller}{' (compiled)' if config.compiled else ''} at T = {config.period * 1e3:g} ms on "
-          f"{bus.get_lcm_url()}; waiting up to {config.status_wait:g} s for a status on {config.status_channel}", flush=True)  # fmt: skip
+    print(
+        f"{PROGRAM}: {config.controller}{' (compiled)' if config.compiled else ''} at T = {config.period * 1e3:g} ms on "
+        f"{bus.get_lcm_url()}; waiting up to {config.status_wait:g} s for a status on {config.status_channel}",
+        flush=True,
+    )
     start = time.perf_counter()
     try:
         with hardware.frozen_garbage():
             simulator.Initialize()
-            print(f"{PROGRAM}: status received; commanding on {config.command_channel} for {config.duration:g} s", flush=True)
+            print(
+                f"{PROGRAM}: status received; commanding on {config.command_channel} for {config.duration:g} s",
+                flush=True,
+            )
             simulator.AdvanceTo(config.duration)
     finally:  # the driver's gravity compensation holds the arm once this process stops commanding
         publish_zero_torque(bus, config.command_channel, n, context.get_time())
@@ -73,7 +90,9 @@ def execute(prepared) -> None:
     logs["q"] = logs["measured_state"][:, :n]
     measured = joint_space_summary(logs, np.array(config.q_d))
     report = controller.watchdog_report(context)
-    commands = tap.messages[config.command_channel]  # the tap handles no message after the run: not the last zero command
+    commands = tap.messages[
+        config.command_channel
+    ]  # the tap handles no message after the run: not the last zero command
     results = {
         "lcm_url": bus.get_lcm_url(),
         "final_error_norm": measured["final_error_norm"],
@@ -86,7 +105,9 @@ def execute(prepared) -> None:
         "faults": [fault.as_dict() for fault in controller.faults(context)],
         "rate_limited_samples": controller.rate_limited_samples(context),
         "max_abs_torque": measured["max_abs_torque"],
-        "timing": timing(simulator.get_actual_realtime_rate(), wall, *hardware.command_timing(commands), controller.period),
+        "timing": timing(
+            simulator.get_actual_realtime_rate(), wall, *hardware.command_timing(commands), controller.period
+        ),
     }
     (out / "logs").mkdir(exist_ok=True)
     np.savez_compressed(out / "logs" / "controller.npz", **logs)
@@ -94,7 +115,11 @@ def execute(prepared) -> None:
         write_replay(config.model, logs["t"], logs["q"], out / "replay_measured.html")
     cli.write_json(results, out / "results.json")
     dump_config(config, out / "config.yaml")
-    trips = "no watchdog trip" if not report["tripped"] else f"WATCHDOG TRIPPED at t = {report['trip_time']:.6g} s (zero torque since)"
+    trips = (
+        "no watchdog trip"
+        if not report["tripped"]
+        else f"WATCHDOG TRIPPED at t = {report['trip_time']:.6g} s (zero torque since)"
+    )
     print(
         f"{PROGRAM}: received {results['messages_received'][config.status_channel]} statuses, published "
         f"{results['messages_published'][config.command_channel]} commands, {trips}; measured final |q - q_d| = "

@@ -14,6 +14,7 @@ replay_lcm.html.
     python experiments/lcm_loop.py [--config FILE] [--out DIR] [--smoke] [--meshcat] [--realtime]
 """
 
+import functools
 import os
 import sys
 import time
@@ -22,12 +23,21 @@ from pathlib import Path
 import numpy as np
 
 from acpp_drake import cli, hardware, studies
-from acpp_drake.controllers.compiled import COMPILABLE
-from acpp_drake.config import dump_config
-from acpp_drake.diagrams import write_replay
-from acpp_drake.hardware.config import LcmLoopConfig, check_config, law_spec, make_law, quietest, run_controller_alone, run_lcm_loop, run_timing
 from acpp_drake.analysis.metrics import joint_space_summary
 from acpp_drake.arms.effects import PlantEffects
+from acpp_drake.config import dump_config
+from acpp_drake.controllers.compiled import COMPILABLE
+from acpp_drake.diagrams import write_replay
+from acpp_drake.hardware.config import (
+    LcmLoopConfig,
+    check_config,
+    law_spec,
+    make_law,
+    quietest,
+    run_controller_alone,
+    run_lcm_loop,
+    run_timing,
+)
 from acpp_drake.reports import lcm_loop as lcm_report
 from acpp_drake.validation import positive_scalar
 
@@ -37,9 +47,15 @@ DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_loop.yaml"
 
 def prepare(argv=None):
     def extra(parser):
-        parser.add_argument("--realtime", action="store_true", help="also pace the loop at real time and report the achieved rate and the commands' timing")
+        parser.add_argument(
+            "--realtime",
+            action="store_true",
+            help="also pace the loop at real time and report the achieved rate and the commands' timing",
+        )
 
-    arguments, config = cli.load_experiment(LcmLoopConfig, DEFAULT_CONFIG, "out/lcm_loop", __doc__.splitlines()[0], argv, extra)
+    arguments, config = cli.load_experiment(
+        LcmLoopConfig, DEFAULT_CONFIG, "out/lcm_loop", __doc__.splitlines()[0], argv, extra
+    )
     check_config(config)
     if config.duration < 10 * config.period:
         raise ValueError(f"duration: must be at least 10 sampling periods, got {config.duration:g} s")
@@ -61,8 +77,12 @@ def prepare(argv=None):
 
 def summary(run_logs: dict, q_d: np.ndarray, beta: float) -> dict:
     entry = joint_space_summary(run_logs, q_d, beta if "estimate" in run_logs else None)
-    return {key: entry[key] for key in ("final_error_norm", "settling_time_1e-3", "settling_time_1e-6", "max_abs_torque")} | (
-        {"final_estimate": entry["final_estimate"], "min_estimate": entry["min_estimate"]} if "estimate" in entry else {}
+    return {
+        key: entry[key] for key in ("final_error_norm", "settling_time_1e-3", "settling_time_1e-6", "max_abs_torque")
+    } | (
+        {"final_estimate": entry["final_estimate"], "min_estimate": entry["min_estimate"]}
+        if "estimate" in entry
+        else {}
     )
 
 
@@ -97,11 +117,20 @@ def execute(prepared) -> None:
     start = time.perf_counter()
     q_d = np.array(config.q_d)
     print(f"{PROGRAM}: direct diagram, without and with a one-sample delay, on {config.workers} processes")
-    direct_specs = [law_spec(config, name="direct"), law_spec(config, effects=PlantEffects(delay=True), name="direct_delayed")]
+    direct_specs = [
+        law_spec(config, name="direct"),
+        law_spec(config, effects=PlantEffects(delay=True), name="direct_delayed"),
+    ]
     direct = studies.execute_all(direct_specs, workers=config.workers)
-    print(f"{PROGRAM}: LCM loop over memq://, {config.controller} at T = {config.period * 1e3:g} ms, {config.duration:g} s")
+    print(
+        f"{PROGRAM}: LCM loop over memq://, {config.controller} at T = {config.period * 1e3:g} ms, {config.duration:g} s"
+    )
     python_run = run_lcm_loop(config, False, config.period, config.duration, realtime=False)
-    compiled_run = run_lcm_loop(config, True, config.period, config.duration, realtime=False) if isinstance(make_law(config, False), COMPILABLE) else None
+    compiled_run = (
+        run_lcm_loop(config, True, config.period, config.duration, realtime=False)
+        if isinstance(make_law(config, False), COMPILABLE)
+        else None
+    )
     logs = {"lcm": python_run.logs, **direct}
     if compiled_run is not None:
         logs["lcm_compiled"] = compiled_run.logs
@@ -113,12 +142,19 @@ def execute(prepared) -> None:
         "messages_received": main["messages_received"],
         "messages_published": main["messages_published"],
         "watchdog_trips": main["watchdog_trips"],
-        "task": {"controller": config.controller, "period": config.period, "duration": config.duration,
-                 "status_period": hardware.STATUS_PERIOD, "phase": hardware.PHASE, "q0": list(config.q0), "q_d": list(config.q_d)},
+        "task": {
+            "controller": config.controller,
+            "period": config.period,
+            "duration": config.duration,
+            "status_period": hardware.STATUS_PERIOD,
+            "phase": hardware.PHASE,
+            "q0": list(config.q0),
+            "q_d": list(config.q_d),
+        },
         "lcm": main,
         "direct": summary(direct["direct"], q_d, config.beta),
         "direct_delayed": summary(direct["direct_delayed"], q_d, config.beta),
-    }  # fmt: skip
+    }
     compare = {}
     for name in ("direct", "direct_delayed"):
         other = direct[name]
@@ -128,7 +164,9 @@ def execute(prepared) -> None:
             "final_q_difference_norm": float(np.linalg.norm(python_run.logs["q"][-1] - other["q"][-1])),
             "max_abs_torque_difference": float(np.abs(python_run.logs["torque"] - other["torque"]).max()),
         }
-    compare["direct_delayed_minus_direct"] = {f"{key}_s": value for key, value in difference(results["direct_delayed"], results["direct"]).items()}
+    compare["direct_delayed_minus_direct"] = {
+        f"{key}_s": value for key, value in difference(results["direct_delayed"], results["direct"]).items()
+    }
     if compiled_run is not None:
         results["lcm_compiled"] = lcm_entry(compiled_run, q_d, config.beta)
         compare["lcm_compiled_minus_lcm"] = {
@@ -139,14 +177,24 @@ def execute(prepared) -> None:
     results["realtime"] = None
     realtime_runs = {}
     if arguments.realtime:
-        results["realtime"] = {"duration": config.realtime_duration, "load_average_before": os.getloadavg()[0], "runs": {}}
+        results["realtime"] = {
+            "duration": config.realtime_duration,
+            "load_average_before": os.getloadavg()[0],
+            "runs": {},
+        }
         laws = [False, True] if compiled_run is not None else [False]
         for period in config.realtime_periods:
             for compiled in laws:
                 label = f"{'compiled' if compiled else 'python'}_{1 / period:g}hz"
-                loop_run = lambda: run_lcm_loop(config, compiled, period, config.realtime_duration, realtime=True)  # noqa: E731
+                loop_run = functools.partial(
+                    run_lcm_loop, config, compiled, period, config.realtime_duration, realtime=True
+                )
                 paced, others, attempts = quietest(loop_run, config, f"{label}, station and controller", PROGRAM)
-                alone_run = lambda: run_controller_alone(config, compiled, period, config.realtime_duration, realtime=True)  # noqa: E731
+
+                alone_run = functools.partial(
+                    run_controller_alone, config, compiled, period, config.realtime_duration, realtime=True
+                )
+
                 alone, alone_others, alone_attempts = quietest(alone_run, config, f"{label}, controller alone", PROGRAM)
                 unpaced = run_lcm_loop(config, compiled, period, config.realtime_duration, realtime=False)
                 realtime_runs[label] = (period, paced)
@@ -158,14 +206,18 @@ def execute(prepared) -> None:
                     "unpaced_realtime_rate": float(unpaced.realtime_rate),
                     "final_error_norm": summary(paced.logs, q_d, config.beta)["final_error_norm"],
                     "settling_time_1e-3": summary(paced.logs, q_d, config.beta)["settling_time_1e-3"],
-                    "same_logs_as_unpaced": bool(all(np.array_equal(paced.logs[k], unpaced.logs[k]) for k in paced.logs)),
+                    "same_logs_as_unpaced": bool(
+                        all(np.array_equal(paced.logs[k], unpaced.logs[k]) for k in paced.logs)
+                    ),
                     "watchdog_trips": int(paced.watchdog["tripped"]),
                     "messages_published": paced.messages_published,
                     "controller_alone": {
                         "paced": alone,
                         "other_processes_cpu_cores": alone_others,
                         "attempts": alone_attempts,
-                        "unpaced_realtime_rate": run_controller_alone(config, compiled, period, config.realtime_duration, realtime=False)["achieved_realtime_rate"],
+                        "unpaced_realtime_rate": run_controller_alone(
+                            config, compiled, period, config.realtime_duration, realtime=False
+                        )["achieved_realtime_rate"],
                     },
                 }
 
@@ -178,7 +230,11 @@ def execute(prepared) -> None:
     cli.write_json(results, out / "results.json")
     dump_config(config, out / "config.yaml")
     (out / "REPORT.md").write_text(lcm_report.report(config, results, arguments), encoding="utf-8")
-    trips = "no watchdog trip" if not results["watchdog_trips"] else f"WATCHDOG TRIPPED at t = {main['watchdog']['trip_time']:.6g} s"
+    trips = (
+        "no watchdog trip"
+        if not results["watchdog_trips"]
+        else f"WATCHDOG TRIPPED at t = {main['watchdog']['trip_time']:.6g} s"
+    )
     print(
         f"{PROGRAM}: final |q - q_d| = {results['final_error_norm']:.3g} rad, settling (1e-3) {lcm_report.format_time(results['settling_time_1e-3'])} "
         f"(direct {lcm_report.format_time(results['direct']['settling_time_1e-3'])}), {trips}; wrote {out} in {time.perf_counter() - start:.1f} s"

@@ -21,18 +21,20 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from acpp_drake import cli, hardware, arms
+from acpp_drake import arms, cli, hardware
+from acpp_drake.arms.effects import saturated_samples
 from acpp_drake.config import dump_config
 from acpp_drake.diagrams import log_outputs, read_logs, write_replay
 from acpp_drake.hardware.config import LcmLoopConfig, check_config, lcm_url_option, make_lcm, station_options
-from acpp_drake.arms.effects import saturated_samples
 
 PROGRAM = "lcm_station.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_loop.yaml"
 
 
 def prepare(argv=None):
-    arguments, config = cli.load_experiment(LcmLoopConfig, DEFAULT_CONFIG, "out/lcm_station", __doc__.splitlines()[0], argv, lcm_url_option)
+    arguments, config = cli.load_experiment(
+        LcmLoopConfig, DEFAULT_CONFIG, "out/lcm_station", __doc__.splitlines()[0], argv, lcm_url_option
+    )
     check_config(config)
     arms.true_reflected_inertia(config.model, config.actuator_set, config.reflected_inertia_scale)
     return config, arguments
@@ -43,8 +45,12 @@ def execute(prepared) -> None:
     out = cli.prepare_output_folder(arguments.out)
     bus = make_lcm(arguments.lcm_url)
     station = hardware.build_lcm_station(
-        config.model, bus, status_channel=config.status_channel, command_channel=config.command_channel, **station_options(config)
-    )  # fmt: skip
+        config.model,
+        bus,
+        status_channel=config.status_channel,
+        command_channel=config.command_channel,
+        **station_options(config),
+    )
     builder = DiagramBuilder()
     builder.AddSystem(station)
     loggers = log_outputs(builder, station, station.status_period, names=hardware.LOG_NAMES)
@@ -56,8 +62,11 @@ def execute(prepared) -> None:
     context = simulator.get_mutable_context()
     station.prepare(context, np.array(config.q0))
     horizon = config.duration + config.station_lead
-    print(f"{PROGRAM}: station on {bus.get_lcm_url()}: status on {config.status_channel} every {station.status_period * 1e3:g} ms, "
-          f"commands on {config.command_channel}, for {horizon:g} s in real time", flush=True)  # fmt: skip
+    print(
+        f"{PROGRAM}: station on {bus.get_lcm_url()}: status on {config.status_channel} every {station.status_period * 1e3:g} ms, "
+        f"commands on {config.command_channel}, for {horizon:g} s in real time",
+        flush=True,
+    )
     station.publish_status(context)
     with hardware.frozen_garbage():
         start = time.perf_counter()

@@ -27,7 +27,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from acpp_drake import cli, adaptation, arms, studies
+from acpp_drake import adaptation, arms, cli, studies
 from acpp_drake.arms import setups
 from acpp_drake.config import dump_config
 from acpp_drake.reports import payload as payload_report
@@ -51,10 +51,16 @@ RUNS = {
 }
 REPLAYS = ("natural_link7", "pd")
 METRICS = (
-    "rms_joint_error_last_20s", "max_joint_error_last_20s", "max_abs_torque", "samples_physically_inconsistent",
-    "limited_steps", "payload_mass_estimate_final", "payload_mass_estimate_range_after_20s", "min_eig_M_hat",
+    "rms_joint_error_last_20s",
+    "max_joint_error_last_20s",
+    "max_abs_torque",
+    "samples_physically_inconsistent",
+    "limited_steps",
+    "payload_mass_estimate_final",
+    "payload_mass_estimate_range_after_20s",
+    "min_eig_M_hat",
     "samples_M_hat_not_positive_definite",
-)  # fmt: skip
+)
 
 
 @dataclass
@@ -109,7 +115,10 @@ def trajectory(config: PayloadExperimentConfig) -> dict:
     if base.size == 0 or np.any(base <= 0):
         raise ValueError(f"base_frequencies: expected positive frequencies, got {base.tolist()}")
     K = base.size
-    reach = np.minimum(positive_scalar(config.reach_fraction, "reach_fraction") * margin, positive_scalar(config.max_reach, "max_reach"))
+    reach = np.minimum(
+        positive_scalar(config.reach_fraction, "reach_fraction") * margin,
+        positive_scalar(config.max_reach, "max_reach"),
+    )
     if config.reach_fraction >= 1.0:
         raise ValueError(f"reach_fraction: must be < 1 to stay inside the joint limits, got {config.reach_fraction}")
     amplitudes = np.outer(reach / K, np.ones(K))
@@ -131,7 +140,9 @@ def desired_at(source: SinusoidalJointTrajectory, t: float):
 
 
 def prepare(argv=None):
-    arguments, config = cli.load_experiment(PayloadExperimentConfig, DEFAULT_CONFIG, "out/payload_lbr4p", __doc__.splitlines()[0], argv)
+    arguments, config = cli.load_experiment(
+        PayloadExperimentConfig, DEFAULT_CONFIG, "out/payload_lbr4p", __doc__.splitlines()[0], argv
+    )
     motion = trajectory(config)
     positive_scalar(config.period, "period")
     if config.duration < 40 * config.period:
@@ -140,25 +151,54 @@ def prepare(argv=None):
         raise ValueError(f"saved_log_stride: must be >= 1, got {config.saved_log_stride}")
     positive_scalar(config.high_gain_factor, "high_gain_factor")
     body = arms.payload_body(arms.make_control_plant(config.model))
-    payload = arms.Payload(config.payload_mass, tuple(config.payload_center_of_mass), body=body, radius=config.payload_radius)
-    with cli.config_keys({"payload.mass": "payload_mass", "payload.center_of_mass": "payload_center_of_mass", "payload.radius": "payload_radius"}):
+    payload = arms.Payload(
+        config.payload_mass, tuple(config.payload_center_of_mass), body=body, radius=config.payload_radius
+    )
+    with cli.config_keys(
+        {
+            "payload.mass": "payload_mass",
+            "payload.center_of_mass": "payload_center_of_mass",
+            "payload.radius": "payload_radius",
+        }
+    ):
         payload.spatial_inertia()
     common = dict(
-        q0=tuple(motion["q0"]), v0=tuple(motion["v0"]), q_d=tuple(config.center), duration=config.duration,
-        period=config.period, kp=config.kp, kv=config.kv, alpha=config.alpha, accuracy=config.accuracy,
-        amplitudes=tuple(map(tuple, motion["amplitudes"])), frequencies=tuple(motion["frequencies"].ravel()),
-        phases=tuple(map(tuple, motion["phases"])), payload=payload, adaptation_gain=config.rotor_gain,
-        initial_estimate=tuple(np.full(len(config.center), config.initial_rotor_inertia)), beta=config.acpp_beta,
-        model=config.model, backend=config.backend,
-    )  # fmt: skip
-    keys = {"adaptation_gain": "rotor_gain", "initial_estimate": "initial_rotor_inertia", "initial_rotor_inertia": "initial_rotor_inertia",
-            "rotor_gain": "rotor_gain", "beta": "acpp_beta"}  # fmt: skip
+        q0=tuple(motion["q0"]),
+        v0=tuple(motion["v0"]),
+        q_d=tuple(config.center),
+        duration=config.duration,
+        period=config.period,
+        kp=config.kp,
+        kv=config.kv,
+        alpha=config.alpha,
+        accuracy=config.accuracy,
+        amplitudes=tuple(map(tuple, motion["amplitudes"])),
+        frequencies=tuple(motion["frequencies"].ravel()),
+        phases=tuple(map(tuple, motion["phases"])),
+        payload=payload,
+        adaptation_gain=config.rotor_gain,
+        initial_estimate=tuple(np.full(len(config.center), config.initial_rotor_inertia)),
+        beta=config.acpp_beta,
+        model=config.model,
+        backend=config.backend,
+    )
+    keys = {
+        "adaptation_gain": "rotor_gain",
+        "initial_estimate": "initial_rotor_inertia",
+        "initial_rotor_inertia": "initial_rotor_inertia",
+        "rotor_gain": "rotor_gain",
+        "beta": "acpp_beta",
+    }
     specs = []
     for name, (controller, bodies, gain_key, high, wide) in RUNS.items():
         extra = {}
         if bodies is not None:
             gain = getattr(config, gain_key) * (config.high_gain_factor if high else 1.0)
-            extra = dict(bodies=(body,) if bodies == "payload_body" else bodies, parameter_gain=gain, max_step=config.wide_max_step if wide else config.max_step)
+            extra = dict(
+                bodies=(body,) if bodies == "payload_body" else bodies,
+                parameter_gain=gain,
+                max_step=config.wide_max_step if wide else config.max_step,
+            )
             keys["parameter_gain"] = gain_key
             keys["max_step"] = "wide_max_step" if wide else "max_step"
         replay = str(arguments.out / f"replay_{name}.html") if arguments.meshcat and name in REPLAYS else None
@@ -172,7 +212,11 @@ def prepare(argv=None):
 def mass_identifiability(W, columns, parameter: int) -> dict:
     """:func:`acpp_drake.adaptation.regressor.identifiability` of link 7's mass (its residual under this report's name)."""
     entry = adaptation.identifiability(W, columns, parameter)
-    return {"columns": entry["columns"], "rank": entry["rank"], "payload_mass_unidentifiable_residual": entry["residual"]}
+    return {
+        "columns": entry["columns"],
+        "rank": entry["rank"],
+        "payload_mass_unidentifiable_residual": entry["residual"],
+    }
 
 
 def run_metrics(config, spec, logs, regressor, nominal, body: str) -> dict:
@@ -203,9 +247,12 @@ def run_metrics(config, spec, logs, regressor, nominal, body: str) -> dict:
         if body in controller.adapted_bodies:
             mass = estimates[:, list(controller.adapted_bodies).index(body) * 10] - nominal[10 * names.index(body)]
             entry["payload_mass_estimate_final"] = float(mass[-1])
-            entry["payload_mass_estimate_range_after_20s"] = [float(mass[t >= 20.0].min()), float(mass[t >= 20.0].max())] if t[-1] >= 20.0 else None
+            entry["payload_mass_estimate_range_after_20s"] = (
+                [float(mass[t >= 20.0].min()), float(mass[t >= 20.0].max())] if t[-1] >= 20.0 else None
+            )
         entry["estimated_mass_change_per_body_final"] = {
-            body: float(estimates[-1, 10 * i] - nominal[names.index(body) * 10]) for i, body in enumerate(controller.adapted_bodies)
+            body: float(estimates[-1, 10 * i] - nominal[names.index(body) * 10])
+            for i, body in enumerate(controller.adapted_bodies)
         }
     else:
         entry["samples_physically_inconsistent"] = None
@@ -227,13 +274,19 @@ def execute(prepared) -> None:
     config, out, specs, motion, payload = prepared
     cli.prepare_output_folder(out)
     start = time.perf_counter()
-    print(f"{PROGRAM}: {len(specs)} runs of {config.duration:g} s at T = {config.period:g} s on {config.workers} processes")
+    print(
+        f"{PROGRAM}: {len(specs)} runs of {config.duration:g} s at T = {config.period:g} s on {config.workers} processes"
+    )
     logs = studies.execute_all(specs, workers=config.workers, record_failures=True)
     regressor = adaptation.InertialRegressor(arms.make_control_plant(config.model))
     nominal = regressor.parameters()
     payload_parameters = adaptation.parameters_from_spatial_inertia(payload.spatial_inertia())
-    source = SinusoidalJointTrajectory(np.array(config.center), motion["amplitudes"], motion["frequencies"], motion["phases"])
-    W = adaptation.stacked_regressor(regressor, [desired_at(source, t) for t in np.arange(0.0, config.duration, 0.25)])  # every 0.25 s
+    source = SinusoidalJointTrajectory(
+        np.array(config.center), motion["amplitudes"], motion["frequencies"], motion["phases"]
+    )
+    W = adaptation.stacked_regressor(
+        regressor, [desired_at(source, t) for t in np.arange(0.0, config.duration, 0.25)]
+    )  # every 0.25 s
     b, columns = 10 * regressor.body_names().index(payload.body), regressor.num_parameters
     link7 = np.concatenate([np.arange(b, b + 10), np.arange(columns, W.shape[1])])
     results = {
@@ -262,9 +315,14 @@ def execute(prepared) -> None:
         if isinstance(logs[name], studies.RunFailure):
             results["runs"][name] = dict.fromkeys(METRICS) | {"failed": logs[name].message}
         else:
-            results["runs"][name] = run_metrics(config, by_name[name], logs[name], regressor, nominal, payload.body) | {"failed": None}
+            results["runs"][name] = run_metrics(config, by_name[name], logs[name], regressor, nominal, payload.body) | {
+                "failed": None
+            }
     logs = {name: run_logs for name, run_logs in logs.items() if not isinstance(run_logs, studies.RunFailure)}
-    saved = {name: {key: value[:: config.saved_log_stride] for key, value in run_logs.items()} for name, run_logs in logs.items()}
+    saved = {
+        name: {key: value[:: config.saved_log_stride] for key, value in run_logs.items()}
+        for name, run_logs in logs.items()
+    }
     (out / "logs").mkdir(exist_ok=True)
     for name, run_logs in saved.items():
         np.savez_compressed(out / "logs" / f"{name}.npz", **run_logs)

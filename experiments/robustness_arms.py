@@ -21,28 +21,32 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import yaml  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import robustness_lbr4p  # noqa: E402
+import robustness_lbr4p
 
-from acpp_drake import cli, arms  # noqa: E402
-from acpp_drake.config import dump_config  # noqa: E402
-from acpp_drake.reports import save_figure  # noqa: E402
+from acpp_drake import arms, cli
+from acpp_drake.config import dump_config
+from acpp_drake.reports import save_figure
 
 PROGRAM = "robustness_arms.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "robustness_arms.yaml"
 
 DESCRIPTIONS = {  # example-robot-data: file, base, arm joints, locked joints
     "ur5": ("ur_description/urdf/ur5_robot.urdf", None, None, {}),
-    "panda": ("panda_description/urdf/panda.urdf", "panda_link0", [f"panda_joint{i}" for i in range(1, 8)],
-              {"panda_finger_joint1": 0.02, "panda_finger_joint2": 0.02}),
+    "panda": (
+        "panda_description/urdf/panda.urdf",
+        "panda_link0",
+        [f"panda_joint{i}" for i in range(1, 8)],
+        {"panda_finger_joint1": 0.02, "panda_finger_joint2": 0.02},
+    ),
     "z1": ("z1_description/urdf/z1.urdf", None, [f"joint{i}" for i in range(1, 7)], {"jointGripper": -0.5}),
     "kinova": ("kinova_description/robots/kinova.urdf", "base", None, {}),
     "xarm7": ("xarm_description/urdf/xarm7.urdf", None, None, {}),
-}  # fmt: skip
+}
 REFLECTED_INERTIA = {  # kg m^2 per joint, in joint order
     "ur5": [1.0, 1.0, 0.6, 0.2, 0.2, 0.2],  # assumed: shoulders, elbow, wrists
     "panda": [0.195, 0.195, 0.195, 0.195, 0.074, 0.074, 0.074],  # Franka FR3's armature (MuJoCo Menagerie)
@@ -74,7 +78,9 @@ class RobustnessArmsConfig:
     periods: list[float] = field(default_factory=lambda: [0.005, 0.01])
     draws: int = 8
     seed: int = 0
-    controllers: list[str] = field(default_factory=lambda: list(robustness_lbr4p.RobustnessExperimentConfig().controllers))
+    controllers: list[str] = field(
+        default_factory=lambda: list(robustness_lbr4p.RobustnessExperimentConfig().controllers)
+    )
     duration: float = 600.0
     accuracy: float = 1.0e-6
     workers: int = 2
@@ -91,7 +97,9 @@ def write_spec(arm: str, folder: Path) -> Path:
         spec["base"] = base
     if joints is not None:
         spec["arm_joints"] = joints
-    plant = arms.make_control_plant(arms.load_arm(spec["file"], base=base, arm_joints=joints, lock=lock, packages=spec["packages"]))
+    plant = arms.make_control_plant(
+        arms.load_arm(spec["file"], base=base, arm_joints=joints, lock=lock, packages=spec["packages"])
+    )
     spec["reflected_inertia"] = dict(zip(arms.joint_names(plant), REFLECTED_INERTIA[arm]))
     path = folder / f"{arm}.yaml"
     path.write_text(yaml.safe_dump(spec, sort_keys=False), encoding="utf-8")
@@ -99,12 +107,16 @@ def write_spec(arm: str, folder: Path) -> Path:
 
 
 def prepare(argv=None):
-    arguments, config = cli.load_experiment(RobustnessArmsConfig, DEFAULT_CONFIG, "out/robustness_arms", __doc__.splitlines()[0], argv)
+    arguments, config = cli.load_experiment(
+        RobustnessArmsConfig, DEFAULT_CONFIG, "out/robustness_arms", __doc__.splitlines()[0], argv
+    )
     if arguments.smoke:
         config.draws = min(config.draws, config.smoke_draws)
     unknown = [arm for arm in config.arms if arm not in SHIPPED and arm not in DESCRIPTIONS]
     if not config.arms or unknown or len(set(config.arms)) != len(config.arms):
-        raise ValueError(f"arms: expected distinct names among {list(SHIPPED + tuple(DESCRIPTIONS))}, got {config.arms}")
+        raise ValueError(
+            f"arms: expected distinct names among {list(SHIPPED + tuple(DESCRIPTIONS))}, got {config.arms}"
+        )
     if config.draws < 1:
         raise ValueError(f"draws: must be >= 1, got {config.draws}")
     if any(arm in DESCRIPTIONS for arm in config.arms):
@@ -114,9 +126,20 @@ def prepare(argv=None):
 
 def study_config(config, arm: str, model: str, folder: Path) -> Path:
     """The robustness program's config for ``arm``: the model-error design with the rule's gains."""
-    study = {"model": model, "design": "model_errors", "gains": "rule", "periods": config.periods, "draws": config.draws, "seed": config.seed,
-             "controllers": config.controllers, "duration": config.duration, "accuracy": config.accuracy, "workers": config.workers,
-             "smoke_duration": config.smoke_duration, "smoke_draws": config.smoke_draws}  # fmt: skip
+    study = {
+        "model": model,
+        "design": "model_errors",
+        "gains": "rule",
+        "periods": config.periods,
+        "draws": config.draws,
+        "seed": config.seed,
+        "controllers": config.controllers,
+        "duration": config.duration,
+        "accuracy": config.accuracy,
+        "workers": config.workers,
+        "smoke_duration": config.smoke_duration,
+        "smoke_draws": config.smoke_draws,
+    }
     path = folder / f"{arm}_study.yaml"
     path.write_text(yaml.safe_dump(study, sort_keys=False), encoding="utf-8")
     return path
@@ -131,7 +154,9 @@ def execute(prepared) -> None:
     results = {"periods": config.periods, "draws": config.draws, "seed": config.seed, "arms": {}}
     for arm in config.arms:
         model = arm if arm in SHIPPED else str(write_spec(arm, specs))
-        argv = ["--config", str(study_config(config, arm, model, specs)), "--out", str(out / arm)] + (["--smoke"] if arguments.smoke else [])
+        argv = ["--config", str(study_config(config, arm, model, specs)), "--out", str(out / arm)] + (
+            ["--smoke"] if arguments.smoke else []
+        )
         print(f"{PROGRAM}: {arm}")
         robustness_lbr4p.execute(robustness_lbr4p.prepare(argv))
         design = json.loads((out / arm / "results.json").read_text(encoding="utf-8"))["designs"]["model_errors"]
@@ -141,12 +166,19 @@ def execute(prepared) -> None:
             "recommended_reason": design["recommended_reason"],
             "recommended_ci95": design["recommended_ci95"],
             "per_period_recommended": design["per_period"]["recommended"],
-            "per_controller": {law: {"success_rate": e["success_rate"], "success_rate_ci95": e["success_rate_ci95"], "failed_runs": e["failed_runs"],
-                                     "settling_time_median": e["settling_time_median"], "per_period": design["per_period"][law],
-                                     "per_period_ci95": e["success_rate_per_period_ci95"]}
-                               for law, e in design["per_controller"].items()},
+            "per_controller": {
+                law: {
+                    "success_rate": e["success_rate"],
+                    "success_rate_ci95": e["success_rate_ci95"],
+                    "failed_runs": e["failed_runs"],
+                    "settling_time_median": e["settling_time_median"],
+                    "per_period": design["per_period"][law],
+                    "per_period_ci95": e["success_rate_per_period_ci95"],
+                }
+                for law, e in design["per_controller"].items()
+            },
             "rule_gains_unmet": {T: g["unmet"] for T, g in design["rule_gains"].items()},
-        }  # fmt: skip
+        }
     cli.write_json(results, out / "results.json")
     figure(config, results, out / "success_by_arm.png")
     dump_config(config, out / "config.yaml")
@@ -158,17 +190,35 @@ def figure(config, results, path: Path) -> None:
     """Success rate per arm (rows) and law x period (columns), the recommended law's cells outlined."""
     arms = list(results["arms"])
     columns = [(law, i) for law in config.controllers for i in range(len(config.periods))]
-    rates = np.array([[results["arms"][arm]["per_controller"][law]["per_period"][i] or 0.0 for law, i in columns] for arm in arms])
+    rates = np.array(
+        [[results["arms"][arm]["per_controller"][law]["per_period"][i] or 0.0 for law, i in columns] for arm in arms]
+    )
     fig, axis = plt.subplots(figsize=(1.0 + 0.55 * len(columns), 1.2 + 0.5 * len(arms)))
     image = axis.imshow(rates, vmin=0, vmax=1, cmap="viridis", aspect="auto")
     for r, arm in enumerate(arms):
-        for c, (law, i) in enumerate(columns):
-            axis.text(c, r, f"{rates[r, c]:.2f}", ha="center", va="center", fontsize=6, color="w" if rates[r, c] < 0.6 else "k")
+        for c, (law, _i) in enumerate(columns):
+            axis.text(
+                c,
+                r,
+                f"{rates[r, c]:.2f}",
+                ha="center",
+                va="center",
+                fontsize=6,
+                color="w" if rates[r, c] < 0.6 else "k",
+            )
             if results["arms"][arm]["recommended"] == law:
                 axis.add_patch(plt.Rectangle((c - 0.5, r - 0.5), 1, 1, fill=False, edgecolor="red", linewidth=1.5))
-    axis.set_xticks(range(len(columns)), [f"{law} {config.periods[i] * 1e3:g} ms" for law, i in columns], rotation=60, ha="right", fontsize=7)
+    axis.set_xticks(
+        range(len(columns)),
+        [f"{law} {config.periods[i] * 1e3:g} ms" for law, i in columns],
+        rotation=60,
+        ha="right",
+        fontsize=7,
+    )
     axis.set_yticks(range(len(arms)), [results["arms"][arm]["name"] for arm in arms])
-    axis.set_title(f"Success rate (settles to 1e-3 rad), {config.draws} draws per arm, rule gains; red: recommended", fontsize=9)
+    axis.set_title(
+        f"Success rate (settles to 1e-3 rad), {config.draws} draws per arm, rule gains; red: recommended", fontsize=9
+    )
     fig.colorbar(image, ax=axis, fraction=0.03)
     save_figure(fig, path)
 
@@ -186,22 +236,48 @@ def report(config, results, wall: float) -> str:
     ]
     for arm, e in results["arms"].items():
         ci = e["recommended_ci95"]
-        rate = "–" if e["recommended"] is None else f"{e['per_controller'][e['recommended']]['success_rate']:.2f} [{ci[0]:.2f}, {ci[1]:.2f}]"
-        lines.append(f"| [{e['name']}]({arm}/REPORT.md) | {e['recommended'] or '**none**'} | {rate} | {e['recommended_reason']} |")
+        rate = (
+            "–"
+            if e["recommended"] is None
+            else f"{e['per_controller'][e['recommended']]['success_rate']:.2f} [{ci[0]:.2f}, {ci[1]:.2f}]"
+        )
+        lines.append(
+            f"| [{e['name']}]({arm}/REPORT.md) | {e['recommended'] or '**none**'} | {rate} | {e['recommended_reason']} |"
+        )
     header = " | ".join(f"{law} {T:g}" for law in config.controllers for T in config.periods)
-    lines += ["", "Success rate per law and period [95 % CI]:", "", f"| arm | {header} |", "|---|" + "---|" * (len(config.controllers) * len(config.periods))]
-    for arm, e in results["arms"].items():
+    lines += [
+        "",
+        "Success rate per law and period [95 % CI]:",
+        "",
+        f"| arm | {header} |",
+        "|---|" + "---|" * (len(config.controllers) * len(config.periods)),
+    ]
+    for e in results["arms"].values():
         cells = []
         for law in config.controllers:
             entry = e["per_controller"][law]
             for rate, ci in zip(entry["per_period"], entry["per_period_ci95"]):
-                cells.append("–" if rate is None else f"{rate:.2f} [{ci[0]:.2f}, {ci[1]:.2f}]" + (" (failed runs)" if entry["failed_runs"] else ""))
+                cells.append(
+                    "–"
+                    if rate is None
+                    else f"{rate:.2f} [{ci[0]:.2f}, {ci[1]:.2f}]" + (" (failed runs)" if entry["failed_runs"] else "")
+                )
         lines.append(f"| {e['name']} | " + " | ".join(cells) + " |")
     lines += ["", "Joints whose accuracy bound the rule could not meet (per T):", ""]
-    lines += [f"- {e['name']}: " + "; ".join(f"T = {T}: {', '.join(unmet) or 'none'}" for T, unmet in e["rule_gains_unmet"].items()) for e in results["arms"].values()]
-    lines += ["", "Reflected inertia per joint (the descriptions carry none): " + "; ".join(f"{arm} {values}" for arm, values in REFLECTED_INERTIA.items()
-                                                                                         if arm in results["arms"]) + " kg m^2.",
-              "", "Figure: `success_by_arm.png`.", ""]  # fmt: skip
+    lines += [
+        f"- {e['name']}: "
+        + "; ".join(f"T = {T}: {', '.join(unmet) or 'none'}" for T, unmet in e["rule_gains_unmet"].items())
+        for e in results["arms"].values()
+    ]
+    lines += [
+        "",
+        "Reflected inertia per joint (the descriptions carry none): "
+        + "; ".join(f"{arm} {values}" for arm, values in REFLECTED_INERTIA.items() if arm in results["arms"])
+        + " kg m^2.",
+        "",
+        "Figure: `success_by_arm.png`.",
+        "",
+    ]
     return "\n".join(lines)
 
 

@@ -40,9 +40,9 @@ from typing import ClassVar
 
 import numpy as np
 
-from acpp_drake import cli, analysis, arms, studies
-from acpp_drake.config import AcppSetPointGains, dump_config, fill_set_point
+from acpp_drake import analysis, arms, cli, studies
 from acpp_drake.arms.effects import PlantEffects
+from acpp_drake.config import AcppSetPointGains, dump_config, fill_set_point
 from acpp_drake.validation import positive_scalar, vector
 
 PROGRAM = "robustness_lbr4p.py"
@@ -55,7 +55,12 @@ DESIGNS = ("actuator_inertia", "model_errors")
 class RobustnessExperimentConfig(AcppSetPointGains):
     """SI units; the task and the paper's gains are the ACPP paper's."""
 
-    MODEL_KEYS: ClassVar[tuple[str, ...]] = ("q0", "q_d", "initial_estimate", "payload_mass_range")  # another model: derived unless given
+    MODEL_KEYS: ClassVar[tuple[str, ...]] = (
+        "q0",
+        "q_d",
+        "initial_estimate",
+        "payload_mass_range",
+    )  # another model: derived unless given
 
     design: str = "both"
     gains: str = "rule"
@@ -65,7 +70,18 @@ class RobustnessExperimentConfig(AcppSetPointGains):
     duration: float = 600.0  # a cap on every run's length (--smoke lowers it to smoke_duration)
     periods: list[float] = field(default_factory=lambda: [0.001, 0.005, 0.01, 0.025, 0.05])
     durations: list[float] | None = None  # per period; null: derived (module docstring)
-    controllers: list[str] = field(default_factory=lambda: ["idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "slotine_li_gradient", "slotine_li_natural"])
+    controllers: list[str] = field(
+        default_factory=lambda: [
+            "idfl",
+            "pd",
+            "acpp",
+            "acpp_box",
+            "acpp_natural",
+            "adaptive",
+            "slotine_li_gradient",
+            "slotine_li_natural",
+        ]
+    )
     actuator_inertia_controllers: list[str] = field(default_factory=lambda: ["idfl", "pd", "acpp", "acpp_box"])
     actuator_inertia_duration: float = 20.0
     inertia_scale_range: list[float] = field(default_factory=lambda: [0.25, 4.0])
@@ -80,23 +96,33 @@ class RobustnessExperimentConfig(AcppSetPointGains):
     beta_max: float = 20.0
     accepted_error: float = 0.05
     sampling_margin: float = 0.25
-    coupled_margin: float = 1.0          # the gain rule's bound on the coupled arm's T lambda_max(K_v H^-1) (acpp_drake.analysis)
+    coupled_margin: float = (
+        1.0  # the gain rule's bound on the coupled arm's T lambda_max(K_v H^-1) (acpp_drake.analysis)
+    )
     parameter_gain: float = 10.0
-    parameter_rate: float | None = 0.35   # rule gains: the natural law's gamma = parameter_rate K_v (acpp_drake.analysis)
-    natural_rate: float | None = 1.5      # rule gains: per body, gamma_b = natural_rate / rho_b (acpp_drake.analysis.model_error.natural_body_gains); null: one gamma
-    gradient_rate: float | None = None    # rule gains, metric upper: the gradient law's gamma_b likewise at the bound; null: gradient_parameter_gain
+    parameter_rate: float | None = (
+        0.35  # rule gains: the natural law's gamma = parameter_rate K_v (acpp_drake.analysis)
+    )
+    natural_rate: float | None = (
+        1.5  # rule gains: per body, gamma_b = natural_rate / rho_b (acpp_drake.analysis.model_error.natural_body_gains); null: one gamma
+    )
+    gradient_rate: float | None = (
+        None  # rule gains, metric upper: the gradient law's gamma_b likewise at the bound; null: gradient_parameter_gain
+    )
     gradient_parameter_gain: float = 0.1
     gradient_metric: str = "upper"
     max_rate: float | None = 4.0
     max_step: float = 0.02
     parameter_margin: float | None = 4.0
     lower_fraction: float = 1.0e-5
-    rotor_bounds: str | list[float] | None = "arm"  # arm: per joint [beta, 1.25 x largest truth]; [low, high]; null: none
+    rotor_bounds: str | list[float] | None = (
+        "arm"  # arm: per joint [beta, 1.25 x largest truth]; [low, high]; null: none
+    )
     rotor_bound_margin: float = 1.25
-    check_stability: bool = True         # the rule checks its gains on the sampled loop (acpp_drake.analysis)
-    min_success_rate: float = 0.8        # a recommended law's success rate (acpp_drake.studies.robustness.recommend)
+    check_stability: bool = True  # the rule checks its gains on the sampled loop (acpp_drake.analysis)
+    min_success_rate: float = 0.8  # a recommended law's success rate (acpp_drake.studies.robustness.recommend)
     compiled: bool = True
-    backend: str = "auto"                 # the full-parameter laws' regressor: auto | drake | numba (acpp_drake.adaptation)
+    backend: str = "auto"  # the full-parameter laws' regressor: auto | drake | numba (acpp_drake.adaptation)
     accuracy: float = 1.0e-6
     workers: int = 2
     smoke_duration: float = 3.0
@@ -104,29 +130,56 @@ class RobustnessExperimentConfig(AcppSetPointGains):
 
 
 def extra_arguments(parser) -> None:
-    parser.add_argument("--dask", help="a Dask scheduler's address, or local:N for a LocalCluster of N worker processes")
+    parser.add_argument(
+        "--dask", help="a Dask scheduler's address, or local:N for a LocalCluster of N worker processes"
+    )
     parser.add_argument("--resume", action="store_true", help="reuse every run already stored in OUT/runs/")
 
 
 def draw_plants(config, design: str) -> list[dict]:
     """The seeded draws of ``design`` (:func:`acpp_drake.studies.robustness.draw_true_plants`; the same seed gives both
     designs the same inertia scales and periods); the actuator-inertia design keeps the links exact."""
-    count = config.model_errors_draws if design == "model_errors" and config.model_errors_draws is not None else config.draws
+    count = (
+        config.model_errors_draws
+        if design == "model_errors" and config.model_errors_draws is not None
+        else config.draws
+    )
     return studies.draw_true_plants(
-        config.seed, count, len(config.q_d), config.periods, inertia_scale_range=config.inertia_scale_range,
-        link_scale_spread=config.link_scale_spread, payload_mass_range=config.payload_mass_range, exact_links=design == "actuator_inertia",
-    )  # fmt: skip
+        config.seed,
+        count,
+        len(config.q_d),
+        config.periods,
+        inertia_scale_range=config.inertia_scale_range,
+        link_scale_spread=config.link_scale_spread,
+        payload_mass_range=config.payload_mass_range,
+        exact_links=design == "actuator_inertia",
+    )
 
 
 def rules_of(config) -> dict[float, analysis.Gains]:
     """The gain rule's gains per period for the study's model error (:func:`acpp_drake.analysis.gain_rule.rule_gains`), each
     joint's inertia bounds from the arm over the postures from ``q0`` to ``q_d``."""
-    return {period: analysis.rule_gains(
-        config.model, config.q_d, period, reflected_inertia_scale=tuple(config.inertia_scale_range), accepted_error=config.accepted_error,
-        alpha=config.alpha, mass_spread=config.link_scale_spread, payload_mass=config.payload_mass_range[1],
-        payload_center_of_mass=config.payload_center_of_mass, margin=config.sampling_margin, coupled_margin=config.coupled_margin, q0=config.q0, parameter_gain=config.parameter_gain,
-        max_rate=config.max_rate, parameter_rate=config.parameter_rate, check_stability=config.check_stability,
-    ) for period in config.periods}  # fmt: skip
+    return {
+        period: analysis.rule_gains(
+            config.model,
+            config.q_d,
+            period,
+            reflected_inertia_scale=tuple(config.inertia_scale_range),
+            accepted_error=config.accepted_error,
+            alpha=config.alpha,
+            mass_spread=config.link_scale_spread,
+            payload_mass=config.payload_mass_range[1],
+            payload_center_of_mass=config.payload_center_of_mass,
+            margin=config.sampling_margin,
+            coupled_margin=config.coupled_margin,
+            q0=config.q0,
+            parameter_gain=config.parameter_gain,
+            max_rate=config.max_rate,
+            parameter_rate=config.parameter_rate,
+            check_stability=config.check_stability,
+        )
+        for period in config.periods
+    }
 
 
 def derived_payload_range(config) -> list[float]:
@@ -138,18 +191,26 @@ def derived_payload_range(config) -> list[float]:
     (:func:`acpp_drake.analysis.gain_rule.rule_gains`' check). [0, 0] on an arm that gravity does not load (a horizontal arm)."""
     limits = arms.rated_effort_limits(config.model)
     unloaded = arms.make_control_plant(config.model)
-    loaded = arms.make_true_plant(config.model, payload=arms.Payload(1.0, tuple(config.payload_center_of_mass)), reflected_inertia_scale=0.0)
+    loaded = arms.make_true_plant(
+        config.model, payload=arms.Payload(1.0, tuple(config.payload_center_of_mass)), reflected_inertia_scale=0.0
+    )
     postures = analysis.task_postures(config.q_d, config.q0)
     links = np.array([analysis.gravity_torque(unloaded, q) for q in postures])
     per_kg = np.abs(np.array([analysis.gravity_torque(loaded, q) for q in postures]) - links)
     if not np.any(per_kg > 0):
         return [0.0, 0.0]
-    largest = float(np.min(config.payload_torque_fraction * limits / (9.81 * lever_arms(config.model, config.payload_center_of_mass))))
+    largest = float(
+        np.min(
+            config.payload_torque_fraction * limits / (9.81 * lever_arms(config.model, config.payload_center_of_mass))
+        )
+    )
     room = limits - (1 + config.link_scale_spread) * np.abs(links)
     with np.errstate(divide="ignore"):
         largest = min(largest, float(np.min(np.where(per_kg > 0, room / per_kg, np.inf))))
     if largest <= 0:
-        raise ValueError(f"payload_mass_range: no payload can be derived for {arms.arm_name(config.model)} (the limits leave no room); give it")
+        raise ValueError(
+            f"payload_mass_range: no payload can be derived for {arms.arm_name(config.model)} (the limits leave no room); give it"
+        )
     return [0.0, float(np.floor(100 * largest) / 100)]
 
 
@@ -159,10 +220,17 @@ def lever_arms(model, payload_center_of_mass) -> np.ndarray:
     last one to the payload's centre of mass (each a rigid distance within one body)."""
     plant = arms.make_control_plant(model)
     context = plant.CreateDefaultContext()
-    joints = sorted((plant.get_joint(i) for i in plant.GetJointIndices() if plant.get_joint(i).num_velocities() == 1), key=lambda j: j.velocity_start())
+    joints = sorted(
+        (plant.get_joint(i) for i in plant.GetJointIndices() if plant.get_joint(i).num_velocities() == 1),
+        key=lambda j: j.velocity_start(),
+    )
     origins = [joint.frame_on_child().CalcPoseInWorld(context).translation() for joint in joints]
     body = plant.GetBodyByName(arms.payload_body(plant))
-    origins.append(plant.CalcPointsPositions(context, body.body_frame(), np.reshape(payload_center_of_mass, (3, 1)), plant.world_frame())[:, 0])
+    origins.append(
+        plant.CalcPointsPositions(
+            context, body.body_frame(), np.reshape(payload_center_of_mass, (3, 1)), plant.world_frame()
+        )[:, 0]
+    )
     steps = np.linalg.norm(np.diff(origins, axis=0), axis=1)
     return np.maximum(np.cumsum(steps[::-1])[::-1], 1e-3)
 
@@ -181,16 +249,28 @@ def derived_durations(config, rules: dict, upper) -> list[float]:
         tau = rules[T].time_constant if T in rules and rules[T].time_constant is not None else 1.0 / config.alpha
         integral = 0.0
         if T in rules and upper is not None:
-            integral = analysis.integral_settling_time(config.model, config.q_d, rules[T].kp, config.alpha, upper, config.gradient_parameter_gain,
-                                                    expected_error(config), horizon=config.duration)  # fmt: skip
-        durations.append(float(min(config.duration, np.ceil(max(15.0, 12_000 * T, 20 * tau, 3 * integral)))))  # whole seconds
+            integral = analysis.integral_settling_time(
+                config.model,
+                config.q_d,
+                rules[T].kp,
+                config.alpha,
+                upper,
+                config.gradient_parameter_gain,
+                expected_error(config),
+                horizon=config.duration,
+            )
+        durations.append(
+            float(min(config.duration, np.ceil(max(15.0, 12_000 * T, 20 * tau, 3 * integral))))
+        )  # whole seconds
     return durations
 
 
 def expected_error(config) -> np.ndarray:
     """The parameter error a draw may have at most, 10 per adapted body: every link x ``link_scale_spread`` and
     the largest payload on its body (:func:`acpp_drake.analysis.model_error.adapted_parameters`)."""
-    return analysis.adapted_parameters(config.model, config.link_scale_spread, config.payload_mass_range[1], config.payload_center_of_mass)
+    return analysis.adapted_parameters(
+        config.model, config.link_scale_spread, config.payload_mass_range[1], config.payload_center_of_mass
+    )
 
 
 def rotor_bounds_of(config):
@@ -216,56 +296,114 @@ def run_gains(config, design: str, period: float, rules: dict) -> dict:
     gains_ = rules[period]
     gamma = gains_.parameter_gain
     if config.natural_rate is not None:
-        gamma = _natural_gains(config.model, gains_.kv, tuple(config.q_d), tuple(config.q0), config.natural_rate, fallback=gamma)
+        gamma = _natural_gains(
+            config.model, gains_.kv, tuple(config.q_d), tuple(config.q0), config.natural_rate, fallback=gamma
+        )
     return {"kp": gains_.kp, "kv": gains_.kv, "alpha": gains_.alpha, "parameter_gain": gamma}
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _natural_gains(model, kv, q_d, q0, rate, reference=None, fallback=None) -> tuple[float, ...]:
     return analysis.natural_body_gains(model, kv, analysis.task_postures(q_d, q0), rate, reference, fallback)
 
 
-def make_run(config, design: str, draw: dict, controller: str, rules: dict, upper: tuple | None) -> studies.JointSpaceRun:
+def make_run(
+    config, design: str, draw: dict, controller: str, rules: dict, upper: tuple | None
+) -> studies.JointSpaceRun:
     """One run of the study: ``draw``'s true plant under ``controller``; ``rules`` (:func:`rules_of`) and ``upper``
     (the full-parameter laws' ``upper_parameters``) computed once per study."""
-    payload = arms.Payload(draw["payload_mass"], tuple(config.payload_center_of_mass)) if draw["payload_mass"] > 0 else None
+    payload = (
+        arms.Payload(draw["payload_mass"], tuple(config.payload_center_of_mass)) if draw["payload_mass"] > 0 else None
+    )
     errors = design == "model_errors"
-    effects = PlantEffects(effort_limits=config.effort_limits and errors, position_noise=draw["noise_level"] * config.max_position_noise,
-                           velocity_noise=draw["noise_level"] * config.max_velocity_noise, seed=config.seed * 100_000 + draw["draw"])  # fmt: skip
-    duration = config.actuator_inertia_duration if not errors else config.durations[config.periods.index(draw["period"])]
+    effects = PlantEffects(
+        effort_limits=config.effort_limits and errors,
+        position_noise=draw["noise_level"] * config.max_position_noise,
+        velocity_noise=draw["noise_level"] * config.max_velocity_noise,
+        seed=config.seed * 100_000 + draw["draw"],
+    )
+    duration = (
+        config.actuator_inertia_duration if not errors else config.durations[config.periods.index(draw["period"])]
+    )
     robust = {}
     if controller in studies.FULL_PARAMETER_CONTROLLERS:
-        robust = dict(upper_parameters=upper, lower_fraction=config.lower_fraction, rotor_bounds=rotor_bounds_of(config))
+        robust = dict(
+            upper_parameters=upper, lower_fraction=config.lower_fraction, rotor_bounds=rotor_bounds_of(config)
+        )
         if controller == "slotine_li_natural":
-            robust.update(max_rate=config.max_rate, max_step=config.max_step, parameter_gain=run_gains(config, design, draw["period"], rules)["parameter_gain"])
+            robust.update(
+                max_rate=config.max_rate,
+                max_step=config.max_step,
+                parameter_gain=run_gains(config, design, draw["period"], rules)["parameter_gain"],
+            )
         else:
             gamma = config.gradient_parameter_gain
-            if config.gradient_rate is not None and design == "model_errors" and config.gains == "rule" and upper is not None and config.gradient_metric == "upper":
-                gamma = _natural_gains(config.model, rules[draw["period"]].kv, tuple(config.q_d), tuple(config.q0), config.gradient_rate, upper)
+            if (
+                config.gradient_rate is not None
+                and design == "model_errors"
+                and config.gains == "rule"
+                and upper is not None
+                and config.gradient_metric == "upper"
+            ):
+                gamma = _natural_gains(
+                    config.model,
+                    rules[draw["period"]].kv,
+                    tuple(config.q_d),
+                    tuple(config.q0),
+                    config.gradient_rate,
+                    upper,
+                )
             robust.update(parameter_gain=gamma, metric=config.gradient_metric if upper is not None else "euclidean")
     return studies.JointSpaceRun(
-        name=f"{design}_draw{draw['draw']:04d}_{controller}", controller=controller, q0=tuple(config.q0), q_d=tuple(config.q_d),
-        duration=min(duration, config.duration), period=draw["period"],
-        **{key: value for key, value in run_gains(config, design, draw["period"], rules).items() if key != "parameter_gain"},
-        adaptation_gain=config.adaptation_gain, beta=config.beta, beta_max=config.beta_max,
-        initial_estimate=tuple(config.initial_estimate), reflected_inertia_scale=tuple(draw["reflected_inertia_scale"]),
-        true_mass_scale=draw["mass_scale"], true_inertia_scale=draw["inertia_scale"], payload=payload, effects=effects,
-        accuracy=config.accuracy, compiled=config.compiled and controller in COMPILABLE, model=config.model,
-        monitor=False, backend=config.backend, **robust,
-    )  # fmt: skip
+        name=f"{design}_draw{draw['draw']:04d}_{controller}",
+        controller=controller,
+        q0=tuple(config.q0),
+        q_d=tuple(config.q_d),
+        duration=min(duration, config.duration),
+        period=draw["period"],
+        **{
+            key: value
+            for key, value in run_gains(config, design, draw["period"], rules).items()
+            if key != "parameter_gain"
+        },
+        adaptation_gain=config.adaptation_gain,
+        beta=config.beta,
+        beta_max=config.beta_max,
+        initial_estimate=tuple(config.initial_estimate),
+        reflected_inertia_scale=tuple(draw["reflected_inertia_scale"]),
+        true_mass_scale=draw["mass_scale"],
+        true_inertia_scale=draw["inertia_scale"],
+        payload=payload,
+        effects=effects,
+        accuracy=config.accuracy,
+        compiled=config.compiled and controller in COMPILABLE,
+        model=config.model,
+        monitor=False,
+        backend=config.backend,
+        **robust,
+    )
 
 
 def prepare(argv=None):
     arguments, config = cli.load_experiment(
-        RobustnessExperimentConfig, DEFAULT_CONFIG, "out/robustness_lbr4p", __doc__.splitlines()[0], argv, extra_arguments
-    )  # fmt: skip
+        RobustnessExperimentConfig,
+        DEFAULT_CONFIG,
+        "out/robustness_lbr4p",
+        __doc__.splitlines()[0],
+        argv,
+        extra_arguments,
+    )
     fill_set_point(config)
     if arguments.smoke:
         config.draws = min(config.draws, config.smoke_draws)
         if config.model_errors_draws is not None:
             config.model_errors_draws = min(config.model_errors_draws, config.smoke_draws)
         config.actuator_inertia_duration = min(config.actuator_inertia_duration, config.smoke_duration)
-    for key, options in (("design", DESIGNS + ("both",)), ("gradient_metric", ("euclidean", "upper")), ("gains", ("paper", "rule"))):
+    for key, options in (
+        ("design", (*DESIGNS, "both")),
+        ("gradient_metric", ("euclidean", "upper")),
+        ("gains", ("paper", "rule")),
+    ):
         if getattr(config, key) not in options:
             raise ValueError(f"{key}: expected one of {list(options)}, got {getattr(config, key)!r}")
     for key in ("draws", "model_errors_draws"):
@@ -301,19 +439,39 @@ def prepare(argv=None):
     rules = rules_of(config) if config.gains == "rule" and config.design != "actuator_inertia" else {}
     upper = None
     if config.parameter_margin is not None:
-        upper = tuple(float(x) for x in analysis.largest_plausible_parameters(config.model, mass_spread=config.link_scale_spread, payload_mass=config.payload_mass_range[1],
-                                                                          payload_center_of_mass=config.payload_center_of_mass, margin=config.parameter_margin))  # fmt: skip
+        upper = tuple(
+            float(x)
+            for x in analysis.largest_plausible_parameters(
+                config.model,
+                mass_spread=config.link_scale_spread,
+                payload_mass=config.payload_mass_range[1],
+                payload_center_of_mass=config.payload_center_of_mass,
+                margin=config.parameter_margin,
+            )
+        )
     if config.durations is None:
         config.durations = derived_durations(config, rules, upper)
     plan = {}
     for design in DESIGNS if config.design == "both" else (config.design,):
         draws = draw_plants(config, design)
         laws = config.actuator_inertia_controllers if design == "actuator_inertia" else config.controllers
-        plan[design] = (draws, laws, [make_run(config, design, draw, law, rules, upper) for draw in draws for law in laws])
-    keys = {"beta": "beta", "initial_estimate": "initial_estimate", "parameter_gain": "parameter_gain", "max_rate": "max_rate", "parameter_rate": "parameter_rate",
-            "lower_fraction": "lower_fraction", "rotor_bounds": "rotor_bounds", "beta_max": "beta_max"}  # fmt: skip
+        plan[design] = (
+            draws,
+            laws,
+            [make_run(config, design, draw, law, rules, upper) for draw in draws for law in laws],
+        )
+    keys = {
+        "beta": "beta",
+        "initial_estimate": "initial_estimate",
+        "parameter_gain": "parameter_gain",
+        "max_rate": "max_rate",
+        "parameter_rate": "parameter_rate",
+        "lower_fraction": "lower_fraction",
+        "rotor_bounds": "rotor_bounds",
+        "beta_max": "beta_max",
+    }
     with cli.config_keys(keys):
-        for draws, laws, specs in plan.values():
+        for _draws, laws, specs in plan.values():
             for spec in specs[: len(laws)]:
                 spec.make_controller()
     return config, arguments, plan, rules
@@ -325,22 +483,42 @@ def execute(prepared) -> None:
     start = time.perf_counter()
     os.environ.setdefault("DASK_TEMPORARY_DIRECTORY", str(out / "dask-scratch"))
     store = studies.RunStore(out / "runs")
-    specs = sorted((spec for _, _, design_specs in plan.values() for spec in design_specs),  # costly first: no long tail
-                   key=lambda spec: (spec.controller in studies.FULL_PARAMETER_CONTROLLERS, spec.duration), reverse=True)  # fmt: skip
-    print(f"{PROGRAM}: {', '.join(f'{d}: {len(v[0])} draws x {len(v[1])} laws' for d, v in plan.items())} = {len(specs)} runs")
+    specs = sorted(
+        (spec for _, _, design_specs in plan.values() for spec in design_specs),  # costly first: no long tail
+        key=lambda spec: (spec.controller in studies.FULL_PARAMETER_CONTROLLERS, spec.duration),
+        reverse=True,
+    )
+    print(
+        f"{PROGRAM}: {', '.join(f'{d}: {len(v[0])} draws x {len(v[1])} laws' for d, v in plan.items())} = {len(specs)} runs"
+    )
     with studies.executor_for(arguments.dask) as executor:
-        kept = studies.execute_all(specs, workers=config.workers, executor=executor, store=store, resume=arguments.resume,
-                                record_failures=True, progress=studies.progress_printer(len(specs)),
-                                reduce=functools.partial(studies.outcome_arrays, tuple(config.q_d), specs[0].model))  # fmt: skip
-    designs = [studies.DesignOutcomes(design, draws, {law: [studies.run_outcome(kept[f"{design}_draw{d['draw']:04d}_{law}"]) for d in draws] for law in laws})
-               for design, (draws, laws, _) in plan.items()]  # fmt: skip
+        kept = studies.execute_all(
+            specs,
+            workers=config.workers,
+            executor=executor,
+            store=store,
+            resume=arguments.resume,
+            record_failures=True,
+            progress=studies.progress_printer(len(specs)),
+            reduce=functools.partial(studies.outcome_arrays, tuple(config.q_d), specs[0].model),
+        )
+    designs = [
+        studies.DesignOutcomes(
+            design,
+            draws,
+            {law: [studies.run_outcome(kept[f"{design}_draw{d['draw']:04d}_{law}"]) for d in draws] for law in laws},
+        )
+        for design, (draws, laws, _) in plan.items()
+    ]
     failed = sum(e["failed"] is not None for design in designs for records in design.records.values() for e in records)
     results = {
         "study": {"computed": len(store.computed), "reused": len(store.reused), "failed": failed},
         "designs": {design.name: summarize(config, design) for design in designs},
     }
     if "model_errors" in plan:
-        results["designs"]["model_errors"].update(gains=config.gains, rule_gains={f"{T:g}": g.as_dict() for T, g in rules.items()})
+        results["designs"]["model_errors"].update(
+            gains=config.gains, rule_gains={f"{T:g}": g.as_dict() for T, g in rules.items()}
+        )
     studies.write_runs_csv(designs, out / "runs.csv")
     figures(config, designs, results, out)
     cli.write_json(results, out / "results.json")  # no wall time in it: the same study gives the same bytes anywhere
@@ -359,7 +537,9 @@ def summarize(config, design: studies.DesignOutcomes) -> dict:
     summary["per_period"]["recommended"] = choice.pop("per_period_recommended")
     summary.update(choice)
     if design.name == "actuator_inertia":
-        summary["paired_settling_differences"] = studies.paired_settling_differences(design, config.periods, "acpp", ("pd", "idfl"))
+        summary["paired_settling_differences"] = studies.paired_settling_differences(
+            design, config.periods, "acpp", ("pd", "idfl")
+        )
     return summary
 
 
@@ -371,7 +551,12 @@ def figures(config, designs, results, out: Path) -> None:
     studies.plot_settling_times(designs, out / "settling_times.png")
     if "actuator_inertia" in results["designs"]:
         title = "Actuator inertia only: paired settling-time differences\n(draws where both settle; < 0: ACPP faster; a law that never settles has none)"
-        studies.plot_paired_differences(results["designs"]["actuator_inertia"]["paired_settling_differences"], config.periods, title, out / "paired_differences.png")
+        studies.plot_paired_differences(
+            results["designs"]["actuator_inertia"]["paired_settling_differences"],
+            config.periods,
+            title,
+            out / "paired_differences.png",
+        )
     studies.plot_min_eigenvalue_cdf(designs, out / "min_eigenvalue_cdf.png")
 
 
@@ -380,8 +565,10 @@ def _rotor_bounds_text(config) -> str:
         return "no rotor bounds"
     if config.rotor_bounds == "arm":
         low, high = rotor_bounds_of(config)
-        return (f"rotor bounds per joint: low {low[0]:g} (beta), high [{', '.join(f'{h:.3g}' for h in high)}] kg m^2 "
-                f"({config.rotor_bound_margin:g} x the largest truth a draw allows)")
+        return (
+            f"rotor bounds per joint: low {low[0]:g} (beta), high [{', '.join(f'{h:.3g}' for h in high)}] kg m^2 "
+            f"({config.rotor_bound_margin:g} x the largest truth a draw allows)"
+        )
     return f"rotor bounds {list(config.rotor_bounds)} kg m^2 on every joint"
 
 
@@ -390,8 +577,10 @@ def _natural_text(config) -> str:
         return f"gamma {config.parameter_gain:g}"
     if config.natural_rate is None:
         return "the rule's gamma per T below"
-    return (f"per body gamma_b = natural_rate / rho_b, every body's integral action at its prior at {config.natural_rate:g} /s: "
-            "acpp_drake.analysis.model_error.natural_body_gains")
+    return (
+        f"per body gamma_b = natural_rate / rho_b, every body's integral action at its prior at {config.natural_rate:g} /s: "
+        "acpp_drake.analysis.model_error.natural_body_gains"
+    )
 
 
 def recommendation_lines(summary: dict, periods) -> list[str]:
@@ -416,32 +605,52 @@ def report(config, results, wall: float) -> str:
     ]
     for design, summary in results["designs"].items():
         if design == "actuator_inertia":
-            lines += ["", "## Actuator inertia only: the ACPP paper's question", "",
-                      f"Exact links, no payload, no noise, no effort limits, the paper's gains (K_p {config.kp:g}, K_v {config.kv:g}, alpha {config.alpha:g}) "
-                      f"and set-point task, {config.actuator_inertia_duration:g} s per run."]  # fmt: skip
+            lines += [
+                "",
+                "## Actuator inertia only: the ACPP paper's question",
+                "",
+                f"Exact links, no payload, no noise, no effort limits, the paper's gains (K_p {config.kp:g}, K_v {config.kv:g}, alpha {config.alpha:g}) "
+                f"and set-point task, {config.actuator_inertia_duration:g} s per run.",
+            ]
         else:
-            lines += ["", f"## The {arm}'s model errors", "",
-                      f"Link masses and inertias x[{1 - config.link_scale_spread:g}, {1 + config.link_scale_spread:g}] (one factor each per draw), payload "
-                      f"{config.payload_mass_range[0]:g}-{config.payload_mass_range[1]:g} kg on {body}, noise up to {config.max_position_noise:g} rad / "
-                      f"{config.max_velocity_noise:g} rad/s, effort limits {'on' if config.effort_limits else 'off'}; "
-                      f"{'the paper' if config.gains == 'paper' else 'the rule'}'s gains (acpp_drake.analysis; per T below); run length per T "
-                      f"{ {f'{T:g} s': f'{D:g} s' for T, D in zip(config.periods, config.durations)} }. The full-parameter laws: gradient (gain {config.gradient_parameter_gain:g}, metric {config.gradient_metric}) "
-                      f"and natural ({_natural_text(config)}, trust region "
-                      f"{f'{config.max_step:g} nepers per sample' if config.max_rate is None else f'{config.max_rate:g} nepers/s'}), both with "
-                      f"{'no parameter bound' if config.parameter_margin is None else f'pseudo-inertias in [{config.lower_fraction:g}, 1] x those of the largest body the model error allows, x {config.parameter_margin:g}'}"
-                      f" and {_rotor_bounds_text(config)}."]  # fmt: skip
+            lines += [
+                "",
+                f"## The {arm}'s model errors",
+                "",
+                f"Link masses and inertias x[{1 - config.link_scale_spread:g}, {1 + config.link_scale_spread:g}] (one factor each per draw), payload "
+                f"{config.payload_mass_range[0]:g}-{config.payload_mass_range[1]:g} kg on {body}, noise up to {config.max_position_noise:g} rad / "
+                f"{config.max_velocity_noise:g} rad/s, effort limits {'on' if config.effort_limits else 'off'}; "
+                f"{'the paper' if config.gains == 'paper' else 'the rule'}'s gains (acpp_drake.analysis; per T below); run length per T "
+                f"{ {f'{T:g} s': f'{D:g} s' for T, D in zip(config.periods, config.durations)} }. The full-parameter laws: gradient (gain {config.gradient_parameter_gain:g}, metric {config.gradient_metric}) "
+                f"and natural ({_natural_text(config)}, trust region "
+                f"{f'{config.max_step:g} nepers per sample' if config.max_rate is None else f'{config.max_rate:g} nepers/s'}), both with "
+                f"{'no parameter bound' if config.parameter_margin is None else f'pseudo-inertias in [{config.lower_fraction:g}, 1] x those of the largest body the model error allows, x {config.parameter_margin:g}'}"
+                f" and {_rotor_bounds_text(config)}.",
+            ]
             if "rule_gains" in summary and config.gains == "rule":
                 lines += ["", *studies.rule_gains_table(summary["rule_gains"])]
         lines += ["", *recommendation_lines(summary, config.periods)]
         lines += ["", *studies.law_tables(summary, config.periods)]
         if design == "actuator_inertia":
             for key, per_T in summary["paired_settling_differences"].items():
-                lines += ["", f"Paired settling-time difference {key.replace('_', ' ')} [s] (draws where both settle; < 0: ACPP faster):", "",
-                          *studies.paired_table(per_T, "ACPP")]  # fmt: skip
+                lines += [
+                    "",
+                    f"Paired settling-time difference {key.replace('_', ' ')} [s] (draws where both settle; < 0: ACPP faster):",
+                    "",
+                    *studies.paired_table(per_T, "ACPP"),
+                ]
             if "acpp_minus_pd" in summary["paired_settling_differences"]:
-                lines += ["", "**The paper's claim** (ACPP settles faster than PD with C qdot + g when the actuator inertia is unknown), per period: "
-                          + studies.paired_answer(summary["paired_settling_differences"]["acpp_minus_pd"], "ACPP", "PD")]  # fmt: skip
-    names = ["success_rate.png", "settling_times.png", *(["paired_differences.png"] if "actuator_inertia" in results["designs"] else []), "min_eigenvalue_cdf.png"]
+                lines += [
+                    "",
+                    "**The paper's claim** (ACPP settles faster than PD with C qdot + g when the actuator inertia is unknown), per period: "
+                    + studies.paired_answer(summary["paired_settling_differences"]["acpp_minus_pd"], "ACPP", "PD"),
+                ]
+    names = [
+        "success_rate.png",
+        "settling_times.png",
+        *(["paired_differences.png"] if "actuator_inertia" in results["designs"] else []),
+        "min_eigenvalue_cdf.png",
+    ]
     lines += ["", "Figures: " + ", ".join(f"`{name}`" for name in names) + ".", ""]
     return "\n".join(lines)
 

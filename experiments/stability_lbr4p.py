@@ -21,12 +21,12 @@ from typing import ClassVar
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from acpp_drake import cli, analysis, studies  # noqa: E402
-from acpp_drake.config import AcppSetPointGains, dump_config, fill_set_point  # noqa: E402
-from acpp_drake.validation import positive_scalar  # noqa: E402
+from acpp_drake import analysis, cli, studies
+from acpp_drake.config import AcppSetPointGains, dump_config, fill_set_point
+from acpp_drake.validation import positive_scalar
 
 PROGRAM = "stability_lbr4p.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "stability_lbr4p.yaml"
@@ -53,14 +53,28 @@ class StabilityExperimentConfig(AcppSetPointGains):
 
 def spec(config, law: str, period: float, duration: float, q0, v0=()) -> studies.JointSpaceRun:
     return studies.JointSpaceRun(
-        name=f"{law}_T{period:.6g}", controller=law, q0=tuple(q0), v0=tuple(v0), q_d=tuple(config.q_d), duration=duration,
-        period=period, kp=config.kp, kv=config.kv, alpha=config.alpha, adaptation_gain=config.adaptation_gain,
-        beta=config.beta, initial_estimate=tuple(config.initial_estimate), accuracy=config.accuracy, model=config.model,
-    )  # fmt: skip
+        name=f"{law}_T{period:.6g}",
+        controller=law,
+        q0=tuple(q0),
+        v0=tuple(v0),
+        q_d=tuple(config.q_d),
+        duration=duration,
+        period=period,
+        kp=config.kp,
+        kv=config.kv,
+        alpha=config.alpha,
+        adaptation_gain=config.adaptation_gain,
+        beta=config.beta,
+        initial_estimate=tuple(config.initial_estimate),
+        accuracy=config.accuracy,
+        model=config.model,
+    )
 
 
 def prepare(argv=None):
-    arguments, config = cli.load_experiment(StabilityExperimentConfig, DEFAULT_CONFIG, "out/stability_lbr4p", __doc__.splitlines()[0], argv)
+    arguments, config = cli.load_experiment(
+        StabilityExperimentConfig, DEFAULT_CONFIG, "out/stability_lbr4p", __doc__.splitlines()[0], argv
+    )
     fill_set_point(config)
     if not config.periods:
         raise ValueError("periods: needs at least one period")
@@ -114,9 +128,20 @@ def execute(prepared) -> None:
     for law in LAWS:
         make = lambda T, law=law: spec(config, law, T, 1.0, q_d).make_controller()  # noqa: E731
         radii = analysis.spectral_radius_curve(make, config.periods, q_d, model=config.model)
-        critical = analysis.largest_stable_period(make, q_d, config.search_lower, config.search_upper, model=config.model,
-                                                  tolerance=config.search_tolerance, expand=True)  # fmt: skip
-        results["laws"][law] = {"periods": list(config.periods), "spectral_radius": radii, "largest_stable_period": critical}
+        critical = analysis.largest_stable_period(
+            make,
+            q_d,
+            config.search_lower,
+            config.search_upper,
+            model=config.model,
+            tolerance=config.search_tolerance,
+            expand=True,
+        )
+        results["laws"][law] = {
+            "periods": list(config.periods),
+            "spectral_radius": radii,
+            "largest_stable_period": critical,
+        }
         print(f"{PROGRAM}: {law}: largest stable T = {critical:.4g} s")
         for side, factor in (("below", 1.0 - config.check_margin), ("above", 1.0 + config.check_margin)):
             dq, dv, predicted = dominant_mode(config, law, factor * critical, q_d)
@@ -129,11 +154,19 @@ def execute(prepared) -> None:
     figure, axis = plt.subplots(figsize=(8, 4.5))
     for law in LAWS:
         entry = results["laws"][law]
-        line = axis.plot(entry["periods"], entry["spectral_radius"], marker="o", label=f"{law.upper()} (largest stable T {entry['largest_stable_period']:.3g} s)")
+        line = axis.plot(
+            entry["periods"],
+            entry["spectral_radius"],
+            marker="o",
+            label=f"{law.upper()} (largest stable T {entry['largest_stable_period']:.3g} s)",
+        )
         axis.axvline(entry["largest_stable_period"], color=line[0].get_color(), linestyle=":", linewidth=1)
     axis.axhline(1.0, color="k", linewidth=0.8)
-    axis.set(xlabel="sampling period T [s]", ylabel="spectral radius of the one-period map (arm block)",
-             title=f"{arm_name(config)} at q_d, K_p = {config.kp:g}, K_v = {config.kv:g}: sampled-loop stability")  # fmt: skip
+    axis.set(
+        xlabel="sampling period T [s]",
+        ylabel="spectral radius of the one-period map (arm block)",
+        title=f"{arm_name(config)} at q_d, K_p = {config.kp:g}, K_v = {config.kv:g}: sampled-loop stability",
+    )
     axis.grid(alpha=0.3)
     axis.legend(fontsize=8)
     figure.tight_layout()
@@ -157,39 +190,46 @@ def report(config, results) -> str:
         def describe(check):
             if check["diverged"]:
                 return f"T = {check['period']:.4g} s: diverged ({check['message'].split(': ')[-1][:80]})"
-            return (f"T = {check['period']:.4g} s: error x{check['error_growth']:.3g} ({'decays' if check['stable'] else 'grows'}; "
-                    f"predicted x{check['predicted_growth_over_run']:.3g})")
+            return (
+                f"T = {check['period']:.4g} s: error x{check['error_growth']:.3g} ({'decays' if check['stable'] else 'grows'}; "
+                f"predicted x{check['predicted_growth_over_run']:.3g})"
+            )
 
         agree = e["simulation_below"]["agrees"] and e["simulation_above"]["agrees"]
-        rows.append(f"| {law.upper()} | {e['largest_stable_period']:.4g} | {describe(e['simulation_below'])} | {describe(e['simulation_above'])} | {'yes' if agree else 'NO'} |")
+        rows.append(
+            f"| {law.upper()} | {e['largest_stable_period']:.4g} | {describe(e['simulation_below'])} | {describe(e['simulation_above'])} | {'yes' if agree else 'NO'} |"
+        )
     radii = "\n".join(
-        f"| {law.upper()} | " + " | ".join(f"{r:.4f}" for r in results["laws"][law]["spectral_radius"]) + " |" for law in LAWS
+        f"| {law.upper()} | " + " | ".join(f"{r:.4f}" for r in results["laws"][law]["spectral_radius"]) + " |"
+        for law in LAWS
     )
-    return "\n".join([
-        f"# Sampled-loop stability on the {arm_name(config)} (generated by experiments/stability_lbr4p.py)",
-        "",
-        f"Set-point q_d = {tuple(round(x, 4) for x in config.q_d)}, K_p = {config.kp:g}, K_v = {config.kv:g}, alpha = {config.alpha:g}; "
-        f"true plant: links + {'the Ott 2008' if config.model == 'lbr4p' else 'the file' + chr(39) + 's'} reflected rotor inertia; "
-        f"every model links only; ACPP's estimates at their initial values {tuple(config.initial_estimate)}. Spectral radius of the arm block of the exact "
-        "one-period map (AutoDiff through one period of the compiled loop). Checks: the Python law simulated for "
-        f"{config.duration:g} s at {100 * (1 - config.check_margin):g} % and {100 * (1 + config.check_margin):g} % of the "
-        "predicted largest stable period, started on the dominant mode of the map at that period (largest joint "
-        f"offset {config.check_offset:g} rad); 'error x' is the peak error norm over the last 10 s over the peak over "
-        "the first 10 s, beside the growth that the dominant eigenvalue predicts over the same span.",
-        "",
-        "| law | largest stable T [s] | just below | just above | agrees |",
-        "|---|---|---|---|---|",
-        *rows,
-        "",
-        "| law | " + " | ".join(f"T = {T:g}" for T in config.periods) + " |",
-        "|---|" + "---|" * len(config.periods),
-        radii,
-        "",
-        "IDFL's radius is within 1e-4 of 1 at every small T: its slowest joints converge with time constants of "
-        "hundreds to thousands of seconds (ERRATA A6), and near its limit the dominant eigenvalue is within 1e-3 of "
-        "1, so its checks move slowly either way.",
-        "",
-    ])
+    return "\n".join(
+        [
+            f"# Sampled-loop stability on the {arm_name(config)} (generated by experiments/stability_lbr4p.py)",
+            "",
+            f"Set-point q_d = {tuple(round(x, 4) for x in config.q_d)}, K_p = {config.kp:g}, K_v = {config.kv:g}, alpha = {config.alpha:g}; "
+            f"true plant: links + {'the Ott 2008' if config.model == 'lbr4p' else 'the file' + chr(39) + 's'} reflected rotor inertia; "
+            f"every model links only; ACPP's estimates at their initial values {tuple(config.initial_estimate)}. Spectral radius of the arm block of the exact "
+            "one-period map (AutoDiff through one period of the compiled loop). Checks: the Python law simulated for "
+            f"{config.duration:g} s at {100 * (1 - config.check_margin):g} % and {100 * (1 + config.check_margin):g} % of the "
+            "predicted largest stable period, started on the dominant mode of the map at that period (largest joint "
+            f"offset {config.check_offset:g} rad); 'error x' is the peak error norm over the last 10 s over the peak over "
+            "the first 10 s, beside the growth that the dominant eigenvalue predicts over the same span.",
+            "",
+            "| law | largest stable T [s] | just below | just above | agrees |",
+            "|---|---|---|---|---|",
+            *rows,
+            "",
+            "| law | " + " | ".join(f"T = {T:g}" for T in config.periods) + " |",
+            "|---|" + "---|" * len(config.periods),
+            radii,
+            "",
+            "IDFL's radius is within 1e-4 of 1 at every small T: its slowest joints converge with time constants of "
+            "hundreds to thousands of seconds (ERRATA A6), and near its limit the dominant eigenvalue is within 1e-3 of "
+            "1, so its checks move slowly either way.",
+            "",
+        ]
+    )
 
 
 def main(argv=None) -> None:

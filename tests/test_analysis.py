@@ -19,8 +19,17 @@ A0 = (0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02)
 
 
 def law(name, period):
-    return JointSpaceRun(name=name, controller=name, q0=tuple(QD), q_d=tuple(QD), duration=1.0, period=period,
-                         kp=9.0, kv=6.0, initial_estimate=A0).make_controller()  # fmt: skip
+    return JointSpaceRun(
+        name=name,
+        controller=name,
+        q0=tuple(QD),
+        q_d=tuple(QD),
+        duration=1.0,
+        period=period,
+        kp=9.0,
+        kv=6.0,
+        initial_estimate=A0,
+    ).make_controller()
 
 
 @pytest.mark.parametrize("name", ["pd", "acpp"])
@@ -53,7 +62,9 @@ def test_the_predicted_largest_stable_period_of_pd_separates_decay_from_divergen
     assert 0.3 < critical < 0.55
     q0 = QD + 0.01
     for factor, stable in ((0.9, True), (1.1, False)):
-        assert decays(build_joint_space_loop(law("pd", factor * critical), QD, monitor_plant=False), q0, QD) == stable, factor
+        assert (
+            decays(build_joint_space_loop(law("pd", factor * critical), QD, monitor_plant=False), q0, QD) == stable
+        ), factor
 
 
 def decays(loop, q0, q_d) -> bool:
@@ -71,7 +82,14 @@ def damped_arm(tmp_path):
     """tests/data/arm4_limits.urdf with joint damping 3 N m s/rad on every joint (a URDF <dynamics damping>)."""
     text = (Path(__file__).parent / "data" / "arm4_limits.urdf").read_text()
     path = tmp_path / "arm4_damped.urdf"
-    path.write_text(re.sub(r'(<joint name="arm4_joint_\d" type="revolute">.*?)</joint>', r'\1<dynamics damping="3.0"/></joint>', text, flags=re.S))
+    path.write_text(
+        re.sub(
+            r'(<joint name="arm4_joint_\d" type="revolute">.*?)</joint>',
+            r'\1<dynamics damping="3.0"/></joint>',
+            text,
+            flags=re.S,
+        )
+    )
     return str(path)
 
 
@@ -83,8 +101,17 @@ def test_the_compiled_law_equals_the_python_law_on_an_arm_with_joint_damping(nam
     plant = arms.make_control_plant(model)
     assert [plant.GetJointByName(f"arm4_joint_{i}").default_damping() for i in range(1, 5)] == [3.0] * 4
     q_d = setups.working_posture(model)
-    law = JointSpaceRun(name=name, controller=name, q0=tuple(q_d), q_d=tuple(q_d), duration=1.0, period=0.01, kp=9.0, kv=6.0,
-                        model=model).make_controller()  # fmt: skip
+    law = JointSpaceRun(
+        name=name,
+        controller=name,
+        q0=tuple(q_d),
+        q_d=tuple(q_d),
+        duration=1.0,
+        period=0.01,
+        kp=9.0,
+        kv=6.0,
+        model=model,
+    ).make_controller()
     x, desired = np.concatenate([q_d + 0.05, np.linspace(0.5, 1.0, 4)]), np.concatenate([q_d, np.zeros(4)])
     context = law.CreateDefaultContext()
     law.GetInputPort("estimated_state").FixValue(context, x)
@@ -106,9 +133,24 @@ def test_the_largest_stable_period_agrees_with_simulation_on_an_arm_with_joint_d
     q_d = setups.working_posture(model)
 
     def pd(T):
-        return JointSpaceRun(name="pd", controller="pd", q0=tuple(q_d), q_d=tuple(q_d), duration=1.0, period=T, kp=9.0, kv=6.0, model=model).make_controller()
+        return JointSpaceRun(
+            name="pd",
+            controller="pd",
+            q0=tuple(q_d),
+            q_d=tuple(q_d),
+            duration=1.0,
+            period=T,
+            kp=9.0,
+            kv=6.0,
+            model=model,
+        ).make_controller()
 
     critical = analysis.largest_stable_period(pd, q_d, 0.05, 0.4, model=model, tolerance=0.01)
     assert 0.06 < critical < 0.09
     for factor, stable in ((0.9, True), (1.1, False)):
-        assert decays(build_joint_space_loop(pd(factor * critical), q_d, model=model, monitor_plant=False), q_d + 0.01, q_d) == stable, factor
+        assert (
+            decays(
+                build_joint_space_loop(pd(factor * critical), q_d, model=model, monitor_plant=False), q_d + 0.01, q_d
+            )
+            == stable
+        ), factor

@@ -16,8 +16,8 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.trajectories import PiecewisePolynomial
 
-from acpp_drake import diagrams, arms
-from acpp_drake.controllers.compiled import CompiledController
+from acpp_drake import arms, diagrams
+from acpp_drake.arms.effects import PlantEffects
 from acpp_drake.config import load_config
 from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
@@ -27,10 +27,10 @@ from acpp_drake.controllers import (
     PDController,
     SampledInverseDynamicsController,
 )
+from acpp_drake.controllers.compiled import CompiledController
 from acpp_drake.diagrams import build_joint_space_loop, simulate
-from acpp_drake.arms.effects import PlantEffects
-from acpp_drake.studies.specs import JointSpaceRun
 from acpp_drake.studies.executor import execute_all
+from acpp_drake.studies.specs import JointSpaceRun
 from acpp_drake.trajectories import CircleTaskTrajectory, JointTrajectorySource, SinusoidalTorque
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -59,8 +59,19 @@ def floating():
 
 
 ADAPTIVE = dict(kp=9, kv=6, alpha=1.5, adaptation_gain=0.15, initial_estimate=0.05, period=0.025, beta=0.015)
-AOSC = dict(frame="planar3_tip", task_rows=(0, 1), kz=2, knu=4, gamma=0.5, gamma_d=0.1, gamma_n=0.8, epsilon=1.6,
-            initial_beta=0.01, initial_phi_d=0.5, phi_d_min=0.01)  # fmt: skip
+AOSC = dict(
+    frame="planar3_tip",
+    task_rows=(0, 1),
+    kz=2,
+    knu=4,
+    gamma=0.5,
+    gamma_d=0.1,
+    gamma_n=0.8,
+    epsilon=1.6,
+    initial_beta=0.01,
+    initial_phi_d=0.5,
+    phi_d_min=0.01,
+)
 
 
 def adaptive(**change):
@@ -74,8 +85,18 @@ def aosc(**change):
 LIBRARY = [
     ("kp <= 0", lambda: IDFLController(lbr4p(), kp=0.0, kv=6, period=0.025), ValueError, "kp"),
     ("kv of the wrong size", lambda: PDController(lbr4p(), kp=9, kv=np.ones(6), period=0.025), ValueError, "kv"),
-    ("non-symmetric kp", lambda: IDFLController(lbr4p(), kp=np.triu(np.ones((7, 7))) + 7 * np.eye(7), kv=6, period=0.025), ValueError, "kp"),
-    ("indefinite kv", lambda: PDController(lbr4p(), kp=9, kv=np.diag([1, 1, 1, 1, 1, 1, -1.0]), period=0.025), ValueError, "kv"),
+    (
+        "non-symmetric kp",
+        lambda: IDFLController(lbr4p(), kp=np.triu(np.ones((7, 7))) + 7 * np.eye(7), kv=6, period=0.025),
+        ValueError,
+        "kp",
+    ),
+    (
+        "indefinite kv",
+        lambda: PDController(lbr4p(), kp=9, kv=np.diag([1, 1, 1, 1, 1, 1, -1.0]), period=0.025),
+        ValueError,
+        "kv",
+    ),
     ("kp as text", lambda: IDFLController(lbr4p(), kp="nine", kv=6, period=0.025), TypeError, "kp"),
     ("T <= 0", lambda: IDFLController(lbr4p(), kp=9, kv=6, period=0.0), ValueError, "period"),
     ("T not a number", lambda: PDController(lbr4p(), kp=9, kv=6, period="25 ms"), TypeError, "period"),
@@ -86,31 +107,85 @@ LIBRARY = [
     ("unknown projection", adaptive(projection="clip"), ValueError, "projection"),
     ("projection not a string", adaptive(projection=1), TypeError, "projection"),
     ("alpha a bool", adaptive(alpha=True), TypeError, "alpha"),
-    ("plant not finalized", lambda: IDFLController(unfinalized(), kp=9, kv=6, period=0.025), ValueError, "control_plant"),
-    ("plant not fully actuated", lambda: PDController(arms.make_control_plant(DATA / "no_actuators.urdf"), kp=9, kv=6, period=0.025), ValueError, "control_plant"),
+    (
+        "plant not finalized",
+        lambda: IDFLController(unfinalized(), kp=9, kv=6, period=0.025),
+        ValueError,
+        "control_plant",
+    ),
+    (
+        "plant not fully actuated",
+        lambda: PDController(arms.make_control_plant(DATA / "no_actuators.urdf"), kp=9, kv=6, period=0.025),
+        ValueError,
+        "control_plant",
+    ),
     ("floating base", lambda: IDFLController(floating(), kp=9, kv=6, period=0.025), ValueError, "control_plant"),
     ("not a plant", lambda: IDFLController("lbr4p", kp=9, kv=6, period=0.025), TypeError, "control_plant"),
-    ("Drake IDC kp <= 0", lambda: SampledInverseDynamicsController(lbr4p(), kp=-9, kv=6, period=0.025), ValueError, "kp"),
+    (
+        "Drake IDC kp <= 0",
+        lambda: SampledInverseDynamicsController(lbr4p(), kp=-9, kv=6, period=0.025),
+        ValueError,
+        "kp",
+    ),
     ("missing model file", lambda: arms.make_control_plant(ROOT / "models" / "missing.urdf"), ValueError, "model"),
     ("unknown model name", lambda: arms.make_true_plant("kuka"), ValueError, "model"),
     ("unknown actuator set", lambda: arms.make_true_plant("lbr4p", actuator_set="ott2009"), ValueError, "actuator_set"),
-    ("negative reflected-inertia scale", lambda: arms.make_true_plant("lbr4p", reflected_inertia_scale=-2.0), ValueError, "reflected_inertia_scale"),
-    ("reflected inertia of the wrong size", lambda: arms.make_control_plant("lbr4p", reflected_inertia=[0.1] * 6), ValueError, "reflected_inertia"),
+    (
+        "negative reflected-inertia scale",
+        lambda: arms.make_true_plant("lbr4p", reflected_inertia_scale=-2.0),
+        ValueError,
+        "reflected_inertia_scale",
+    ),
+    (
+        "reflected inertia of the wrong size",
+        lambda: arms.make_control_plant("lbr4p", reflected_inertia=[0.1] * 6),
+        ValueError,
+        "reflected_inertia",
+    ),
     ("set-point of the wrong size", lambda: JointTrajectorySource(np.zeros(6), 7), ValueError, "desired"),
-    ("trajectory of the wrong size", lambda: JointTrajectorySource(PiecewisePolynomial(np.zeros((3, 1))), 7), ValueError, "desired"),
+    (
+        "trajectory of the wrong size",
+        lambda: JointTrajectorySource(PiecewisePolynomial(np.zeros((3, 1))), 7),
+        ValueError,
+        "desired",
+    ),
     ("eps >= lambda_min(K_nu)", aosc(epsilon=4.0), ValueError, "epsilon"),
     ("phi_d(0) below its bound", aosc(initial_phi_d=0.0), ValueError, "initial_phi_d"),
     ("beta_hat(0) <= 0", aosc(initial_beta=0.0), ValueError, "initial_beta"),
     ("adapt not a bool", aosc(adapt="yes"), TypeError, "adapt"),
     ("circle radius <= 0", lambda: CircleTaskTrajectory(radius=0.0), ValueError, "radius"),
     ("null-space frequency <= 0", lambda: SinusoidalTorque([0.1] * 3, 0.0, 0.0), ValueError, "angular_frequencies"),
-    ("unknown run controller", lambda: JointSpaceRun("x", "lqr", (0,) * 7, (0,) * 7, 1.0, 0.025, 9, 6).make_controller(), ValueError, "controller"),
-    ("controller for another model", lambda: build_joint_space_loop(PDController(arms.make_control_plant("planar3"), kp=9, kv=6, period=0.025), np.zeros(7)), ValueError, "controller"),
-    ("uncontrollable task rows", lambda: OperationalSpaceController(arms.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1, 2), kz=2, knu=4), ValueError, "task_rows"),
+    (
+        "unknown run controller",
+        lambda: JointSpaceRun("x", "lqr", (0,) * 7, (0,) * 7, 1.0, 0.025, 9, 6).make_controller(),
+        ValueError,
+        "controller",
+    ),
+    (
+        "controller for another model",
+        lambda: build_joint_space_loop(
+            PDController(arms.make_control_plant("planar3"), kp=9, kv=6, period=0.025), np.zeros(7)
+        ),
+        ValueError,
+        "controller",
+    ),
+    (
+        "uncontrollable task rows",
+        lambda: OperationalSpaceController(
+            arms.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1, 2), kz=2, knu=4
+        ),
+        ValueError,
+        "task_rows",
+    ),
     ("uncontrollable task rows, adaptive", aosc(task_rows=(0, 2)), ValueError, "task_rows"),
     ("workers not an integer", lambda: execute_all([], workers="2"), ValueError, "workers"),
     ("negative retries", lambda: execute_all([], workers=1, retries=-1), ValueError, "retries"),
-    ("a law CompiledController does not know", lambda: CompiledController(SampledInverseDynamicsController(lbr4p(), kp=9, kv=6, period=0.025), True), TypeError, "source"),
+    (
+        "a law CompiledController does not know",
+        lambda: CompiledController(SampledInverseDynamicsController(lbr4p(), kp=9, kv=6, period=0.025), True),
+        TypeError,
+        "source",
+    ),
 ]
 
 
@@ -122,7 +197,10 @@ def test_library_refuses_bad_input(build, error, name):
 
 def program(script, *arguments):
     return subprocess.run(
-        [sys.executable, str(ROOT / "experiments" / script), *map(str, arguments)], capture_output=True, text=True, timeout=900
+        [sys.executable, str(ROOT / "experiments" / script), *map(str, arguments)],
+        capture_output=True,
+        text=True,
+        timeout=900,
     )
 
 
@@ -135,13 +213,23 @@ PROGRAMS = [
     ("a_m_hat(0) below beta in YAML", "acpp_lbr4p.py", "beta: 0.5\n", "initial_estimate: "),
     ("q_d of the wrong size", "acpp_lbr4p.py", "q_d: [0, 1, 2]\n", "q_d: "),
     ("run shorter than 10 periods", "acpp_lbr4p.py", "duration: 0.1\n", "duration: "),
-    ("unknown actuator set in YAML", "acpp_lbr4p.py", "sensitivity_actuator_sets: [ott2009]\n", "sensitivity_actuator_sets[0]: expected one of"),
+    (
+        "unknown actuator set in YAML",
+        "acpp_lbr4p.py",
+        "sensitivity_actuator_sets: [ott2009]\n",
+        "sensitivity_actuator_sets[0]: expected one of",
+    ),
     ("not a mapping", "acpp_lbr4p.py", "- 1\n- 2\n", "config: "),
     ("AOSC unknown key", "aosc_planar3.py", "Kz: 2\n", "config: unknown key(s) ['Kz']"),
     ("AOSC eps >= lambda_min(K_nu)", "aosc_planar3.py", "epsilon: 5.0\n", "epsilon: "),
     ("AOSC log period not a multiple of T", "aosc_planar3.py", "log_period: 0.0015\n", "log_period: "),
     ("AOSC circle radius 0", "aosc_planar3.py", "radius: 0.0\n", "radius: "),
-    ("AOSC null-space amplitudes of the wrong size", "aosc_planar3.py", "nullspace_amplitudes: [0.1]\n", "nullspace_amplitudes: "),
+    (
+        "AOSC null-space amplitudes of the wrong size",
+        "aosc_planar3.py",
+        "nullspace_amplitudes: [0.1]\n",
+        "nullspace_amplitudes: ",
+    ),
 ]
 
 
@@ -168,10 +256,16 @@ def test_diverging_run_stops_with_the_controller_and_the_time():
     """ERRATA A8: with T = 0.2 s and every true reflected inertia scaled by 0.25, the sampled PD loop goes
     unstable (at the wrist)."""
     run = JointSpaceRun(
-        name="pd_T0.2", controller="pd", q0=(0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0),
-        q_d=(0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0), duration=50.0, period=0.2, kp=9, kv=6,
+        name="pd_T0.2",
+        controller="pd",
+        q0=(0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0),
+        q_d=(0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0),
+        duration=50.0,
+        period=0.2,
+        kp=9,
+        kv=6,
         reflected_inertia_scale=0.25,
-    )  # fmt: skip
+    )
     with pytest.raises(RuntimeError, match=r"pd_T0\.2: simulation failed at t = [0-9.]+ s.*diverging run: joint 5"):
         run.execute()
 
@@ -183,7 +277,12 @@ def test_the_speed_check_covers_the_initial_and_the_final_state(monkeypatch):
     push = np.zeros(7)
     push[4] = 3.0  # the set-point drives joint 5 faster
     # The effort limits keep the push moderate (the true plant itself applies whatever it is given).
-    loop = build_joint_space_loop(PDController(plant, kp=1e4, kv=1.0, period=1e-3), push, monitor_plant=False, effects=PlantEffects(effort_limits=True))
+    loop = build_joint_space_loop(
+        PDController(plant, kp=1e4, kv=1.0, period=1e-3),
+        push,
+        monitor_plant=False,
+        effects=PlantEffects(effort_limits=True),
+    )
     v0 = np.zeros(7)
     v0[4] = 5 * limit  # the check's factor is 3
     with pytest.raises(RuntimeError, match=r"PDController: simulation failed at t = 0 s: .*diverging run: joint 5"):
@@ -199,7 +298,9 @@ def test_diverging_experiment_exits_1_with_one_line(tmp_path):
     """The paper's own set-up (simulations 1 and 3) must run: at T = 0.6 s, above every law's largest stable
     period (docs/stability_lbr4p), the program stops with one line naming the run."""
     config = tmp_path / "config.yaml"
-    config.write_text("period: 0.6\nsweep_periods: [0.6]\nsensitivity_scales: [2.0]\nsensitivity_actuator_sets: []\nduration: 30.0\n")
+    config.write_text(
+        "period: 0.6\nsweep_periods: [0.6]\nsensitivity_scales: [2.0]\nsensitivity_actuator_sets: []\nduration: 30.0\n"
+    )
     result = program("acpp_lbr4p.py", "--config", config, "--out", tmp_path / "out")
     assert result.returncode == 1
     assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
@@ -211,7 +312,9 @@ def test_a_diverging_variant_is_a_result(tmp_path):
     """A sweep's or a sensitivity variant's divergence (here x0.25 of the reflected inertia at T = 0.2 s) is
     what the program reports, with the simulator's message, in results.json and REPORT.md."""
     config = tmp_path / "config.yaml"
-    config.write_text("period: 0.2\nsweep_periods: [0.2]\nsensitivity_scales: [0.25]\nsensitivity_actuator_sets: []\nduration: 10.0\n")
+    config.write_text(
+        "period: 0.2\nsweep_periods: [0.2]\nsensitivity_scales: [0.25]\nsensitivity_actuator_sets: []\nduration: 10.0\n"
+    )
     result = program("acpp_lbr4p.py", "--config", config, "--out", tmp_path / "out")
     assert result.returncode == 0, result.stderr
     variant = json.loads((tmp_path / "out" / "results.json").read_text())["sensitivity"]["x0.25"]
@@ -222,7 +325,12 @@ def test_a_diverging_variant_is_a_result(tmp_path):
 
 def test_nan_on_an_input_port_is_reported_at_that_sample():
     controller = PDController(lbr4p(), kp=9, kv=6, period=0.025)
-    loop = build_joint_space_loop(controller, PiecewisePolynomial.FirstOrderHold([0.0, 0.1, 0.2], np.column_stack([np.zeros(7), np.zeros(7), np.full(7, np.nan)])))
+    loop = build_joint_space_loop(
+        controller,
+        PiecewisePolynomial.FirstOrderHold(
+            [0.0, 0.1, 0.2], np.column_stack([np.zeros(7), np.zeros(7), np.full(7, np.nan)])
+        ),
+    )
     with pytest.raises(RuntimeError, match=r"input port 'desired_state' holds a non-finite value at t = 0\.1"):
         simulate(loop, np.zeros(7), 0.5)
 
@@ -236,7 +344,7 @@ def _bad_values(schema, shipped):
         if value is None:
             yield field.name, "bogus", (f"config key '{field.name}': expected", f"{field.name}:")
         elif isinstance(value, list) and value and isinstance(value[0], float):
-            yield field.name, value[:-1] + [float("nan")], (f"{field.name}[{len(value) - 1}]:", f"{field.name}:")
+            yield field.name, [*value[:-1], float("nan")], (f"{field.name}[{len(value) - 1}]:", f"{field.name}:")
         elif isinstance(value, list):
             yield field.name, ["bogus"], (f"{field.name}[0]:", f"config key '{field.name}[0]': expected")
         elif isinstance(value, float):
@@ -285,10 +393,16 @@ def test_a_failing_run_is_recorded_and_the_others_complete():
     from acpp_drake.studies.executor import RunFailure
 
     diverging = JointSpaceRun(
-        name="pd_T0.2", controller="pd", q0=(0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0),
-        q_d=(0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0), duration=50.0, period=0.2, kp=9, kv=6,
+        name="pd_T0.2",
+        controller="pd",
+        q0=(0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0),
+        q_d=(0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0),
+        duration=50.0,
+        period=0.2,
+        kp=9,
+        kv=6,
         reflected_inertia_scale=0.25,
-    )  # fmt: skip
+    )
     fine = dataclasses.replace(diverging, name="pd_T0.025", period=0.025, duration=1.0, reflected_inertia_scale=1.0)
     lines = []
     results = execute_all([diverging, fine], workers=1, progress=lines.append, record_failures=True)
@@ -302,6 +416,9 @@ def test_a_failing_run_is_recorded_and_the_others_complete():
 def test_a_period_no_arm_loop_is_stable_at_is_refused_as_a_unit_mistake():
     from acpp_drake.controllers import PDController
 
-    with pytest.raises(ValueError, match=r"^period: 25 s is longer than any sampled arm loop is stable at \(1 s at most\); periods are in seconds \(25 ms is 0.025 s\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"^period: 25 s is longer than any sampled arm loop is stable at \(1 s at most\); periods are in seconds \(25 ms is 0.025 s\)",
+    ):
         PDController(arms.make_control_plant("lbr4p"), kp=9.0, kv=6.0, period=25)
     PDController(arms.make_control_plant("lbr4p"), kp=9.0, kv=6.0, period=0.8)  # the stability study's longest

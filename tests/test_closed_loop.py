@@ -12,7 +12,8 @@ import pytest
 from pydrake.multibody.tree import BodyIndex
 from pydrake.trajectories import PiecewisePolynomial
 
-from acpp_drake import diagrams, arms
+from acpp_drake import arms, diagrams
+from acpp_drake.analysis.metrics import joint_space_summary
 from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
     IDFLController,
@@ -20,7 +21,6 @@ from acpp_drake.controllers import (
     SampledInverseDynamicsController,
 )
 from acpp_drake.diagrams import build_joint_space_loop, simulate
-from acpp_drake.analysis.metrics import joint_space_summary
 
 Q0 = np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0])
 QD = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
@@ -85,14 +85,23 @@ def test_adaptive_law_tracks_a_moving_trajectory():
         times, samples, np.full(7, 0.2), np.full(7, 0.2 * np.cos(6.0))
     )
     controller = AdaptiveActuatorInertiaController(
-        arms.make_control_plant("lbr4p"), kp=9, kv=6, alpha=1.5, adaptation_gain=0.15,
-        initial_estimate=arms.true_reflected_inertia(), period=0.005, projection="positive", beta=0.015,
-    )  # fmt: skip
+        arms.make_control_plant("lbr4p"),
+        kp=9,
+        kv=6,
+        alpha=1.5,
+        adaptation_gain=0.15,
+        initial_estimate=arms.true_reflected_inertia(),
+        period=0.005,
+        projection="positive",
+        beta=0.015,
+    )
     loop = build_joint_space_loop(controller, trajectory)
     logs = simulate(loop, trajectory.value(0.0).ravel(), 5.0, v0=trajectory.EvalDerivative(0.0, 1).ravel())
     desired = np.array([trajectory.value(t).ravel() for t in logs["t"]])
     np.testing.assert_allclose(logs["desired_state"][:, :7], desired, atol=1e-15)  # the loop logs q_d(t), v_d(t)
-    np.testing.assert_allclose(logs["desired_state"][:, 7:], [trajectory.EvalDerivative(t, 1).ravel() for t in logs["t"]], atol=1e-15)
+    np.testing.assert_allclose(
+        logs["desired_state"][:, 7:], [trajectory.EvalDerivative(t, 1).ravel() for t in logs["t"]], atol=1e-15
+    )
     error = np.linalg.norm(logs["q"] - desired, axis=1)
     assert error[0] == 0.0
     assert error.max() < 5e-3
@@ -182,8 +191,16 @@ def test_sinusoidal_joint_trajectory_is_the_sum_with_exact_derivatives():
         context.SetTime(t)
         phase = w * t + p
         expected_q = np.array([0.1, -0.2]) + (A * np.sin(phase)).sum(axis=1)
-        np.testing.assert_allclose(source.GetOutputPort("desired_state").Eval(context), np.concatenate([expected_q, (A * w * np.cos(phase)).sum(axis=1)]), atol=1e-15)
-        np.testing.assert_allclose(source.GetOutputPort("desired_acceleration").Eval(context), -(A * w**2 * np.sin(phase)).sum(axis=1), atol=1e-15)
+        np.testing.assert_allclose(
+            source.GetOutputPort("desired_state").Eval(context),
+            np.concatenate([expected_q, (A * w * np.cos(phase)).sum(axis=1)]),
+            atol=1e-15,
+        )
+        np.testing.assert_allclose(
+            source.GetOutputPort("desired_acceleration").Eval(context),
+            -(A * w**2 * np.sin(phase)).sum(axis=1),
+            atol=1e-15,
+        )
     np.testing.assert_allclose(source.reach, [0.4, 0.25])
 
 
@@ -193,11 +210,23 @@ def test_a_run_with_a_payload_and_an_exciting_trajectory_keeps_the_natural_estim
 
     amplitudes = tuple(tuple(row) for row in 0.2 * np.ones((7, 2)))
     run = JointSpaceRun(
-        name="natural", controller="slotine_li_natural", q0=tuple(QD), q_d=tuple(QD), duration=1.0, period=0.005,
-        kp=100.0, kv=20.0, alpha=2.0, initial_estimate=tuple(np.full(7, 0.5)), amplitudes=amplitudes,
-        frequencies=(0.5, 1.3), phases=tuple(tuple(row) for row in np.zeros((7, 2))), parameter_gain=2.0,
-        payload=arms.Payload(3.0, (0.08, 0.0, 0.05)), v0=tuple((amplitudes * np.array([0.5, 1.3])).sum(axis=1)),
-    )  # fmt: skip
+        name="natural",
+        controller="slotine_li_natural",
+        q0=tuple(QD),
+        q_d=tuple(QD),
+        duration=1.0,
+        period=0.005,
+        kp=100.0,
+        kv=20.0,
+        alpha=2.0,
+        initial_estimate=tuple(np.full(7, 0.5)),
+        amplitudes=amplitudes,
+        frequencies=(0.5, 1.3),
+        phases=tuple(tuple(row) for row in np.zeros((7, 2))),
+        parameter_gain=2.0,
+        payload=arms.Payload(3.0, (0.08, 0.0, 0.05)),
+        v0=tuple((amplitudes * np.array([0.5, 1.3])).sum(axis=1)),
+    )
     logs = run.execute()
     estimates = logs["inertial_parameter_estimate"].reshape(-1, 10)
     assert np.linalg.eigvalsh(adaptation.pseudo_inertias(estimates))[:, 0].min() > 0

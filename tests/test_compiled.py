@@ -3,15 +3,15 @@ AutoDiff and symbolic forms."""
 
 import numpy as np
 import pytest
-from pydrake.autodiffutils import InitializeAutoDiff, ExtractGradient
+from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
 from pydrake.systems.framework import DiagramBuilder
+from reference import ROOT_ARM3
 
 from acpp_drake import arms
-from acpp_drake.controllers.compiled import compile_controller
 from acpp_drake.controllers import AdaptiveOperationalSpaceController, InertialParameterAdaptiveController
+from acpp_drake.controllers.compiled import compile_controller
 from acpp_drake.diagrams import build_joint_space_loop, simulate
 from acpp_drake.studies.specs import JointSpaceRun
-from reference import ROOT_ARM3
 
 LAWS = ["idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive"]
 CASES = {  # model: (q0, q_d)
@@ -24,8 +24,20 @@ CASES = {  # model: (q0, q_d)
 def run_spec(law, model, period, duration):
     q0, q_d = CASES[model]
     n = len(q0)
-    return JointSpaceRun(name=law, controller=law, q0=q0, q_d=q_d, duration=duration, period=period, kp=9.0, kv=6.0,
-                         initial_estimate=tuple(np.linspace(0.05, 0.1, n)), model=model, beta=0.015, beta_max=3.0)  # fmt: skip
+    return JointSpaceRun(
+        name=law,
+        controller=law,
+        q0=q0,
+        q_d=q_d,
+        duration=duration,
+        period=period,
+        kp=9.0,
+        kv=6.0,
+        initial_estimate=tuple(np.linspace(0.05, 0.1, n)),
+        model=model,
+        beta=0.015,
+        beta_max=3.0,
+    )
 
 
 @pytest.mark.parametrize("model", list(CASES))
@@ -33,12 +45,22 @@ def run_spec(law, model, period, duration):
 def test_compiled_law_equals_the_python_law(model, period, duration):
     for law in LAWS:
         spec = run_spec(law, model, period, duration)
-        python = simulate(build_joint_space_loop(spec.make_controller(), np.array(spec.q_d), model=model, monitor_plant=False), np.array(spec.q0), duration)
+        python = simulate(
+            build_joint_space_loop(spec.make_controller(), np.array(spec.q_d), model=model, monitor_plant=False),
+            np.array(spec.q0),
+            duration,
+        )
         compiled = compile_controller(spec.make_controller())
-        logs = simulate(build_joint_space_loop(compiled, np.array(spec.q_d), model=model, monitor_plant=False), np.array(spec.q0), duration)
+        logs = simulate(
+            build_joint_space_loop(compiled, np.array(spec.q_d), model=model, monitor_plant=False),
+            np.array(spec.q0),
+            duration,
+        )
         assert np.abs(python["q"] - python["q"][0]).max() > 1e-2  # the arm moves
         for key in ("q", "v", "torque") + (("estimate",) if "estimate" in python else ()):
-            np.testing.assert_allclose(logs[key], python[key], rtol=0, atol=1e-10 * max(1.0, np.abs(python[key]).max()), err_msg=f"{law} {key}")
+            np.testing.assert_allclose(
+                logs[key], python[key], rtol=0, atol=1e-10 * max(1.0, np.abs(python[key]).max()), err_msg=f"{law} {key}"
+            )
 
 
 @pytest.mark.parametrize("model", list(CASES))
@@ -49,12 +71,26 @@ def test_compiled_law_equals_the_python_law_along_a_moving_reference(model):
     q0, q_d = (np.array(x) for x in CASES[model])
     times = np.linspace(0.0, 1.0, 6)
     samples = np.outer(q0, 1 - times) + np.outer(q_d, times) + 0.1 * np.sin(3 * times)
-    trajectory = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, samples, np.zeros(len(q0)), np.zeros(len(q0)))
+    trajectory = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+        times, samples, np.zeros(len(q0)), np.zeros(len(q0))
+    )
     for law in LAWS:
         spec = run_spec(law, model, 0.005, 1.0)
-        python = simulate(build_joint_space_loop(spec.make_controller(), trajectory, model=model, monitor_plant=False), q0, 1.0)
-        compiled = simulate(build_joint_space_loop(spec.make_controller(), trajectory, model=model, monitor_plant=False, compiled=True), q0, 1.0)
-        np.testing.assert_allclose(compiled["torque"], python["torque"], rtol=0, atol=1e-10 * max(1.0, np.abs(python["torque"]).max()), err_msg=law)
+        python = simulate(
+            build_joint_space_loop(spec.make_controller(), trajectory, model=model, monitor_plant=False), q0, 1.0
+        )
+        compiled = simulate(
+            build_joint_space_loop(spec.make_controller(), trajectory, model=model, monitor_plant=False, compiled=True),
+            q0,
+            1.0,
+        )
+        np.testing.assert_allclose(
+            compiled["torque"],
+            python["torque"],
+            rtol=0,
+            atol=1e-10 * max(1.0, np.abs(python["torque"]).max()),
+            err_msg=law,
+        )
 
 
 @pytest.mark.parametrize("law", LAWS)
@@ -62,24 +98,58 @@ def test_compiled_law_equals_the_python_law_with_one_gain_per_joint(law):
     """The rule's gains are one per joint: the compiled input maps carry the diagonal gains as they are."""
     q0, q_d = CASES["lbr4p"]
     kv = (60.1, 95.6, 56.7, 39.0, 17.7, 17.7, 17.4)
-    spec = JointSpaceRun(name=law, controller=law, q0=q0, q_d=q_d, duration=1.0, period=0.005, kp=tuple(1.5 * np.array(kv)), kv=kv,
-                         initial_estimate=tuple(np.linspace(0.05, 0.1, 7)), beta=0.015, beta_max=3.0)  # fmt: skip
-    python = simulate(build_joint_space_loop(spec.make_controller(), np.array(q_d), monitor_plant=False), np.array(q0), 1.0)
-    compiled = simulate(build_joint_space_loop(spec.make_controller(), np.array(q_d), monitor_plant=False, compiled=True), np.array(q0), 1.0)
-    np.testing.assert_allclose(compiled["torque"], python["torque"], rtol=0, atol=1e-10 * max(1.0, np.abs(python["torque"]).max()))
-    scalar = simulate(build_joint_space_loop(run_spec(law, "lbr4p", 0.005, 1.0).make_controller(), np.array(q_d), monitor_plant=False), np.array(q0), 1.0)
+    spec = JointSpaceRun(
+        name=law,
+        controller=law,
+        q0=q0,
+        q_d=q_d,
+        duration=1.0,
+        period=0.005,
+        kp=tuple(1.5 * np.array(kv)),
+        kv=kv,
+        initial_estimate=tuple(np.linspace(0.05, 0.1, 7)),
+        beta=0.015,
+        beta_max=3.0,
+    )
+    python = simulate(
+        build_joint_space_loop(spec.make_controller(), np.array(q_d), monitor_plant=False), np.array(q0), 1.0
+    )
+    compiled = simulate(
+        build_joint_space_loop(spec.make_controller(), np.array(q_d), monitor_plant=False, compiled=True),
+        np.array(q0),
+        1.0,
+    )
+    np.testing.assert_allclose(
+        compiled["torque"], python["torque"], rtol=0, atol=1e-10 * max(1.0, np.abs(python["torque"]).max())
+    )
+    scalar = simulate(
+        build_joint_space_loop(
+            run_spec(law, "lbr4p", 0.005, 1.0).make_controller(), np.array(q_d), monitor_plant=False
+        ),
+        np.array(q0),
+        1.0,
+    )
     assert np.abs(scalar["torque"] - python["torque"]).max() > 1.0  # the per-joint gains do change the law
 
 
 def test_ports_names_and_the_optional_acceleration():
     spec = run_spec("acpp", "lbr4p", 0.025, 1.0)
     compiled = compile_controller(spec.make_controller())
-    assert [compiled.get_input_port(i).get_name() for i in range(compiled.num_input_ports())] == ["estimated_state", "desired_state", "desired_acceleration"]
-    assert [compiled.get_output_port(i).get_name() for i in range(compiled.num_output_ports())] == ["actuation", "actuator_inertia_estimate"]
+    assert [compiled.get_input_port(i).get_name() for i in range(compiled.num_input_ports())] == [
+        "estimated_state",
+        "desired_state",
+        "desired_acceleration",
+    ]
+    assert [compiled.get_output_port(i).get_name() for i in range(compiled.num_output_ports())] == [
+        "actuation",
+        "actuator_inertia_estimate",
+    ]
     assert compiled.period == 0.025
     without = compile_controller(spec.make_controller(), has_desired_acceleration=False)
     assert not without.HasInputPort("desired_acceleration")
-    a = simulate(build_joint_space_loop(spec.make_controller(), np.array(spec.q_d), monitor_plant=False), np.array(spec.q0), 1.0)
+    a = simulate(
+        build_joint_space_loop(spec.make_controller(), np.array(spec.q_d), monitor_plant=False), np.array(spec.q0), 1.0
+    )
     b = simulate(build_joint_space_loop(without, np.array(spec.q_d), monitor_plant=False), np.array(spec.q0), 1.0)
     np.testing.assert_allclose(b["torque"], a["torque"], atol=1e-10)  # a set-point: the Python law reads zero there
 
@@ -108,17 +178,38 @@ def test_without_the_acceleration_port_every_law_reads_zero_there(model):
         for _ in range(3):
             state, desired = rng.uniform(-1, 1, 2 * n), rng.uniform(-1, 1, 2 * n)
             expected = discrete_update(python, state, desired)
-            np.testing.assert_allclose(discrete_update(without, state, desired), expected, rtol=0, atol=1e-12 * max(1.0, np.abs(expected).max()), err_msg=law)
+            np.testing.assert_allclose(
+                discrete_update(without, state, desired),
+                expected,
+                rtol=0,
+                atol=1e-12 * max(1.0, np.abs(expected).max()),
+                err_msg=law,
+            )
 
 
 def test_laws_that_cannot_be_compiled_are_refused():
     plant = arms.make_control_plant("lbr4p")
-    with pytest.raises(TypeError, match="^controller: only IDFLController, PDController, AdaptiveActuatorInertiaController"):
+    with pytest.raises(
+        TypeError, match="^controller: only IDFLController, PDController, AdaptiveActuatorInertiaController"
+    ):
         compile_controller(InertialParameterAdaptiveController(plant, kp=9, kv=6, alpha=1.5, period=0.01))
     with pytest.raises(TypeError, match="^controller: "):
-        compile_controller(AdaptiveOperationalSpaceController(
-            arms.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1), kz=2, knu=4, gamma=0.5,
-            gamma_d=0.1, gamma_n=0.8, epsilon=1.6, initial_beta=0.01, initial_phi_d=0.5, phi_d_min=0.01))  # fmt: skip
+        compile_controller(
+            AdaptiveOperationalSpaceController(
+                arms.make_control_plant("planar3"),
+                frame="planar3_tip",
+                task_rows=(0, 1),
+                kz=2,
+                knu=4,
+                gamma=0.5,
+                gamma_d=0.1,
+                gamma_n=0.8,
+                epsilon=1.6,
+                initial_beta=0.01,
+                initial_phi_d=0.5,
+                phi_d_min=0.01,
+            )
+        )
 
 
 @pytest.mark.parametrize("law", ["idfl", "pd", "acpp", "acpp_box", "acpp_natural"])
@@ -171,13 +262,25 @@ def test_a_compiled_law_fails_where_its_python_law_does():
     from acpp_drake.arms.effects import PlantEffects
 
     spec = dict(
-        name="runaway", controller="acpp_natural", q0=(0.0, 0.52, 0.0, -1.75, 0.0, 0.0, 0.0), q_d=(0.0, 1.57, -1.57, -1.75, 0.0, 0.0, 0.0),
-        duration=3.0, period=0.01, kp=9.0, kv=6.0, adaptation_gain=50.0, initial_estimate=(0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02),
-        monitor=False, effects=PlantEffects(effort_limits=True),
-    )  # fmt: skip
+        name="runaway",
+        controller="acpp_natural",
+        q0=(0.0, 0.52, 0.0, -1.75, 0.0, 0.0, 0.0),
+        q_d=(0.0, 1.57, -1.57, -1.75, 0.0, 0.0, 0.0),
+        duration=3.0,
+        period=0.01,
+        kp=9.0,
+        kv=6.0,
+        adaptation_gain=50.0,
+        initial_estimate=(0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02),
+        monitor=False,
+        effects=PlantEffects(effort_limits=True),
+    )
     messages = {}
     for compiled in (False, True):
-        with pytest.raises(RuntimeError, match=r"runaway: simulation failed at t = 1\.23[0-9]* s: runaway: the torque of generalized velocity \d ran away at t = 1\.23 s") as failure:
+        with pytest.raises(
+            RuntimeError,
+            match=r"runaway: simulation failed at t = 1\.23[0-9]* s: runaway: the torque of generalized velocity \d ran away at t = 1\.23 s",
+        ) as failure:
             JointSpaceRun(**spec, compiled=compiled).execute()
         messages[compiled] = str(failure.value).split(" s: ", 1)[1]
     assert messages[True] == messages[False]

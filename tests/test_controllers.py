@@ -3,8 +3,10 @@
 import numpy as np
 import pytest
 from pydrake.systems.controllers import InverseDynamicsController
+from reference import ROOT_ARM3, christoffel_matrix, gravity
 
 from acpp_drake import arms
+from acpp_drake.adaptation.update_rules import acpp_euler_step
 from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
     IDFLController,
@@ -12,8 +14,6 @@ from acpp_drake.controllers import (
     PDController,
     SampledInverseDynamicsController,
 )
-from acpp_drake.adaptation.update_rules import acpp_euler_step
-from reference import ROOT_ARM3, christoffel_matrix, gravity
 
 PERIOD = 0.025
 
@@ -103,9 +103,17 @@ def test_adaptive_law_is_equations_9_and_10_with_errata_a1_a2(model, projection)
     max_step = 0.05 if projection == "natural" else None
     controller = AdaptiveActuatorInertiaController(
         arms.make_control_plant(model),
-        kp=Kp, kv=Kv, alpha=alpha, adaptation_gain=gamma, initial_estimate=a_hat,
-        period=PERIOD, projection=projection, beta=beta, beta_max=beta_max, max_step=max_step,
-    )  # fmt: skip
+        kp=Kp,
+        kv=Kv,
+        alpha=alpha,
+        adaptation_gain=gamma,
+        initial_estimate=a_hat,
+        period=PERIOD,
+        projection=projection,
+        beta=beta,
+        beta_max=beta_max,
+        max_step=max_step,
+    )
     for seed in range(3):
         q, v, q_d, v_d, a_d = random_inputs(n, seed)
         M, C, g = terms(q, v)
@@ -228,9 +236,15 @@ def test_non_finite_input_is_reported_at_that_sample():
 )
 def test_bad_gains_are_rejected_at_construction(kwargs, match):
     arguments = dict(
-        kp=9, kv=6, alpha=1.5, adaptation_gain=0.15, initial_estimate=0.05, period=PERIOD,
-        projection="positive", beta=0.015,
-    )  # fmt: skip
+        kp=9,
+        kv=6,
+        alpha=1.5,
+        adaptation_gain=0.15,
+        initial_estimate=0.05,
+        period=PERIOD,
+        projection="positive",
+        beta=0.015,
+    )
     arguments.update(kwargs)
     with pytest.raises((ValueError, TypeError), match=match) as error:
         AdaptiveActuatorInertiaController(arms.make_control_plant("lbr4p"), **arguments)
@@ -278,7 +292,10 @@ def test_a_torque_beyond_the_divergence_bound_raises_naming_the_joint_and_the_ti
     context = law.CreateDefaultContext()
     law.GetInputPort("estimated_state").FixValue(context, np.zeros(14))
     law.GetInputPort("desired_state").FixValue(context, np.concatenate([[0.2], np.zeros(13)]))
-    with pytest.raises(RuntimeError, match=r"torque of generalized velocity 0 ran away at t = 0 s: 3.52e\+06, beyond 10000 x its effort limit 176"):
+    with pytest.raises(
+        RuntimeError,
+        match=r"torque of generalized velocity 0 ran away at t = 0 s: 3.52e\+06, beyond 10000 x its effort limit 176",
+    ):
         law.EvalUniquePeriodicDiscreteUpdate(context)
     law.GetInputPort("desired_state").FixValue(context, np.concatenate([[1e-6], np.zeros(13)]))  # 35 N m: fine
     assert law.EvalUniquePeriodicDiscreteUpdate(context).get_vector(0).CopyToVector()[0] > 0

@@ -16,7 +16,9 @@ import pytest
 
 import acpp_drake
 
-SECTION = re.compile(r"^(?P<indent>[ \t]*)(?P<name>Args|Returns|Yields|Raises|Attributes|Example|Examples|Note|Notes):[ \t]*$", re.M)
+SECTION = re.compile(
+    r"^(?P<indent>[ \t]*)(?P<name>Args|Returns|Yields|Raises|Attributes|Example|Examples|Note|Notes):[ \t]*$", re.M
+)
 ENTRY = re.compile(r"^(?P<names>\*{0,2}\w+(?:\s*,\s*\*{0,2}\w+)*)\s*(?:\([^)]*\))?\s*:(?:\s|$)")
 
 
@@ -90,7 +92,11 @@ def parameters(function) -> list[str]:
 
 def returns_something(function) -> bool:
     annotation = inspect.signature(function).return_annotation
-    return annotation is not inspect.Signature.empty and annotation not in (None, "None") and function.__name__ != "__init__"
+    return (
+        annotation is not inspect.Signature.empty
+        and annotation not in (None, "None")
+        and function.__name__ != "__init__"
+    )
 
 
 CALLABLES = sorted(public_callables(), key=lambda entry: entry[0])
@@ -99,7 +105,10 @@ CALLABLES = sorted(public_callables(), key=lambda entry: entry[0])
 def test_the_walk_finds_the_library():
     names = {name for name, _, _ in CALLABLES}
     assert len(CALLABLES) > 200
-    assert {"acpp_drake.analysis.gain_rule.rule_gains", "acpp_drake.controllers.acpp.AdaptiveActuatorInertiaController"} <= names
+    assert {
+        "acpp_drake.analysis.gain_rule.rule_gains",
+        "acpp_drake.controllers.acpp.AdaptiveActuatorInertiaController",
+    } <= names
 
 
 @pytest.mark.parametrize("name, function, docs", CALLABLES, ids=[entry[0] for entry in CALLABLES])
@@ -111,7 +120,9 @@ def test_every_parameter_is_documented(name, function, docs):
     missing = [p for p in names if p not in listed]
     assert not missing, f"{name}: parameters without an Args: entry: {missing}"
     if returns_something(function):
-        assert any(key in sections(doc) for doc in docs for key in ("Returns", "Yields")), f"{name}: no Returns: section"
+        assert any(key in sections(doc) for doc in docs for key in ("Returns", "Yields")), (
+            f"{name}: no Returns: section"
+        )
 
 
 def test_the_parser_reads_a_google_docstring():
@@ -134,21 +145,62 @@ def _drawn_inputs(cls) -> dict[str, bool]:
     """Each input port of the class docstring's ``pydrake_system`` block: is it marked ``(optional)``?"""
     block = inspect.cleandoc(cls.__doc__).split(".. pydrake_system::", 1)[1]
     ports = re.search(r"input_ports:\n((?:\s*- .*\n)+)", block + "\n")[1]
-    return {line.strip()[2:].split(" (")[0]: line.strip().endswith("(optional)") for line in ports.splitlines() if line.strip()}
+    return {
+        line.strip()[2:].split(" (")[0]: line.strip().endswith("(optional)")
+        for line in ports.splitlines()
+        if line.strip()
+    }
 
 
 def _laws():
     from acpp_drake import arms
-    from acpp_drake.controllers import AdaptiveOperationalSpaceController, OperationalSpaceController, TaskSpaceAdaptiveController
+    from acpp_drake.controllers import (
+        AdaptiveOperationalSpaceController,
+        OperationalSpaceController,
+        TaskSpaceAdaptiveController,
+    )
     from acpp_drake.studies.specs import JointSpaceRun
 
-    yield from (JointSpaceRun(name=c, controller=c, q0=(0.0,) * 3, q_d=(0.1,) * 3, model="planar3", duration=1.0, period=0.01, kp=9.0, kv=6.0,
-                              initial_estimate=(0.1,) * 3).make_controller() for c in ("pd", "idfl", "acpp", "slotine_li_natural"))  # fmt: skip
+    yield from (
+        JointSpaceRun(
+            name=c,
+            controller=c,
+            q0=(0.0,) * 3,
+            q_d=(0.1,) * 3,
+            model="planar3",
+            duration=1.0,
+            period=0.01,
+            kp=9.0,
+            kv=6.0,
+            initial_estimate=(0.1,) * 3,
+        ).make_controller()
+        for c in ("pd", "idfl", "acpp", "slotine_li_natural")
+    )
     planar3 = arms.make_control_plant("planar3")
     yield OperationalSpaceController(planar3, frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0)
-    yield AdaptiveOperationalSpaceController(planar3, frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0, gamma=0.5, gamma_d=0.1, gamma_n=0.8,
-                                             epsilon=1.6, initial_beta=0.01, initial_phi_d=0.5, phi_d_min=0.01)  # fmt: skip
-    yield TaskSpaceAdaptiveController(planar3, frame="planar3_tip", task_rows=(0, 1), task_gain=10.0, kd=50.0, period=1e-3, nullspace_objective="input")
+    yield AdaptiveOperationalSpaceController(
+        planar3,
+        frame="planar3_tip",
+        task_rows=(0, 1),
+        kz=2.0,
+        knu=4.0,
+        gamma=0.5,
+        gamma_d=0.1,
+        gamma_n=0.8,
+        epsilon=1.6,
+        initial_beta=0.01,
+        initial_phi_d=0.5,
+        phi_d_min=0.01,
+    )
+    yield TaskSpaceAdaptiveController(
+        planar3,
+        frame="planar3_tip",
+        task_rows=(0, 1),
+        task_gain=10.0,
+        kd=50.0,
+        period=1e-3,
+        nullspace_objective="input",
+    )
 
 
 @pytest.mark.parametrize("law", list(_laws()), ids=lambda law: type(law).__name__ + "_" + law.get_name())

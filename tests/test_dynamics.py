@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
+from reference import ROOT_ARM3, christoffel_matrix, gravity, mass_matrix_partials
 
 from acpp_drake import arms
 from acpp_drake.arms.dynamics import RigidBodyTerms
-from reference import ROOT_ARM3, christoffel_matrix, gravity, mass_matrix_partials
 
 
 @pytest.mark.parametrize("model", ["lbr4p", ROOT_ARM3])
@@ -23,7 +23,9 @@ def test_polarised_coriolis_is_christoffel_form(model):
         np.testing.assert_allclose(terms.inverse_dynamics(a), M @ a + C @ v + g, atol=1e-7)
         np.testing.assert_allclose(terms.passivity_terms(np.concatenate([q, v]), a, w), M @ a + C @ w + g, atol=1e-7)
         # Column j of the polarised C(q, v) is C(q, v) e_j: the whole matrix, then the skew property.
-        C_columns = np.column_stack([terms.passivity_terms(np.concatenate([q, v]), np.zeros(n), e) - g for e in np.eye(n)])
+        C_columns = np.column_stack(
+            [terms.passivity_terms(np.concatenate([q, v]), np.zeros(n), e) - g for e in np.eye(n)]
+        )
         np.testing.assert_allclose(C_columns, C, atol=1e-7)
         Mdot = np.einsum("kij,k->ij", mass_matrix_partials(plant, q), v)
         skew = Mdot - 2 * C_columns

@@ -15,13 +15,14 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 pytestmark = pytest.mark.slow  # subprocess runs of whole programs: `pytest -m 'not slow'` leaves them out
 
 
-
 def run_example(script, out, *arguments, timeout=900):  # a hang guard, not a time bar: a loaded 2-core machine is slow
     """Runs ``examples/<script> --out <out> <arguments>`` and returns ``(stdout, results.json)``."""
     result = subprocess.run(
         [sys.executable, str(EXAMPLES / script), "--out", str(out), *map(str, arguments)],
-        capture_output=True, text=True, timeout=timeout,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
     assert result.returncode == 0, result.stdout + result.stderr
     return result.stdout, json.loads((out / "results.json").read_text())
 
@@ -67,8 +68,10 @@ def test_task_space_circle_exact_model_is_far_better_than_the_wrong_one(tmp_path
 def test_task_space_circle_refuses_a_circle_out_of_reach(tmp_path):
     result = subprocess.run(
         [sys.executable, str(EXAMPLES / "task_space_circle.py"), "--out", str(tmp_path), "--center", "2.9", "0"],
-        capture_output=True, text=True, timeout=900,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert result.returncode == 2 and "must lie between" in result.stderr
 
 
@@ -91,11 +94,21 @@ def test_tutorial_notebook_executes_without_errors(tmp_path):
     for cell in notebook.cells:  # committed with every output stripped
         if cell.cell_type == "code":
             assert cell.outputs == [] and cell.execution_count is None
-    client = nbclient.NotebookClient(notebook, timeout=900, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}})
+    client = nbclient.NotebookClient(
+        notebook, timeout=900, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+    )
     client.execute()  # raises CellExecutionError on the first failing cell
-    errors = [output for cell in notebook.cells if cell.cell_type == "code" for output in cell.outputs if output.output_type == "error"]
+    errors = [
+        output
+        for cell in notebook.cells
+        if cell.cell_type == "code"
+        for output in cell.outputs
+        if output.output_type == "error"
+    ]
     assert errors == []
-    text = "".join(output.get("text", "") for cell in notebook.cells if cell.cell_type == "code" for output in cell.outputs)
+    text = "".join(
+        output.get("text", "") for cell in notebook.cells if cell.cell_type == "code" for output in cell.outputs
+    )
     assert "cond(M(q_d)), links only" in text and "final ||q - q_d||" in text
     assert (tmp_path / "out" / "tutorial" / "replay_acpp.html").stat().st_size > 100_000
 

@@ -10,15 +10,20 @@ import pytest
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from acpp_drake.adaptation import kernels, step_kernels, update_rules
 from acpp_drake import arms, studies
+from acpp_drake.adaptation import kernels, step_kernels, update_rules
 from acpp_drake.adaptation.backends import BackendNotice
 from acpp_drake.adaptation.regressor import InertialRegressor, moving_bodies
 from acpp_drake.adaptation.task_kinematics import TaskKinematics
 
 ROOT = Path(__file__).resolve().parents[1]
-ARMS = ["lbr4p", "planar3", ROOT / "tests/data/arm3_spatial.urdf", ROOT / "tests/data/arm4_limits.urdf",
-        ROOT / "examples/models/my_arm.urdf"]  # fmt: skip
+ARMS = [
+    "lbr4p",
+    "planar3",
+    ROOT / "tests/data/arm3_spatial.urdf",
+    ROOT / "tests/data/arm4_limits.urdf",
+    ROOT / "examples/models/my_arm.urdf",
+]
 pytestmark = pytest.mark.skipif(not kernels.available(), reason="numba (the fast extra) is not installed")
 
 
@@ -30,7 +35,10 @@ def random_tree_urdf(seed: int, bodies: int = 7) -> str:
     """A random tree: each body's parent an earlier body (or the base), its joint revolute, prismatic or
     fixed about a random axis at a random pose, random inertials; links written in reverse order."""
     rng = np.random.default_rng(seed)
-    links, joints = ['<link name="base"/>'], ['<joint name="root" type="fixed"><parent link="world"/><child link="base"/></joint>']
+    links, joints = (
+        ['<link name="base"/>'],
+        ['<joint name="root" type="fixed"><parent link="world"/><child link="base"/></joint>'],
+    )
     for i in range(bodies):
         m = rng.uniform(0.2, 3.0)
         spread = rng.uniform(0.005, 0.05, 3)  # second moments along the axes: moments b + c, a + c, a + b
@@ -96,7 +104,7 @@ def test_bad_backend_names_the_parameter():
 def test_an_unsupported_joint_falls_back_with_a_notice():
     text = random_tree_urdf(0)
     start = text.index('<joint name="j1" type="') + len('<joint name="j1" type="')
-    plant = plant_of(text[:start] + "planar" + text[text.index('"', start):])  # Drake's PlanarJoint: 3 velocities
+    plant = plant_of(text[:start] + "planar" + text[text.index('"', start) :])  # Drake's PlanarJoint: 3 velocities
     with pytest.warns(BackendNotice, match=r"does not apply \(joint 'j1' is a planar joint .*\); using Drake's"):
         assert InertialRegressor(plant).backend == "drake"
     with pytest.raises(ValueError, match=r"backend: 'numba' cannot evaluate this plant: joint 'j1' is a planar joint"):
@@ -113,15 +121,30 @@ def test_the_default_is_the_compiled_backend_without_a_notice():
 def test_a_closed_loop_is_the_same_with_either_backend(controller):
     """10 s of the full-parameter law on the LBR4+ (T = 5 ms): every log equal to 1e-9 relative."""
     base = studies.JointSpaceRun(
-        name="loop", controller=controller, q0=(0.0, 0.5, 0.0, -1.7, 0.0, 0.0, 0.0), q_d=(0.0, 1.5, -1.5, -1.7, 0.0, 0.3, 0.0),
-        duration=10.0, period=0.005, kp=9.0, kv=6.0, initial_estimate=(0.5,) * 7, parameter_gain=1.0 if controller.endswith("natural") else 0.1,
-        max_rate=4.0, monitor=False,
-    )  # fmt: skip
-    logs = {backend: studies.JointSpaceRun(**{**base.__dict__, "backend": backend}).execute() for backend in ("drake", "numba")}
+        name="loop",
+        controller=controller,
+        q0=(0.0, 0.5, 0.0, -1.7, 0.0, 0.0, 0.0),
+        q_d=(0.0, 1.5, -1.5, -1.7, 0.0, 0.3, 0.0),
+        duration=10.0,
+        period=0.005,
+        kp=9.0,
+        kv=6.0,
+        initial_estimate=(0.5,) * 7,
+        parameter_gain=1.0 if controller.endswith("natural") else 0.1,
+        max_rate=4.0,
+        monitor=False,
+    )
+    logs = {
+        backend: studies.JointSpaceRun(**{**base.__dict__, "backend": backend}).execute()
+        for backend in ("drake", "numba")
+    }
     for key, value in logs["drake"].items():
         scale = max(np.abs(value).max(), 1e-300)
         assert np.abs(logs["numba"][key] - value).max() <= 1e-9 * scale, key
-    assert np.abs(logs["drake"]["inertial_parameter_estimate"][-1] - logs["drake"]["inertial_parameter_estimate"][0]).max() > 1e-3  # it adapted
+    assert (
+        np.abs(logs["drake"]["inertial_parameter_estimate"][-1] - logs["drake"]["inertial_parameter_estimate"][0]).max()
+        > 1e-3
+    )  # it adapted
 
 
 def test_the_compiled_steps_equal_numpys():
@@ -137,7 +160,11 @@ def test_the_compiled_steps_equal_numpys():
         np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
         np.testing.assert_array_equal(got_limited, limited)
         a, g = rng.uniform(0.1, 2.0, 7), size * rng.normal(size=7)
-        np.testing.assert_allclose(update_rules.natural_positive_step(a, g, 0.05, 0.02, compiled=True)[0], update_rules.natural_positive_step(a, g, 0.05, 0.02)[0], rtol=1e-15)
+        np.testing.assert_allclose(
+            update_rules.natural_positive_step(a, g, 0.05, 0.02, compiled=True)[0],
+            update_rules.natural_positive_step(a, g, 0.05, 0.02)[0],
+            rtol=1e-15,
+        )
     with pytest.raises(np.linalg.LinAlgError):
         update_rules.natural_parameter_step(-pi, y, step, 0.02, compiled=True)
     x, w, a = rng.uniform(-1, 1, 14), rng.uniform(-1, 1, 7), rng.uniform(-1, 1, 7)
@@ -147,14 +174,21 @@ def test_the_compiled_steps_equal_numpys():
     step_kernels.products(J, K, pi, rows, s, a, a_hat, tau, gradient)
     Y = regressor.regressor_at(x, w, a)
     np.testing.assert_allclose(tau, Y @ pi.reshape(-1) + a * a_hat, rtol=1e-13, atol=1e-13 * np.abs(tau).max())
-    np.testing.assert_allclose(gradient, (Y.T @ s).reshape(-1, 10)[rows], rtol=1e-12, atol=1e-13 * np.abs(gradient).max())
+    np.testing.assert_allclose(
+        gradient, (Y.T @ s).reshape(-1, 10)[rows], rtol=1e-12, atol=1e-13 * np.abs(gradient).max()
+    )
 
 
 def test_the_compiled_projection_equals_numpys():
     """step_kernels.project_parameters against update_rules.project_pseudo_inertias (from and to parameters) on
     bodies inside the set (copied bit for bit), above it, below it and indefinite; and against the set's
     definition: the projected L_r^-1 P L_r^-T has its eigenvalues in [low, high]."""
-    from acpp_drake.adaptation.parameters import BASIS_FLAT, BASIS_INVERSE_C, parameters_from_pseudo_inertias, pseudo_inertias
+    from acpp_drake.adaptation.parameters import (
+        BASIS_FLAT,
+        BASIS_INVERSE_C,
+        parameters_from_pseudo_inertias,
+        pseudo_inertias,
+    )
 
     reference = InertialRegressor(arms.make_control_plant("lbr4p"), backend="drake").parameters().reshape(-1, 10)
     factor = np.linalg.cholesky(pseudo_inertias(reference))
@@ -163,7 +197,9 @@ def test_the_compiled_projection_equals_numpys():
     for scale, outside in ((0.5, False), (3.0, True), (1e-4, True), (-0.2, True)):  # inside; above; below; indefinite
         Q = np.linalg.qr(rng.normal(size=(7, 4, 4)))[0]  # L_r^-1 P L_r^-T = scale Q diag(d) Q^T, d in [0.6, 1.4]
         d = rng.uniform(0.6, 1.4, (7, 4)) * (np.array([1.0, 1.0, 1.0, -1.0]) if scale < 0 else 1.0)
-        pi = parameters_from_pseudo_inertias(factor @ (abs(scale) * (Q * d[:, None, :]) @ Q.swapaxes(-1, -2)) @ factor.swapaxes(-1, -2))
+        pi = parameters_from_pseudo_inertias(
+            factor @ (abs(scale) * (Q * d[:, None, :]) @ Q.swapaxes(-1, -2)) @ factor.swapaxes(-1, -2)
+        )
         P, expected_projected = update_rules.project_pseudo_inertias(pseudo_inertias(pi), factor, low, high)
         assert (expected_projected == outside).all()
         expected = parameters_from_pseudo_inertias(P) if expected_projected.any() else pi
@@ -178,7 +214,10 @@ def test_the_compiled_projection_equals_numpys():
 
 
 def assert_task_backends_agree(plant, frame, rows, states: int, seed: int = 0):
-    drake, fast = TaskKinematics(plant, frame, rows, backend="drake"), TaskKinematics(plant, frame, rows, backend="numba")
+    drake, fast = (
+        TaskKinematics(plant, frame, rows, backend="drake"),
+        TaskKinematics(plant, frame, rows, backend="numba"),
+    )
     assert drake.backend == "drake" and fast.backend == "numba"
     rng = np.random.default_rng(seed)
     n = plant.num_velocities()
@@ -205,7 +244,9 @@ def test_the_compiled_task_kinematics_equal_drakes_on_random_trees(seed):
     plant = MultibodyPlant(0.0)
     Parser(plant).AddModelsFromString(random_tree_urdf(seed), "urdf")
     body = plant.GetBodyByName(f"b{np.random.default_rng(seed).integers(3, 7)}")
-    frame = plant.AddFrame(FixedOffsetFrame("task", body.body_frame(), RigidTransform(np.random.default_rng(seed).uniform(-0.3, 0.3, 3))))
+    frame = plant.AddFrame(
+        FixedOffsetFrame("task", body.body_frame(), RigidTransform(np.random.default_rng(seed).uniform(-0.3, 0.3, 3)))
+    )
     plant.Finalize()
     assert_task_backends_agree(plant, frame, (0, 1, 2), 100, seed)
 
@@ -215,8 +256,10 @@ def test_the_task_kinematics_backend_is_checked_and_falls_back_with_a_notice():
         TaskKinematics(arms.make_control_plant("planar3"), "planar3_tip", (0, 1), backend="gpu")
     text = random_tree_urdf(0)
     start = text.index('<joint name="j3" type="') + len('<joint name="j3" type="')
-    plant = plant_of(text[:start] + "planar" + text[text.index('"', start):])
-    with pytest.warns(BackendNotice, match=r"TaskKinematics: the compiled backend does not apply \(joint 'j3' is a planar joint"):
+    plant = plant_of(text[:start] + "planar" + text[text.index('"', start) :])
+    with pytest.warns(
+        BackendNotice, match=r"TaskKinematics: the compiled backend does not apply \(joint 'j3' is a planar joint"
+    ):
         assert TaskKinematics(plant, "b2", (0, 1)).backend == "drake"  # j3, off its path, is planar
     with pytest.raises(ValueError, match=r"backend: 'numba' cannot evaluate this plant"):
         TaskKinematics(plant, "b2", (0, 1), backend="numba")
@@ -228,11 +271,28 @@ def test_a_task_space_closed_loop_is_the_same_with_either_backend():
     logs = {}
     for backend in ("drake", "numba"):
         logs[backend] = studies.TaskSpaceRun(
-            name="circle", kind="slotine_li", model="planar3", frame="planar3_tip", task_rows=(0, 1), q0=(0.75, 0.8, 0.8),
-            duration=4.0, period=0.001, center=(0.0, 2.0), radius=0.1, angular_frequency=0.25,
-            options=(("task_gain", 10.0), ("kd", 50.0), ("rule", "natural"), ("parameter_gain", 1e7), ("max_step", 0.2),
-                     ("adaptation_start", 1.0), ("nullspace_objective", "none"), ("backend", backend)),
-        ).execute()  # fmt: skip
+            name="circle",
+            kind="slotine_li",
+            model="planar3",
+            frame="planar3_tip",
+            task_rows=(0, 1),
+            q0=(0.75, 0.8, 0.8),
+            duration=4.0,
+            period=0.001,
+            center=(0.0, 2.0),
+            radius=0.1,
+            angular_frequency=0.25,
+            options=(
+                ("task_gain", 10.0),
+                ("kd", 50.0),
+                ("rule", "natural"),
+                ("parameter_gain", 1e7),
+                ("max_step", 0.2),
+                ("adaptation_start", 1.0),
+                ("nullspace_objective", "none"),
+                ("backend", backend),
+            ),
+        ).execute()
     for key, value in logs["drake"].items():
         scale = max(np.abs(value).max(), 1e-300)
         assert np.abs(logs["numba"][key] - value).max() <= 1e-9 * scale, key

@@ -18,13 +18,19 @@ def gravity(plant, q):
 def test_the_gravity_error_bound_is_reached_at_the_corner_of_the_model_error():
     """The bound is the error of the true plant with every mass x (1 + spread) and the heaviest payload on
     the joints where both errors have the same sign, and no corner exceeds it."""
-    bound = analysis.gravity_error_bound("lbr4p", QD, mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05))
+    bound = analysis.gravity_error_bound(
+        "lbr4p", QD, mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05)
+    )
     nominal = gravity(arms.make_control_plant("lbr4p"), QD)
     corners = []
     for scale in (0.8, 1.2):
         heavy = arms.make_control_plant("lbr4p", mass_scale=scale)  # g depends on masses and first moments only
         for mass in (0.0, 3.0):
-            payload = gravity(arms.make_true_plant("lbr4p", payload=arms.Payload(mass, (0, 0, 0.05))), QD) - nominal if mass else 0.0
+            payload = (
+                gravity(arms.make_true_plant("lbr4p", payload=arms.Payload(mass, (0, 0, 0.05))), QD) - nominal
+                if mass
+                else 0.0
+            )
             corners.append(np.abs(gravity(heavy, QD) - nominal + payload))
     corners = np.array(corners)
     assert np.all(corners <= bound + 1e-9)
@@ -35,19 +41,41 @@ def test_the_gravity_error_bound_is_reached_at_the_corner_of_the_model_error():
 @pytest.mark.parametrize("period", [0.001, 0.005, 0.05])
 def test_kv_is_the_smaller_of_the_accuracy_and_the_sampling_bounds_and_kp_is_alpha_kv(period):
     """With one inertia bound for every joint the rule is the scalar rule: K_v = min(dg_max / (alpha x), margin H / T)."""
-    dg_max = analysis.gravity_error_bound("lbr4p", QD, mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05)).max()
-    chosen = analysis.rule_gains("lbr4p", QD, period, inertia_lower_bound=0.348, mass_spread=0.2, payload_mass=3.0,
-                              payload_center_of_mass=(0, 0, 0.05), accepted_error=0.05, alpha=1.5, margin=0.25)  # fmt: skip
+    dg_max = analysis.gravity_error_bound(
+        "lbr4p", QD, mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05)
+    ).max()
+    chosen = analysis.rule_gains(
+        "lbr4p",
+        QD,
+        period,
+        inertia_lower_bound=0.348,
+        mass_spread=0.2,
+        payload_mass=3.0,
+        payload_center_of_mass=(0, 0, 0.05),
+        accepted_error=0.05,
+        alpha=1.5,
+        margin=0.25,
+    )
     expected_kv = min(dg_max / (1.5 * 0.05), 0.25 * 0.348 / period)
     np.testing.assert_allclose(chosen.kv, np.full(7, expected_kv), rtol=1e-12)
     np.testing.assert_allclose(chosen.kp, np.full(7, 1.5 * expected_kv), rtol=1e-12)
     assert set(chosen.reasons) == {"kp", "kv", "alpha", "adaptation_gain", "parameter_gain", "max_rate"}
-    assert ("sampling bound" if expected_kv < dg_max / 0.075 else "accuracy bound") in chosen.reasons["kv"].split(",")[0]
+    assert ("sampling bound" if expected_kv < dg_max / 0.075 else "accuracy bound") in chosen.reasons["kv"].split(",")[
+        0
+    ]
 
 
 def test_a_loose_sampling_bound_gives_the_accuracy_bound_and_the_first_torque_is_reported():
-    chosen = analysis.rule_gains("lbr4p", QD, 1e-5, inertia_lower_bound=0.348, mass_spread=0.2, payload_mass=3.0,
-                              payload_center_of_mass=(0, 0, 0.05), q0=Q0)  # fmt: skip
+    chosen = analysis.rule_gains(
+        "lbr4p",
+        QD,
+        1e-5,
+        inertia_lower_bound=0.348,
+        mass_spread=0.2,
+        payload_mass=3.0,
+        payload_center_of_mass=(0, 0, 0.05),
+        q0=Q0,
+    )
     np.testing.assert_allclose(chosen.kv, np.full(7, 17.4113 / 0.075), rtol=1e-4)
     assert chosen.reasons["kv"].startswith("accuracy bound")
     assert "saturates at first" in chosen.reasons["kp"]
@@ -69,8 +97,14 @@ def test_the_inertia_bounds_are_the_links_diagonal_at_the_postures_plus_the_refl
     low, high = analysis.joint_inertia_bounds("lbr4p", postures, reflected_inertia_scale=(0.25, 4.0), mass_spread=0.2)
     np.testing.assert_allclose(low, 0.8 * diagonals.min(axis=0) + 0.25 * reflected, rtol=1e-12)
     np.testing.assert_allclose(high, 1.2 * diagonals.max(axis=0) + 4.0 * reflected, rtol=1e-12)
-    _, loaded = analysis.joint_inertia_bounds("lbr4p", postures, reflected_inertia_scale=(0.25, 4.0), mass_spread=0.2, payload_mass=2.0,
-                                           payload_center_of_mass=(0, 0, 0.05))  # fmt: skip
+    _, loaded = analysis.joint_inertia_bounds(
+        "lbr4p",
+        postures,
+        reflected_inertia_scale=(0.25, 4.0),
+        mass_spread=0.2,
+        payload_mass=2.0,
+        payload_center_of_mass=(0, 0, 0.05),
+    )
     truth = arms.make_true_plant("lbr4p", payload=arms.Payload(2.0, (0, 0, 0.05)), reflected_inertia_scale=0.0)
     context = truth.CreateDefaultContext()
     added = []
@@ -85,23 +119,46 @@ def test_per_joint_gains_share_one_bandwidth_capped_by_sampling_and_the_coupled_
     """K_v,j = lambda H_lo,j with lambda = min(margin / T, max_j dg_j / (alpha x H_lo,j)), then scaled so that the
     coupled arm's T lambda_max(K_v^1/2 H_lo(q)^-1 K_v^1/2) <= coupled_margin; K_p = alpha K_v; the static error
     dg_j / K_p,j of each joint is reported, and a joint above x is named in a warning."""
-    options = dict(reflected_inertia_scale=(0.25, 4.0), mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05), q0=Q0)
+    options = dict(
+        reflected_inertia_scale=(0.25, 4.0),
+        mass_spread=0.2,
+        payload_mass=3.0,
+        payload_center_of_mass=(0, 0, 0.05),
+        q0=Q0,
+    )
     with pytest.warns(analysis.GainRuleWarning, match="lbr4p_joint_3"):
         chosen = analysis.rule_gains("lbr4p", QD, period, coupled_margin=0.3, **options)  # the LBR4+'s rho is 0.41
     postures = analysis.task_postures(QD, Q0)
-    low, high = analysis.joint_inertia_bounds("lbr4p", postures, reflected_inertia_scale=(0.25, 4.0), mass_spread=0.2, payload_mass=3.0,
-                                           payload_center_of_mass=(0, 0, 0.05))  # fmt: skip
-    dg = analysis.gravity_error_bound("lbr4p", QD, mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05))
+    low, high = analysis.joint_inertia_bounds(
+        "lbr4p",
+        postures,
+        reflected_inertia_scale=(0.25, 4.0),
+        mass_spread=0.2,
+        payload_mass=3.0,
+        payload_center_of_mass=(0, 0, 0.05),
+    )
+    dg = analysis.gravity_error_bound(
+        "lbr4p", QD, mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05)
+    )
     bandwidth = min(0.25 / period, (dg / (1.5 * 0.05 * low)).max())
     kv = bandwidth * low
     reflected = arms.true_reflected_inertia("lbr4p")
-    rho = max(period * np.linalg.eigvalsh(np.diag(np.sqrt(kv)) @ np.linalg.inv(0.8 * link_mass_matrix("lbr4p", q) + np.diag(0.25 * reflected))
-                                           @ np.diag(np.sqrt(kv)))[-1] for q in postures)  # fmt: skip
+    rho = max(
+        period
+        * np.linalg.eigvalsh(
+            np.diag(np.sqrt(kv))
+            @ np.linalg.inv(0.8 * link_mass_matrix("lbr4p", q) + np.diag(0.25 * reflected))
+            @ np.diag(np.sqrt(kv))
+        )[-1]
+        for q in postures
+    )
     assert rho > 0.3  # the check bites at this margin
     np.testing.assert_allclose(chosen.kv, kv * 0.3 / rho, rtol=1e-9)
     np.testing.assert_allclose(chosen.kp, 1.5 * np.array(chosen.kv), rtol=1e-12)
     np.testing.assert_allclose(chosen.static_error, dg / np.array(chosen.kp), rtol=1e-12)
-    assert chosen.coupled_ratio == pytest.approx(0.3) and chosen.time_constant == pytest.approx(max(1 / 1.5, (high / np.array(chosen.kv)).max()))
+    assert chosen.coupled_ratio == pytest.approx(0.3) and chosen.time_constant == pytest.approx(
+        max(1 / 1.5, (high / np.array(chosen.kv)).max())
+    )
     assert set(chosen.unmet) == {chosen.joints[j] for j in np.flatnonzero(dg / np.array(chosen.kp) > 0.05 * (1 + 1e-9))}
     assert chosen.joints == tuple(f"lbr4p_joint_{i}" for i in range(1, 8))
 
@@ -124,8 +181,8 @@ def test_natural_body_gains_give_every_body_one_rate_at_its_prior():
     """gamma_b rho_b = rate, rho_b = max over postures and joints of Y_g,jb G(P_0,b)^-1 Y_g,jb^T / K_v,j, computed
     here from finite differences of Drake's gravity (the regressor's row times the body's parameters is its
     share of g) and the metric written from its definition tr(P^-1 V_k P^-1 V_l)."""
-    from acpp_drake.adaptation.regressor import InertialRegressor
     from acpp_drake.adaptation.parameters import pseudo_inertias
+    from acpp_drake.adaptation.regressor import InertialRegressor
     from acpp_drake.adaptation.update_rules import log_det_metrics
 
     kv = np.linspace(40.0, 10.0, 7)
@@ -154,8 +211,13 @@ def test_the_rules_adaptation_gain_is_proportional_to_kv(period):
     chosen = analysis.rule_gains("lbr4p", QD, period, parameter_rate=0.35, parameter_gain=10.0, **options)
     assert chosen.parameter_gain == pytest.approx(0.35 * min(chosen.kv), rel=1e-12)
     assert chosen.reasons["parameter_gain"].startswith(f"parameter_rate min_j K_v,j = 0.35 x {min(chosen.kv):.3g}")
-    assert analysis.rule_gains("lbr4p", QD, period, parameter_rate=None, parameter_gain=10.0, **options).parameter_gain == 10.0
-    assert analysis.rule_gains("lbr4p", QD, period, **options).parameter_gain == pytest.approx(0.35 * min(chosen.kv), rel=1e-12)
+    assert (
+        analysis.rule_gains("lbr4p", QD, period, parameter_rate=None, parameter_gain=10.0, **options).parameter_gain
+        == 10.0
+    )
+    assert analysis.rule_gains("lbr4p", QD, period, **options).parameter_gain == pytest.approx(
+        0.35 * min(chosen.kv), rel=1e-12
+    )
     with pytest.raises(ValueError, match="parameter_rate"):
         analysis.rule_gains("lbr4p", QD, period, parameter_rate=0.0, **options)
 
@@ -191,16 +253,20 @@ def test_the_integral_settling_time_is_when_the_linearised_static_error_falls_be
     it from then on."""
     from scipy.linalg import block_diag, expm
 
-    from acpp_drake.adaptation.regressor import InertialRegressor
     from acpp_drake.adaptation.parameters import pseudo_inertias
+    from acpp_drake.adaptation.regressor import InertialRegressor
     from acpp_drake.adaptation.update_rules import log_det_metrics
 
-    upper = analysis.largest_plausible_parameters("lbr4p", mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05), margin=4.0)
+    upper = analysis.largest_plausible_parameters(
+        "lbr4p", mass_spread=0.2, payload_mass=3.0, payload_center_of_mass=(0, 0, 0.05), margin=4.0
+    )
     regressor = InertialRegressor(arms.make_control_plant("lbr4p"))
     prior = regressor.parameters()
     initial = 0.2 * prior
     initial[-10:] += 3.0 * np.array([1.0, 0, 0, 0.05, 0, 0, 0, 0, 0, 0])  # 3 kg at (0, 0, 0.05): m, m c, and I_o below
-    initial[-10:][4:] += 3.0 * np.array([0.05**2, 0.05**2, 0.0, 0.0, 0.0, 0.0])  # I_xx, I_yy of a point mass at z = 0.05
+    initial[-10:][4:] += 3.0 * np.array(
+        [0.05**2, 0.05**2, 0.0, 0.0, 0.0, 0.0]
+    )  # I_xx, I_yy of a point mass at z = 0.05
     kp = np.linspace(30.0, 10.0, 7)
     t = analysis.integral_settling_time("lbr4p", QD, kp, 1.5, upper, 0.05, initial, tolerance=1e-4)
     Y = regressor.regressor_at(np.concatenate([QD, np.zeros(7)]), np.zeros(7), np.zeros(7))

@@ -4,12 +4,12 @@ parameter, and the planar arm's Lagrangian written out by hand; pseudo-inertias 
 import numpy as np
 import pytest
 from pydrake.multibody.tree import MultibodyForces, SpatialInertia, UnitInertia
+from reference import ROOT_ARM3
 
 from acpp_drake import adaptation, arms
 from acpp_drake.adaptation import update_rules
-from acpp_drake.arms.dynamics import RigidBodyTerms
 from acpp_drake.adaptation.regressor import InertialRegressor
-from reference import ROOT_ARM3
+from acpp_drake.arms.dynamics import RigidBodyTerms
 
 MODELS = ["lbr4p", "planar3", ROOT_ARM3]
 
@@ -26,15 +26,22 @@ def test_regressor_times_the_plants_parameters_is_the_passivity_form(model):
     regressor, terms = InertialRegressor(plant), RigidBodyTerms(plant)
     pi = regressor.parameters()
     n = plant.num_velocities()
-    assert regressor.regressor(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)).shape == (n, 10 * regressor.num_bodies)
+    assert regressor.regressor(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)).shape == (
+        n,
+        10 * regressor.num_bodies,
+    )
     for seed in range(4):
         q, v, w, a = random_state(n, seed)
         expected = terms.passivity_terms(np.concatenate([q, v]), a, w)
-        np.testing.assert_allclose(regressor.regressor(q, v, w, a) @ pi, expected, atol=1e-12 * (1 + np.abs(expected).max()))
+        np.testing.assert_allclose(
+            regressor.regressor(q, v, w, a) @ pi, expected, atol=1e-12 * (1 + np.abs(expected).max())
+        )
 
 
 def test_bodies_are_those_a_joint_moves():
-    assert InertialRegressor(arms.make_control_plant("lbr4p")).body_names() == tuple(f"lbr4p_link_{i}" for i in range(1, 8))
+    assert InertialRegressor(arms.make_control_plant("lbr4p")).body_names() == tuple(
+        f"lbr4p_link_{i}" for i in range(1, 8)
+    )
     names = InertialRegressor(arms.make_control_plant("planar3")).body_names()
     assert names == ("planar3_link_1", "planar3_link_2", "planar3_link_3", "planar3_tip")  # the tip is welded to link 3
     regressor = InertialRegressor(arms.make_control_plant("lbr4p"))
@@ -115,7 +122,10 @@ def test_planar_regressor_equals_the_hand_written_lagrangian():
     Y = regressor.regressor(q, v, w, a)
     step = 1e-6
     partials = [
-        {key: (M_plus - planar_mass_matrices(q - step * e)[key]) / (2 * step) for key, M_plus in planar_mass_matrices(q + step * e).items()}
+        {
+            key: (M_plus - planar_mass_matrices(q - step * e)[key]) / (2 * step)
+            for key, M_plus in planar_mass_matrices(q + step * e).items()
+        }
         for e in np.eye(3)
     ]
     for key, M_k in planar_mass_matrices(q).items():
@@ -138,7 +148,9 @@ def test_pseudo_inertia_and_spatial_inertia_conversions():
         np.testing.assert_allclose(adaptation.parameters_from_pseudo_inertia(P), pi_i, atol=1e-15)
         body = plant.GetBodyByName(regressor.body_names()[number])
         M = body.CalcSpatialInertiaInBodyFrame(context)
-        np.testing.assert_allclose(adaptation.spatial_inertia(pi_i).CopyToFullMatrix6(), M.CopyToFullMatrix6(), atol=1e-15)
+        np.testing.assert_allclose(
+            adaptation.spatial_inertia(pi_i).CopyToFullMatrix6(), M.CopyToFullMatrix6(), atol=1e-15
+        )
         # Sigma = integral of r r^T dm about Bo: for the body's own point masses, it is the second moment.
         m, c = pi_i[0], pi_i[1:4] / pi_i[0]
         I_cm = M.Shift(c).CalcRotationalInertia().CopyToFullMatrix3()
@@ -190,7 +202,12 @@ def test_natural_step_keeps_the_pseudo_inertia_positive_definite_and_follows_the
     for T in (1e-4, 1e-5):
         P_next, limited = update_rules.natural_pseudo_inertia_step(P, S, 2.0 * T, 10.0)
         assert not limited
-        np.testing.assert_allclose((P_next - P) / T, -2.0 * P @ S @ P, rtol=0, atol=200 * T * np.abs(P @ S @ P).max() * np.abs(S).max() * np.abs(P).max())
+        np.testing.assert_allclose(
+            (P_next - P) / T,
+            -2.0 * P @ S @ P,
+            rtol=0,
+            atol=200 * T * np.abs(P @ S @ P).max() * np.abs(S).max() * np.abs(P).max(),
+        )
     # With P = I it is expm(-gamma T S) exactly.
     P_next, _ = update_rules.natural_pseudo_inertia_step(np.eye(4), S, 0.1, 10.0)
     np.testing.assert_allclose(P_next, np.diag(np.exp(-0.1 * np.diag(S))), atol=1e-15)
@@ -211,7 +228,9 @@ def test_mass_matrix_of_the_parameters_is_drakes(model):
     for seed in range(3):
         q, _, _, _ = random_state(plant.num_velocities(), seed)
         plant.SetPositions(context, q)
-        np.testing.assert_allclose(regressor.mass_matrix(q, regressor.parameters()), plant.CalcMassMatrix(context), atol=1e-13)
+        np.testing.assert_allclose(
+            regressor.mass_matrix(q, regressor.parameters()), plant.CalcMassMatrix(context), atol=1e-13
+        )
 
 
 @pytest.mark.parametrize("backend", ["drake", "numba"])
@@ -243,9 +262,13 @@ def test_batched_conversions_equal_the_single_ones():
     np.testing.assert_allclose(adaptation.dual_matrices(pi), [adaptation.dual_matrix(row) for row in pi], atol=1e-14)
     A = rng.normal(size=(5, 4, 4))
     S = rng.normal(size=(5, 4, 4))
-    stacked, limited = update_rules.natural_pseudo_inertia_step(A @ np.swapaxes(A, 1, 2) + np.eye(4), S + np.swapaxes(S, 1, 2), np.linspace(0.1, 2, 5), 0.8)
+    stacked, limited = update_rules.natural_pseudo_inertia_step(
+        A @ np.swapaxes(A, 1, 2) + np.eye(4), S + np.swapaxes(S, 1, 2), np.linspace(0.1, 2, 5), 0.8
+    )
     for i in range(5):
-        one, one_limited = update_rules.natural_pseudo_inertia_step(A[i] @ A[i].T + np.eye(4), S[i] + S[i].T, np.linspace(0.1, 2, 5)[i], 0.8)
+        one, one_limited = update_rules.natural_pseudo_inertia_step(
+            A[i] @ A[i].T + np.eye(4), S[i] + S[i].T, np.linspace(0.1, 2, 5)[i], 0.8
+        )
         np.testing.assert_allclose(stacked[i], one, atol=1e-13)
         assert limited[i] == one_limited
 
@@ -299,8 +322,13 @@ def test_the_stacked_regressor_times_the_parameters_is_drakes_inverse_dynamics()
         forces = MultibodyForces(plant)
         plant.CalcForceElementsContribution(context, forces)
         expected.append(plant.CalcInverseDynamics(context, a, forces) + rotors * a)
-    np.testing.assert_allclose(W @ np.hstack([regressor.parameters(), rotors]), np.hstack(expected), rtol=1e-10, atol=1e-9)
-    assert adaptation.stacked_regressor(regressor, states, rotor_columns=False).shape == (21, regressor.parameters().size)
+    np.testing.assert_allclose(
+        W @ np.hstack([regressor.parameters(), rotors]), np.hstack(expected), rtol=1e-10, atol=1e-9
+    )
+    assert adaptation.stacked_regressor(regressor, states, rotor_columns=False).shape == (
+        21,
+        regressor.parameters().size,
+    )
 
 
 def test_identifiability_is_the_distance_from_the_row_space():
@@ -308,5 +336,8 @@ def test_identifiability_is_the_distance_from_the_row_space():
     lumped = adaptation.identifiability(W, [0, 1, 2], 0)
     assert lumped["rank"] == 2 and lumped["columns"] == 3 and lumped["residual"] == pytest.approx(np.sqrt(0.5))
     assert adaptation.identifiability(W, [0, 1, 2], 2)["residual"] == pytest.approx(0.0, abs=1e-12)
-    assert adaptation.identifiability(W, [0, 2], 0) == {"columns": 2, "rank": 2, "residual": pytest.approx(0.0, abs=1e-12)}
-
+    assert adaptation.identifiability(W, [0, 2], 0) == {
+        "columns": 2,
+        "rank": 2,
+        "residual": pytest.approx(0.0, abs=1e-12),
+    }

@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 from pydrake.trajectories import PiecewisePolynomial
+from reference import ROOT_ARM3
 
 from acpp_drake import adaptation, arms
 from acpp_drake.controllers import InertialParameterAdaptiveController
 from acpp_drake.diagrams import build_joint_space_loop, simulate
-from reference import ROOT_ARM3
 
 T = 0.005
 GAINS = dict(kp=100.0, kv=20.0, alpha=2.0, period=T)
@@ -22,7 +22,9 @@ def estimated_dynamics(plant, bodies, pi_hat, q, v, w, a, step=1e-6):
     for name, pi_i in zip(bodies, np.reshape(pi_hat, (-1, 10))):
         G = adaptation.rotational_inertia_matrix(pi_i) / pi_i[0]
         unit = UnitInertia(G[0, 0], G[1, 1], G[2, 2], G[0, 1], G[0, 2], G[1, 2])
-        plant.GetBodyByName(name).SetSpatialInertiaInBodyFrame(context, SpatialInertia(pi_i[0], pi_i[1:4] / pi_i[0], unit, True))
+        plant.GetBodyByName(name).SetSpatialInertiaInBodyFrame(
+            context, SpatialInertia(pi_i[0], pi_i[1:4] / pi_i[0], unit, True)
+        )
 
     def mass(qq):
         plant.SetPositions(context, qq)
@@ -59,20 +61,34 @@ def test_one_update_is_slotine_li_with_the_estimated_model(model, rule):
     plant = arms.make_control_plant(model)
     n = plant.num_velocities()
     B = plant.MakeActuationMatrix()
-    controller = InertialParameterAdaptiveController(arms.make_control_plant(model), **GAINS, rule=rule, parameter_gain=0.3, rotor_gain=0.2)
+    controller = InertialParameterAdaptiveController(
+        arms.make_control_plant(model), **GAINS, rule=rule, parameter_gain=0.3, rotor_gain=0.2
+    )
     bodies = controller.adapted_bodies
-    assert len(controller.parameter_names) == 10 * len(bodies) == controller.GetOutputPort("inertial_parameter_estimate").size()
+    assert (
+        len(controller.parameter_names)
+        == 10 * len(bodies)
+        == controller.GetOutputPort("inertial_parameter_estimate").size()
+    )
     q, v, q_d, v_d, a_d, rng = random_case(n, 4)
     pi_nominal = controller.regressor.parameters()
     # A wrong but physical model: each body scaled, plus a point mass somewhere (P += m [r; 1] [r; 1]^T).
     points = [0.3 * np.outer(np.append(r, 1.0), np.append(r, 1.0)) for r in rng.uniform(-0.1, 0.1, (len(bodies), 3))]
-    pi_hat = (pi_nominal.reshape(-1, 10) * rng.uniform(0.7, 1.3, (len(bodies), 1)) + adaptation.parameters_from_pseudo_inertias(np.array(points))).reshape(-1)
+    pi_hat = (
+        pi_nominal.reshape(-1, 10) * rng.uniform(0.7, 1.3, (len(bodies), 1))
+        + adaptation.parameters_from_pseudo_inertias(np.array(points))
+    ).reshape(-1)
     assert all(adaptation.is_physically_consistent(p) for p in pi_hat.reshape(-1, 10))
     a_hat = rng.uniform(0.1, 1.0, n)
     torque, pi_next, a_next, limited = one_update(controller, q, v, q_d, v_d, a_d, pi_hat, a_hat)
     qdot_r, qddot_r = v_d - 2.0 * (q - q_d), a_d - 2.0 * (v - v_d)
     s = v - qdot_r
-    u = estimated_dynamics(plant, bodies, pi_hat, q, v, qdot_r, qddot_r) + qddot_r * a_hat - 20.0 * (v - v_d) - 100.0 * (q - q_d)
+    u = (
+        estimated_dynamics(plant, bodies, pi_hat, q, v, qdot_r, qddot_r)
+        + qddot_r * a_hat
+        - 20.0 * (v - v_d)
+        - 100.0 * (q - q_d)
+    )
     np.testing.assert_allclose(B @ torque, u, atol=2e-6 * (1 + np.abs(u).max()))
     y = controller.regressor.regressor(q, v, qdot_r, qddot_r).T @ s  # Y^T s, the regressor tested on its own
     if rule == "gradient":
@@ -83,10 +99,20 @@ def test_one_update_is_slotine_li_with_the_estimated_model(model, rule):
         assert np.linalg.eigvalsh(P_next)[:, 0].min() > 0
         for i in range(len(bodies)):  # the step's first-order term: dP = -gamma T P S P with <S, V_k> = y_k
             S = adaptation.dual_matrix(y[10 * i : 10 * i + 10])
-            np.testing.assert_allclose(P_next[i] - P[i], -0.3 * T * P[i] @ S @ P[i], atol=0.05 * T * 0.3 * np.abs(P[i] @ S @ P[i]).max() + 1e-15)
+            np.testing.assert_allclose(
+                P_next[i] - P[i],
+                -0.3 * T * P[i] @ S @ P[i],
+                atol=0.05 * T * 0.3 * np.abs(P[i] @ S @ P[i]).max() + 1e-15,
+            )
         a0 = 0.05  # the default initial rotor inertia sets the natural rotor gain: 0.2 / 0.05^2
-        np.testing.assert_allclose(a_next, a_hat * np.exp(np.clip(-T * 0.2 / a0**2 * a_hat * qddot_r * s, -0.2, 0.2)), rtol=1e-12)
-    assert limited[0] == float(np.count_nonzero(np.abs(T * 0.2 / 0.05**2 * a_hat * qddot_r * s) > 0.2)) if rule == "natural" else limited[0] == 0.0
+        np.testing.assert_allclose(
+            a_next, a_hat * np.exp(np.clip(-T * 0.2 / a0**2 * a_hat * qddot_r * s, -0.2, 0.2)), rtol=1e-12
+        )
+    assert (
+        limited[0] == float(np.count_nonzero(np.abs(T * 0.2 / 0.05**2 * a_hat * qddot_r * s) > 0.2))
+        if rule == "natural"
+        else limited[0] == 0.0
+    )
 
 
 def test_adapting_named_bodies_only_and_rotors_only():
@@ -96,7 +122,7 @@ def test_adapting_named_bodies_only_and_rotors_only():
     rotors = InertialParameterAdaptiveController(arms.make_control_plant("lbr4p"), **GAINS, bodies=())
     assert rotors.GetOutputPort("inertial_parameter_estimate").size() == 0 and rotors.parameter_names == ()
     q, v, q_d, v_d, a_d, _ = random_case(7, 1)
-    torque, pi_next, a_next, _ = one_update(rotors, q, v, q_d, v_d, a_d)
+    _torque, pi_next, a_next, _ = one_update(rotors, q, v, q_d, v_d, a_d)
     assert pi_next.size == 0 and np.all(a_next > 0)
 
 
@@ -138,11 +164,16 @@ def test_exact_model_without_adaptation_tracks_to_the_sampling_floor():
     peaks = []
     for period in (2e-3, 1e-3):
         controller = InertialParameterAdaptiveController(
-            arms.make_control_plant("lbr4p"), **{**GAINS, "period": period}, bodies=(), adapt_rotor_inertia=False,
+            arms.make_control_plant("lbr4p"),
+            **{**GAINS, "period": period},
+            bodies=(),
+            adapt_rotor_inertia=False,
             initial_rotor_inertia=arms.true_reflected_inertia("lbr4p"),
-        )  # fmt: skip
+        )
         loop = build_joint_space_loop(controller, trajectory, monitor_plant=False)
-        logs = simulate(loop, trajectory.value(0).ravel(), 1.5, v0=trajectory.EvalDerivative(0, 1).ravel(), accuracy=1e-10)
+        logs = simulate(
+            loop, trajectory.value(0).ravel(), 1.5, v0=trajectory.EvalDerivative(0, 1).ravel(), accuracy=1e-10
+        )
         peaks.append(np.linalg.norm(logs["q"] - logs["desired_state"][:, :7], axis=1).max())
     assert peaks[1] < 5e-4 and 1.8 < peaks[0] / peaks[1] < 2.2
 
@@ -151,7 +182,9 @@ def test_natural_rule_keeps_every_sample_physically_consistent_where_the_gradien
     trajectory = exciting_trajectory(2.0)
     logs = {}
     for rule, gain in (("natural", 50.0), ("gradient", 50.0)):
-        controller = InertialParameterAdaptiveController(arms.make_control_plant("lbr4p"), **GAINS, rule=rule, parameter_gain=gain)
+        controller = InertialParameterAdaptiveController(
+            arms.make_control_plant("lbr4p"), **GAINS, rule=rule, parameter_gain=gain
+        )
         loop = build_joint_space_loop(controller, trajectory, monitor_plant=False)
         logs[rule] = simulate(loop, trajectory.value(0).ravel(), 2.0, v0=trajectory.EvalDerivative(0, 1).ravel())
     natural = logs["natural"]["inertial_parameter_estimate"].reshape(len(logs["natural"]["t"]), -1, 10)
@@ -178,10 +211,22 @@ def test_bounds_keep_every_estimate_inside_over_a_closed_loop(rule):
     plant = arms.make_control_plant("lbr4p")
     prior = adaptation.InertialRegressor(plant).parameters()
     upper, floor, low, high = 1.3 * prior, 0.5, 0.01, 0.2
-    controller = InertialParameterAdaptiveController(plant, **GAINS, rule=rule, parameter_gain=50.0, rotor_gain=50.0,
-                                                     upper_parameters=upper, lower_fraction=floor, rotor_bounds=(low, high))  # fmt: skip
-    logs = simulate(build_joint_space_loop(controller, trajectory, monitor_plant=False), trajectory.value(0).ravel(), 1.0,
-                    v0=trajectory.EvalDerivative(0, 1).ravel())  # fmt: skip
+    controller = InertialParameterAdaptiveController(
+        plant,
+        **GAINS,
+        rule=rule,
+        parameter_gain=50.0,
+        rotor_gain=50.0,
+        upper_parameters=upper,
+        lower_fraction=floor,
+        rotor_bounds=(low, high),
+    )
+    logs = simulate(
+        build_joint_space_loop(controller, trajectory, monitor_plant=False),
+        trajectory.value(0).ravel(),
+        1.0,
+        v0=trajectory.EvalDerivative(0, 1).ravel(),
+    )
     P_up = adaptation.pseudo_inertias(upper)
     estimates = logs["inertial_parameter_estimate"].reshape(len(logs["t"]), -1, 10)
     ratios = []
@@ -199,11 +244,19 @@ def test_a_runaway_estimate_raises_naming_it_and_the_time():
     """The natural rule with a huge gain and no bound: its rotor estimates grow with the square of themselves
     until the guard stops the run (before the estimate is non-finite)."""
     trajectory = exciting_trajectory(2.0)
-    controller = InertialParameterAdaptiveController(arms.make_control_plant("lbr4p"), **GAINS, bodies=(), rotor_gain=1e4, max_step=5.0,
-                                                     initial_rotor_inertia=0.05)  # fmt: skip
-    with pytest.raises(RuntimeError, match=r"rotor-inertia estimate of lbr4p_motor_\d ran away at t = [0-9.]+ s: [0-9.e+]+ kg m\^2"):
-        simulate(build_joint_space_loop(controller, trajectory, monitor_plant=False), trajectory.value(0).ravel(), 2.0,
-                 v0=trajectory.EvalDerivative(0, 1).ravel(), speed_limit_factor=None)  # fmt: skip
+    controller = InertialParameterAdaptiveController(
+        arms.make_control_plant("lbr4p"), **GAINS, bodies=(), rotor_gain=1e4, max_step=5.0, initial_rotor_inertia=0.05
+    )
+    with pytest.raises(
+        RuntimeError, match=r"rotor-inertia estimate of lbr4p_motor_\d ran away at t = [0-9.]+ s: [0-9.e+]+ kg m\^2"
+    ):
+        simulate(
+            build_joint_space_loop(controller, trajectory, monitor_plant=False),
+            trajectory.value(0).ravel(),
+            2.0,
+            v0=trajectory.EvalDerivative(0, 1).ravel(),
+            speed_limit_factor=None,
+        )
 
 
 @pytest.mark.parametrize(
@@ -211,8 +264,17 @@ def test_a_runaway_estimate_raises_naming_it_and_the_time():
     [
         (dict(upper_parameters=np.zeros(3)), "upper_parameters"),
         (dict(upper_parameters=np.zeros(70)), "upper_parameters"),  # not positive definite
-        (dict(upper_parameters=0.5 * adaptation.InertialRegressor(arms.make_control_plant("lbr4p")).parameters()), "upper_parameters"),
-        (dict(upper_parameters=2 * adaptation.InertialRegressor(arms.make_control_plant("lbr4p")).parameters(), lower_fraction=1.5), "lower_fraction"),
+        (
+            dict(upper_parameters=0.5 * adaptation.InertialRegressor(arms.make_control_plant("lbr4p")).parameters()),
+            "upper_parameters",
+        ),
+        (
+            dict(
+                upper_parameters=2 * adaptation.InertialRegressor(arms.make_control_plant("lbr4p")).parameters(),
+                lower_fraction=1.5,
+            ),
+            "lower_fraction",
+        ),
         (dict(rotor_bounds=(0.1, 0.01)), "rotor_bounds"),
         (dict(rotor_bounds=(0.1, 1.0), initial_rotor_inertia=0.05), "rotor_bounds"),
         (dict(rotor_bounds=(0.01, 1.0), adapt_rotor_inertia=False), "rotor_bounds"),
@@ -232,8 +294,15 @@ def test_the_upper_metric_gradient_step_is_gamma_times_the_inverse_log_det_metri
     n = plant.num_velocities()
     prior = adaptation.InertialRegressor(plant).parameters()
     upper = 3.0 * prior
-    controller = InertialParameterAdaptiveController(plant, **GAINS, rule="gradient", parameter_gain=0.01, upper_parameters=upper,
-                                                     lower_fraction=0.01, metric="upper")  # fmt: skip
+    controller = InertialParameterAdaptiveController(
+        plant,
+        **GAINS,
+        rule="gradient",
+        parameter_gain=0.01,
+        upper_parameters=upper,
+        lower_fraction=0.01,
+        metric="upper",
+    )
     q, v, q_d, v_d, a_d, _ = random_case(n, 7)
     _, pi_next, _, limited = one_update(controller, q, v, q_d, v_d, a_d)
     qdot_r, qddot_r = v_d - 2.0 * (q - q_d), a_d - 2.0 * (v - v_d)
@@ -261,13 +330,25 @@ def test_rotor_bounds_per_joint_clip_each_joint_at_its_own_bounds(rule):
     a0 = np.full(7, 0.5)
     low, high = np.full(7, 0.01), np.full(7, 50.0)
     low[[1, 4]] = high[[1, 4]] = 0.5
-    law = InertialParameterAdaptiveController(arms.make_control_plant("lbr4p"), **{**GAINS, "rule": rule}, bodies=(),
-                                              initial_rotor_inertia=a0, rotor_bounds=(low, high))  # fmt: skip
+    law = InertialParameterAdaptiveController(
+        arms.make_control_plant("lbr4p"),
+        **{**GAINS, "rule": rule},
+        bodies=(),
+        initial_rotor_inertia=a0,
+        rotor_bounds=(low, high),
+    )
     q = np.array([0.1, 0.5, -0.2, -1.2, 0.3, 0.4, 0.1])
     _, _, a_next, _ = one_update(law, q, np.full(7, 0.3), q + 0.2, np.zeros(7), np.full(7, 1.0))
     assert a_next[1] == a_next[4] == 0.5 and np.all(np.delete(a_next, [1, 4]) != 0.5)
     high[3] = 0.4
-    with pytest.raises(ValueError, match=r"^rotor_bounds: expected \(low, high\) with 0 < low <= initial_rotor_inertia <= high on every joint"):
-        InertialParameterAdaptiveController(arms.make_control_plant("lbr4p"), **GAINS, bodies=(), initial_rotor_inertia=a0, rotor_bounds=(low, high))
+    with pytest.raises(
+        ValueError,
+        match=r"^rotor_bounds: expected \(low, high\) with 0 < low <= initial_rotor_inertia <= high on every joint",
+    ):
+        InertialParameterAdaptiveController(
+            arms.make_control_plant("lbr4p"), **GAINS, bodies=(), initial_rotor_inertia=a0, rotor_bounds=(low, high)
+        )
     with pytest.raises(ValueError, match=r"^rotor_bounds: expected \(low, high\)"):
-        InertialParameterAdaptiveController(arms.make_control_plant("lbr4p"), **GAINS, bodies=(), initial_rotor_inertia=a0, rotor_bounds=(0.1, 1.0, 2.0))
+        InertialParameterAdaptiveController(
+            arms.make_control_plant("lbr4p"), **GAINS, bodies=(), initial_rotor_inertia=a0, rotor_bounds=(0.1, 1.0, 2.0)
+        )

@@ -19,11 +19,11 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from acpp_drake import hardware, arms
-from acpp_drake.controllers.compiled import compile_controller
-from acpp_drake.controllers import PDController
+from acpp_drake import arms, hardware
 from acpp_drake.analysis.metrics import joint_space_summary
 from acpp_drake.arms.effects import MeasuredState, PlantEffects
+from acpp_drake.controllers import PDController
+from acpp_drake.controllers.compiled import compile_controller
 from acpp_drake.studies.specs import JointSpaceRun
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,10 +34,21 @@ T = hardware.STATUS_PERIOD  # the law at the driver's period, as in the ACPP exp
 
 def acpp_spec(duration=20.0, period=T, effects=None) -> JointSpaceRun:
     return JointSpaceRun(
-        name="acpp", controller="acpp", q0=tuple(Q0), q_d=tuple(QD), duration=duration, period=period, kp=9.0, kv=6.0,
-        alpha=1.5, adaptation_gain=0.15, beta=0.015, initial_estimate=(0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02),
-        actuator_set="ott2008", effects=effects,
-    )  # fmt: skip
+        name="acpp",
+        controller="acpp",
+        q0=tuple(Q0),
+        q_d=tuple(QD),
+        duration=duration,
+        period=period,
+        kp=9.0,
+        kv=6.0,
+        alpha=1.5,
+        adaptation_gain=0.15,
+        beta=0.015,
+        initial_estimate=(0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02),
+        actuator_set="ott2008",
+        effects=effects,
+    )
 
 
 def gravity(q) -> np.ndarray:
@@ -58,7 +69,9 @@ def acpp_over_lcm():
 
 def test_the_lcm_loop_settles_like_the_direct_loop_with_the_same_delay(acpp_over_lcm):
     _, run, direct, delayed = acpp_over_lcm
-    lcm_summary, direct_summary, delayed_summary = (joint_space_summary(logs, QD) for logs in (run.logs, direct, delayed))
+    lcm_summary, direct_summary, delayed_summary = (
+        joint_space_summary(logs, QD) for logs in (run.logs, direct, delayed)
+    )
     assert lcm_summary["final_error_norm"] < 1e-6
     # Over LCM a torque is computed from the status of the previous sample: the direct diagram with a one-sample
     # delay is the same loop, but for the gravity term, which the driver evaluates at the current q.
@@ -71,14 +84,26 @@ def test_the_lcm_loop_settles_like_the_direct_loop_with_the_same_delay(acpp_over
 
 def test_every_message_decodes_and_is_received(acpp_over_lcm):
     loop, run, _, _ = acpp_over_lcm
-    statuses = 1 + int((20.0 - hardware.PHASE) // hardware.STATUS_PERIOD)  # the initial one, then one every 5 ms + PHASE
+    statuses = 1 + int(
+        (20.0 - hardware.PHASE) // hardware.STATUS_PERIOD
+    )  # the initial one, then one every 5 ms + PHASE
     commands = int(round(20.0 / T))  # one per law sample, PHASE after it
-    assert run.messages_published == {hardware.STATUS_CHANNEL: statuses, hardware.COMMAND_CHANNEL: commands} == run.messages_received
+    assert (
+        run.messages_published
+        == {hardware.STATUS_CHANNEL: statuses, hardware.COMMAND_CHANNEL: commands}
+        == run.messages_received
+    )
     assert run.decode_errors == {hardware.STATUS_CHANNEL: 0, hardware.COMMAND_CHANNEL: 0}
     assert run.watchdog == {"tripped": False, "trip_time": None, "last_status_seen_at": pytest.approx(20.0 - T)}
     stamps = np.array([m.utime for m in loop.tap.messages[hardware.STATUS_CHANNEL]])
-    np.testing.assert_allclose(stamps, np.concatenate([[0.0], np.arange(1, statuses) * hardware.STATUS_PERIOD + hardware.PHASE]), atol=1e-6)
-    np.testing.assert_allclose([m.utime for m in loop.tap.messages[hardware.COMMAND_CHANNEL]], np.arange(commands) * T + hardware.PHASE, atol=1e-6)
+    np.testing.assert_allclose(
+        stamps, np.concatenate([[0.0], np.arange(1, statuses) * hardware.STATUS_PERIOD + hardware.PHASE]), atol=1e-6
+    )
+    np.testing.assert_allclose(
+        [m.utime for m in loop.tap.messages[hardware.COMMAND_CHANNEL]],
+        np.arange(commands) * T + hardware.PHASE,
+        atol=1e-6,
+    )
 
 
 def test_which_status_a_torque_uses_and_what_the_arm_receives(acpp_over_lcm):
@@ -101,13 +126,17 @@ def test_which_status_a_torque_uses_and_what_the_arm_receives(acpp_over_lcm):
         context.SetDiscreteState(update)  # the estimate moves on as in the loop
         np.testing.assert_allclose(commands[k], logs["torque"][k + 1] - gravity(used[:7]), rtol=1e-12, atol=1e-10)
         np.testing.assert_array_equal(logs["command"][k + 1], commands[k])
-        np.testing.assert_allclose(logs["applied_torque"][k + 1], commands[k] + gravity(logs["q"][k + 1]), rtol=1e-12, atol=1e-10)
+        np.testing.assert_allclose(
+            logs["applied_torque"][k + 1], commands[k] + gravity(logs["q"][k + 1]), rtol=1e-12, atol=1e-10
+        )
     assert np.abs(logs["torque"]).max() < 40.0  # well inside the effort limits: nothing was clipped
 
 
 def test_the_compiled_law_over_lcm_equals_the_python_law():
     python = hardware.simulate_lcm_loop(hardware.build_lcm_loop(acpp_spec().make_controller(), QD), Q0, 1.0)
-    compiled = hardware.simulate_lcm_loop(hardware.build_lcm_loop(compile_controller(acpp_spec().make_controller()), QD), Q0, 1.0)
+    compiled = hardware.simulate_lcm_loop(
+        hardware.build_lcm_loop(compile_controller(acpp_spec().make_controller()), QD), Q0, 1.0
+    )
     np.testing.assert_allclose(compiled.logs["q"], python.logs["q"], rtol=0, atol=1e-10)
     np.testing.assert_allclose(compiled.logs["command"], python.logs["command"], rtol=0, atol=1e-8)
     assert compiled.messages_published == python.messages_published
@@ -117,7 +146,9 @@ def test_the_command_is_the_clipped_law_torque_minus_the_drivers_gravity():
     """One status by hand; the controller alone: the command on the bus is clip(u_0) - g(q) with the law's u_0."""
     bus = DrakeLcm("memq://")
     limits = np.full(7, 2.0)
-    controller = hardware.build_lcm_controller(acpp_spec(period=0.01).make_controller(), bus, QD, effort_limits=tuple(limits), status_wait=1.0)
+    controller = hardware.build_lcm_controller(
+        acpp_spec(period=0.01).make_controller(), bus, QD, effort_limits=tuple(limits), status_wait=1.0
+    )
     tap = hardware.LcmTap(bus, 7)
     q, v = Q0 + 0.05, np.linspace(-0.2, 0.2, 7)
     bus.Publish(hardware.STATUS_CHANNEL, hardware.status_message(q, v, utime=123_000))
@@ -146,7 +177,9 @@ def test_a_stopped_station_trips_the_watchdog_and_the_command_goes_to_zero(caplo
     processes; the station stops at 0.3 s and the controller goes on alone."""
     bus, timeout = DrakeLcm("memq://"), 0.022
     station = hardware.build_lcm_station("lbr4p", bus)
-    controller = hardware.build_lcm_controller(acpp_spec().make_controller(), bus, QD, watchdog_timeout=timeout, status_wait=1.0)
+    controller = hardware.build_lcm_controller(
+        acpp_spec().make_controller(), bus, QD, watchdog_timeout=timeout, status_wait=1.0
+    )
     builder = DiagramBuilder()
     builder.AddSystem(controller)
     tripped_log = LogVectorOutput(controller.GetOutputPort("watchdog_tripped"), builder, T)
@@ -194,8 +227,12 @@ def test_the_station_holds_still_on_gravity_compensation_and_its_status_carries_
     station.prepare(context, Q0)
     station.publish_status(context)
     simulator.AdvanceTo(0.1)
-    np.testing.assert_array_equal(station.GetOutputPort("state").Eval(station.GetMyContextFromRoot(context)), np.concatenate([Q0, np.zeros(7)]))  # no command: held
-    np.testing.assert_allclose(applied.FindLog(context).data().T, np.tile(gravity(Q0), (21, 1)), rtol=1e-12, atol=1e-12)  # t = 0, 5, ..., 100 ms
+    np.testing.assert_array_equal(
+        station.GetOutputPort("state").Eval(station.GetMyContextFromRoot(context)), np.concatenate([Q0, np.zeros(7)])
+    )  # no command: held
+    np.testing.assert_allclose(
+        applied.FindLog(context).data().T, np.tile(gravity(Q0), (21, 1)), rtol=1e-12, atol=1e-12
+    )  # t = 0, 5, ..., 100 ms
     sensor = MeasuredState(7, 7, hardware.STATUS_PERIOD, effects)
     for message in tap.messages[hardware.STATUS_CHANNEL]:
         np.testing.assert_array_equal(message.values, sensor.measure(np.concatenate([Q0, np.zeros(7)]), message.utime))
@@ -209,8 +246,20 @@ def test_lowered_effort_limits_clip_what_the_driver_applies():
     np.testing.assert_array_equal(station.effort_limits, np.full(7, 5.0))
     simulator = Simulator(station)
     station.prepare(simulator.get_mutable_context(), Q0)
-    np.testing.assert_allclose(station.GetOutputPort("applied_torque").Eval(simulator.get_context()), np.clip(gravity(Q0), -5.0, 5.0), atol=1e-12)
-    assert hardware.build_lcm_station("lbr4p", bus).effort_limits.tolist() == [176.0, 176.0, 100.0, 100.0, 100.0, 38.0, 38.0]  # the URDF's
+    np.testing.assert_allclose(
+        station.GetOutputPort("applied_torque").Eval(simulator.get_context()),
+        np.clip(gravity(Q0), -5.0, 5.0),
+        atol=1e-12,
+    )
+    assert hardware.build_lcm_station("lbr4p", bus).effort_limits.tolist() == [
+        176.0,
+        176.0,
+        100.0,
+        100.0,
+        100.0,
+        38.0,
+        38.0,
+    ]  # the URDF's
 
 
 def test_bad_arguments_name_the_parameter():
@@ -274,10 +323,16 @@ def test_the_watchdog_alone_against_ages_counted_in_periods():
             last, seen = stamp, k
         if not tripped and (k - seen) * period > timeout + 1e-12:
             tripped, trip_time = True, k * period
-        np.testing.assert_array_equal(watchdog.GetOutputPort("actuation").Eval(context), [0.0, 0.0] if tripped else [1.5, -2.0])
+        np.testing.assert_array_equal(
+            watchdog.GetOutputPort("actuation").Eval(context), [0.0, 0.0] if tripped else [1.5, -2.0]
+        )
         assert watchdog.GetOutputPort("tripped").Eval(context)[0] == float(tripped)
     assert trip_time == pytest.approx(0.06)  # 4 periods after 7.01 was first seen; latched though 7.02 came
-    assert watchdog.report(context) == {"tripped": True, "trip_time": pytest.approx(trip_time), "last_status_seen_at": pytest.approx(seen * period)}
+    assert watchdog.report(context) == {
+        "tripped": True,
+        "trip_time": pytest.approx(trip_time),
+        "last_status_seen_at": pytest.approx(seen * period),
+    }
 
 
 def test_paced_runs_leave_the_objects_alive_at_their_start_to_the_garbage_collector():
@@ -290,22 +345,42 @@ def test_paced_runs_leave_the_objects_alive_at_their_start_to_the_garbage_collec
 
 
 def run_program(script, *arguments, timeout=900):  # a hang guard, not a time bar
-    return subprocess.run([sys.executable, str(ROOT / "experiments" / script), *map(str, arguments)], capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, str(ROOT / "experiments" / script), *map(str, arguments)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 def test_the_station_program_runs_on_memq_and_the_controller_program_waits_then_gives_up(tmp_path):
     short = tmp_path / "short.yaml"
     short.write_text("smoke_duration: 0.3\nstation_lead: 0.0\nstatus_wait: 0.3\n")
-    station = run_program("lcm_station.py", "--smoke", "--meshcat", "--config", short, "--lcm-url", "memq://", "--out", tmp_path / "station")
+    station = run_program(
+        "lcm_station.py",
+        "--smoke",
+        "--meshcat",
+        "--config",
+        short,
+        "--lcm-url",
+        "memq://",
+        "--out",
+        tmp_path / "station",
+    )
     assert station.returncode == 0, station.stderr
     assert (tmp_path / "station" / "replay_station.html").stat().st_size > 100_000
     results = json.loads((tmp_path / "station" / "results.json").read_text())
     assert results["messages_published"] == {"IIWA_STATUS": 1 + int((0.3 - hardware.PHASE) // hardware.STATUS_PERIOD)}
     assert results["messages_received"] == {"IIWA_COMMAND": 0} and results["lcm_url"] == "memq://"
     assert results["final_error_norm"] == pytest.approx(np.linalg.norm(Q0 - QD))  # gravity compensation holds it
-    waiting = run_program("lcm_controller.py", "--smoke", "--config", short, "--lcm-url", "memq://", "--out", tmp_path / "controller")
+    waiting = run_program(
+        "lcm_controller.py", "--smoke", "--config", short, "--lcm-url", "memq://", "--out", tmp_path / "controller"
+    )
     assert waiting.returncode == 1
-    assert "lcm_controller.py: run failed: Timed out without receiving any message on channel IIWA_STATUS at url memq://" in waiting.stderr
+    assert (
+        "lcm_controller.py: run failed: Timed out without receiving any message on channel IIWA_STATUS at url memq://"
+        in waiting.stderr
+    )
     bad = tmp_path / "bad.yaml"
     bad.write_text("watchdog_timeout: 0.004\n")
     rejected = run_program("lcm_controller.py", "--config", bad, "--lcm-url", "memq://", "--out", tmp_path / "rejected")
@@ -335,14 +410,21 @@ def test_the_controller_program_commands_a_scripted_driver_until_it_stops(tmp_pa
     config = tmp_path / "config.yaml"
     config.write_text("smoke_duration: 0.6\nstatus_wait: 1.0\nwatchdog_timeout: 0.05\n")
     with caplog.at_level(logging.WARNING, logger="acpp_drake.hardware"):
-        lcm_controller.main(["--smoke", "--meshcat", "--config", str(config), "--lcm-url", "memq://", "--out", str(tmp_path / "out")])
+        lcm_controller.main(
+            ["--smoke", "--meshcat", "--config", str(config), "--lcm-url", "memq://", "--out", str(tmp_path / "out")]
+        )
     assert "WATCHDOG TRIPPED" in capsys.readouterr().out
     assert (tmp_path / "out" / "replay_measured.html").stat().st_size > 100_000
     bus.HandleSubscriptions(0)  # the last, zero-torque command
     results = json.loads((tmp_path / "out" / "results.json").read_text())
     assert results["messages_received"] == {"IIWA_STATUS": 61} and results["watchdog_trips"] == 1
-    assert 119 <= results["messages_published"]["IIWA_COMMAND"] <= 120 and len(received) == results["messages_published"]["IIWA_COMMAND"] + 1
-    assert 0.3 + 0.05 < results["watchdog"]["trip_time"] <= 0.3 + 0.05 + 2 * T  # the 61st status came just after 0.295 s
+    assert (
+        119 <= results["messages_published"]["IIWA_COMMAND"] <= 120
+        and len(received) == results["messages_published"]["IIWA_COMMAND"] + 1
+    )
+    assert (
+        0.3 + 0.05 < results["watchdog"]["trip_time"] <= 0.3 + 0.05 + 2 * T
+    )  # the 61st status came just after 0.295 s
     trip = results["watchdog"]["trip_time"]
     torques = np.array([command.joint_torque for command in received[:-1]])
     stamps = np.array([command.utime for command in received[:-1]]) * 1e-6
@@ -352,17 +434,28 @@ def test_the_controller_program_commands_a_scripted_driver_until_it_stops(tmp_pa
     assert all(command.num_joints == 0 and command.num_torques == 7 for command in received)  # torque-only
     assert any("watchdog: no new status" in record.message for record in caplog.records)
     assert len(spy.messages[hardware.STATUS_CHANNEL]) == 61 and not spy.errors[hardware.STATUS_CHANNEL]
-    np.testing.assert_array_equal(np.load(tmp_path / "out" / "logs" / "controller.npz")["measured_state"][-1], np.concatenate([Q0, np.zeros(7)]))
+    np.testing.assert_array_equal(
+        np.load(tmp_path / "out" / "logs" / "controller.npz")["measured_state"][-1], np.concatenate([Q0, np.zeros(7)])
+    )
 
 
 def test_the_lcm_loop_experiment_in_smoke_mode_writes_every_output(tmp_path):
     config = tmp_path / "fast.yaml"
     config.write_text("realtime_duration: 0.2\nrealtime_periods: [0.005]\nrealtime_attempts: 1\n")
-    result = run_program("lcm_loop.py", "--smoke", "--realtime", "--meshcat", "--config", config, "--out", tmp_path / "out", timeout=900)
+    result = run_program(
+        "lcm_loop.py", "--smoke", "--realtime", "--meshcat", "--config", config, "--out", tmp_path / "out", timeout=900
+    )
     assert result.returncode == 0, result.stderr
     out = tmp_path / "out"
     assert (out / "replay_lcm.html").stat().st_size > 100_000
-    for name in ["fig1_error_norm", "fig2_difference_from_direct", "fig3_joint_configurations", "fig4_estimates", "fig5_torques", "fig6_realtime_lateness"]:
+    for name in [
+        "fig1_error_norm",
+        "fig2_difference_from_direct",
+        "fig3_joint_configurations",
+        "fig4_estimates",
+        "fig5_torques",
+        "fig6_realtime_lateness",
+    ]:
         assert (out / f"{name}.png").stat().st_size > 10_000, name
     results = json.loads((out / "results.json").read_text())
     for key in ["final_error_norm", "settling_time_1e-3", "messages_received", "messages_published", "watchdog_trips"]:
@@ -373,7 +466,11 @@ def test_the_lcm_loop_experiment_in_smoke_mode_writes_every_output(tmp_path):
         assert entry["same_logs_as_unpaced"] and entry["paced"]["commands"] == 40 and entry["attempts"] == 1
         assert set(entry["paced"]["command_lateness_ms"]) == {"p50", "p99", "max"}
         alone = entry["controller_alone"]
-        assert alone["paced"]["commands"] == 40 and alone["paced"]["watchdog_trips"] == 0 and alone["unpaced_realtime_rate"] > 1.0
+        assert (
+            alone["paced"]["commands"] == 40
+            and alone["paced"]["watchdog_trips"] == 0
+            and alone["unpaced_realtime_rate"] > 1.0
+        )
     assert results["differences"]["lcm_compiled_minus_lcm"]["max_abs_q_difference"] < 1e-10
     assert "| run | final error [rad] | settling 1e-3 | settling 1e-6 |" in (out / "REPORT.md").read_text()
 
@@ -383,9 +480,12 @@ def test_the_lcm_programs_run_the_full_parameter_laws_with_their_settings(tmp_pa
     bounds reaches the law the LCM controller runs."""
     sys.path.insert(0, str(ROOT / "experiments"))
     import lcm_loop
+
     from acpp_drake.controllers import InertialParameterAdaptiveController
 
-    config, _ = lcm_loop.prepare(["--config", str(ROOT / "experiments" / "configs" / "lcm_loop_natural.yaml"), "--out", str(tmp_path / "out")])
+    config, _ = lcm_loop.prepare(
+        ["--config", str(ROOT / "experiments" / "configs" / "lcm_loop_natural.yaml"), "--out", str(tmp_path / "out")]
+    )
     law = lcm_loop.make_law(config, False)
     assert isinstance(law, InertialParameterAdaptiveController) and law.rule == "natural"
     assert law.max_step == pytest.approx(4.0 * config.period) and config.rotor_bounds == [0.015, 20.0]
@@ -401,11 +501,23 @@ def test_the_summary_measures_after_the_first_latch_whichever_guard_it_was():
     q[3:, 0] += np.arange(t.size - 3) * 0.01  # moves from the trip on, 0.03 rad by the fault, and then holds
     q[6:, 0] = q[6, 0]
     logs = {
-        "t": t, "q": q, "v": np.zeros_like(q), "command": np.zeros_like(q), "sampled_gravity": np.zeros_like(q),
-        "faults": np.array([[0, 0.5, np.nan, 0, 1.0]]), "watchdog": np.array([1.0, 0.2]),
-        "messages": np.array([10, 10]), "link_fates": np.zeros(len(FATES)), "stop_damping": np.ones(7),
-    }  # fmt: skip
-    run = hardware.LcmLoopRun("latch", JointSpaceRun(name="x", controller="pd", q0=tuple(QD), q_d=tuple(QD), duration=1.0, period=0.005, kp=9.0, kv=6.0))
+        "t": t,
+        "q": q,
+        "v": np.zeros_like(q),
+        "command": np.zeros_like(q),
+        "sampled_gravity": np.zeros_like(q),
+        "faults": np.array([[0, 0.5, np.nan, 0, 1.0]]),
+        "watchdog": np.array([1.0, 0.2]),
+        "messages": np.array([10, 10]),
+        "link_fates": np.zeros(len(FATES)),
+        "stop_damping": np.ones(7),
+    }
+    run = hardware.LcmLoopRun(
+        "latch",
+        JointSpaceRun(
+            name="x", controller="pd", q0=tuple(QD), q_d=tuple(QD), duration=1.0, period=0.005, kp=9.0, kv=6.0
+        ),
+    )
     summary = run.summary(logs)
     assert summary["watchdog_trip_time"] == 0.2 and summary["faults"][0]["time"] == 0.5
     assert summary["max_motion_after"] == pytest.approx(0.03)  # from t = 0.3 (the first log after 0.2) to 0.6
@@ -420,7 +532,9 @@ def test_random_and_truncated_bytes_on_both_channels_crash_neither_side():
     rng = np.random.default_rng(7)
     bus = DrakeLcm("memq://")
     station = hardware.build_lcm_station("lbr4p", bus)
-    controller = hardware.build_lcm_controller(acpp_spec().make_controller(), bus, QD, watchdog_timeout=0.05, status_wait=1.0)
+    controller = hardware.build_lcm_controller(
+        acpp_spec().make_controller(), bus, QD, watchdog_timeout=0.05, status_wait=1.0
+    )
     tap = hardware.LcmTap(bus, 7)
     station_sim, controller_sim = Simulator(station), Simulator(controller)
     station.prepare(station_sim.get_mutable_context(), Q0)
@@ -445,4 +559,8 @@ def test_random_and_truncated_bytes_on_both_channels_crash_neither_side():
     faults = controller.faults(controller_sim.get_context())
     assert [fault.kind for fault in faults] == ["malformed"] and faults[0].time == pytest.approx(61 * T, abs=T + 1e-9)
     after = np.array([m.values for m in tap.messages[hardware.COMMAND_CHANNEL] if m.utime > 62 * T])
-    assert len(after) >= 15 and np.all(np.isfinite(after)) and np.all(np.abs(after) <= 2 * arms.rated_effort_limits("lbr4p"))
+    assert (
+        len(after) >= 15
+        and np.all(np.isfinite(after))
+        and np.all(np.abs(after) <= 2 * arms.rated_effort_limits("lbr4p"))
+    )

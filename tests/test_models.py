@@ -179,9 +179,9 @@ def test_true_plant_of_a_file_adds_the_scaled_reflected_inertia(scale):
 def test_a_payload_adds_its_parameters_to_the_body_it_is_welded_to():
     """The payload (welded at link 7's origin) moves with link 7: the true plant's dynamics are those of the
     plain arm whose link 7 carries both sets of inertial parameters (acpp_drake.adaptation)."""
-    from acpp_drake.arms.dynamics import RigidBodyTerms
-    from acpp_drake.adaptation.regressor import InertialRegressor
     from acpp_drake.adaptation.parameters import parameters_from_spatial_inertia
+    from acpp_drake.adaptation.regressor import InertialRegressor
+    from acpp_drake.arms.dynamics import RigidBodyTerms
 
     payload = arms.Payload(mass=3.0, center_of_mass=(0.08, 0.0, 0.05))
     loaded = arms.make_true_plant("lbr4p", payload=payload, reflected_inertia_scale=0.0)
@@ -194,7 +194,9 @@ def test_a_payload_adds_its_parameters_to_the_body_it_is_welded_to():
     rng = np.random.default_rng(0)
     for _ in range(3):
         q, v, w, a = (rng.uniform(-1, 1, 7) for _ in range(4))
-        np.testing.assert_allclose(regressor.regressor(q, v, w, a) @ pi, terms.passivity_terms(np.concatenate([q, v]), a, w), atol=1e-11)
+        np.testing.assert_allclose(
+            regressor.regressor(q, v, w, a) @ pi, terms.passivity_terms(np.concatenate([q, v]), a, w), atol=1e-11
+        )
     with pytest.raises(ValueError, match="^payload: the model has no body named 'hand'"):
         arms.make_true_plant("lbr4p", payload=arms.Payload(1.0, (0, 0, 0), body="hand"))
     with pytest.raises(ValueError, match="^payload.mass:"):

@@ -9,15 +9,15 @@ import itertools
 
 import numpy as np
 import pytest
-from pydrake.multibody.parsing import Parser
 from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame, RevoluteJoint, RotationalInertia, SpatialInertia
+from reference import ROOT_ARM3
 
 from acpp_drake import arms
 from acpp_drake.analysis import monitors
 from acpp_drake.analysis.monitors import ConditionBound, InertiaConditioningMonitor, condition_number_bound
-from reference import ROOT_ARM3
 
 BETA, BETA_MAX = 0.015, 5.0
 
@@ -116,7 +116,9 @@ CASES = {
     "planar3": lambda: arms.make_control_plant("planar3"),
     "arm3": lambda: arms.make_control_plant(ROOT_ARM3),
     "arm3_true": lambda: arms.make_true_plant(ROOT_ARM3),
-    "revolute_prismatic": lambda: parse(revolute_prismatic_urdf('<limit effort="1" velocity="1" lower="0.2" upper="0.5"/>')),
+    "revolute_prismatic": lambda: parse(
+        revolute_prismatic_urdf('<limit effort="1" velocity="1" lower="0.2" upper="0.5"/>')
+    ),
 }
 
 
@@ -125,7 +127,13 @@ def test_bound_holds_at_random_q_and_estimates_and_at_the_corners(case):
     plant = CASES[case]()
     result = condition_number_bound(plant, BETA, BETA_MAX, num_samples=150, seed=0)
     assert isinstance(result, ConditionBound)
-    assert (result.beta, result.beta_max, result.num_samples, result.seed, result.corners) == (BETA, BETA_MAX, 150, 0, "all")
+    assert (result.beta, result.beta_max, result.num_samples, result.seed, result.corners) == (
+        BETA,
+        BETA_MAX,
+        150,
+        0,
+        "all",
+    )
     worst_seen = check_bound_holds(plant, result)
     check_sampled_max_is_attained(plant, result)
     assert result.lambda_max_bound <= result.trace_bound
@@ -158,7 +166,8 @@ TOOL = f"""<link name="tool">{isotropic(TOOL_MASS, TOOL_INERTIA, " ".join(map(st
 
 
 @pytest.mark.parametrize(
-    "rotor_inertia, gear_ratio, with_tool", [(None, None, False), (3e-4, 20.0, False), (None, None, True), (3e-4, 20.0, True)]
+    "rotor_inertia, gear_ratio, with_tool",
+    [(None, None, False), (3e-4, 20.0, False), (None, None, True), (3e-4, 20.0, True)],
 )
 def test_one_revolute_joint_matches_the_hand_formula(rotor_inertia, gear_ratio, with_tool):
     mass, inertia, r, h = 1.7, 0.02, 0.35, 0.6
@@ -215,7 +224,9 @@ def test_joint_frames_offset_from_the_body_frame_and_a_reversed_joint(reversed_j
     mass, inertia, p_com = 1.3, 0.02, np.array([0.2, -0.1, 0.3])
     X_BM = RigidTransform(RollPitchYaw(0.5, -0.3, 0.2), [0.05, 0.1, -0.2])
     plant = MultibodyPlant(0.0)
-    body = plant.AddRigidBody("B", SpatialInertia.MakeFromCentralInertia(mass, p_com, RotationalInertia(inertia, inertia, inertia)))
+    body = plant.AddRigidBody(
+        "B", SpatialInertia.MakeFromCentralInertia(mass, p_com, RotationalInertia(inertia, inertia, inertia))
+    )
     on_body = plant.AddFrame(FixedOffsetFrame("M", body.body_frame(), X_BM))
     on_world = plant.AddFrame(FixedOffsetFrame("F", plant.world_frame(), RigidTransform([0.3, 0.0, 0.1])))
     frames = (on_body, on_world) if reversed_joint else (on_world, on_body)
@@ -250,7 +261,9 @@ def test_two_parallel_axes_with_offsets_along_them_attain_the_lambda_max_bound()
     assert result.lambda_max_bound == pytest.approx(np.linalg.eigvalsh(K)[-1] + BETA_MAX, rel=1e-8)
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, [1.0, 0.0])
-    assert result.lambda_max_bound == pytest.approx(np.linalg.eigvalsh(plant.CalcMassMatrix(context))[-1] + BETA_MAX, rel=1e-8)
+    assert result.lambda_max_bound == pytest.approx(
+        np.linalg.eigvalsh(plant.CalcMassMatrix(context))[-1] + BETA_MAX, rel=1e-8
+    )
     check_bound_holds(plant, result, count=20)
 
 
@@ -264,7 +277,9 @@ def test_revolute_prismatic_arm_matches_the_hand_formula_and_an_unbounded_travel
     assert result.links_lambda_min_bound == 0.0 and result.lambda_min_bound == BETA
     # At the outer limit q2 = 0.5, M = diag(0.6, 2): lambda_max(M) = 2 is below the bound.
     assert np.all(np.diff(np.array([q for q, _ in mass_matrices(plant, 5, 0)])[:, 1]) != 0)
-    unbounded = condition_number_bound(parse(revolute_prismatic_urdf('<limit effort="1" velocity="1"/>')), BETA, BETA_MAX, num_samples=5)
+    unbounded = condition_number_bound(
+        parse(revolute_prismatic_urdf('<limit effort="1" velocity="1"/>')), BETA, BETA_MAX, num_samples=5
+    )
     assert unbounded.bound == np.inf and unbounded.lambda_max_bound == np.inf
     assert np.isfinite(unbounded.sampled_max)
 
@@ -341,7 +356,7 @@ def test_monitor_reports_the_bound_as_a_constant_output_only_when_asked():
     for given in (result, result.bound, 123.0):
         monitor = InertiaConditioningMonitor(plant, condition_bound=given)
         names = [monitor.get_output_port(i).get_name() for i in range(monitor.num_output_ports())]
-        assert names == existing + ["estimated_condition_number_bound"]
+        assert names == [*existing, "estimated_condition_number_bound"]
         port = monitor.GetOutputPort("estimated_condition_number_bound")
         assert port.size() == 1
         context = monitor.CreateDefaultContext()  # no input fixed: the constant depends on none
@@ -365,7 +380,13 @@ def test_monitor_rejects_a_bad_condition_bound():
     plant = arms.make_control_plant("planar3")
     with pytest.raises(ValueError, match="^condition_bound: needs with_estimate=True"):
         InertiaConditioningMonitor(plant, with_estimate=False, condition_bound=10.0)
-    for value, error in ((0.5, ValueError), (float("inf"), ValueError), (float("nan"), ValueError), ("10", TypeError), (True, TypeError)):
+    for value, error in (
+        (0.5, ValueError),
+        (float("inf"), ValueError),
+        (float("nan"), ValueError),
+        ("10", TypeError),
+        (True, TypeError),
+    ):
         with pytest.raises(error, match="^condition_bound: "):
             InertiaConditioningMonitor(plant, condition_bound=value)
 
@@ -377,11 +398,23 @@ def test_the_joint_space_loop_logs_the_bound_beside_the_measured_condition_numbe
     plant = arms.make_control_plant("lbr4p")
     bound = monitors.condition_number_bound(plant, 0.015, 5.0, num_samples=50)
     controller = AdaptiveActuatorInertiaController(
-        arms.make_control_plant("lbr4p"), kp=9, kv=6, alpha=1.5, adaptation_gain=0.15,
-        initial_estimate=[0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02], period=0.025, projection="box", beta=0.015, beta_max=5.0,
-    )  # fmt: skip
+        arms.make_control_plant("lbr4p"),
+        kp=9,
+        kv=6,
+        alpha=1.5,
+        adaptation_gain=0.15,
+        initial_estimate=[0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02],
+        period=0.025,
+        projection="box",
+        beta=0.015,
+        beta_max=5.0,
+    )
     q_d = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
-    logs = simulate(build_joint_space_loop(controller, q_d, condition_bound=bound), np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0]), 3.0)
+    logs = simulate(
+        build_joint_space_loop(controller, q_d, condition_bound=bound),
+        np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0]),
+        3.0,
+    )
     np.testing.assert_array_equal(logs["estimated_condition_number_bound"], bound.bound)
     assert np.all(logs["estimated_condition_number"] <= bound.bound) and logs["estimate"].min() >= 0.015
 
@@ -391,9 +424,15 @@ def test_estimated_min_eigenvalues_from_the_logs_equal_the_monitor_bit_for_bit_a
     from acpp_drake.diagrams import build_joint_space_loop, simulate
 
     controller = AdaptiveActuatorInertiaController(
-        arms.make_control_plant("lbr4p"), kp=9, kv=6, alpha=1.5, adaptation_gain=0.15,
-        initial_estimate=[0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02], period=0.01, projection="none",
-    )  # fmt: skip
+        arms.make_control_plant("lbr4p"),
+        kp=9,
+        kv=6,
+        alpha=1.5,
+        adaptation_gain=0.15,
+        initial_estimate=[0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02],
+        period=0.01,
+        projection="none",
+    )
     q_d = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
     logs = simulate(build_joint_space_loop(controller, q_d), np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0]), 1.0)
     plant = arms.make_control_plant("lbr4p")
@@ -420,8 +459,15 @@ def test_monitor_outputs_equal_numpy_on_drakes_mass_matrix_and_follow_each_input
     def expect(x, a):
         plant.SetPositionsAndVelocities(reference, x)
         M = plant.CalcMassMatrix(reference)
-        outputs = {name: monitor.GetOutputPort(name).Eval(context) for name in
-                   ("singular_values", "condition_number", "estimated_condition_number", "estimated_min_eigenvalue")}  # fmt: skip
+        outputs = {
+            name: monitor.GetOutputPort(name).Eval(context)
+            for name in (
+                "singular_values",
+                "condition_number",
+                "estimated_condition_number",
+                "estimated_min_eigenvalue",
+            )
+        }
         np.testing.assert_array_equal(outputs["singular_values"], np.linalg.svd(M, compute_uv=False))
         assert outputs["condition_number"][0] == np.linalg.cond(M)
         assert outputs["estimated_condition_number"][0] == np.linalg.cond(M + np.diag(a))
@@ -447,7 +493,14 @@ def test_monitor_outputs_equal_numpy_on_drakes_mass_matrix_and_follow_each_input
 
 @pytest.mark.parametrize(
     "matrix",
-    [np.diag([3.0, 2.0, 0.0]), np.zeros((3, 3)), np.ones((3, 3)), np.array([[1e-310]]), np.diag([1.0, np.inf, 2.0]), np.diag([5.0, 1.0, 1e-300])],
+    [
+        np.diag([3.0, 2.0, 0.0]),
+        np.zeros((3, 3)),
+        np.ones((3, 3)),
+        np.array([[1e-310]]),
+        np.diag([1.0, np.inf, 2.0]),
+        np.diag([5.0, 1.0, 1e-300]),
+    ],
     ids=["singular", "zero", "rank_one", "denormal_1x1", "infinite", "tiny"],
 )
 def test_condition_from_singular_values_equals_numpys_cond(matrix):

@@ -24,7 +24,7 @@ def two_links(tmp_path, joint2_extra="", transmissions=True):
   </joint>
   <joint name="fix" type="fixed"><parent link="world"/><child link="base"/></joint>
   <transmission name="t1" type="SimpleTransmission"><actuator name="m1"><drake:rotor_inertia value="1e-4"/><drake:gear_ratio value="100"/></actuator><joint name="j1"/></transmission>
-  {'<transmission name="t2" type="SimpleTransmission"><actuator name="m2"/><joint name="j2"/></transmission>' if transmissions else ''}
+  {'<transmission name="t2" type="SimpleTransmission"><actuator name="m2"/><joint name="j2"/></transmission>' if transmissions else ""}
 </robot>"""
     path = tmp_path / "two.urdf"
     path.write_text(text)
@@ -32,8 +32,10 @@ def two_links(tmp_path, joint2_extra="", transmissions=True):
 
 
 def test_rotor_tags_under_a_joint_warn_naming_the_joint_and_the_line(tmp_path):
-    path = two_links(tmp_path, "<drake:rotor_inertia value=\"1e-4\"/>\n    <drake:gear_ratio value=\"100\"/>")
-    with pytest.warns(UserWarning, match=r"two.urdf:6: drake:rotor_inertia under <joint name='j2'> is ignored by Drake") as caught:
+    path = two_links(tmp_path, '<drake:rotor_inertia value="1e-4"/>\n    <drake:gear_ratio value="100"/>')
+    with pytest.warns(
+        UserWarning, match=r"two.urdf:6: drake:rotor_inertia under <joint name='j2'> is ignored by Drake"
+    ) as caught:
         reflected = arms.true_reflected_inertia(path)
     assert any("two.urdf:7: drake:gear_ratio under <joint name='j2'>" in str(w.message) for w in caught)
     np.testing.assert_allclose(reflected, [1.0, 0.0])  # the transmission's counts, the joint's does not
@@ -53,17 +55,47 @@ def test_acpp_positive_warns_once_when_an_estimate_falls_below_beta():
     beta one Euler step crosses it; the warning says when, which joint and points to 'box'."""
     plant = arms.make_control_plant("lbr4p")
     q_d = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
-    law = AdaptiveActuatorInertiaController(plant, kp=9.0, kv=6.0, alpha=1.5, period=0.01, adaptation_gain=0.15,
-                                            initial_estimate=np.full(7, 0.0151), projection="positive", beta=0.015)  # fmt: skip
-    with pytest.warns(UserWarning, match=r"projection='positive' let the estimate of joint \d reach .* < beta = 0.015 at t = .*projection='box'") as caught:
-        logs = simulate(build_joint_space_loop(law, q_d, monitor_plant=False), np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0]), 1.0)
+    law = AdaptiveActuatorInertiaController(
+        plant,
+        kp=9.0,
+        kv=6.0,
+        alpha=1.5,
+        period=0.01,
+        adaptation_gain=0.15,
+        initial_estimate=np.full(7, 0.0151),
+        projection="positive",
+        beta=0.015,
+    )
+    with pytest.warns(
+        UserWarning,
+        match=r"projection='positive' let the estimate of joint \d reach .* < beta = 0.015 at t = .*projection='box'",
+    ) as caught:
+        logs = simulate(
+            build_joint_space_loop(law, q_d, monitor_plant=False),
+            np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0]),
+            1.0,
+        )
     assert len([w for w in caught if "projection='positive'" in str(w.message)]) == 1
     assert logs["estimate"].min() < 0.015
-    box = AdaptiveActuatorInertiaController(plant, kp=9.0, kv=6.0, alpha=1.5, period=0.01, adaptation_gain=0.15,
-                                            initial_estimate=np.full(7, 0.0151), projection="box", beta=0.015, beta_max=5.0)  # fmt: skip
+    box = AdaptiveActuatorInertiaController(
+        plant,
+        kp=9.0,
+        kv=6.0,
+        alpha=1.5,
+        period=0.01,
+        adaptation_gain=0.15,
+        initial_estimate=np.full(7, 0.0151),
+        projection="box",
+        beta=0.015,
+        beta_max=5.0,
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        simulate(build_joint_space_loop(box, q_d, monitor_plant=False), np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0]), 1.0)
+        simulate(
+            build_joint_space_loop(box, q_d, monitor_plant=False),
+            np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0]),
+            1.0,
+        )
 
 
 def test_a_trajectory_source_serves_a_second_loop():

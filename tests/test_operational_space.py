@@ -6,17 +6,26 @@ from pathlib import Path
 import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
-
-from acpp_drake import arms, adaptation
-from acpp_drake.controllers import AdaptiveOperationalSpaceController, OperationalSpaceController
-from acpp_drake.diagrams import build_operational_space_loop, simulate
-from acpp_drake.adaptation.operational_space import OperationalSpaceRegressors
-from acpp_drake.trajectories import CircleTaskTrajectory, SinusoidalTorque
 from reference import christoffel_matrix
 
+from acpp_drake import adaptation, arms
+from acpp_drake.adaptation.operational_space import OperationalSpaceRegressors
+from acpp_drake.controllers import AdaptiveOperationalSpaceController, OperationalSpaceController
+from acpp_drake.diagrams import build_operational_space_loop, simulate
+from acpp_drake.trajectories import CircleTaskTrajectory, SinusoidalTorque
+
 T = 1e-3
-PAPER = dict(kz=2.0, knu=4.0, gamma=0.5, gamma_d=0.1, gamma_n=0.8, epsilon=1.6, initial_beta=0.01,
-             initial_phi_d=0.5, phi_d_min=0.01)  # fmt: skip
+PAPER = dict(
+    kz=2.0,
+    knu=4.0,
+    gamma=0.5,
+    gamma_d=0.1,
+    gamma_n=0.8,
+    epsilon=1.6,
+    initial_beta=0.01,
+    initial_phi_d=0.5,
+    phi_d_min=0.01,
+)
 TASK = dict(frame="planar3_tip", task_rows=(0, 1))
 ARM3_SPATIAL = Path(__file__).resolve().parent / "data" / "arm3_spatial.urdf"
 
@@ -137,7 +146,7 @@ def test_phi_d_on_its_bound_stays_there_when_pushed_down():
     phi_d rate points down (psi_d >= 0): entries on the bound stay exactly on it, the others step down."""
     controller = AdaptiveOperationalSpaceController(arms.make_control_plant("planar3"), **TASK, **PAPER)
     q, v = np.array([0.7, 0.8, 0.6]), np.array([0.2, -0.1, 0.3])
-    x, J = kinematics(q)
+    x, _J = kinematics(q)
     trajectory = np.concatenate([x, [0.0, 0.0, 0.0, 0.0]])
     context = fix_inputs(controller, q, v, trajectory, np.zeros(3))
     phi_d = np.array([0.01, 0.5, 0.01, 0.8, 0.3])
@@ -166,8 +175,13 @@ def test_classic_osc_update_is_khatibs_law(mass_scale, inertia_scale):
     context = fix_inputs(controller, q, v, trajectory, tau_n)
     torque = controller.EvalUniquePeriodicDiscreteUpdate(context).get_vector(0).CopyToVector()
     x, J = kinematics(q)
-    pi = {"planar3_link_1.Izz": 1.5, "planar3_link_2.mass": 0.5, "planar3_link_2.Izz": 1.0,
-          "planar3_link_3.mass": 0.5, "planar3_link_3.Izz": 0.5}  # fmt: skip
+    pi = {
+        "planar3_link_1.Izz": 1.5,
+        "planar3_link_2.mass": 0.5,
+        "planar3_link_2.Izz": 1.0,
+        "planar3_link_3.mass": 0.5,
+        "planar3_link_3.Izz": 0.5,
+    }
     M = sum((mass_scale if "mass" in k else inertia_scale) * p * basis(q)[k] for k, p in pi.items())
     Lambda = np.linalg.inv(J @ np.linalg.inv(M) @ J.T)  # (7)
     Jbar = np.linalg.inv(M) @ J.T @ Lambda  # (5)
@@ -181,7 +195,9 @@ def test_classic_osc_update_is_khatibs_law(mass_scale, inertia_scale):
 def test_near_singular_denominator_is_a_clear_error_not_a_huge_torque():
     """d vanishes like det(J J^T)^2: at det(J J^T) = 5e-4 the torque would reach 1e9 N m."""
     controller = AdaptiveOperationalSpaceController(arms.make_control_plant("planar3"), **TASK, **PAPER)
-    context = fix_inputs(controller, np.array([0.4, 5e-3, 5e-3]), np.zeros(3), np.array([0.0, 2.0, 0, 0, 0, 0]), np.zeros(3))
+    context = fix_inputs(
+        controller, np.array([0.4, 5e-3, 5e-3]), np.zeros(3), np.array([0.0, 2.0, 0, 0, 0, 0]), np.zeros(3)
+    )
     with pytest.raises(RuntimeError, match=r"d_hat = psi_d phi_d_hat = .* < denominator_tolerance at t = 0 s"):
         controller.EvalUniquePeriodicDiscreteUpdate(context)
 
@@ -221,12 +237,16 @@ def test_bad_adaptive_gains_are_rejected(change, match):
 def test_short_closed_loops_stay_bounded_and_osc_tracks():
     torque = lambda: SinusoidalTorque([0.1, 0.1, 0.02], 1.0, [0.0, np.pi / 2, np.pi / 2])  # noqa: E731
     adaptive = AdaptiveOperationalSpaceController(arms.make_control_plant("planar3"), **TASK, **PAPER)
-    logs = simulate(build_operational_space_loop(adaptive, CircleTaskTrajectory(), torque(), log_period=0.01), [np.pi / 4] * 3, 3.0)
+    logs = simulate(
+        build_operational_space_loop(adaptive, CircleTaskTrajectory(), torque(), log_period=0.01), [np.pi / 4] * 3, 3.0
+    )
     z = np.linalg.norm(logs["task_error"][:, :2], axis=1)
     assert z[-1] < z[1] and np.abs(logs["torque"]).max() < 5.0
     assert logs["parameter_estimates"][:, 1:6].min() >= 0.01
     osc = OperationalSpaceController(arms.make_control_plant("planar3"), **TASK, kz=2, knu=4)
-    logs = simulate(build_operational_space_loop(osc, CircleTaskTrajectory(), torque(), log_period=0.01), [np.pi / 4] * 3, 6.0)
+    logs = simulate(
+        build_operational_space_loop(osc, CircleTaskTrajectory(), torque(), log_period=0.01), [np.pi / 4] * 3, 6.0
+    )
     assert np.linalg.norm(logs["task_error"][-1, :2]) < 1e-4
 
 
@@ -250,7 +270,9 @@ def arm3_drake_terms(plant, q, v):
     rows = list(ARM3["task_rows"])
     x = plant.CalcPointsPositions(context, frame, np.zeros(3), world)[rows, 0]
     J = plant.CalcJacobianTranslationalVelocity(context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world)[rows]
-    Jdot_v = plant.CalcBiasTranslationalAcceleration(context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world)[rows, 0]
+    Jdot_v = plant.CalcBiasTranslationalAcceleration(context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world)[
+        rows, 0
+    ]
     h = plant.CalcBiasTerm(context) - plant.CalcGravityGeneralizedForces(context)  # C qdot + G
     return x, J, Jdot_v, plant.CalcMassMatrix(context), h
 
@@ -259,9 +281,21 @@ def arm3_drake_terms(plant, q, v):
 def test_adaptive_update_on_a_spatial_arm_with_gravity(seed):
     plant = arms.make_true_plant(ARM3_SPATIAL)
     controller = AdaptiveOperationalSpaceController(
-        plant, **ARM3, kz=KZ, knu=KNU, gamma=0.5, gamma_d=0.15, gamma_n=0.8, gamma_g=0.3, epsilon=1.0,
-        initial_beta=0.3, initial_phi_d=0.5, phi_d_min=0.01, period=1e-2, denominator_tolerance=1e-9,
-    )  # fmt: skip
+        plant,
+        **ARM3,
+        kz=KZ,
+        knu=KNU,
+        gamma=0.5,
+        gamma_d=0.15,
+        gamma_n=0.8,
+        gamma_g=0.3,
+        epsilon=1.0,
+        initial_beta=0.3,
+        initial_phi_d=0.5,
+        phi_d_min=0.01,
+        period=1e-2,
+        denominator_tolerance=1e-9,
+    )
     names, slices = controller.parameter_names, controller.estimate_slices
     assert "known" in names and slices["phi_g_hat"].stop > slices["phi_g_hat"].start  # gravity does work
     reference = OperationalSpaceRegressors(arms.make_true_plant(ARM3_SPATIAL), ARM3["frame"], ARM3["task_rows"])
@@ -296,12 +330,14 @@ def test_adaptive_update_on_a_spatial_arm_with_gravity(seed):
     np.testing.assert_allclose(task_error, np.concatenate([z, nu]), atol=1e-12)
     np.testing.assert_allclose(d_hat_out, [d_hat], rtol=1e-12)
     gamma_d, gamma_n = np.where(adapted, 0.15, 0.0), np.where(adapted, 0.8, 0.0)  # the known coefficient stays 1
-    expected = np.concatenate([
-        [beta + 1e-2 * 0.5 * np.linalg.norm(w)],  # (41)
-        np.maximum(phi_d + 1e-2 * gamma_d * psi_d * (nu @ f_u), np.where(adapted, 0.01, -np.inf)),  # (42), box
-        phi_n + 1e-2 * gamma_n * (psi_n.T @ nu),  # (44)
-        phi_g + 1e-2 * 0.3 * (psi_g.T @ nu),  # (43)
-    ])  # fmt: skip
+    expected = np.concatenate(
+        [
+            [beta + 1e-2 * 0.5 * np.linalg.norm(w)],  # (41)
+            np.maximum(phi_d + 1e-2 * gamma_d * psi_d * (nu @ f_u), np.where(adapted, 0.01, -np.inf)),  # (42), box
+            phi_n + 1e-2 * gamma_n * (psi_n.T @ nu),  # (44)
+            phi_g + 1e-2 * 0.3 * (psi_g.T @ nu),  # (43)
+        ]
+    )
     np.testing.assert_allclose(next_estimates - estimates, expected - estimates, rtol=1e-9, atol=1e-15)
 
 
@@ -343,7 +379,10 @@ def test_logs_read_the_initial_state_at_sample_0():
     np.testing.assert_allclose(logs["task_error"][0], np.concatenate([z0, nu0]), atol=1e-12)
     np.testing.assert_array_equal(logs["task_error"][1], logs["task_error"][0])  # the update at t_0
     np.testing.assert_array_equal(logs["torque"][0], np.zeros(3))
-    np.testing.assert_array_equal(logs["parameter_estimates"][0], controller.GetOutputPort("parameter_estimates").Eval(controller.CreateDefaultContext()))
+    np.testing.assert_array_equal(
+        logs["parameter_estimates"][0],
+        controller.GetOutputPort("parameter_estimates").Eval(controller.CreateDefaultContext()),
+    )
 
 
 def test_a_nullspace_source_with_a_state_input_is_fed_the_measured_state():
@@ -353,9 +392,15 @@ def test_a_nullspace_source_with_a_state_input_is_fed_the_measured_state():
         def __init__(self):
             super().__init__()
             self.DeclareVectorInputPort("estimated_state", 6)
-            self.DeclareVectorOutputPort("nullspace_torque", 3, lambda context, out: out.SetFromVector(-2.0 * self.get_input_port().Eval(context)[3:]))
+            self.DeclareVectorOutputPort(
+                "nullspace_torque",
+                3,
+                lambda context, out: out.SetFromVector(-2.0 * self.get_input_port().Eval(context)[3:]),
+            )
 
-    controller = OperationalSpaceController(arms.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0)
+    controller = OperationalSpaceController(
+        arms.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0
+    )
     loop = build_operational_space_loop(controller, CircleTaskTrajectory(), JointDamping(), model="planar3")
     logs = simulate(loop, np.full(3, np.pi / 4), 0.05)
     np.testing.assert_allclose(logs["nullspace_torque"], -2.0 * logs["v"], atol=1e-15)

@@ -13,9 +13,9 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import RotationalInertia, SpatialInertia
 
+from acpp_drake import adaptation as parameters
 from acpp_drake import arms
 from acpp_drake.adaptation import task_kinematics
-from acpp_drake import adaptation as parameters
 
 ARM3_SPATIAL = Path(__file__).resolve().parent / "data" / "arm3_spatial.urdf"
 PLANAR3_TRUE = {
@@ -170,7 +170,11 @@ def test_basis_sums_to_mass_matrix_and_is_psd(make):
 
 @pytest.mark.parametrize(
     "make",
-    [lambda: arms.make_control_plant("planar3"), lambda: arms.make_true_plant("lbr4p"), lambda: arms.make_true_plant(ARM3_SPATIAL)],
+    [
+        lambda: arms.make_control_plant("planar3"),
+        lambda: arms.make_true_plant("lbr4p"),
+        lambda: arms.make_true_plant(ARM3_SPATIAL),
+    ],
     ids=["planar3", "lbr4p-true", "arm3-spatial"],
 )
 def test_basis_products_equal_the_matrices_times_u(make):
@@ -225,7 +229,9 @@ def test_task_kinematics_equal_analytic_planar_arm(planar3_regressors):
         x, J, Jdot_v = planar_kinematics(q, v)
         np.testing.assert_allclose(planar3_regressors.x, x, atol=1e-13)
         np.testing.assert_allclose(planar3_regressors.J, J, atol=1e-13)
-        np.testing.assert_allclose(planar3_regressors.kinematics.bias_acceleration(planar3_regressors.context), Jdot_v, atol=1e-12)
+        np.testing.assert_allclose(
+            planar3_regressors.kinematics.bias_acceleration(planar3_regressors.context), Jdot_v, atol=1e-12
+        )
 
 
 def test_null_vector_spans_ker_J_with_norm_det_JJt(planar3_regressors):
@@ -350,7 +356,7 @@ def test_property4_is_not_a_valid_denominator(planar3):
         assert d17 == pytest.approx(np.linalg.det(M_a) ** (m - 1) * nv @ M_a @ nv, rel=1e-10)
 
         # d_prop4 * Jbar is not linear in the parameters; B2's d * Jbar (= Jbar_n) is.
-        def numerator(d_fn, M):
+        def numerator(d_fn, M, J=J):
             return d_fn(M, J) * jbar_reference(M, J)
 
         sum_p4 = numerator(d_property4, M_a) + numerator(d_property4, M_b)

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from acpp_drake import arms
+from acpp_drake.arms.effects import MeasuredState, PlantEffects
 from acpp_drake.controllers import JointSpaceController, PDController
 from acpp_drake.diagrams import build_joint_space_loop, simulate
-from acpp_drake.arms.effects import MeasuredState, PlantEffects
 from acpp_drake.studies.specs import JointSpaceRun
 
 Q0 = np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0])
@@ -24,7 +24,17 @@ def test_a_saturated_torque_equals_the_limit_and_the_run_says_so():
     np.testing.assert_array_equal(logs["applied_torque"], np.clip(logs["torque"], -limits, limits))
     assert np.abs(logs["torque"]).max(axis=0)[1] > limits[1]  # the law asks for more than joint 2 can give
     assert logs["saturated_samples"][1] > 0 and np.abs(logs["applied_torque"]).max(axis=0)[1] == limits[1]
-    run = JointSpaceRun(name="pd", controller="pd", q0=tuple(Q0), q_d=tuple(QD), duration=0.5, period=0.01, kp=400.0, kv=40.0, effects=effects)
+    run = JointSpaceRun(
+        name="pd",
+        controller="pd",
+        q0=tuple(Q0),
+        q_d=tuple(QD),
+        duration=0.5,
+        period=0.01,
+        kp=400.0,
+        kv=40.0,
+        effects=effects,
+    )
     assert "SATURATED" in run.describe(run.execute())
 
 
@@ -45,22 +55,33 @@ def test_without_limits_the_plant_applies_the_commanded_torque_and_the_run_count
     dv = plant.EvalTimeDerivatives(context).CopyToVector()[7:] - plant.EvalTimeDerivatives(zero).CopyToVector()[7:]
     np.testing.assert_allclose(M @ dv, tau, rtol=1e-9)  # all of tau reached the joints
     for effects in (None, PlantEffects()):  # limits off, either way
-        logs = simulate(build_joint_space_loop(pd(kp=400.0, kv=40.0, period=0.001), QD, effects=effects, monitor_plant=False), Q0, 0.3, speed_limit_factor=None)
+        logs = simulate(
+            build_joint_space_loop(pd(kp=400.0, kv=40.0, period=0.001), QD, effects=effects, monitor_plant=False),
+            Q0,
+            0.3,
+            speed_limit_factor=None,
+        )
         np.testing.assert_array_equal(logs["applied_torque"], logs["torque"])
         assert np.abs(logs["torque"]).max(axis=0)[1] > limits[1]
-        np.testing.assert_array_equal(logs["saturated_samples"], np.count_nonzero(np.abs(logs["torque"]) > limits, axis=0))
+        np.testing.assert_array_equal(
+            logs["saturated_samples"], np.count_nonzero(np.abs(logs["torque"]) > limits, axis=0)
+        )
         assert logs["saturated_samples"][1] > 0
 
 
 def test_the_delay_is_one_control_sample_whatever_the_log_period():
-    fine = build_joint_space_loop(pd(period=0.01), QD, effects=PlantEffects(delay=True), monitor_plant=False, log_period=0.001)
+    fine = build_joint_space_loop(
+        pd(period=0.01), QD, effects=PlantEffects(delay=True), monitor_plant=False, log_period=0.001
+    )
     assert fine.diagram.GetSubsystemByName("measured_state")._period == 0.01
 
 
 def test_a_delay_shifts_the_torque_by_one_sample():
     """With the delay, the torque computed at t_k is the law applied to the state of t_k-1."""
     period = 0.01
-    logs = simulate(build_joint_space_loop(pd(period=period), QD, effects=PlantEffects(delay=True), monitor_plant=False), Q0, 0.2)
+    logs = simulate(
+        build_joint_space_loop(pd(period=period), QD, effects=PlantEffects(delay=True), monitor_plant=False), Q0, 0.2
+    )
     law = pd(period=period)
     context = law.CreateDefaultContext()
     law.GetInputPort("desired_state").FixValue(context, np.concatenate([QD, np.zeros(7)]))
@@ -103,7 +124,9 @@ def test_noise_is_seeded_reproducible_and_zero_noise_is_exact():
     loop = build_joint_space_loop(law, QD, effects=PlantEffects(velocity_noise=1e-3, seed=2), monitor_plant=False)
     sensor = loop.diagram.GetSubsystemByName("measured_state")
     context = loop.diagram.CreateDefaultContext()
-    loop.plant.SetPositionsAndVelocities(loop.plant.GetMyMutableContextFromRoot(context), np.concatenate([Q0, np.zeros(7)]))
+    loop.plant.SetPositionsAndVelocities(
+        loop.plant.GetMyMutableContextFromRoot(context), np.concatenate([Q0, np.zeros(7)])
+    )
     context.SetTime(0.05)
     measured = sensor.get_output_port().Eval(sensor.GetMyContextFromRoot(context))
     assert np.array_equal(measured[:7], Q0) and np.abs(measured[7:]).max() > 0
@@ -130,7 +153,9 @@ def test_damping_dissipates_the_kinetic_energy_it_should():
     """Planar arm coasting (zero torque, no gravity in its plane): d KE/dt = -v^T D v."""
     damping = (0.3, 0.2, 0.1)
     law = _Coast(arms.make_control_plant("planar3"), 1e-3)
-    loop = build_joint_space_loop(law, np.zeros(3), model="planar3", effects=PlantEffects(damping=damping), monitor_plant=False)
+    loop = build_joint_space_loop(
+        law, np.zeros(3), model="planar3", effects=PlantEffects(damping=damping), monitor_plant=False
+    )
     logs = simulate(loop, np.array([0.3, 0.2, 0.1]), 1.0, v0=np.array([1.0, -0.5, 0.8]), accuracy=1e-10)
     plant = arms.make_control_plant("planar3")
     context = plant.CreateDefaultContext()

@@ -54,7 +54,9 @@ def test_the_urdf_snippet_counts_inside_the_transmission_only(tmp_path, placemen
         path.write_text(ARM.format(under_joint="", transmission=snippet))
         expected = 7.17e-5 * 160**2  # the snippet's comment: 1.84 kg m^2
     else:
-        bare = re.sub(r"<actuator name=\"joint_1_motor\">.*?</actuator>", '<actuator name="joint_1_motor"/>', snippet, flags=re.S)
+        bare = re.sub(
+            r"<actuator name=\"joint_1_motor\">.*?</actuator>", '<actuator name="joint_1_motor"/>', snippet, flags=re.S
+        )
         path.write_text(ARM.format(under_joint=tags, transmission=bare))
         expected = 0.0  # silently ignored
     assert arms.true_reflected_inertia(path) == pytest.approx([expected], rel=1e-12, abs=0.0)
@@ -74,7 +76,12 @@ def test_every_cited_erratum_is_explained_in_the_shipped_errata():
 
 def test_nothing_links_outside_the_project():
     """README, docs and docstrings never point into the developers' reference folder."""
-    for path in [ROOT / "README.md", *ROOT.glob("docs/**/*.md"), *ROOT.glob("acpp_drake/**/*.py"), *ROOT.glob("examples/*.py")]:
+    for path in [
+        ROOT / "README.md",
+        *ROOT.glob("docs/**/*.md"),
+        *ROOT.glob("acpp_drake/**/*.py"),
+        *ROOT.glob("examples/*.py"),
+    ]:
         assert "../shared" not in path.read_text(), path
 
 

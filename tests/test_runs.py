@@ -7,12 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from runs_helpers import DiesOnce
 
 from acpp_drake import studies
 from acpp_drake.arms.effects import PlantEffects
-from acpp_drake.studies.specs import JointSpaceRun
 from acpp_drake.studies.executor import RunStore, execute_all, run_key
-from runs_helpers import DiesOnce
+from acpp_drake.studies.specs import JointSpaceRun
 
 Q0 = (0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0)
 QD = (0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0)
@@ -110,9 +110,16 @@ def test_a_reducer_that_cannot_be_keyed_by_its_code_is_refused_before_any_run(tm
 
 
 def test_a_run_without_the_monitor_logs_the_same_motion_and_estimates_and_no_conditioning():
-    spec = dataclasses.replace(specs(1)[0], name="acpp", controller="acpp", initial_estimate=(0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02))
+    spec = dataclasses.replace(
+        specs(1)[0], name="acpp", controller="acpp", initial_estimate=(0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02)
+    )
     watched, bare = spec.execute(), dataclasses.replace(spec, monitor=False).execute()
-    assert set(watched) - set(bare) == {"singular_values", "condition_number", "estimated_condition_number", "estimated_min_eigenvalue"}
+    assert set(watched) - set(bare) == {
+        "singular_values",
+        "condition_number",
+        "estimated_condition_number",
+        "estimated_min_eigenvalue",
+    }
     assert set(bare) <= set(watched)
     for key in ("q", "v", "torque", "estimate"):
         np.testing.assert_array_equal(bare[key], watched[key])
@@ -124,16 +131,22 @@ def test_a_reducer_with_a_generator_expression_keys_the_same_in_every_process():
     import sys
 
     code = (
-        "import functools, sys; sys.path.insert(0, {root!r}); import runs_helpers; from acpp_drake.studies import executor;"
+        f"import functools, sys; sys.path.insert(0, {str(Path(__file__).resolve().parent)!r}); import runs_helpers; from acpp_drake.studies import executor;"
         "print(executor._reducer_name(functools.partial(runs_helpers.reduce_with_generator, 2.0)))"
-    ).format(root=str(Path(__file__).resolve().parent))
-    names = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout for _ in range(2)}
+    )
+    names = {
+        subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+        for _ in range(2)
+    }
     assert len(names) == 1 and "reduce_with_generator" in names.pop()
 
 
 def test_a_dask_address_is_checked_before_any_run():
     assert studies.check_dask_address(None) is None
-    assert studies.check_dask_address("local:2") == "local:2" and studies.check_dask_address("tcp://10.0.0.1:8786") == "tcp://10.0.0.1:8786"
+    assert (
+        studies.check_dask_address("local:2") == "local:2"
+        and studies.check_dask_address("tcp://10.0.0.1:8786") == "tcp://10.0.0.1:8786"
+    )
     for bad in ("scheduler", "8786"):  # neither local:N nor host:port
         with pytest.raises(ValueError, match="^--dask: expected a scheduler address"):
             studies.check_dask_address(bad)
@@ -161,7 +174,10 @@ def test_a_store_written_before_a_new_defaulted_field_is_reused(tmp_path):
         friction: float = 0.0  # added in a later release
 
     SpecWithNewField.__name__ = Spec.__name__  # the same class, a release later
-    old, new = Spec("a", 2.0, PlantEffects(position_noise=1e-4)), SpecWithNewField("a", 2.0, PlantEffects(position_noise=1e-4))
+    old, new = (
+        Spec("a", 2.0, PlantEffects(position_noise=1e-4)),
+        SpecWithNewField("a", 2.0, PlantEffects(position_noise=1e-4)),
+    )
     assert run_key(old) == run_key(new)
     assert run_key(SpecWithNewField("a", 2.0, PlantEffects(position_noise=1e-4), friction=0.1)) != run_key(old)
     assert run_key(Spec("a", 2.0, PlantEffects(position_noise=2e-4))) != run_key(old) != run_key(Spec("a"))

@@ -22,9 +22,9 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
 
-from acpp_drake import hardware, arms
-from acpp_drake.controllers.compiled import compile_controller
+from acpp_drake import arms, hardware
 from acpp_drake.controllers import PDController
+from acpp_drake.controllers.compiled import compile_controller
 from acpp_drake.hardware.lossy_link import CORRUPTIONS, LinkFaults
 from acpp_drake.hardware.safety import FIELDS, CommandGuard, StatusChecks, StatusGuard
 
@@ -39,13 +39,18 @@ def urdf_limits():
     """``(lower, upper, velocity, effort)`` of the LBR4+'s joints, read from the URDF's XML."""
     root = ET.parse(arms.model_file("lbr4p")).getroot()
     limits = [joint.find("limit") for joint in root.iter("joint") if joint.get("type") == "revolute"]
-    return tuple(np.array([float(limit.get(key)) for limit in limits]) for key in ("lower", "upper", "velocity", "effort"))
+    return tuple(
+        np.array([float(limit.get(key)) for limit in limits]) for key in ("lower", "upper", "velocity", "effort")
+    )
 
 
 LOWER, UPPER, VELOCITY, EFFORT = urdf_limits()
 
 
-def message(q=Q0, v=np.zeros(N), utime=5000, **fields) -> bytes:
+V0 = np.zeros(N)
+
+
+def message(q=Q0, v=V0, utime=5000, **fields) -> bytes:
     """An ``lcmt_iiwa_status`` built with lcm-gen's type: every field zero but those given."""
     status = lcmt_iiwa_status()
     status.utime, status.num_joints = utime, len(q)
@@ -59,12 +64,18 @@ def message(q=Q0, v=np.zeros(N), utime=5000, **fields) -> bytes:
 
 @pytest.fixture(scope="module")
 def guard():
-    return StatusGuard(arms.make_control_plant("lbr4p"), T, StatusChecks(position_margin=0.05, velocity_margin=0.1, max_stamp_step=1.0))
+    return StatusGuard(
+        arms.make_control_plant("lbr4p"), T, StatusChecks(position_margin=0.05, velocity_margin=0.1, max_stamp_step=1.0)
+    )
 
 
 def outputs(guard, context):
-    return (guard.GetOutputPort("measured_state").Eval(context), guard.GetOutputPort("fault").Eval(context)[0],
-            guard.GetOutputPort("state_selector").Eval(context), guard.GetOutputPort("status_time").Eval(context)[0])  # fmt: skip
+    return (
+        guard.GetOutputPort("measured_state").Eval(context),
+        guard.GetOutputPort("fault").Eval(context)[0],
+        guard.GetOutputPort("state_selector").Eval(context),
+        guard.GetOutputPort("status_time").Eval(context)[0],
+    )
 
 
 def step(guard, context, data):
@@ -104,7 +115,9 @@ def bad_statuses():
     yield "speed past the margin", message(Q0, v_fast), "velocity_limit", "joint_velocity_estimated", 6
 
 
-@pytest.mark.parametrize("label, data, kind, field, joint", list(bad_statuses()), ids=[case[0] for case in bad_statuses()])
+@pytest.mark.parametrize(
+    "label, data, kind, field, joint", list(bad_statuses()), ids=[case[0] for case in bad_statuses()]
+)
 def test_every_check_latches_its_fault_and_parks_the_law(guard, label, data, kind, field, joint, caplog):
     context = guard.CreateDefaultContext()
     good = np.concatenate([Q0, np.zeros(N)])
@@ -131,7 +144,9 @@ def test_statuses_inside_the_margins_pass(guard):
     assert fault == 0.0 and selector == StatusGuard.MEASURED
 
 
-@pytest.mark.parametrize("step_us, kind", [(-1, "stamp_backwards"), (1_000_001, "stamp_jump"), (1_000_000, None), (0, None)])
+@pytest.mark.parametrize(
+    "step_us, kind", [(-1, "stamp_backwards"), (1_000_001, "stamp_jump"), (1_000_000, None), (0, None)]
+)
 def test_stamps_may_repeat_and_advance_but_not_go_back_or_jump(guard, step_us, kind):
     context = guard.CreateDefaultContext()
     step(guard, context, message(utime=2_000_000))
@@ -139,7 +154,9 @@ def test_stamps_may_repeat_and_advance_but_not_go_back_or_jump(guard, step_us, k
     assert fault == (0.0 if kind is None else 1.0)
     assert (guard.fault(context) and guard.fault(context).kind) == kind
     if kind is not None:
-        assert guard.fault(context).value == pytest.approx(step_us * 1e-6) and guard.fault(context).stamp == pytest.approx(2.0 + step_us * 1e-6)
+        assert guard.fault(context).value == pytest.approx(step_us * 1e-6) and guard.fault(
+            context
+        ).stamp == pytest.approx(2.0 + step_us * 1e-6)
 
 
 def gravity(q):
@@ -155,7 +172,7 @@ def test_the_command_is_the_clipped_torque_minus_gravity_and_a_rate_limit_keeps_
     limited = CommandGuard(EFFORT, T, tuple(rate))
     context = limited.CreateDefaultContext()
     previous, counted = np.zeros(N), 0
-    for k in range(200):
+    for _k in range(200):
         torque, g = rng.normal(0, 120, N), gravity(rng.uniform(LOWER, UPPER))
         limited.GetInputPort("torque").FixValue(context, torque)
         limited.GetInputPort("gravity").FixValue(context, g)
@@ -193,7 +210,9 @@ def test_on_a_fault_the_guard_commands_a_damped_stop_then_holds_where_the_arm_st
     v = np.linspace(-1.0, 1.0, N)
     v[0] = 10.0  # asks 500 N m of joint 1: clipped
     guard.GetInputPort("measured_state").FixValue(context, np.concatenate([Q0, v]))
-    np.testing.assert_allclose(guard.GetOutputPort("command").Eval(context), np.clip(-D * v, -EFFORT - g, EFFORT - g), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        guard.GetOutputPort("command").Eval(context), np.clip(-D * v, -EFFORT - g, EFFORT - g), rtol=0, atol=1e-12
+    )
     assert guard.GetOutputPort("command").Eval(context)[0] == -EFFORT[0] - g[0] and guard.stop_time(context) is None
     context.SetTime(0.5)
     slow = np.full(N, 0.005)
@@ -202,7 +221,9 @@ def test_on_a_fault_the_guard_commands_a_damped_stop_then_holds_where_the_arm_st
     assert guard.stop_time(context) == 0.5  # stopped at Q0 + 0.1: held there
     q = Q0 + 0.1 + np.linspace(0.0, 0.01, N)
     guard.GetInputPort("measured_state").FixValue(context, np.concatenate([q, slow]))
-    np.testing.assert_allclose(guard.GetOutputPort("command").Eval(context), -2 * D * (q - Q0 - 0.1) - D * slow, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        guard.GetOutputPort("command").Eval(context), -2 * D * (q - Q0 - 0.1) - D * slow, rtol=0, atol=1e-12
+    )
     guard.GetInputPort("status_fault").FixValue(context, [0.0])
     assert guard.GetOutputPort("fault").Eval(context)[0] == 0.0  # no fault: the law's torque again
     np.testing.assert_allclose(guard.GetOutputPort("command").Eval(context), np.full(N, 5.0) - g, atol=1e-12)
@@ -234,9 +255,19 @@ def test_bad_options_name_the_parameter():
     with pytest.raises(ValueError, match="max_stamp_step"):
         StatusChecks(max_stamp_step=0.0)
     with pytest.raises(TypeError, match="checks"):
-        hardware.build_lcm_controller(PDController(arms.make_control_plant("lbr4p"), kp=1.0, kv=1.0, period=T), DrakeLcm("memq://"), QD, checks={"position_margin": 1})
-    for faults, name in ((LinkFaults(drop=1.5), "drop"), (LinkFaults(max_delay=-1), "max_delay"), (LinkFaults(corruption="bitrot"), "corruption"),
-                         (LinkFaults(corrupt_at=1.0), "corruption"), (LinkFaults(seed=-2), "seed")):  # fmt: skip
+        hardware.build_lcm_controller(
+            PDController(arms.make_control_plant("lbr4p"), kp=1.0, kv=1.0, period=T),
+            DrakeLcm("memq://"),
+            QD,
+            checks={"position_margin": 1},
+        )
+    for faults, name in (
+        (LinkFaults(drop=1.5), "drop"),
+        (LinkFaults(max_delay=-1), "max_delay"),
+        (LinkFaults(corruption="bitrot"), "corruption"),
+        (LinkFaults(corrupt_at=1.0), "corruption"),
+        (LinkFaults(seed=-2), "seed"),
+    ):
         with pytest.raises(ValueError, match=f"^{name}:"):
             faults.check()
 
@@ -273,7 +304,9 @@ def test_the_lossy_link_is_deterministic_per_seed_and_does_what_it_says():
     assert first == again and first != other
     periodic = int((2.0 - hardware.PHASE) // T)  # the statuses at j T + PHASE <= 2 s, j >= 1
     fates = station.link.fates
-    assert fates["dropped"] + fates["kept"] == periodic and abs(fates["dropped"] - 0.2 * periodic) < 4 * np.sqrt(periodic * 0.16)
+    assert fates["dropped"] + fates["kept"] == periodic and abs(fates["dropped"] - 0.2 * periodic) < 4 * np.sqrt(
+        periodic * 0.16
+    )
     sent = stamps(first)
     assert np.all(np.diff(sent) > 0) and fates["delayed"] > 0  # held back in order: never overtaken
     reordered, _ = raw_statuses(LinkFaults(seed=1, reorder=0.1), 1.0)
@@ -320,7 +353,9 @@ def scripted(law, statuses, **options):
 
 
 def pd_law(period=T):
-    return PDController(arms.make_control_plant("lbr4p"), kp=9.0, kv=6.0, period=period)  # the paper's gains: well inside the speed limits
+    return PDController(
+        arms.make_control_plant("lbr4p"), kp=9.0, kv=6.0, period=period
+    )  # the paper's gains: well inside the speed limits
 
 
 @pytest.mark.parametrize("field", FIELDS)
@@ -360,7 +395,9 @@ def test_the_rate_limit_bounds_every_step_of_the_command_on_the_bus():
 
 @pytest.mark.parametrize("kind", list(CORRUPTIONS))
 def test_each_corruption_over_the_loop_latches_its_fault_within_one_status_period(kind):
-    loop = hardware.build_lcm_loop(pd_law(), QD, station_options=dict(link_faults=LinkFaults(corruption=kind, corrupt_at=0.2)))
+    loop = hardware.build_lcm_loop(
+        pd_law(), QD, station_options=dict(link_faults=LinkFaults(corruption=kind, corrupt_at=0.2))
+    )
     run = hardware.simulate_lcm_loop(loop, Q0, 0.4)
     bad_status = 0.2 + hardware.PHASE
     assert [fault.kind for fault in run.faults] == [CORRUPTIONS[kind]]
@@ -375,7 +412,9 @@ def test_each_corruption_over_the_loop_latches_its_fault_within_one_status_perio
 
 
 def test_a_200_ms_outage_trips_the_watchdog_within_its_timeout_and_two_periods():
-    loop = hardware.build_lcm_loop(pd_law(), QD, station_options=dict(link_faults=LinkFaults(outage_start=0.2, outage_duration=0.2)))
+    loop = hardware.build_lcm_loop(
+        pd_law(), QD, station_options=dict(link_faults=LinkFaults(outage_start=0.2, outage_duration=0.2))
+    )
     run = hardware.simulate_lcm_loop(loop, Q0, 0.5)
     assert run.watchdog["tripped"] and 0.2 + 0.05 < run.watchdog["trip_time"] <= 0.2 + 0.05 + 2 * T
     assert not run.faults  # statuses that stop are the watchdog's, not a check's
@@ -385,7 +424,11 @@ def gravity_bound():
     """An upper bound of every |g_i(q)| over all q: g0 times the links' mass times the distance bound from
     any joint to any link's centre of mass (the sum of the URDF's joint offsets and the largest com offset)."""
     root = ET.parse(arms.model_file("lbr4p")).getroot()
-    offsets = sum(np.linalg.norm([float(x) for x in joint.find("origin").get("xyz").split()]) for joint in root.iter("joint") if joint.find("origin") is not None)
+    offsets = sum(
+        np.linalg.norm([float(x) for x in joint.find("origin").get("xyz").split()])
+        for joint in root.iter("joint")
+        if joint.find("origin") is not None
+    )
     inertials = [link.find("inertial") for link in root.iter("link") if link.find("inertial") is not None]
     mass = sum(float(inertial.find("mass").get("value")) for inertial in inertials)
     com = max(np.linalg.norm([float(x) for x in inertial.find("origin").get("xyz").split()]) for inertial in inertials)
@@ -438,18 +481,31 @@ def test_fuzz_tens_of_thousands_of_malformed_statuses_never_make_a_bad_command()
     limits exactly."""
     bus = DrakeLcm("memq://")
     builder = DiagramBuilder()
-    controller = builder.AddSystem(hardware.build_lcm_controller(compile_controller(pd_law()), bus, QD, status_wait=1.0))
-    loggers = {name: LogVectorOutput(controller.GetOutputPort(name), builder, T) for name in ("command", "sampled_gravity")}
+    controller = builder.AddSystem(
+        hardware.build_lcm_controller(compile_controller(pd_law()), bus, QD, status_wait=1.0)
+    )
+    loggers = {
+        name: LogVectorOutput(controller.GetOutputPort(name), builder, T) for name in ("command", "sampled_gravity")
+    }
     diagram = builder.Build()
     commands = []
     bus.Subscribe(hardware.COMMAND_CHANNEL, commands.append)
     bound = EFFORT + gravity_bound()
     fed = []
 
-    @settings(max_examples=FUZZ_MESSAGES // PER_EXAMPLE, deadline=None, derandomize=True, database=None,
-              suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])  # fmt: skip
-    @given(st.permutations(range(PER_EXAMPLE)), st.lists(st.tuples(st.sampled_from(GARBLINGS), st.integers(0, 2**32 - 1)),
-                                                          min_size=PER_EXAMPLE, max_size=PER_EXAMPLE))  # fmt: skip
+    @settings(
+        max_examples=FUZZ_MESSAGES // PER_EXAMPLE,
+        deadline=None,
+        derandomize=True,
+        database=None,
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+    )
+    @given(
+        st.permutations(range(PER_EXAMPLE)),
+        st.lists(
+            st.tuples(st.sampled_from(GARBLINGS), st.integers(0, 2**32 - 1)), min_size=PER_EXAMPLE, max_size=PER_EXAMPLE
+        ),
+    )
     def feed(order, draws):
         bus.Publish(hardware.STATUS_CHANNEL, message(Q0, np.zeros(N), utime=0))
         simulator = Simulator(diagram)
@@ -474,16 +530,41 @@ def test_fuzz_tens_of_thousands_of_malformed_statuses_never_make_a_bad_command()
 
 @pytest.mark.slow
 def test_the_fault_study_in_smoke_mode(tmp_path):
-    result = subprocess.run([sys.executable, str(ROOT / "experiments" / "lcm_faults.py"), "--smoke", "--meshcat", "--out", str(tmp_path / "out")],
-                            capture_output=True, text=True, timeout=900)  # fmt: skip
+    result = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "experiments" / "lcm_faults.py"),
+            "--smoke",
+            "--meshcat",
+            "--out",
+            str(tmp_path / "out"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert result.returncode == 0, result.stderr
     results = json.loads((tmp_path / "out" / "results.json").read_text())
     assert set(results["faults"]) == set(CORRUPTIONS)
-    assert all(fault["fault_kind"] == fault["expected_kind"] and fault["within_one_status_period"] for fault in results["faults"].values())
-    assert results["non_finite_commands"] == 0 and results["commands_over_limits"] == 0 and results["outage"]["within_bound"]
+    assert all(
+        fault["fault_kind"] == fault["expected_kind"] and fault["within_one_status_period"]
+        for fault in results["faults"].values()
+    )
+    assert (
+        results["non_finite_commands"] == 0
+        and results["commands_over_limits"] == 0
+        and results["outage"]["within_bound"]
+    )
     for key in ("drop_rates", "settling_time_1e-3", "faults", "watchdog_trips"):
         assert key in results
-    for name in ("REPORT.md", "fig1_settling.png", "fig2_latch.png", "config.yaml", "logs/fault_free.npz", "logs/outage.npz"):
+    for name in (
+        "REPORT.md",
+        "fig1_settling.png",
+        "fig2_latch.png",
+        "config.yaml",
+        "logs/fault_free.npz",
+        "logs/outage.npz",
+    ):
         assert (tmp_path / "out" / name).stat().st_size > 0
     assert (tmp_path / "out" / "replay_corrupt_while_moving.html").stat().st_size > 100_000
 
@@ -504,16 +585,25 @@ def test_the_controller_program_exits_non_zero_naming_the_fault(tmp_path, monkey
         bus.Publish(hardware.STATUS_CHANNEL, message(q, np.zeros(N), utime=5000 * len(answered)))
 
     bus.Subscribe(hardware.COMMAND_CHANNEL, driver)
-    bus.Subscribe(hardware.STATUS_CHANNEL, lambda data: None)  # memq keeps a message only for a channel somebody listens to
+    bus.Subscribe(
+        hardware.STATUS_CHANNEL, lambda data: None
+    )  # memq keeps a message only for a channel somebody listens to
     bus.Publish(hardware.STATUS_CHANNEL, message(Q0, np.zeros(N), utime=0))
     config = tmp_path / "config.yaml"
     config.write_text("smoke_duration: 0.2\nstatus_wait: 1.0\n")
     with pytest.raises(SystemExit) as exit_code:
-        lcm_controller.main(["--smoke", "--config", str(config), "--lcm-url", "memq://", "--out", str(tmp_path / "out")])
+        lcm_controller.main(
+            ["--smoke", "--config", str(config), "--lcm-url", "memq://", "--out", str(tmp_path / "out")]
+        )
     assert exit_code.value.code == 1
     assert "run failed: FAULT latched, zero torque since: non_finite at t = 0.05" in capsys.readouterr().err
     (fault,) = json.loads((tmp_path / "out" / "results.json").read_text())["faults"]
-    assert (fault["kind"], fault["field"], fault["joint"], fault["value"]) == ("non_finite", "joint_position_measured", 2, "nan")
+    assert (fault["kind"], fault["field"], fault["joint"], fault["value"]) == (
+        "non_finite",
+        "joint_position_measured",
+        2,
+        "nan",
+    )
 
 
 def test_a_config_gives_the_station_a_lossy_link_and_names_a_bad_key(tmp_path):
@@ -540,10 +630,26 @@ def test_the_station_program_takes_a_lossy_link_from_its_config_and_writes_it_ba
 
     config = tmp_path / "lossy.yaml"
     config.write_text("smoke_duration: 0.3\nstation_lead: 0.0\nlink_faults:\n  seed: 2\n  drop: 0.3\n")
-    result = subprocess.run([sys.executable, str(ROOT / "experiments" / "lcm_station.py"), "--smoke", "--config", str(config),
-                             "--lcm-url", "memq://", "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=900)  # fmt: skip
+    result = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "experiments" / "lcm_station.py"),
+            "--smoke",
+            "--config",
+            str(config),
+            "--lcm-url",
+            "memq://",
+            "--out",
+            str(tmp_path / "out"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert result.returncode == 0, result.stderr
     link = json.loads((tmp_path / "out" / "results.json").read_text())["link_faults"]
     periodic = int((0.3 - hardware.PHASE) // T)
-    assert link["kept"] + link["dropped"] == periodic and link["statuses_sent"] == 1 + link["kept"] and link["dropped"] > 0
+    assert (
+        link["kept"] + link["dropped"] == periodic and link["statuses_sent"] == 1 + link["kept"] and link["dropped"] > 0
+    )
     assert load_config(LcmLoopConfig, tmp_path / "out" / "config.yaml").link_faults == LinkFaults(seed=2, drop=0.3)

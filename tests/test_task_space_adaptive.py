@@ -6,14 +6,14 @@ the singularity handling, and short closed loops."""
 import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
+from reference import ROOT_ARM3, christoffel_matrix
 
 from acpp_drake import arms
-from acpp_drake.controllers import TaskSpaceAdaptiveController
-from acpp_drake.diagrams import build_operational_space_loop, simulate
 from acpp_drake.adaptation.parameters import pseudo_inertias
 from acpp_drake.adaptation.task_kinematics import TaskKinematics
+from acpp_drake.controllers import TaskSpaceAdaptiveController
+from acpp_drake.diagrams import build_operational_space_loop, simulate
 from acpp_drake.trajectories import CircleTaskTrajectory
-from reference import ROOT_ARM3, christoffel_matrix
 
 LINKS3 = ["planar3_link_1", "planar3_link_2", "planar3_link_3"]
 LBR_LINKS = [f"lbr4p_link_{i}" for i in range(1, 8)]
@@ -22,7 +22,10 @@ LBR = dict(frame="lbr4p_link_7", task_rows=(0, 1, 2), bodies=LBR_LINKS)
 CASES = {"planar3": PLANAR, "lbr4p": LBR}
 
 
-@pytest.mark.parametrize("model, frame, rows", [("lbr4p", "lbr4p_link_7", (0, 1, 2)), ("planar3", "planar3_tip", (0, 1)), (ROOT_ARM3, "arm3_link_3", (0, 2))])
+@pytest.mark.parametrize(
+    "model, frame, rows",
+    [("lbr4p", "lbr4p_link_7", (0, 1, 2)), ("planar3", "planar3_tip", (0, 1)), (ROOT_ARM3, "arm3_link_3", (0, 2))],
+)
 def test_jacobian_derivative_is_drakes_bias_acceleration_polarised_and_the_derivative_of_j(model, frame, rows):
     plant = arms.make_control_plant(model)
     kinematics = TaskKinematics(plant, frame, rows)
@@ -35,7 +38,9 @@ def test_jacobian_derivative_is_drakes_bias_acceleration_polarised_and_the_deriv
 
     def bias(w):  # Drake's Jdot(q, w) w: a symmetric bilinear form in w (x is a function of q alone)
         plant.SetVelocities(context, w)
-        a = plant.CalcBiasTranslationalAcceleration(context, JacobianWrtVariable.kV, kinematics.frame, np.zeros(3), plant.world_frame(), plant.world_frame())
+        a = plant.CalcBiasTranslationalAcceleration(
+            context, JacobianWrtVariable.kV, kinematics.frame, np.zeros(3), plant.world_frame(), plant.world_frame()
+        )
         return a[list(rows), 0]
 
     polarised = np.column_stack([(bias(v + e) - bias(v - e)) / 4 for e in np.eye(n)])
@@ -74,7 +79,9 @@ def numpy_reference(plant, frame, rows, q, v, trajectory, Lambda, weights, centr
     plant.SetPositions(context, q)
     F = plant.GetFrameByName(frame)
     p = plant.CalcPointsPositions(context, F, np.zeros(3), plant.world_frame())[list(rows), 0]
-    J = plant.CalcJacobianTranslationalVelocity(context, JacobianWrtVariable.kV, F, np.zeros(3), plant.world_frame(), plant.world_frame())[list(rows)]
+    J = plant.CalcJacobianTranslationalVelocity(
+        context, JacobianWrtVariable.kV, F, np.zeros(3), plant.world_frame(), plant.world_frame()
+    )[list(rows)]
     m = len(rows)
     Jp = np.linalg.pinv(J)
     nu0 = -weights * (q - centre)
@@ -87,31 +94,50 @@ def test_one_update_is_the_task_space_slotine_li_law(model):
     controller = make(model, plant, rule="gradient", parameter_gain=0.7, rotor_gain=0.3, initial_rotor_inertia=0.02)
     n, m = plant.num_velocities(), len(CASES[model]["task_rows"])
     rng = np.random.default_rng(5)
-    q = (np.full(n, np.pi / 4) if model == "planar3" else np.array([0.1, 0.6, -0.2, -1.2, 0.3, 0.7, 0.1])) + rng.uniform(-0.1, 0.1, n)
+    q = (
+        np.full(n, np.pi / 4) if model == "planar3" else np.array([0.1, 0.6, -0.2, -1.2, 0.3, 0.7, 0.1])
+    ) + rng.uniform(-0.1, 0.1, n)
     v = rng.uniform(-0.5, 0.5, n)
     trajectory = rng.uniform(-0.3, 0.3, 3 * m)
     tau_n = rng.uniform(-1, 1, n)
-    lower, upper = (np.array(PLANAR["joint_limits"][0]), np.array(PLANAR["joint_limits"][1])) if model == "planar3" else (plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits())
+    lower, upper = (
+        (np.array(PLANAR["joint_limits"][0]), np.array(PLANAR["joint_limits"][1]))
+        if model == "planar3"
+        else (plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits())
+    )
     weights, centre = 0.5 / (upper - lower) ** 2, 0.5 * (lower + upper)
-    qdot_r, x, J = numpy_reference(plant, CASES[model]["frame"], CASES[model]["task_rows"], q, v, trajectory, 10.0, weights, centre)
+    qdot_r, x, J = numpy_reference(
+        plant, CASES[model]["frame"], CASES[model]["task_rows"], q, v, trajectory, 10.0, weights, centre
+    )
     qdot_r2, qddot_r, damping = controller.reference(q, v, trajectory)
     assert damping == 0.0
     np.testing.assert_allclose(qdot_r2, qdot_r, atol=1e-12)
     a_hat = rng.uniform(0.01, 0.05, n)
-    torque, pi_next, a_next, _, task_error, s_out, _ = update(controller, np.concatenate([q, v]), trajectory, tau_n, a_hat)
+    torque, pi_next, a_next, _, task_error, s_out, _ = update(
+        controller, np.concatenate([q, v]), trajectory, tau_n, a_hat
+    )
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, q)
     M = plant.CalcMassMatrix(context)
     g = -plant.CalcGravityGeneralizedForces(context)
     s = v - qdot_r
     Jp = np.linalg.pinv(J)
-    expected = M @ qddot_r + christoffel_matrix(plant, q, v) @ qdot_r + g + a_hat * qddot_r - 50.0 * s + (np.eye(n) - Jp @ J).T @ tau_n
+    expected = (
+        M @ qddot_r
+        + christoffel_matrix(plant, q, v) @ qdot_r
+        + g
+        + a_hat * qddot_r
+        - 50.0 * s
+        + (np.eye(n) - Jp @ J).T @ tau_n
+    )
     np.testing.assert_allclose(torque, expected, atol=1e-6 * max(1.0, np.abs(expected).max()))
     np.testing.assert_allclose(a_next, a_hat - 1e-3 * 0.3 * qddot_r * s, atol=1e-14)
     Y = controller.regressor.regressor(q, v, qdot_r, qddot_r)[:, : 10 * len(CASES[model]["bodies"])]
     pi0 = controller.regressor.parameters()[: 10 * len(CASES[model]["bodies"])]
     np.testing.assert_allclose(pi_next, pi0 - 1e-3 * 0.7 * Y.T @ s, atol=1e-12)
-    np.testing.assert_allclose(task_error, np.concatenate([x - trajectory[:m], J @ v - trajectory[m : 2 * m]]), atol=1e-14)
+    np.testing.assert_allclose(
+        task_error, np.concatenate([x - trajectory[:m], J @ v - trajectory[m : 2 * m]]), atol=1e-14
+    )
     np.testing.assert_allclose(s_out, s, atol=1e-12)
 
 
@@ -130,7 +156,9 @@ def test_reference_acceleration_is_the_time_derivative_of_the_reference_velocity
     circle = np.linspace(0.3, 0.8, m)
 
     def trajectory(t):  # x_d, xdot_d, xddot_d of sin(circle t)
-        return np.concatenate([0.1 * np.sin(circle * t), 0.1 * circle * np.cos(circle * t), -0.1 * circle**2 * np.sin(circle * t)])
+        return np.concatenate(
+            [0.1 * np.sin(circle * t), 0.1 * circle * np.cos(circle * t), -0.1 * circle**2 * np.sin(circle * t)]
+        )
 
     step = 1e-5
     for t in (0.3, 1.1):
@@ -152,19 +180,31 @@ def test_a_singular_configuration_raises_and_the_damped_pseudo_inverse_is_bounde
     w = np.sqrt(np.linalg.det(J @ J.T))
     assert 1e-3 < w < 0.2
     xdot_r = np.array([0.0, 1.0])
-    qdot_r, _, damping = controller.reference(near, np.zeros(3), np.concatenate([controller.kinematics.position(context), xdot_r, [0, 0]]))
+    qdot_r, _, damping = controller.reference(
+        near, np.zeros(3), np.concatenate([controller.kinematics.position(context), xdot_r, [0, 0]])
+    )
     assert damping == pytest.approx(0.1 * (1 - w / 0.2))
     damped_inverse = J.T @ np.linalg.inv(J @ J.T + damping**2 * np.eye(2))
-    np.testing.assert_allclose(qdot_r, damped_inverse @ xdot_r + (np.eye(3) - damped_inverse @ J) @ (-0.5 / (np.pi / 2) ** 2 * (near - np.pi / 4)), atol=1e-12)
+    np.testing.assert_allclose(
+        qdot_r,
+        damped_inverse @ xdot_r + (np.eye(3) - damped_inverse @ J) @ (-0.5 / (np.pi / 2) ** 2 * (near - np.pi / 4)),
+        atol=1e-12,
+    )
     assert np.linalg.norm(damped_inverse, 2) <= 1 / (2 * damping)
 
 
 def test_estimate_outputs_line_up_with_their_names():
     controller = make("lbr4p", rule="natural")
     context = controller.CreateDefaultContext()
-    assert controller.GetOutputPort("inertial_parameter_estimate").Eval(context).size == len(controller.parameter_names) == 70
+    assert (
+        controller.GetOutputPort("inertial_parameter_estimate").Eval(context).size
+        == len(controller.parameter_names)
+        == 70
+    )
     assert controller.parameter_names[0] == "lbr4p_link_1.m"
-    assert controller.GetOutputPort("actuator_inertia_estimate").Eval(context).size == len(controller.actuator_names) == 7
+    assert (
+        controller.GetOutputPort("actuator_inertia_estimate").Eval(context).size == len(controller.actuator_names) == 7
+    )
     assert controller.GetOutputPort("task_error").size() == 6
     assert not controller.HasInputPort("nullspace_reference")
     assert make("lbr4p", nullspace_objective="input", nullspace_gain=None).HasInputPort("nullspace_reference")
@@ -178,7 +218,9 @@ def test_the_input_objective_takes_nu0_and_its_derivative_from_its_port():
     lower, upper = np.zeros(3), np.full(3, np.pi / 2)
     weights = 0.5 / (upper - lower) ** 2
     given = np.concatenate([-weights * (q - np.pi / 4), -weights * v])
-    np.testing.assert_allclose(controller.reference(q, v, trajectory, given)[:2], centring.reference(q, v, trajectory)[:2], atol=1e-14)
+    np.testing.assert_allclose(
+        controller.reference(q, v, trajectory, given)[:2], centring.reference(q, v, trajectory)[:2], atol=1e-14
+    )
 
 
 @pytest.mark.parametrize(
@@ -188,8 +230,14 @@ def test_the_input_objective_takes_nu0_and_its_derivative_from_its_port():
         (dict(kd=[1.0, 2.0]), "^kd:"),
         (dict(nullspace_objective="centre"), "^nullspace_objective:"),
         (dict(nullspace_gain=-0.1), "^nullspace_gain:"),
-        (dict(nullspace_objective="none", joint_limits=None), "^nullspace_gain: only the 'joint_limit_centring' objective"),
-        (dict(rule="gradient", rotor_beta=0.01, adapt_rotor_inertia=False), "^rotor_beta: projects adapted rotor estimates"),
+        (
+            dict(nullspace_objective="none", joint_limits=None),
+            "^nullspace_gain: only the 'joint_limit_centring' objective",
+        ),
+        (
+            dict(rule="gradient", rotor_beta=0.01, adapt_rotor_inertia=False),
+            "^rotor_beta: projects adapted rotor estimates",
+        ),
         (dict(joint_limits=([0.0] * 3, [-1.0] * 3)), "^joint_limits:"),
         (dict(joint_limits=None), "^nullspace_objective: 'joint_limit_centring' needs finite joint limits"),
         (dict(damping_threshold=1e-5), "^damping_threshold:"),
@@ -222,7 +270,14 @@ def test_natural_adaptation_keeps_every_estimate_physically_consistent_through_a
     # A high gain through the start-up transient (5 cm off the circle at Lambda = 10) moves the masses by
     # factors: each sample's pseudo-inertias must stay positive definite all the same.
     wrong = arms.make_control_plant("planar3", mass_scale=0.5, inertia_scale=0.5)
-    controller = make("planar3", wrong, rule="natural", parameter_gain=[20.0, 20.0, 20.0], adapt_rotor_inertia=False, initial_rotor_inertia=0.0)
+    controller = make(
+        "planar3",
+        wrong,
+        rule="natural",
+        parameter_gain=[20.0, 20.0, 20.0],
+        adapt_rotor_inertia=False,
+        initial_rotor_inertia=0.0,
+    )
     loop = build_operational_space_loop(controller, CircleTaskTrajectory((0.0, 2.0), 0.1, 1.0), model="planar3")
     logs = simulate(loop, np.array([0.8, 0.75, 0.8]), 3.0)
     estimates = logs["inertial_parameter_estimate"]
@@ -234,7 +289,15 @@ def test_natural_adaptation_keeps_every_estimate_physically_consistent_through_a
 
 def test_estimates_are_held_before_the_adaptation_start_and_move_after_it():
     wrong = arms.make_control_plant("planar3", mass_scale=0.5, inertia_scale=0.5)
-    controller = make("planar3", wrong, rule="natural", parameter_gain=1e3, adapt_rotor_inertia=False, initial_rotor_inertia=0.0, adaptation_start=0.05)
+    controller = make(
+        "planar3",
+        wrong,
+        rule="natural",
+        parameter_gain=1e3,
+        adapt_rotor_inertia=False,
+        initial_rotor_inertia=0.0,
+        adaptation_start=0.05,
+    )
     loop = build_operational_space_loop(controller, CircleTaskTrajectory((0.0, 2.0), 0.1, 1.0), model="planar3")
     logs = simulate(loop, np.array([0.8, 0.75, 0.8]), 0.1)
     estimates, t = logs["inertial_parameter_estimate"], logs["t"]
@@ -248,18 +311,37 @@ def test_tee_yan_estimate_names_line_up_with_its_estimate_output():
     from acpp_drake.controllers import AdaptiveOperationalSpaceController
 
     controller = AdaptiveOperationalSpaceController(
-        arms.make_control_plant("planar3"), frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0, gamma=0.5,
-        gamma_d=0.1, gamma_n=0.8, epsilon=1.6, initial_beta=0.01, initial_phi_d=0.5, phi_d_min=0.01,
-    )  # fmt: skip
+        arms.make_control_plant("planar3"),
+        frame="planar3_tip",
+        task_rows=(0, 1),
+        kz=2.0,
+        knu=4.0,
+        gamma=0.5,
+        gamma_d=0.1,
+        gamma_n=0.8,
+        epsilon=1.6,
+        initial_beta=0.01,
+        initial_phi_d=0.5,
+        phi_d_min=0.01,
+    )
     size = controller.GetOutputPort("parameter_estimates").Eval(controller.CreateDefaultContext()).size
     assert len(controller.estimate_names) == size > len(controller.parameter_names)
     for key, block in controller.estimate_slices.items():
-        assert all(name.startswith(key.replace("_hat", "_hat[") if key != "beta_hat" else "beta_hat") for name in controller.estimate_names[block])
+        assert all(
+            name.startswith(key.replace("_hat", "_hat[") if key != "beta_hat" else "beta_hat")
+            for name in controller.estimate_names[block]
+        )
 
 
 def test_bodies_all_skips_the_massless_tip_with_a_notice():
     """The planar arm's tip frame is a massless body: 'all' adapts the three links and says so."""
     with pytest.warns(UserWarning, match=r"bodies='all': \['planar3_tip'\] have no mass and are not adapted"):
-        law = TaskSpaceAdaptiveController(arms.make_control_plant("planar3"), **{**PLANAR, "bodies": "all"}, task_gain=5.0, kd=5.0,
-                                          rule="natural", adapt_rotor_inertia=False)  # fmt: skip
+        law = TaskSpaceAdaptiveController(
+            arms.make_control_plant("planar3"),
+            **{**PLANAR, "bodies": "all"},
+            task_gain=5.0,
+            kd=5.0,
+            rule="natural",
+            adapt_rotor_inertia=False,
+        )
     assert "planar3_tip" not in " ".join(law.parameter_names) and len(law.parameter_names) == 30

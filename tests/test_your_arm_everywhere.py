@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from acpp_drake import cli, arms
+from acpp_drake import arms, cli
 from acpp_drake.arms import setups
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -67,7 +67,9 @@ def test_tip_task_rows_and_circle():
     u, v = (np.array(axis) for axis in circle["axes"])
     np.testing.assert_allclose(np.array(circle["center"]) + circle["radius"] * u, tip, atol=1e-14)  # x_d(0) is the tip
     np.testing.assert_allclose([u @ u, v @ v, u @ v], [1, 1, 0], atol=1e-12)
-    J = plant.CalcJacobianTranslationalVelocity(context, JacobianWrtVariable.kV, frame, np.zeros(3), plant.world_frame(), plant.world_frame())
+    J = plant.CalcJacobianTranslationalVelocity(
+        context, JacobianWrtVariable.kV, frame, np.zeros(3), plant.world_frame(), plant.world_frame()
+    )
     sigma = np.linalg.svd(J, compute_uv=False)
     assert np.linalg.norm(J.T @ u) == pytest.approx(sigma[0], rel=1e-9)  # the best-manipulable direction
 
@@ -81,7 +83,7 @@ def test_a_derived_circle_the_tip_cannot_follow_is_refused():
     wide = dict(circle, radius=1.5)
     with pytest.raises(ValueError, match=r"^circle: the (tip cannot reach point \d+|derived circle reaches z)"):
         setups.check_circle(plant, setups.tip_body(plant), (0, 1, 2), setups.working_posture(plant), wide, base)
-    far = dict(circle, radius=0.5, center=tuple(np.array(circle["center"]) + [0, 0, 0.6]))
+    far = dict(circle, radius=0.5, center=tuple([*np.array(circle["center"]), 0, 0, 0.6]))
     with pytest.raises(ValueError, match=r"^circle: the tip cannot reach point \d+ of the derived circle"):
         setups.check_circle(plant, setups.tip_body(plant), (0, 1, 2), setups.working_posture(plant), far, base)
 
@@ -95,7 +97,10 @@ def test_nullspace_torque_is_a_thousandth_of_the_limits_and_refuses_an_arm_witho
     text = arms.model_file("planar3").read_text()
     unlimited.write_text(text.replace('effort="', 'unused="'))
     assert not np.isfinite(arms.rated_effort_limits(unlimited)).any()
-    with pytest.raises(ValueError, match=r"model: nullspace_torque scales its amplitudes by the effort limits, and actuators \[0, 1, 2\] have none"):
+    with pytest.raises(
+        ValueError,
+        match=r"model: nullspace_torque scales its amplitudes by the effort limits, and actuators \[0, 1, 2\] have none",
+    ):
         setups.nullspace_torque(unlimited)
 
 
@@ -111,9 +116,13 @@ def write(path: Path, text: str) -> Path:
 
 
 def test_a_config_overrides_the_shipped_one_and_another_model_resets_its_arm_keys(tmp_path):
-    from acpp_lbr4p import AcppExperimentConfig, DEFAULT_CONFIG
+    from acpp_lbr4p import DEFAULT_CONFIG, AcppExperimentConfig
 
-    load = lambda path: cli.load_experiment(AcppExperimentConfig, DEFAULT_CONFIG, str(tmp_path / "o"), "", ["--config", str(path)])[1]  # noqa: E731
+    def load(path):
+        return cli.load_experiment(
+            AcppExperimentConfig, DEFAULT_CONFIG, str(tmp_path / "o"), "", ["--config", str(path)]
+        )[1]
+
     kept = load(write(tmp_path / "workers.yaml", "workers: 1\n"))
     assert kept.q0[1] == pytest.approx(np.pi / 6) and kept.actuator_set == "ott2008" and kept.workers == 1
     shutil.copy(ARM4, tmp_path / "arm4.urdf")
@@ -137,7 +146,9 @@ def test_a_set_point_of_the_wrong_size_names_its_key(tmp_path):
 
 
 def run(path: Path, *arguments) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, str(path), *map(str, arguments)], capture_output=True, text=True, timeout=600)
+    return subprocess.run(
+        [sys.executable, str(path), *map(str, arguments)], capture_output=True, text=True, timeout=600
+    )
 
 
 # A config of the arm and nothing arm-specific; the shorter horizons only keep the suite's time down (the
@@ -175,12 +186,34 @@ def test_the_lcm_station_and_controller_take_the_arm(tmp_path):
     """Each on its own in-process bus (tests may not open a network; lcm_loop.py runs the two together): the
     station simulates the arm, the controller loads its law for the arm and waits for a status."""
     shutil.copy(ARM4, tmp_path / "arm4.urdf")
-    config = write(tmp_path / "arm.yaml", "model: arm4.urdf\nsmoke_duration: 0.5\nstation_lead: 0.5\nstatus_wait: 0.5\n")
-    station = run(ROOT / "experiments" / "lcm_station.py", "--smoke", "--config", config, "--lcm-url", "memq://", "--out", tmp_path / "station")
+    config = write(
+        tmp_path / "arm.yaml", "model: arm4.urdf\nsmoke_duration: 0.5\nstation_lead: 0.5\nstatus_wait: 0.5\n"
+    )
+    station = run(
+        ROOT / "experiments" / "lcm_station.py",
+        "--smoke",
+        "--config",
+        config,
+        "--lcm-url",
+        "memq://",
+        "--out",
+        tmp_path / "station",
+    )
     assert station.returncode == 0, station.stderr[-3000:]
     assert json.loads((tmp_path / "station" / "results.json").read_text())
-    controller = run(ROOT / "experiments" / "lcm_controller.py", "--smoke", "--config", config, "--lcm-url", "memq://", "--out", tmp_path / "controller")
-    assert "Timed out without receiving any message on channel IIWA_STATUS" in controller.stderr, controller.stderr[-3000:]
+    controller = run(
+        ROOT / "experiments" / "lcm_controller.py",
+        "--smoke",
+        "--config",
+        config,
+        "--lcm-url",
+        "memq://",
+        "--out",
+        tmp_path / "controller",
+    )
+    assert "Timed out without receiving any message on channel IIWA_STATUS" in controller.stderr, controller.stderr[
+        -3000:
+    ]
 
 
 @pytest.mark.slow

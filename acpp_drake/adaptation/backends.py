@@ -1,5 +1,4 @@
-"""The compute backends of the regressors and kinematics: Drake's own calls or the compiled numba kernels.
-"""
+"""The compute backends of the regressors and kinematics: Drake's own calls or the compiled numba kernels."""
 
 from __future__ import annotations
 
@@ -58,5 +57,7 @@ def compiled_backend(backend: str, owner: str, build):
     except kernels.UnsupportedTree as reason:
         if backend == "numba":
             raise ValueError(f"backend: 'numba' cannot evaluate this plant: {reason}") from None
-        warnings.warn(f"{owner}: the compiled backend does not apply ({reason}); using Drake's", BackendNotice, stacklevel=3)
+        warnings.warn(
+            f"{owner}: the compiled backend does not apply ({reason}); using Drake's", BackendNotice, stacklevel=3
+        )
         return None

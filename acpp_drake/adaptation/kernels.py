@@ -41,7 +41,7 @@ try:
 except ImportError:  # the optional extra is not installed: InertialRegressor falls back to Drake
     numba = None
 
-__all__ = ["PRISMATIC", "REVOLUTE", "TaskPoint", "UnsupportedTree", "WELD", "WrenchMaps", "available", "tree_of"]
+__all__ = ["PRISMATIC", "REVOLUTE", "WELD", "TaskPoint", "UnsupportedTree", "WrenchMaps", "available", "tree_of"]
 
 WELD, REVOLUTE, PRISMATIC = 0, 1, 2
 
@@ -84,7 +84,9 @@ def tree_of(plant: MultibodyPlant, bodies) -> dict:
         if child in parent_joint:
             raise UnsupportedTree(f"body {joint.child_body().name()!r} has two parent joints (a loop)")
         if not isinstance(joint, (RevoluteJoint, PrismaticJoint, WeldJoint)):
-            raise UnsupportedTree(f"joint {joint.name()!r} is a {joint.type_name()} joint (the compiled backend models revolute, prismatic and weld joints)")
+            raise UnsupportedTree(
+                f"joint {joint.name()!r} is a {joint.type_name()} joint (the compiled backend models revolute, prismatic and weld joints)"
+            )
         if joint.num_velocities() and joint.position_start() != joint.velocity_start():
             raise UnsupportedTree(f"joint {joint.name()!r}: its position and velocity indices differ")
         parent_joint[child] = joint
@@ -119,7 +121,17 @@ def tree_of(plant: MultibodyPlant, bodies) -> dict:
         R_PF[k], p_PF[k] = _pose(X_PF)
         R_MC[k], p_MC[k] = _pose(X_MC)
     body_slots = np.array([slot[int(body.index())] for body in bodies], np.int64)
-    return dict(kind=kind, parent=parent, velocity=velocity, R_PF=R_PF, p_PF=p_PF, R_MC=R_MC, p_MC=p_MC, axis=axis, bodies=body_slots)
+    return dict(
+        kind=kind,
+        parent=parent,
+        velocity=velocity,
+        R_PF=R_PF,
+        p_PF=p_PF,
+        R_MC=R_MC,
+        p_MC=p_MC,
+        axis=axis,
+        bodies=body_slots,
+    )
 
 
 def _pose_of(kind, R_PF, p_PF, R_MC, p_MC, axis, angle, R, p):
@@ -192,8 +204,9 @@ def _child_jacobian(kind, R_MC, p_MC, axis, j, R, p, J_P, J_C, S):
             J_C[i, j] += S[i]
 
 
-def _wrench_maps(kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, bodies, gravity, wrench, x, w, a,
-                 R_W, V, A, J, J_out, K):  # fmt: skip
+def _wrench_maps(
+    kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, bodies, gravity, wrench, x, w, a, R_W, V, A, J, J_out, K
+):
     """Writes ``J_out (B, 6, n)`` and ``K (B, 6, 10)`` of the regressor's bodies
     (:meth:`InertialRegressor.wrench_maps_at`) through the work arrays ``R_W``, ``V``, ``A``, ``J`` (slot 0
     the world: identity, zero)."""
@@ -297,8 +310,28 @@ def _mass_matrices(kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, bodies,
                 M[s, row, column] = M[s, column, row]
 
 
-def _task_point(kind, parent, velocity, R_PF, p_PF, R_MC, p_MC, axis, q, v, slot, p_BF, rows, path, R_W, p_W, J,
-                x_out, J_out, Jdot_out):  # fmt: skip
+def _task_point(
+    kind,
+    parent,
+    velocity,
+    R_PF,
+    p_PF,
+    R_MC,
+    p_MC,
+    axis,
+    q,
+    v,
+    slot,
+    p_BF,
+    rows,
+    path,
+    R_W,
+    p_W,
+    J,
+    x_out,
+    J_out,
+    Jdot_out,
+):
     """Writes the task point's ``x`` (rows ``rows`` of ``p_WF``), ``J`` and ``Jdot`` (``m x n``, along
     ``qdot = v``) for the point F fixed at ``p_BF`` in the body at ``slot``, through the work arrays ``R_W``,
     ``p_W`` and ``J`` (slot 0 the world: identity, zero): :meth:`acpp_drake.adaptation.task_kinematics.TaskKinematics.task_state`.
@@ -374,7 +407,19 @@ class WrenchMaps:
         self._wrench = np.ascontiguousarray(wrench, dtype=float)
         self._n = plant.num_velocities()
         t = self._tree
-        self._arguments = (t["kind"], t["parent"], t["velocity"], t["R_PF"], t["p_PF"], t["R_MC"], t["p_MC"], t["axis"], t["bodies"], self._gravity, self._wrench)
+        self._arguments = (
+            t["kind"],
+            t["parent"],
+            t["velocity"],
+            t["R_PF"],
+            t["p_PF"],
+            t["R_MC"],
+            t["p_MC"],
+            t["axis"],
+            t["bodies"],
+            self._gravity,
+            self._wrench,
+        )
         slots = t["kind"].size + 1
         R_W = np.zeros((slots, 3, 3))
         R_W[0] = np.eye(3)
@@ -417,7 +462,9 @@ class WrenchMaps:
         """
         q, pi = (np.ascontiguousarray(value, dtype=float) for value in (q, pi))
         M = np.empty((len(q), self._n, self._n))
-        _mass_matrices(*self._arguments[:9], np.ascontiguousarray(spatial, dtype=float), q, pi, np.zeros_like(self._work[3]), M)
+        _mass_matrices(
+            *self._arguments[:9], np.ascontiguousarray(spatial, dtype=float), q, pi, np.zeros_like(self._work[3]), M
+        )
         return M
 
 

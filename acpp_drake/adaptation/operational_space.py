@@ -53,13 +53,13 @@ from acpp_drake import validation
 from acpp_drake.adaptation.regressor import body_jacobians, moving_bodies
 from acpp_drake.adaptation.task_kinematics import TaskKinematics, adjugate, generalized_cross_product, probe_positions
 
-__all__ = ["InertialParameterBasis", "KNOWN_PARAMETER", "OperationalSpaceRegressors"]
+__all__ = ["KNOWN_PARAMETER", "InertialParameterBasis", "OperationalSpaceRegressors"]
 
 KNOWN_PARAMETER = "known"
 """Name of the coefficient of ``M_known`` (true value 1)."""
 
 _AXES = ("Ixx", "Iyy", "Izz")
-_KINDS = ("mass",) + _AXES
+_KINDS = ("mass", *_AXES)
 
 
 # --------------------------------------------------------------------------------------------------------

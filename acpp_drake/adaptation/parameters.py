@@ -7,7 +7,24 @@ from __future__ import annotations
 import numpy as np
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 
-__all__ = ["BASIS", "BASIS_FLAT", "BASIS_INVERSE", "BASIS_INVERSE_C", "DUAL_FLAT", "PARAMETER_NAMES", "dual_matrices", "dual_matrix", "is_physically_consistent", "parameters_from_pseudo_inertia", "parameters_from_pseudo_inertias", "parameters_from_spatial_inertia", "pseudo_inertia", "pseudo_inertias", "rotational_inertia_matrix", "spatial_inertia"]
+__all__ = [
+    "BASIS",
+    "BASIS_FLAT",
+    "BASIS_INVERSE",
+    "BASIS_INVERSE_C",
+    "DUAL_FLAT",
+    "PARAMETER_NAMES",
+    "dual_matrices",
+    "dual_matrix",
+    "is_physically_consistent",
+    "parameters_from_pseudo_inertia",
+    "parameters_from_pseudo_inertias",
+    "parameters_from_spatial_inertia",
+    "pseudo_inertia",
+    "pseudo_inertias",
+    "rotational_inertia_matrix",
+    "spatial_inertia",
+]
 
 PARAMETER_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
 """The 10 inertial parameters of one body, in order."""
@@ -120,7 +137,9 @@ def spatial_inertia(pi_i) -> SpatialInertia:
     try:
         return SpatialInertia(m, pi_i[1:4] / m, unit)
     except RuntimeError as error:  # Drake's own validity check
-        raise ValueError(f"pi_i: not a physically valid spatial inertia ({' '.join(str(error).split())[:200]})") from None
+        raise ValueError(
+            f"pi_i: not a physically valid spatial inertia ({' '.join(str(error).split())[:200]})"
+        ) from None
 
 
 def is_physically_consistent(pi_i, tolerance: float = 0.0) -> bool:

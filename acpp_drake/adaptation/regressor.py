@@ -174,6 +174,8 @@ def _vector_of(value, size: int, name: str) -> np.ndarray:
     if array.shape != (size,):
         raise ValueError(f"{name}: expected a vector of length {size}, got shape {array.shape}")
     return array
+
+
 _FIRST, _SECOND = np.array([pair[0] for pair in _PAIRS]), np.array([pair[1] for pair in _PAIRS])
 _PLUS_MINUS = np.array([1.0, -1.0])
 
@@ -218,7 +220,9 @@ class InertialRegressor:
         self.num_velocities = plant.num_velocities()
         self.num_bodies = len(self._bodies)
         self.num_parameters = 10 * self.num_bodies
-        self._fast = compiled_backend(backend, "InertialRegressor", lambda: kernels.WrenchMaps(plant, self._bodies, self._gravity, _WRENCH))
+        self._fast = compiled_backend(
+            backend, "InertialRegressor", lambda: kernels.WrenchMaps(plant, self._bodies, self._gravity, _WRENCH)
+        )
         self.backend = "drake" if self._fast is None else "numba"
 
     def body_names(self) -> tuple[str, ...]:
@@ -246,7 +250,9 @@ class InertialRegressor:
             ``pi``, ``(10 B,)``, SI units.
         """
         context = self.plant.CreateDefaultContext() if context is None else context
-        return np.concatenate([parameters_from_spatial_inertia(b.CalcSpatialInertiaInBodyFrame(context)) for b in self._bodies])
+        return np.concatenate(
+            [parameters_from_spatial_inertia(b.CalcSpatialInertiaInBodyFrame(context)) for b in self._bodies]
+        )
 
     def regressor_at(self, x: np.ndarray, w: np.ndarray, a: np.ndarray) -> np.ndarray:
         """``Y`` (``n x 10 B``) at the state ``x = [q; v]``, reference velocity ``w = qdot_r`` and
@@ -293,7 +299,10 @@ class InertialRegressor:
         accelerations_plus = plant.CalcSpatialAccelerationsFromVdot(context, a)
         plant.SetVelocities(context, velocities[:, 1])
         accelerations_minus = plant.CalcSpatialAccelerationsFromVdot(context, self._zero)
-        coefficients = np.array([accelerations_plus[i].get_coeffs() for i in self._indices] + [accelerations_minus[i].get_coeffs() for i in self._indices])
+        coefficients = np.array(
+            [accelerations_plus[i].get_coeffs() for i in self._indices]
+            + [accelerations_minus[i].get_coeffs() for i in self._indices]
+        )
         difference = coefficients[:count] - coefficients[count:]
         difference[:, 3:] -= self._gravity
         z = np.empty((count, 12))
@@ -362,7 +371,9 @@ class InertialRegressor:
         n, count = self.num_velocities, self.num_bodies
         q, pi = np.asarray(q, dtype=float), np.asarray(pi, dtype=float)
         if q.ndim != 2 or q.shape[1] != n or pi.shape != (len(q), self.num_parameters):
-            raise ValueError(f"q, pi: expected shapes (samples, {n}) and (samples, {self.num_parameters}), got {q.shape} and {pi.shape}")
+            raise ValueError(
+                f"q, pi: expected shapes (samples, {n}) and (samples, {self.num_parameters}), got {q.shape} and {pi.shape}"
+            )
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(pi))):
             raise ValueError("q, pi: every entry must be finite")
         if self._fast is not None:
@@ -389,7 +400,10 @@ class InertialRegressor:
             TypeError: if an argument is not numeric.
         """
         n = self.num_velocities
-        q, v, w, a = (validation.vector(value, n, name) for value, name in ((q, "q"), (v, "v"), (qdot_r, "qdot_r"), (qddot_r, "qddot_r")))
+        q, v, w, a = (
+            validation.vector(value, n, name)
+            for value, name in ((q, "q"), (v, "v"), (qdot_r, "qdot_r"), (qddot_r, "qddot_r"))
+        )
         return self.regressor_at(np.concatenate([q, v]), w, a)
 
 
@@ -439,4 +453,8 @@ def identifiability(W: np.ndarray, columns, parameter: int) -> dict:
     basis = Vt[:rank]
     unit = np.zeros(len(columns))
     unit[parameter] = 1.0
-    return {"columns": int(len(columns)), "rank": rank, "residual": float(np.linalg.norm(unit - basis.T @ (basis @ unit)))}
+    return {
+        "columns": len(columns),
+        "rank": rank,
+        "residual": float(np.linalg.norm(unit - basis.T @ (basis @ unit))),
+    }

@@ -10,7 +10,15 @@ import numbers
 
 import numpy as np
 
-__all__ = ["num_robust_parameters", "psi_A", "psi_B", "psi_C", "quadratic_monomials", "robust_products", "robust_regressor"]
+__all__ = [
+    "num_robust_parameters",
+    "psi_A",
+    "psi_B",
+    "psi_C",
+    "quadratic_monomials",
+    "robust_products",
+    "robust_regressor",
+]
 
 
 def _any_vector(value, name: str) -> np.ndarray:
@@ -65,7 +73,7 @@ def _block_diagonal_rows(row: np.ndarray, m: int) -> np.ndarray:
     return out.reshape(m, m * row.size)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _monomial_index(n: int) -> tuple[np.ndarray, np.ndarray]:
     """Index pairs of ``[qdot_i^2]`` followed by ``[qdot_i qdot_j, i < j]``."""
     i, j = np.triu_indices(n, 1)
@@ -110,7 +118,7 @@ def psi_B(qdot: np.ndarray, m: int) -> np.ndarray:
     return _block_diagonal_rows(quadratic_monomials(qdot), int(m))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _symmetric_index(m: int) -> np.ndarray:
     """``(m, m)``: position of entry ``(min(i,j), max(i,j))`` in the row-ordered upper triangle."""
     index = np.zeros((m, m), dtype=int)
@@ -142,7 +150,7 @@ def psi_C(alphadot: np.ndarray) -> np.ndarray:
     return out
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _psi_c_index(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where :func:`psi_C` puts each ``alphadot_j``: row ``i``, the column of ``(i, j)``, and ``j``."""
     return np.repeat(np.arange(m), m), _symmetric_index(m).ravel(), np.tile(np.arange(m), m)

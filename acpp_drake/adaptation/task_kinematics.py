@@ -16,14 +16,21 @@ from acpp_drake import validation
 from acpp_drake.adaptation import kernels
 from acpp_drake.adaptation.backends import check_backend, compiled_backend
 
-__all__ = ["TaskKinematics", "adjugate", "determinant", "generalized_cross_product", "posture_reaching", "probe_positions"]
+__all__ = [
+    "TaskKinematics",
+    "adjugate",
+    "determinant",
+    "generalized_cross_product",
+    "posture_reaching",
+    "probe_positions",
+]
 
 # --------------------------------------------------------------------------------------------------------
 # Small dense helpers
 # --------------------------------------------------------------------------------------------------------
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _minor_columns(n: int) -> np.ndarray:
     """``(n, n-1)`` column indices: row ``i`` lists every column except ``i``."""
     return np.array([[j for j in range(n) if j != i] for i in range(n)], dtype=int).reshape(n, n - 1)
@@ -169,7 +176,9 @@ class TaskKinematics:
         self._origin = np.zeros(3)
         self._world = plant.world_frame()
         self._path = self._kinematic_path(plant, self.frame)
-        self._fast = compiled_backend(backend, "TaskKinematics", lambda: kernels.TaskPoint(plant, self.frame, self._rows, self._path))
+        self._fast = compiled_backend(
+            backend, "TaskKinematics", lambda: kernels.TaskPoint(plant, self.frame, self._rows, self._path)
+        )
         self.backend = "drake" if self._fast is None else "numba"
         context = self._context = plant.CreateDefaultContext()  # the probes' here, task_state's on Drake's path
         ranks = []
@@ -199,7 +208,10 @@ class TaskKinematics:
     def _kinematic_path(plant: MultibodyPlant, frame: Frame) -> np.ndarray:
         """Velocity indices of the joints from the world to ``frame``'s body, base first (each revolute or
         prismatic; welds are skipped): the order :meth:`jacobian_and_derivative` sums along."""
-        inbound = {int(plant.get_joint(index).child_body().index()): plant.get_joint(index) for index in plant.GetJointIndices()}
+        inbound = {
+            int(plant.get_joint(index).child_body().index()): plant.get_joint(index)
+            for index in plant.GetJointIndices()
+        }
         path, body = [], frame.body()
         while int(body.index()) != int(plant.world_body().index()):
             joint = inbound[int(body.index())]
@@ -317,7 +329,14 @@ class TaskKinematics:
         return a[self._rows, 0]
 
 
-def posture_reaching(kinematics: TaskKinematics, target, seed, nullspace_gain: float = 0.1, iterations: int = 100, tolerance: float = 1e-12) -> np.ndarray:
+def posture_reaching(
+    kinematics: TaskKinematics,
+    target,
+    seed,
+    nullspace_gain: float = 0.1,
+    iterations: int = 100,
+    tolerance: float = 1e-12,
+) -> np.ndarray:
     """A posture whose task point is ``target``, near ``seed``: Newton steps on the task with the seed as the
     null-space target, ``q += J^+ (x_target - x(q)) + nullspace_gain (1 - J^+ J) (seed - q)``.
 
@@ -354,4 +373,3 @@ def posture_reaching(kinematics: TaskKinematics, target, seed, nullspace_gain: f
         Jp = np.linalg.pinv(J)
         q = q + Jp @ error + nullspace_gain * (np.eye(len(q)) - Jp @ J) @ (seed - q)
     raise ValueError(f"target: no posture reaches {target.tolist()} from this seed in {iterations} Newton steps")
-

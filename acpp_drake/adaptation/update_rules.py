@@ -9,7 +9,15 @@ import numpy as np
 from acpp_drake.adaptation import step_kernels
 from acpp_drake.adaptation.parameters import BASIS, BASIS_FLAT, BASIS_INVERSE, BASIS_INVERSE_C, DUAL_FLAT
 
-__all__ = ["acpp_euler_step", "box_euler_step", "log_det_metrics", "natural_parameter_step", "natural_positive_step", "natural_pseudo_inertia_step", "project_pseudo_inertias"]
+__all__ = [
+    "acpp_euler_step",
+    "box_euler_step",
+    "log_det_metrics",
+    "natural_parameter_step",
+    "natural_positive_step",
+    "natural_pseudo_inertia_step",
+    "project_pseudo_inertias",
+]
 
 
 def acpp_euler_step(a_hat: np.ndarray, nu: np.ndarray, beta: float, period: float) -> np.ndarray:
@@ -119,7 +127,9 @@ def _per_entry(step, size: int) -> np.ndarray:
     return np.ascontiguousarray(np.broadcast_to(np.asarray(step, dtype=float), (size,)))
 
 
-def natural_parameter_step(pi: np.ndarray, y: np.ndarray, step: np.ndarray, max_step: float, compiled: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def natural_parameter_step(
+    pi: np.ndarray, y: np.ndarray, step: np.ndarray, max_step: float, compiled: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
     """:func:`natural_pseudo_inertia_step` from and to parameters: ``(B, 10)`` ``pi`` and gradients ``y``
     (``<S_b, V_k> = y_bk``), ``step`` ``(B,)`` = ``gamma_b T``. Returns ``(pi+, limited)``. ``compiled``: the
     same step per body in numba (:func:`acpp_drake.adaptation.step_kernels.natural_steps`: 4x4 Cholesky, Jacobi eigen and
@@ -143,16 +153,23 @@ def natural_parameter_step(pi: np.ndarray, y: np.ndarray, step: np.ndarray, max_
     count = pi.shape[0]
     if compiled:
         return step_kernels.natural_steps(
-            np.ascontiguousarray(pi, dtype=float), np.ascontiguousarray(y, dtype=float), _per_entry(step, count), float(max_step),
-            BASIS_FLAT, DUAL_FLAT, BASIS_INVERSE_C,
-        )  # fmt: skip
+            np.ascontiguousarray(pi, dtype=float),
+            np.ascontiguousarray(y, dtype=float),
+            _per_entry(step, count),
+            float(max_step),
+            BASIS_FLAT,
+            DUAL_FLAT,
+            BASIS_INVERSE_C,
+        )
     P = (pi @ BASIS_FLAT).reshape(count, 4, 4)
     S = (y @ DUAL_FLAT).reshape(count, 4, 4)
     P_next, limited = _exponential_step(P, S, step, max_step)
     return P_next.reshape(count, 16) @ BASIS_INVERSE, limited  # the basis inverse also symmetrizes
 
 
-def natural_positive_step(a: np.ndarray, gradient: np.ndarray, step, max_step: float, compiled: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def natural_positive_step(
+    a: np.ndarray, gradient: np.ndarray, step, max_step: float, compiled: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
     """One sample of ``da/dt = -gamma a^2 gradient`` for positive scalars (the log-det geometry of one
     number): ``a+ = a exp(-gamma T a gradient)``, positive for every ``a > 0``; each exponent is limited to
     ``+-max_step`` (the step-size control of :func:`natural_pseudo_inertia_step`). ``step = gamma T``
@@ -171,7 +188,14 @@ def natural_positive_step(a: np.ndarray, gradient: np.ndarray, step, max_step: f
     """
     if compiled:
         out, limited = np.empty(a.size), np.empty(a.size, dtype=bool)
-        step_kernels.positive_steps(np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(gradient, dtype=float), _per_entry(step, a.size), float(max_step), out, limited)
+        step_kernels.positive_steps(
+            np.ascontiguousarray(a, dtype=float),
+            np.ascontiguousarray(gradient, dtype=float),
+            _per_entry(step, a.size),
+            float(max_step),
+            out,
+            limited,
+        )
         return out, limited
     exponent = -step * a * gradient
     limited = np.abs(exponent) > max_step
@@ -194,7 +218,9 @@ def log_det_metrics(P: np.ndarray) -> np.ndarray:
     return np.einsum("bkij,blji->bkl", W, W)
 
 
-def project_pseudo_inertias(P: np.ndarray, reference_factor: np.ndarray, low: float, high: float) -> tuple[np.ndarray, np.ndarray]:
+def project_pseudo_inertias(
+    P: np.ndarray, reference_factor: np.ndarray, low: float, high: float
+) -> tuple[np.ndarray, np.ndarray]:
     """The projection of pseudo-inertias ``P`` ``(B, 4, 4)`` onto the sets ``low P_r <= P <= high P_r``
     (Loewner order, ``0 < low <= high``), ``P_r = L_r L_r^T`` with ``reference_factor`` the Cholesky factors
     ``L_r`` ``(B, 4, 4)`` of the references.
@@ -218,7 +244,9 @@ def project_pseudo_inertias(P: np.ndarray, reference_factor: np.ndarray, low: fl
     Returns:
         ``(projected P, projected)``, see above (``P`` itself when no body is outside).
     """
-    R = np.linalg.solve(reference_factor, np.linalg.solve(reference_factor, P).swapaxes(-1, -2))  # L_r^-1 P L_r^-T (P symmetric)
+    R = np.linalg.solve(
+        reference_factor, np.linalg.solve(reference_factor, P).swapaxes(-1, -2)
+    )  # L_r^-1 P L_r^-T (P symmetric)
     mu, V = np.linalg.eigh(0.5 * (R + R.swapaxes(-1, -2)))
     projected = (mu[:, 0] < low) | (mu[:, -1] > high)
     if not projected.any():

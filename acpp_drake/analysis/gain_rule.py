@@ -71,7 +71,15 @@ import numpy as np
 from acpp_drake import arms, validation
 from acpp_drake.analysis.model_error import gravity_terms
 
-__all__ = ["GainRuleWarning", "Gains", "PAPER_GAINS", "coupled_ratio", "joint_inertia_bounds", "rule_gains", "task_postures"]
+__all__ = [
+    "PAPER_GAINS",
+    "GainRuleWarning",
+    "Gains",
+    "coupled_ratio",
+    "joint_inertia_bounds",
+    "rule_gains",
+    "task_postures",
+]
 
 PAPER_GAINS = {"kp": 9.0, "kv": 6.0, "alpha": 1.5, "adaptation_gain": 0.15}
 """The ACPP paper's section 4 gains (``K_p``, ``K_v``, ``alpha``, ``L``)."""
@@ -187,7 +195,9 @@ def joint_inertia_bounds(
         raise ValueError(f"postures: expected finite rows of {n} joint positions, got shape {postures.shape}")
     s_lo, s_hi = validation.vector(reflected_inertia_scale, 2, "reflected_inertia_scale")
     if not 0 <= s_lo <= s_hi:
-        raise ValueError(f"reflected_inertia_scale: expected (low, high) with 0 <= low <= high, got {list(reflected_inertia_scale)}")
+        raise ValueError(
+            f"reflected_inertia_scale: expected (low, high) with 0 <= low <= high, got {list(reflected_inertia_scale)}"
+        )
     spread = validation.nonnegative_scalar(mass_spread, "mass_spread")
     if spread >= 1:
         raise ValueError(f"mass_spread: must be in [0, 1), got {spread}")
@@ -204,8 +214,15 @@ def joint_inertia_bounds(
     return low, high
 
 
-def coupled_ratio(model: arms.ModelSource, kv, period: float, postures, *, reflected_inertia_scale_low: float = 1.0,
-                  mass_spread: float = 0.0) -> float:  # fmt: skip
+def coupled_ratio(
+    model: arms.ModelSource,
+    kv,
+    period: float,
+    postures,
+    *,
+    reflected_inertia_scale_low: float = 1.0,
+    mass_spread: float = 0.0,
+) -> float:
     """``rho = max_q lambda_max(T K_v^1/2 H_lo(q)^-1 K_v^1/2)``, ``H_lo(q) = (1 - mass_spread) M_links(q) + s_lo
     diag(r)``: the velocity loop's largest per-sample gain on the lightest coupled arm (module docstring).
 
@@ -228,7 +245,9 @@ def coupled_ratio(model: arms.ModelSource, kv, period: float, postures, *, refle
     rotors = reflected_inertia_scale_low * arms.true_reflected_inertia(model)
     matrices = (1 - mass_spread) * _link_mass_matrices(plant, np.atleast_2d(postures)) + np.diag(rotors)
     if np.any(np.linalg.eigvalsh(matrices)[:, 0] <= 0):
-        raise ValueError("model: the lightest joint-space inertia the draws allow is singular (a joint with neither link nor rotor inertia)")
+        raise ValueError(
+            "model: the lightest joint-space inertia the draws allow is singular (a joint with neither link nor rotor inertia)"
+        )
     scaled = root[None, :, None] * np.linalg.inv(matrices) * root[None, None, :]
     return float(period * np.linalg.eigvalsh(scaled)[:, -1].max())
 
@@ -239,7 +258,9 @@ def _stable_at(model, kp, kv, period: float, q_d, true_plant: dict) -> float:
     from acpp_drake.controllers import PDController
 
     law = PDController(arms.make_control_plant(model), kp=np.asarray(kp), kv=np.asarray(kv), period=period)
-    return one_period_map(law, q_d, model=model, true_plant=true_plant, steps_per_period=50, accuracy=1e-8).spectral_radius
+    return one_period_map(
+        law, q_d, model=model, true_plant=true_plant, steps_per_period=50, accuracy=1e-8
+    ).spectral_radius
 
 
 def rule_gains(
@@ -326,14 +347,18 @@ def rule_gains(
     postures = task_postures(q_d, q0)
     s_lo, s_hi = validation.vector(reflected_inertia_scale, 2, "reflected_inertia_scale")
     if not 0 <= s_lo <= s_hi:
-        raise ValueError(f"reflected_inertia_scale: expected (low, high) with 0 <= low <= high, got {list(reflected_inertia_scale)}")
+        raise ValueError(
+            f"reflected_inertia_scale: expected (low, high) with 0 <= low <= high, got {list(reflected_inertia_scale)}"
+        )
     error = dict(mass_spread=mass_spread, payload_mass=payload_mass, payload_center_of_mass=payload_center_of_mass)
     limits = arms.rated_effort_limits(model)
     gravity, bounds = gravity_terms(model, plant, postures, **error)
     for q, holding in zip(postures, gravity + bounds):
         if np.any(holding > limits):
             joint = int(np.argmax(holding / limits))
-            where = "the target" if np.array_equal(q, q_d) else f"the posture {np.round(q, 3).tolist()} on the way to it"
+            where = (
+                "the target" if np.array_equal(q, q_d) else f"the posture {np.round(q, 3).tolist()} on the way to it"
+            )
             raise ValueError(
                 f"q_d: joint {joint + 1} ({joints[joint]}) needs up to {holding[joint]:.3g} N m to hold {where} under the expected "
                 f"model error, above its effort limit {limits[joint]:.3g} N m (lower payload_mass or mass_spread)"
@@ -373,7 +398,9 @@ def rule_gains(
         else:
             why_kv += f"; coupled check rho = {ratio:.3g} <= {coupled_margin:g}"
     if check_stability:
-        true_plant = dict(reflected_inertia_scale=float(s_lo), mass_scale=1 - mass_spread, inertia_scale=1 - mass_spread)
+        true_plant = dict(
+            reflected_inertia_scale=float(s_lo), mass_scale=1 - mass_spread, inertia_scale=1 - mass_spread
+        )
         for _ in range(10):
             radius = _stable_at(model, alpha * kv, kv, period_margin * T, q_d, true_plant)
             if radius < 1.0:
@@ -390,8 +417,10 @@ def rule_gains(
                 ),
                 stacklevel=2,
             )
-        why_kv += (f"; sampled loop {'stable' if radius < 1.0 else 'NOT stable'} at {period_margin:g} T (spectral radius {radius:.4g}, "
-                   "lightest true plant, PD)")  # fmt: skip
+        why_kv += (
+            f"; sampled loop {'stable' if radius < 1.0 else 'NOT stable'} at {period_margin:g} T (spectral radius {radius:.4g}, "
+            "lightest true plant, PD)"
+        )
     kp = alpha * kv
     static = dg / kp
     over = np.flatnonzero(static > x * (1 + 1e-9))  # the accuracy bound met exactly is met
@@ -419,7 +448,7 @@ def rule_gains(
         "alpha": f"{alpha:g} 1/s: given (the paper's)",
         "adaptation_gain": f"{adaptation_gain:g}: given (the paper's rotor-inertia gain L by default)",
         "parameter_gain": f"{parameter_gain:g}: given (the natural rule's gamma, per unit of the prior's scale)",
-    }  # fmt: skip
+    }
     if parameter_rate is not None:
         parameter_gain = parameter_rate * float(kv.min())
         reasons["parameter_gain"] = (
@@ -427,12 +456,24 @@ def rule_gains(
             "of gain ~ gamma; gamma / K_v fixed keeps its time constant as the sampling bound lowers K_v"
         )
     reasons |= {
-        "max_rate": "None: the natural rule's trust region is per sample (max_step)" if max_rate is None else
-        f"{max_rate:g} nepers/s: given (the natural rule's trust region per second, the same at every period)",
+        "max_rate": "None: the natural rule's trust region is per sample (max_step)"
+        if max_rate is None
+        else f"{max_rate:g} nepers/s: given (the natural rule's trust region per second, the same at every period)",
     }
     time_constant = None if high is None else float(max(1.0 / alpha, (high / kv).max()))
     return Gains(
-        tuple(float(v) for v in kp), tuple(float(v) for v in kv), float(alpha), adaptation_gain, parameter_gain, max_rate, reasons,
-        joints=joints, inertia_low=tuple(float(v) for v in low), inertia_high=None if high is None else tuple(float(v) for v in high),
-        static_error=tuple(float(v) for v in static), unmet=unmet, coupled_ratio=ratio, time_constant=time_constant,
-    )  # fmt: skip
+        tuple(float(v) for v in kp),
+        tuple(float(v) for v in kv),
+        float(alpha),
+        adaptation_gain,
+        parameter_gain,
+        max_rate,
+        reasons,
+        joints=joints,
+        inertia_low=tuple(float(v) for v in low),
+        inertia_high=None if high is None else tuple(float(v) for v in high),
+        static_error=tuple(float(v) for v in static),
+        unmet=unmet,
+        coupled_ratio=ratio,
+        time_constant=time_constant,
+    )

@@ -10,7 +10,15 @@ from scipy.linalg import block_diag
 
 from acpp_drake import arms, validation
 
-__all__ = ["adapted_parameters", "gravity_error_bound", "gravity_terms", "gravity_torque", "integral_settling_time", "largest_plausible_parameters", "natural_body_gains"]
+__all__ = [
+    "adapted_parameters",
+    "gravity_error_bound",
+    "gravity_terms",
+    "gravity_torque",
+    "integral_settling_time",
+    "largest_plausible_parameters",
+    "natural_body_gains",
+]
 
 
 def gravity_torque(plant, q) -> np.ndarray:
@@ -60,7 +68,9 @@ def gravity_error_bound(
     return gravity_terms(model, plant, q[None, :], mass_spread, payload_mass, payload_center_of_mass)[1][0]
 
 
-def gravity_terms(model, plant, postures, mass_spread, payload_mass, payload_center_of_mass) -> tuple[np.ndarray, np.ndarray]:
+def gravity_terms(
+    model, plant, postures, mass_spread, payload_mass, payload_center_of_mass
+) -> tuple[np.ndarray, np.ndarray]:
     """``(|g(q)|, the bound of gravity_error_bound at q)`` for each row of ``postures``, with the control plant
     ``plant`` and one loaded plant for all of them.
 
@@ -80,7 +90,10 @@ def gravity_terms(model, plant, postures, mass_spread, payload_mass, payload_cen
     links = np.array([gravity_torque(plant, q) for q in postures])
     bound = spread * np.abs(links)
     if payload_mass > 0:
-        loaded = arms.make_true_plant(model, payload=arms.Payload(1.0, tuple(validation.vector(payload_center_of_mass, 3, "payload_center_of_mass"))))
+        loaded = arms.make_true_plant(
+            model,
+            payload=arms.Payload(1.0, tuple(validation.vector(payload_center_of_mass, 3, "payload_center_of_mass"))),
+        )
         bound += payload_mass * np.abs(np.array([gravity_torque(loaded, q) for q in postures]) - links)
     return np.abs(links), bound
 
@@ -125,7 +138,9 @@ def largest_plausible_parameters(
     return margin * adapted_parameters(model, 1 + spread, payload_mass, payload_center_of_mass)
 
 
-def adapted_parameters(model: arms.ModelSource, scale: float, payload_mass: float = 0.0, payload_center_of_mass=(0.0, 0.0, 0.0)) -> np.ndarray:
+def adapted_parameters(
+    model: arms.ModelSource, scale: float, payload_mass: float = 0.0, payload_center_of_mass=(0.0, 0.0, 0.0)
+) -> np.ndarray:
     """``scale pi_b`` of every body the full-parameter laws adapt (``bodies="all"``: the bodies with a mass, in
     :class:`~acpp_drake.adaptation.regressor.InertialRegressor` order), with a payload's parameters added to
     :func:`~acpp_drake.arms.plants.payload_body`'s: the bound :func:`largest_plausible_parameters` scales, or a
@@ -148,12 +163,18 @@ def adapted_parameters(model: arms.ModelSource, scale: float, payload_mass: floa
     parameters = scale * regressor.parameters().reshape(-1, 10)
     massive = parameters[:, 0] > 0  # massless bodies (a tool frame) are not adapted
     if validation.nonnegative_scalar(payload_mass, "payload_mass") > 0:
-        payload = arms.Payload(payload_mass, tuple(validation.vector(payload_center_of_mass, 3, "payload_center_of_mass")))
-        parameters[list(regressor.body_names()).index(arms.payload_body(plant))] += parameters_from_spatial_inertia(payload.spatial_inertia())
+        payload = arms.Payload(
+            payload_mass, tuple(validation.vector(payload_center_of_mass, 3, "payload_center_of_mass"))
+        )
+        parameters[list(regressor.body_names()).index(arms.payload_body(plant))] += parameters_from_spatial_inertia(
+            payload.spatial_inertia()
+        )
     return parameters[massive].reshape(-1)
 
 
-def natural_body_gains(model: arms.ModelSource, kv, postures, rate: float, reference=None, fallback: float | None = None) -> tuple[float, ...]:
+def natural_body_gains(
+    model: arms.ModelSource, kv, postures, rate: float, reference=None, fallback: float | None = None
+) -> tuple[float, ...]:
     """The natural full-parameter law's ``gamma_b`` per adapted body, each body's integral action at its prior
     normalised to one rate (with ``reference``: the gradient law's with ``metric="upper"``, whose ``Gamma_b =
     gamma_b G(P_up,b)^-1`` is the natural metric frozen at the bound ``P_up``).
@@ -195,25 +216,42 @@ def natural_body_gains(model: arms.ModelSource, kv, postures, rate: float, refer
     regressor = InertialRegressor(plant)
     prior = regressor.parameters().reshape(-1, 10)
     adapted = np.flatnonzero(prior[:, 0] > 0)
-    at = prior[adapted] if reference is None else validation.vector(reference, 10 * adapted.size, "reference").reshape(-1, 10)
+    at = (
+        prior[adapted]
+        if reference is None
+        else validation.vector(reference, 10 * adapted.size, "reference").reshape(-1, 10)
+    )
     metrics = np.linalg.inv(log_det_metrics(pseudo_inertias(at)))
     rho = np.zeros(adapted.size)
     for q in np.atleast_2d(postures):
-        Y = regressor.regressor_at(np.concatenate([q, np.zeros(n)]), np.zeros(n), np.zeros(n)).reshape(n, -1, 10)[:, adapted]
+        Y = regressor.regressor_at(np.concatenate([q, np.zeros(n)]), np.zeros(n), np.zeros(n)).reshape(n, -1, 10)[
+            :, adapted
+        ]
         per_joint = np.einsum("jbk,bkl,jbl->jb", Y, metrics, Y) / kv[:, None]
         rho = np.maximum(rho, per_joint.max(axis=0))
     reached = rho > 1e-12 * max(rho.max(), 1e-300)
     if not reached.any() and fallback is not None:
         return tuple(float(validation.positive_scalar(fallback, "fallback")) for _ in adapted)
     if not reached.any():
-        raise ValueError("model: no body's gravity regressor reaches a joint on the task's postures (a horizontal arm): give parameter_gain")
+        raise ValueError(
+            "model: no body's gravity regressor reaches a joint on the task's postures (a horizontal arm): give parameter_gain"
+        )
     gamma = np.where(reached, rate / np.where(reached, rho, 1.0), 0.0)
     gamma[~reached] = np.median(gamma[reached])
     return tuple(float(g) for g in gamma)
 
 
-def integral_settling_time(model: arms.ModelSource, q_d, kp, alpha: float, upper_parameters, gain: float, initial_error,
-                           tolerance: float = 1e-3, horizon: float = 1e4) -> float:  # fmt: skip
+def integral_settling_time(
+    model: arms.ModelSource,
+    q_d,
+    kp,
+    alpha: float,
+    upper_parameters,
+    gain: float,
+    initial_error,
+    tolerance: float = 1e-3,
+    horizon: float = 1e4,
+) -> float:
     """How long the adaptation's integral action takes to remove a gravity error at the set-point ``q_d``: the
     time after which the linearised static error falls below ``tolerance``.
 
@@ -253,7 +291,9 @@ def integral_settling_time(model: arms.ModelSource, q_d, kp, alpha: float, upper
     adapted = np.flatnonzero(regressor.parameters().reshape(-1, 10)[:, 0] > 0)
     upper = validation.vector(upper_parameters, 10 * adapted.size, "upper_parameters").reshape(-1, 10)
     theta0 = validation.vector(initial_error, 10 * adapted.size, "initial_error")
-    Y = regressor.regressor_at(np.concatenate([validation.vector(q_d, n, "q_d"), np.zeros(n)]), np.zeros(n), np.zeros(n))
+    Y = regressor.regressor_at(
+        np.concatenate([validation.vector(q_d, n, "q_d"), np.zeros(n)]), np.zeros(n), np.zeros(n)
+    )
     Y = Y.reshape(n, -1, 10)[:, adapted].reshape(n, -1)
     Gamma = block_diag(*(gain * np.linalg.inv(log_det_metrics(pseudo_inertias(upper)))))
     # A = alpha Gamma Y^T K_p^-1 Y is similar to the symmetric S = alpha Gamma^1/2 Y^T K_p^-1 Y Gamma^1/2.

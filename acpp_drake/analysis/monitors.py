@@ -21,7 +21,15 @@ from acpp_drake import validation
 from acpp_drake.arms.dynamics import RigidBodyTerms
 from acpp_drake.arms.plants import plant_reflected_inertia
 
-__all__ = ["ConditionBound", "EIGENVALUE_MARGIN", "InertiaConditioningMonitor", "MAX_ENUMERATED_CORNERS_DIMENSION", "ROUNDING_MARGIN", "condition_number_bound", "estimated_min_eigenvalues"]
+__all__ = [
+    "EIGENVALUE_MARGIN",
+    "MAX_ENUMERATED_CORNERS_DIMENSION",
+    "ROUNDING_MARGIN",
+    "ConditionBound",
+    "InertiaConditioningMonitor",
+    "condition_number_bound",
+    "estimated_min_eigenvalues",
+]
 
 ROUNDING_MARGIN = 1e-9
 """Relative margin added to :attr:`ConditionBound.lambda_max_bound`: it covers the floating-point rounding of
@@ -380,7 +388,7 @@ def condition_number_bound(
     K = K + np.diag(np.maximum(reflected, 0.0)) + beta_max * np.eye(n)  # diag(R) <= diag(max(R, 0))
     trace_bound = float(np.trace(K)) * (1.0 + ROUNDING_MARGIN)  # inf with an unbounded prismatic travel
     if np.all(np.isfinite(K)):
-        eigenvalues, eigenvectors = np.linalg.eigh(K)
+        _eigenvalues, eigenvectors = np.linalg.eigh(K)
         perron = np.abs(eigenvectors[:, -1])
         perron = np.maximum(perron, 1e-3 * perron.max())  # Collatz-Wielandt needs x > 0 (any such x is valid)
         lambda_max_bound = float(np.max(K @ perron / perron)) * (1.0 + ROUNDING_MARGIN)
@@ -487,8 +495,13 @@ class InertiaConditioningMonitor(LeafSystem):
         n = self._terms.num_velocities
         self._state = self.DeclareVectorInputPort("estimated_state", 2 * n)
         self._estimate = self.DeclareVectorInputPort("actuator_inertia_estimate", n) if with_estimate else None
-        inputs = {self.input_port_ticket(port.get_index()) for port in (self._state, self._estimate) if port is not None}
-        producer = ValueProducer(allocate=lambda: Value[object](None), calc=lambda context, value: value.set_value(self._calc_spectra(context)))
+        inputs = {
+            self.input_port_ticket(port.get_index()) for port in (self._state, self._estimate) if port is not None
+        }
+        producer = ValueProducer(
+            allocate=lambda: Value[object](None),
+            calc=lambda context, value: value.set_value(self._calc_spectra(context)),
+        )
         self._spectra = self.DeclareCacheEntry("spectra", producer, inputs)
         self.DeclareVectorOutputPort("singular_values", n, self._output("singular_values"))
         self.DeclareVectorOutputPort("condition_number", 1, self._output("condition_number"))

@@ -57,7 +57,11 @@ class OnePeriodMap:
 def _loop(controller, model, q_d, true_plant):
     builder = DiagramBuilder()
     plant = builder.AddNamedSystem("plant", arms.make_true_plant(model, **(true_plant or {})))
-    compiled = controller if isinstance(controller, CompiledController) else compile_controller(controller, has_desired_acceleration=False)
+    compiled = (
+        controller
+        if isinstance(controller, CompiledController)
+        else compile_controller(controller, has_desired_acceleration=False)
+    )
     law = builder.AddNamedSystem("controller", compiled)
     target = builder.AddNamedSystem("target", ConstantVectorSource(np.concatenate([q_d, np.zeros(len(q_d))])))
     builder.Connect(plant.get_state_output_port(), law.GetInputPort("estimated_state"))
@@ -66,12 +70,16 @@ def _loop(controller, model, q_d, true_plant):
     return builder.Build(), compiled
 
 
-def _advance_one_period(diagram, z, n: int, adaptive: bool, period: float, accuracy: float, steps_per_period: int, scalar):
+def _advance_one_period(
+    diagram, z, n: int, adaptive: bool, period: float, accuracy: float, steps_per_period: int, scalar
+):
     """Sets ``z = [q; v; tau_held; a_hat]`` into a (double or AutoDiff) loop, advances one period, returns z_1."""
     root = diagram.CreateDefaultContext()
     plant = diagram.GetSubsystemByName("plant")
     plant.SetPositionsAndVelocities(plant.GetMyMutableContextFromRoot(root), z[: 2 * n])
-    register = diagram.GetSubsystemByName("controller").GetSubsystemByName("register" if adaptive else "zero_order_hold")
+    register = diagram.GetSubsystemByName("controller").GetSubsystemByName(
+        "register" if adaptive else "zero_order_hold"
+    )
     register_context = register.GetMyMutableContextFromRoot(root)
     register_context.SetDiscreteState(z[2 * n :])  # [tau_held] or the adaptive register [tau; a_hat]
     simulator = Simulator_[scalar](diagram, root)
@@ -102,7 +110,9 @@ class SampledLoop:
 
     def __init__(self, controller, q_d, *, model: arms.ModelSource = "lbr4p", true_plant: dict | None = None):
         if true_plant is not None and not isinstance(true_plant, dict):
-            raise TypeError(f"true_plant: expected a mapping of make_true_plant's options or None, got {type(true_plant).__name__}")
+            raise TypeError(
+                f"true_plant: expected a mapping of make_true_plant's options or None, got {type(true_plant).__name__}"
+            )
         self.diagram, self.compiled = _loop(controller, model, validation.vector(q_d, np.size(q_d), "q_d"), true_plant)
         plant = self.diagram.GetSubsystemByName("plant")
         self.n = n = plant.num_velocities()
@@ -127,8 +137,16 @@ class SampledLoop:
         Returns:
             ``z_1``, the state one period later, in the same layout.
         """
-        return _advance_one_period(self.diagram, np.asarray(z, dtype=float), self.n, self.adaptive, self.period, accuracy,
-                                   steps_per_period, float)  # fmt: skip
+        return _advance_one_period(
+            self.diagram,
+            np.asarray(z, dtype=float),
+            self.n,
+            self.adaptive,
+            self.period,
+            accuracy,
+            steps_per_period,
+            float,
+        )
 
     def one_period_map(self, *, accuracy: float = 1e-10, steps_per_period: int = 200) -> OnePeriodMap:
         """``Phi = dz_1/dz_0`` at ``z_star`` by AutoDiff through one period (at least ``steps_per_period``
@@ -151,20 +169,27 @@ class SampledLoop:
         if self._autodiff is None:
             self._autodiff = self.diagram.ToAutoDiffXd()
         seeds = InitializeAutoDiff(self.z_star).reshape(-1)
-        z1 = _advance_one_period(self._autodiff, seeds, self.n, self.adaptive, self.period, accuracy, steps_per_period, AutoDiffXd)
+        z1 = _advance_one_period(
+            self._autodiff, seeds, self.n, self.adaptive, self.period, accuracy, steps_per_period, AutoDiffXd
+        )
         N = self.z_star.size
         jacobian = ExtractGradient(z1).reshape(N, N)
         arm = slice(0, 2 * self.n + self.held)
         block = jacobian[arm, arm]
         eigenvalues = np.linalg.eigvals(block)
         return OnePeriodMap(
-            period=self.period, jacobian=jacobian, arm_block=block, eigenvalues=eigenvalues,
+            period=self.period,
+            jacobian=jacobian,
+            arm_block=block,
+            eigenvalues=eigenvalues,
             spectral_radius=float(np.abs(eigenvalues).max()),
             residual=float(np.abs(ExtractValue(z1).reshape(-1) - self.z_star).max()),
-        )  # fmt: skip
+        )
 
 
-def one_period_map(controller, q_d, *, model: arms.ModelSource = "lbr4p", true_plant: dict | None = None, **options) -> OnePeriodMap:
+def one_period_map(
+    controller, q_d, *, model: arms.ModelSource = "lbr4p", true_plant: dict | None = None, **options
+) -> OnePeriodMap:
     """:meth:`SampledLoop.one_period_map` of ``controller`` at ``q_d`` on the true plant of ``model``.
 
     Args:
@@ -192,8 +217,16 @@ def spectral_radius_curve(make_controller, periods, q_d, *, model: arms.ModelSou
     return [one_period_map(make_controller(float(T)), q_d, model=model).spectral_radius for T in periods]
 
 
-def largest_stable_period(make_controller, q_d, lower: float, upper: float, *, model: arms.ModelSource = "lbr4p",
-                          tolerance: float = 1e-3, expand: bool = False) -> float:  # fmt: skip
+def largest_stable_period(
+    make_controller,
+    q_d,
+    lower: float,
+    upper: float,
+    *,
+    model: arms.ModelSource = "lbr4p",
+    tolerance: float = 1e-3,
+    expand: bool = False,
+) -> float:
     """Bisection on ``[lower, upper]`` for the period where the spectral radius crosses 1 (stable at
     ``lower``, unstable at ``upper``, checked); relative ``tolerance``. With ``expand`` a bracket that does
     not hold the crossing is widened first (``lower`` halved, ``upper`` doubled, up to 20 times each), as an

@@ -13,7 +13,7 @@ from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from acpp_drake import validation
 
-__all__ = ["MeasuredState", "PlantEffects", "apply_damping", "applied_effort_limits", "saturated_samples"]
+__all__ = ["MeasuredState", "PlantEffects", "applied_effort_limits", "apply_damping", "saturated_samples"]
 
 _NOISE_BLOCK = 1024  # MeasuredState draws its noise stream this many samples at a time, at least
 
@@ -89,7 +89,9 @@ class PlantEffects:
             if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value) or value < 0:
                 raise ValueError(f"{name}: must be a finite number >= 0, got {value!r}")
         if self.encoder_counts is not None and (
-            isinstance(self.encoder_counts, bool) or not isinstance(self.encoder_counts, numbers.Integral) or self.encoder_counts < 1
+            isinstance(self.encoder_counts, bool)
+            or not isinstance(self.encoder_counts, numbers.Integral)
+            or self.encoder_counts < 1
         ):
             raise ValueError(f"encoder_counts: must be an integer >= 1 or None, got {self.encoder_counts!r}")
         if not isinstance(self.delay, bool):
@@ -117,7 +119,9 @@ def applied_effort_limits(rated: np.ndarray, effects: PlantEffects) -> np.ndarra
     if effects.effort_limits is True:
         limits = np.asarray(rated, dtype=float)
         if not np.all(np.isfinite(limits)) or np.any(limits <= 0):
-            raise ValueError(f"effort_limits: the model file gives no finite positive effort for every actuator, got {limits.tolist()}")
+            raise ValueError(
+                f"effort_limits: the model file gives no finite positive effort for every actuator, got {limits.tolist()}"
+            )
         return limits
     return validation.positive_vector(effects.effort_limits, len(rated), "effort_limits")
 
@@ -190,7 +194,9 @@ class MeasuredState(LeafSystem):
         self.set_name("measured_state")
         self._n, self._period, self._effects = num_positions, validation.positive_scalar(period, "period"), effects
         size = num_positions + num_velocities
-        self._sigma = np.concatenate([np.full(num_positions, effects.position_noise), np.full(num_velocities, effects.velocity_noise)])
+        self._sigma = np.concatenate(
+            [np.full(num_positions, effects.position_noise), np.full(num_velocities, effects.velocity_noise)]
+        )
         self._resolution = None if effects.encoder_counts is None else 2 * np.pi / effects.encoder_counts
         self._noisy = bool(np.any(self._sigma > 0))
         self._generator = np.random.default_rng(effects.seed)
@@ -231,7 +237,9 @@ class MeasuredState(LeafSystem):
         """Row ``sample`` of the seeded stream (class docstring), drawing the stream up to it (doubling)."""
         drawn = len(self._drawn)
         if sample >= drawn:
-            more = self._generator.standard_normal((max(sample + 1, 2 * drawn, _NOISE_BLOCK) - drawn, self._drawn.shape[1]))
+            more = self._generator.standard_normal(
+                (max(sample + 1, 2 * drawn, _NOISE_BLOCK) - drawn, self._drawn.shape[1])
+            )
             self._drawn = np.concatenate([self._drawn, more])
         return self._drawn[sample]
 

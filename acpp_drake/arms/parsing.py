@@ -79,8 +79,9 @@ def add_model(plant: MultibodyPlant, model: ModelSource, text: str | None = None
         for joint, tag, line in _ignored_rotor_tags(path):
             warnings.warn(
                 f"{path}:{line}: {tag} under <joint name='{joint}'> is ignored by Drake (it counts only inside "
-                "<transmission><actuator>): that joint's reflected inertia reads as 0", stacklevel=1,
-            )  # fmt: skip
+                "<transmission><actuator>): that joint's reflected inertia reads as 0",
+                stacklevel=1,
+            )
     with _collapsed_parser_warnings(path):
         try:
             if text is None:
@@ -131,7 +132,9 @@ def _collapsed_parser_warnings(path: Path):
         _REPORTED_PARSER_WARNINGS.add(str(path))
         counts = collections.Counter(re.sub(r"^.*?warning: ", "", message) for message in kept.messages)
         summary = "; ".join(f"{count} x {text.rstrip('.')}" for text, count in counts.most_common())
-        logger.warning(f"{path}: Drake's parser ignored {len(kept.messages)} element(s) (once per file and process): {summary}")
+        logger.warning(
+            f"{path}: Drake's parser ignored {len(kept.messages)} element(s) (once per file and process): {summary}"
+        )
 
 
 def _joint_pose(joint, value: float) -> RigidTransform:
@@ -140,7 +143,9 @@ def _joint_pose(joint, value: float) -> RigidTransform:
         return RigidTransform(AngleAxis(value, joint.revolute_axis()), np.zeros(3))
     if joint.type_name() == "prismatic":
         return RigidTransform(value * np.asarray(joint.translation_axis()))
-    raise ValueError(f"arm_joints: joint {joint.name()!r} ({joint.type_name()}) cannot be welded here; list it in arm_joints")
+    raise ValueError(
+        f"arm_joints: joint {joint.name()!r} ({joint.type_name()}) cannot be welded here; list it in arm_joints"
+    )
 
 
 def _shape(plant: MultibodyPlant, spec: ArmSpec, path: Path) -> None:
@@ -151,7 +156,11 @@ def _shape(plant: MultibodyPlant, spec: ArmSpec, path: Path) -> None:
             names = [plant.get_body(BodyIndex(index)).name() for index in range(plant.num_bodies())]
             raise ValueError(f"base: {str(path)!r} has no body named {spec.base!r}; its bodies: {names}")
         body = plant.GetBodyByName(spec.base)
-        held = [plant.get_joint(index) for index in plant.GetJointIndices() if plant.get_joint(index).child_body().index() == body.index()]
+        held = [
+            plant.get_joint(index)
+            for index in plant.GetJointIndices()
+            if plant.get_joint(index).child_body().index() == body.index()
+        ]
         if held:
             raise ValueError(
                 f"base: {spec.base!r} of {str(path)!r} is already attached by the file's joint {held[0].name()!r} "
@@ -160,15 +169,22 @@ def _shape(plant: MultibodyPlant, spec: ArmSpec, path: Path) -> None:
         plant.WeldFrames(plant.world_frame(), body.body_frame(), RigidTransform())
     if plant.num_constraints():  # e.g. a mimic finger joint: a continuous plant cannot hold it, and Drake
         # removes no joint while any constraint exists
-        warnings.warn(f"model: dropped {plant.num_constraints()} constraint(s) of {str(path)!r} (mimic joints): the arm's plant is continuous", stacklevel=1)
+        warnings.warn(
+            f"model: dropped {plant.num_constraints()} constraint(s) of {str(path)!r} (mimic joints): the arm's plant is continuous",
+            stacklevel=1,
+        )
         for constraint in list(plant.GetConstraintIds()):
             plant.RemoveConstraint(constraint)
-    moving = [plant.get_joint(index) for index in plant.GetJointIndices() if plant.get_joint(index).num_velocities() > 0]
+    moving = [
+        plant.get_joint(index) for index in plant.GetJointIndices() if plant.get_joint(index).num_velocities() > 0
+    ]
     if spec.arm_joints is not None:
         names = [joint.name() for joint in moving]
         unknown = [name for name in spec.arm_joints if name not in names]
         if unknown:
-            raise ValueError(f"arm_joints: {unknown} are not moving joints of {str(path)!r}; its moving joints: {names}")
+            raise ValueError(
+                f"arm_joints: {unknown} are not moving joints of {str(path)!r}; its moving joints: {names}"
+            )
         lock = dict(spec.lock)
         stray = [name for name in lock if name not in names or name in spec.arm_joints]
         if stray:
@@ -179,7 +195,9 @@ def _shape(plant: MultibodyPlant, spec: ArmSpec, path: Path) -> None:
             value = lock.get(joint.name(), 0.0)
             lower, upper = float(joint.position_lower_limits()[0]), float(joint.position_upper_limits()[0])
             if joint.name() in lock and not lower <= value <= upper:
-                raise ValueError(f"lock[{joint.name()!r}]: {value:g} is outside the joint's limits [{lower:g}, {upper:g}] in {str(path)!r}")
+                raise ValueError(
+                    f"lock[{joint.name()!r}]: {value:g} is outside the joint's limits [{lower:g}, {upper:g}] in {str(path)!r}"
+                )
             pose = _joint_pose(joint, value)
             for index in list(plant.GetJointActuatorIndices()):
                 if plant.get_joint_actuator(index).joint().index() == joint.index():

@@ -49,7 +49,19 @@ from acpp_drake.arms.specs import (
     model_file,
 )
 
-__all__ = ["CAMERA_POSES", "Payload", "add_true_plant", "file_reflected_inertia", "joint_names", "load_arm", "make_control_plant", "make_true_plant", "payload_body", "plant_reflected_inertia", "true_reflected_inertia"]
+__all__ = [
+    "CAMERA_POSES",
+    "Payload",
+    "add_true_plant",
+    "file_reflected_inertia",
+    "joint_names",
+    "load_arm",
+    "make_control_plant",
+    "make_true_plant",
+    "payload_body",
+    "plant_reflected_inertia",
+    "true_reflected_inertia",
+]
 # Meshcat camera (position, target) in world coordinates [m] that frames each shipped arm (checked on
 # screenshots of the replays; a camera straight above its target is degenerate for Meshcat, hence the tilt).
 CAMERA_POSES = {"lbr4p": ((0.65, -0.85, 0.8), (0.05, 0.0, 0.5)), "planar3": ((0.0, 0.0, 3.6), (0.0, 1.2, 0.0))}
@@ -87,9 +99,15 @@ class Payload:
         mass = validation.positive_scalar(self.mass, "payload.mass")
         com = validation.vector(self.center_of_mass, 3, "payload.center_of_mass")
         radius = validation.positive_scalar(self.radius, "payload.radius")
-        moments = np.full(3, 0.4 * mass * radius**2) if self.inertia is None else validation.vector(self.inertia, 3, "payload.inertia")
+        moments = (
+            np.full(3, 0.4 * mass * radius**2)
+            if self.inertia is None
+            else validation.vector(self.inertia, 3, "payload.inertia")
+        )
         if np.any(moments < 0) or np.any(2 * moments.max() > moments.sum() * (1 + 1e-12)):
-            raise ValueError(f"payload.inertia: principal moments must be >= 0 and satisfy the triangle inequality, got {moments.tolist()}")
+            raise ValueError(
+                f"payload.inertia: principal moments must be >= 0 and satisfy the triangle inequality, got {moments.tolist()}"
+            )
         return SpatialInertia.MakeFromCentralInertia(mass, com, RotationalInertia(*moments))
 
 
@@ -124,7 +142,10 @@ def payload_body(plant: MultibodyPlant) -> str:
         the body's name.
     """
     if plant.is_finalized():
-        moving = sorted((plant.get_joint(i) for i in plant.GetJointIndices() if plant.get_joint(i).num_velocities() > 0), key=lambda j: j.velocity_start())
+        moving = sorted(
+            (plant.get_joint(i) for i in plant.GetJointIndices() if plant.get_joint(i).num_velocities() > 0),
+            key=lambda j: j.velocity_start(),
+        )
     else:  # before Finalize a joint has no velocities yet: its kind and declaration order instead
         moving = [plant.get_joint(i) for i in plant.GetJointIndices() if plant.get_joint(i).type_name() != "weld"]
     if moving:
@@ -188,8 +209,16 @@ def load_arm(
         ValueError: naming the argument, for an unknown body or joint, a joint that cannot be welded, values
             of the wrong size or sign.
     """
-    spec = make_arm_spec(file=str(file), base=base, arm_joints=arm_joints, lock=lock, reflected_inertia=reflected_inertia,
-                 rotor_inertia=rotor_inertia, gear_ratio=gear_ratio, packages=packages)  # fmt: skip
+    spec = make_arm_spec(
+        file=str(file),
+        base=base,
+        arm_joints=arm_joints,
+        lock=lock,
+        reflected_inertia=reflected_inertia,
+        rotor_inertia=rotor_inertia,
+        gear_ratio=gear_ratio,
+        packages=packages,
+    )
     check_packages(spec)
     make_control_plant(spec)  # every check that needs the parsed model
     return spec
@@ -216,10 +245,16 @@ def file_reflected_inertia(model: ModelSource) -> np.ndarray:
     _load(plant, model, None)
     values = plant_reflected_inertia(plant)
     actuated = {plant.get_joint_actuator(index).joint().index() for index in plant.GetJointActuatorIndices()}
-    bare = [plant.get_joint(index).name() for index in plant.GetJointIndices()
-            if plant.get_joint(index).num_velocities() > 0 and plant.get_joint(index).index() not in actuated]  # fmt: skip
+    bare = [
+        plant.get_joint(index).name()
+        for index in plant.GetJointIndices()
+        if plant.get_joint(index).num_velocities() > 0 and plant.get_joint(index).index() not in actuated
+    ]
     if bare:
-        warnings.warn(f"model: {str(model)!r} has joints without an actuator {bare}: their reflected inertia reads as 0 (load_arm adds actuators)", stacklevel=2)
+        warnings.warn(
+            f"model: {str(model)!r} has joints without an actuator {bare}: their reflected inertia reads as 0 (load_arm adds actuators)",
+            stacklevel=2,
+        )
     return values
 
 
@@ -252,7 +287,9 @@ def _check_scale(scale):
     return float(scale)
 
 
-def true_reflected_inertia(model: ModelSource = "lbr4p", actuator_set: str | None = None, scale: float = 1.0) -> np.ndarray:
+def true_reflected_inertia(
+    model: ModelSource = "lbr4p", actuator_set: str | None = None, scale: float = 1.0
+) -> np.ndarray:
     """The diagonal of the true ``M_m`` [kg m^2], ``scale * eta_i r_i^2``, in joint order.
 
     For a shipped model the values come from ``actuator_set`` (default: the model's default set, see
@@ -316,9 +353,14 @@ def _urdf_text(path: Path, mass_scale: float = 1.0, inertia_scale: float = 1.0, 
 
 
 def _load(
-    plant: MultibodyPlant, model: ModelSource, reflected_inertia, mass_scale: float = 1.0, inertia_scale: float = 1.0,
-    payload: Payload | None = None, keep_effort_limits: bool = True,
-):  # fmt: skip
+    plant: MultibodyPlant,
+    model: ModelSource,
+    reflected_inertia,
+    mass_scale: float = 1.0,
+    inertia_scale: float = 1.0,
+    payload: Payload | None = None,
+    keep_effort_limits: bool = True,
+):
     """Parses the model into ``plant``, finalizes it, and sets every actuator's default reflected inertia.
 
     ``keep_effort_limits=False`` removes the file's effort limits before ``Finalize``: Drake 1.51's
@@ -370,7 +412,9 @@ def _load(
 
 def _true_plant_reflected_inertia(model: ModelSource, actuator_set: str | None, reflected_inertia_scale: float):
     """The reflected inertia the true plant gets, or None to keep a model file's own values unchanged."""
-    if not (isinstance(model, str) and model in ACTUATOR_SETS) and actuator_set is None:  # a file or spec: its own values
+    if (
+        not (isinstance(model, str) and model in ACTUATOR_SETS) and actuator_set is None
+    ):  # a file or spec: its own values
         if np.all(_check_scale(reflected_inertia_scale) == 1.0):
             return None
     return true_reflected_inertia(model, actuator_set, reflected_inertia_scale)

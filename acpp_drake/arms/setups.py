@@ -42,7 +42,22 @@ from acpp_drake import validation
 from acpp_drake.arms.parsing import rated_effort_limits
 from acpp_drake.arms.plants import make_control_plant
 
-__all__ = ["CIRCLE_RADIUS_FRACTION", "ESTIMATE_FRACTION", "STEP_FRACTION", "STEP_LIMIT", "check_circle", "circle_through_tip", "complete_circle", "initial_rotor_estimate", "joint_ranges", "nullspace_torque", "set_point", "task_rows", "tip_body", "working_posture"]
+__all__ = [
+    "CIRCLE_RADIUS_FRACTION",
+    "ESTIMATE_FRACTION",
+    "STEP_FRACTION",
+    "STEP_LIMIT",
+    "check_circle",
+    "circle_through_tip",
+    "complete_circle",
+    "initial_rotor_estimate",
+    "joint_ranges",
+    "nullspace_torque",
+    "set_point",
+    "task_rows",
+    "tip_body",
+    "working_posture",
+]
 
 STEP_FRACTION = 0.1
 STEP_LIMIT = 0.5
@@ -70,7 +85,9 @@ def joint_ranges(model) -> tuple[np.ndarray, np.ndarray]:
     return np.where(unlimited, -np.pi, lower), np.where(unlimited, np.pi, upper)
 
 
-def set_point(model, fraction: float = STEP_FRACTION, largest_step: float = STEP_LIMIT) -> tuple[np.ndarray, np.ndarray]:
+def set_point(
+    model, fraction: float = STEP_FRACTION, largest_step: float = STEP_LIMIT
+) -> tuple[np.ndarray, np.ndarray]:
     """``(q0, q_d)``: ``q_d = c + fraction (u - l)`` about the range centres ``c``, ``q0 = q_d - min(2 fraction
     (u - l), largest_step)``.
 
@@ -185,7 +202,9 @@ def task_rows(model, frame: str | None = None, q=None, most: int | None = None) 
     if len(moving) > most:
         moving = sorted(sorted(moving, key=lambda row: -norms[row])[:most])
     if len(moving) < 2:
-        raise ValueError(f"frame: the tip {frame!r} moves along {len(moving)} world axis at the working posture; a circle needs 2")
+        raise ValueError(
+            f"frame: the tip {frame!r} moves along {len(moving)} world axis at the working posture; a circle needs 2"
+        )
     return tuple(moving)
 
 
@@ -219,7 +238,11 @@ def circle_through_tip(model, frame: str | None = None, rows=None, q=None) -> di
         return dict(center=tuple(float(x) for x in point - radius * np.array([1.0, 0.0])), radius=radius, axes=None)
     U, _, _ = np.linalg.svd(J[list(rows)])
     u, v = U[:, 0], U[:, 1]
-    circle = dict(center=tuple(float(x) for x in point - radius * u), radius=radius, axes=(tuple(float(x) for x in u), tuple(float(x) for x in v)))
+    circle = dict(
+        center=tuple(float(x) for x in point - radius * u),
+        radius=radius,
+        axes=(tuple(float(x) for x in u), tuple(float(x) for x in v)),
+    )
     check_circle(plant, frame, rows, q, circle, base)
     return circle
 
@@ -295,10 +318,15 @@ def nullspace_torque(model) -> dict:
             f"model: nullspace_torque scales its amplitudes by the effort limits, and actuators {np.flatnonzero(~(np.isfinite(limits) & (limits > 0))).tolist()} "
             f"have none (limits {limits.tolist()} N m): declare <limit effort=...> in the file"
         )
-    return dict(amplitudes=tuple(float(x) for x in 1e-3 * limits), phases=tuple(0.0 if j == 0 else np.pi / 2 for j in range(limits.size)))
+    return dict(
+        amplitudes=tuple(float(x) for x in 1e-3 * limits),
+        phases=tuple(0.0 if j == 0 else np.pi / 2 for j in range(limits.size)),
+    )
 
 
-def complete_circle(model, frame: str, rows, q, center=None, radius=None, axes=None, keys=("center", "radius")) -> tuple:
+def complete_circle(
+    model, frame: str, rows, q, center=None, radius=None, axes=None, keys=("center", "radius")
+) -> tuple:
     """``(center, radius, axes)``: the given ones, with :func:`circle_through_tip` filling a null ``center``
     (and a null ``radius`` or ``axes`` with it); a null ``radius`` with a given ``center`` raises ValueError
     naming ``keys[1]``.

@@ -23,7 +23,26 @@ import numpy as np
 import pydrake
 from pydrake.common.yaml import yaml_load
 
-__all__ = ["ACTUATOR_SETS", "ARM_NAMES", "ActuatorSet", "ArmSpec", "DEFAULT_ACTUATOR_SET", "LARGEST_REFLECTED_INERTIA", "MODEL_FILES", "ModelSource", "SPEC_KEYS", "arm_name", "arm_spec", "check_packages", "example_robot_data_folder", "make_arm_spec", "model_file", "models_directory", "offline_package_cache", "read_arm_spec"]
+__all__ = [
+    "ACTUATOR_SETS",
+    "ARM_NAMES",
+    "DEFAULT_ACTUATOR_SET",
+    "LARGEST_REFLECTED_INERTIA",
+    "MODEL_FILES",
+    "SPEC_KEYS",
+    "ActuatorSet",
+    "ArmSpec",
+    "ModelSource",
+    "arm_name",
+    "arm_spec",
+    "check_packages",
+    "example_robot_data_folder",
+    "make_arm_spec",
+    "model_file",
+    "models_directory",
+    "offline_package_cache",
+    "read_arm_spec",
+]
 
 MODEL_FILES = {"lbr4p": "lbr4p.urdf", "planar3": "planar3.urdf"}
 LARGEST_REFLECTED_INERTIA = 200.0
@@ -163,9 +182,13 @@ def example_robot_data_folder() -> Path:
     import importlib.metadata
 
     try:
-        folder = Path(importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data"))
+        folder = Path(
+            importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data")
+        )
     except importlib.metadata.PackageNotFoundError:
-        raise ValueError("example-robot-data is not installed: pip install example-robot-data (it is in the test extra)") from None
+        raise ValueError(
+            "example-robot-data is not installed: pip install example-robot-data (it is in the test extra)"
+        ) from None
     if not folder.is_dir():
         raise ValueError(f"example-robot-data is installed but its share folder {str(folder)!r} is missing")
     return folder
@@ -285,7 +308,9 @@ def check_packages(spec: ArmSpec) -> None:
     """
     path = Path(spec.file)
     given = {name for name, _ in spec.packages} | {"drake", "drake_models"}
-    missing = sorted(set(re.findall(r"package://([^/\"'\s]+)/", path.read_text(encoding="utf-8", errors="replace"))) - given)
+    missing = sorted(
+        set(re.findall(r"package://([^/\"'\s]+)/", path.read_text(encoding="utf-8", errors="replace"))) - given
+    )
     if missing:
         raise ValueError(
             f"packages: {str(path)!r} refers to package://{missing[0]}/... and no folder is given for "
@@ -293,7 +318,16 @@ def check_packages(spec: ArmSpec) -> None:
         )
 
 
-def make_arm_spec(file, base=None, arm_joints=None, lock=None, reflected_inertia=None, rotor_inertia=None, gear_ratio=None, packages=None) -> ArmSpec:
+def make_arm_spec(
+    file,
+    base=None,
+    arm_joints=None,
+    lock=None,
+    reflected_inertia=None,
+    rotor_inertia=None,
+    gear_ratio=None,
+    packages=None,
+) -> ArmSpec:
     """An :class:`ArmSpec` from :func:`~acpp_drake.arms.plants.load_arm`'s arguments, normalised to plain tuples
     and checked (without parsing the file: :func:`~acpp_drake.arms.plants.load_arm` also builds the plant).
 
@@ -319,7 +353,11 @@ def make_arm_spec(file, base=None, arm_joints=None, lock=None, reflected_inertia
     if base is not None and not isinstance(base, str):
         raise TypeError(f"base: expected a body name or None, got {type(base).__name__}")
     if arm_joints is not None:
-        if isinstance(arm_joints, str) or not all(isinstance(name, str) for name in arm_joints) or len(set(arm_joints)) != len(arm_joints):
+        if (
+            isinstance(arm_joints, str)
+            or not all(isinstance(name, str) for name in arm_joints)
+            or len(set(arm_joints)) != len(arm_joints)
+        ):
             raise ValueError(f"arm_joints: expected distinct joint names, got {arm_joints!r}")
         arm_joints = tuple(arm_joints)
     pairs = {}
@@ -340,7 +378,10 @@ def make_arm_spec(file, base=None, arm_joints=None, lock=None, reflected_inertia
     if reflected_inertia is not None and rotor_inertia is not None:
         raise ValueError("reflected_inertia: give reflected_inertia or rotor_inertia and gear_ratio, not both")
     if rotor_inertia is not None:
-        rotors, gears = _by_joint(rotor_inertia, "rotor_inertia", arm_joints), _by_joint(gear_ratio, "gear_ratio", arm_joints)
+        rotors, gears = (
+            _by_joint(rotor_inertia, "rotor_inertia", arm_joints),
+            _by_joint(gear_ratio, "gear_ratio", arm_joints),
+        )
         if set(rotors) != set(gears):
             raise ValueError(f"gear_ratio: expected the joints of rotor_inertia {sorted(rotors)}, got {sorted(gears)}")
         reflected = {name: rotors[name] * gears[name] ** 2 for name in rotors}
@@ -353,8 +394,9 @@ def make_arm_spec(file, base=None, arm_joints=None, lock=None, reflected_inertia
     if huge:
         warnings.warn(
             f"reflected_inertia: {huge} kg m^2 is far beyond any arm's (the LBR4+'s largest is 4.4, a heavy industrial arm's tens): "
-            "a rotor inertia given where its reflected value was meant, or a gear ratio squared twice?", stacklevel=3,
-        )  # fmt: skip
+            "a rotor inertia given where its reflected value was meant, or a gear ratio squared twice?",
+            stacklevel=3,
+        )
     return ArmSpec(file, base, arm_joints, pairs["lock"], tuple(sorted(reflected.items())), pairs["packages"])
 
 
@@ -362,7 +404,9 @@ def _number(value, name: str, joint) -> float:
     """``value`` as a finite float, or a TypeError/ValueError naming the argument and the joint."""
     where = f"{name}[{joint!r}]" if isinstance(joint, str) else f"{name}[{joint}]"
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{where}: expected a number, got {type(value).__name__} {value!r}; write the joint's value as a number")
+        raise TypeError(
+            f"{where}: expected a number, got {type(value).__name__} {value!r}; write the joint's value as a number"
+        )
     if not math.isfinite(float(value)):
         raise ValueError(f"{where}: expected a finite number, got {value!r}")
     return float(value)
@@ -374,10 +418,18 @@ def _by_joint(values, name: str, arm_joints) -> dict[str, float]:
     if isinstance(values, Mapping):
         return {str(key): _number(value, name, str(key)) for key, value in values.items()}
     if arm_joints is None:
-        raise ValueError(f"{name}: a sequence needs arm_joints to say which joint each value is for; give a mapping by joint name")
+        raise ValueError(
+            f"{name}: a sequence needs arm_joints to say which joint each value is for; give a mapping by joint name"
+        )
     if isinstance(values, (str, bytes)):
-        raise TypeError(f"{name}: expected a mapping by joint name or a sequence of numbers, got {type(values).__name__} {values!r}")
-    values = [_number(value, name, joint) for joint, value in zip(arm_joints, values)] if len(values) == len(arm_joints) else list(values)
+        raise TypeError(
+            f"{name}: expected a mapping by joint name or a sequence of numbers, got {type(values).__name__} {values!r}"
+        )
+    values = (
+        [_number(value, name, joint) for joint, value in zip(arm_joints, values)]
+        if len(values) == len(arm_joints)
+        else list(values)
+    )
     if len(values) != len(arm_joints):
         raise ValueError(f"{name}: expected {len(arm_joints)} values (one per arm joint), got {len(values)}")
     return dict(zip(arm_joints, values))

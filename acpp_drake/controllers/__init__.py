@@ -2,6 +2,11 @@
 
 from acpp_drake.controllers._base import DIVERGENCE_FACTOR, JointSpaceController, SampledController
 from acpp_drake.controllers.acpp import PROJECTIONS, AdaptiveActuatorInertiaController, BelowBetaWarning
+from acpp_drake.controllers.compiled import (
+    COMPILABLE,
+    CompiledController,
+    compile_controller,
+)  # last: it builds on the laws
 from acpp_drake.controllers.drake_idc import SampledInverseDynamicsController
 from acpp_drake.controllers.idfl import IDFLController
 from acpp_drake.controllers.inertial_adaptive import RULES, InertialParameterAdaptiveController
@@ -11,23 +16,22 @@ from acpp_drake.controllers.operational_space import (
     OperationalSpaceController,
 )
 from acpp_drake.controllers.task_space_adaptive import NULLSPACE_OBJECTIVES, TaskSpaceAdaptiveController
-from acpp_drake.controllers.compiled import COMPILABLE, CompiledController, compile_controller  # last: it builds on the laws
 
 __all__ = [
+    "COMPILABLE",
+    "DIVERGENCE_FACTOR",
+    "NULLSPACE_OBJECTIVES",
+    "PROJECTIONS",
+    "RULES",
     "AdaptiveActuatorInertiaController",
     "AdaptiveOperationalSpaceController",
     "BelowBetaWarning",
-    "COMPILABLE",
     "CompiledController",
-    "DIVERGENCE_FACTOR",
     "IDFLController",
     "InertialParameterAdaptiveController",
     "JointSpaceController",
-    "NULLSPACE_OBJECTIVES",
     "OperationalSpaceController",
     "PDController",
-    "PROJECTIONS",
-    "RULES",
     "SampledController",
     "SampledInverseDynamicsController",
     "TaskSpaceAdaptiveController",

@@ -11,7 +11,7 @@ from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 from acpp_drake import validation
 from acpp_drake.arms.dynamics import RigidBodyTerms
 
-__all__ = ["DIVERGENCE_FACTOR", "JointSpaceController", "LONGEST_PERIOD", "SampledController", "torque_runaway_message"]
+__all__ = ["DIVERGENCE_FACTOR", "LONGEST_PERIOD", "JointSpaceController", "SampledController", "torque_runaway_message"]
 
 _sum = np.add.reduce  # ndarray.sum without its Python wrapper (this runs on every sample)
 
@@ -157,7 +157,10 @@ class SampledController(LeafSystem):
     def _evaluate(self, context: Context):
         """``(torque in actuator order, [next value of each state group])`` from the inputs at this sample."""
         inputs = np.concatenate(
-            [default if default is not None and not port.HasValue(context) else port.Eval(context) for port, default in self._inputs]
+            [
+                default if default is not None and not port.HasValue(context) else port.Eval(context)
+                for port, default in self._inputs
+            ]
         )
         if not math.isfinite(_sum(inputs)):  # NaN and inf propagate through the sum: one check for every port
             self._raise_non_finite(context, inputs)
@@ -169,7 +172,9 @@ class SampledController(LeafSystem):
         return generalized_force, next_values
 
     def _raise_torque(self, context, generalized_force):
-        raise RuntimeError(torque_runaway_message(self.get_name(), context.get_time(), generalized_force, self._torque_limit))
+        raise RuntimeError(
+            torque_runaway_message(self.get_name(), context.get_time(), generalized_force, self._torque_limit)
+        )
 
     def _raise_non_finite(self, context, inputs):
         start = 0
@@ -213,5 +218,8 @@ class JointSpaceController(SampledController):
     def _input_map(self, q, v, q_d, v_d, a_d) -> np.ndarray:
         """The ``(rows, 5 n)`` matrix ``[q, v, q_d, v_d, a_d]`` acting on ``u = [q; v; q_d; v_d; qddot_d]``;
         each block is a scalar (times the identity) or an ``(rows, n)`` matrix."""
-        blocks = [block * np.eye(self._n) if np.ndim(block) == 0 else np.asarray(block, dtype=float) for block in (q, v, q_d, v_d, a_d)]
+        blocks = [
+            block * np.eye(self._n) if np.ndim(block) == 0 else np.asarray(block, dtype=float)
+            for block in (q, v, q_d, v_d, a_d)
+        ]
         return np.hstack(blocks)

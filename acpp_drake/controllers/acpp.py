@@ -12,12 +12,13 @@ from acpp_drake import validation
 from acpp_drake.adaptation.update_rules import acpp_euler_step, natural_positive_step
 from acpp_drake.controllers._base import JointSpaceController
 
-__all__ = ["AdaptiveActuatorInertiaController", "BelowBetaWarning", "PROJECTIONS"]
+__all__ = ["PROJECTIONS", "AdaptiveActuatorInertiaController", "BelowBetaWarning"]
 
 
 class BelowBetaWarning(UserWarning):
     """The ``"positive"`` projection let an ACPP estimate fall below ``beta`` (issued once per controller). A
     program that runs the paper's law on purpose and measures this (``samples_below_beta``) may filter it."""
+
 
 PROJECTIONS = ("none", "positive", "box", "natural")
 
@@ -114,7 +115,9 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
             if np.any(a0 < beta):
                 raise ValueError(f"initial_estimate: every entry must be >= beta = {beta}, got {a0.tolist()}")
         elif beta is not None:
-            raise ValueError(f"beta: only the 'positive' and 'box' projections use beta; pass beta=None with {projection!r}")
+            raise ValueError(
+                f"beta: only the 'positive' and 'box' projections use beta; pass beta=None with {projection!r}"
+            )
         if projection == "box":
             if beta_max is None:
                 raise ValueError("beta_max: the 'box' projection needs an upper bound beta_max > beta")
@@ -124,7 +127,9 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
             if np.any(a0 > beta_max):
                 raise ValueError(f"initial_estimate: every entry must be <= beta_max = {beta_max}, got {a0.tolist()}")
         elif beta_max is not None:
-            raise ValueError(f"beta_max: only the 'box' projection uses beta_max; pass beta_max=None with {projection!r}")
+            raise ValueError(
+                f"beta_max: only the 'box' projection uses beta_max; pass beta_max=None with {projection!r}"
+            )
         if projection == "natural":
             if np.any(a0 <= 0.0):
                 raise ValueError(f"initial_estimate: the 'natural' law needs every entry > 0, got {a0.tolist()}")
@@ -173,10 +178,13 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
         self._warned_below_beta = True
         j = int(np.argmin(a_next))
         warnings.warn(
-            BelowBetaWarning(f"{self.get_name()}: projection='positive' let the estimate of joint {j + 1} reach {a_next[j]:.4g} < beta = {self._beta:g} "
-            f"at t = {context.get_time():.6g} s (eqs 16-17 allow it between samples, Remark 3; M + diag(a_hat) may lose "
-            "definiteness): projection='box' keeps every estimate in [beta, beta_max]"), stacklevel=2,
-        )  # fmt: skip
+            BelowBetaWarning(
+                f"{self.get_name()}: projection='positive' let the estimate of joint {j + 1} reach {a_next[j]:.4g} < beta = {self._beta:g} "
+                f"at t = {context.get_time():.6g} s (eqs 16-17 allow it between samples, Remark 3; M + diag(a_hat) may lose "
+                "definiteness): projection='box' keeps every estimate in [beta, beta_max]"
+            ),
+            stacklevel=2,
+        )
 
     def _control(self, context, u):
         a_hat = context.get_discrete_state(self._estimate_index).get_value()

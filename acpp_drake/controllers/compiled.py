@@ -61,10 +61,10 @@ from pydrake.systems.primitives import (
 )
 
 from acpp_drake.adaptation import kernels, step_kernels
+from acpp_drake.controllers._base import torque_runaway_message
 from acpp_drake.controllers.acpp import AdaptiveActuatorInertiaController
 from acpp_drake.controllers.idfl import IDFLController
 from acpp_drake.controllers.joint_pd import PDController
-from acpp_drake.controllers._base import torque_runaway_message
 
 __all__ = ["COMPILABLE", "CompiledController", "compile_controller"]
 
@@ -104,7 +104,9 @@ class CompiledController(Diagram):
 
     def __init__(self, source: System, has_desired_acceleration: bool):
         if not isinstance(source, COMPILABLE):
-            raise TypeError(f"source: expected one of {[law.__name__ for law in COMPILABLE]}, got {type(source).__name__}")
+            raise TypeError(
+                f"source: expected one of {[law.__name__ for law in COMPILABLE]}, got {type(source).__name__}"
+            )
         super().__init__()
         self.period = source.period
         self.source = source
@@ -127,7 +129,9 @@ class CompiledController(Diagram):
     def _model_based(self, builder, source, n) -> None:
         plant, to_actuation = _without_damping(source.control_plant), source._to_actuation
         self._plants.append(plant)
-        dynamics = builder.AddNamedSystem("inverse_dynamics", InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics))
+        dynamics = builder.AddNamedSystem(
+            "inverse_dynamics", InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics)
+        )
         stacked = self._stacked()
         if isinstance(source, IDFLController):  # u = ID(q, v, a_q), a_q = qddot_d - K_v qtilde_dot - K_p qtilde (4)
             outer = builder.AddNamedSystem("outer_loop", MatrixGain(self._on_u(source._outer_loop)))
@@ -135,7 +139,10 @@ class CompiledController(Diagram):
             builder.Connect(outer.get_output_port(), dynamics.get_input_port_desired_acceleration())
             torque = dynamics.get_output_port_generalized_force()
         else:  # PD (5) with the feedforward: ID(q, v, qddot_d) - K_p qtilde - K_v qtilde_dot
-            maps = builder.AddNamedSystem("linear_maps", MatrixGain(self._on_u(np.vstack([source._input_map(0.0, 0.0, 0.0, 0.0, 1.0), source._feedback]))))
+            maps = builder.AddNamedSystem(
+                "linear_maps",
+                MatrixGain(self._on_u(np.vstack([source._input_map(0.0, 0.0, 0.0, 0.0, 1.0), source._feedback]))),
+            )
             total = builder.AddNamedSystem("sum", Adder(2, n))
             _add_signals(
                 builder,
@@ -161,14 +168,24 @@ class CompiledController(Diagram):
         doubled, position_map, velocity_map, force_map = _doubled_plant(source.control_plant)
         self._plants.append(doubled)
         L = self._on_u(source._linear)  # rows: [q; (v + w)/2] (2n), (v - w)/2, qddot_r, feedback, -L_m s (n each)
-        mean, half, qddot_r, feedback, minus_gamma_s = L[: 2 * n], L[2 * n : 3 * n], L[3 * n : 4 * n], L[4 * n : 5 * n], L[5 * n :]
+        mean, half, qddot_r, feedback, minus_gamma_s = (
+            L[: 2 * n],
+            L[2 * n : 3 * n],
+            L[3 * n : 4 * n],
+            L[4 * n : 5 * n],
+            L[5 * n :],
+        )
         # The doubled plant's state [q1; q2; v1; v2] = [q; q; (v + w)/2; (v - w)/2], acceleration [qddot_r; 0].
         state = np.vstack([position_map @ np.vstack([mean[:n], mean[:n]]), velocity_map @ np.vstack([mean[n:], half])])
         acceleration = velocity_map @ np.vstack([qddot_r, np.zeros_like(qddot_r)])
         # One MatrixGain maps u to the doubled plant's inputs, the update's linear inputs [qddot_r; -L_m s] and
         # the feedback, in this order (9 n rows).
-        maps = builder.AddNamedSystem("linear_maps", MatrixGain(np.vstack([state, acceleration, qddot_r, minus_gamma_s, feedback])))
-        dynamics = builder.AddNamedSystem("doubled_inverse_dynamics", InverseDynamics(doubled, InverseDynamics.InverseDynamicsMode.kInverseDynamics))
+        maps = builder.AddNamedSystem(
+            "linear_maps", MatrixGain(np.vstack([state, acceleration, qddot_r, minus_gamma_s, feedback]))
+        )
+        dynamics = builder.AddNamedSystem(
+            "doubled_inverse_dynamics", InverseDynamics(doubled, InverseDynamics.InverseDynamicsMode.kInverseDynamics)
+        )
         update = builder.AddNamedSystem("update", _adaptive_update(source, n))
         # The register [tau; a_hat] is a discrete AffineSystem: x+ = B [f; feedback; qddot_r a_hat; a_hat[k+1]]
         # with tau = F f + feedback + qddot_r a_hat (in actuator order), y = x, x(0) = [0; a_hat[0]].
@@ -177,14 +194,21 @@ class CompiledController(Diagram):
         B[:n, : 2 * n] = order @ force_map
         B[:n, 2 * n : 3 * n] = B[:n, 3 * n : 4 * n] = order
         B[n:, 4 * n :] = np.eye(n)
-        a0 = self.initial_estimate = source.GetOutputPort("actuator_inertia_estimate").Eval(source.CreateDefaultContext())
+        a0 = self.initial_estimate = source.GetOutputPort("actuator_inertia_estimate").Eval(
+            source.CreateDefaultContext()
+        )
         register = self._held = builder.AddNamedSystem(
             "register",
             AffineSystem(
-                A=np.zeros((2 * n, 2 * n)), B=B, f0=np.zeros(2 * n), C=np.eye(2 * n), D=np.zeros((2 * n, 5 * n)),
-                y0=np.zeros(2 * n), time_period=source.period,
+                A=np.zeros((2 * n, 2 * n)),
+                B=B,
+                f0=np.zeros(2 * n),
+                C=np.eye(2 * n),
+                D=np.zeros((2 * n, 5 * n)),
+                y0=np.zeros(2 * n),
+                time_period=source.period,
             ),
-        )  # fmt: skip
+        )
         register.configure_default_state(np.concatenate([np.zeros(n), a0]))  # a_hat itself: its projection is exact
         # The Selector of the module docstring: u for the MatrixGain, the split of its output, the update's
         # input [qddot_r; -L_m s; a_hat], the register's input and the two outputs.
@@ -200,9 +224,15 @@ class CompiledController(Diagram):
             {
                 "stacked": (self._stacked(), maps.get_input_port()),
                 "doubled_state": ([("linear_maps", 0, 4 * n)], dynamics.get_input_port_estimated_state()),
-                "doubled_acceleration": ([("linear_maps", 4 * n, 6 * n)], dynamics.get_input_port_desired_acceleration()),
+                "doubled_acceleration": (
+                    [("linear_maps", 4 * n, 6 * n)],
+                    dynamics.get_input_port_desired_acceleration(),
+                ),
                 "update_input": ([("linear_maps", 6 * n, 8 * n), ("register", n, 2 * n)], update.get_input_port()),
-                "register_input": ([("inverse_dynamics", 0, 2 * n), ("linear_maps", 8 * n, 9 * n), ("update", 0, 2 * n)], register.get_input_port()),
+                "register_input": (
+                    [("inverse_dynamics", 0, 2 * n), ("linear_maps", 8 * n, 9 * n), ("update", 0, 2 * n)],
+                    register.get_input_port(),
+                ),
                 "actuation": ([("register", 0, n)], None),
                 "actuator_inertia_estimate": ([("register", n, 2 * n)], None),
             },
@@ -225,10 +255,16 @@ class CompiledController(Diagram):
         held = self._held.GetMyContextFromRoot(root_context)
         n, period, name = source.control_plant.num_velocities(), self.period, source.get_name()
         order = np.eye(n) if source._to_actuation is None else source._to_actuation
-        limit = np.ascontiguousarray(order @ source._torque_limit)  # the bounds in actuator order, as the torque is held
+        limit = np.ascontiguousarray(
+            order @ source._torque_limit
+        )  # the bounds in actuator order, as the torque is held
         # A view of the held torque in the context's own storage, read at every step without a Drake call.
         torque = held.get_discrete_state_vector().get_value()[:n]
-        within = step_kernels.within if kernels.available() else (lambda values, limits, _: bool((np.abs(values) <= limits).all()))
+        within = (
+            step_kernels.within
+            if kernels.available()
+            else (lambda values, limits, _: bool((np.abs(values) <= limits).all()))
+        )
 
         def check():
             if within(torque, limit, 1):  # False for NaN too
@@ -262,13 +298,24 @@ def _add_signals(builder: DiagramBuilder, inputs: dict, outputs: dict) -> None:
     input port to connect, or ``None`` for an output of the compiled Diagram (exported under that name)."""
     index = {name: k for k, name in enumerate(inputs)}
     selections = {
-        name: [SelectorParams.OutputSelection(input_port_index=index[piece], input_offset=i) for piece, start, stop in pieces for i in range(start, stop)]
+        name: [
+            SelectorParams.OutputSelection(input_port_index=index[piece], input_offset=i)
+            for piece, start, stop in pieces
+            for i in range(start, stop)
+        ]
         for name, (pieces, _) in outputs.items()
-    }  # fmt: skip
-    signals = builder.AddNamedSystem("signals", Selector(SelectorParams(
-        inputs=[SelectorParams.InputPortParams(name=name, size=size) for name, (size, _) in inputs.items()],
-        outputs=[SelectorParams.OutputPortParams(name=name, selections=chosen) for name, chosen in selections.items()],
-    )))  # fmt: skip
+    }
+    signals = builder.AddNamedSystem(
+        "signals",
+        Selector(
+            SelectorParams(
+                inputs=[SelectorParams.InputPortParams(name=name, size=size) for name, (size, _) in inputs.items()],
+                outputs=[
+                    SelectorParams.OutputPortParams(name=name, selections=chosen) for name, chosen in selections.items()
+                ],
+            )
+        ),
+    )
     for name, (_, source) in inputs.items():
         if source is None:
             builder.ExportInput(signals.GetInputPort(name), name)
@@ -331,7 +378,7 @@ def _doubled_plant(plant: MultibodyPlant):
     doubled.Finalize()
     P, V = np.zeros((2 * n, 2 * n)), np.zeros((2 * n, 2 * n))
     F = np.zeros((n, 2 * n))
-    for k, (instance, joints) in enumerate(copies):
+    for k, (_instance, joints) in enumerate(copies):
         for original, copy in joints:
             i, j = original.velocity_start(), doubled.get_joint(copy).velocity_start()
             P[doubled.get_joint(copy).position_start(), k * n + original.position_start()] = 1.0
@@ -345,7 +392,9 @@ def _without_damping(plant: MultibodyPlant) -> MultibodyPlant:
     adds the joint damping ``D v`` to ``M vdot + C v + g``, which the Python laws (``CalcInverseDynamics``)
     do not, so a compiled law on an arm with joint damping compensated it (on an arm with URDF damping, PD
     was stable in simulation where its compiled one-period map was not, and the reverse)."""
-    moving = [plant.get_joint(index) for index in plant.GetJointIndices() if plant.get_joint(index).num_velocities() > 0]
+    moving = [
+        plant.get_joint(index) for index in plant.GetJointIndices() if plant.get_joint(index).num_velocities() > 0
+    ]
     damped = any(np.any(joint.default_damping_vector() != 0) for joint in moving)
     if not damped:
         return plant
@@ -386,7 +435,9 @@ def _copy_into(plant: MultibodyPlant, target: MultibodyPlant, name: str):
         elif kind == "weld":
             copy = target.AddJoint(WeldJoint(joint.name(), parent, child, joint.X_FM()))
         else:
-            raise ValueError(f"controller: its plant has a {kind!r} joint ({joint.name()!r}); compiling supports revolute, prismatic and weld joints")
+            raise ValueError(
+                f"controller: its plant has a {kind!r} joint ({joint.name()!r}); compiling supports revolute, prismatic and weld joints"
+            )
         if joint.num_velocities() > 0:
             moving.append((joint, copy.index()))
     for index in plant.GetJointActuatorIndices():

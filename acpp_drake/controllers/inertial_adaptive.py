@@ -28,7 +28,7 @@ from acpp_drake.adaptation.update_rules import (
 )
 from acpp_drake.controllers._base import DIVERGENCE_FACTOR, JointSpaceController
 
-__all__ = ["InertialParameterAdaptiveController", "RULES", "SlotineLiAdaptation"]
+__all__ = ["RULES", "InertialParameterAdaptiveController", "SlotineLiAdaptation"]
 
 _sum = np.add.reduce
 
@@ -184,11 +184,22 @@ class InertialParameterAdaptiveController(JointSpaceController):
         n = validation.fully_actuated_plant(control_plant, "control_plant").shape[0]
         super().__init__(control_plant, period)
         self._adaptation = SlotineLiAdaptation(
-            self, bodies=bodies, rule=rule, parameter_gain=parameter_gain, initial_parameters=initial_parameters,
-            adapt_rotor_inertia=adapt_rotor_inertia, rotor_gain=rotor_gain, initial_rotor_inertia=initial_rotor_inertia,
-            max_step=max_step, max_rate=max_rate, upper_parameters=upper_parameters, lower_fraction=lower_fraction,
-            rotor_bounds=rotor_bounds, metric=metric, backend=backend,
-        )  # fmt: skip
+            self,
+            bodies=bodies,
+            rule=rule,
+            parameter_gain=parameter_gain,
+            initial_parameters=initial_parameters,
+            adapt_rotor_inertia=adapt_rotor_inertia,
+            rotor_gain=rotor_gain,
+            initial_rotor_inertia=initial_rotor_inertia,
+            max_step=max_step,
+            max_rate=max_rate,
+            upper_parameters=upper_parameters,
+            lower_fraction=lower_fraction,
+            rotor_bounds=rotor_bounds,
+            metric=metric,
+            backend=backend,
+        )
         self.parameter_names: tuple[str, ...] = self._adaptation.parameter_names
         """Names of the entries of ``inertial_parameter_estimate``, one to one."""
         self.actuator_names: tuple[str, ...] = self._adaptation.actuator_names
@@ -304,11 +315,18 @@ class SlotineLiAdaptation:
         count = len(self._adapted)
         self._columns = np.array([10 * b + k for b in self._adapted for k in range(10)], dtype=int)
         contiguous = count > 0 and self._adapted == list(range(self._adapted[0], self._adapted[-1] + 1))
-        self._adapted_rows = slice(self._adapted[0], self._adapted[-1] + 1) if contiguous else self._adapted  # a view when it can
+        self._adapted_rows = (
+            slice(self._adapted[0], self._adapted[-1] + 1) if contiguous else self._adapted
+        )  # a view when it can
         if self._compiled:  # the compiled path's J, K, tau and gradient, written at every update
             self._rows = np.array(self._adapted, dtype=np.int64)
             bodies_count = self._regressor.num_bodies
-            self._buffers = (np.empty((bodies_count, 6, n)), np.empty((bodies_count, 6, 10)), np.empty(n), np.empty((count, 10)))
+            self._buffers = (
+                np.empty((bodies_count, 6, n)),
+                np.empty((bodies_count, 6, 10)),
+                np.empty(n),
+                np.empty((count, 10)),
+            )
         self._pi = self._regressor.parameters()
         names = self._regressor.parameter_names()
         self.parameter_names: tuple[str, ...] = tuple(names[c] for c in self._columns)
@@ -318,15 +336,23 @@ class SlotineLiAdaptation:
         if not isinstance(metric, str) or metric not in ("euclidean", "upper"):
             raise ValueError(f"metric: expected 'euclidean' or 'upper', got {metric!r}")
         if metric == "upper" and (rule != "gradient" or upper_parameters is None):
-            raise ValueError("metric: 'upper' is the gradient rule's Gamma from upper_parameters; give rule='gradient' and upper_parameters")
+            raise ValueError(
+                "metric: 'upper' is the gradient rule's Gamma from upper_parameters; give rule='gradient' and upper_parameters"
+            )
         self._metric = None
         if rule == "gradient" and metric == "upper":
             self._gain = validation.positive_vector(parameter_gain, count, "parameter_gain") if count else np.zeros(0)
         elif rule == "gradient":
-            self._gain = validation.positive_vector(parameter_gain, 10 * count, "parameter_gain") if count else np.zeros(0)
+            self._gain = (
+                validation.positive_vector(parameter_gain, 10 * count, "parameter_gain") if count else np.zeros(0)
+            )
         else:
             self._gain = validation.positive_vector(parameter_gain, count, "parameter_gain") if count else np.zeros(0)
-            singular = [self.adapted_bodies[b] for b in np.flatnonzero(np.linalg.eigvalsh(pseudo_inertias(pi0))[:, 0] <= 0.0)] if count else []
+            singular = (
+                [self.adapted_bodies[b] for b in np.flatnonzero(np.linalg.eigvalsh(pseudo_inertias(pi0))[:, 0] <= 0.0)]
+                if count
+                else []
+            )
             if singular:
                 raise ValueError(
                     "initial_parameters: the natural rule needs every adapted body's pseudo-inertia positive definite; "
@@ -341,7 +367,9 @@ class SlotineLiAdaptation:
                 raise ValueError("rotor_beta: the ACPP projection of the rotor estimates goes with rule='gradient'")
             self._rotor_beta = validation.positive_scalar(rotor_beta, "rotor_beta")
             if np.any(a0 < self._rotor_beta):
-                raise ValueError(f"initial_rotor_inertia: every entry must be >= rotor_beta = {self._rotor_beta}, got {a0.tolist()}")
+                raise ValueError(
+                    f"initial_rotor_inertia: every entry must be >= rotor_beta = {self._rotor_beta}, got {a0.tolist()}"
+                )
         if rule == "natural" and adapt_rotor_inertia and np.any(a0 <= 0.0):
             raise ValueError(f"initial_rotor_inertia: the natural rule needs every entry > 0, got {a0.tolist()}")
         if rule == "gradient" and np.any(a0 < 0.0):
@@ -365,17 +393,25 @@ class SlotineLiAdaptation:
                 _, outside = project_pseudo_inertias(pseudo_inertias(pi0), factor, floor * (1 - 1e-12), 1 + 1e-12)
                 if outside.any():
                     names = [self.adapted_bodies[b] for b in np.flatnonzero(outside)]
-                    raise ValueError(f"upper_parameters: the initial estimates of {names} are not in lower_fraction P_up <= P <= P_up")
+                    raise ValueError(
+                        f"upper_parameters: the initial estimates of {names} are not in lower_fraction P_up <= P <= P_up"
+                    )
                 self._upper = (factor, floor)
                 if metric == "upper":  # Gamma_b = gamma_b G_b^-1, applied as one (B, 10, 10) product
                     self._metric = self._gain[:, None, None] * np.linalg.inv(log_det_metrics(upper))
         self._rotor_bounds = None
         if rotor_bounds is not None:
             if not adapt_rotor_inertia or rotor_beta is not None:
-                raise ValueError("rotor_bounds: bounds adapted rotor estimates (adapt_rotor_inertia=True, and not with rotor_beta)")
+                raise ValueError(
+                    "rotor_bounds: bounds adapted rotor estimates (adapt_rotor_inertia=True, and not with rotor_beta)"
+                )
             if isinstance(rotor_bounds, (str, bytes)) or not hasattr(rotor_bounds, "__len__") or len(rotor_bounds) != 2:
-                raise ValueError(f"rotor_bounds: expected (low, high), each a number or one per joint, got {rotor_bounds!r}")
-            low, high = (validation.positive_vector(bound, n, f"rotor_bounds[{i}]") for i, bound in enumerate(rotor_bounds))
+                raise ValueError(
+                    f"rotor_bounds: expected (low, high), each a number or one per joint, got {rotor_bounds!r}"
+                )
+            low, high = (
+                validation.positive_vector(bound, n, f"rotor_bounds[{i}]") for i, bound in enumerate(rotor_bounds)
+            )
             if np.any(low > high) or np.any(a0 < low) or np.any(a0 > high):
                 raise ValueError(
                     f"rotor_bounds: expected (low, high) with 0 < low <= initial_rotor_inertia <= high on every joint, got {low.tolist()}, "
@@ -383,7 +419,10 @@ class SlotineLiAdaptation:
                 )
             self._rotor_bounds = (low, high)
         # The natural steps' constant inputs, made once: gamma_b T per body and the rotors' gamma T / a0^2.
-        self._steps = (np.ascontiguousarray(period * self._gain), np.ascontiguousarray(period * self._rotor_gain * self._rotor_scale))
+        self._steps = (
+            np.ascontiguousarray(period * self._gain),
+            np.ascontiguousarray(period * self._rotor_gain * self._rotor_scale),
+        )
         # The divergence guard's bounds (DIVERGENCE_FACTOR): per rotor, per adapted body's pseudo-inertia.
         scale = float(np.max(np.diag(plant.CalcMassMatrix(plant.CreateDefaultContext()))))
         self._rotor_limit = DIVERGENCE_FACTOR * np.maximum(np.abs(a0), scale)
@@ -408,8 +447,9 @@ class SlotineLiAdaptation:
             if massless.any():
                 warnings.warn(
                     f"bodies='all': {[names[b] for b in np.flatnonzero(massless)]} have no mass and are not adapted "
-                    "(their parameters stay the model's)", stacklevel=4,
-                )  # fmt: skip
+                    "(their parameters stay the model's)",
+                    stacklevel=4,
+                )
             return [b for b in range(len(names)) if not massless[b]]
         if not isinstance(bodies, Sequence):
             raise TypeError(f"bodies: expected 'all' or a sequence of body names, got {type(bodies).__name__}")
@@ -501,14 +541,18 @@ class SlotineLiAdaptation:
         pi_next = pi_hat
         if self._adapted:
             try:
-                pi_next, bodies_limited = natural_parameter_step(pi_hat.reshape(-1, 10), gradient, self._steps[0], self._max_step, self._compiled)
+                pi_next, bodies_limited = natural_parameter_step(
+                    pi_hat.reshape(-1, 10), gradient, self._steps[0], self._max_step, self._compiled
+                )
             except np.linalg.LinAlgError:  # exact arithmetic keeps P positive definite; rounding cannot past cond ~1e16
                 self._raise_collapsed(context, pi_hat)
             pi_next, projected = self._project(pi_next.reshape(-1))
             limited += np.count_nonzero(projected | bodies_limited)
         a_next = a_hat
         if self._adapt_rotor:
-            a_next, rotors_limited = natural_positive_step(a_hat, rotor_gradient, self._steps[1], self._max_step, self._compiled)
+            a_next, rotors_limited = natural_positive_step(
+                a_hat, rotor_gradient, self._steps[1], self._max_step, self._compiled
+            )
             if self._rotor_bounds is not None:
                 clipped = np.clip(a_next, *self._rotor_bounds)
                 rotors_limited = rotors_limited | (clipped != a_next)
@@ -524,7 +568,16 @@ class SlotineLiAdaptation:
         if self._compiled:
             count = len(pi_next) // 10
             out, projected = np.empty((count, 10)), np.empty(count, dtype=bool)
-            step_kernels.project_parameters(pi_next.reshape(count, 10), self._upper[0], float(self._upper[1]), 1.0, BASIS_FLAT, BASIS_INVERSE_C, out, projected)
+            step_kernels.project_parameters(
+                pi_next.reshape(count, 10),
+                self._upper[0],
+                float(self._upper[1]),
+                1.0,
+                BASIS_FLAT,
+                BASIS_INVERSE_C,
+                out,
+                projected,
+            )
             return out.reshape(-1), projected
         P, projected = project_pseudo_inertias(pseudo_inertias(pi_next), self._upper[0], self._upper[1], 1.0)
         return (parameters_from_pseudo_inertias(P).reshape(-1) if projected.any() else pi_next), projected
@@ -542,7 +595,11 @@ class SlotineLiAdaptation:
 
     def _guard(self, context, pi_next, a_next) -> None:
         """Raises when an estimate is non-finite or beyond :data:`DIVERGENCE_FACTOR` times its model scale."""
-        if self._compiled and step_kernels.within(a_next, self._rotor_limit, 1) and step_kernels.within(pi_next, self._parameter_limit, 10):
+        if (
+            self._compiled
+            and step_kernels.within(a_next, self._rotor_limit, 1)
+            and step_kernels.within(pi_next, self._parameter_limit, 10)
+        ):
             return
         sizes = np.abs(pi_next.reshape(-1, 10)).max(axis=1, initial=0.0)
         rotors_ok = np.all(np.abs(a_next) <= self._rotor_limit)  # False for NaN too
@@ -559,7 +616,11 @@ class SlotineLiAdaptation:
             )
         ratio = np.where(np.isfinite(sizes), sizes / self._parameter_limit, np.inf)
         b = int(np.argmax(ratio))
-        k = int(np.argmax(np.where(np.isfinite(pi_next[10 * b : 10 * b + 10]), np.abs(pi_next[10 * b : 10 * b + 10]), np.inf)))
+        k = int(
+            np.argmax(
+                np.where(np.isfinite(pi_next[10 * b : 10 * b + 10]), np.abs(pi_next[10 * b : 10 * b + 10]), np.inf)
+            )
+        )
         raise RuntimeError(
             f"{self._owner_name()}: the inertial-parameter estimate of {self.adapted_bodies[b]} ran away at t = {t:.6g} s: "
             f"{self.parameter_names[10 * b + k]} = {pi_next[10 * b + k]:.6g}, beyond {DIVERGENCE_FACTOR:g} x its prior's largest parameter "

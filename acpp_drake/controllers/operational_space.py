@@ -256,7 +256,9 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
             "phi_n_hat": slice(1 + l, 1 + 2 * l),
             "phi_g_hat": slice(1 + 2 * l, 1 + 2 * l + lg),
         }
-        self._estimates = self._declare_state(np.concatenate([[beta0], phi_d0, phi_n0, phi_g0]), output="parameter_estimates")
+        self._estimates = self._declare_state(
+            np.concatenate([[beta0], phi_d0, phi_n0, phi_g0]), output="parameter_estimates"
+        )
         self._phi_d_slice, self._phi_n_slice, self._phi_g_slice = (
             self.estimate_slices[key] for key in ("phi_d_hat", "phi_n_hat", "phi_g_hat")
         )
@@ -278,7 +280,12 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
         ``phi_n_hat[<parameter>]`` and ``phi_g_hat[<pair>]`` (:attr:`estimate_slices` gives the blocks)."""
         names = self._regressors.parameter_names
         gravity = self._regressors.gravity_parameter_names
-        return ("beta_hat", *(f"phi_d_hat[{p}]" for p in names), *(f"phi_n_hat[{p}]" for p in names), *(f"phi_g_hat[{p}]" for p in gravity))
+        return (
+            "beta_hat",
+            *(f"phi_d_hat[{p}]" for p in names),
+            *(f"phi_n_hat[{p}]" for p in names),
+            *(f"phi_g_hat[{p}]" for p in gravity),
+        )
 
     @property
     def regressors(self) -> OperationalSpaceRegressors:

@@ -181,7 +181,9 @@ class TaskSpaceAdaptiveController(SampledController):
         self._tolerance = validation.positive_scalar(singularity_tolerance, "singularity_tolerance")
         self._threshold = validation.positive_scalar(damping_threshold, "damping_threshold")
         if self._threshold <= self._tolerance:
-            raise ValueError(f"damping_threshold: must be > singularity_tolerance = {self._tolerance:g}, got {self._threshold:g}")
+            raise ValueError(
+                f"damping_threshold: must be > singularity_tolerance = {self._tolerance:g}, got {self._threshold:g}"
+            )
         self._max_damping2 = validation.positive_scalar(max_damping, "max_damping") ** 2
         self._objective = self._nullspace_objective(control_plant, nullspace_objective, nullspace_gain, joint_limits)
         self._declare_input("estimated_state", 2 * n)
@@ -190,12 +192,25 @@ class TaskSpaceAdaptiveController(SampledController):
         if nullspace_objective == "input":
             self._declare_input("nullspace_reference", 2 * n)
         self._adaptation = SlotineLiAdaptation(
-            self, bodies=bodies, rule=rule, parameter_gain=parameter_gain, initial_parameters=initial_parameters,
-            adapt_rotor_inertia=adapt_rotor_inertia, rotor_gain=rotor_gain, initial_rotor_inertia=initial_rotor_inertia,
-            max_step=max_step, max_rate=max_rate, rotor_beta=rotor_beta, adapt=adapt,
-            adaptation_start=adaptation_start, upper_parameters=upper_parameters, lower_fraction=lower_fraction,
-            rotor_bounds=rotor_bounds, metric=metric, backend=backend,
-        )  # fmt: skip
+            self,
+            bodies=bodies,
+            rule=rule,
+            parameter_gain=parameter_gain,
+            initial_parameters=initial_parameters,
+            adapt_rotor_inertia=adapt_rotor_inertia,
+            rotor_gain=rotor_gain,
+            initial_rotor_inertia=initial_rotor_inertia,
+            max_step=max_step,
+            max_rate=max_rate,
+            rotor_beta=rotor_beta,
+            adapt=adapt,
+            adaptation_start=adaptation_start,
+            upper_parameters=upper_parameters,
+            lower_fraction=lower_fraction,
+            rotor_bounds=rotor_bounds,
+            metric=metric,
+            backend=backend,
+        )
         self.parameter_names: tuple[str, ...] = self._adaptation.parameter_names
         """Names of the entries of ``inertial_parameter_estimate``, one to one."""
         self.actuator_names: tuple[str, ...] = self._adaptation.actuator_names
@@ -228,7 +243,9 @@ class TaskSpaceAdaptiveController(SampledController):
                 raise TypeError("joint_limits: expected (lower, upper)")
             lower, upper = (validation.vector(value, n, "joint_limits") for value in joint_limits)
         if np.any(upper <= lower):
-            raise ValueError(f"joint_limits: every upper limit must exceed its lower one, got {lower.tolist()} to {upper.tolist()}")
+            raise ValueError(
+                f"joint_limits: every upper limit must exceed its lower one, got {lower.tolist()} to {upper.tolist()}"
+            )
         return gain / (upper - lower) ** 2, 0.5 * (lower + upper)
 
     @property
@@ -269,7 +286,11 @@ class TaskSpaceAdaptiveController(SampledController):
             RuntimeError: if the manipulability is below ``singularity_tolerance``.
         """
         n, m = self._n, self._m
-        arguments = [validation.vector(q, n, "q"), validation.vector(v, n, "v"), validation.vector(trajectory, 3 * m, "trajectory")]
+        arguments = [
+            validation.vector(q, n, "q"),
+            validation.vector(v, n, "v"),
+            validation.vector(trajectory, 3 * m, "trajectory"),
+        ]
         if self._objective_name == "input":
             arguments.append(validation.vector(nullspace_reference, 2 * n, "nullspace_reference"))
         qdot_r, qddot_r, damping, _ = self._reference(0.0, *arguments)
@@ -319,7 +340,9 @@ class TaskSpaceAdaptiveController(SampledController):
         q, v = u[:n], u[n : 2 * n]
         trajectory, tau_n = u[2 * n : 2 * n + 3 * m], u[2 * n + 3 * m : 3 * n + 3 * m]
         nullspace_reference = u[3 * n + 3 * m :] if self._objective_name == "input" else None
-        qdot_r, qddot_r, damping, (x, xdot, J, A_inverse) = self._reference(context.get_time(), q, v, trajectory, nullspace_reference)
+        qdot_r, qddot_r, damping, (x, xdot, J, A_inverse) = self._reference(
+            context.get_time(), q, v, trajectory, nullspace_reference
+        )
         s = v - qdot_r
         tau, estimates = self._adaptation.evaluate(context, u[: 2 * n], qdot_r, qddot_r, s)
         tau -= self._K @ s

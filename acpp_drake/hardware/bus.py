@@ -8,8 +8,8 @@ import contextlib
 import gc
 import struct
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Iterator
 
 import numpy as np
 from drake import lcmt_iiwa_command, lcmt_iiwa_status
@@ -21,7 +21,20 @@ from pydrake.systems.lcm import LcmSubscriberSystem
 
 from acpp_drake.hardware.lossy_link import encode_status
 
-__all__ = ["COMMAND_CHANNEL", "LcmTap", "Message", "PHASE", "STATUS_CHANNEL", "STATUS_PERIOD", "check_channel", "check_lcm", "command_timing", "frozen_garbage", "message_count", "status_message"]
+__all__ = [
+    "COMMAND_CHANNEL",
+    "PHASE",
+    "STATUS_CHANNEL",
+    "STATUS_PERIOD",
+    "LcmTap",
+    "Message",
+    "check_channel",
+    "check_lcm",
+    "command_timing",
+    "frozen_garbage",
+    "message_count",
+    "status_message",
+]
 
 STATUS_CHANNEL = "IIWA_STATUS"
 """The channel of ``lcmt_iiwa_status`` (drake-iiwa-driver's and Drake's default)."""
@@ -114,7 +127,13 @@ class LcmTap:
         command_channel: the command channel.
     """
 
-    def __init__(self, lcm: DrakeLcmInterface, num_joints: int, status_channel: str = STATUS_CHANNEL, command_channel: str = COMMAND_CHANNEL):
+    def __init__(
+        self,
+        lcm: DrakeLcmInterface,
+        num_joints: int,
+        status_channel: str = STATUS_CHANNEL,
+        command_channel: str = COMMAND_CHANNEL,
+    ):
         self.num_joints = num_joints
         self.status_channel, self.command_channel = status_channel, command_channel
         self._kinds = {status_channel: lcmt_iiwa_status, command_channel: lcmt_iiwa_command}
@@ -148,7 +167,11 @@ class LcmTap:
             return
         n = self.num_joints
         if kind is lcmt_iiwa_status:
-            ok = message.num_joints == n and len(message.joint_position_measured) == n and len(message.joint_velocity_estimated) == n
+            ok = (
+                message.num_joints == n
+                and len(message.joint_position_measured) == n
+                and len(message.joint_velocity_estimated) == n
+            )
             values = np.concatenate([message.joint_position_measured, message.joint_velocity_estimated]) if ok else None
         else:
             ok = message.num_torques == n and message.num_joints == 0 and len(message.joint_torque) == n
@@ -160,7 +183,10 @@ class LcmTap:
 
     def counts(self) -> dict[str, int]:
         """The number of messages seen per channel (decoded or not)."""
-        return {channel: len(self._messages[channel]) + len(self._errors[channel]) + len(raw) for channel, raw in self._raw.items()}
+        return {
+            channel: len(self._messages[channel]) + len(self._errors[channel]) + len(raw)
+            for channel, raw in self._raw.items()
+        }
 
 
 def status_message(q, v, utime: int) -> bytes:

@@ -5,7 +5,6 @@ lossy link, the LCM itself.
 A real arm's programs import only the library: this module is what they share.
 """
 
-
 import contextlib
 import os
 import time
@@ -37,7 +36,24 @@ from acpp_drake.hardware.lossy_link import LinkFaults
 from acpp_drake.hardware.safety import CommandGuard, StatusChecks
 from acpp_drake.validation import positive_scalar
 
-__all__ = ["LcmLoopConfig", "busy_cpu_seconds", "check_config", "controller_options", "law_spec", "lcm_url_option", "make_law", "make_lcm", "publish_zero_torque", "quietest", "run_controller_alone", "run_lcm_loop", "run_timing", "station_options", "status_checks", "timing"]
+__all__ = [
+    "LcmLoopConfig",
+    "busy_cpu_seconds",
+    "check_config",
+    "controller_options",
+    "law_spec",
+    "lcm_url_option",
+    "make_law",
+    "make_lcm",
+    "publish_zero_torque",
+    "quietest",
+    "run_controller_alone",
+    "run_lcm_loop",
+    "run_timing",
+    "station_options",
+    "status_checks",
+    "timing",
+]
 
 
 @dataclass
@@ -81,11 +97,16 @@ class LcmLoopConfig(AcppSetPointGains):
         smoke_duration: the cap on ``duration`` with ``--smoke`` [s].
     """
 
-    MODEL_KEYS: ClassVar[tuple[str, ...]] = ("q0", "q_d", "initial_estimate", "actuator_set")  # another model: derived unless given
+    MODEL_KEYS: ClassVar[tuple[str, ...]] = (
+        "q0",
+        "q_d",
+        "initial_estimate",
+        "actuator_set",
+    )  # another model: derived unless given
     q0: list[float] | None = None
     controller: str = "acpp"
-    parameter_gain: float = 1.0             # the full-parameter laws (slotine_li_*): gamma, as JointSpaceRun's
-    max_rate: float | None = None           # ... the natural rule's trust region [nepers/s] (null: 0.2 per sample)
+    parameter_gain: float = 1.0  # the full-parameter laws (slotine_li_*): gamma, as JointSpaceRun's
+    max_rate: float | None = None  # ... the natural rule's trust region [nepers/s] (null: 0.2 per sample)
     rotor_bounds: list[float] | None = None  # ... [low, high] of the rotor estimates [kg m^2]
     period: float = 0.005
     duration: float = 20.0
@@ -119,10 +140,11 @@ def lcm_url_option(parser) -> None:
             :func:`acpp_drake.cli.parse_arguments`).
     """
     parser.add_argument(
-        "--lcm-url", default=None,
+        "--lcm-url",
+        default=None,
         help="LCM URL (default Drake's: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0, this host only); "
         "the arm's network's URL for a real driver, memq:// for a bus inside this process",
-    )  # fmt: skip
+    )
 
 
 def make_lcm(url: str | None) -> DrakeLcm:
@@ -137,7 +159,9 @@ def make_lcm(url: str | None) -> DrakeLcm:
     return DrakeLcm() if url is None else DrakeLcm(url)
 
 
-def law_spec(config: LcmLoopConfig, period: float | None = None, effects: PlantEffects | None = None, name: str = "direct") -> studies.JointSpaceRun:
+def law_spec(
+    config: LcmLoopConfig, period: float | None = None, effects: PlantEffects | None = None, name: str = "direct"
+) -> studies.JointSpaceRun:
     """The run spec of ``config``'s law and task: its ``make_controller`` gives the law the LCM programs
     run, its ``execute`` the direct diagram.
 
@@ -151,13 +175,27 @@ def law_spec(config: LcmLoopConfig, period: float | None = None, effects: PlantE
         the run spec.
     """
     return studies.JointSpaceRun(
-        name=name, controller=config.controller, q0=tuple(config.q0), q_d=tuple(config.q_d), duration=config.duration,
-        period=config.period if period is None else period, kp=config.kp, kv=config.kv, alpha=config.alpha,
-        adaptation_gain=config.adaptation_gain, beta=config.beta, initial_estimate=tuple(config.initial_estimate),
-        actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale,
-        accuracy=config.accuracy, effects=effects, model=config.model, parameter_gain=config.parameter_gain,
-        max_rate=config.max_rate, rotor_bounds=None if config.rotor_bounds is None else tuple(config.rotor_bounds),
-    )  # fmt: skip
+        name=name,
+        controller=config.controller,
+        q0=tuple(config.q0),
+        q_d=tuple(config.q_d),
+        duration=config.duration,
+        period=config.period if period is None else period,
+        kp=config.kp,
+        kv=config.kv,
+        alpha=config.alpha,
+        adaptation_gain=config.adaptation_gain,
+        beta=config.beta,
+        initial_estimate=tuple(config.initial_estimate),
+        actuator_set=config.actuator_set,
+        reflected_inertia_scale=config.reflected_inertia_scale,
+        accuracy=config.accuracy,
+        effects=effects,
+        model=config.model,
+        parameter_gain=config.parameter_gain,
+        max_rate=config.max_rate,
+        rotor_bounds=None if config.rotor_bounds is None else tuple(config.rotor_bounds),
+    )
 
 
 def make_law(config: LcmLoopConfig, compiled: bool, period: float | None = None):
@@ -179,7 +217,9 @@ def make_law(config: LcmLoopConfig, compiled: bool, period: float | None = None)
     law = law_spec(config, period).make_controller()
     if compiled:
         if not isinstance(law, COMPILABLE):
-            raise ValueError(f"compiled: controller {config.controller!r} cannot be compiled (only {', '.join(k.__name__ for k in COMPILABLE)})")
+            raise ValueError(
+                f"compiled: controller {config.controller!r} cannot be compiled (only {', '.join(k.__name__ for k in COMPILABLE)})"
+            )
         law = compile_controller(law)
     return law
 
@@ -197,7 +237,11 @@ def status_checks(config: LcmLoopConfig) -> StatusChecks:
         ValueError: for a negative margin or a ``max_stamp_step`` not > 0.
         TypeError: for a bound that is not a real number.
     """
-    return StatusChecks(position_margin=config.position_margin, velocity_margin=config.velocity_margin, max_stamp_step=config.max_stamp_step)
+    return StatusChecks(
+        position_margin=config.position_margin,
+        velocity_margin=config.velocity_margin,
+        max_stamp_step=config.max_stamp_step,
+    )
 
 
 def controller_options(config: LcmLoopConfig) -> dict:
@@ -211,10 +255,14 @@ def controller_options(config: LcmLoopConfig) -> dict:
         the keyword arguments, by name.
     """
     return dict(
-        watchdog_timeout=config.watchdog_timeout, status_wait=config.status_wait, status_channel=config.status_channel,
-        command_channel=config.command_channel, model=config.model, checks=status_checks(config),
+        watchdog_timeout=config.watchdog_timeout,
+        status_wait=config.status_wait,
+        status_channel=config.status_channel,
+        command_channel=config.command_channel,
+        model=config.model,
+        checks=status_checks(config),
         torque_rate_limit=None if config.torque_rate_limit is None else tuple(config.torque_rate_limit),
-    )  # fmt: skip
+    )
 
 
 def station_options(config: LcmLoopConfig, link_faults: LinkFaults | None = None) -> dict:
@@ -229,9 +277,10 @@ def station_options(config: LcmLoopConfig, link_faults: LinkFaults | None = None
         the keyword arguments, by name.
     """
     return dict(
-        actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale,
+        actuator_set=config.actuator_set,
+        reflected_inertia_scale=config.reflected_inertia_scale,
         link_faults=config.link_faults if link_faults is None else link_faults,
-    )  # fmt: skip
+    )
 
 
 def check_config(config: LcmLoopConfig) -> None:
@@ -250,7 +299,9 @@ def check_config(config: LcmLoopConfig) -> None:
     for name in ("period", "watchdog_timeout", "status_wait"):
         positive_scalar(getattr(config, name), name)
     if config.watchdog_timeout <= config.period:
-        raise ValueError(f"watchdog_timeout: must exceed period = {config.period:g} s, got {config.watchdog_timeout:g} s")
+        raise ValueError(
+            f"watchdog_timeout: must exceed period = {config.period:g} s, got {config.watchdog_timeout:g} s"
+        )
     if isinstance(config.station_lead, bool) or not config.station_lead >= 0:
         raise ValueError(f"station_lead: must be >= 0, got {config.station_lead!r}")
     for name in ("status_channel", "command_channel"):
@@ -326,8 +377,15 @@ def run_lcm_loop(config: LcmLoopConfig, compiled: bool, period: float, duration:
     Returns:
         The run (:func:`acpp_drake.hardware.loop.simulate_lcm_loop`).
     """
-    loop = build_lcm_loop(make_law(config, compiled, period), np.array(config.q_d), station_options=station_options(config), **controller_options(config))
-    return simulate_lcm_loop(loop, np.array(config.q0), duration, accuracy=config.accuracy, target_realtime_rate=1.0 if realtime else None)
+    loop = build_lcm_loop(
+        make_law(config, compiled, period),
+        np.array(config.q_d),
+        station_options=station_options(config),
+        **controller_options(config),
+    )
+    return simulate_lcm_loop(
+        loop, np.array(config.q0), duration, accuracy=config.accuracy, target_realtime_rate=1.0 if realtime else None
+    )
 
 
 def run_controller_alone(config: LcmLoopConfig, compiled: bool, period: float, duration: float, realtime: bool) -> dict:
@@ -349,17 +407,26 @@ def run_controller_alone(config: LcmLoopConfig, compiled: bool, period: float, d
         The commands' timing (:func:`timing`) and ``watchdog_trips``.
     """
     bus = DrakeLcm("memq://")
-    controller = build_lcm_controller(make_law(config, compiled, period), bus, np.array(config.q_d), **controller_options(config))
+    controller = build_lcm_controller(
+        make_law(config, compiled, period), bus, np.array(config.q_d), **controller_options(config)
+    )
     tap = LcmTap(bus, len(config.q0), config.status_channel, config.command_channel)
-    held, every, answered = np.concatenate([config.q_d, np.zeros(len(config.q_d))]), max(1, round(STATUS_PERIOD / period)), []
+    held, every, answered = (
+        np.concatenate([config.q_d, np.zeros(len(config.q_d))]),
+        max(1, round(STATUS_PERIOD / period)),
+        [],
+    )
 
     def driver(data: bytes) -> None:
         answered.append(data)
         if len(answered) % every == 0:
-            bus.Publish(config.status_channel, status_message(held[: len(config.q0)], held[len(config.q0):], len(answered) * period * 1e6))
+            bus.Publish(
+                config.status_channel,
+                status_message(held[: len(config.q0)], held[len(config.q0) :], len(answered) * period * 1e6),
+            )
 
     bus.Subscribe(config.command_channel, driver)
-    bus.Publish(config.status_channel, status_message(held[: len(config.q0)], held[len(config.q0):], 0))
+    bus.Publish(config.status_channel, status_message(held[: len(config.q0)], held[len(config.q0) :], 0))
     simulator = Simulator(controller)
     if realtime:
         simulator.set_target_realtime_rate(1.0)
@@ -368,7 +435,9 @@ def run_controller_alone(config: LcmLoopConfig, compiled: bool, period: float, d
         simulator.Initialize()
         simulator.AdvanceTo(duration)
         wall = time.perf_counter() - start
-    entry = timing(simulator.get_actual_realtime_rate(), wall, *command_timing(tap.messages[config.command_channel]), period)
+    entry = timing(
+        simulator.get_actual_realtime_rate(), wall, *command_timing(tap.messages[config.command_channel]), period
+    )
     return entry | {"watchdog_trips": int(controller.watchdog_report(simulator.get_context())["tripped"])}
 
 
@@ -407,8 +476,10 @@ def quietest(measure, config: LcmLoopConfig, label: str, program: str = "lcm_loo
         wall, own = time.perf_counter() - wall, time.process_time() - own
         others = None if busy is None else max(0.0, (busy_cpu_seconds() - busy - own) / wall)
         attempts.append((others, result))
-        print(f"{program}: real time, {label}, {config.realtime_duration:g} s: other processes "
-              f"{'?' if others is None else format(others, '.2f')} cores")  # fmt: skip
+        print(
+            f"{program}: real time, {label}, {config.realtime_duration:g} s: other processes "
+            f"{'?' if others is None else format(others, '.2f')} cores"
+        )
         if others is None or others <= config.quiet_cores:
             break
     others, result = min(attempts, key=lambda attempt: attempt[0] or 0.0)

@@ -102,7 +102,7 @@ from acpp_drake.hardware.safety import (
 )
 from acpp_drake.trajectories import JointTrajectorySource
 
-__all__ = ["LcmController", "STOP_SPEED", "StatusWatchdog", "build_lcm_controller"]
+__all__ = ["STOP_SPEED", "LcmController", "StatusWatchdog", "build_lcm_controller"]
 
 _log = logging.getLogger(__name__)
 
@@ -156,7 +156,9 @@ class StatusWatchdog(LeafSystem):
         self.period = validation.positive_scalar(period, "period")
         self.timeout = validation.positive_scalar(watchdog_timeout, "watchdog_timeout")
         if self.timeout <= self.period:
-            raise ValueError(f"watchdog_timeout: must exceed the law's period {self.period:g} s, got {self.timeout:g} s")
+            raise ValueError(
+                f"watchdog_timeout: must exceed the law's period {self.period:g} s, got {self.timeout:g} s"
+            )
         self._channel = channel
         # ages are whole periods: a timeout that is a multiple of T is not decided by rounding
         self._timeout_periods = self.timeout / self.period + 1e-9
@@ -164,7 +166,10 @@ class StatusWatchdog(LeafSystem):
         self._torque = self.DeclareVectorInputPort("torque", num_actuators)
         self._state = self.DeclareDiscreteState(4)
         self.DeclareVectorOutputPort(
-            "actuation", num_actuators, self._actuation, {self.input_port_ticket(self._torque.get_index()), self.discrete_state_ticket(self._state)}
+            "actuation",
+            num_actuators,
+            self._actuation,
+            {self.input_port_ticket(self._torque.get_index()), self.discrete_state_ticket(self._state)},
         )
         self.DeclareVectorOutputPort("tripped", 1, self._tripped, {self.discrete_state_ticket(self._state)})
         self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._update)
@@ -183,8 +188,12 @@ class StatusWatchdog(LeafSystem):
             tripped, tripped_at = 1.0, now
             _log.warning(
                 "watchdog: no new status on %s for %.4g s (timeout %.4g s) at t = %.6g s: commanding zero torque "
-                "until the controller is restarted", self._channel, now - seen, self.timeout, now,
-            )  # fmt: skip
+                "until the controller is restarted",
+                self._channel,
+                now - seen,
+                self.timeout,
+                now,
+            )
         discrete_state.set_value(self._state, [stamp, seen, tripped, tripped_at])
 
     def _actuation(self, context: Context, output: BasicVector) -> None:
@@ -205,8 +214,12 @@ class StatusWatchdog(LeafSystem):
         Returns:
             the report (times [s] on the controller's clock).
         """
-        stamp, seen, tripped, tripped_at = context.get_discrete_state(self._state).value()
-        return {"tripped": bool(tripped), "trip_time": float(tripped_at) if tripped else None, "last_status_seen_at": float(seen)}
+        _stamp, seen, tripped, tripped_at = context.get_discrete_state(self._state).value()
+        return {
+            "tripped": bool(tripped),
+            "trip_time": float(tripped_at) if tripped else None,
+            "last_status_seen_at": float(seen),
+        }
 
 
 class LcmController(Diagram):
@@ -252,8 +265,20 @@ class LcmController(Diagram):
             fit the law, a limit, period or wait is not > 0, or the timeout does not exceed the law's period.
     """
 
-    def __init__(self, controller, lcm, desired, model, watchdog_timeout, effort_limits_option, status_wait,
-                 status_channel, command_channel, checks, torque_rate_limit):  # fmt: skip
+    def __init__(
+        self,
+        controller,
+        lcm,
+        desired,
+        model,
+        watchdog_timeout,
+        effort_limits_option,
+        status_wait,
+        status_channel,
+        command_channel,
+        checks,
+        torque_rate_limit,
+    ):
         super().__init__()
         self.law = controller
         self.period = _law_period(controller)
@@ -273,14 +298,18 @@ class LcmController(Diagram):
                 f"controller: its estimated_state input has {controller.GetInputPort('estimated_state').size()} entries "
                 f"but model {str(model)!r} has {2 * n} states"
             )
-        self.effort_limits = applied_effort_limits(arms.rated_effort_limits(model), PlantEffects(effort_limits=effort_limits_option))
+        self.effort_limits = applied_effort_limits(
+            arms.rated_effort_limits(model), PlantEffects(effort_limits=effort_limits_option)
+        )
         status_wait = validation.positive_scalar(status_wait, "status_wait")
 
         builder = DiagramBuilder()
         builder.AddNamedSystem("lcm_interface", LcmInterfaceSystem(lcm))
         subscriber = builder.AddNamedSystem(
             "status_subscriber",
-            LcmSubscriberSystem(status_channel, RawBytesSerializer(), lcm, wait_for_message_on_initialization_timeout=status_wait),
+            LcmSubscriberSystem(
+                status_channel, RawBytesSerializer(), lcm, wait_for_message_on_initialization_timeout=status_wait
+            ),
         )
         self.status_subscriber = subscriber
         self.status_guard = builder.AddSystem(StatusGuard(gravity_plant, self.period, checks, status_channel))
@@ -293,7 +322,9 @@ class LcmController(Diagram):
         builder.Connect(law_state, controller.GetInputPort("estimated_state"))
         builder.Connect(source.GetOutputPort("desired_state"), controller.GetInputPort("desired_state"))
         if controller.HasInputPort("desired_acceleration"):
-            builder.Connect(source.GetOutputPort("desired_acceleration"), controller.GetInputPort("desired_acceleration"))
+            builder.Connect(
+                source.GetOutputPort("desired_acceleration"), controller.GetInputPort("desired_acceleration")
+            )
 
         # tau_command = clip(tau_law) - g(q_s), g sampled at t_k from the same status as the law.
         gravity = builder.AddNamedSystem(
@@ -304,9 +335,17 @@ class LcmController(Diagram):
         builder.Connect(gravity.get_output_port_generalized_force(), held_gravity.get_input_port())
         # The damped stop after a fault: D = e / v_max per joint (the full effort only at the velocity limit).
         speed_limits = gravity_plant.GetVelocityUpperLimits()
-        self.stop_damping = self.effort_limits / np.where(np.isfinite(speed_limits) & (speed_limits > 0), speed_limits, np.pi)
+        self.stop_damping = self.effort_limits / np.where(
+            np.isfinite(speed_limits) & (speed_limits > 0), speed_limits, np.pi
+        )
         self.command_guard = builder.AddSystem(
-            CommandGuard(self.effort_limits, self.period, torque_rate_limit, stop_damping=self.stop_damping, stop_speed=STOP_SPEED)
+            CommandGuard(
+                self.effort_limits,
+                self.period,
+                torque_rate_limit,
+                stop_damping=self.stop_damping,
+                stop_speed=STOP_SPEED,
+            )
         )
         builder.Connect(state, self.command_guard.GetInputPort("measured_state"))
         builder.Connect(controller.GetOutputPort("actuation"), self.command_guard.GetInputPort("torque"))
@@ -320,10 +359,14 @@ class LcmController(Diagram):
         publisher = builder.AddNamedSystem(
             "command_publisher",
             LcmPublisherSystem.Make(
-                command_channel, lcmt_iiwa_command, lcm, publish_period=self.period, use_cpp_serializer=True,
+                command_channel,
+                lcmt_iiwa_command,
+                lcm,
+                publish_period=self.period,
+                use_cpp_serializer=True,
                 publish_offset=PHASE,
             ),
-        )  # fmt: skip
+        )
         builder.Connect(sender.get_output_port(), publisher.get_input_port())
 
         builder.ExportOutput(self.watchdog.GetOutputPort("actuation"), "command")
@@ -471,7 +514,15 @@ def build_lcm_controller(
     else:
         desired = JointTrajectorySource(desired, n)
     return LcmController(
-        controller, check_lcm(lcm), desired, model, watchdog_timeout, effort_limits, status_wait,
-        check_channel(status_channel, "status_channel"), check_channel(command_channel, "command_channel"),
-        StatusChecks() if checks is None else checks, torque_rate_limit,
-    )  # fmt: skip
+        controller,
+        check_lcm(lcm),
+        desired,
+        model,
+        watchdog_timeout,
+        effort_limits,
+        status_wait,
+        check_channel(status_channel, "status_channel"),
+        check_channel(command_channel, "command_channel"),
+        StatusChecks() if checks is None else checks,
+        torque_rate_limit,
+    )

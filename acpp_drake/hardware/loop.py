@@ -1,5 +1,4 @@
-"""Controller and station closed over one LCM bus in one process, and the run that records and summarises it.
-"""
+"""Controller and station closed over one LCM bus in one process, and the run that records and summarises it."""
 
 from __future__ import annotations
 
@@ -111,7 +110,9 @@ def build_lcm_loop(
     builder = DiagramBuilder()
     builder.AddSystem(station)
     builder.AddSystem(lcm_controller)
-    loggers = {name: LogVectorOutput(station.GetOutputPort(name), builder, log_period) for name in ("state", "applied_torque")}
+    loggers = {
+        name: LogVectorOutput(station.GetOutputPort(name), builder, log_period) for name in ("state", "applied_torque")
+    }
     loggers.update(log_outputs(builder, lcm_controller, log_period, names=LOG_NAMES))
     tap = LcmTap(lcm, station.plant.num_velocities(), station.status_channel, station.command_channel)
     return LcmLoop(builder.Build(), station, lcm_controller, tap, loggers)
@@ -259,22 +260,34 @@ class LcmLoopRun:
     def execute(self) -> dict[str, np.ndarray]:
         law = self.law
         loop = build_lcm_loop(
-            law.make_controller(), np.array(law.q_d),
-            station_options=dict(actuator_set=law.actuator_set, reflected_inertia_scale=law.reflected_inertia_scale,
-                                 link_faults=self.link_faults),
+            law.make_controller(),
+            np.array(law.q_d),
+            station_options=dict(
+                actuator_set=law.actuator_set,
+                reflected_inertia_scale=law.reflected_inertia_scale,
+                link_faults=self.link_faults,
+            ),
             **{"model": law.model, **dict(self.controller_options)},
-        )  # fmt: skip
+        )
         run = simulate_lcm_loop(loop, np.array(law.q0), law.duration, accuracy=law.accuracy)
         logs = dict(run.logs)
         logs["faults"] = np.array(
-            [[FAULT_KINDS.index(f.kind), f.time, np.nan if f.stamp is None else f.stamp, f.joint or 0, f.value] for f in run.faults]
-        ).reshape(-1, 5)  # fmt: skip
-        logs["watchdog"] = np.array([float(run.watchdog["tripped"]), np.nan if run.watchdog["trip_time"] is None else run.watchdog["trip_time"]])
+            [
+                [FAULT_KINDS.index(f.kind), f.time, np.nan if f.stamp is None else f.stamp, f.joint or 0, f.value]
+                for f in run.faults
+            ]
+        ).reshape(-1, 5)
+        logs["watchdog"] = np.array(
+            [float(run.watchdog["tripped"]), np.nan if run.watchdog["trip_time"] is None else run.watchdog["trip_time"]]
+        )
         logs["rate_limited_samples"] = np.array(run.rate_limited_samples)
-        logs["messages"] = np.array([
-            run.messages_published[loop.station.status_channel], run.messages_received[loop.station.status_channel],
-            run.messages_published[loop.station.command_channel],
-        ])  # fmt: skip
+        logs["messages"] = np.array(
+            [
+                run.messages_published[loop.station.status_channel],
+                run.messages_received[loop.station.status_channel],
+                run.messages_published[loop.station.command_channel],
+            ]
+        )
         logs["link_fates"] = np.array([0 if run.link_fates is None else run.link_fates[key] for key in FATES])
         logs["stop_damping"] = loop.controller.stop_damping
         return logs
@@ -302,15 +315,23 @@ class LcmLoopRun:
         entry = {
             "settling_time_1e-3": settling_time(logs["t"], error, 1e-3),
             "final_error_norm": float(error[-1]),
-            "faults": [{"kind": FAULT_KINDS[int(row[0])], "time": float(row[1]), "value": float(row[4]) if np.isfinite(row[4]) else str(row[4])}
-                       for row in logs["faults"]],  # fmt: skip
+            "faults": [
+                {
+                    "kind": FAULT_KINDS[int(row[0])],
+                    "time": float(row[1]),
+                    "value": float(row[4]) if np.isfinite(row[4]) else str(row[4]),
+                }
+                for row in logs["faults"]
+            ],
             "watchdog_trip_time": float(logs["watchdog"][1]) if logs["watchdog"][0] else None,
             "non_finite_commands": int(np.count_nonzero(~np.isfinite(logs["command"]).all(axis=1))),
             "commands_over_limits": int(np.count_nonzero((np.abs(asked) > limits * (1 + 1e-12)).any(axis=1))),
             "statuses": {"published": int(logs["messages"][0]), "received": int(logs["messages"][1])},
             "link": dict(zip(FATES, (int(x) for x in logs["link_fates"]))),
         }
-        latches = [fault["time"] for fault in entry["faults"]] + ([entry["watchdog_trip_time"]] if entry["watchdog_trip_time"] is not None else [])
+        latches = [fault["time"] for fault in entry["faults"]] + (
+            [entry["watchdog_trip_time"]] if entry["watchdog_trip_time"] is not None else []
+        )
         latch = min(latches) if latches else None  # the first of every fault and the watchdog's trip
         after = logs["t"] >= (np.inf if latch is None else latch + 1e-9)
         if after.any():
@@ -329,7 +350,9 @@ class LcmLoopRun:
         still = np.flatnonzero(speed < STOP_SPEED)
         end = first + (still[0] if still.size else speed.size - 1)
         law = self.law
-        plant = arms.make_true_plant(law.model, actuator_set=law.actuator_set, reflected_inertia_scale=law.reflected_inertia_scale)
+        plant = arms.make_true_plant(
+            law.model, actuator_set=law.actuator_set, reflected_inertia_scale=law.reflected_inertia_scale
+        )
         context = plant.CreateDefaultContext()
         plant.SetPositions(context, logs["q"][first])
         inertia = np.diag(plant.CalcMassMatrix(context))

@@ -36,7 +36,16 @@ from pydrake.systems.framework import Context, LeafSystem
 
 from acpp_drake import validation
 
-__all__ = ["CORRUPTIONS", "FATES", "LinkFaults", "LossyStatusPublisher", "YEARS", "corrupt", "encode_status", "first_status_at_or_after"]
+__all__ = [
+    "CORRUPTIONS",
+    "FATES",
+    "YEARS",
+    "LinkFaults",
+    "LossyStatusPublisher",
+    "corrupt",
+    "encode_status",
+    "first_status_at_or_after",
+]
 
 CORRUPTIONS = {
     "nan_position": "non_finite",
@@ -137,8 +146,15 @@ def first_status_at_or_after(time: float, status_period: float, phase: float) ->
     return max(1, int(np.ceil((time - phase) / status_period - 1e-9)))
 
 
-def encode_status(utime: int, position_measured, velocity_estimated, position_commanded, torque_measured,
-                  torque_commanded, torque_external) -> bytes:  # fmt: skip
+def encode_status(
+    utime: int,
+    position_measured,
+    velocity_estimated,
+    position_commanded,
+    torque_measured,
+    torque_commanded,
+    torque_external,
+) -> bytes:
     """An encoded ``lcmt_iiwa_status`` with the fields of Drake's ``IiwaStatusSender`` (``joint_position_ipo``
     zero, as it sends).
 
@@ -166,7 +182,9 @@ def encode_status(utime: int, position_measured, velocity_estimated, position_co
     return message.encode()
 
 
-def corrupt(data: bytes, kind: str, rng: np.random.Generator, position_upper: np.ndarray, velocity_limit: np.ndarray) -> bytes:
+def corrupt(
+    data: bytes, kind: str, rng: np.random.Generator, position_upper: np.ndarray, velocity_limit: np.ndarray
+) -> bytes:
     """``data`` (an encoded status) changed as :data:`CORRUPTIONS` says for ``kind``.
 
     Args:
@@ -203,7 +221,9 @@ def corrupt(data: bytes, kind: str, rng: np.random.Generator, position_upper: np
     elif kind == "position_out_of_range":
         fields["joint_position_measured"][0] = float(position_upper[0]) + 1.0 if np.isfinite(position_upper[0]) else 1e3
     elif kind == "velocity_over_limit":
-        fields["joint_velocity_estimated"][0] = 2.0 * float(velocity_limit[0]) if np.isfinite(velocity_limit[0]) else 1e3
+        fields["joint_velocity_estimated"][0] = (
+            2.0 * float(velocity_limit[0]) if np.isfinite(velocity_limit[0]) else 1e3
+        )
     else:
         raise ValueError(f"kind: unknown corruption {kind!r}")
     message.num_joints = n
@@ -249,8 +269,17 @@ class LossyStatusPublisher(LeafSystem):
         TypeError: as :meth:`LinkFaults.check`, or for a ``status_period`` that is not a real number.
     """
 
-    def __init__(self, num_joints: int, lcm: DrakeLcmInterface, channel: str, status_period: float, phase: float,
-                 faults: LinkFaults, position_upper, velocity_limit):  # fmt: skip
+    def __init__(
+        self,
+        num_joints: int,
+        lcm: DrakeLcmInterface,
+        channel: str,
+        status_period: float,
+        phase: float,
+        faults: LinkFaults,
+        position_upper,
+        velocity_limit,
+    ):
         super().__init__()
         self.set_name("lossy_status_publisher")
         self.lcm, self.channel, self.faults = lcm, channel, faults.check()
@@ -259,8 +288,15 @@ class LossyStatusPublisher(LeafSystem):
         self.position_upper, self.velocity_limit = np.asarray(position_upper, float), np.asarray(velocity_limit, float)
         self._inputs = [
             self.DeclareVectorInputPort(name, num_joints)
-            for name in ("position_commanded", "position_measured", "velocity_estimated", "torque_commanded", "torque_measured", "torque_external")
-        ]  # fmt: skip
+            for name in (
+                "position_commanded",
+                "position_measured",
+                "velocity_estimated",
+                "torque_commanded",
+                "torque_measured",
+                "torque_external",
+            )
+        ]
         self.DeclarePeriodicPublishEvent(self.status_period, self.status_period + self.phase, self._periodic)
         self.DeclareForcedPublishEvent(self._forced)
         self._clear()
@@ -273,8 +309,12 @@ class LossyStatusPublisher(LeafSystem):
         self.fates = dict.fromkeys(FATES, 0)
 
     def _message(self, context: Context) -> bytes:
-        position_commanded, q, v, torque_commanded, torque_measured, torque_external = (port.Eval(context) for port in self._inputs)
-        return encode_status(int(context.get_time() * 1e6), q, v, position_commanded, torque_measured, torque_commanded, torque_external)
+        position_commanded, q, v, torque_commanded, torque_measured, torque_external = (
+            port.Eval(context) for port in self._inputs
+        )
+        return encode_status(
+            int(context.get_time() * 1e6), q, v, position_commanded, torque_measured, torque_commanded, torque_external
+        )
 
     def _send(self, data: bytes) -> None:
         self.lcm.Publish(self.channel, data)
@@ -289,7 +329,11 @@ class LossyStatusPublisher(LeafSystem):
         self._order += 1
 
     def _corrupted_index(self) -> int | None:
-        return None if self.faults.corrupt_at is None else first_status_at_or_after(self.faults.corrupt_at, self.status_period, self.phase)
+        return (
+            None
+            if self.faults.corrupt_at is None
+            else first_status_at_or_after(self.faults.corrupt_at, self.status_period, self.phase)
+        )
 
     def _periodic(self, context: Context) -> None:
         faults, now = self.faults, context.get_time()
@@ -297,7 +341,10 @@ class LossyStatusPublisher(LeafSystem):
         rng = np.random.default_rng([faults.seed, j])
         u_drop, u_corrupt, u_reorder, u_duplicate = rng.random(4)
         delay = int(rng.integers(0, faults.max_delay + 1))
-        in_outage = faults.outage_start is not None and faults.outage_start <= now < faults.outage_start + faults.outage_duration
+        in_outage = (
+            faults.outage_start is not None
+            and faults.outage_start <= now < faults.outage_start + faults.outage_duration
+        )
         if in_outage:
             self.fates["outage"] += 1
         elif u_drop < faults.drop:

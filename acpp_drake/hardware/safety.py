@@ -63,18 +63,43 @@ from pydrake.systems.primitives import PortSwitch
 
 from acpp_drake import validation
 
-__all__ = ["CHECKS", "CommandGuard", "FAULT_KINDS", "FIELDS", "Fault", "RawBytesSerializer", "STATUS_KINDS", "StatusChecks", "StatusGuard", "TORQUE_KIND", "parking_switch"]
+__all__ = [
+    "CHECKS",
+    "FAULT_KINDS",
+    "FIELDS",
+    "STATUS_KINDS",
+    "TORQUE_KIND",
+    "CommandGuard",
+    "Fault",
+    "RawBytesSerializer",
+    "StatusChecks",
+    "StatusGuard",
+    "parking_switch",
+]
 
-STATUS_KINDS = ("malformed", "joint_count", "non_finite", "stamp_backwards", "stamp_jump", "position_limit", "velocity_limit")
+STATUS_KINDS = (
+    "malformed",
+    "joint_count",
+    "non_finite",
+    "stamp_backwards",
+    "stamp_jump",
+    "position_limit",
+    "velocity_limit",
+)
 """The kinds of status fault, in the order :class:`StatusGuard` checks them."""
 TORQUE_KIND = "non_finite_torque"
 """The kind of fault :class:`CommandGuard` latches."""
 FAULT_KINDS = (*STATUS_KINDS, TORQUE_KIND)
 """Every kind of fault."""
 FIELDS = (
-    "joint_position_measured", "joint_velocity_estimated", "joint_position_commanded", "joint_position_ipo",
-    "joint_torque_measured", "joint_torque_commanded", "joint_torque_external",
-)  # fmt: skip
+    "joint_position_measured",
+    "joint_velocity_estimated",
+    "joint_position_commanded",
+    "joint_position_ipo",
+    "joint_torque_measured",
+    "joint_torque_commanded",
+    "joint_torque_external",
+)
 """The numeric array fields of ``lcmt_iiwa_status``, each checked finite."""
 CHECKS = {
     "malformed": "the bytes do not decode as lcmt_iiwa_status",
@@ -164,14 +189,26 @@ class Fault:
     def as_dict(self) -> dict:
         """The fault as results.json writes it (a non-finite value as its string, ``"nan"`` or ``"inf"``)."""
         value = self.value if np.isfinite(self.value) else str(self.value)
-        return {"kind": self.kind, "time": self.time, "stamp": self.stamp, "field": self.field, "joint": self.joint,
-                "value": value, "check": CHECKS[self.kind]}  # fmt: skip
+        return {
+            "kind": self.kind,
+            "time": self.time,
+            "stamp": self.stamp,
+            "field": self.field,
+            "joint": self.joint,
+            "value": value,
+            "check": CHECKS[self.kind],
+        }
 
     def describe(self) -> str:
-        where = ", ".join(part for part in (
-            f"stamp {self.stamp:.6f} s" if self.stamp is not None else None,
-            self.field, f"joint {self.joint}" if self.joint is not None else None,
-        ) if part)  # fmt: skip
+        where = ", ".join(
+            part
+            for part in (
+                f"stamp {self.stamp:.6f} s" if self.stamp is not None else None,
+                self.field,
+                f"joint {self.joint}" if self.joint is not None else None,
+            )
+            if part
+        )
         return f"{self.kind} at t = {self.time:.6g} s ({where}{', ' if where else ''}value {self.value:.6g}): {CHECKS[self.kind]}"
 
 
@@ -246,7 +283,9 @@ class StatusGuard(LeafSystem):
     _META = 9
     MEASURED, PARKED = InputPortIndex(1), InputPortIndex(2)  # a PortSwitch's inputs: port_selector, measured, parked
 
-    def __init__(self, plant: MultibodyPlant, period: float, checks: StatusChecks | None = None, channel: str = "IIWA_STATUS"):
+    def __init__(
+        self, plant: MultibodyPlant, period: float, checks: StatusChecks | None = None, channel: str = "IIWA_STATUS"
+    ):
         super().__init__()
         self.set_name("status_guard")
         plant = validation.finalized_plant(plant)
@@ -259,7 +298,9 @@ class StatusGuard(LeafSystem):
         self.channel = channel
         self.num_joints = n = plant.num_velocities()
         if plant.num_positions() != n:
-            raise ValueError(f"plant: the iiwa messages carry one position per joint; this plant has {plant.num_positions()} positions for {n} velocities")
+            raise ValueError(
+                f"plant: the iiwa messages carry one position per joint; this plant has {plant.num_positions()} positions for {n} velocities"
+            )
         # plain floats: the checks run per status in Python, faster than numpy at this size
         self._lower = tuple(map(float, plant.GetPositionLowerLimits() - checks.position_margin))
         self._upper = tuple(map(float, plant.GetPositionUpperLimits() + checks.position_margin))
@@ -269,14 +310,25 @@ class StatusGuard(LeafSystem):
         self._state = self.DeclareDiscreteState(self._META + 2 * n)
         depends = {self.input_port_ticket(self._status.get_index()), self.discrete_state_ticket(self._state)}
         self._present_entry = self.DeclareCacheEntry(
-            "present status's verdict", ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_present), depends
+            "present status's verdict",
+            ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_present),
+            depends,
         )
         depends = {self.cache_entry_ticket(self._present_entry.cache_index())}
-        self.DeclareVectorOutputPort("measured_state", 2 * n, lambda c, out: out.SetFromVector(self._present_entry.Eval(c).measured), depends)
-        self.DeclareVectorOutputPort("status_time", 1, lambda c, out: out.SetAtIndex(0, self._present_entry.Eval(c).stamp), depends)
-        self.DeclareVectorOutputPort("fault", 1, lambda c, out: out.SetAtIndex(0, self._present_entry.Eval(c).fault), depends)
+        self.DeclareVectorOutputPort(
+            "measured_state", 2 * n, lambda c, out: out.SetFromVector(self._present_entry.Eval(c).measured), depends
+        )
+        self.DeclareVectorOutputPort(
+            "status_time", 1, lambda c, out: out.SetAtIndex(0, self._present_entry.Eval(c).stamp), depends
+        )
+        self.DeclareVectorOutputPort(
+            "fault", 1, lambda c, out: out.SetAtIndex(0, self._present_entry.Eval(c).fault), depends
+        )
         self.DeclareAbstractOutputPort(
-            "state_selector", lambda: AbstractValue.Make(self.PARKED), lambda c, out: out.set_value(self._present_entry.Eval(c).selector), depends
+            "state_selector",
+            lambda: AbstractValue.Make(self.PARKED),
+            lambda c, out: out.set_value(self._present_entry.Eval(c).selector),
+            depends,
         )
         self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
@@ -300,14 +352,18 @@ class StatusGuard(LeafSystem):
     def _inspect(self, data: bytes) -> _Inspected:
         try:
             message = lcmt_iiwa_status.decode(data)
-        except Exception:  # noqa: BLE001 -- untrusted bytes: lcm-gen's decoder raises ValueError, struct.error, ...
+        except Exception:
             return _fault("malformed", value=len(data))
         n = self.num_joints
         if message.num_joints != n:
             return _fault("joint_count", value=message.num_joints)
         rows = [getattr(message, field) for field in FIELDS]
-        if not all(map(math.isfinite, itertools.chain.from_iterable(rows))):  # plain Python: faster than numpy at this size
-            row, joint = next((r, j) for r, values in enumerate(rows) for j, x in enumerate(values) if not math.isfinite(x))
+        if not all(
+            map(math.isfinite, itertools.chain.from_iterable(rows))
+        ):  # plain Python: faster than numpy at this size
+            row, joint = next(
+                (r, j) for r, values in enumerate(rows) for j, x in enumerate(values) if not math.isfinite(x)
+            )
             return _fault("non_finite", FIELDS[row], joint + 1, rows[row][joint])
         q, v = rows[0], rows[1]
         for joint, (x, low, high) in enumerate(zip(q, self._lower, self._upper)):
@@ -339,11 +395,16 @@ class StatusGuard(LeafSystem):
         state = context.get_discrete_state(self._state).value()
         verdict, inspected = self._verdict(state, self._status.Eval(context))
         new, latched = verdict == "new", bool(state[2])
-        value.set_value(_Present(
-            verdict, inspected, inspected.state if new else state[self._META:], inspected.stamp if new else float(state[1]),
-            1.0 if latched or verdict == "fault" else 0.0,
-            self.PARKED if latched or verdict == "fault" or (verdict == "none" and not state[0]) else self.MEASURED,
-        ))  # fmt: skip
+        value.set_value(
+            _Present(
+                verdict,
+                inspected,
+                inspected.state if new else state[self._META :],
+                inspected.stamp if new else float(state[1]),
+                1.0 if latched or verdict == "fault" else 0.0,
+                self.PARKED if latched or verdict == "fault" or (verdict == "none" and not state[0]) else self.MEASURED,
+            )
+        )
 
     def _present(self, context: Context):
         present = self._present_entry.Eval(context)
@@ -354,14 +415,24 @@ class StatusGuard(LeafSystem):
         state = state.copy()
         if verdict == "new":
             state[0], state[1] = 1.0, inspected.stamp
-            state[self._META:] = inspected.state
+            state[self._META :] = inspected.state
         elif verdict == "fault" and not state[2]:  # the first fault is the one kept
             kind, field, joint, value = inspected.fault
             stamp = np.nan if inspected.stamp is None else inspected.stamp
-            state[2:9] = [1.0, context.get_time(), STATUS_KINDS.index(kind), -1 if field is None else FIELDS.index(field),
-                          -1 if joint is None else joint, value, stamp]  # fmt: skip
-            _log.warning("status fault on %s: %s; commanding zero torque until the controller is restarted",
-                         self.channel, _status_fault(state).describe())  # fmt: skip
+            state[2:9] = [
+                1.0,
+                context.get_time(),
+                STATUS_KINDS.index(kind),
+                -1 if field is None else FIELDS.index(field),
+                -1 if joint is None else joint,
+                value,
+                stamp,
+            ]
+            _log.warning(
+                "status fault on %s: %s; commanding zero torque until the controller is restarted",
+                self.channel,
+                _status_fault(state).describe(),
+            )
         else:
             return
         discrete_state.set_value(self._state, state)
@@ -382,9 +453,13 @@ class StatusGuard(LeafSystem):
 def _status_fault(state: np.ndarray) -> Fault:
     kind, field, joint, value, stamp = int(state[4]), int(state[5]), int(state[6]), float(state[7]), float(state[8])
     return Fault(
-        STATUS_KINDS[kind], float(state[3]), None if np.isnan(stamp) else stamp, None if field < 0 else FIELDS[field],
-        None if joint < 0 else joint, value,
-    )  # fmt: skip
+        STATUS_KINDS[kind],
+        float(state[3]),
+        None if np.isnan(stamp) else stamp,
+        None if field < 0 else FIELDS[field],
+        None if joint < 0 else joint,
+        value,
+    )
 
 
 class CommandGuard(LeafSystem):
@@ -436,7 +511,9 @@ class CommandGuard(LeafSystem):
 
     _META = 7
 
-    def __init__(self, effort_limits, period: float, torque_rate_limit=None, stop_damping=None, stop_speed: float = 0.01):
+    def __init__(
+        self, effort_limits, period: float, torque_rate_limit=None, stop_damping=None, stop_speed: float = 0.01
+    ):
         super().__init__()
         self.set_name("command_guard")
         self.effort_limits = validation.positive_vector(effort_limits, np.size(effort_limits), "effort_limits")
@@ -445,10 +522,16 @@ class CommandGuard(LeafSystem):
         if torque_rate_limit is None:
             self.torque_rate_limit = None
         else:
-            if isinstance(torque_rate_limit, bool) or not isinstance(torque_rate_limit, (numbers.Real, list, tuple, np.ndarray)):
-                raise TypeError(f"torque_rate_limit: expected None, a rate or one rate per joint [N m/s], got {type(torque_rate_limit).__name__}")
+            if isinstance(torque_rate_limit, bool) or not isinstance(
+                torque_rate_limit, (numbers.Real, list, tuple, np.ndarray)
+            ):
+                raise TypeError(
+                    f"torque_rate_limit: expected None, a rate or one rate per joint [N m/s], got {type(torque_rate_limit).__name__}"
+                )
             self.torque_rate_limit = validation.positive_vector(torque_rate_limit, n, "torque_rate_limit")
-        self.stop_damping = None if stop_damping is None else validation.positive_vector(stop_damping, n, "stop_damping")
+        self.stop_damping = (
+            None if stop_damping is None else validation.positive_vector(stop_damping, n, "stop_damping")
+        )
         self.stop_speed = validation.positive_scalar(stop_speed, "stop_speed")
         self._torque = self.DeclareVectorInputPort("torque", n)
         self._gravity = self.DeclareVectorInputPort("gravity", n)
@@ -459,7 +542,9 @@ class CommandGuard(LeafSystem):
         depends = {self.input_port_ticket(port.get_index()) for port in ports}
         depends.add(self.discrete_state_ticket(self._state))
         self._command_entry = self.DeclareCacheEntry(
-            "command", ValueProducer(allocate=lambda: AbstractValue.Make((True, np.zeros(n))), calc=self._calc_command), depends
+            "command",
+            ValueProducer(allocate=lambda: AbstractValue.Make((True, np.zeros(n))), calc=self._calc_command),
+            depends,
         )
         depends = {self.cache_entry_ticket(self._command_entry.cache_index())}
         self.DeclareVectorOutputPort("command", n, self._command_output, depends)
@@ -477,7 +562,11 @@ class CommandGuard(LeafSystem):
         if self.torque_rate_limit is None:
             return wanted
         step = self.torque_rate_limit * self.period
-        return np.clip(previous + np.clip(wanted - previous, -step, step), -self.effort_limits - gravity, self.effort_limits - gravity)
+        return np.clip(
+            previous + np.clip(wanted - previous, -step, step),
+            -self.effort_limits - gravity,
+            self.effort_limits - gravity,
+        )
 
     def _stop(self, state: np.ndarray, gravity: np.ndarray, context: Context) -> np.ndarray:
         """The damped stop's command (class docstring); zero without ``stop_damping`` or a measured state."""
@@ -490,7 +579,11 @@ class CommandGuard(LeafSystem):
             torque -= 2.0 * self.stop_damping * (q - state[self._META + n :])
         if not np.all(np.isfinite(gravity)):
             gravity = np.zeros(n)
-        return self._limited(np.clip(torque, -self.effort_limits - gravity, self.effort_limits - gravity), gravity, state[self._META : self._META + n])
+        return self._limited(
+            np.clip(torque, -self.effort_limits - gravity, self.effort_limits - gravity),
+            gravity,
+            state[self._META : self._META + n],
+        )
 
     def _calc_command(self, context: Context, value: AbstractValue) -> None:
         """``(forced, command)`` from the inputs and the state."""
@@ -499,7 +592,14 @@ class CommandGuard(LeafSystem):
         if state[0] or self._status_fault.Eval(context)[0] or not finite:
             value.set_value((True, self._stop(state, gravity, context)))
         else:
-            value.set_value((False, self._limited(self._wanted(torque, gravity), gravity, state[self._META : self._META + self.effort_limits.size])))
+            value.set_value(
+                (
+                    False,
+                    self._limited(
+                        self._wanted(torque, gravity), gravity, state[self._META : self._META + self.effort_limits.size]
+                    ),
+                )
+            )
 
     def _command_output(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector(self._command_entry.Eval(context)[1])
@@ -516,7 +616,9 @@ class CommandGuard(LeafSystem):
             bad = np.flatnonzero(~np.isfinite(inputs))
             if bad.size:
                 state[:4] = [1.0, context.get_time(), bad[0] % torque.size + 1, inputs[bad[0]]]
-                _log.warning("%s; commanding zero torque until the controller is restarted", self._fault(state).describe())
+                _log.warning(
+                    "%s; commanding zero torque until the controller is restarted", self._fault(state).describe()
+                )
             elif self.torque_rate_limit is not None and not forced:
                 state[4] += float(not np.array_equal(command, self._wanted(torque, gravity)))
         n = self.effort_limits.size

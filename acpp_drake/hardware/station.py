@@ -83,7 +83,9 @@ class CommandDecoder(LeafSystem):
         # [last bytes seen, last good torque, rejected count]
         self._state = self.DeclareAbstractState(AbstractValue.Make((b"", np.zeros(self._n), 0)))
         self.DeclareVectorOutputPort("torque", self._n, self._torque, {self.all_sources_ticket()})
-        self.DeclareVectorOutputPort("rejected", 1, lambda c, out: out.SetAtIndex(0, self.rejected(c)), {self.all_sources_ticket()})
+        self.DeclareVectorOutputPort(
+            "rejected", 1, lambda c, out: out.SetAtIndex(0, self.rejected(c)), {self.all_sources_ticket()}
+        )
         self.DeclarePerStepUnrestrictedUpdateEvent(self._update)
 
     def decode(self, data: bytes):
@@ -100,7 +102,12 @@ class CommandDecoder(LeafSystem):
         except (ValueError, IndexError, OSError, struct.error):
             return None
         torque = np.asarray(message.joint_torque, dtype=float)
-        if message.num_torques != self._n or message.num_joints not in (0, self._n) or torque.shape != (self._n,) or not np.all(np.isfinite(torque)):
+        if (
+            message.num_torques != self._n
+            or message.num_joints not in (0, self._n)
+            or torque.shape != (self._n,)
+            or not np.all(np.isfinite(torque))
+        ):
             return None  # torque-only mode sends no positions (num_joints 0)
         return torque
 
@@ -128,8 +135,14 @@ class CommandDecoder(LeafSystem):
         torque = self.decode(data) if data else None
         if torque is None and data:
             rejected += 1
-            _log.warning("station: rejected command %d on %s at t = %.6g s (%d bytes that are not an %d-joint lcmt_iiwa_command with finite torques)",
-                         rejected, self._channel, context.get_time(), len(data), self._n)  # fmt: skip
+            _log.warning(
+                "station: rejected command %d on %s at t = %.6g s (%d bytes that are not an %d-joint lcmt_iiwa_command with finite torques)",
+                rejected,
+                self._channel,
+                context.get_time(),
+                len(data),
+                self._n,
+            )
         state.get_mutable_abstract_state(0).set_value((bytes(data), good if torque is None else torque, rejected))
 
 
@@ -191,7 +204,10 @@ class LcmStation(Diagram):
         driver = builder.AddNamedSystem("driver", SimIiwaDriver(driver_config, driver_model))
         instance = plant.get_joint_actuator(plant.GetJointActuatorIndices()[0]).model_instance()
         builder.Connect(plant.get_state_output_port(instance), driver.GetInputPort("state"))
-        builder.Connect(plant.get_generalized_contact_forces_output_port(instance), driver.GetInputPort("generalized_contact_forces"))
+        builder.Connect(
+            plant.get_generalized_contact_forces_output_port(instance),
+            driver.GetInputPort("generalized_contact_forces"),
+        )
         applied = driver.GetOutputPort("actuation")
         rated = arms.rated_effort_limits(model)
         self.effort_limits = applied_effort_limits(rated, PlantEffects(effort_limits=True))
@@ -205,9 +221,13 @@ class LcmStation(Diagram):
         self.damping = None if effects is None or effects.damping is None else np.array(effects.damping, dtype=float)
 
         # The command is decoded in Python: Drake's C++ decoder aborts the process on bytes that do not decode.
-        subscriber = builder.AddNamedSystem("command_subscriber", LcmSubscriberSystem(command_channel, RawBytesSerializer(), lcm))
+        subscriber = builder.AddNamedSystem(
+            "command_subscriber", LcmSubscriberSystem(command_channel, RawBytesSerializer(), lcm)
+        )
         self.command_subscriber = subscriber
-        receiver = self.command_receiver = builder.AddNamedSystem("command_receiver", CommandDecoder(n, command_channel))
+        receiver = self.command_receiver = builder.AddNamedSystem(
+            "command_receiver", CommandDecoder(n, command_channel)
+        )
         builder.Connect(subscriber.get_output_port(), receiver.get_input_port())
         builder.Connect(receiver.GetOutputPort("torque"), driver.GetInputPort("torque"))
 
@@ -216,10 +236,18 @@ class LcmStation(Diagram):
         else:
             if not isinstance(link_faults, LinkFaults):
                 raise TypeError(f"link_faults: expected a LinkFaults, got {type(link_faults).__name__}")
-            sender = builder.AddSystem(LossyStatusPublisher(
-                n, lcm, status_channel, self.status_period, PHASE, link_faults, driver_model.GetPositionUpperLimits(),
-                driver_model.GetVelocityUpperLimits(),
-            ))  # fmt: skip
+            sender = builder.AddSystem(
+                LossyStatusPublisher(
+                    n,
+                    lcm,
+                    status_channel,
+                    self.status_period,
+                    PHASE,
+                    link_faults,
+                    driver_model.GetPositionUpperLimits(),
+                    driver_model.GetVelocityUpperLimits(),
+                )
+            )
         position, velocity = driver.GetOutputPort("position_measured"), driver.GetOutputPort("velocity_estimated")
         if effects is not None and effects.measures:  # noise and quantisation drawn per status message
             sensor = builder.AddSystem(MeasuredState(plant.num_positions(), n, self.status_period, effects))
@@ -237,10 +265,14 @@ class LcmStation(Diagram):
             self.status_publisher = builder.AddNamedSystem(
                 "status_publisher",
                 LcmPublisherSystem.Make(
-                    status_channel, lcmt_iiwa_status, lcm, publish_period=self.status_period, use_cpp_serializer=True,
+                    status_channel,
+                    lcmt_iiwa_status,
+                    lcm,
+                    publish_period=self.status_period,
+                    use_cpp_serializer=True,
                     publish_offset=self.status_period + PHASE,
                 ),
-            )  # fmt: skip
+            )
             builder.Connect(sender.get_output_port(), self.status_publisher.get_input_port())
         else:
             self.status_publisher = sender
@@ -294,7 +326,11 @@ class LcmStation(Diagram):
         plant_context = self.plant.GetMyMutableContextFromRoot(root_context)
         if self.damping is not None:
             apply_damping(self.plant, plant_context, self.damping)
-        v0 = np.zeros(self.plant.num_velocities()) if v0 is None else validation.vector(v0, self.plant.num_velocities(), "v0")
+        v0 = (
+            np.zeros(self.plant.num_velocities())
+            if v0 is None
+            else validation.vector(v0, self.plant.num_velocities(), "v0")
+        )
         self.plant.SetPositionsAndVelocities(plant_context, np.concatenate([validation.vector(q0, n, "q0"), v0]))
 
 
@@ -353,8 +389,18 @@ def build_lcm_station(
         ValueError: if a channel is empty, or as :class:`LcmStation`.
     """
     return LcmStation(
-        model, check_lcm(lcm), status_period, effects, check_channel(status_channel, "status_channel"),
+        model,
+        check_lcm(lcm),
+        status_period,
+        effects,
+        check_channel(status_channel, "status_channel"),
         check_channel(command_channel, "command_channel"),
-        dict(actuator_set=actuator_set, reflected_inertia_scale=reflected_inertia_scale, payload=payload,
-             mass_scale=true_mass_scale, inertia_scale=true_inertia_scale), link_faults,
-    )  # fmt: skip
+        dict(
+            actuator_set=actuator_set,
+            reflected_inertia_scale=reflected_inertia_scale,
+            payload=payload,
+            mass_scale=true_mass_scale,
+            inertia_scale=true_inertia_scale,
+        ),
+        link_faults,
+    )

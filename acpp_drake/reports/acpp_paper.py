@@ -9,13 +9,31 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import itertools
 
-from acpp_drake import arms  # noqa: E402
-from acpp_drake.reports import save_figure  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-__all__ = ["COLORS", "LABELS", "SENSITIVITY_CONTROLLERS", "condition_numbers", "error_norms", "estimates_pair", "idfl_time_constants", "joint_configurations", "mass_matrix_conditions", "ordering_text", "report", "sampling_sweep", "sensitivity", "singular_values", "smoothness"]
+from acpp_drake import arms
+from acpp_drake.reports import save_figure
+
+__all__ = [
+    "COLORS",
+    "LABELS",
+    "SENSITIVITY_CONTROLLERS",
+    "condition_numbers",
+    "error_norms",
+    "estimates_pair",
+    "idfl_time_constants",
+    "joint_configurations",
+    "mass_matrix_conditions",
+    "ordering_text",
+    "report",
+    "sampling_sweep",
+    "sensitivity",
+    "singular_values",
+    "smoothness",
+]
 
 COLORS = {"idfl": "tab:red", "pd": "tab:blue", "acpp": "tab:green", "adaptive": "tab:orange", "drake_idc": "black"}
 LABELS = {
@@ -273,9 +291,15 @@ def sensitivity(table: dict[str, dict[str, dict]], path: Path) -> Path:
         for xi, v, s in zip(x, variants, settle):
             if s is None:
                 axes[0].text(
-                    xi + k * width, 0.02, "diverged" if "diverged" in table[v][name] else "never", rotation=90,
-                    ha="center", va="bottom", fontsize=7, transform=axes[0].get_xaxis_transform(),
-                )  # fmt: skip
+                    xi + k * width,
+                    0.02,
+                    "diverged" if "diverged" in table[v][name] else "never",
+                    rotation=90,
+                    ha="center",
+                    va="bottom",
+                    fontsize=7,
+                    transform=axes[0].get_xaxis_transform(),
+                )
         final = [table[v][name]["final_error_norm"] for v in variants]
         axes[1].bar(x + k * width, [np.nan if e is None else e for e in final], width, color=COLORS[name])
     for axis in axes:
@@ -301,7 +325,7 @@ def ordering_text(entry: dict) -> str:
     key = lambda n: (entry[n]["settling_time_1e-3"] is None, entry[n]["settling_time_1e-3"] or 0.0)  # noqa: E731
     order = sorted((n for n in entry if isinstance(entry[n], dict) and "settling_time_1e-3" in entry[n]), key=key)
     text = order[0]
-    for previous, name in zip(order, order[1:]):
+    for previous, name in itertools.pairwise(order):
         text += (" = " if key(previous) == key(name) else " < ") + name
     return text
 
@@ -328,17 +352,30 @@ def report(config, results) -> str:
         rows.append(f"| {text} | {ours} | {verdict} |")
 
     neg_plain = s1["adaptive"]["negative_joints"]
-    claim("Fig 1a: two estimates of the plain adaptive law go negative", f"negative joints {neg_plain}, min {min(s1['adaptive']['min_estimate']):.4f}",
-          "reproduced" if len(neg_plain) == 2 else "not reproduced")
+    claim(
+        "Fig 1a: two estimates of the plain adaptive law go negative",
+        f"negative joints {neg_plain}, min {min(s1['adaptive']['min_estimate']):.4f}",
+        "reproduced" if len(neg_plain) == 2 else "not reproduced",
+    )
     acpp = s1["acpp"]
-    claim("Fig 1b: every ACPP estimate stays positive", f"min {min(acpp['min_estimate']):.4f}; {acpp['samples_below_beta']} samples below beta = {config.beta:g} (Remark 3)",
-          "reproduced" if not acpp["negative_joints"] else "not reproduced")
+    claim(
+        "Fig 1b: every ACPP estimate stays positive",
+        f"min {min(acpp['min_estimate']):.4f}; {acpp['samples_below_beta']} samples below beta = {config.beta:g} (Remark 3)",
+        "reproduced" if not acpp["negative_joints"] else "not reproduced",
+    )
     for setup, paper in (("paper_setup", None), ("beta_1e-3", [2, 1, 0, 0])):
         entry = s2[setup]
         counts = [None if n is None else len(n) for n in entry["negative_joints"]]
-        ours = ", ".join(f"T = {T * 1e3:g} ms: {'diverged' if d else n or 'none'}" for T, n, d in zip(entry["T"], entry["negative_joints"], entry["diverged"]))
+        ours = ", ".join(
+            f"T = {T * 1e3:g} ms: {'diverged' if d else n or 'none'}"
+            for T, n, d in zip(entry["T"], entry["negative_joints"], entry["diverged"])
+        )
         if paper is None:
-            claim("Fig 2 with the fig-1 set-up (beta = 0.015, paper a_hat(0))", ours, "ERRATA A5: fig 1b and fig 2 cannot share a set-up; reported for completeness")
+            claim(
+                "Fig 2 with the fig-1 set-up (beta = 0.015, paper a_hat(0))",
+                ours,
+                "ERRATA A5: fig 1b and fig 2 cannot share a set-up; reported for completeness",
+            )
         else:
             expected = dict(zip([0.05, 0.025, 0.01, 0.005], paper))
             pairs = [(expected[T], c) for T, c in zip(entry["T"], counts) if T in expected]
@@ -350,18 +387,37 @@ def report(config, results) -> str:
                 verdict = f"not reproduced: {[c for _, c in pairs]} negative estimates against the paper's {[e for e, _ in pairs]}"
                 if pairs[-1][1] == 0:
                     verdict += "; none at the shortest period, as in the paper"
-            claim("Fig 2 (beta = 1e-3, a_hat(0) = 0.05, ERRATA A5): 2, 1, 0, 0 negative estimates for T = 50, 25, 10, 5 ms",
-                  ours, verdict)
+            claim(
+                "Fig 2 (beta = 1e-3, a_hat(0) = 0.05, ERRATA A5): 2, 1, 0, 0 negative estimates for T = 50, 25, 10, 5 ms",
+                ours,
+                verdict,
+            )
     order = [n for n in comparison["ordering_by_settling_1e-3"] if n in ("acpp", "pd", "idfl")]
     settle = ", ".join(f"{n}: {_t(s3[n]['settling_time_1e-3'])}" for n in ("idfl", "pd", "acpp"))
-    claim("Fig 3: ACPP reaches the equilibrium before PD; IDFL is slowest", f"settling to 1e-3: {settle}",
-          "reproduced" if order == ["acpp", "pd", "idfl"] else f"not reproduced (order {order})")
+    claim(
+        "Fig 3: ACPP reaches the equilibrium before PD; IDFL is slowest",
+        f"settling to 1e-3: {settle}",
+        "reproduced" if order == ["acpp", "pd", "idfl"] else f"not reproduced (order {order})",
+    )
     variation = ", ".join(f"{n}: {s3[n]['error_norm_variation_ratio']:.2f}" for n in ("idfl", "pd", "acpp"))
-    claim("Fig 3: ACPP has the smoothest decay; IDFL oscillates", f"total variation / net decrease of the error norm (1 = monotone): {variation}",
-          "reproduced" if s3["acpp"]["error_norm_variation_ratio"] <= min(s3["pd"]["error_norm_variation_ratio"], s3["idfl"]["error_norm_variation_ratio"]) else "not reproduced")
+    claim(
+        "Fig 3: ACPP has the smoothest decay; IDFL oscillates",
+        f"total variation / net decrease of the error norm (1 = monotone): {variation}",
+        "reproduced"
+        if s3["acpp"]["error_norm_variation_ratio"]
+        <= min(s3["pd"]["error_norm_variation_ratio"], s3["idfl"]["error_norm_variation_ratio"])
+        else "not reproduced",
+    )
     settle6 = ", ".join(f"{n}: {_t(s3[n]['settling_time_1e-6'])}" for n in ("idfl", "pd", "acpp"))
-    claim(f"Section 4: within the run ({config.duration:g} s) every controller but IDFL reaches ||q~|| <= 1e-6", f"settling to 1e-6: {settle6}",
-          "reproduced" if s3["idfl"]["settling_time_1e-6"] is None and s3["pd"]["settling_time_1e-6"] is not None and s3["acpp"]["settling_time_1e-6"] is not None else "not reproduced")
+    claim(
+        f"Section 4: within the run ({config.duration:g} s) every controller but IDFL reaches ||q~|| <= 1e-6",
+        f"settling to 1e-6: {settle6}",
+        "reproduced"
+        if s3["idfl"]["settling_time_1e-6"] is None
+        and s3["pd"]["settling_time_1e-6"] is not None
+        and s3["acpp"]["settling_time_1e-6"] is not None
+        else "not reproduced",
+    )
     idfl = s3["idfl"]
     joints = ", ".join(f"{e:.1e}" for e in idfl["final_joint_error"])
     tau = ", ".join(f"{t:.3g}" for t in idfl["predicted_time_constant_per_joint"])
@@ -374,17 +430,35 @@ def report(config, results) -> str:
         verdict = "ERRATA A6: a slow convergence, not a steady-state error (the error keeps decaying in the long run)"
     else:
         verdict = "a persistent error (the long run does not decay)"
-    claim("Fig 4: IDFL leaves a steady-state error on the last joints",
-          f"final |q~_j|: {joints}; predicted time constants [s] {tau}; run {long['duration']:g} s long: final ||q~|| "
-          f"{long['final_error_norm']:.2g}, error peak of its last quarter / second quarter {ratio:.3g}",
-          verdict)
-    claim("Fig 6: cond(M) is close to 8e3", f"cond M(q0) = {m['cond_M_q0']:.3g}, cond M(q_d) = {m['cond_M_qd']:.3g}", "ERRATA A4: the CAD link set gives about 2e4 (link 7's axial inertia)" if m["name"] == "lbr4p" else "the paper's figure is for the paper's arm; this is this arm's")
-    claim("Fig 6: cond(M + M_m_hat) is close to 100", f"final {acpp['cond_M_plus_estimate_final']:.3g}; min eigenvalue of M + diag(a_hat) over the run {acpp['min_eig_M_plus_estimate']:.3g}, {acpp['samples_not_positive_definite']} samples not positive definite",
-          "reproduced" if 30 <= acpp["cond_M_plus_estimate_final"] <= 300 else "not reproduced")
-    claim("(beyond) the true plant's cond(M + M_m) at q_d", f"{m['cond_M_plus_true_Mm_qd']:.3g}", "the real arm is well conditioned: its rotors dominate")
+    claim(
+        "Fig 4: IDFL leaves a steady-state error on the last joints",
+        f"final |q~_j|: {joints}; predicted time constants [s] {tau}; run {long['duration']:g} s long: final ||q~|| "
+        f"{long['final_error_norm']:.2g}, error peak of its last quarter / second quarter {ratio:.3g}",
+        verdict,
+    )
+    claim(
+        "Fig 6: cond(M) is close to 8e3",
+        f"cond M(q0) = {m['cond_M_q0']:.3g}, cond M(q_d) = {m['cond_M_qd']:.3g}",
+        "ERRATA A4: the CAD link set gives about 2e4 (link 7's axial inertia)"
+        if m["name"] == "lbr4p"
+        else "the paper's figure is for the paper's arm; this is this arm's",
+    )
+    claim(
+        "Fig 6: cond(M + M_m_hat) is close to 100",
+        f"final {acpp['cond_M_plus_estimate_final']:.3g}; min eigenvalue of M + diag(a_hat) over the run {acpp['min_eig_M_plus_estimate']:.3g}, {acpp['samples_not_positive_definite']} samples not positive definite",
+        "reproduced" if 30 <= acpp["cond_M_plus_estimate_final"] <= 300 else "not reproduced",
+    )
+    claim(
+        "(beyond) the true plant's cond(M + M_m) at q_d",
+        f"{m['cond_M_plus_true_Mm_qd']:.3g}",
+        "the real arm is well conditioned: its rotors dominate",
+    )
     difference = comparison["idfl_vs_drake_idc_max_abs_state_difference"]
-    claim("(beyond) our IDFL equals Drake's C++ InverseDynamicsController + ZeroOrderHold", f"max state difference over the run {difference:.2g}",
-          "equal to integration accuracy" if difference < 1e-9 else "they differ")
+    claim(
+        "(beyond) our IDFL equals Drake's C++ InverseDynamicsController + ZeroOrderHold",
+        f"max state difference over the run {difference:.2g}",
+        "equal to integration accuracy" if difference < 1e-9 else "they differ",
+    )
     lines = [
         "# ACPP reproduction report (generated by experiments/acpp_lbr4p.py)",
         "",
@@ -407,5 +481,9 @@ def report(config, results) -> str:
             f"| {label} | {ordering_text(entry)} | {', '.join(_t(entry[n]['settling_time_1e-3'], 'diverged' in entry[n]) for n in names)} | "
             f"{', '.join('diverged' if 'diverged' in entry[n] else format(entry[n]['final_error_norm'], '.1e') for n in names)} |"
         )
-    lines += ["", f"Default variant ordering: {ordering_text({n: s3[n] for n in comparison['ordering_by_settling_1e-3']})}.", ""]
+    lines += [
+        "",
+        f"Default variant ordering: {ordering_text({n: s3[n] for n in comparison['ordering_by_settling_1e-3']})}.",
+        "",
+    ]
     return "\n".join(lines)

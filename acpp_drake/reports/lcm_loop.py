@@ -9,12 +9,12 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from acpp_drake import arms, hardware, studies  # noqa: E402
-from acpp_drake.hardware.config import LcmLoopConfig  # noqa: E402
-from acpp_drake.reports import save_figure  # noqa: E402
+from acpp_drake import arms, hardware, studies
+from acpp_drake.hardware.config import LcmLoopConfig
+from acpp_drake.reports import save_figure
 
 __all__ = ["LABELS", "STYLES", "figures", "format_time", "report"]
 
@@ -24,7 +24,12 @@ LABELS = {
     "direct": "direct diagram",
     "direct_delayed": "direct diagram + one-sample delay",
 }
-STYLES = {"lcm": ("tab:green", "-"), "lcm_compiled": ("black", ":"), "direct": ("tab:blue", "--"), "direct_delayed": ("tab:orange", "-.")}
+STYLES = {
+    "lcm": ("tab:green", "-"),
+    "lcm_compiled": ("black", ":"),
+    "direct": ("tab:blue", "--"),
+    "direct_delayed": ("tab:orange", "-."),
+}
 
 
 def figures(logs: dict, q_d: np.ndarray, config: LcmLoopConfig, realtime_runs: dict, out: Path) -> None:
@@ -42,7 +47,9 @@ def figures(logs: dict, q_d: np.ndarray, config: LcmLoopConfig, realtime_runs: d
     figure, axis = plt.subplots(figsize=(8, 4.5))
     for name, run_logs in logs.items():
         color, style = STYLES[name]
-        axis.semilogy(run_logs["t"], np.linalg.norm(run_logs["q"] - q_d, axis=1), style, color=color, label=LABELS[name])
+        axis.semilogy(
+            run_logs["t"], np.linalg.norm(run_logs["q"] - q_d, axis=1), style, color=color, label=LABELS[name]
+        )
     axis.axhline(1e-3, color="0.5", linewidth=0.8)
     axis.set(xlabel="time [s]", ylabel="||q - q_d|| [rad]", title=f"Set-point error, {title}")
     axis.set_ylim(bottom=1e-8)
@@ -57,7 +64,11 @@ def figures(logs: dict, q_d: np.ndarray, config: LcmLoopConfig, realtime_runs: d
             color, style = STYLES[name]
             gap = np.maximum(np.abs(lcm_logs["q"] - logs[name]["q"]).max(axis=1), 1e-17)  # 0 drawn at 1e-17
             axis.semilogy(lcm_logs["t"], gap, style, color=color, label=f"LCM loop - {LABELS[name]}")
-    axis.set(xlabel="time [s]", ylabel="max_j |q_j difference| [rad] (0 drawn at 1e-17)", title=f"Difference of the LCM loop from the other runs, {title}")
+    axis.set(
+        xlabel="time [s]",
+        ylabel="max_j |q_j difference| [rad] (0 drawn at 1e-17)",
+        title=f"Difference of the LCM loop from the other runs, {title}",
+    )
     axis.set_ylim(1e-17, 1.0)
     axis.grid(alpha=0.3, which="both")
     axis.legend(fontsize=8)
@@ -82,15 +93,21 @@ def figures(logs: dict, q_d: np.ndarray, config: LcmLoopConfig, realtime_runs: d
         figure, axis = plt.subplots(figsize=(8, 4.5))
         for j in range(lcm_logs["estimate"].shape[1]):
             line = axis.plot(lcm_logs["t"], lcm_logs["estimate"][:, j], label=f"joint {j + 1}")[0]
-            axis.plot(logs["direct"]["t"], logs["direct"]["estimate"][:, j], "--", color=line.get_color(), linewidth=0.8)
+            axis.plot(
+                logs["direct"]["t"], logs["direct"]["estimate"][:, j], "--", color=line.get_color(), linewidth=0.8
+            )
         if config.controller in studies.FULL_PARAMETER_CONTROLLERS:
             for bound in config.rotor_bounds or ():
                 axis.axhline(bound, color="k", linestyle=":", linewidth=0.8)
-            ylabel = "rotor estimate a_hat [kg m^2]" + (f" (bounds {config.rotor_bounds}: dotted)" if config.rotor_bounds else "")
+            ylabel = "rotor estimate a_hat [kg m^2]" + (
+                f" (bounds {config.rotor_bounds}: dotted)" if config.rotor_bounds else ""
+            )
         else:
             axis.axhline(config.beta, color="k", linestyle=":", linewidth=0.8, label=f"beta = {config.beta:g}")
             ylabel = "estimate a_hat [kg m^2]"
-        axis.set(xlabel="time [s]", ylabel=ylabel, title=f"Estimates: LCM loop (solid), direct diagram (dashed), {title}")
+        axis.set(
+            xlabel="time [s]", ylabel=ylabel, title=f"Estimates: LCM loop (solid), direct diagram (dashed), {title}"
+        )
         axis.grid(alpha=0.3)
         axis.legend(fontsize=7, ncol=2)
         save_figure(figure, out / "fig4_estimates.png")
@@ -102,7 +119,14 @@ def figures(logs: dict, q_d: np.ndarray, config: LcmLoopConfig, realtime_runs: d
             continue
         axis.plot(lcm_logs["t"], lcm_logs["torque"][:, j], color="tab:green", label="law's torque")
         axis.plot(lcm_logs["t"], lcm_logs["command"][:, j], color="tab:purple", label="command sent (law - g(q_s))")
-        axis.plot(lcm_logs["t"], lcm_logs["applied_torque"][:, j], "--", color="k", linewidth=0.8, label="applied by the driver (+ g(q))")
+        axis.plot(
+            lcm_logs["t"],
+            lcm_logs["applied_torque"][:, j],
+            "--",
+            color="k",
+            linewidth=0.8,
+            label="applied by the driver (+ g(q))",
+        )
         axis.set(title=f"joint {j + 1}", xlabel="time [s]", ylabel="torque [N m]")
         axis.grid(alpha=0.3)
     axes.flat[0].legend(fontsize=7)
@@ -110,14 +134,21 @@ def figures(logs: dict, q_d: np.ndarray, config: LcmLoopConfig, realtime_runs: d
 
     if realtime_runs:
         figure, axis = plt.subplots(figsize=(8, 4.5))
-        for label, (period, run) in realtime_runs.items():
+        for label, (_period, run) in realtime_runs.items():
             lateness = np.sort(run.command_lateness) * 1e3
-            axis.semilogx(np.maximum(lateness, 1e-3), np.arange(1, lateness.size + 1) / lateness.size, label=f"{label} (rate {run.realtime_rate:.3f})")
+            axis.semilogx(
+                np.maximum(lateness, 1e-3),
+                np.arange(1, lateness.size + 1) / lateness.size,
+                label=f"{label} (rate {run.realtime_rate:.3f})",
+            )
         for period in sorted({period for period, _ in realtime_runs.values()}):
             axis.axvline(period * 1e3, color="0.5", linestyle="--", linewidth=0.8)
             axis.text(period * 1e3, 0.02, f" T = {period * 1e3:g} ms", fontsize=7, color="0.4")
-        axis.set(xlabel="command lateness against the real-time schedule [ms] (floored at 1 us)", ylabel="fraction of commands",
-                 title="Real-time pacing of the LCM loop (station and controller in one process)")  # fmt: skip
+        axis.set(
+            xlabel="command lateness against the real-time schedule [ms] (floored at 1 us)",
+            ylabel="fraction of commands",
+            title="Real-time pacing of the LCM loop (station and controller in one process)",
+        )
         axis.grid(alpha=0.3, which="both")
         axis.legend(fontsize=8)
         save_figure(figure, out / "fig6_realtime_lateness.png")
@@ -174,7 +205,11 @@ def report(config, results, arguments) -> str:
         ("direct diagram", results["direct"]),
         ("direct diagram + one-sample delay", results["direct_delayed"]),
     ]
-    command = "python experiments/lcm_loop.py" + (" --realtime" if arguments.realtime else "") + (" --smoke" if arguments.smoke else "")
+    command = (
+        "python experiments/lcm_loop.py"
+        + (" --realtime" if arguments.realtime else "")
+        + (" --smoke" if arguments.smoke else "")
+    )
     lines = [
         "# The set-point task over Drake's iiwa LCM interface (generated by experiments/lcm_loop.py)",
         "",
@@ -187,7 +222,10 @@ def report(config, results, arguments) -> str:
         "",
         "| run | final error [rad] | settling 1e-3 | settling 1e-6 |",
         "|---|---|---|---|",
-        *[f"| {name} | {entry['final_error_norm']:.3g} | {format_time(entry['settling_time_1e-3'])} | {format_time(entry['settling_time_1e-6'])} |" for name, entry in rows],
+        *[
+            f"| {name} | {entry['final_error_norm']:.3g} | {format_time(entry['settling_time_1e-3'])} | {format_time(entry['settling_time_1e-6'])} |"
+            for name, entry in rows
+        ],
         "",
         f"- Settling to 1e-3, LCM loop minus direct: {_d(compare['lcm_minus_direct']['settling_time_1e-3_s'])}; minus the direct "
         f"diagram with a one-sample delay: {_d(compare['lcm_minus_direct_delayed']['settling_time_1e-3_s'])}; the delay alone changes it by "
@@ -198,10 +236,17 @@ def report(config, results, arguments) -> str:
         f"- Messages published {main['messages_published']}, received {main['messages_received']}, decode errors "
         f"{main['decode_errors']}; watchdog trips: {main['watchdog_trips']}.",
         f"- Unpaced, this set-point run of the one-process loop ran at {main['unpaced']['achieved_realtime_rate']:.2f}x real time (Python law)"
-        + (f", {results['lcm_compiled']['unpaced']['achieved_realtime_rate']:.2f}x (compiled)" if "lcm_compiled" in results else "") + ".",
+        + (
+            f", {results['lcm_compiled']['unpaced']['achieved_realtime_rate']:.2f}x (compiled)"
+            if "lcm_compiled" in results
+            else ""
+        )
+        + ".",
     ]
     if "lcm_compiled_minus_lcm" in compare:
-        lines.append(f"- Compiled law against the Python law over LCM: largest joint difference {compare['lcm_compiled_minus_lcm']['max_abs_q_difference']:.2g} rad.")
+        lines.append(
+            f"- Compiled law against the Python law over LCM: largest joint difference {compare['lcm_compiled_minus_lcm']['max_abs_q_difference']:.2g} rad."
+        )
     if results["realtime"] is not None:
         lines += [
             "",
@@ -217,7 +262,15 @@ def report(config, results, arguments) -> str:
             "|---|---|---|---|---|---|---|",
         ]
         for label, entry in results["realtime"]["runs"].items():
-            lines.append(_timing_row(label, entry["paced"], entry["unpaced_realtime_rate"], entry["other_processes_cpu_cores"], entry["attempts"]))
+            lines.append(
+                _timing_row(
+                    label,
+                    entry["paced"],
+                    entry["unpaced_realtime_rate"],
+                    entry["other_processes_cpu_cores"],
+                    entry["attempts"],
+                )
+            )
         lines += [
             "",
             "The controller alone, its station replaced by a scripted driver that answers its commands with the status "
@@ -228,6 +281,14 @@ def report(config, results, arguments) -> str:
         ]
         for label, entry in results["realtime"]["runs"].items():
             alone = entry["controller_alone"]
-            lines.append(_timing_row(label, alone["paced"], alone["unpaced_realtime_rate"], alone["other_processes_cpu_cores"], alone["attempts"]))
+            lines.append(
+                _timing_row(
+                    label,
+                    alone["paced"],
+                    alone["unpaced_realtime_rate"],
+                    alone["other_processes_cpu_cores"],
+                    alone["attempts"],
+                )
+            )
     lines.append("")
     return "\n".join(lines)

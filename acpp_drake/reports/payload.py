@@ -8,11 +8,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from acpp_drake import arms  # noqa: E402
-from acpp_drake.reports import save_figure  # noqa: E402
+from acpp_drake import arms
+from acpp_drake.reports import save_figure
 
 __all__ = ["LABELS", "figures", "report", "robustness"]
 
@@ -44,8 +44,14 @@ def figures(saved, results, config, out: Path, names) -> None:
     for name in (name for name in names if name in saved):
         logs = saved[name]
         n = logs["q"].shape[1]
-        axis.semilogy(logs["t"], np.linalg.norm(logs["q"] - logs["desired_state"][:, :n], axis=1), label=LABELS[name], linewidth=1)
-    axis.set(xlabel="time [s]", ylabel="||q - q_d|| [rad]", title=f"Tracking with an unknown {config.payload_mass:g} kg payload (T = {config.period * 1e3:g} ms)")
+        axis.semilogy(
+            logs["t"], np.linalg.norm(logs["q"] - logs["desired_state"][:, :n], axis=1), label=LABELS[name], linewidth=1
+        )
+    axis.set(
+        xlabel="time [s]",
+        ylabel="||q - q_d|| [rad]",
+        title=f"Tracking with an unknown {config.payload_mass:g} kg payload (T = {config.period * 1e3:g} ms)",
+    )
     axis.set_ylim(bottom=1e-4)  # the run starts on the trajectory: the error is 0 at t = 0
     axis.grid(alpha=0.3, which="both")
     axis.legend(fontsize=7, ncol=2)
@@ -59,7 +65,9 @@ def figures(saved, results, config, out: Path, names) -> None:
         column = 0 if name == "natural_link7" else 10 * results["payload"]["body_index"]
         axis.plot(logs["t"], estimates[:, column] - nominal, label=LABELS[name])
     axis.axhline(config.payload_mass, color="k", linestyle="--", label=f"true payload {config.payload_mass:g} kg")
-    axis.set(xlabel="time [s]", ylabel="estimated mass of the payload body - nominal [kg]", title="Payload mass estimate")
+    axis.set(
+        xlabel="time [s]", ylabel="estimated mass of the payload body - nominal [kg]", title="Payload mass estimate"
+    )
     axis.grid(alpha=0.3)
     axis.legend(fontsize=8)
     save_figure(figure, out / "fig2_payload_mass.png")
@@ -75,7 +83,10 @@ def figures(saved, results, config, out: Path, names) -> None:
             axis.plot(logs["t"], smallest[:, body], label=f"link {body + 1}", linewidth=1)
         axis.axhline(0.0, color="k", linewidth=0.8)
         axis.set_yscale("symlog", linthresh=1e-5)
-        axis.set(xlabel="time [s]", title=f"{LABELS[name]}\n{results['runs'][name]['samples_physically_inconsistent']} inconsistent samples")
+        axis.set(
+            xlabel="time [s]",
+            title=f"{LABELS[name]}\n{results['runs'][name]['samples_physically_inconsistent']} inconsistent samples",
+        )
         axis.grid(alpha=0.3)
     axes[0].set_ylabel("smallest eigenvalue of each P_i (symlog)")
     axes[0].legend(fontsize=7)
@@ -86,7 +97,11 @@ def figures(saved, results, config, out: Path, names) -> None:
         axis.plot(saved[name]["t"], saved[name]["min_eig_M_hat"], label=LABELS[name], linewidth=1)
     axis.axhline(0.0, color="k", linewidth=0.8)
     axis.set_yscale("symlog", linthresh=1e-4)
-    axis.set(xlabel="time [s]", ylabel="lambda_min(M_hat(q) + diag(a_hat)) (symlog)", title="Smallest eigenvalue of the estimated mass matrix")
+    axis.set(
+        xlabel="time [s]",
+        ylabel="lambda_min(M_hat(q) + diag(a_hat)) (symlog)",
+        title="Smallest eigenvalue of the estimated mass matrix",
+    )
     axis.grid(alpha=0.3)
     axis.legend(fontsize=7, ncol=2)
     save_figure(figure, out / "fig4_min_eig_M_hat.png")
@@ -108,8 +123,9 @@ def report(config, results) -> str:
     """
     r = results["runs"]
     rows = [
-        f"| {LABELS[name]} | failed: {e['failed']} | | | | | | |" if e["failed"] else
-        f"| {LABELS[name]} | {_g(e['rms_joint_error_last_20s'])} | {_g(e['max_joint_error_last_20s'])} | {max(e['max_abs_torque']):.3g} | "
+        f"| {LABELS[name]} | failed: {e['failed']} | | | | | | |"
+        if e["failed"]
+        else f"| {LABELS[name]} | {_g(e['rms_joint_error_last_20s'])} | {_g(e['max_joint_error_last_20s'])} | {max(e['max_abs_torque']):.3g} | "
         f"{'–' if e['samples_physically_inconsistent'] is None else e['samples_physically_inconsistent']} | {_g(e['min_eig_M_hat'])} | "
         f"{_g(e['payload_mass_estimate_final'])} | {'–' if e['limited_steps'] is None else e['limited_steps']} |"
         for name, e in r.items()
@@ -119,16 +135,27 @@ def report(config, results) -> str:
     natural_ratio = r["natural_all"]["rms_joint_error_last_20s"] / r["acpp"]["rms_joint_error_last_20s"]
     mass = r["natural_link7"]["payload_mass_estimate_final"]
     done = {name: e for name, e in r.items() if not e["failed"]}
-    natural = [n for n in ("natural_all", "natural_link7", "natural_all_high_gain", "natural_all_high_gain_wide_step") if n in done]
+    natural = [
+        n
+        for n in ("natural_all", "natural_link7", "natural_all_high_gain", "natural_all_high_gain_wide_step")
+        if n in done
+    ]
     gradient = [n for n in ("gradient_all", "gradient_all_high_gain") if n in done]
     bars = [
-        (f"natural runs ({', '.join(natural)}): 0 physically inconsistent samples, min eig M_hat > 0",
-         all(r[n]["samples_physically_inconsistent"] == 0 and r[n]["min_eig_M_hat"] > 0 for n in natural)),
-        (f"gradient runs ({', '.join(gradient)}) show inconsistent samples", all(r[n]["samples_physically_inconsistent"] > 0 for n in gradient)),
+        (
+            f"natural runs ({', '.join(natural)}): 0 physically inconsistent samples, min eig M_hat > 0",
+            all(r[n]["samples_physically_inconsistent"] == 0 and r[n]["min_eig_M_hat"] > 0 for n in natural),
+        ),
+        (
+            f"gradient runs ({', '.join(gradient)}) show inconsistent samples",
+            all(r[n]["samples_physically_inconsistent"] > 0 for n in gradient),
+        ),
         (f"natural (all bodies) rms error <= 1/3 of ACPP's (ratio {natural_ratio:.3g})", natural_ratio <= 1 / 3),
-        (f"{arms.payload_body(arms.make_control_plant(config.model))} alone: payload mass within 25 % ({mass:.3g} kg against {config.payload_mass:g} kg)",
-         abs(mass - config.payload_mass) <= 0.25 * config.payload_mass),
-    ]  # fmt: skip
+        (
+            f"{arms.payload_body(arms.make_control_plant(config.model))} alone: payload mass within 25 % ({mass:.3g} kg against {config.payload_mass:g} kg)",
+            abs(mass - config.payload_mass) <= 0.25 * config.payload_mass,
+        ),
+    ]
     failures = [f"- {name} failed (see below): {e['failed']}" for name, e in r.items() if e["failed"]]
     all_bodies, link7 = ident["all_bodies_and_rotors"], ident["link7_and_rotors"]
     arm, body = arms.arm_name(config.model), arms.payload_body(arms.make_control_plant(config.model))
@@ -179,7 +206,10 @@ def report(config, results) -> str:
         "identifiable, and the exciting motion drives the estimate towards it.",
         "",
         "Mass changes at the end of the all-body natural run: "
-        + ", ".join(f"{body.removeprefix('lbr4p_')} {change:+.2f} kg" for body, change in r["natural_all"]["estimated_mass_change_per_body_final"].items())
+        + ", ".join(
+            f"{body.removeprefix('lbr4p_')} {change:+.2f} kg"
+            for body, change in r["natural_all"]["estimated_mass_change_per_body_final"].items()
+        )
         + ".",
         "",
     ]
@@ -197,7 +227,9 @@ def robustness(config, r) -> str:
         The paragraph.
     """
     updates = round(config.duration / config.period)  # the last logged sample precedes the last update
-    steps = updates * 2 * len(config.center)  # the trust region acts per body and per rotor at every update (a chain: one body per joint)
+    steps = (
+        updates * 2 * len(config.center)
+    )  # the trust region acts per body and per rotor at every update (a chain: one body per joint)
     high, wide = r["natural_all_high_gain"], r["natural_all_high_gain_wide_step"]
     text = (
         "The log-det law's effective gain is `gamma P S P`: it grows with the square of the estimate, so a large gain, "

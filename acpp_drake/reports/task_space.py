@@ -8,12 +8,12 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from acpp_drake.adaptation.regressor import InertialRegressor  # noqa: E402
-from acpp_drake.adaptation.task_kinematics import TaskKinematics  # noqa: E402
-from acpp_drake.reports import save_figure  # noqa: E402
+from acpp_drake.adaptation.regressor import InertialRegressor
+from acpp_drake.adaptation.task_kinematics import TaskKinematics
+from acpp_drake.reports import save_figure
 
 __all__ = ["ADAPTIVE", "figures", "null_speed", "relative_model_error", "report"]
 
@@ -35,7 +35,9 @@ def relative_model_error(regressor: InertialRegressor, bodies, true_pi, estimate
     Returns:
         ``(K,)`` relative errors.
     """
-    columns = np.concatenate([np.arange(10 * i, 10 * i + 10) for i, name in enumerate(regressor.body_names()) if name in bodies])
+    columns = np.concatenate(
+        [np.arange(10 * i, 10 * i + 10) for i, name in enumerate(regressor.body_names()) if name in bodies]
+    )
     errors = []
     for pi_hat, q_k in zip(estimates, q):
         pi = true_pi.copy()
@@ -63,7 +65,9 @@ def figures(saved, names, m, config, out, true_masses, kinematics: TaskKinematic
         ax.semilogy(run["t"], np.maximum(np.linalg.norm(run["task_error"][:, :m], axis=1), 1e-12), label=name, lw=1)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("|x - x_d| [m]")
-    ax.set_title(f"Task error on the circle ({Path(config.model).stem}, r = {config.circle_radius:g} m, w = {config.circle_angular_frequency:g} rad/s)")
+    ax.set_title(
+        f"Task error on the circle ({Path(config.model).stem}, r = {config.circle_radius:g} m, w = {config.circle_angular_frequency:g} rad/s)"
+    )
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, ncol=2)
     save_figure(fig, out / "fig1_task_error.png", dpi=120)
@@ -93,7 +97,9 @@ def figures(saved, names, m, config, out, true_masses, kinematics: TaskKinematic
     axes[0].set_title("estimated mass matrix along the run")
     axes[0].legend(fontsize=8)
     masses = natural["inertial_parameter_estimate"][:, ::10]
-    for b, ((body, mass), color) in enumerate(zip(true_masses.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"] * 2)):
+    for b, ((body, mass), color) in enumerate(
+        zip(true_masses.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"] * 2)
+    ):
         axes[1].plot(natural["t"], masses[:, b], color=color, label=f"{body} mass", lw=1)
         axes[1].axhline(mass, color=color, ls="--", lw=0.8)
     axes[1].set_xlabel("t [s]")
@@ -138,7 +144,9 @@ def report(config, results, names) -> str:
     natural, frozen = r["slotine_li_natural"], r["slotine_li_frozen"]
     ratio = results["natural_over_frozen_rms"]
     bar = 1e-3 if config.model == "planar3" else 2e-3
-    peak_ok = all(tau <= limit * (1 + 1e-12) for tau, limit in zip(natural["max_abs_torque_per_joint"], results["effort_limits"]))
+    peak_ok = all(
+        tau <= limit * (1 + 1e-12) for tau, limit in zip(natural["max_abs_torque_per_joint"], results["effort_limits"])
+    )
     saturated = sum(natural["saturated_samples"])
 
     def verdict(ok):
@@ -150,17 +158,27 @@ def report(config, results, names) -> str:
         f"| no physically inconsistent sample | {natural['samples_physically_inconsistent']} (min pseudo-inertia eigenvalue {natural['min_pseudo_inertia_eigenvalue']:.3g}) | {verdict(natural['samples_physically_inconsistent'] == 0)} |",
         f"| peak torque within the effort limits | {', '.join(f'{v:.3g}' for v in natural['max_abs_torque_per_joint'])} N m vs {', '.join(f'{v:g}' for v in results['effort_limits'])}; {saturated} saturated actuator-samples | {verdict(peak_ok and saturated == 0)} |",
     ]
-    table = ["| run | rms last 5 s [m] | max last 5 s [m] | peak torque [N m] | inconsistent samples | model error start -> end |", "|---|---|---|---|---|---|"]
+    table = [
+        "| run | rms last 5 s [m] | max last 5 s [m] | peak torque [N m] | inconsistent samples | model error start -> end |",
+        "|---|---|---|---|---|---|",
+    ]
     for name in names:
         e = r[name]
-        model = f"{e['relative_model_error_initial']:.3g} -> {e['relative_model_error_final']:.3g}" if "relative_model_error_final" in e else ""
+        model = (
+            f"{e['relative_model_error_initial']:.3g} -> {e['relative_model_error_final']:.3g}"
+            if "relative_model_error_final" in e
+            else ""
+        )
         inconsistent = "" if e["samples_physically_inconsistent"] is None else str(e["samples_physically_inconsistent"])
-        table.append(f"| {name} | {e['rms_task_error_last_5s']:.3g} | {e['max_task_error_last_5s']:.3g} | {e['max_abs_torque']:.3g} | {inconsistent} | {model} |")
+        table.append(
+            f"| {name} | {e['rms_task_error_last_5s']:.3g} | {e['max_task_error_last_5s']:.3g} | {e['max_abs_torque']:.3g} | {inconsistent} | {model} |"
+        )
     tee_yan = (
         f"`tee_yan`: K_z = {config.tee_yan_kz:g}, K_nu = {config.tee_yan_knu:g}, eps = {config.tee_yan_epsilon:g}, chosen so that its peak torque "
         f"({r['tee_yan']['max_abs_torque']:.3g} N m) matches slotine_li_natural's ({natural['max_abs_torque']:.3g} N m); the AOSC paper's gains (2, 4, 1.6) "
         f"command 50 times less; gamma = {config.tee_yan_gamma:g}, Gamma_d = {config.tee_yan_gamma_d:g}, Gamma_n = {config.tee_yan_gamma_n:g} are the paper's."
-        if "tee_yan" in r else "`tee_yan` is not run: Tee & Yan's law needs one degree of redundancy (n = m + 1)."
+        if "tee_yan" in r
+        else "`tee_yan` is not run: Tee & Yan's law needs one degree of redundancy (n = m + 1)."
     )
     khatib = "Khatib's law has no null-space control: its self-motion is left undamped (fig 2)."
     lines = [

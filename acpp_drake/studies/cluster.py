@@ -1,5 +1,4 @@
-"""Dask glue: a local cluster's worker settings, a checked scheduler address, and an executor for either.
-"""
+"""Dask glue: a local cluster's worker settings, a checked scheduler address, and an executor for either."""
 
 from __future__ import annotations
 
@@ -25,7 +24,7 @@ def check_dask_address(address: str | None) -> str | None:
     Raises:
         ValueError: an address that is none of those.
     """
-    if address is not None and not (address.startswith("local:") and address[6:].isdigit() or ":" in address):
+    if address is not None and not ((address.startswith("local:") and address[6:].isdigit()) or ":" in address):
         raise ValueError(f"--dask: expected a scheduler address (host:port, tcp://...) or local:N, got {address!r}")
     return address
 
@@ -56,7 +55,11 @@ def executor_for(address: str | None):
     with contextlib.ExitStack() as stack:
         if address.startswith("local:"):
             stack.enter_context(dask.config.set(LOCAL_WORKER_CONFIG))  # the worker processes inherit it
-            cluster = stack.enter_context(distributed.LocalCluster(n_workers=int(address[6:]), threads_per_worker=1, processes=True, dashboard_address=None))
+            cluster = stack.enter_context(
+                distributed.LocalCluster(
+                    n_workers=int(address[6:]), threads_per_worker=1, processes=True, dashboard_address=None
+                )
+            )
             client = stack.enter_context(distributed.Client(cluster))
         else:
             client = stack.enter_context(distributed.Client(address))

@@ -16,16 +16,16 @@ import sys
 import tempfile
 import time
 import types
+from collections.abc import Callable
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
 from acpp_drake import __version__
 
-__all__ = ["RunFailure", "RunStore", "STORE_VERSION", "execute_all", "progress_printer", "run_key", "timed"]
+__all__ = ["STORE_VERSION", "RunFailure", "RunStore", "execute_all", "progress_printer", "run_key", "timed"]
 
 
 @dataclass(frozen=True)
@@ -212,9 +212,17 @@ class RunStore:
             with tempfile.NamedTemporaryFile(dir=self.folder, suffix=".npz", delete=False) as handle:
                 np.savez_compressed(handle, **logs)
             os.replace(handle.name, logs_path)
-        meta = {"name": run.name, "type": type(run).__name__, "spec": _plain(dataclasses.asdict(run)),
-                "version": __version__, "failed": failed, "wall_s": wall}  # fmt: skip
-        with tempfile.NamedTemporaryFile("w", dir=self.folder, suffix=".json", delete=False, encoding="utf-8") as handle:
+        meta = {
+            "name": run.name,
+            "type": type(run).__name__,
+            "spec": _plain(dataclasses.asdict(run)),
+            "version": __version__,
+            "failed": failed,
+            "wall_s": wall,
+        }
+        with tempfile.NamedTemporaryFile(
+            "w", dir=self.folder, suffix=".json", delete=False, encoding="utf-8"
+        ) as handle:
             json.dump(meta, handle, indent=1, sort_keys=True)
         os.replace(handle.name, meta_path)
 

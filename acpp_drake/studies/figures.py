@@ -11,13 +11,22 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from acpp_drake.reports import save_figure  # noqa: E402
+from acpp_drake.reports import save_figure
 from acpp_drake.studies.robustness import RECORD_KEYS, DesignOutcomes
 
-__all__ = ["law_tables", "paired_table", "plot_min_eigenvalue_cdf", "plot_paired_differences", "plot_settling_times", "plot_success_rates", "rule_gains_table", "write_runs_csv"]
+__all__ = [
+    "law_tables",
+    "paired_table",
+    "plot_min_eigenvalue_cdf",
+    "plot_paired_differences",
+    "plot_settling_times",
+    "plot_success_rates",
+    "rule_gains_table",
+    "write_runs_csv",
+]
 
 
 def _g(value) -> str:
@@ -38,16 +47,29 @@ def law_tables(summary: dict, periods: Sequence[float]) -> list[str]:
     Returns:
         The tables' lines.
     """
-    lines = ["| law | success [95 % CI] | settling median [s] | p90 [s] | final error median [rad] | failed | saturated runs | min eig of estimate [kg m^2] | min pseudo-inertia eig |",
-             "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        "| law | success [95 % CI] | settling median [s] | p90 [s] | final error median [rad] | failed | saturated runs | min eig of estimate [kg m^2] | min pseudo-inertia eig |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for law, e in summary["per_controller"].items():
-        lines.append(f"| {law} | {e['success_rate']:.2f} {_ci(e['success_rate_ci95'])} | {_g(e['settling_time_median'])} | {_g(e['settling_time_p90'])} | "
-                     f"{_g(e['final_error_median'])} | {e['failed_runs']} | {e['runs_saturated']} | {_g(e['min_eig_estimate_min'])} | {_g(e['min_pseudo_inertia_eig_min'])} |")  # fmt: skip
+        lines.append(
+            f"| {law} | {e['success_rate']:.2f} {_ci(e['success_rate_ci95'])} | {_g(e['settling_time_median'])} | {_g(e['settling_time_p90'])} | "
+            f"{_g(e['final_error_median'])} | {e['failed_runs']} | {e['runs_saturated']} | {_g(e['min_eig_estimate_min'])} | {_g(e['min_pseudo_inertia_eig_min'])} |"
+        )
     per_period = summary["per_period"]
-    lines += ["", "| success rate [95 % CI] | " + " | ".join(f"T = {T:g} ({n} draws)" for T, n in zip(periods, per_period["draws"])) + " |",
-              "|---|" + "---|" * len(periods)]  # fmt: skip
+    lines += [
+        "",
+        "| success rate [95 % CI] | "
+        + " | ".join(f"T = {T:g} ({n} draws)" for T, n in zip(periods, per_period["draws"]))
+        + " |",
+        "|---|" + "---|" * len(periods),
+    ]
     for law, e in summary["per_controller"].items():
-        lines.append(f"| {law} | " + " | ".join(f"{_g(r)} {_ci(c)}" for r, c in zip(per_period[law], e["success_rate_per_period_ci95"])) + " |")
+        lines.append(
+            f"| {law} | "
+            + " | ".join(f"{_g(r)} {_ci(c)}" for r, c in zip(per_period[law], e["success_rate_per_period_ci95"]))
+            + " |"
+        )
     return lines
 
 
@@ -64,12 +86,18 @@ def rule_gains_table(rule_gains: dict) -> list[str]:
     joints = next(iter(rule_gains.values()))["joints"]
     lines = ["| T [s] | gain | " + " | ".join(joints) + " |", "|---|---|" + "---|" * len(joints)]
     for T, g in rule_gains.items():
-        for key, label in (("kv", "K_v [N m s/rad]"), ("kp", "K_p [N m/rad]"), ("static_error", "static error dg / K_p [rad]")):
+        for key, label in (
+            ("kv", "K_v [N m s/rad]"),
+            ("kp", "K_p [N m/rad]"),
+            ("static_error", "static error dg / K_p [rad]"),
+        ):
             if g.get(key):
                 lines.append(f"| {T} | {label} | " + " | ".join(f"{value:.3g}" for value in g[key]) + " |")
     lines += ["", "| T [s] | why K_v | accuracy bound unmet on | natural gamma | why gamma |", "|---|---|---|---|---|"]
-    lines += [f"| {T} | {g['reasons']['kv']} | {', '.join(g['unmet']) or 'none'} | {g['parameter_gain']:.3g} | {g['reasons']['parameter_gain']} |"
-              for T, g in rule_gains.items()]  # fmt: skip
+    lines += [
+        f"| {T} | {g['reasons']['kv']} | {', '.join(g['unmet']) or 'none'} | {g['parameter_gain']:.3g} | {g['reasons']['parameter_gain']} |"
+        for T, g in rule_gains.items()
+    ]
     return lines
 
 
@@ -83,10 +111,15 @@ def paired_table(per_period: dict, first: str) -> list[str]:
     Returns:
         The table's lines.
     """
-    lines = [f"| T [s] | both settle | only {first} | only the other | mean | 95 % CI | median |", "|---|---|---|---|---|---|---|"]
-    lines += [f"| {T} | {d['draws_both_settle']} | {d['only_first_settles']} | {d['only_second_settles']} | {_g(d['mean'])} | "
-              f"{_ci(d['ci95'], '.3g')} | {_g(d['median'])} |"
-              for T, d in per_period.items()]  # fmt: skip
+    lines = [
+        f"| T [s] | both settle | only {first} | only the other | mean | 95 % CI | median |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    lines += [
+        f"| {T} | {d['draws_both_settle']} | {d['only_first_settles']} | {d['only_second_settles']} | {_g(d['mean'])} | "
+        f"{_ci(d['ci95'], '.3g')} | {_g(d['median'])} |"
+        for T, d in per_period.items()
+    ]
     return lines
 
 
@@ -100,22 +133,55 @@ def write_runs_csv(designs: Sequence[DesignOutcomes], path: Path) -> None:
     joints = len(designs[0].draws[0]["reflected_inertia_scale"])
     with open(path, "w", newline="", encoding="utf-8") as handle:
         writer = csv.writer(handle)
-        writer.writerow(["design", "draw", "period", "law", "mass_scale", "inertia_scale", "payload_mass", "noise_level",
-                         *(f"reflected_inertia_scale_{j + 1}" for j in range(joints)), "success", *RECORD_KEYS, "failed"])  # fmt: skip
+        writer.writerow(
+            [
+                "design",
+                "draw",
+                "period",
+                "law",
+                "mass_scale",
+                "inertia_scale",
+                "payload_mass",
+                "noise_level",
+                *(f"reflected_inertia_scale_{j + 1}" for j in range(joints)),
+                "success",
+                *RECORD_KEYS,
+                "failed",
+            ]
+        )
         for design in designs:
             for i, draw in enumerate(design.draws):
                 for law in design.laws:
                     e = design.records[law][i]
-                    writer.writerow([design.name, draw["draw"], draw["period"], law, draw["mass_scale"], draw["inertia_scale"], draw["payload_mass"],
-                                     draw["noise_level"], *draw["reflected_inertia_scale"], int(e["success"]),
-                                     *("" if e[key] is None else e[key] for key in RECORD_KEYS), e["failed"] or ""])  # fmt: skip
+                    writer.writerow(
+                        [
+                            design.name,
+                            draw["draw"],
+                            draw["period"],
+                            law,
+                            draw["mass_scale"],
+                            draw["inertia_scale"],
+                            draw["payload_mass"],
+                            draw["noise_level"],
+                            *draw["reflected_inertia_scale"],
+                            int(e["success"]),
+                            *("" if e[key] is None else e[key] for key in RECORD_KEYS),
+                            e["failed"] or "",
+                        ]
+                    )
 
 
 def _panels(count: int):
     return plt.subplots(1, count, figsize=(6.5 * count, 4.5), squeeze=False)
 
 
-def plot_success_rates(designs: Sequence[DesignOutcomes], summaries: Sequence[dict], periods: Sequence[float], titles: Sequence[str], path: Path) -> None:
+def plot_success_rates(
+    designs: Sequence[DesignOutcomes],
+    summaries: Sequence[dict],
+    periods: Sequence[float],
+    titles: Sequence[str],
+    path: Path,
+) -> None:
     """Success rate per period with its 95 % interval, one panel per design, one line per law.
 
     Args:
@@ -128,12 +194,21 @@ def plot_success_rates(designs: Sequence[DesignOutcomes], summaries: Sequence[di
     figure, axes = _panels(len(designs))
     for axis, design, summary, title in zip(axes[0], designs, summaries, titles):
         for law in design.laws:
-            rates, intervals = summary["per_period"][law], summary["per_controller"][law]["success_rate_per_period_ci95"]
+            rates, intervals = (
+                summary["per_period"][law],
+                summary["per_controller"][law]["success_rate_per_period_ci95"],
+            )
             T = [t for t, r in zip(periods, rates) if r is not None]
             r = np.array([r for r in rates if r is not None])
             ci = np.array([c for c in intervals if c is not None])
             axis.errorbar(T, r, yerr=[r - ci[:, 0], ci[:, 1] - r], marker="o", capsize=3, label=law)
-        axis.set(xscale="log", xlabel="sampling period T [s]", ylabel="success rate (settles to 1e-3 rad), 95 % CI", ylim=(-0.05, 1.05), title=title)
+        axis.set(
+            xscale="log",
+            xlabel="sampling period T [s]",
+            ylabel="success rate (settles to 1e-3 rad), 95 % CI",
+            ylim=(-0.05, 1.05),
+            title=title,
+        )
         axis.grid(alpha=0.3, which="both")
         axis.legend(fontsize=7)
     save_figure(figure, path)
@@ -176,9 +251,21 @@ def plot_paired_differences(paired: dict, periods: Sequence[float], title: str, 
         if keep:
             m = np.array([means[i] for i in keep])
             c = np.array([cis[i] for i in keep])
-            axis.errorbar(T[keep] * (1 + offset), m, yerr=[m - c[:, 0], c[:, 1] - m], marker="o", capsize=3, label=key.replace("_", " "))
+            axis.errorbar(
+                T[keep] * (1 + offset),
+                m,
+                yerr=[m - c[:, 0], c[:, 1] - m],
+                marker="o",
+                capsize=3,
+                label=key.replace("_", " "),
+            )
     axis.axhline(0.0, color="k", linewidth=0.8)
-    axis.set(xscale="log", xlabel="sampling period T [s]", ylabel="paired settling-time difference [s], mean and 95 % CI", title=title)
+    axis.set(
+        xscale="log",
+        xlabel="sampling period T [s]",
+        ylabel="paired settling-time difference [s], mean and 95 % CI",
+        title=title,
+    )
     axis.grid(alpha=0.3, which="both")
     axis.legend(fontsize=8)
     save_figure(figure, path)
@@ -195,15 +282,20 @@ def plot_min_eigenvalue_cdf(designs: Sequence[DesignOutcomes], path: Path) -> No
     for axis, design in zip(axes[0], designs):
         outside = 0
         for law in design.laws:
-            values = sorted(e["min_eig_M_plus_estimate"] for e in design.records[law] if e["min_eig_M_plus_estimate"] is not None)
+            values = sorted(
+                e["min_eig_M_plus_estimate"] for e in design.records[law] if e["min_eig_M_plus_estimate"] is not None
+            )
             outside += sum(v < -1.0 for v in values)
             if values:
                 axis.step(values, np.arange(1, len(values) + 1) / len(values), where="post", label=law)
         axis.axvline(0.0, color="k", linewidth=0.8)
         axis.set_xscale("symlog", linthresh=1e-3)
         axis.set_xlim(-1.0, 100.0)
-        axis.set(xlabel="min over the run of lambda_min(M(pi_hat) + diag(a_hat)) [kg m^2]", ylabel="fraction of draws",
-                 title=f"{design.name}: definiteness of the estimate ({outside} run(s) below -1)")  # fmt: skip
+        axis.set(
+            xlabel="min over the run of lambda_min(M(pi_hat) + diag(a_hat)) [kg m^2]",
+            ylabel="fraction of draws",
+            title=f"{design.name}: definiteness of the estimate ({outside} run(s) below -1)",
+        )
         axis.grid(alpha=0.3)
         axis.legend(fontsize=7)
     save_figure(figure, path)

@@ -18,20 +18,40 @@ from dataclasses import dataclass
 import matplotlib
 
 matplotlib.use("Agg")
-import numpy as np  # noqa: E402
-from scipy import stats  # noqa: E402
+import numpy as np
+from scipy import stats
 
-from acpp_drake import arms  # noqa: E402
+from acpp_drake import arms
 from acpp_drake.adaptation.backends import BackendNotice
-from acpp_drake.adaptation.parameters import pseudo_inertias  # noqa: E402
+from acpp_drake.adaptation.parameters import pseudo_inertias
 from acpp_drake.adaptation.regressor import InertialRegressor
-from acpp_drake.analysis.metrics import joint_space_summary  # noqa: E402
-from acpp_drake.analysis.monitors import estimated_min_eigenvalues  # noqa: E402
+from acpp_drake.analysis.metrics import joint_space_summary
+from acpp_drake.analysis.monitors import estimated_min_eigenvalues
 from acpp_drake.studies.executor import RunFailure
 
-__all__ = ["DesignOutcomes", "MIN_SUCCESS_RATE", "RECORD_KEYS", "draw_true_plants", "outcome_arrays", "paired_answer", "paired_difference", "paired_settling_differences", "recommend", "run_outcome", "success_interval", "summarize_laws"]
+__all__ = [
+    "MIN_SUCCESS_RATE",
+    "RECORD_KEYS",
+    "DesignOutcomes",
+    "draw_true_plants",
+    "outcome_arrays",
+    "paired_answer",
+    "paired_difference",
+    "paired_settling_differences",
+    "recommend",
+    "run_outcome",
+    "success_interval",
+    "summarize_laws",
+]
 
-RECORD_KEYS = ("settling_time", "final_error", "saturated_samples", "min_estimate", "min_eig_M_plus_estimate", "min_pseudo_inertia_eig")
+RECORD_KEYS = (
+    "settling_time",
+    "final_error",
+    "saturated_samples",
+    "min_estimate",
+    "min_eig_M_plus_estimate",
+    "min_pseudo_inertia_eig",
+)
 """What a record keeps of a run besides ``success`` and ``failed`` (:func:`run_outcome`)."""
 
 
@@ -128,7 +148,9 @@ def outcome_arrays(q_d, model, logs) -> dict[str, np.ndarray]:
         parameters = parameters.reshape(len(logs["q"]), -1)
         eig = _smallest_eigenvalue(regressor, logs["q"], parameters, logs["estimate"])
     elif "estimate" in logs and regressor.backend == "numba":  # batched and compiled: ~2x the loop below
-        eig = _smallest_eigenvalue(regressor, logs["q"], np.tile(regressor.parameters(), (len(logs["q"]), 1)), logs["estimate"])
+        eig = _smallest_eigenvalue(
+            regressor, logs["q"], np.tile(regressor.parameters(), (len(logs["q"]), 1)), logs["estimate"]
+        )
     elif "estimate" in logs:
         eig = estimated_min_eigenvalues(plant, logs["q"], logs["estimate"]).min()
     summary = joint_space_summary(logs, np.asarray(q_d))
@@ -168,7 +190,11 @@ def run_outcome(kept) -> dict:
         value = float(kept[key])
         return None if np.isnan(value) else value
 
-    record = {"success": number("settling_time") is not None, "failed": None, **{key: number(key) for key in RECORD_KEYS}}
+    record = {
+        "success": number("settling_time") is not None,
+        "failed": None,
+        **{key: number(key) for key in RECORD_KEYS},
+    }
     record["saturated_samples"] = int(kept["saturated_samples"])
     return record
 
@@ -222,8 +248,14 @@ def paired_difference(first: Sequence, second: Sequence) -> dict:
         pairs or no spread).
     """
     both = [(a, b) for a, b in zip(first, second) if a is not None and b is not None]
-    entry = {"draws_both_settle": len(both), "only_first_settles": sum(a is not None and b is None for a, b in zip(first, second)),
-             "only_second_settles": sum(a is None and b is not None for a, b in zip(first, second)), "mean": None, "median": None, "ci95": None}  # fmt: skip
+    entry = {
+        "draws_both_settle": len(both),
+        "only_first_settles": sum(a is not None and b is None for a, b in zip(first, second)),
+        "only_second_settles": sum(a is None and b is not None for a, b in zip(first, second)),
+        "mean": None,
+        "median": None,
+        "ci95": None,
+    }
     if both:
         differences = np.array([a - b for a, b in both])
         entry.update(mean=float(differences.mean()), median=float(np.median(differences)))
@@ -281,7 +313,9 @@ MIN_SUCCESS_RATE = 0.8
 """The success rate a law needs over a design's draws (and per period, over that period's) to be recommended."""
 
 
-def _law_faults(entry: dict, rate: float | None, interval, failed: int, saturated: int, draws: int, threshold: float) -> str | None:
+def _law_faults(
+    entry: dict, rate: float | None, interval, failed: int, saturated: int, draws: int, threshold: float
+) -> str | None:
     """Why a law cannot be recommended (None: it can)."""
     if draws == 0:
         return "no draw"
@@ -325,7 +359,15 @@ def recommend(summary: dict, *, threshold: float = MIN_SUCCESS_RATE, design: Des
 
     ranked, faults = [], {}
     for law, e in laws.items():
-        why = _law_faults(e, e["success_rate"], e["success_rate_ci95"], e["failed_runs"], e["runs_saturated"], summary["draws"], threshold)
+        why = _law_faults(
+            e,
+            e["success_rate"],
+            e["success_rate_ci95"],
+            e["failed_runs"],
+            e["runs_saturated"],
+            summary["draws"],
+            threshold,
+        )
         if why is None:
             ranked.append(rank(law, e["success_rate_ci95"], e["settling_time_median"]))
         else:
@@ -334,16 +376,23 @@ def recommend(summary: dict, *, threshold: float = MIN_SUCCESS_RATE, design: Des
     best = ranked[0][2] if ranked else None
     runner = ranked[1][2] if len(ranked) > 1 else None
     if best is None:
-        reason = f"no law qualifies on this arm at these periods (a recommended law needs success >= {threshold:g} and no failed run): " + "; ".join(
-            f"{law}: {why}" for law, why in faults.items()
+        reason = (
+            f"no law qualifies on this arm at these periods (a recommended law needs success >= {threshold:g} and no failed run): "
+            + "; ".join(f"{law}: {why}" for law, why in faults.items())
         )
     else:
         e = laws[best]
         ci = e["success_rate_ci95"]
-        reason = (f"{best}: success {e['success_rate']:.2f} (95 % CI [{ci[0]:.2f}, {ci[1]:.2f}]), the highest lower bound of the laws with no failed run"
-                  + (f", settling median {e['settling_time_median']:.3g} s" if e["settling_time_median"] is not None else "")
-                  + (f"; runner-up {runner} ({laws[runner]['success_rate']:.2f}, CI [{laws[runner]['success_rate_ci95'][0]:.2f}, "
-                     f"{laws[runner]['success_rate_ci95'][1]:.2f}])" if runner else "; no runner-up qualifies"))  # fmt: skip
+        reason = (
+            f"{best}: success {e['success_rate']:.2f} (95 % CI [{ci[0]:.2f}, {ci[1]:.2f}]), the highest lower bound of the laws with no failed run"
+            + (f", settling median {e['settling_time_median']:.3g} s" if e["settling_time_median"] is not None else "")
+            + (
+                f"; runner-up {runner} ({laws[runner]['success_rate']:.2f}, CI [{laws[runner]['success_rate_ci95'][0]:.2f}, "
+                f"{laws[runner]['success_rate_ci95'][1]:.2f}])"
+                if runner
+                else "; no runner-up qualifies"
+            )
+        )
     per_period = []
     for i, T in enumerate(summary["per_period"]["T"]):
         candidates = []
@@ -354,19 +403,33 @@ def recommend(summary: dict, *, threshold: float = MIN_SUCCESS_RATE, design: Des
             failed = saturated = 0
             if design is not None:
                 at = [r for d, r in zip(design.draws, design.records[law]) if d["period"] == T]
-                failed, saturated = sum(r["failed"] is not None for r in at), sum((r["saturated_samples"] or 0) > 0 for r in at)
+                failed, saturated = (
+                    sum(r["failed"] is not None for r in at),
+                    sum((r["saturated_samples"] or 0) > 0 for r in at),
+                )
             if _law_faults({}, rate, interval, failed, saturated, 1, threshold) is None:
                 times = None
                 if design is not None:
-                    settled = [r["settling_time"] for d, r in zip(design.draws, design.records[law]) if d["period"] == T and r["success"]]
+                    settled = [
+                        r["settling_time"]
+                        for d, r in zip(design.draws, design.records[law])
+                        if d["period"] == T and r["success"]
+                    ]
                     times = float(np.median(settled)) if settled else None
                 candidates.append(rank(law, interval, times))
         per_period.append(min(candidates)[2] if candidates else None)
-    return {"recommended": best, "recommended_reason": reason, "recommended_ci95": None if best is None else laws[best]["success_rate_ci95"],
-            "runner_up": runner, "per_period_recommended": per_period}  # fmt: skip
+    return {
+        "recommended": best,
+        "recommended_reason": reason,
+        "recommended_ci95": None if best is None else laws[best]["success_rate_ci95"],
+        "runner_up": runner,
+        "per_period_recommended": per_period,
+    }
 
 
-def paired_settling_differences(design: DesignOutcomes, periods: Sequence[float], first: str, others: Sequence[str]) -> dict:
+def paired_settling_differences(
+    design: DesignOutcomes, periods: Sequence[float], first: str, others: Sequence[str]
+) -> dict:
     """:func:`paired_difference` of settling times ``first - other`` per period, for each of ``others`` the design has.
 
     Args:
@@ -412,7 +475,9 @@ def paired_answer(per_period: dict, first: str, other: str) -> str:
         elif interval[0] > 0:
             verdict = f"{first} settles slower, by {entry['mean']:.3g} s on average (95 % CI [{interval[0]:.3g}, {interval[1]:.3g}] s)"
         else:
-            verdict = f"no difference resolved (mean {entry['mean']:.3g} s, 95 % CI [{interval[0]:.3g}, {interval[1]:.3g}] s)"
+            verdict = (
+                f"no difference resolved (mean {entry['mean']:.3g} s, 95 % CI [{interval[0]:.3g}, {interval[1]:.3g}] s)"
+            )
         only = f"; only {first} settles in {entry['only_first_settles']}, only {other} in {entry['only_second_settles']} draw(s)"
         sentences.append(f"T = {T} s: {verdict}{only}.")
     return " ".join(sentences)

@@ -29,7 +29,15 @@ from acpp_drake.controllers import (
 from acpp_drake.diagrams import build_joint_space_loop, build_operational_space_loop, simulate
 from acpp_drake.trajectories import CircleTaskTrajectory, SinusoidalJointTrajectory, SinusoidalTorque
 
-__all__ = ["CONTROLLERS", "FULL_PARAMETER_CONTROLLERS", "JointSpaceRun", "OperationalSpaceRun", "TASK_CONTROLLERS", "TASK_SPACE_KINDS", "TaskSpaceRun"]
+__all__ = [
+    "CONTROLLERS",
+    "FULL_PARAMETER_CONTROLLERS",
+    "TASK_CONTROLLERS",
+    "TASK_SPACE_KINDS",
+    "JointSpaceRun",
+    "OperationalSpaceRun",
+    "TaskSpaceRun",
+]
 
 CONTROLLERS = ("idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "drake_idc")
 FULL_PARAMETER_CONTROLLERS = ("slotine_li_gradient", "slotine_li_natural")
@@ -159,20 +167,34 @@ class JointSpaceRun:
             )
         if self.controller in FULL_PARAMETER_CONTROLLERS:
             return InertialParameterAdaptiveController(
-                plant, alpha=self.alpha, bodies=self.bodies, rule=self.controller.removeprefix("slotine_li_"),
-                parameter_gain=self.parameter_gain, adapt_rotor_inertia=self.adapt_rotor_inertia,
-                rotor_gain=self.adaptation_gain, initial_rotor_inertia=np.array(self.initial_estimate),
-                max_step=self.max_step, max_rate=self.max_rate,
-                upper_parameters=self.upper_parameters, lower_fraction=self.lower_fraction,
-                rotor_bounds=self.rotor_bounds, metric=self.metric, backend=self.backend, **gains,
-            )  # fmt: skip
-        raise ValueError(f"controller: expected one of {CONTROLLERS + FULL_PARAMETER_CONTROLLERS}, got {self.controller!r}")
+                plant,
+                alpha=self.alpha,
+                bodies=self.bodies,
+                rule=self.controller.removeprefix("slotine_li_"),
+                parameter_gain=self.parameter_gain,
+                adapt_rotor_inertia=self.adapt_rotor_inertia,
+                rotor_gain=self.adaptation_gain,
+                initial_rotor_inertia=np.array(self.initial_estimate),
+                max_step=self.max_step,
+                max_rate=self.max_rate,
+                upper_parameters=self.upper_parameters,
+                lower_fraction=self.lower_fraction,
+                rotor_bounds=self.rotor_bounds,
+                metric=self.metric,
+                backend=self.backend,
+                **gains,
+            )
+        raise ValueError(
+            f"controller: expected one of {CONTROLLERS + FULL_PARAMETER_CONTROLLERS}, got {self.controller!r}"
+        )
 
     def make_desired(self):
         """The desired motion: the set-point ``q_d`` or the sinusoidal trajectory about it."""
         if not self.amplitudes:
             return np.array(self.q_d)
-        return SinusoidalJointTrajectory(np.array(self.q_d), np.array(self.amplitudes), np.array(self.frequencies), np.array(self.phases))
+        return SinusoidalJointTrajectory(
+            np.array(self.q_d), np.array(self.amplitudes), np.array(self.frequencies), np.array(self.phases)
+        )
 
     def execute(self) -> dict[str, np.ndarray]:
         """Builds and simulates the run; returns its logs (see :func:`acpp_drake.diagrams.simulate`)."""
@@ -199,7 +221,9 @@ class JointSpaceRun:
             monitor_plant=None if self.monitor else False,
         )
         v0 = np.array(self.v0) if self.v0 else None
-        return simulate(loop, np.array(self.q0), self.duration, v0=v0, accuracy=self.accuracy, replay_html=self.replay_html)
+        return simulate(
+            loop, np.array(self.q0), self.duration, v0=v0, accuracy=self.accuracy, replay_html=self.replay_html
+        )
 
     def describe(self, logs) -> str:
         """The run's line of :func:`execute_all`'s progress report: the final error, and a saturation note.
@@ -211,7 +235,10 @@ class JointSpaceRun:
             the line.
         """
         n = len(self.q_d)
-        return f"final |q - q_d| = {np.linalg.norm(logs['q'][-1] - logs['desired_state'][-1, :n]):.3g} rad" + _saturation(logs)
+        return (
+            f"final |q - q_d| = {np.linalg.norm(logs['q'][-1] - logs['desired_state'][-1, :n]):.3g} rad"
+            + _saturation(logs)
+        )
 
 
 @dataclass(frozen=True)
@@ -291,11 +318,18 @@ class OperationalSpaceRun:
         if self.controller in ("aosc", "aosc_frozen"):
             return AdaptiveOperationalSpaceController(
                 arms.make_control_plant(self.model),
-                gamma=self.gamma, gamma_d=self.gamma_d, gamma_n=self.gamma_n, epsilon=self.epsilon,
-                initial_beta=self.initial_beta, initial_phi_d=self.initial_phi_d,
-                initial_phi_n=self.initial_phi_n, phi_d_min=self.phi_d_min, denominator_tolerance=self.denominator_tolerance,
-                adapt=self.controller == "aosc", **task,
-            )  # fmt: skip
+                gamma=self.gamma,
+                gamma_d=self.gamma_d,
+                gamma_n=self.gamma_n,
+                epsilon=self.epsilon,
+                initial_beta=self.initial_beta,
+                initial_phi_d=self.initial_phi_d,
+                initial_phi_n=self.initial_phi_n,
+                phi_d_min=self.phi_d_min,
+                denominator_tolerance=self.denominator_tolerance,
+                adapt=self.controller == "aosc",
+                **task,
+            )
         raise ValueError(f"controller: expected one of {TASK_CONTROLLERS}, got {self.controller!r}")
 
     def make_sources(self):
@@ -309,7 +343,9 @@ class OperationalSpaceRun:
         controller = self.make_controller()
         controller.set_name(self.name)
         trajectory, torque = self.make_sources()
-        loop = build_operational_space_loop(controller, trajectory, torque, model=self.model, log_period=self.log_period)
+        loop = build_operational_space_loop(
+            controller, trajectory, torque, model=self.model, log_period=self.log_period
+        )
         return simulate(loop, np.array(self.q0), self.duration, accuracy=self.accuracy, replay_html=self.replay_html)
 
     def describe(self, logs) -> str:
@@ -395,9 +431,17 @@ class TaskSpaceRun:
     def make_controller(self) -> System:
         """The controller of this run (raises on bad gains)."""
         if self.kind == "slotine_li" and self.reflected_inertia_scale:
-            raise ValueError("reflected_inertia_scale: the Slotine-Li law keeps the rotor inertias in initial_rotor_inertia, not in its model")
-        reflected = arms.true_reflected_inertia(self.model, scale=self.reflected_inertia_scale) if self.reflected_inertia_scale else None
-        plant = arms.make_control_plant(self.model, reflected_inertia=reflected, mass_scale=self.mass_scale, inertia_scale=self.inertia_scale)
+            raise ValueError(
+                "reflected_inertia_scale: the Slotine-Li law keeps the rotor inertias in initial_rotor_inertia, not in its model"
+            )
+        reflected = (
+            arms.true_reflected_inertia(self.model, scale=self.reflected_inertia_scale)
+            if self.reflected_inertia_scale
+            else None
+        )
+        plant = arms.make_control_plant(
+            self.model, reflected_inertia=reflected, mass_scale=self.mass_scale, inertia_scale=self.inertia_scale
+        )
         options = dict(self.options)
         task = dict(frame=self.frame, task_rows=self.task_rows, period=self.period)
         if self.kind == "slotine_li":
@@ -415,7 +459,9 @@ class TaskSpaceRun:
         controller = self.make_controller()
         controller.set_name(self.name)
         effects = PlantEffects(effort_limits=True) if self.effort_limits else None
-        loop = build_operational_space_loop(controller, self.make_trajectory(), model=self.model, log_period=self.log_period, effects=effects)
+        loop = build_operational_space_loop(
+            controller, self.make_trajectory(), model=self.model, log_period=self.log_period, effects=effects
+        )
         return simulate(loop, np.array(self.q0), self.duration, accuracy=self.accuracy, replay_html=self.replay_html)
 
     def describe(self, logs) -> str:

@@ -17,8 +17,16 @@ def system_table(name: str, inputs: list[str], outputs: list[str]) -> str:
     rows = max(len(inputs), len(outputs), 1)
     cells = []
     for i in range(rows):
-        left = f"<td class='pydrake-port pydrake-input'>{html.escape(inputs[i])} &rarr;</td>" if i < len(inputs) else "<td></td>"
-        right = f"<td class='pydrake-port pydrake-output'>&rarr; {html.escape(outputs[i])}</td>" if i < len(outputs) else "<td></td>"
+        left = (
+            f"<td class='pydrake-port pydrake-input'>{html.escape(inputs[i])} &rarr;</td>"
+            if i < len(inputs)
+            else "<td></td>"
+        )
+        right = (
+            f"<td class='pydrake-port pydrake-output'>&rarr; {html.escape(outputs[i])}</td>"
+            if i < len(outputs)
+            else "<td></td>"
+        )
         middle = f"<td class='pydrake-system-name' rowspan='{rows}'>{html.escape(name)}</td>" if i == 0 else ""
         cells.append(f"<tr>{left}{middle}{right}</tr>")
     return "<table class='pydrake-system'>" + "".join(cells) + "</table>"
@@ -37,9 +45,15 @@ class PydrakeSystem(Directive):
         unknown = set(spec) - {"name", "input_ports", "output_ports"}
         if unknown:
             raise self.error(f"pydrake_system: unknown keys {sorted(unknown)}")
-        inputs, outputs = [str(p) for p in spec.get("input_ports") or []], [str(p) for p in spec.get("output_ports") or []]
+        inputs, outputs = (
+            [str(p) for p in spec.get("input_ports") or []],
+            [str(p) for p in spec.get("output_ports") or []],
+        )
         text = f"{spec['name']}: inputs {', '.join(inputs) or 'none'}; outputs {', '.join(outputs) or 'none'}"
-        return [nodes.raw("", system_table(str(spec["name"]), inputs, outputs), format="html"), nodes.raw("", text, format="latex")]
+        return [
+            nodes.raw("", system_table(str(spec["name"]), inputs, outputs), format="html"),
+            nodes.raw("", text, format="latex"),
+        ]
 
 
 def setup(app):
