@@ -16,8 +16,16 @@ if os.environ.get("DRAKE_ALLOW_NETWORK") is not None:  # CI: the tutorial's Pars
 
 project = "acpp_drake"
 author = "the acpp_drake developers"
+copyright = "2026, the acpp_drake developers"
 release = version = acpp_drake.__version__
-extensions = ["sphinx.ext.autodoc", "sphinx.ext.napoleon", "sphinx.ext.viewcode", "myst_nb", "pydrake_system"]
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.napoleon",
+    "sphinx.ext.viewcode",
+    "myst_nb",
+    "pydrake_system",
+    "sphinx-mathjax-offline",  # serves MathJax from _static/mathjax (the site reads offline); its module is named so
+]
 html_theme = "furo"
 html_static_path = ["_static"]
 html_title = f"acpp_drake {release}"
@@ -28,6 +36,7 @@ autodoc_typehints = "description"
 napoleon_google_docstring = True
 napoleon_numpy_docstring = False
 myst_heading_anchors = 3
+myst_enable_extensions = ["dollarmath", "amsmath"]  # $...$, $$...$$ and LaTeX environments, by MathJax
 nb_execution_mode = "force"  # the tutorial runs at every build: its figures are today's
 nb_execution_timeout = 600
 nb_execution_raise_on_error = True
