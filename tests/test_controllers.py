@@ -258,8 +258,8 @@ class _GravityCompensatedPD(JointSpaceController):
 
     def __init__(self, plant, Kp, Kv):
         super().__init__(plant, PERIOD)
-        self._map = self._input_map(-Kp, -Kv, Kp, Kv, 1.0)
-        self._count = self._declare_state([0.0], output="samples")
+        self._map = self.input_map(-Kp, -Kv, Kp, Kv, 1.0)
+        self._count = self.declare_state([0.0], output="samples")
 
     def _control(self, context, u):
         self._terms.set_full_state(u[: 2 * self._n])

@@ -9,7 +9,7 @@ from acpp_drake.controllers.compiled import (
 )  # last: it builds on the laws
 from acpp_drake.controllers.drake_idc import SampledInverseDynamicsController
 from acpp_drake.controllers.idfl import IDFLController
-from acpp_drake.controllers.inertial_adaptive import RULES, InertialParameterAdaptiveController
+from acpp_drake.controllers.inertial_adaptive import RULES, AdaptationOptions, InertialParameterAdaptiveController
 from acpp_drake.controllers.joint_pd import PDController
 from acpp_drake.controllers.operational_space import (
     AdaptiveOperationalSpaceController,
@@ -23,6 +23,7 @@ __all__ = [
     "NULLSPACE_OBJECTIVES",
     "PROJECTIONS",
     "RULES",
+    "AdaptationOptions",
     "AdaptiveActuatorInertiaController",
     "AdaptiveOperationalSpaceController",
     "BelowBetaWarning",

@@ -70,7 +70,7 @@ class SampledController(LeafSystem):
     estimates are not touched.
 
     Subclasses declare their inputs (:meth:`_declare_input`) and extra state groups
-    (:meth:`_declare_state`) and implement ``_control(context, inputs) -> (tau, [next value per group])``
+    (:meth:`declare_state`) and implement ``_control(context, inputs) -> (tau, [next value per group])``
     with ``inputs`` every input port's value stacked in declaration order (an unconnected optional port
     reads as zeros) and ``tau`` in generalized forces; it is mapped to the plant's actuator order here.
     Stacking costs one copy and buys one finiteness check for all ports and, for the laws that are linear
@@ -122,17 +122,45 @@ class SampledController(LeafSystem):
         """The model this controller computes with (kept alive by the controller)."""
         return self._terms.plant
 
+    @property
+    def rigid_body_terms(self) -> RigidBodyTerms:
+        """The control plant's rigid-body terms this controller computes with."""
+        return self._terms
+
+    @property
+    def to_actuation(self) -> np.ndarray | None:
+        """The permutation ``B^T`` that orders generalized forces as actuators (a copy), or None when the plant's
+        actuators are in joint-velocity order."""
+        return None if self._to_actuation is None else self._to_actuation.copy()
+
+    @property
+    def torque_limit(self) -> np.ndarray:
+        """Per generalized force, the torque [N m] above which a sample is a runaway (``DIVERGENCE_FACTOR`` x the
+        actuator's effort limit; inf where none is declared), a copy."""
+        return self._torque_limit.copy()
+
     def _declare_input(self, name: str, size: int, optional: bool = False):
         """Declares a vector input; an ``optional`` one reads as zero when left unconnected."""
         port = self.DeclareVectorInputPort(name, size)
         self._inputs.append((port, np.zeros(size) if optional else None))
         return port
 
-    def _declare_state(self, initial, output: str | None = None, reported: bool = False):
-        """Declares a discrete state group updated by ``_control`` (and an output port showing it).
+    def declare_state(self, initial, output: str | None = None, reported: bool = False):
+        """Declares a discrete state group updated by ``_control`` (and an output port showing it): for the law
+        itself and for a component that keeps estimates on its behalf (``SlotineLiAdaptation``). Call it in
+        ``__init__`` only; the groups follow the held torque in the order they are declared.
 
         A ``reported`` group holds a quantity computed for the outputs only (not fed back into the law);
-        it is also set at initialization (class docstring)."""
+        it is also set at initialization (class docstring).
+
+        Args:
+            initial: the group's initial value.
+            output: the name of an output port showing the group, or None.
+            reported: whether the group is only reported (see above).
+
+        Returns:
+            the group's discrete state index.
+        """
         index = self.DeclareDiscreteState(np.asarray(initial, dtype=float))
         self._groups.append(index)
         if output is not None:
@@ -215,9 +243,20 @@ class JointSpaceController(SampledController):
         self._declare_input("desired_state", 2 * n)
         self._declare_input("desired_acceleration", n, optional=True)
 
-    def _input_map(self, q, v, q_d, v_d, a_d) -> np.ndarray:
-        """The ``(rows, 5 n)`` matrix ``[q, v, q_d, v_d, a_d]`` acting on ``u = [q; v; q_d; v_d; qddot_d]``;
-        each block is a scalar (times the identity) or an ``(rows, n)`` matrix."""
+    def input_map(self, q, v, q_d, v_d, a_d) -> np.ndarray:
+        """The ``(rows, 5 n)`` matrix ``[q, v, q_d, v_d, a_d]`` acting on the stacked inputs
+        ``u = [q; v; q_d; v_d; qddot_d]``: how a law that is linear in its inputs is described.
+
+        Args:
+            q: the block on ``q``: a scalar (times the identity) or an ``(rows, n)`` matrix.
+            v: the block on ``v``, alike.
+            q_d: the block on ``q_d``, alike.
+            v_d: the block on ``v_d``, alike.
+            a_d: the block on ``qddot_d``, alike.
+
+        Returns:
+            the matrix.
+        """
         blocks = [
             block * np.eye(self._n) if np.ndim(block) == 0 else np.asarray(block, dtype=float)
             for block in (q, v, q_d, v_d, a_d)

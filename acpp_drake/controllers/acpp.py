@@ -130,6 +130,7 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
             raise ValueError(
                 f"beta_max: only the 'box' projection uses beta_max; pass beta_max=None with {projection!r}"
             )
+        self._max_step = self._natural_scale = None
         if projection == "natural":
             if np.any(a0 <= 0.0):
                 raise ValueError(f"initial_estimate: the 'natural' law needs every entry > 0, got {a0.tolist()}")
@@ -138,7 +139,7 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
         elif max_step is not None:
             raise ValueError(f"max_step: only the 'natural' law uses max_step; pass max_step=None with {projection!r}")
         super().__init__(control_plant, period)
-        self._estimate_index = self._declare_state(a0, output="actuator_inertia_estimate")
+        self._estimate_index = self.declare_state(a0, output="actuator_inertia_estimate")
         Kp, Kv = validation.gain_matrix(kp, n, "kp"), validation.gain_matrix(kv, n, "kv")
         alpha = validation.positive_scalar(alpha, "alpha")
         minus_gamma = -np.diag(validation.positive_vector(adaptation_gain, n, "adaptation_gain"))
@@ -147,12 +148,12 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
         # qddot_r = qddot_d - alpha qtilde_dot, -(K_p qtilde + K_v qtilde_dot) and -L_m s.
         self._linear = np.vstack(
             [
-                self._input_map(1.0, 0.0, 0.0, 0.0, 0.0),
-                self._input_map(-alpha / 2, 0.5, alpha / 2, 0.5, 0.0),
-                self._input_map(alpha / 2, 0.5, -alpha / 2, -0.5, 0.0),
-                self._input_map(0.0, -alpha, 0.0, alpha, 1.0),
-                self._input_map(-Kp, -Kv, Kp, Kv, 0.0),
-                self._input_map(alpha * minus_gamma, minus_gamma, -alpha * minus_gamma, -minus_gamma, 0.0),
+                self.input_map(1.0, 0.0, 0.0, 0.0, 0.0),
+                self.input_map(-alpha / 2, 0.5, alpha / 2, 0.5, 0.0),
+                self.input_map(alpha / 2, 0.5, -alpha / 2, -0.5, 0.0),
+                self.input_map(0.0, -alpha, 0.0, alpha, 1.0),
+                self.input_map(-Kp, -Kv, Kp, Kv, 0.0),
+                self.input_map(alpha * minus_gamma, minus_gamma, -alpha * minus_gamma, -minus_gamma, 0.0),
             ]
         )
         self._projection = projection
@@ -162,15 +163,35 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
 
     @property
     def projection(self) -> str:
+        """The projection of the update (:data:`PROJECTIONS`)."""
         return self._projection
 
     @property
     def beta(self) -> float | None:
+        """The lower bound ``beta`` of the estimates (None for ``"none"`` and ``"natural"``)."""
         return self._beta
 
     @property
     def beta_max(self) -> float | None:
+        """The upper bound of the ``"box"`` projection, else None."""
         return self._beta_max
+
+    @property
+    def linear_maps(self) -> np.ndarray:
+        """Every quantity of the law that is linear in the stacked inputs ``u = [q; v; q_d; v_d; qddot_d]``, as one
+        ``(6 n, 5 n)`` matrix (a copy): rows ``[q; (v + qdot_r) / 2]`` (2 n), ``(v - qdot_r) / 2``, ``qddot_r``,
+        ``-(K_p qtilde + K_v qtilde_dot)`` and ``-L_m s`` (n each). The compiled law is built from it."""
+        return self._linear.copy()
+
+    @property
+    def max_step(self) -> float | None:
+        """The ``"natural"`` update's trust region per sample [nepers], else None."""
+        return self._max_step
+
+    @property
+    def natural_scale(self) -> np.ndarray | None:
+        """The ``"natural"`` update's metric ``1 / a_hat(0)^2`` per joint (a copy), else None."""
+        return None if self._natural_scale is None else self._natural_scale.copy()
 
     def _warn_below_beta(self, context, a_next):
         """Once per controller: the 'positive' projection let an estimate below beta (eqs 16-17 project only

@@ -127,21 +127,21 @@ class CompiledController(Diagram):
         self.set_name(f"compiled_{source.get_name()}")
 
     def _model_based(self, builder, source, n) -> None:
-        plant, to_actuation = _without_damping(source.control_plant), source._to_actuation
+        plant, to_actuation = _without_damping(source.control_plant), source.to_actuation
         self._plants.append(plant)
         dynamics = builder.AddNamedSystem(
             "inverse_dynamics", InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics)
         )
         stacked = self._stacked()
         if isinstance(source, IDFLController):  # u = ID(q, v, a_q), a_q = qddot_d - K_v qtilde_dot - K_p qtilde (4)
-            outer = builder.AddNamedSystem("outer_loop", MatrixGain(self._on_u(source._outer_loop)))
+            outer = builder.AddNamedSystem("outer_loop", MatrixGain(self._on_u(source.outer_loop)))
             _add_signals(builder, self._exported(), {"stacked": (stacked, outer.get_input_port())})
             builder.Connect(outer.get_output_port(), dynamics.get_input_port_desired_acceleration())
             torque = dynamics.get_output_port_generalized_force()
         else:  # PD (5) with the feedforward: ID(q, v, qddot_d) - K_p qtilde - K_v qtilde_dot
             maps = builder.AddNamedSystem(
                 "linear_maps",
-                MatrixGain(self._on_u(np.vstack([source._input_map(0.0, 0.0, 0.0, 0.0, 1.0), source._feedback]))),
+                MatrixGain(self._on_u(np.vstack([source.input_map(0.0, 0.0, 0.0, 0.0, 1.0), source.feedback]))),
             )
             total = builder.AddNamedSystem("sum", Adder(2, n))
             _add_signals(
@@ -167,7 +167,7 @@ class CompiledController(Diagram):
     def _adaptive(self, builder, source, n) -> None:
         doubled, position_map, velocity_map, force_map = _doubled_plant(source.control_plant)
         self._plants.append(doubled)
-        L = self._on_u(source._linear)  # rows: [q; (v + w)/2] (2n), (v - w)/2, qddot_r, feedback, -L_m s (n each)
+        L = self._on_u(source.linear_maps)  # rows: [q; (v + w)/2] (2n), (v - w)/2, qddot_r, feedback, -L_m s (n each)
         mean, half, qddot_r, feedback, minus_gamma_s = (
             L[: 2 * n],
             L[2 * n : 3 * n],
@@ -189,7 +189,7 @@ class CompiledController(Diagram):
         update = builder.AddNamedSystem("update", _adaptive_update(source, n))
         # The register [tau; a_hat] is a discrete AffineSystem: x+ = B [f; feedback; qddot_r a_hat; a_hat[k+1]]
         # with tau = F f + feedback + qddot_r a_hat (in actuator order), y = x, x(0) = [0; a_hat[0]].
-        order = np.eye(n) if source._to_actuation is None else source._to_actuation
+        order = np.eye(n) if source.to_actuation is None else source.to_actuation
         B = np.zeros((2 * n, 5 * n))
         B[:n, : 2 * n] = order @ force_map
         B[:n, 2 * n : 3 * n] = B[:n, 3 * n : 4 * n] = order
@@ -254,10 +254,8 @@ class CompiledController(Diagram):
         source = self.source
         held = self._held.GetMyContextFromRoot(root_context)
         n, period, name = source.control_plant.num_velocities(), self.period, source.get_name()
-        order = np.eye(n) if source._to_actuation is None else source._to_actuation
-        limit = np.ascontiguousarray(
-            order @ source._torque_limit
-        )  # the bounds in actuator order, as the torque is held
+        order = np.eye(n) if source.to_actuation is None else source.to_actuation
+        limit = np.ascontiguousarray(order @ source.torque_limit)  # the bounds in actuator order, as the torque is held
         # A view of the held torque in the context's own storage, read at every step without a Drake call.
         torque = held.get_discrete_state_vector().get_value()[:n]
         within = (
@@ -270,7 +268,7 @@ class CompiledController(Diagram):
             if within(torque, limit, 1):  # False for NaN too
                 return None
             sample = period * (np.ceil(held.get_time() / period - 1e-9) - 1)  # the update that computed it
-            return torque_runaway_message(name, sample, order.T @ torque, source._torque_limit)
+            return torque_runaway_message(name, sample, order.T @ torque, source.torque_limit)
 
         return check
 
@@ -354,8 +352,8 @@ def _adaptive_update(source: AdaptiveActuatorInertiaController, n: int) -> Symbo
     elif projection == "box":
         a_next = [symbolic_min(symbolic_max(x, source.beta), source.beta_max) for x in nominal]
     else:  # natural: a exp(T a nu / a0^2), exponent within +-max_step
-        limit = source._max_step
-        exponent = [T * scale * a * r for a, r, scale in zip(a_hat, nu, source._natural_scale)]
+        limit = source.max_step
+        exponent = [T * scale * a * r for a, r, scale in zip(a_hat, nu, source.natural_scale)]
         a_next = [a * symbolic_exp(symbolic_min(symbolic_max(e, -limit), limit)) for a, e in zip(a_hat, exponent)]
     return SymbolicVectorSystem(
         state=[],

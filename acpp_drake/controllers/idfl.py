@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
 from acpp_drake import validation
@@ -37,7 +38,13 @@ class IDFLController(JointSpaceController):
     def __init__(self, control_plant: MultibodyPlant, *, kp, kv, period: float):
         super().__init__(control_plant, period)
         Kp, Kv = validation.gain_matrix(kp, self._n, "kp"), validation.gain_matrix(kv, self._n, "kv")
-        self._outer_loop = self._input_map(-Kp, -Kv, Kp, Kv, 1.0)  # qddot_d - K_p qtilde - K_v qtilde_dot
+        self._outer_loop = self.input_map(-Kp, -Kv, Kp, Kv, 1.0)  # qddot_d - K_p qtilde - K_v qtilde_dot
+
+    @property
+    def outer_loop(self) -> np.ndarray:
+        """The outer loop ``a_q = qddot_d - K_v qtilde_dot - K_p qtilde`` (eq 4) as a matrix on the stacked inputs
+        (:meth:`~acpp_drake.controllers.JointSpaceController.input_map`), a copy."""
+        return self._outer_loop.copy()
 
     def _control(self, context, u):
         self._terms.set_full_state(u[: 2 * self._n])

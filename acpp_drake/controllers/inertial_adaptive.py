@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
@@ -28,7 +29,7 @@ from acpp_drake.adaptation.update_rules import (
 )
 from acpp_drake.controllers._base import DIVERGENCE_FACTOR, JointSpaceController
 
-__all__ = ["RULES", "InertialParameterAdaptiveController", "SlotineLiAdaptation"]
+__all__ = ["RULES", "AdaptationOptions", "InertialParameterAdaptiveController", "SlotineLiAdaptation"]
 
 _sum = np.add.reduce
 
@@ -185,20 +186,22 @@ class InertialParameterAdaptiveController(JointSpaceController):
         super().__init__(control_plant, period)
         self._adaptation = SlotineLiAdaptation(
             self,
-            bodies=bodies,
-            rule=rule,
-            parameter_gain=parameter_gain,
-            initial_parameters=initial_parameters,
-            adapt_rotor_inertia=adapt_rotor_inertia,
-            rotor_gain=rotor_gain,
-            initial_rotor_inertia=initial_rotor_inertia,
-            max_step=max_step,
-            max_rate=max_rate,
-            upper_parameters=upper_parameters,
-            lower_fraction=lower_fraction,
-            rotor_bounds=rotor_bounds,
-            metric=metric,
-            backend=backend,
+            AdaptationOptions(
+                bodies=bodies,
+                rule=rule,
+                parameter_gain=parameter_gain,
+                initial_parameters=initial_parameters,
+                adapt_rotor_inertia=adapt_rotor_inertia,
+                rotor_gain=rotor_gain,
+                initial_rotor_inertia=initial_rotor_inertia,
+                max_step=max_step,
+                max_rate=max_rate,
+                upper_parameters=upper_parameters,
+                lower_fraction=lower_fraction,
+                rotor_bounds=rotor_bounds,
+                metric=metric,
+                backend=backend,
+            ),
         )
         self.parameter_names: tuple[str, ...] = self._adaptation.parameter_names
         """Names of the entries of ``inertial_parameter_estimate``, one to one."""
@@ -209,12 +212,12 @@ class InertialParameterAdaptiveController(JointSpaceController):
         # [q; v], qdot_r, qddot_r, -(K_p qtilde + K_v qtilde_dot) and s in one product with the stacked inputs.
         self._linear = np.vstack(
             [
-                self._input_map(1.0, 0.0, 0.0, 0.0, 0.0),
-                self._input_map(0.0, 1.0, 0.0, 0.0, 0.0),
-                self._input_map(-alpha, 0.0, alpha, 1.0, 0.0),
-                self._input_map(0.0, -alpha, 0.0, alpha, 1.0),
-                self._input_map(-Kp, -Kv, Kp, Kv, 0.0),
-                self._input_map(alpha, 1.0, -alpha, -1.0, 0.0),
+                self.input_map(1.0, 0.0, 0.0, 0.0, 0.0),
+                self.input_map(0.0, 1.0, 0.0, 0.0, 0.0),
+                self.input_map(-alpha, 0.0, alpha, 1.0, 0.0),
+                self.input_map(0.0, -alpha, 0.0, alpha, 1.0),
+                self.input_map(-Kp, -Kv, Kp, Kv, 0.0),
+                self.input_map(alpha, 1.0, -alpha, -1.0, 0.0),
             ]
         )
 
@@ -245,6 +248,54 @@ class InertialParameterAdaptiveController(JointSpaceController):
         return tau, next_values
 
 
+@dataclass(frozen=True)
+class AdaptationOptions:
+    """The options of a Slotine-Li adaptation (:class:`SlotineLiAdaptation`), one field per option: what the
+    joint-space (:class:`InertialParameterAdaptiveController`) and the task-space
+    (:class:`~acpp_drake.controllers.TaskSpaceAdaptiveController`) full-parameter laws take as keywords, checked
+    when the adaptation is built. The defaults are the joint-space law's.
+
+    Args:
+        bodies: ``"all"`` (every body with mass) or the names of the adapted bodies.
+        rule: ``"natural"`` or ``"gradient"`` (:data:`RULES`).
+        parameter_gain: the parameter gain: per body (natural rule, or the gradient rule with the ``"upper"``
+            metric) or per parameter (gradient rule).
+        initial_parameters: the adapted bodies' initial parameters (10 per body), or None (the model's).
+        adapt_rotor_inertia: whether the reflected rotor inertias are adapted too.
+        rotor_gain: the rotor estimates' gain, one per joint or a scalar.
+        initial_rotor_inertia: the initial rotor estimates [kg m^2], one per joint or a scalar.
+        max_step: the natural rule's trust region per sample [nepers].
+        max_rate: the same per second (overrides ``max_step``), or None.
+        upper_parameters: the largest plausible parameters (10 per adapted body), bounding the estimates, or None.
+        lower_fraction: with ``upper_parameters``, the lower bound ``lower_fraction P_up <= P``, in (0, 1].
+        rotor_bounds: ``(low, high)`` bounds of the rotor estimates (each a number or one per joint), or None.
+        metric: the gradient rule's metric: ``"euclidean"`` or ``"upper"`` (from ``upper_parameters``).
+        backend: the regressor's: ``"auto"``, ``"drake"`` or ``"numba"``.
+        rotor_beta: the lower bound [kg m^2] of the ACPP projection of the rotor estimates (gradient rule, with
+            ``adapt_rotor_inertia``; not with ``rotor_bounds``), or None (none).
+        adapt: False holds every estimate at its initial value.
+        adaptation_start: the time [s] before which the estimates are held (>= 0).
+    """
+
+    bodies: str | Sequence[str] = "all"
+    rule: str = "natural"
+    parameter_gain: object = 1.0
+    initial_parameters: object = None
+    adapt_rotor_inertia: bool = True
+    rotor_gain: object = 0.15
+    initial_rotor_inertia: object = 0.05
+    max_step: float = 0.2
+    max_rate: float | None = None
+    upper_parameters: object = None
+    lower_fraction: float = 1e-4
+    rotor_bounds: object = None
+    metric: str = "euclidean"
+    backend: str = "auto"
+    rotor_beta: float | None = None
+    adapt: bool = True
+    adaptation_start: float = 0.0
+
+
 class SlotineLiAdaptation:
     """The model term ``Y(q, qdot, qdot_r, qddot_r) pi_hat + diag(qddot_r) a_hat`` of a Slotine-Li law and
     one sample of its estimates, shared by the joint-space and the task-space law (which differ only in how
@@ -261,13 +312,7 @@ class SlotineLiAdaptation:
 
     Args:
         system: the controller that owns the state groups (its control plant and period are read).
-        bodies, rule, parameter_gain, initial_parameters, adapt_rotor_inertia, rotor_gain, initial_rotor_inertia:
-            as :class:`InertialParameterAdaptiveController`.
-        max_step, max_rate, upper_parameters, lower_fraction, rotor_bounds, metric, backend: likewise.
-        rotor_beta: the lower bound [kg m^2] of the ACPP projection of the rotor estimates (gradient rule, with
-            ``adapt_rotor_inertia``; not with ``rotor_bounds``), or None (none).
-        adapt: False holds every estimate at its initial value.
-        adaptation_start: the time [s] before which the estimates are held (>= 0).
+        options: the adaptation's options (:class:`AdaptationOptions`).
 
     Raises:
         TypeError: as :class:`InertialParameterAdaptiveController`.
@@ -276,28 +321,28 @@ class SlotineLiAdaptation:
             negative ``adaptation_start``.
     """
 
-    def __init__(
-        self,
-        system,
-        *,
-        bodies,
-        rule: str,
-        parameter_gain,
-        initial_parameters,
-        adapt_rotor_inertia: bool,
-        rotor_gain,
-        initial_rotor_inertia,
-        max_step: float,
-        max_rate: float | None,
-        rotor_beta: float | None = None,
-        adapt: bool = True,
-        adaptation_start: float = 0.0,
-        upper_parameters=None,
-        lower_fraction: float = 1e-4,
-        rotor_bounds=None,
-        metric: str = "euclidean",
-        backend: str = "auto",
-    ):
+    def __init__(self, system, options: AdaptationOptions):
+        if not isinstance(options, AdaptationOptions):
+            raise TypeError(f"options: expected an AdaptationOptions, got {type(options).__name__}")
+        bodies, rule, parameter_gain, initial_parameters = (
+            options.bodies,
+            options.rule,
+            options.parameter_gain,
+            options.initial_parameters,
+        )
+        adapt_rotor_inertia, rotor_gain, initial_rotor_inertia = (
+            options.adapt_rotor_inertia,
+            options.rotor_gain,
+            options.initial_rotor_inertia,
+        )
+        max_step, max_rate, upper_parameters, lower_fraction = (
+            options.max_step,
+            options.max_rate,
+            options.upper_parameters,
+            options.lower_fraction,
+        )
+        rotor_bounds, metric, backend = options.rotor_bounds, options.metric, options.backend
+        rotor_beta, adapt, adaptation_start = options.rotor_beta, options.adapt, options.adaptation_start
         if not isinstance(rule, str) or rule not in RULES:
             raise ValueError(f"rule: expected one of {RULES}, got {rule!r}")
         for value, name in ((adapt_rotor_inertia, "adapt_rotor_inertia"), (adapt, "adapt")):
@@ -429,12 +474,12 @@ class SlotineLiAdaptation:
         # Per adapted body, its largest |parameter| (mass, first moment, inertia about Bo: SI units).
         sizes = np.abs(pi0.reshape(-1, 10)).max(axis=1, initial=0.0)
         self._parameter_limit = DIVERGENCE_FACTOR * np.maximum(sizes, 1e-3 * max(sizes.max(initial=0.0), 1e-9))
-        order = np.argmax(system._terms.actuation_from_generalized.T, axis=1)  # the actuator of each velocity
+        order = np.argmax(system.rigid_body_terms.actuation_from_generalized.T, axis=1)  # the actuator of each velocity
         actuators = [plant.get_joint_actuator(index).name() for index in plant.GetJointActuatorIndices()]
         self.actuator_names: tuple[str, ...] = tuple(actuators[i] for i in order)
-        self._parameters = system._declare_state(pi0, output="inertial_parameter_estimate")
-        self._rotor = system._declare_state(a0, output="actuator_inertia_estimate")
-        self._limited = system._declare_state([0.0], output="limited_steps")
+        self._parameters = system.declare_state(pi0, output="inertial_parameter_estimate")
+        self._rotor = system.declare_state(a0, output="actuator_inertia_estimate")
+        self._limited = system.declare_state([0.0], output="limited_steps")
 
     def _adapted_bodies(self, bodies) -> list[int]:
         names = self._regressor.body_names()

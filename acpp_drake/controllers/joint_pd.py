@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
 from acpp_drake import validation
@@ -42,7 +43,13 @@ class PDController(JointSpaceController):
     def __init__(self, control_plant: MultibodyPlant, *, kp, kv, period: float):
         super().__init__(control_plant, period)
         Kp, Kv = validation.gain_matrix(kp, self._n, "kp"), validation.gain_matrix(kv, self._n, "kv")
-        self._feedback = self._input_map(-Kp, -Kv, Kp, Kv, 0.0)  # -K_p qtilde - K_v qtilde_dot
+        self._feedback = self.input_map(-Kp, -Kv, Kp, Kv, 0.0)  # -K_p qtilde - K_v qtilde_dot
+
+    @property
+    def feedback(self) -> np.ndarray:
+        """The feedback ``-K_p qtilde - K_v qtilde_dot`` of eq 5 as a matrix on the stacked inputs
+        (:meth:`~acpp_drake.controllers.JointSpaceController.input_map`), a copy."""
+        return self._feedback.copy()
 
     def _control(self, context, u):
         n = self._n

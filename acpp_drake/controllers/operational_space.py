@@ -39,7 +39,7 @@ class _OperationalSpaceController(SampledController):
         self._declare_input("estimated_state", 2 * self._n)
         self._declare_input("desired_task_trajectory", 3 * m)
         self._declare_input("nullspace_torque", self._n, optional=True)
-        self._task_error = self._declare_state(np.zeros(2 * m), output="task_error", reported=True)
+        self._task_error = self.declare_state(np.zeros(2 * m), output="task_error", reported=True)
         n = self._n
         # Where v, the task trajectory and tau_n sit in the stacked inputs (the state [q; v] is u[:2n]).
         self._parts = (slice(n, 2 * n), slice(2 * n, 2 * n + 3 * m), slice(2 * n + 3 * m, 3 * n + 3 * m))
@@ -256,14 +256,14 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
             "phi_n_hat": slice(1 + l, 1 + 2 * l),
             "phi_g_hat": slice(1 + 2 * l, 1 + 2 * l + lg),
         }
-        self._estimates = self._declare_state(
+        self._estimates = self.declare_state(
             np.concatenate([[beta0], phi_d0, phi_n0, phi_g0]), output="parameter_estimates"
         )
         self._phi_d_slice, self._phi_n_slice, self._phi_g_slice = (
             self.estimate_slices[key] for key in ("phi_d_hat", "phi_n_hat", "phi_g_hat")
         )
         self._has_gravity = regressors.has_gravity
-        self._declare_state([0.0], output="denominator_estimate", reported=True)
+        self.declare_state([0.0], output="denominator_estimate", reported=True)
         # One box Euler step for the whole estimate vector: its rate gains and lower bounds.
         self._rate_gains = np.concatenate([[self._gamma], self._gamma_d, self._gamma_n, self._gamma_g])
         self._lower = np.concatenate([[-np.inf], self._phi_d_min, np.full(l + lg, -np.inf)])

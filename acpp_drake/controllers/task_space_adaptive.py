@@ -11,7 +11,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from acpp_drake import validation
 from acpp_drake.adaptation.task_kinematics import TaskKinematics, adjugate, determinant
 from acpp_drake.controllers._base import SampledController
-from acpp_drake.controllers.inertial_adaptive import SlotineLiAdaptation
+from acpp_drake.controllers.inertial_adaptive import AdaptationOptions, SlotineLiAdaptation
 
 __all__ = ["NULLSPACE_OBJECTIVES", "TaskSpaceAdaptiveController"]
 
@@ -193,31 +193,33 @@ class TaskSpaceAdaptiveController(SampledController):
             self._declare_input("nullspace_reference", 2 * n)
         self._adaptation = SlotineLiAdaptation(
             self,
-            bodies=bodies,
-            rule=rule,
-            parameter_gain=parameter_gain,
-            initial_parameters=initial_parameters,
-            adapt_rotor_inertia=adapt_rotor_inertia,
-            rotor_gain=rotor_gain,
-            initial_rotor_inertia=initial_rotor_inertia,
-            max_step=max_step,
-            max_rate=max_rate,
-            rotor_beta=rotor_beta,
-            adapt=adapt,
-            adaptation_start=adaptation_start,
-            upper_parameters=upper_parameters,
-            lower_fraction=lower_fraction,
-            rotor_bounds=rotor_bounds,
-            metric=metric,
-            backend=backend,
+            AdaptationOptions(
+                bodies=bodies,
+                rule=rule,
+                parameter_gain=parameter_gain,
+                initial_parameters=initial_parameters,
+                adapt_rotor_inertia=adapt_rotor_inertia,
+                rotor_gain=rotor_gain,
+                initial_rotor_inertia=initial_rotor_inertia,
+                max_step=max_step,
+                max_rate=max_rate,
+                rotor_beta=rotor_beta,
+                adapt=adapt,
+                adaptation_start=adaptation_start,
+                upper_parameters=upper_parameters,
+                lower_fraction=lower_fraction,
+                rotor_bounds=rotor_bounds,
+                metric=metric,
+                backend=backend,
+            ),
         )
         self.parameter_names: tuple[str, ...] = self._adaptation.parameter_names
         """Names of the entries of ``inertial_parameter_estimate``, one to one."""
         self.actuator_names: tuple[str, ...] = self._adaptation.actuator_names
         """Names of the entries of ``actuator_inertia_estimate``, one to one."""
-        self._declare_state(np.zeros(2 * m), output="task_error", reported=True)
-        self._declare_state(np.zeros(n), output="sliding_variable", reported=True)
-        self._declare_state([0.0], output="pseudo_inverse_damping", reported=True)
+        self.declare_state(np.zeros(2 * m), output="task_error", reported=True)
+        self.declare_state(np.zeros(n), output="sliding_variable", reported=True)
+        self.declare_state([0.0], output="pseudo_inverse_damping", reported=True)
 
     def _nullspace_objective(self, plant, objective, gain, joint_limits):
         """``None`` (no centring) or ``(k_0 / range^2, centre)`` of the joint-limit centring."""
