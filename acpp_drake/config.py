@@ -4,6 +4,7 @@ is a dataclass is a nested mapping, checked the same way)."""
 import dataclasses
 import types
 import typing
+import warnings
 from pathlib import Path
 
 import yaml
@@ -12,7 +13,11 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load
 from acpp_drake import arms, validation
 from acpp_drake.arms import setups
 
-__all__ = ["AcppSetPointGains", "dump_config", "fill_set_point", "load_config", "read_config"]
+__all__ = ["RENAMED_KEYS", "AcppSetPointGains", "dump_config", "fill_set_point", "load_config", "read_config"]
+
+RENAMED_KEYS = {"reflected_inertia_scale": "true_reflected_inertia_scale"}
+"""Config keys that were renamed (former -> current): a file with the former name still loads, with a
+FutureWarning. A factor on a plant names its plant (``true_`` or ``model_``) wherever both plants meet."""
 
 
 @dataclasses.dataclass
@@ -161,6 +166,14 @@ def read_config(schema: type, path: str | Path) -> dict:
         raise ValueError(f"config: {str(path)!r} must hold a mapping of keys, got {type(data).__name__}")
     hints = typing.get_type_hints(schema)
     fields = {f.name for f in dataclasses.fields(schema)}
+    for old, new in RENAMED_KEYS.items():
+        if old in data and old not in fields and new in fields:
+            if new in data:
+                raise ValueError(f"config key '{old}': the former name of '{new}'; give '{new}' only ({str(path)!r})")
+            warnings.warn(
+                f"config key '{old}' is deprecated; it is now '{new}' ({str(path)!r})", FutureWarning, stacklevel=2
+            )
+            data[new] = data.pop(old)
     unknown = sorted(set(data) - fields)
     if unknown:
         raise ValueError(f"config: unknown key(s) {unknown} in {str(path)!r}; known keys: {sorted(fields)}")

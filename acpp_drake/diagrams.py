@@ -172,7 +172,7 @@ def build_joint_space_loop(
     *,
     model: arms.ModelSource = "lbr4p",
     actuator_set: str | None = None,
-    reflected_inertia_scale: float = 1.0,
+    true_reflected_inertia_scale: float = 1.0,
     payload: arms.Payload | None = None,
     true_mass_scale: float = 1.0,
     true_inertia_scale: float = 1.0,
@@ -181,6 +181,7 @@ def build_joint_space_loop(
     condition_bound=None,
     log_period: float | None = None,
     compiled: bool = False,
+    reflected_inertia_scale: float | None = None,
 ) -> ClosedLoop:
     """Wires the true plant of ``model`` in closed loop with a joint-space ``controller``.
 
@@ -215,14 +216,17 @@ def build_joint_space_loop(
         model: the arm of the true plant (a shipped name, a URDF/SDFormat path or an
             :class:`~acpp_drake.arms.specs.ArmSpec`).
         actuator_set: the true reflected inertia's named set (shipped models only; None: the model's default).
-        reflected_inertia_scale: a factor on the true reflected inertia (a number or one per joint).
+        true_reflected_inertia_scale: a factor on the true reflected inertia (a number or one per joint).
         payload: welded into the true plant (see above), or None.
-        true_mass_scale, true_inertia_scale: factors on every true link mass and rotational inertia (URDF only).
+        true_mass_scale: a factor on every true link mass (URDF only).
+        true_inertia_scale: a factor on every true link's rotational inertia (URDF only).
         effects: the plant's imperfections, or None (none).
         monitor_plant: the plant whose ``M`` the monitor reports (see above).
         condition_bound: logged beside the condition number (see above), or None.
         log_period: the loggers' period [s] (None: the controller's ``period``).
         compiled: run the controller compiled (see above).
+        reflected_inertia_scale: the former name of ``true_reflected_inertia_scale`` (deprecated: a
+            FutureWarning).
 
     Returns:
         the loop and its handles.
@@ -235,6 +239,13 @@ def build_joint_space_loop(
             does not fit the plant, or ``condition_bound`` is given for a controller without an estimate; also
             for a bad model, scale or payload.
     """
+    true_reflected_inertia_scale = validation.renamed_argument(
+        true_reflected_inertia_scale,
+        1.0,
+        reflected_inertia_scale,
+        "reflected_inertia_scale",
+        "true_reflected_inertia_scale",
+    )
     if not isinstance(compiled, bool):
         raise TypeError(f"compiled: expected a bool, got {type(compiled).__name__}")
     if compiled:
@@ -252,7 +263,7 @@ def build_joint_space_loop(
         log_period,
         effects,
         actuator_set=actuator_set,
-        reflected_inertia_scale=reflected_inertia_scale,
+        reflected_inertia_scale=true_reflected_inertia_scale,
         payload=payload,
         mass_scale=true_mass_scale,
         inertia_scale=true_inertia_scale,

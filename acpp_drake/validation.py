@@ -8,6 +8,7 @@ many samples later.
 from __future__ import annotations
 
 import numbers
+import warnings
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
@@ -19,6 +20,7 @@ __all__ = [
     "nonnegative_scalar",
     "positive_scalar",
     "positive_vector",
+    "renamed_argument",
     "vector",
 ]
 
@@ -214,3 +216,29 @@ def fully_actuated_plant(plant, name: str = "plant") -> np.ndarray:
             f"({plant.num_actuators()} actuators for {n} velocities)"
         )
     return actuation_matrix.T.copy()
+
+
+def renamed_argument(value, default, former, former_name: str, name: str, stacklevel: int = 3):
+    """The value of an argument that was renamed: ``value`` (under ``name``), or, with a FutureWarning,
+    ``former`` given under its former name ``former_name``.
+
+    Args:
+        value: the argument under its name.
+        default: its default (``value`` equal to it counts as not given).
+        former: the argument under its former name, or None (not given).
+        former_name: the former name.
+        name: the name.
+        stacklevel: where the warning points (the caller's caller by default).
+
+    Returns:
+        the value to use.
+
+    Raises:
+        ValueError: when both names are given.
+    """
+    if former is None:
+        return value
+    if not (value is default or value == default):
+        raise ValueError(f"{former_name}: the former name of {name}; give {name} only")
+    warnings.warn(f"{former_name} is deprecated; it is now {name}", FutureWarning, stacklevel=stacklevel)
+    return former

@@ -52,7 +52,7 @@ class AcppExperimentConfig(AcppSetPointGains):
     period: float = 0.025
     duration: float = 50.0
     actuator_set: str | None = None
-    reflected_inertia_scale: float = 1.0
+    true_reflected_inertia_scale: float = 1.0
     sweep_periods: list[float] = field(default_factory=lambda: [0.05, 0.025, 0.01, 0.005])
     sweep_beta: float = 1e-3
     sweep_initial_estimate: float = 0.05
@@ -97,7 +97,7 @@ class Plan:
         beta = c.beta if beta is None else beta
         initial_estimate = tuple(c.initial_estimate if initial_estimate is None else initial_estimate)
         actuator_set = c.actuator_set if actuator_set is None else actuator_set
-        scale = c.reflected_inertia_scale if scale is None else scale
+        scale = c.true_reflected_inertia_scale if scale is None else scale
         adaptive = controller in ("acpp", "adaptive")
         name = f"{controller}_T{period:g}_{actuator_set}_x{scale:g}"
         if duration != c.duration:
@@ -121,7 +121,7 @@ class Plan:
                 beta=beta,
                 initial_estimate=initial_estimate,
                 actuator_set=actuator_set,
-                reflected_inertia_scale=scale,
+                true_reflected_inertia_scale=scale,
                 accuracy=c.accuracy,
                 compiled=c.compiled,
                 model=c.model,
@@ -147,9 +147,9 @@ def prepare(argv=None):
         positive_scalar(period, f"sweep_periods[{i}]")
     if config.duration < 10 * max([positive_scalar(config.period, "period"), *config.sweep_periods]):
         raise ValueError(f"duration: must be at least 10 sampling periods, got {config.duration:g} s")
-    arms.true_reflected_inertia(config.model, config.actuator_set, config.reflected_inertia_scale)
+    arms.true_reflected_inertia(config.model, config.actuator_set, config.true_reflected_inertia_scale)
     for i, scale in enumerate(config.sensitivity_scales):
-        with cli.config_keys({"reflected_inertia_scale": f"sensitivity_scales[{i}]"}):
+        with cli.config_keys({"true_reflected_inertia_scale": f"sensitivity_scales[{i}]"}):
             arms.true_reflected_inertia(config.model, config.actuator_set, scale)
     for i, name in enumerate(config.sensitivity_actuator_sets):
         with cli.config_keys({"actuator_set": f"sensitivity_actuator_sets[{i}]"}):
@@ -216,7 +216,7 @@ def execute(prepared) -> None:
     q_d = np.array(config.q_d)
     control = arms.make_control_plant(config.model)
     true = arms.make_true_plant(
-        config.model, actuator_set=config.actuator_set, reflected_inertia_scale=config.reflected_inertia_scale
+        config.model, actuator_set=config.actuator_set, reflected_inertia_scale=config.true_reflected_inertia_scale
     )
     results = {
         "model": {
@@ -226,10 +226,12 @@ def execute(prepared) -> None:
             "name": config.model,
             "true_reflected_inertia": [
                 float(a)
-                for a in arms.true_reflected_inertia(config.model, config.actuator_set, config.reflected_inertia_scale)
+                for a in arms.true_reflected_inertia(
+                    config.model, config.actuator_set, config.true_reflected_inertia_scale
+                )
             ],
             "actuator_set": config.actuator_set,
-            "reflected_inertia_scale": config.reflected_inertia_scale,
+            "true_reflected_inertia_scale": config.true_reflected_inertia_scale,
         },
         "simulation_1": {name: summarize(config, logs[run], q_d, name) for name, run in layout["simulation_1"].items()},
         "simulation_2": {},
@@ -261,7 +263,7 @@ def execute(prepared) -> None:
         results["simulation_3"][name] = summarize(config, run_logs, q_d, name)
     idfl = results["simulation_3"]["idfl"]
     idfl["predicted_time_constant_per_joint"] = acpp_paper.idfl_time_constants(
-        config.model, config.actuator_set, config.reflected_inertia_scale, config.kp, config.kv, q_d
+        config.model, config.actuator_set, config.true_reflected_inertia_scale, config.kp, config.kv, q_d
     )
     # ERRATA A6: does the IDFL error still decay? Its slowest oscillation (joint 5) lasts about 28 s, longer
     # than any window of the paper's run, so the same run is repeated 8x longer and the error peaks of its
@@ -286,13 +288,13 @@ def execute(prepared) -> None:
     }
     results["comparisons"] = {"simulation_3": comparison}
     baseline = {name: results["simulation_3"][name] for name in SENSITIVITY_CONTROLLERS}
-    table = {f"{config.actuator_set or 'file'} x{config.reflected_inertia_scale:g} (default)": baseline}
+    table = {f"{config.actuator_set or 'file'} x{config.true_reflected_inertia_scale:g} (default)": baseline}
     for label, actuator_set, scale in variants:
         entry = {name: summarize(config, logs[run], q_d, name) for name, run in layout["sensitivity"][label].items()}
         table[label] = entry
         results["sensitivity"][label] = {
             "actuator_set": actuator_set,
-            "reflected_inertia_scale": scale,
+            "true_reflected_inertia_scale": scale,
             "true_reflected_inertia": [
                 float(a) for a in arms.true_reflected_inertia(config.model, actuator_set, scale)
             ],

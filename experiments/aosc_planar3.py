@@ -34,8 +34,8 @@ DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "aosc_planar3.yam
 RUNS = ("aosc", "aosc_frozen", "osc_exact", "osc_wrong")
 # Library parameters whose config key has another name (the others share the name).
 CONFIG_KEYS = {
-    "mass_scale": "wrong_mass_scale",
-    "inertia_scale": "wrong_inertia_scale",
+    "model_mass_scale": "wrong_mass_scale",
+    "model_inertia_scale": "wrong_inertia_scale",
     "amplitudes": "nullspace_amplitudes",
     "angular_frequencies": "nullspace_frequency",
     "phases": "nullspace_phases",
@@ -148,7 +148,7 @@ def prepare(argv=None):
         "aosc": dict(controller="aosc"),
         "osc_exact": dict(controller="osc"),
         "osc_wrong": dict(
-            controller="osc", mass_scale=config.wrong_mass_scale, inertia_scale=config.wrong_inertia_scale
+            controller="osc", model_mass_scale=config.wrong_mass_scale, model_inertia_scale=config.wrong_inertia_scale
         ),
         "aosc_frozen": dict(controller="aosc_frozen"),
     }

@@ -36,7 +36,7 @@ def prepare(argv=None):
         LcmLoopConfig, DEFAULT_CONFIG, "out/lcm_station", __doc__.splitlines()[0], argv, lcm_url_option
     )
     check_config(config)
-    arms.true_reflected_inertia(config.model, config.actuator_set, config.reflected_inertia_scale)
+    arms.true_reflected_inertia(config.model, config.actuator_set, config.true_reflected_inertia_scale)
     return config, arguments
 
 

@@ -370,7 +370,7 @@ def make_run(
         beta=config.beta,
         beta_max=config.beta_max,
         initial_estimate=tuple(config.initial_estimate),
-        reflected_inertia_scale=tuple(draw["reflected_inertia_scale"]),
+        true_reflected_inertia_scale=tuple(draw["reflected_inertia_scale"]),
         true_mass_scale=draw["mass_scale"],
         true_inertia_scale=draw["inertia_scale"],
         payload=payload,

@@ -220,7 +220,7 @@ def prepare(argv=None):
         q0=q0,
         duration=config.duration,
         period=config.period,
-        effort_limits=config.effort_limits,
+        effects=arms.PlantEffects(effort_limits=True) if config.effort_limits else None,
         log_period=config.log_period,
         accuracy=config.accuracy,
         **circle,
@@ -229,9 +229,11 @@ def prepare(argv=None):
     # neither modelled nor adapted (the natural rule cannot start from 0).
     rotors = arms.true_reflected_inertia(config.model)
     has_rotors = bool(np.all(rotors > 0))
-    links = dict(mass_scale=config.wrong_mass_scale, inertia_scale=config.wrong_inertia_scale)  # rotors in a_hat
-    wrong = dict(links, reflected_inertia_scale=config.wrong_mass_scale)  # rotors in the model's mass matrix
-    exact = dict(reflected_inertia_scale=1.0)
+    links = dict(
+        model_mass_scale=config.wrong_mass_scale, model_inertia_scale=config.wrong_inertia_scale
+    )  # rotors in a_hat
+    wrong = dict(links, model_reflected_inertia_scale=config.wrong_mass_scale)  # rotors in the model's mass matrix
+    exact = dict(model_reflected_inertia_scale=1.0)
     slotine = dict(
         backend=config.backend,
         task_gain=config.task_gain,

@@ -264,7 +264,7 @@ def test_diverging_run_stops_with_the_controller_and_the_time():
         period=0.2,
         kp=9,
         kv=6,
-        reflected_inertia_scale=0.25,
+        true_reflected_inertia_scale=0.25,
     )
     with pytest.raises(RuntimeError, match=r"pd_T0\.2: simulation failed at t = [0-9.]+ s.*diverging run: joint 5"):
         run.execute()
@@ -401,9 +401,11 @@ def test_a_failing_run_is_recorded_and_the_others_complete():
         period=0.2,
         kp=9,
         kv=6,
-        reflected_inertia_scale=0.25,
+        true_reflected_inertia_scale=0.25,
     )
-    fine = dataclasses.replace(diverging, name="pd_T0.025", period=0.025, duration=1.0, reflected_inertia_scale=1.0)
+    fine = dataclasses.replace(
+        diverging, name="pd_T0.025", period=0.025, duration=1.0, true_reflected_inertia_scale=1.0
+    )
     lines = []
     results = execute_all([diverging, fine], workers=1, progress=lines.append, record_failures=True)
     assert isinstance(results["pd_T0.2"], RunFailure) and "diverging run: joint 5" in results["pd_T0.2"].message

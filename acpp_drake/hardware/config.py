@@ -78,7 +78,7 @@ class LcmLoopConfig(AcppSetPointGains):
         period: the law's sampling period [s].
         duration: the simulated time [s].
         actuator_set: the true plant's named actuator set (null: the model's own).
-        reflected_inertia_scale: the factor on the true reflected inertia.
+        true_reflected_inertia_scale: the factor on the true reflected inertia.
         watchdog_timeout: the controller's watchdog timeout [s] (> ``period``).
         status_wait: how long [s] the controller waits for a first status.
         status_channel: the status channel.
@@ -111,7 +111,7 @@ class LcmLoopConfig(AcppSetPointGains):
     period: float = 0.005
     duration: float = 20.0
     actuator_set: str | None = None
-    reflected_inertia_scale: float = 1.0
+    true_reflected_inertia_scale: float = 1.0
     watchdog_timeout: float = 0.05
     status_wait: float = 10.0
     status_channel: str = STATUS_CHANNEL
@@ -188,7 +188,7 @@ def law_spec(
         beta=config.beta,
         initial_estimate=tuple(config.initial_estimate),
         actuator_set=config.actuator_set,
-        reflected_inertia_scale=config.reflected_inertia_scale,
+        true_reflected_inertia_scale=config.true_reflected_inertia_scale,
         accuracy=config.accuracy,
         effects=effects,
         model=config.model,
@@ -278,7 +278,7 @@ def station_options(config: LcmLoopConfig, link_faults: LinkFaults | None = None
     """
     return dict(
         actuator_set=config.actuator_set,
-        reflected_inertia_scale=config.reflected_inertia_scale,
+        true_reflected_inertia_scale=config.true_reflected_inertia_scale,
         link_faults=config.link_faults if link_faults is None else link_faults,
     )
 

@@ -234,7 +234,7 @@ class LcmLoopRun:
     """One run of the LCM loop as a spec :func:`acpp_drake.studies.executor.execute_all` runs on processes or Dask.
 
     ``law`` (a :class:`~acpp_drake.studies.specs.JointSpaceRun`) gives the law (its ``make_controller``) and the task:
-    ``q0``, ``q_d``, ``duration``, ``model``, the true plant's ``actuator_set`` and ``reflected_inertia_scale``,
+    ``q0``, ``q_d``, ``duration``, ``model``, the true plant's ``actuator_set`` and ``true_reflected_inertia_scale``,
     the integration ``accuracy``. ``link_faults``: the station's lossy link; ``controller_options``: the
     other keyword arguments of :func:`build_lcm_controller` (``checks``, ``torque_rate_limit``,
     ``watchdog_timeout``, ...), as ``(name, value)`` pairs. :meth:`execute` returns the loop's logs
@@ -264,7 +264,7 @@ class LcmLoopRun:
             np.array(law.q_d),
             station_options=dict(
                 actuator_set=law.actuator_set,
-                reflected_inertia_scale=law.reflected_inertia_scale,
+                true_reflected_inertia_scale=law.true_reflected_inertia_scale,
                 link_faults=self.link_faults,
             ),
             **{"model": law.model, **dict(self.controller_options)},
@@ -351,7 +351,7 @@ class LcmLoopRun:
         end = first + (still[0] if still.size else speed.size - 1)
         law = self.law
         plant = arms.make_true_plant(
-            law.model, actuator_set=law.actuator_set, reflected_inertia_scale=law.reflected_inertia_scale
+            law.model, actuator_set=law.actuator_set, reflected_inertia_scale=law.true_reflected_inertia_scale
         )
         context = plant.CreateDefaultContext()
         plant.SetPositions(context, logs["q"][first])

@@ -340,7 +340,7 @@ def build_lcm_station(
     *,
     status_period: float = STATUS_PERIOD,
     actuator_set: str | None = None,
-    reflected_inertia_scale: float = 1.0,
+    true_reflected_inertia_scale: float = 1.0,
     payload: arms.Payload | None = None,
     true_mass_scale: float = 1.0,
     true_inertia_scale: float = 1.0,
@@ -348,11 +348,12 @@ def build_lcm_station(
     status_channel: str = STATUS_CHANNEL,
     command_channel: str = COMMAND_CHANNEL,
     link_faults: LinkFaults | None = None,
+    reflected_inertia_scale: float | None = None,
 ) -> LcmStation:
     """The stand-in for the arm's driver, as one Diagram (:class:`LcmStation`).
 
     The library's true plant of ``model`` (:func:`acpp_drake.arms.plants.add_true_plant` with ``actuator_set``,
-    ``reflected_inertia_scale``, ``payload``, ``true_mass_scale``, ``true_inertia_scale``: links plus the
+    ``true_reflected_inertia_scale``, ``payload``, ``true_mass_scale``, ``true_inertia_scale``: links plus the
     reflected rotor inertia of the URDF) behind Drake's ``SimIiwaDriver`` in torque-only mode, whose model is
     the file's links: the newest ``lcmt_iiwa_command`` received on ``command_channel`` plus the driver's
     gravity compensation, clipped at the file's effort limits, drives the plant; ``lcmt_iiwa_status`` is
@@ -374,12 +375,14 @@ def build_lcm_station(
         model: the arm (see above).
         lcm: the bus (a ``DrakeLcm``).
         status_period: [s] see above.
-        actuator_set, reflected_inertia_scale, payload, true_mass_scale, true_inertia_scale: the true plant's
+        actuator_set, true_reflected_inertia_scale, payload, true_mass_scale, true_inertia_scale: the true plant's
             (see above).
         effects: see above, or None.
         status_channel: the status channel (non-empty).
         command_channel: the command channel (non-empty).
         link_faults: see above, or None.
+        reflected_inertia_scale: the former name of ``true_reflected_inertia_scale`` (deprecated: a
+            FutureWarning).
 
     Returns:
         the station Diagram.
@@ -388,6 +391,13 @@ def build_lcm_station(
         TypeError: if ``lcm`` is not a ``DrakeLcmInterface``, or as :class:`LcmStation`.
         ValueError: if a channel is empty, or as :class:`LcmStation`.
     """
+    true_reflected_inertia_scale = validation.renamed_argument(
+        true_reflected_inertia_scale,
+        1.0,
+        reflected_inertia_scale,
+        "reflected_inertia_scale",
+        "true_reflected_inertia_scale",
+    )
     return LcmStation(
         model,
         check_lcm(lcm),
@@ -397,7 +407,7 @@ def build_lcm_station(
         check_channel(command_channel, "command_channel"),
         dict(
             actuator_set=actuator_set,
-            reflected_inertia_scale=reflected_inertia_scale,
+            reflected_inertia_scale=true_reflected_inertia_scale,
             payload=payload,
             mass_scale=true_mass_scale,
             inertia_scale=true_inertia_scale,

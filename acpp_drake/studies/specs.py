@@ -7,8 +7,9 @@ as a serial run.
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
-from dataclasses import dataclass
+from dataclasses import InitVar, dataclass
 
 import numpy as np
 from pydrake.systems.framework import System
@@ -85,8 +86,8 @@ class JointSpaceRun:
         beta_max: the box's upper bound [kg m^2] (``"acpp_box"``).
         initial_estimate: the rotor-inertia estimates at the start [kg m^2], one per joint.
         model: the arm, for the control and the true plant.
-        actuator_set, reflected_inertia_scale: the true plant's reflected inertia
-            (:func:`acpp_drake.arms.plants.add_true_plant`).
+        actuator_set: the true plant's actuator set (:func:`acpp_drake.arms.plants.add_true_plant`).
+        true_reflected_inertia_scale: the factor on the true plant's reflected inertia, a number or one per joint.
         accuracy: the integrator's target accuracy.
         replay_html: the path of a Meshcat replay to write, or None.
         v0: the start velocity [rad/s] (see above).
@@ -98,8 +99,11 @@ class JointSpaceRun:
         upper_parameters, lower_fraction, metric, rotor_bounds, backend: likewise.
         compiled: see above.
         effects: see above, or None.
-        true_mass_scale, true_inertia_scale: factors on the true plant's link masses and rotational inertias.
+        true_mass_scale: the factor on the true plant's link masses.
+        true_inertia_scale: the factor on the true plant's rotational inertias.
         monitor: see above.
+        backend: the full-parameter laws' regressor backend (see above).
+        reflected_inertia_scale: the former name of ``true_reflected_inertia_scale`` (deprecated: a FutureWarning).
 
     The fields are checked where the run is built (:meth:`make_controller`, :meth:`execute`), not here.
     """
@@ -119,7 +123,7 @@ class JointSpaceRun:
     initial_estimate: tuple[float, ...] = ()
     model: str = "lbr4p"
     actuator_set: str | None = None
-    reflected_inertia_scale: float | tuple[float, ...] = 1.0
+    true_reflected_inertia_scale: float | tuple[float, ...] = 1.0
     accuracy: float = 1e-8
     replay_html: str | None = None
     v0: tuple[float, ...] = ()
@@ -142,6 +146,10 @@ class JointSpaceRun:
     true_inertia_scale: float = 1.0
     monitor: bool = True
     backend: str = "auto"
+    reflected_inertia_scale: InitVar[float | tuple[float, ...] | None] = None
+
+    def __post_init__(self, reflected_inertia_scale):
+        _renamed(self, {"reflected_inertia_scale": reflected_inertia_scale})
 
     def make_controller(self) -> System:
         """The controller of this run on a fresh link-only control plant (raises on bad gains)."""
@@ -212,7 +220,7 @@ class JointSpaceRun:
             self.make_desired(),
             model=self.model,
             actuator_set=self.actuator_set,
-            reflected_inertia_scale=self.reflected_inertia_scale,
+            true_reflected_inertia_scale=self.true_reflected_inertia_scale,
             payload=self.payload,
             compiled=self.compiled,
             effects=self.effects,
@@ -247,7 +255,7 @@ class OperationalSpaceRun:
     paper's values are the defaults of ``experiments/aosc_planar3.py``).
 
     ``controller``: ``"aosc"`` (adaptive law), ``"aosc_frozen"`` (the same with adaptation off), or
-    ``"osc"`` (Khatib's law with the model scaled by ``mass_scale``, ``inertia_scale``; 1, 1 is exact).
+    ``"osc"`` (Khatib's law with the model scaled by ``model_mass_scale``, ``model_inertia_scale``; 1, 1 is exact).
     Another arm: ``model``, its ``frame`` and ``task_rows`` (``n = m + 1``), a circle in space with ``axes``.
 
     Args:
@@ -266,7 +274,8 @@ class OperationalSpaceRun:
             (:class:`~acpp_drake.trajectories.SinusoidalTorque`).
         nullspace_frequency: its angular frequency [rad/s].
         nullspace_phases: its phases [rad].
-        mass_scale, inertia_scale: the ``"osc"`` model's factors (see above).
+        model_mass_scale: the ``"osc"`` model's factor on the link masses (see above).
+        model_inertia_scale: its factor on the rotational inertias.
         model: the arm.
         frame: the task frame.
         task_rows: the world coordinates of the task.
@@ -298,8 +307,8 @@ class OperationalSpaceRun:
     nullspace_amplitudes: tuple[float, ...]
     nullspace_frequency: float
     nullspace_phases: tuple[float, ...]
-    mass_scale: float = 1.0
-    inertia_scale: float = 1.0
+    model_mass_scale: float = 1.0
+    model_inertia_scale: float = 1.0
     model: str = "planar3"
     frame: str = "planar3_tip"
     task_rows: tuple[int, ...] = (0, 1)
@@ -313,7 +322,9 @@ class OperationalSpaceRun:
         """The controller of this run (raises on bad gains)."""
         task = dict(frame=self.frame, task_rows=self.task_rows, kz=self.kz, knu=self.knu, period=self.period)
         if self.controller == "osc":
-            plant = arms.make_control_plant(self.model, mass_scale=self.mass_scale, inertia_scale=self.inertia_scale)
+            plant = arms.make_control_plant(
+                self.model, mass_scale=self.model_mass_scale, inertia_scale=self.model_inertia_scale
+            )
             return OperationalSpaceController(plant, **task)
         if self.controller in ("aosc", "aosc_frozen"):
             return AdaptiveOperationalSpaceController(
@@ -361,6 +372,24 @@ class OperationalSpaceRun:
         return f"final |z| = {np.linalg.norm(logs['task_error'][-1, :m]):.3g} m"
 
 
+_RATED_LIMITS = PlantEffects(effort_limits=True)
+"""A task-space run's default effects: the actuators saturate at the model file's efforts."""
+
+
+def _renamed(spec, old_values: dict, prefix: str = "true_") -> None:
+    """Moves the values given under a field's former name (an ``InitVar``) to the field ``prefix + name``, with a
+    FutureWarning; a value given under both names raises."""
+    for old, value in old_values.items():
+        if value is None:
+            continue
+        new = prefix + old
+        default = next(f.default for f in dataclasses.fields(spec) if f.name == new)
+        if getattr(spec, new) != default:
+            raise ValueError(f"{old}: the former name of {new}; give {new} only")
+        warnings.warn(f"{type(spec).__name__}: {old} is deprecated; it is now {new}", FutureWarning, stacklevel=4)
+        object.__setattr__(spec, new, value)
+
+
 def _saturation(logs) -> str:
     """The summary line's note of a run that saturated its actuators (empty otherwise)."""
     if "saturated_samples" in logs and logs["saturated_samples"].any():
@@ -379,11 +408,12 @@ class TaskSpaceRun:
     (:class:`~acpp_drake.controllers.AdaptiveOperationalSpaceController`) or ``"khatib"``
     (:class:`~acpp_drake.controllers.OperationalSpaceController`), each given ``options`` (keyword
     arguments as ``(name, value)`` pairs, sequences as tuples) on the control plant of ``model`` scaled by
-    ``mass_scale`` and ``inertia_scale`` (1, 1: the true links), with the true reflected rotor inertias
-    times ``reflected_inertia_scale`` in its mass matrix (0: links only; the Slotine-Li law keeps the rotor
-    inertias in its own estimate instead, ``initial_rotor_inertia``). The circle: ``center`` (2 or 3 entries),
-    ``radius``, ``angular_frequency`` and, in space, ``axes``. ``effort_limits`` saturates the true plant's
-    actuators at the model file's efforts.
+    ``model_mass_scale`` and ``model_inertia_scale`` (1, 1: the true links), with the true reflected rotor
+    inertias times ``model_reflected_inertia_scale`` in its mass matrix (0: links only; the Slotine-Li law keeps
+    the rotor inertias in its own estimate instead, ``initial_rotor_inertia``). The circle: ``center`` (2 or 3
+    entries), ``radius``, ``angular_frequency`` and, in space, ``axes``. ``effects`` are the true plant's
+    imperfections (:class:`~acpp_drake.arms.effects.PlantEffects`; the default saturates its actuators at the
+    model file's efforts), as in :class:`JointSpaceRun`.
 
     Args:
         name: the run's name.
@@ -398,13 +428,18 @@ class TaskSpaceRun:
         radius: [m] see above.
         angular_frequency: [rad/s] see above.
         axes: see above, or None.
-        mass_scale, inertia_scale: see above.
-        reflected_inertia_scale: see above.
+        model_mass_scale: the control plant's factor on the link masses (see above).
+        model_inertia_scale: its factor on the rotational inertias.
+        model_reflected_inertia_scale: its factor on the true reflected inertia (see above).
         options: see above.
-        effort_limits: see above.
+        effects: see above, or None (a perfect plant).
         log_period: the loggers' period [s].
         accuracy: the integrator's target accuracy.
         replay_html: the path of a Meshcat replay to write, or None.
+        mass_scale: the former name of ``model_mass_scale`` (deprecated: a FutureWarning).
+        inertia_scale: the former name of ``model_inertia_scale`` (deprecated).
+        reflected_inertia_scale: the former name of ``model_reflected_inertia_scale`` (deprecated).
+        effort_limits: the former bool of ``effects`` (deprecated: True is the default ``effects``, False None).
     """
 
     name: str
@@ -419,28 +454,53 @@ class TaskSpaceRun:
     radius: float
     angular_frequency: float
     axes: tuple[tuple[float, ...], ...] | None = None
-    mass_scale: float = 1.0
-    inertia_scale: float = 1.0
-    reflected_inertia_scale: float = 0.0
+    model_mass_scale: float = 1.0
+    model_inertia_scale: float = 1.0
+    model_reflected_inertia_scale: float = 0.0
     options: tuple[tuple[str, object], ...] = ()
-    effort_limits: bool = True
+    effects: PlantEffects | None = _RATED_LIMITS
     log_period: float = 0.001
     accuracy: float = 1e-8
     replay_html: str | None = None
+    mass_scale: InitVar[float | None] = None
+    inertia_scale: InitVar[float | None] = None
+    reflected_inertia_scale: InitVar[float | None] = None
+    effort_limits: InitVar[bool | None] = None
+
+    def __post_init__(self, mass_scale, inertia_scale, reflected_inertia_scale, effort_limits):
+        _renamed(
+            self,
+            {
+                "mass_scale": mass_scale,
+                "inertia_scale": inertia_scale,
+                "reflected_inertia_scale": reflected_inertia_scale,
+            },
+            prefix="model_",
+        )
+        if effort_limits is not None:
+            warnings.warn(
+                "TaskSpaceRun: effort_limits is deprecated; give effects (PlantEffects(effort_limits=True) is the default, None a perfect plant)",
+                FutureWarning,
+                stacklevel=3,
+            )
+            object.__setattr__(self, "effects", PlantEffects(effort_limits=True) if effort_limits else None)
 
     def make_controller(self) -> System:
         """The controller of this run (raises on bad gains)."""
-        if self.kind == "slotine_li" and self.reflected_inertia_scale:
+        if self.kind == "slotine_li" and self.model_reflected_inertia_scale:
             raise ValueError(
-                "reflected_inertia_scale: the Slotine-Li law keeps the rotor inertias in initial_rotor_inertia, not in its model"
+                "model_reflected_inertia_scale: the Slotine-Li law keeps the rotor inertias in initial_rotor_inertia, not in its model"
             )
         reflected = (
-            arms.true_reflected_inertia(self.model, scale=self.reflected_inertia_scale)
-            if self.reflected_inertia_scale
+            arms.true_reflected_inertia(self.model, scale=self.model_reflected_inertia_scale)
+            if self.model_reflected_inertia_scale
             else None
         )
         plant = arms.make_control_plant(
-            self.model, reflected_inertia=reflected, mass_scale=self.mass_scale, inertia_scale=self.inertia_scale
+            self.model,
+            reflected_inertia=reflected,
+            mass_scale=self.model_mass_scale,
+            inertia_scale=self.model_inertia_scale,
         )
         options = dict(self.options)
         task = dict(frame=self.frame, task_rows=self.task_rows, period=self.period)
@@ -458,9 +518,8 @@ class TaskSpaceRun:
     def execute(self) -> dict[str, np.ndarray]:
         controller = self.make_controller()
         controller.set_name(self.name)
-        effects = PlantEffects(effort_limits=True) if self.effort_limits else None
         loop = build_operational_space_loop(
-            controller, self.make_trajectory(), model=self.model, log_period=self.log_period, effects=effects
+            controller, self.make_trajectory(), model=self.model, log_period=self.log_period, effects=self.effects
         )
         return simulate(loop, np.array(self.q0), self.duration, accuracy=self.accuracy, replay_html=self.replay_html)
 

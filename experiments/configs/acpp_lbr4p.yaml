@@ -12,7 +12,7 @@ initial_estimate: [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02]
 period: 0.025
 duration: 50.0
 actuator_set: ott2008
-reflected_inertia_scale: 1.0
+true_reflected_inertia_scale: 1.0
 sweep_periods: [0.05, 0.025, 0.01, 0.005]
 sweep_beta: 0.001
 sweep_initial_estimate: 0.05

@@ -14,7 +14,7 @@ initial_estimate: [0.1, 0.05, 0.04, 0.03, 0.02, 0.02, 0.02]
 period: 0.005           # the law's period; the station's status period is the driver's 5 ms
 duration: 20.0
 actuator_set: ott2008   # the true plant's reflected rotor inertia (the URDF's own values)
-reflected_inertia_scale: 1.0
+true_reflected_inertia_scale: 1.0
 watchdog_timeout: 0.05  # zero torque, latched, once no new status has arrived for this long
 status_wait: 10.0       # wall-clock seconds the controller waits for a first status before it gives up
 position_margin: 0.05   # the status checks (acpp_drake.hardware.safety): positions within the file's limits + this,
