@@ -238,6 +238,23 @@ def build_joint_space_loop(
             (without ``log_period``), ``desired`` does not fit or is already in another Diagram, ``effects``
             does not fit the plant, or ``condition_bound`` is given for a controller without an estimate; also
             for a bad model, scale or payload.
+
+    Example:
+        ACPP on the LBR4+ with the paper's gains, 5 s of its set-point task:
+
+        >>> import numpy as np
+        >>> from acpp_drake import arms, diagrams
+        >>> from acpp_drake.controllers import AdaptiveActuatorInertiaController
+        >>> law = AdaptiveActuatorInertiaController(
+        ...     arms.make_control_plant("lbr4p"), kp=9, kv=6, alpha=1.5, adaptation_gain=0.15,
+        ...     initial_estimate=[0.1] * 7, period=0.025, projection="positive", beta=0.015)
+        >>> q0 = np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0])
+        >>> q_d = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
+        >>> logs = diagrams.simulate(diagrams.build_joint_space_loop(law, q_d, monitor_plant=False), q0, 5.0)
+        >>> sorted(logs)
+        ['applied_torque', 'desired_state', 'estimate', 'q', 'saturated_samples', 't', 'torque', 'v']
+        >>> print(f"|q - q_d|: {np.linalg.norm(q0 - q_d):.2f} rad at 0 s, {np.linalg.norm(logs['q'][-1] - q_d):.3f} rad at 5 s")
+        |q - q_d|: 1.89 rad at 0 s, 0.025 rad at 5 s
     """
     true_reflected_inertia_scale = validation.renamed_argument(
         true_reflected_inertia_scale,

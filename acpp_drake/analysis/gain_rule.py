@@ -319,6 +319,19 @@ def rule_gains(
     Raises:
         ValueError: for a bad argument, or when the effort limits cannot hold a posture of the task under the
             expected gravity error.
+
+    Example:
+        Per-joint gains for the LBR4+ at T = 5 ms, from the set-point task's start to its target:
+
+        >>> import numpy as np
+        >>> from acpp_drake import analysis
+        >>> q0 = np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0])
+        >>> q_d = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
+        >>> gains = analysis.rule_gains("lbr4p", q_d, 0.005, q0=q0)
+        >>> [round(k) for k in gains.kv]
+        [37, 75, 51, 31, 20, 20, 20]
+        >>> bool(np.allclose(gains.kp, 1.5 * np.array(gains.kv)))  # K_p = alpha K_v, alpha 1.5
+        True
     """
     plant = arms.make_control_plant(model)
     n = plant.num_positions()

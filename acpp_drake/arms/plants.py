@@ -208,6 +208,17 @@ def load_arm(
     Raises:
         ValueError: naming the argument, for an unknown body or joint, a joint that cannot be welded, values
             of the wrong size or sign.
+
+    Example:
+        A description with its own reflected inertia, by joint name (the shipped LBR4+ file stands in for
+        one from its makers):
+
+        >>> from acpp_drake import arms
+        >>> spec = arms.load_arm(arms.model_file("lbr4p"), reflected_inertia={"lbr4p_joint_1": 0.5})
+        >>> arms.true_reflected_inertia(spec).tolist()
+        [0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        >>> arms.make_control_plant(spec).num_velocities()
+        7
     """
     spec = make_arm_spec(
         file=str(file),
@@ -498,6 +509,17 @@ def make_true_plant(
     Raises:
         TypeError: as :func:`add_true_plant`.
         ValueError: as :func:`add_true_plant`.
+
+    Example:
+        The plant a simulation integrates: links plus the reflected rotor inertia ``eta_i r_i^2`` of the
+        file's ``drake:rotor_inertia`` and ``drake:gear_ratio``.
+
+        >>> import numpy as np
+        >>> from acpp_drake import arms
+        >>> plant = arms.make_true_plant("lbr4p")
+        >>> reflected = [plant.get_joint_actuator(i).default_reflected_inertia() for i in plant.GetJointActuatorIndices()]
+        >>> bool(np.allclose(reflected, arms.true_reflected_inertia("lbr4p")))
+        True
     """
     reflected = _true_plant_reflected_inertia(model, actuator_set, reflected_inertia_scale)
     plant = MultibodyPlant(_check_time_step(time_step))
@@ -534,6 +556,18 @@ def make_control_plant(
         TypeError: for a bad model source or a non-numeric value.
         ValueError: for a bad model, time step or scale, a scale other than 1 of a model that is not a URDF, or
             a ``reflected_inertia`` of the wrong length.
+
+    Example:
+        The controller's model of the LBR4+: the links without the reflected rotor inertia (the paper's
+        nominal model), or with a given estimate of it on the mass-matrix diagonal.
+
+        >>> import numpy as np
+        >>> from acpp_drake import arms
+        >>> links = arms.make_control_plant("lbr4p")
+        >>> with_rotors = arms.make_control_plant("lbr4p", reflected_inertia=arms.true_reflected_inertia("lbr4p"))
+        >>> M = [plant.CalcMassMatrix(plant.CreateDefaultContext()) for plant in (links, with_rotors)]
+        >>> bool(np.allclose(np.diag(M[1] - M[0]), arms.true_reflected_inertia("lbr4p")))
+        True
     """
     plant = MultibodyPlant(_check_time_step(time_step))
     _load(plant, model, 0.0 if reflected_inertia is None else reflected_inertia, mass_scale, inertia_scale)

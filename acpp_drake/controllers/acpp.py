@@ -85,6 +85,23 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
         beta_max: the upper bound of ``"box"`` (> ``beta``); None for the other projections.
         max_step: the largest exponent of one ``"natural"`` step (default 0.2); only for ``"natural"``,
             whose initial estimates must be > 0.
+
+    Example:
+        One update of the law from a fixed state, as a unit test of it would evaluate it (``a_hat`` moves by
+        ``-T L_m qddot_r s`` per eq 15, kept above ``beta`` by eqs 16-17):
+
+        >>> import numpy as np
+        >>> from acpp_drake import arms
+        >>> from acpp_drake.controllers import AdaptiveActuatorInertiaController
+        >>> law = AdaptiveActuatorInertiaController(
+        ...     arms.make_control_plant("lbr4p"), kp=9, kv=6, alpha=1.5, adaptation_gain=0.15,
+        ...     initial_estimate=[0.1] * 7, period=0.025, projection="positive", beta=0.015)
+        >>> context = law.CreateDefaultContext()
+        >>> _ = law.GetInputPort("estimated_state").FixValue(context, np.zeros(14))
+        >>> _ = law.GetInputPort("desired_state").FixValue(context, np.r_[np.full(7, 0.1), np.zeros(7)])
+        >>> update = law.EvalUniquePeriodicDiscreteUpdate(context)
+        >>> [update.get_vector(i).size() for i in range(update.num_groups())]  # [held torque, a_hat]
+        [7, 7]
     """
 
     def __init__(

@@ -292,6 +292,18 @@ def execute_all(
             a store.
         RuntimeError: a run's failure, without ``record_failures``.
         concurrent.futures.process.BrokenProcessPool: when the local pool still dies after ``retries``.
+
+    Example:
+        One PD run of 2 s on the LBR4+, in this process:
+
+        >>> import numpy as np
+        >>> from acpp_drake import studies
+        >>> q_d = (0.0, 1.0, 0.0, -1.2, 0.0, 0.5, 0.0)
+        >>> run = studies.JointSpaceRun(name="pd", controller="pd", q0=(0.0,) * 7, q_d=q_d, duration=2.0,
+        ...                             period=0.005, kp=50.0, kv=10.0)
+        >>> logs = studies.execute_all([run], workers=1, progress=None)["pd"]
+        >>> logs["q"].shape[1], bool(np.abs(logs["q"][-1] - q_d).max() < np.abs(q_d).max())
+        (7, True)
     """
     if executor is None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers: expected an integer >= 1, got {workers!r}")

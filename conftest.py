@@ -1,4 +1,4 @@
-"""Test-session environment: no network but Meshcat's localhost server, and a headless matplotlib.
+"""Test-session environment (the tests and the docstring examples of the package): no network but Meshcat's localhost server, and a headless matplotlib.
 
 Drake 1.51's ``Parser`` declares the remote ``drake_models`` package when it is constructed, and with
 ``DRAKE_ALLOW_NETWORK=meshcat`` that declaration throws unless Drake's download cache already holds the
