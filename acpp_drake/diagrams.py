@@ -172,7 +172,7 @@ def build_joint_space_loop(
     *,
     model: arms.ModelSource = "lbr4p",
     actuator_set: str | None = None,
-    reflected_inertia_scale: float = 1.0,
+    true_reflected_inertia_scale: float = 1.0,
     payload: arms.Payload | None = None,
     true_mass_scale: float = 1.0,
     true_inertia_scale: float = 1.0,
@@ -181,6 +181,7 @@ def build_joint_space_loop(
     condition_bound=None,
     log_period: float | None = None,
     compiled: bool = False,
+    reflected_inertia_scale: float | None = None,
 ) -> ClosedLoop:
     """Wires the true plant of ``model`` in closed loop with a joint-space ``controller``.
 
@@ -215,14 +216,17 @@ def build_joint_space_loop(
         model: the arm of the true plant (a shipped name, a URDF/SDFormat path or an
             :class:`~acpp_drake.arms.specs.ArmSpec`).
         actuator_set: the true reflected inertia's named set (shipped models only; None: the model's default).
-        reflected_inertia_scale: a factor on the true reflected inertia (a number or one per joint).
+        true_reflected_inertia_scale: a factor on the true reflected inertia (a number or one per joint).
         payload: welded into the true plant (see above), or None.
-        true_mass_scale, true_inertia_scale: factors on every true link mass and rotational inertia (URDF only).
+        true_mass_scale: a factor on every true link mass (URDF only).
+        true_inertia_scale: a factor on every true link's rotational inertia (URDF only).
         effects: the plant's imperfections, or None (none).
         monitor_plant: the plant whose ``M`` the monitor reports (see above).
         condition_bound: logged beside the condition number (see above), or None.
         log_period: the loggers' period [s] (None: the controller's ``period``).
         compiled: run the controller compiled (see above).
+        reflected_inertia_scale: the former name of ``true_reflected_inertia_scale`` (deprecated: a
+            FutureWarning).
 
     Returns:
         the loop and its handles.
@@ -234,7 +238,31 @@ def build_joint_space_loop(
             (without ``log_period``), ``desired`` does not fit or is already in another Diagram, ``effects``
             does not fit the plant, or ``condition_bound`` is given for a controller without an estimate; also
             for a bad model, scale or payload.
+
+    Example:
+        ACPP on the LBR4+ with the paper's gains, 5 s of its set-point task:
+
+        >>> import numpy as np
+        >>> from acpp_drake import arms, diagrams
+        >>> from acpp_drake.controllers import AdaptiveActuatorInertiaController
+        >>> law = AdaptiveActuatorInertiaController(
+        ...     arms.make_control_plant("lbr4p"), kp=9, kv=6, alpha=1.5, adaptation_gain=0.15,
+        ...     initial_estimate=[0.1] * 7, period=0.025, projection="positive", beta=0.015)
+        >>> q0 = np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0])
+        >>> q_d = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
+        >>> logs = diagrams.simulate(diagrams.build_joint_space_loop(law, q_d, monitor_plant=False), q0, 5.0)
+        >>> sorted(logs)
+        ['applied_torque', 'desired_state', 'estimate', 'q', 'saturated_samples', 't', 'torque', 'v']
+        >>> print(f"|q - q_d|: {np.linalg.norm(q0 - q_d):.2f} rad at 0 s, {np.linalg.norm(logs['q'][-1] - q_d):.3f} rad at 5 s")
+        |q - q_d|: 1.89 rad at 0 s, 0.025 rad at 5 s
     """
+    true_reflected_inertia_scale = validation.renamed_argument(
+        true_reflected_inertia_scale,
+        1.0,
+        reflected_inertia_scale,
+        "reflected_inertia_scale",
+        "true_reflected_inertia_scale",
+    )
     if not isinstance(compiled, bool):
         raise TypeError(f"compiled: expected a bool, got {type(compiled).__name__}")
     if compiled:
@@ -252,7 +280,7 @@ def build_joint_space_loop(
         log_period,
         effects,
         actuator_set=actuator_set,
-        reflected_inertia_scale=reflected_inertia_scale,
+        reflected_inertia_scale=true_reflected_inertia_scale,
         payload=payload,
         mass_scale=true_mass_scale,
         inertia_scale=true_inertia_scale,
