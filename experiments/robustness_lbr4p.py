@@ -43,6 +43,7 @@ import numpy as np
 from acpp_drake import analysis, arms, cli, studies
 from acpp_drake.arms.effects import PlantEffects
 from acpp_drake.config import AcppSetPointGains, dump_config, fill_set_point
+from acpp_drake.reports import robustness as robustness_report
 from acpp_drake.validation import positive_scalar, vector
 
 PROGRAM = "robustness_lbr4p.py"
@@ -519,7 +520,7 @@ def execute(prepared) -> None:
         results["designs"]["model_errors"].update(
             gains=config.gains, rule_gains={f"{T:g}": g.as_dict() for T, g in rules.items()}
         )
-    studies.write_runs_csv(designs, out / "runs.csv")
+    robustness_report.write_runs_csv(designs, out / "runs.csv")
     figures(config, designs, results, out)
     cli.write_json(results, out / "results.json")  # no wall time in it: the same study gives the same bytes anywhere
     dump_config(config, out / "config.yaml")
@@ -547,17 +548,17 @@ def figures(config, designs, results, out: Path) -> None:
     summaries = [results["designs"][design.name] for design in designs]
     gains_used = lambda d: "paper's gains" if d.name == "actuator_inertia" or config.gains == "paper" else "rule gains"  # noqa: E731
     titles = [f"{d.name} ({summary['draws']} draws, {gains_used(d)})" for d, summary in zip(designs, summaries)]
-    studies.plot_success_rates(designs, summaries, config.periods, titles, out / "success_rate.png")
-    studies.plot_settling_times(designs, out / "settling_times.png")
+    robustness_report.plot_success_rates(designs, summaries, config.periods, titles, out / "success_rate.png")
+    robustness_report.plot_settling_times(designs, out / "settling_times.png")
     if "actuator_inertia" in results["designs"]:
         title = "Actuator inertia only: paired settling-time differences\n(draws where both settle; < 0: ACPP faster; a law that never settles has none)"
-        studies.plot_paired_differences(
+        robustness_report.plot_paired_differences(
             results["designs"]["actuator_inertia"]["paired_settling_differences"],
             config.periods,
             title,
             out / "paired_differences.png",
         )
-    studies.plot_min_eigenvalue_cdf(designs, out / "min_eigenvalue_cdf.png")
+    robustness_report.plot_min_eigenvalue_cdf(designs, out / "min_eigenvalue_cdf.png")
 
 
 def _rotor_bounds_text(config) -> str:
@@ -628,16 +629,16 @@ def report(config, results, wall: float) -> str:
                 f" and {_rotor_bounds_text(config)}.",
             ]
             if "rule_gains" in summary and config.gains == "rule":
-                lines += ["", *studies.rule_gains_table(summary["rule_gains"])]
+                lines += ["", *robustness_report.rule_gains_table(summary["rule_gains"])]
         lines += ["", *recommendation_lines(summary, config.periods)]
-        lines += ["", *studies.law_tables(summary, config.periods)]
+        lines += ["", *robustness_report.law_tables(summary, config.periods)]
         if design == "actuator_inertia":
             for key, per_T in summary["paired_settling_differences"].items():
                 lines += [
                     "",
                     f"Paired settling-time difference {key.replace('_', ' ')} [s] (draws where both settle; < 0: ACPP faster):",
                     "",
-                    *studies.paired_table(per_T, "ACPP"),
+                    *robustness_report.paired_table(per_T, "ACPP"),
                 ]
             if "acpp_minus_pd" in summary["paired_settling_differences"]:
                 lines += [

@@ -1,5 +1,5 @@
 """Studies of many runs: run specs, the executor and its store, the Dask glue, the robustness study's
-summary and recommendation, and its tables and figures.
+summary and recommendation (its tables and figures: :mod:`acpp_drake.reports.robustness`).
 """
 
 from acpp_drake.studies.cluster import LOCAL_WORKER_CONFIG, check_dask_address, executor_for
@@ -11,16 +11,6 @@ from acpp_drake.studies.executor import (
     progress_printer,
     run_key,
     timed,
-)
-from acpp_drake.studies.figures import (
-    law_tables,
-    paired_table,
-    plot_min_eigenvalue_cdf,
-    plot_paired_differences,
-    plot_settling_times,
-    plot_success_rates,
-    rule_gains_table,
-    write_runs_csv,
 )
 from acpp_drake.studies.robustness import (
     MIN_SUCCESS_RATE,
@@ -65,23 +55,15 @@ __all__ = [
     "draw_true_plants",
     "execute_all",
     "executor_for",
-    "law_tables",
     "outcome_arrays",
     "paired_answer",
     "paired_difference",
     "paired_settling_differences",
-    "paired_table",
-    "plot_min_eigenvalue_cdf",
-    "plot_paired_differences",
-    "plot_settling_times",
-    "plot_success_rates",
     "progress_printer",
     "recommend",
-    "rule_gains_table",
     "run_key",
     "run_outcome",
     "success_interval",
     "summarize_laws",
     "timed",
-    "write_runs_csv",
 ]

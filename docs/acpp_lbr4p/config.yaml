@@ -11,7 +11,7 @@ q0: [0.0, 0.5235987755982988, 0.0, -1.7453292519943295, 0.0, 0.0, 0.0]
 period: 0.025
 duration: 50.0
 actuator_set: ott2008
-reflected_inertia_scale: 1.0
+true_reflected_inertia_scale: 1.0
 sweep_periods: [0.05, 0.025, 0.01, 0.005]
 sweep_beta: 0.001
 sweep_initial_estimate: 0.05

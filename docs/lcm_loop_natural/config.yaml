@@ -15,7 +15,7 @@ rotor_bounds: [0.015, 20.0]
 period: 0.005
 duration: 20.0
 actuator_set: ott2008
-reflected_inertia_scale: 1.0
+true_reflected_inertia_scale: 1.0
 watchdog_timeout: 0.05
 status_wait: 10.0
 status_channel: IIWA_STATUS

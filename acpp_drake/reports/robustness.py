@@ -1,4 +1,4 @@
-"""The tables and figures of a robustness study: per-law tables, the gain rule's table, paired differences,
+"""What a robustness study writes (``experiments/robustness_lbr4p.py``, ``robustness_arms.py``): per-law tables, the gain rule's table, paired differences,
 the per-run CSV, and the success, settling and eigenvalue plots.
 """
 
