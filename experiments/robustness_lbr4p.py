@@ -621,7 +621,7 @@ def report(config, results, wall: float) -> str:
                 f"Link masses and inertias x[{1 - config.link_scale_spread:g}, {1 + config.link_scale_spread:g}] (one factor each per draw), payload "
                 f"{config.payload_mass_range[0]:g}-{config.payload_mass_range[1]:g} kg on {body}, noise up to {config.max_position_noise:g} rad / "
                 f"{config.max_velocity_noise:g} rad/s, effort limits {'on' if config.effort_limits else 'off'}; "
-                f"{'the paper' if config.gains == 'paper' else 'the rule'}'s gains (acpp_drake.analysis; per T below); run length per T "
+                f"{'the paper' if config.gains == 'paper' else 'the rule'}'s gains (acpp_drake.analysis.gain_rule.rule_gains; per T below); run length per T "
                 f"{ {f'{T:g} s': f'{D:g} s' for T, D in zip(config.periods, config.durations)} }. The full-parameter laws: gradient (gain {config.gradient_parameter_gain:g}, metric {config.gradient_metric}) "
                 f"and natural ({_natural_text(config)}, trust region "
                 f"{f'{config.max_step:g} nepers per sample' if config.max_rate is None else f'{config.max_rate:g} nepers/s'}), both with "
