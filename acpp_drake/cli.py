@@ -77,7 +77,10 @@ def load_experiment(
     Args:
         schema: the experiment's config dataclass.
         default_config: the shipped config file.
-        default_out, description, argv, extra: as :func:`parse_arguments`.
+        default_out: the default output folder (``--out``).
+        description: the program's description (``--help``).
+        argv: the arguments to parse (None: ``sys.argv[1:]``).
+        extra: a function of the ``argparse.ArgumentParser`` that adds the program's own options (optional).
 
     Returns:
         ``(arguments, config)``, the parsed options and an instance of ``schema``.

@@ -31,7 +31,8 @@ class AcppSetPointGains:
     centres, the estimates a tenth of the links' inertia at the start); the shipped configs give the paper's.
 
     Args:
-        model: the arm (see above).
+        model: the arm: a shipped name, a URDF/SDFormat file or a YAML arm spec (a relative path is read from the
+            config file's folder); default ``"lbr4p"``.
         q_d: the set-point [rad], one entry per joint (None: derived from the model).
         kp: the position gain ``K_p`` [N m / rad].
         kv: the velocity gain ``K_v`` [N m s / rad].

@@ -211,20 +211,25 @@ def build_joint_space_loop(
     ``loop.controller`` is then that Diagram.
 
     Args:
-        controller: the joint-space controller (see above).
-        desired: the set-point, ``Trajectory`` or source System (see above).
+        controller: the joint-space controller: a System with inputs ``estimated_state``, ``desired_state``
+            (and optionally ``desired_acceleration``) and output ``actuation``.
+        desired: a set-point vector, a Drake ``Trajectory`` of ``q_d(t)``, or a System with outputs
+            ``desired_state`` and ``desired_acceleration``.
         model: the arm of the true plant (a shipped name, a URDF/SDFormat path or an
             :class:`~acpp_drake.arms.specs.ArmSpec`).
         actuator_set: the true reflected inertia's named set (shipped models only; None: the model's default).
         true_reflected_inertia_scale: a factor on the true reflected inertia (a number or one per joint).
-        payload: welded into the true plant (see above), or None.
+        payload: a :class:`~acpp_drake.arms.plants.Payload` welded into the true plant only, or None.
         true_mass_scale: a factor on every true link mass (URDF only).
         true_inertia_scale: a factor on every true link's rotational inertia (URDF only).
         effects: the plant's imperfections, or None (none).
-        monitor_plant: the plant whose ``M`` the monitor reports (see above).
-        condition_bound: logged beside the condition number (see above), or None.
+        monitor_plant: the plant whose ``M`` the monitor reports (None: the link-only control plant of
+            ``model``; False: no monitor).
+        condition_bound: a number or a :class:`~acpp_drake.analysis.monitors.ConditionBound`, logged beside the
+            measured condition number as ``estimated_condition_number_bound``, or None.
         log_period: the loggers' period [s] (None: the controller's ``period``).
-        compiled: run the controller compiled (see above).
+        compiled: run the controller (a law :func:`~acpp_drake.controllers.compiled.compile_controller` accepts)
+            as a Diagram of Drake's C++ systems, which ``loop.controller`` then is (default False).
         reflected_inertia_scale: the former name of ``true_reflected_inertia_scale`` (deprecated: a
             FutureWarning).
 
@@ -414,8 +419,10 @@ def build_operational_space_loop(
     ``parameter_estimates``, ``inertial_parameter_estimate``).
 
     Args:
-        controller: the task-space controller (see above).
-        task_trajectory: the source of ``[x_d; xdot_d; xddot_d]`` (see above).
+        controller: the task-space controller: a System with inputs ``estimated_state``,
+            ``desired_task_trajectory`` (and optionally ``nullspace_torque``) and output ``actuation``.
+        task_trajectory: a System with an output ``desired_task_trajectory`` = ``[x_d; xdot_d; xddot_d]``, or
+            a single output.
         nullspace_torque: the source of ``tau_n(t)``, or None (zero).
         model: the arm of the true plant.
         log_period: the loggers' period [s] (None: the controller's ``period``).
@@ -509,7 +516,8 @@ def simulate(
         TypeError: if an argument is not numeric.
         ValueError: for a ``q0`` or ``v0`` of the wrong length, or a ``duration``, ``accuracy`` or
             ``speed_limit_factor`` not > 0.
-        RuntimeError: if the run fails (see above) or a log holds non-finite values.
+        RuntimeError: if the run fails (a non-finite input or torque, an integrator that gives up, a joint
+            speed above ``speed_limit_factor`` times its limit) or a log holds non-finite values.
     """
     n = loop.plant.num_positions()
     q0 = validation.vector(q0, n, "q0")

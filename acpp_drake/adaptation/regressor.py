@@ -196,7 +196,8 @@ class InertialRegressor:
 
     Args:
         plant: a finalized MultibodyPlant with as many positions as velocities.
-        backend: ``"auto"``, ``"drake"`` or ``"numba"`` (see above).
+        backend: ``"drake"`` (Drake's calls), ``"numba"`` (the compiled recursion) or ``"auto"`` (default: the
+            compiled one where it applies, else Drake's).
 
     Raises:
         TypeError: if ``plant`` is not a MultibodyPlant.

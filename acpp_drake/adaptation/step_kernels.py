@@ -103,7 +103,9 @@ def natural_steps(pi, y, step, max_step, basis, dual, inverse):
         y: the gradients ``Y_b^T s``, ``(B, 10)``.
         step: the step per body, ``(B,)``.
         max_step: the largest spectral radius of ``E`` [nepers].
-        basis, dual, inverse: the constant maps above.
+        basis: the constant map ``(10, 16)`` from ``pi`` to ``P``.
+        dual: the constant map ``(10, 16)`` from ``y`` to ``S``.
+        inverse: the constant map ``(16, 10)`` from ``P+`` back to parameters.
 
     Returns:
         ``(pi_next, limited)``, the new parameters ``(B, 10)`` and per body whether ``max_step`` shortened

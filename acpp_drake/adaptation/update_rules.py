@@ -96,7 +96,8 @@ def natural_pseudo_inertia_step(P: np.ndarray, S: np.ndarray, step, max_step: fl
         max_step: the largest spectral radius of ``E`` [nepers].
 
     Returns:
-        ``(P+, limited)``, see above.
+        ``(P+, limited)``: the next pseudo-inertia (the shape of ``P``) and whether ``E`` was scaled down to
+        ``max_step`` (a bool, or one per body).
 
     Raises:
         numpy.linalg.LinAlgError: if ``P`` is not numerically positive definite.
@@ -242,7 +243,8 @@ def project_pseudo_inertias(
         high: the upper factor of the set.
 
     Returns:
-        ``(projected P, projected)``, see above (``P`` itself when no body is outside).
+        ``(projected P, projected)``: the pseudo-inertias in the set, ``(B, 4, 4)`` (``P`` itself when no body
+        is outside), and one bool per body, whether it was projected.
     """
     R = np.linalg.solve(
         reference_factor, np.linalg.solve(reference_factor, P).swapaxes(-1, -2)

@@ -103,8 +103,10 @@ class Gains:
         max_rate: the natural rule's trust region [nepers per second], or None (per sample).
         reasons: why each gain has its value, keyed by the gain's name.
         joints: the joints' names, in the order of ``kp`` and ``kv``.
-        inertia_low, inertia_high: the bounds of each joint's inertia the rule used [kg m^2]
-            (:func:`joint_inertia_bounds`; ``inertia_high`` None where only a lower bound was given).
+        inertia_low: the lower bound ``H_lo`` of each joint's inertia the rule used [kg m^2]
+            (:func:`joint_inertia_bounds`).
+        inertia_high: the upper bound ``H_hi`` of each joint's inertia the rule used [kg m^2], or None where only a
+            lower bound was given.
         static_error: each joint's expected static error before the estimates converge, ``dg_j / K_p,j`` [rad].
         unmet: the joints whose accuracy bound is not met (static error above the accepted one).
         coupled_ratio: ``rho`` of the coupled check (module docstring), after any lowering; None without it.
@@ -296,8 +298,9 @@ def rule_gains(
         reflected_inertia_scale: ``(s_lo, s_hi)``, the range of the true reflected inertia's scale.
         accepted_error: ``x`` [rad], the static error the feedback alone must keep under ``dg``.
         alpha: the sliding-variable gain (``K_p = alpha K_v``).
-        mass_spread, payload_mass, payload_center_of_mass: the expected model error
-            (:func:`gravity_error_bound`).
+        mass_spread: the expected relative link-mass error (>= 0; :func:`gravity_error_bound`).
+        payload_mass: the largest expected payload [kg] (>= 0; :func:`gravity_error_bound`).
+        payload_center_of_mass: its centre of mass [m] in the payload body's frame (:func:`gravity_error_bound`).
         margin: the sampling bound's factor (``K_v,j T / H_lo,j <= margin``), in (0, 1].
         coupled_margin: the coupled check's bound on ``rho``, in (0, 1].
         q0: the start posture: the bounds and the effort check over the postures to ``q_d``, and the first

@@ -61,19 +61,24 @@ class ConditionBound:
     ``sampled_argmax_a`` are where it was found. The true maximum lies between ``sampled_max`` and ``bound``.
 
     Args:
-        bound: see above.
-        sampled_max: see above.
-        lambda_max_bound: [kg m^2] see above.
-        lambda_min_bound: [kg m^2] see above.
-        links_lambda_min_bound: [kg m^2] see above.
-        trace_bound: [kg m^2] see above.
+        bound: the rigorous upper bound ``lambda_max_bound / lambda_min_bound`` of the condition number (rounded
+            up).
+        sampled_max: the largest condition number found at the ``num_samples`` random ``q``, with ``a`` at the
+            worst corner of the box for that ``q`` (as ``corners`` finds it).
+        lambda_max_bound: an upper bound [kg m^2] of ``lambda_max(M(q) + diag(a))`` over the joint limits and
+            the box.
+        lambda_min_bound: a lower bound [kg m^2] of ``lambda_min(M(q) + diag(a))``, ``links_lambda_min_bound +
+            beta + min R``.
+        links_lambda_min_bound: a q-independent lower bound [kg m^2] of ``lambda_min`` of the links' mass matrix.
+        trace_bound: the looser, trace-based bound [kg m^2] of ``lambda_max``, for comparison.
         beta: the box's lower end [kg m^2].
         beta_max: the box's upper end [kg m^2].
         num_samples: the number of sampled ``q``.
         seed: the sampling's seed.
-        corners: ``"all"`` or ``"greedy"`` (see above).
-        sampled_argmax_q: [rad] see above.
-        sampled_argmax_a: [kg m^2] see above.
+        corners: how the worst corner was found at each ``q``: ``"all"`` (every corner evaluated, exact for that
+            ``q``) or ``"greedy"`` (a local corner search).
+        sampled_argmax_q: the ``q`` [rad] where ``sampled_max`` was found.
+        sampled_argmax_a: the ``a`` [kg m^2] (a corner of the box) where ``sampled_max`` was found.
     """
 
     bound: float
@@ -363,7 +368,8 @@ def condition_number_bound(
     equal size).
 
     Args:
-        plant: the finalized plant whose ``M(q)`` is bounded (see above).
+        plant: the finalized plant whose ``M(q)`` is bounded (q and v of equal size; revolute, prismatic and weld
+            joints).
         beta: the box's lower end [kg m^2] (> 0).
         beta_max: the box's upper end [kg m^2] (``>= beta``).
         num_samples: the number of sampled ``q`` (an integer >= 1).
@@ -373,9 +379,12 @@ def condition_number_bound(
         the bound, the sampled maximum and their ingredients.
 
     Raises:
-        TypeError: for an argument of the wrong kind (see above).
-        ValueError: for a bad value (see above), a joint other than revolute, prismatic or weld, a kinematic
-            loop, a body not connected to the world, or a non-finite spatial inertia.
+        TypeError: for an argument of the wrong kind (a ``plant`` that is not a MultibodyPlant, a ``beta`` or
+            ``beta_max`` that is not a real number, a ``num_samples`` or ``seed`` that is not an integer).
+        ValueError: for a bad value (``beta`` not finite and > 0, ``beta_max`` not finite and ``>= beta``,
+            ``num_samples`` below 1, ``seed`` below 0, a ``plant`` not finalized or with q and v of unequal size),
+            a joint other than revolute, prismatic or weld, a kinematic loop, a body not connected to the world,
+            or a non-finite spatial inertia.
     """
     validation.finalized_plant(plant, "plant")
     beta, beta_max = _check_box(beta, beta_max)
@@ -477,7 +486,8 @@ class InertiaConditioningMonitor(LeafSystem):
     Args:
         plant: the model whose ``M`` is reported (finalized, fully actuated).
         with_estimate: add the ``actuator_inertia_estimate`` input and the estimated outputs.
-        condition_bound: see above, or None.
+        condition_bound: a number >= 1 or a :class:`ConditionBound` (its ``bound``), output as
+            ``estimated_condition_number_bound`` (with ``with_estimate`` only), or None.
 
     Raises:
         TypeError: for a plant that is not a MultibodyPlant or a ``condition_bound`` that is not a number.

@@ -43,7 +43,7 @@ class OnePeriodMap:
         arm_block: the block of ``Phi`` on ``[q; v; tau_held]``.
         eigenvalues: the arm block's eigenvalues (complex).
         spectral_radius: the largest modulus of those eigenvalues (stable below 1).
-        residual: the largest entry of ``|z_1 - z*|`` (see above).
+        residual: the largest entry of ``|z_1 - z*|`` (0 at an exact fixed point, up to the integration error).
     """
 
     period: float
@@ -193,7 +193,12 @@ def one_period_map(
     """:meth:`SampledLoop.one_period_map` of ``controller`` at ``q_d`` on the true plant of ``model``.
 
     Args:
-        controller, q_d, model, true_plant: as :class:`SampledLoop`.
+        controller: a compilable joint-space law of the library, or a
+            :class:`~acpp_drake.controllers.compiled.CompiledController` (as :class:`SampledLoop`).
+        q_d: the set-point [rad], ``(n,)``.
+        model: the arm whose true plant closes the loop (any model source).
+        true_plant: options of :func:`~acpp_drake.arms.plants.make_true_plant` for that plant, or None: the
+            model's own.
         **options: ``accuracy`` and ``steps_per_period`` of :meth:`SampledLoop.one_period_map`.
 
     Returns:
@@ -239,7 +244,8 @@ def largest_stable_period(
         upper: a period [s] at which the loop is unstable.
         model: the arm whose true plant closes the loop.
         tolerance: the bracket's final width relative to its upper end.
-        expand: widen a bracket that does not hold the crossing (see above).
+        expand: widen a bracket that does not hold the crossing first (``lower`` halved, ``upper`` doubled, up
+            to 20 times each); default False.
 
     Returns:
         the largest period [s] found stable (the final bracket's lower end).

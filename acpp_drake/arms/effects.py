@@ -42,12 +42,15 @@ class PlantEffects:
       delay); without it, the measurement of the current sample.
 
     Args:
-        effort_limits: True, False, or one limit per actuator [N m] (see above).
-        damping: one viscous coefficient per joint [N m s/rad], or None (see above).
+        effort_limits: True (saturate each actuator at its model file's ``effort``), one limit per actuator
+            [N m], or False (no limit; the default).
+        damping: one viscous coefficient per joint [N m s/rad], set in the true plant only, or None (the model
+            file's ``<dynamics damping>``).
         position_noise: the standard deviation of the noise on q [rad] (>= 0).
         velocity_noise: the standard deviation of the noise on v [rad/s] (>= 0).
         encoder_counts: counts per revolution of the quantisation of q, or None (none).
-        delay: one sample of measurement delay (see above).
+        delay: True: the controller receives the measurement of the previous sample (one period of
+            computation delay); False (default): that of the current sample.
         seed: the noise's seed (an integer >= 0).
 
     The values are checked where a loop is built (:meth:`check`), not here.

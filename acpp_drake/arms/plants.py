@@ -79,11 +79,12 @@ class Payload:
     (:mod:`acpp_drake.adaptation`) add to ``body``'s.
 
     Args:
-        mass: see above (> 0).
-        center_of_mass: see above.
-        inertia: see above (None: a solid sphere).
-        body: the body it is welded to (None: see above).
-        radius: see above [m] (> 0).
+        mass: the payload's mass [kg] (> 0).
+        center_of_mass: its centre of mass [m] in the frame of ``body``.
+        inertia: its principal moments [kg m^2] about its centre of mass along that frame's axes, or None (a
+            solid sphere of radius ``radius``, ``2/5 m r^2``).
+        body: the body it is welded to, or None (the model's last body with a mass).
+        radius: the radius [m] of the default solid sphere and of the visual sphere (> 0; default 0.05).
 
     The values are checked where it is used (:meth:`spatial_inertia`).
     """
@@ -199,7 +200,9 @@ def load_arm(
         arm_joints: the joints that stay, or None (every joint stays).
         lock: values of the welded joints [rad or m].
         reflected_inertia: per kept joint [kg m^2] (>= 0).
-        rotor_inertia, gear_ratio: the alternative to ``reflected_inertia`` (both or neither).
+        rotor_inertia: ``eta`` per kept joint [kg m^2], with ``gear_ratio`` the alternative to
+            ``reflected_inertia`` (both or neither).
+        gear_ratio: ``r`` per kept joint, with ``rotor_inertia`` (both or neither).
         packages: package name -> folder.
 
     Returns:
@@ -309,7 +312,8 @@ def true_reflected_inertia(
 
     Args:
         model: any model source (:data:`ModelSource`).
-        actuator_set: a key of ``ACTUATOR_SETS[model]`` for a shipped model, or None (see above).
+        actuator_set: a key of ``ACTUATOR_SETS[model]`` for a shipped model, or None: the model's default set
+            (for a model file, whose values come from the file, it must be None).
         scale: a finite factor >= 0, a number or one per joint.
 
     Returns:
@@ -467,7 +471,7 @@ def add_true_plant(
         model: any model source (:data:`ModelSource`).
         time_step: the plant's discrete time step [s] (0: continuous).
         actuator_set: the named set of the true reflected inertia (:func:`true_reflected_inertia`), or None.
-        reflected_inertia_scale: a factor on the true reflected inertia (see above).
+        reflected_inertia_scale: a factor (finite, >= 0) on the true reflected inertia, a number or one per joint.
         payload: a :class:`Payload` to weld, or None.
         mass_scale: a factor (> 0) on every link mass.
         inertia_scale: a factor (> 0) on every link's rotational inertia about its centre of mass.
@@ -500,8 +504,13 @@ def make_true_plant(
     :func:`add_true_plant`).
 
     Args:
-        model, time_step, actuator_set, reflected_inertia_scale, payload, mass_scale, inertia_scale: as
-            :func:`add_true_plant`.
+        model: any model source (:data:`ModelSource`).
+        time_step: the plant's discrete time step [s] (0: continuous).
+        actuator_set: the named set of the true reflected inertia (:func:`true_reflected_inertia`), or None.
+        reflected_inertia_scale: a factor (finite, >= 0) on the true reflected inertia, a number or one per joint.
+        payload: a :class:`Payload` to weld, or None.
+        mass_scale: a factor (> 0) on every link mass.
+        inertia_scale: a factor (> 0) on every link's rotational inertia about its centre of mass.
 
     Returns:
         the finalized true plant.

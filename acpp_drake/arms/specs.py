@@ -62,12 +62,12 @@ class ArmSpec:
     that resolve ``package://name/...`` URIs.
 
     Args:
-        file: see above.
-        base: see above.
-        arm_joints: see above (None: every joint stays).
-        lock: ``(joint, value)`` pairs [rad or m] (see above).
-        reflected_inertia: see above.
-        packages: see above.
+        file: the URDF/SDFormat file.
+        base: the body welded to the world, or None (a floating base otherwise stays floating).
+        arm_joints: the joints that stay (every other joint that moves is welded), or None: every joint stays.
+        lock: ``(joint, value)`` pairs [rad or m]: the values the welded joints are locked at (default 0).
+        reflected_inertia: ``(joint, value)`` pairs [kg m^2] (joints not named: the file's own, usually 0).
+        packages: ``(name, folder)`` pairs that resolve ``package://name/...`` URIs.
     """
 
     file: str

@@ -156,7 +156,8 @@ class SampledController(LeafSystem):
         Args:
             initial: the group's initial value.
             output: the name of an output port showing the group, or None.
-            reported: whether the group is only reported (see above).
+            reported: whether the group holds a quantity computed for the outputs only (not fed back into the
+                law); such a group is also set at initialization.
 
         Returns:
             the group's discrete state index.
@@ -229,7 +230,9 @@ class JointSpaceController(SampledController):
     ``u = [q; v; q_d; v_d; qddot_d]`` (``5 n``); :meth:`_input_map` builds the matrices that act on it.
 
     Args:
-        control_plant, period: as :class:`SampledController`.
+        control_plant: the model the law computes with: a finalized, fully actuated MultibodyPlant (kept alive
+            by the controller).
+        period: the sampling period ``T`` [s].
 
     Raises:
         TypeError: as :class:`SampledController`.

@@ -73,8 +73,9 @@ class AdaptiveActuatorInertiaController(JointSpaceController):
 
     Args:
         control_plant: finalized, fully actuated MultibodyPlant the law computes with.
-        kp, kv: ``K_p``, ``K_v``: a positive scalar, a positive diagonal, or a symmetric positive-definite
-            matrix.
+        kp: the position gain ``K_p`` [N m / rad]: a positive scalar, a positive diagonal, or a symmetric
+            positive-definite matrix.
+        kv: the velocity gain ``K_v`` [N m s / rad], alike.
         alpha: the sliding-surface slope ``alpha`` > 0.
         adaptation_gain: diagonal of ``L_m`` (a positive scalar or vector).
         initial_estimate: ``a_hat[0]`` [kg m^2], a scalar or one per joint.

@@ -33,7 +33,8 @@ class SampledInverseDynamicsController(Diagram):
 
     Args:
         control_plant: finalized, fully actuated MultibodyPlant.
-        kp, kv: diagonal gains (a positive scalar or one per joint); Drake's ``kd`` is ``kv``.
+        kp: the diagonal position gain ``K_p`` [1/s^2]: a positive scalar or one per joint (Drake's ``kp``).
+        kv: the diagonal velocity gain ``K_v`` [1/s], alike (Drake's ``kd``).
         period: sampling period ``T`` [s].
     """
 

@@ -30,8 +30,9 @@ class IDFLController(JointSpaceController):
 
     Args:
         control_plant: finalized, fully actuated MultibodyPlant the law computes with.
-        kp, kv: ``K_p``, ``K_v``: a positive scalar, a positive diagonal, or a symmetric positive-definite
-            matrix.
+        kp: the outer loop's position gain ``K_p`` [1/s^2]: a positive scalar, a positive diagonal, or a
+            symmetric positive-definite matrix.
+        kv: the outer loop's velocity gain ``K_v`` [1/s], alike.
         period: sampling period ``T`` [s].
     """
 

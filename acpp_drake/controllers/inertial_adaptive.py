@@ -121,7 +121,8 @@ class InertialParameterAdaptiveController(JointSpaceController):
     Args:
         control_plant: finalized, fully actuated model; it supplies the kinematics, the values of the bodies
             that are not adapted and the default initial estimates of those that are.
-        kp, kv: ``K_p``, ``K_v`` (positive scalar, diagonal, or SPD matrix).
+        kp: the position gain ``K_p`` [N m / rad] (positive scalar, diagonal, or SPD matrix).
+        kv: the velocity gain ``K_v`` [N m s / rad], alike.
         alpha: ``alpha`` > 0 [1/s].
         period: sampling period ``T`` [s].
         bodies: ``"all"`` (every body a joint moves and that has mass: massless ones are skipped with a

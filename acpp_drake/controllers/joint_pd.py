@@ -35,8 +35,9 @@ class PDController(JointSpaceController):
 
     Args:
         control_plant: finalized, fully actuated MultibodyPlant the law computes with.
-        kp, kv: ``K_p``, ``K_v``: a positive scalar, a positive diagonal, or a symmetric positive-definite
-            matrix.
+        kp: the position gain ``K_p`` [N m / rad]: a positive scalar, a positive diagonal, or a symmetric
+            positive-definite matrix.
+        kv: the velocity gain ``K_v`` [N m s / rad], alike.
         period: sampling period ``T`` [s].
     """
 

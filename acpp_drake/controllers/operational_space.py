@@ -85,7 +85,9 @@ class OperationalSpaceController(_OperationalSpaceController):
         control_plant: the model (finalized, fully actuated, ``n = m + 1`` not required).
         frame: name of the task frame.
         task_rows: world coordinates of its origin that form ``x`` (distinct, among 0, 1, 2).
-        kz, knu: ``K_z``, ``K_nu`` (positive scalar, diagonal, or SPD matrix).
+        kz: the task-position gain ``K_z`` of ``alpha = xdot_d - K_z z`` [1/s] (positive scalar, diagonal, or SPD
+            matrix).
+        knu: the task-velocity gain ``K_nu`` [1/s], alike.
         period: sampling period ``T`` [s].
         singularity_tolerance: a sample with ``det(J J^T)`` below it raises ``RuntimeError``.
 
@@ -177,16 +179,22 @@ class AdaptiveOperationalSpaceController(_OperationalSpaceController):
             mass, products of inertia and rotor inertias are taken as known (built into the ``M_k`` and the
             ``"known"`` matrix); only its masses and principal rotational inertias are estimated, so their
             values in this plant are not used.
-        frame, task_rows: the task point and the world coordinates that form ``x`` (``m = n - 1``).
-        kz, knu: ``K_z``, ``K_nu`` (positive scalar, diagonal, or SPD matrix).
+        frame: name of the task frame, whose origin is the task point.
+        task_rows: world coordinates of its origin that form ``x`` (``m = n - 1`` of them, distinct, among 0, 1, 2).
+        kz: the task-position gain ``K_z`` of ``alpha = xdot_d - K_z z`` [1/s] (positive scalar, diagonal, or SPD
+            matrix).
+        knu: the task-velocity gain ``K_nu`` [1/s], alike.
         gamma: ``gamma`` > 0 of (41).
-        gamma_d, gamma_n, gamma_g: diagonals of ``Gamma_d``, ``Gamma_n``, ``Gamma_g`` (positive scalar or
-            vector; ``gamma_g`` one per entry of ``phi_g``).
+        gamma_d: the diagonal of ``Gamma_d`` of (42) (positive scalar or one per entry of ``phi_d``).
+        gamma_n: the diagonal of ``Gamma_n`` of (44) (positive scalar or one per entry of ``phi_n``).
+        gamma_g: the diagonal of ``Gamma_g`` of (43) (positive scalar or one per entry of ``phi_g``; default 1).
         epsilon: ``eps`` of (37), ``0 < eps < lambda_min(K_nu)`` (38).
         initial_beta: ``beta_hat(0)`` > 0.
-        initial_phi_d, initial_phi_n, initial_phi_g: the initial estimates (scalars or vectors;
-            ``initial_phi_d >= phi_d_min``). The ``"known"`` coefficient's entry of ``phi_d`` and ``phi_n`` is
-            set to 1 whatever is given.
+        initial_phi_d: ``phi_d_hat(0)`` (scalar or vector, every entry >= ``phi_d_min``); the ``"known"``
+            coefficient's entry is set to 1 whatever is given.
+        initial_phi_n: ``phi_n_hat(0)`` (scalar or vector; default 0); the ``"known"`` coefficient's entry is set
+            to 1 whatever is given.
+        initial_phi_g: ``phi_g_hat(0)`` (scalar or one per entry of ``phi_g``; default 0).
         phi_d_min: the lower bound of the ``phi_d`` box (> 0, scalar or vector).
         period: sampling period ``T`` [s] (default 1 ms).
         adapt: False freezes every estimate at its initial value (the baseline of a non-adaptive law).

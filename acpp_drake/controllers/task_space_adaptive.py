@@ -103,7 +103,8 @@ class TaskSpaceAdaptiveController(SampledController):
     Args:
         control_plant: finalized, fully actuated model (``qdot = v``): kinematics, the values of the bodies
             that are not adapted and the default initial estimates of those that are.
-        frame, task_rows: the task point (origin of ``frame``) and the world coordinates that form ``x``.
+        frame: name of the task frame; its origin is the task point.
+        task_rows: the world coordinates of that point that form ``x`` (distinct, among 0, 1, 2; ``m <= n``).
         task_gain: ``Lambda`` [1/s] (positive scalar, diagonal or SPD ``m x m``).
         kd: ``K`` [N m s / rad] (same, ``n x n``).
         period: sampling period ``T`` [s].
@@ -118,10 +119,25 @@ class TaskSpaceAdaptiveController(SampledController):
         damping_threshold: manipulability below which the pseudo-inverse is damped (> singularity_tolerance).
         max_damping: ``lambda`` as ``w_J`` reaches 0 (> 0).
         singularity_tolerance: a sample with ``w_J`` below it raises ``RuntimeError``.
-        bodies, rule, parameter_gain, initial_parameters, adapt_rotor_inertia, rotor_gain, initial_rotor_inertia:
-            as for :class:`~acpp_drake.controllers.InertialParameterAdaptiveController`.
-        max_step, max_rate, upper_parameters, lower_fraction, rotor_bounds, metric: likewise.
-        backend: likewise, for the regressor and for the task kinematics
+        bodies: the adapted bodies: ``"all"`` (every body a joint moves and that has mass), a sequence of body
+            names, or ``()`` (none); as for :class:`~acpp_drake.controllers.InertialParameterAdaptiveController`.
+        rule: ``"natural"`` (default) or ``"gradient"``.
+        parameter_gain: gradient: the diagonal of ``Gamma`` (scalar, or one per adapted parameter); natural:
+            ``gamma_i`` (scalar, or one per adapted body). Default 1.
+        initial_parameters: the adapted bodies' initial ``pi_hat`` (``10 x`` adapted bodies), or None (the
+            control plant's).
+        adapt_rotor_inertia: adapt ``a_hat`` (else it is held at ``initial_rotor_inertia``).
+        rotor_gain: ``L_m`` (scalar or per joint; default 0.15).
+        initial_rotor_inertia: ``a_hat[0]`` [kg m^2], scalar or per joint (default 0.05).
+        max_step: the natural rule's largest step per sample [nepers] (> 0; default 0.2).
+        max_rate: the same limit per second [nepers/s] (> 0), which replaces ``max_step``, or None.
+        upper_parameters: the parameters of the largest plausible body, per adapted body (``10 x`` adapted
+            bodies), or None (no bound).
+        lower_fraction: the floor of the bounded set as a fraction of ``P_up``, in (0, 1] (default 1e-4).
+        rotor_bounds: ``(low, high)`` [kg m^2] of the rotor estimates, each a number or one per joint, or None.
+        metric: the gradient rule's metric: ``"euclidean"`` (default) or ``"upper"`` (needs ``upper_parameters``).
+        backend: ``"auto"``, ``"drake"`` or ``"numba"``, for the regressor
+            (:class:`~acpp_drake.adaptation.regressor.InertialRegressor`) and for the task kinematics
             (:class:`~acpp_drake.adaptation.task_kinematics.TaskKinematics`).
 
     Raises:

@@ -67,8 +67,16 @@ class LcmLoopConfig(AcppSetPointGains):
     (:class:`~acpp_drake.hardware.lossy_link.LinkFaults`, null: a perfect link).
 
     Args:
-        model, q_d, kp, kv, alpha, adaptation_gain, beta, initial_estimate: as
-            :class:`~acpp_drake.config.AcppSetPointGains`.
+        model: the arm: a shipped name, a URDF/SDFormat file or a YAML arm spec (as
+            :class:`~acpp_drake.config.AcppSetPointGains`).
+        q_d: the set-point [rad], one entry per joint (null: derived from ``model``).
+        kp: the position gain ``K_p`` [N m / rad].
+        kv: the velocity gain ``K_v`` [N m s / rad].
+        alpha: the sliding-variable gain [1/s].
+        adaptation_gain: the rotor-inertia adaptation gain ``L``.
+        beta: the lower bound of the rotor-inertia estimates [kg m^2].
+        initial_estimate: the rotor-inertia estimates at the start [kg m^2], one per joint (null: derived from
+            ``model``).
         q0: the start posture [rad] (null: derived from ``model``).
         controller: the law, a name of :data:`acpp_drake.studies.specs.CONTROLLERS` or
             :data:`acpp_drake.studies.specs.FULL_PARAMETER_CONTROLLERS`.
@@ -83,9 +91,13 @@ class LcmLoopConfig(AcppSetPointGains):
         status_wait: how long [s] the controller waits for a first status.
         status_channel: the status channel.
         command_channel: the command channel.
-        position_margin, velocity_margin, max_stamp_step: the status checks (see above).
-        torque_rate_limit: see above.
-        link_faults: see above.
+        position_margin: the status checks' margin [rad] outside the position limits
+            (:class:`~acpp_drake.hardware.safety.StatusChecks`).
+        velocity_margin: the status checks' fraction by which a speed may exceed the velocity limit.
+        max_stamp_step: the status checks' largest step [s] of a status stamp.
+        torque_rate_limit: the controller's commanded-torque rate limit per joint [N m/s] (null: none).
+        link_faults: the station's lossy status link (:class:`~acpp_drake.hardware.lossy_link.LinkFaults`; null:
+            a perfect link).
         compiled: run the law compiled to Drake's C++ systems (:mod:`acpp_drake.controllers.compiled`).
         station_lead: how much longer [s] than ``duration`` the station program runs (>= 0).
         realtime_periods: the law periods [s] of ``lcm_loop.py``'s real-time runs (``--realtime``).

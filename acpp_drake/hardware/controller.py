@@ -142,7 +142,7 @@ class StatusWatchdog(LeafSystem):
     Args:
         num_actuators: the size of ``torque`` and ``actuation``.
         period: the periodic update's period ``T`` [s] (the law's).
-        watchdog_timeout: [s] see above (> ``period``).
+        watchdog_timeout: the longest time [s] without a new status before the watchdog trips (> ``period``).
         channel: the status channel's name, for the trip's log message.
 
     Raises:
@@ -255,7 +255,8 @@ class LcmController(Diagram):
         watchdog_timeout: the :class:`StatusWatchdog`'s timeout [s].
         effort_limits_option: True (the model file's limits) or one limit per joint [N m].
         status_wait: how long [s] of wall time the status subscriber waits for a first status at initialization.
-        status_channel, command_channel: the two channels.
+        status_channel: the channel of the ``lcmt_iiwa_status`` messages.
+        command_channel: the channel the commands are published on.
         checks: the :class:`~acpp_drake.hardware.safety.StatusChecks` of the status guard, or None (its defaults).
         torque_rate_limit: the :class:`~acpp_drake.hardware.safety.CommandGuard`'s rate limit [N m/s], or None.
 
@@ -471,17 +472,21 @@ def build_lcm_controller(
     module docstring.
 
     Args:
-        controller: the law (see above).
+        controller: any sampled joint-space law of the library, Python or compiled (a System with a ``period``).
         lcm: the bus (a ``DrakeLcm``).
-        desired: the set-point, ``Trajectory`` or source System (see above).
-        model: the arm (see above).
-        watchdog_timeout: [s] see above.
-        effort_limits: see above.
-        status_wait: [s] see above (> 0).
+        desired: a set-point vector, a Drake ``Trajectory`` of ``q_d(t)``, or a System with outputs
+            ``desired_state`` and ``desired_acceleration``.
+        model: the arm (the gravity model ``g(q)``, the checks' limits and the effort limits are its file's).
+        watchdog_timeout: the :class:`StatusWatchdog`'s timeout [s] (> the law's period and the 5 ms status
+            period; default 0.05).
+        effort_limits: where the law's ``actuation`` is clipped: True (the model file's limits; default) or one
+            limit per joint [N m].
+        status_wait: how long [s] of wall time to wait for a first status at initialization (> 0; default 10).
         status_channel: the status channel (non-empty).
         command_channel: the command channel (non-empty).
-        checks: see above, or None.
-        torque_rate_limit: see above, or None.
+        checks: the :class:`~acpp_drake.hardware.safety.StatusChecks` of the status guard, or None (its defaults).
+        torque_rate_limit: the :class:`~acpp_drake.hardware.safety.CommandGuard`'s rate limit [N m/s], a rate or
+            one per joint (> 0), or None (no rate limit).
 
     Returns:
         the controller Diagram.

@@ -126,15 +126,16 @@ class LcmRun:
     None), and the wall-clock figures.
 
     Args:
-        logs: see above.
+        logs: the logs, as :func:`acpp_drake.diagrams.simulate` returns them.
         messages_published: the messages on the bus per channel.
         messages_received: the status messages the controller received and the command messages the station
             received, per channel.
         decode_errors: per channel, the messages the tap could not decode.
         watchdog: :meth:`StatusWatchdog.report`.
-        faults: see above.
-        rate_limited_samples: see above.
-        link_fates: see above.
+        faults: the latched faults (:meth:`LcmController.faults`).
+        rate_limited_samples: how many periods' commands the torque rate limit changed.
+        link_fates: what the lossy link did to the statuses (its ``fates``, keyed by
+            :data:`~acpp_drake.hardware.lossy_link.FATES`), or None (no lossy link).
         wall_time: the wall time [s] of the simulation.
         realtime_rate: the Simulator's achieved rate (simulated over wall seconds).
         command_lateness: [s] see :func:`simulate_lcm_loop`.
@@ -247,9 +248,11 @@ class LcmLoopRun:
 
     Args:
         name: the run's name (its key in :func:`acpp_drake.studies.executor.execute_all`).
-        law: see above.
-        link_faults: see above, or None (a perfect link).
-        controller_options: see above.
+        law: a :class:`~acpp_drake.studies.specs.JointSpaceRun`: the law (its ``make_controller``) and the task.
+        link_faults: the station's lossy link (:class:`~acpp_drake.hardware.lossy_link.LinkFaults`), or None (a
+            perfect link).
+        controller_options: the other keyword arguments of :func:`build_lcm_controller` (``checks``,
+            ``torque_rate_limit``, ``watchdog_timeout``, ...), as ``(name, value)`` pairs.
     """
 
     name: str

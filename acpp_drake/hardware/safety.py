@@ -145,9 +145,11 @@ class StatusChecks:
     watchdog's timeout put the next one that far ahead; a stamp off by years is a fault).
 
     Args:
-        position_margin: [rad] see above (>= 0).
-        velocity_margin: see above (>= 0).
-        max_stamp_step: [s] see above (> 0).
+        position_margin: how far [rad] outside the model file's position limits a measured position may be
+            (>= 0; default 0.05).
+        velocity_margin: the fraction by which an estimated speed may exceed the file's velocity limit (>= 0;
+            0, the default: the limit itself).
+        max_stamp_step: how far [s] ahead of the newest accepted status a stamp may be (> 0; default 1).
 
     Raises:
         TypeError: if a bound is not a real number.
@@ -171,12 +173,12 @@ class Fault:
     it concerns (None where it does not apply), and the offending ``value`` (a NaN for a NaN).
 
     Args:
-        kind: see above.
-        time: [s] see above.
-        stamp: [s] see above.
+        kind: the fault's kind (:data:`STATUS_KINDS` or :data:`TORQUE_KIND`).
+        time: the controller's time [s] it latched.
+        stamp: the status stamp [s], or None for a torque fault.
         field: the status field (:data:`FIELDS`), ``"torque"`` for a torque fault, or None.
-        joint: see above.
-        value: see above.
+        joint: the joint it concerns (1-based), or None where it does not apply.
+        value: the offending value (a NaN for a NaN).
     """
 
     kind: str

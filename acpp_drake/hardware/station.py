@@ -168,7 +168,8 @@ class LcmStation(Diagram):
         lcm: the bus.
         status_period: the status period [s] (> 0).
         effects: the plant's imperfections (see :func:`build_lcm_station`), or None.
-        status_channel, command_channel: the two channels.
+        status_channel: the channel the ``lcmt_iiwa_status`` messages are published on.
+        command_channel: the channel the ``lcmt_iiwa_command`` messages are received on.
         plant_options: the keyword arguments of :func:`acpp_drake.arms.plants.add_true_plant`.
         link_faults: the lossy link's :class:`~acpp_drake.hardware.lossy_link.LinkFaults`, or None (Drake's sender).
 
@@ -372,15 +373,20 @@ def build_lcm_station(
     the bytes on the bus are those of Drake's ``IiwaStatusSender``.
 
     Args:
-        model: the arm (see above).
+        model: the arm of the true plant; the driver's model is its file's links.
         lcm: the bus (a ``DrakeLcm``).
-        status_period: [s] see above.
-        actuator_set, true_reflected_inertia_scale, payload, true_mass_scale, true_inertia_scale: the true plant's
-            (see above).
-        effects: see above, or None.
+        status_period: the period [s] at which ``lcmt_iiwa_status`` is published (> 0; default the driver's 5 ms).
+        actuator_set: the true plant's named actuator set (:func:`acpp_drake.arms.plants.add_true_plant`), or None.
+        true_reflected_inertia_scale: the factor on the true plant's reflected rotor inertia.
+        payload: a :class:`~acpp_drake.arms.plants.Payload` welded into the true plant, or None.
+        true_mass_scale: the factor on the true plant's link masses.
+        true_inertia_scale: the factor on the true plant's rotational inertias.
+        effects: the plant's imperfections (:class:`~acpp_drake.arms.effects.PlantEffects`; ``delay`` is
+            refused), or None.
         status_channel: the status channel (non-empty).
         command_channel: the command channel (non-empty).
-        link_faults: see above, or None.
+        link_faults: a seeded :class:`~acpp_drake.hardware.lossy_link.LinkFaults`, whose lossy link the statuses
+            go through, or None (a perfect link: the bytes of Drake's ``IiwaStatusSender``).
         reflected_inertia_scale: the former name of ``true_reflected_inertia_scale`` (deprecated: a
             FutureWarning).
 

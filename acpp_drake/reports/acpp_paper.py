@@ -76,7 +76,8 @@ def idfl_time_constants(model, actuator_set, reflected_inertia_scale: float, kp:
         model: the arm (a shipped name or a file).
         actuator_set: the true reflected inertia's actuator set (:func:`acpp_drake.arms.plants.true_reflected_inertia`).
         reflected_inertia_scale: its scale.
-        kp, kv: IDFL's outer-loop gains [1/s^2, 1/s].
+        kp: IDFL's outer-loop position gain ``K_p`` [1/s^2].
+        kv: IDFL's outer-loop velocity gain ``K_v`` [1/s].
         q_d: the posture where ``M`` is taken [rad].
 
     Returns:

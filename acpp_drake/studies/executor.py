@@ -277,11 +277,13 @@ def execute_all(
         workers: the local processes (an integer >= 1; ignored with ``executor``).
         progress: called with one line per finished run, or None.
         record_failures: return a failed run as a :class:`RunFailure` instead of raising.
-        executor: where to run (see above), or None.
+        executor: any ``concurrent.futures.Executor`` to run on (e.g. a Dask cluster's
+            ``Client(address).get_executor(pure=False)``), or None (``workers`` local processes).
         store: a :class:`RunStore` to write every finished run to, or None.
         resume: read the runs already in ``store`` instead of computing them.
         retries: how many times the unfinished runs of a dead local pool are submitted again.
-        reduce: see above, or None.
+        reduce: a picklable function (module-level, or a ``functools.partial`` of one) that maps each run's logs
+            to the dict of arrays kept, in the worker; or None (the whole logs).
 
     Returns:
         each run's logs (or reduced logs, or :class:`RunFailure`), by name, in input order.

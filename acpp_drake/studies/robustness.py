@@ -237,7 +237,8 @@ def paired_difference(first: Sequence, second: Sequence) -> dict:
     on the same draws).
 
     Args:
-        first, second: one value per draw, None where the law did not settle.
+        first: the first law's value per draw (e.g. its settling time [s]), None where the law did not settle.
+        second: the second law's value per draw on the same draws, alike.
 
     Returns:
         ``draws_both_settle``, ``only_first_settles``, ``only_second_settles``, and over the pairs ``mean``,
@@ -456,7 +457,8 @@ def paired_answer(per_period: dict, first: str, other: str) -> str:
 
     Args:
         per_period: one entry of :func:`paired_settling_differences` (``{f"{T:g}": paired difference}``).
-        first, other: the two laws' names, as the sentence names them.
+        first: the name of the law the sentence judges (the ``first`` of the paired differences), as it names it.
+        other: the name of the law it is compared with (the ``second``), likewise.
 
     Returns:
         The sentences: at each period, faster (the interval below 0), slower (above 0), not resolved (it

@@ -73,7 +73,7 @@ class JointSpaceRun:
 
     Args:
         name: the run's name (the controller's, and the key of :func:`execute_all`'s result).
-        controller: the law (see above).
+        controller: the law: one of :data:`CONTROLLERS` or :data:`FULL_PARAMETER_CONTROLLERS`.
         q0: the start posture [rad].
         q_d: the set-point [rad] (the trajectory's centre with ``amplitudes``).
         duration: the simulated time [s].
@@ -90,19 +90,29 @@ class JointSpaceRun:
         true_reflected_inertia_scale: the factor on the true plant's reflected inertia, a number or one per joint.
         accuracy: the integrator's target accuracy.
         replay_html: the path of a Meshcat replay to write, or None.
-        v0: the start velocity [rad/s] (see above).
-        amplitudes: [rad] see above.
-        frequencies: the angular frequencies [rad/s] (see above).
-        phases: [rad] see above.
-        payload: see above, or None.
-        bodies, parameter_gain, adapt_rotor_inertia, max_step, max_rate: the full-parameter laws' (see above).
-        upper_parameters, lower_fraction, metric, rotor_bounds, backend: likewise.
-        compiled: see above.
-        effects: see above, or None.
+        v0: the start velocity [rad/s] (empty: at rest).
+        amplitudes: the amplitudes [rad] of the sinusoidal trajectory about ``q_d`` (``n`` rows of ``K``), or
+            empty (the set-point ``q_d``).
+        frequencies: the trajectory's angular frequencies [rad/s] (``K``).
+        phases: the trajectory's phases [rad] (``n`` rows of ``K``).
+        payload: a :class:`~acpp_drake.arms.plants.Payload` welded into the true plant, or None.
+        bodies: the full-parameter laws' adapted bodies: ``"all"`` or names.
+        parameter_gain: the full-parameter laws' parameter gain.
+        adapt_rotor_inertia: whether the full-parameter laws adapt the rotor inertias (from ``initial_estimate``
+            with ``adaptation_gain``).
+        max_step: the full-parameter laws' trust region per sample [nepers].
+        max_rate: the same per second [nepers/s] (instead of ``max_step``), or None.
+        upper_parameters: the full-parameter laws' largest plausible parameters (10 per adapted body), or None.
+        lower_fraction: the floor of their bounded set as a fraction of ``P_up``, in (0, 1].
+        metric: their gradient rule's metric: ``"euclidean"`` or ``"upper"``.
+        rotor_bounds: ``(low, high)`` [kg m^2] of their rotor estimates, or None.
+        compiled: run the law as Drake C++ systems (:mod:`acpp_drake.controllers.compiled`; IDFL, PD and the
+            adaptive laws), equal to the Python law to round-off.
+        effects: the true plant's imperfections (:class:`~acpp_drake.arms.effects.PlantEffects`), or None.
         true_mass_scale: the factor on the true plant's link masses.
         true_inertia_scale: the factor on the true plant's rotational inertias.
-        monitor: see above.
-        backend: the full-parameter laws' regressor backend (see above).
+        monitor: log the :class:`~acpp_drake.analysis.monitors.InertiaConditioningMonitor` (a bool; default True).
+        backend: the full-parameter laws' regressor backend: ``"auto"``, ``"drake"`` or ``"numba"``.
         reflected_inertia_scale: the former name of ``true_reflected_inertia_scale`` (deprecated: a FutureWarning).
 
     The fields are checked where the run is built (:meth:`make_controller`, :meth:`execute`), not here.
@@ -260,13 +270,22 @@ class OperationalSpaceRun:
 
     Args:
         name: the run's name.
-        controller: see above.
+        controller: ``"aosc"`` (the adaptive law), ``"aosc_frozen"`` (the same with adaptation off) or ``"osc"``
+            (Khatib's law).
         q0: the start posture [rad].
         duration: the simulated time [s].
         period: the law's sampling period [s].
-        kz, knu: ``K_z``, ``K_nu`` of both laws.
-        gamma, gamma_d, gamma_n, epsilon, initial_beta, initial_phi_d, initial_phi_n, phi_d_min: the adaptive
-            law's (:class:`~acpp_drake.controllers.AdaptiveOperationalSpaceController`).
+        kz: ``K_z`` [1/s] of both laws.
+        knu: ``K_nu`` [1/s] of both laws.
+        gamma: the adaptive law's ``gamma`` of (41)
+            (:class:`~acpp_drake.controllers.AdaptiveOperationalSpaceController`).
+        gamma_d: the adaptive law's diagonal of ``Gamma_d``.
+        gamma_n: the adaptive law's diagonal of ``Gamma_n``.
+        epsilon: the adaptive law's ``eps`` of (37).
+        initial_beta: the adaptive law's ``beta_hat(0)``.
+        initial_phi_d: the adaptive law's ``phi_d_hat(0)`` (a number or one per parameter).
+        initial_phi_n: the adaptive law's ``phi_n_hat(0)``.
+        phi_d_min: the adaptive law's lower bound of ``phi_d_hat`` (a number or one per parameter).
         center: the circle's centre [m].
         radius: its radius [m].
         angular_frequency: its angular frequency [rad/s].
@@ -274,12 +293,14 @@ class OperationalSpaceRun:
             (:class:`~acpp_drake.trajectories.SinusoidalTorque`).
         nullspace_frequency: its angular frequency [rad/s].
         nullspace_phases: its phases [rad].
-        model_mass_scale: the ``"osc"`` model's factor on the link masses (see above).
+        model_mass_scale: the ``"osc"`` model's factor on the link masses (1 with ``model_inertia_scale`` 1: the
+            exact model).
         model_inertia_scale: its factor on the rotational inertias.
         model: the arm.
         frame: the task frame.
         task_rows: the world coordinates of the task.
-        axes: the circle's plane in space, or None (see above).
+        axes: ``(u, v)``, two orthonormal vectors of the circle's plane in space, or None (in the plane: the
+            coordinate axes).
         denominator_tolerance: the adaptive law's (see its class).
         log_period: the loggers' period [s].
         accuracy: the integrator's target accuracy.
@@ -417,22 +438,25 @@ class TaskSpaceRun:
 
     Args:
         name: the run's name.
-        kind: see above.
+        kind: the law: ``"slotine_li"``, ``"tee_yan"`` or ``"khatib"`` (:data:`TASK_SPACE_KINDS`).
         model: the arm.
         frame: the task frame.
         task_rows: the world coordinates of the task.
         q0: the start posture [rad].
         duration: the simulated time [s].
         period: the law's sampling period [s].
-        center: [m] see above.
-        radius: [m] see above.
-        angular_frequency: [rad/s] see above.
-        axes: see above, or None.
-        model_mass_scale: the control plant's factor on the link masses (see above).
+        center: the circle's centre [m] (2 or 3 entries).
+        radius: the circle's radius [m].
+        angular_frequency: the circle's angular frequency [rad/s].
+        axes: ``(u, v)``, two orthonormal vectors of the circle's plane in space, or None (in the plane).
+        model_mass_scale: the control plant's factor on the link masses (1, with ``model_inertia_scale`` 1: the
+            true links).
         model_inertia_scale: its factor on the rotational inertias.
-        model_reflected_inertia_scale: its factor on the true reflected inertia (see above).
-        options: see above.
-        effects: see above, or None (a perfect plant).
+        model_reflected_inertia_scale: its factor on the true reflected rotor inertias in its mass matrix (0, the
+            default: links only; must be 0 for ``"slotine_li"``, which keeps them in ``initial_rotor_inertia``).
+        options: the law's keyword arguments as ``(name, value)`` pairs, sequences as tuples.
+        effects: the true plant's imperfections (:class:`~acpp_drake.arms.effects.PlantEffects`; default: the
+            actuators saturate at the model file's efforts), or None (a perfect plant).
         log_period: the loggers' period [s].
         accuracy: the integrator's target accuracy.
         replay_html: the path of a Meshcat replay to write, or None.
