@@ -29,7 +29,6 @@ from pydrake.systems.framework import DiagramBuilder
 from acpp_drake import cli, hardware
 from acpp_drake.analysis.metrics import joint_space_summary
 from acpp_drake.config import dump_config
-from acpp_drake.diagrams import log_outputs, read_logs, write_replay
 from acpp_drake.hardware.config import (
     LcmLoopConfig,
     check_config,
@@ -40,6 +39,7 @@ from acpp_drake.hardware.config import (
     publish_zero_torque,
     timing,
 )
+from acpp_drake.recording import log_outputs, read_logs, write_replay
 
 PROGRAM = "lcm_controller.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_loop.yaml"

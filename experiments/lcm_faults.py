@@ -25,9 +25,9 @@ import numpy as np
 
 from acpp_drake import arms, cli, hardware, studies
 from acpp_drake.config import dump_config
-from acpp_drake.diagrams import write_replay
 from acpp_drake.hardware.config import LcmLoopConfig, check_config, controller_options, law_spec
 from acpp_drake.hardware.lossy_link import CORRUPTIONS, LinkFaults, first_status_at_or_after
+from acpp_drake.recording import write_replay
 
 PROGRAM = "lcm_faults.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_faults.yaml"

@@ -27,7 +27,6 @@ from acpp_drake.analysis.metrics import joint_space_summary
 from acpp_drake.arms.effects import PlantEffects
 from acpp_drake.config import dump_config
 from acpp_drake.controllers.compiled import COMPILABLE
-from acpp_drake.diagrams import write_replay
 from acpp_drake.hardware.config import (
     LcmLoopConfig,
     check_config,
@@ -38,6 +37,7 @@ from acpp_drake.hardware.config import (
     run_lcm_loop,
     run_timing,
 )
+from acpp_drake.recording import write_replay
 from acpp_drake.reports import lcm_loop as lcm_report
 from acpp_drake.validation import positive_scalar
 

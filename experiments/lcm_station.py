@@ -24,8 +24,8 @@ from pydrake.systems.framework import DiagramBuilder
 from acpp_drake import arms, cli, hardware
 from acpp_drake.arms.effects import saturated_samples
 from acpp_drake.config import dump_config
-from acpp_drake.diagrams import log_outputs, read_logs, write_replay
 from acpp_drake.hardware.config import LcmLoopConfig, check_config, lcm_url_option, make_lcm, station_options
+from acpp_drake.recording import log_outputs, read_logs, write_replay
 
 PROGRAM = "lcm_station.py"
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "lcm_loop.yaml"

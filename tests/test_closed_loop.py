@@ -12,7 +12,7 @@ import pytest
 from pydrake.multibody.tree import BodyIndex
 from pydrake.trajectories import PiecewisePolynomial
 
-from acpp_drake import arms, diagrams
+from acpp_drake import arms, recording
 from acpp_drake.analysis.metrics import joint_space_summary
 from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
@@ -126,7 +126,7 @@ def test_replay_frames_the_arm_and_starts_quietly(tmp_path, model, q):
     """The replay carries the model's camera (position and target, in Meshcat's y-up frame), and building
     it prints nothing (the localhost server's "listening" message is silenced)."""
     code = (
-        "import numpy as np, sys; from acpp_drake.diagrams import write_replay; "
+        "import numpy as np, sys; from acpp_drake.recording import write_replay; "
         f"write_replay({model!r}, np.array([0.0, 1.0]), np.array([{list(q)}] * 2), sys.argv[1])"
     )
     result = subprocess.run([sys.executable, "-c", code, str(tmp_path / "r.html")], capture_output=True, text=True)
@@ -164,7 +164,7 @@ def test_replay_of_a_model_file_frames_every_body_over_the_motion(tmp_path):
     arm = Path(__file__).resolve().parent / "data" / "arm3_spatial.urdf"
     t = np.linspace(0.0, 2.0, 41)
     q = np.column_stack([np.sin(2 * t), 0.8 * np.cos(t), 1.5 * t - 1.0])
-    path = diagrams.write_replay(arm, t, q, tmp_path / "r.html")
+    path = recording.write_replay(arm, t, q, tmp_path / "r.html")
     blobs = [base64.b64decode(b) for b in re.findall(r"base64,([A-Za-z0-9+/=]+)", path.read_text())]
     (camera,) = [b for b in blobs if b"/Cameras/default/rotated/<object>" in b and b"position" in b]
     (set_target,) = [b for b in blobs if b"set_target" in b]

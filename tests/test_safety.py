@@ -17,6 +17,7 @@ import pytest
 from drake import lcmt_iiwa_command, lcmt_iiwa_status
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from published import assert_matches
 from pydrake.lcm import DrakeLcm
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
@@ -26,7 +27,8 @@ from acpp_drake import arms, hardware
 from acpp_drake.controllers import PDController
 from acpp_drake.controllers.compiled import compile_controller
 from acpp_drake.hardware.lossy_link import CORRUPTIONS, LinkFaults
-from acpp_drake.hardware.safety import FIELDS, CommandGuard, StatusChecks, StatusGuard
+from acpp_drake.hardware.command_guard import CommandGuard
+from acpp_drake.hardware.safety import FIELDS, StatusChecks, StatusGuard
 
 ROOT = Path(__file__).resolve().parents[1]
 N = 7
@@ -545,6 +547,7 @@ def test_the_fault_study_in_smoke_mode(tmp_path):
     )
     assert result.returncode == 0, result.stderr
     results = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert_matches("lcm_faults", results)  # the smoke form of docs/lcm_faults (tests/published.py)
     assert set(results["faults"]) == set(CORRUPTIONS)
     assert all(
         fault["fault_kind"] == fault["expected_kind"] and fault["within_one_status_period"]

@@ -9,12 +9,13 @@ from acpp_drake.controllers.compiled import (
 )  # last: it builds on the laws
 from acpp_drake.controllers.drake_idc import SampledInverseDynamicsController
 from acpp_drake.controllers.idfl import IDFLController
-from acpp_drake.controllers.inertial_adaptive import RULES, AdaptationOptions, InertialParameterAdaptiveController
+from acpp_drake.controllers.inertial_adaptive import InertialParameterAdaptiveController
 from acpp_drake.controllers.joint_pd import PDController
 from acpp_drake.controllers.operational_space import (
     AdaptiveOperationalSpaceController,
     OperationalSpaceController,
 )
+from acpp_drake.controllers.slotine_li import RULES, AdaptationOptions
 from acpp_drake.controllers.task_space_adaptive import NULLSPACE_OBJECTIVES, TaskSpaceAdaptiveController
 
 __all__ = [

@@ -11,7 +11,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from acpp_drake import validation
 from acpp_drake.adaptation.task_kinematics import TaskKinematics, adjugate, determinant
 from acpp_drake.controllers._base import SampledController
-from acpp_drake.controllers.inertial_adaptive import AdaptationOptions, SlotineLiAdaptation
+from acpp_drake.controllers.slotine_li import AdaptationOptions, SlotineLiAdaptation
 
 __all__ = ["NULLSPACE_OBJECTIVES", "TaskSpaceAdaptiveController"]
 
@@ -40,7 +40,7 @@ class TaskSpaceAdaptiveController(SampledController):
 
     with ``Y`` the Slotine-Li regressor (:class:`~acpp_drake.adaptation.regressor.InertialRegressor`) and the estimates
     stepped per sample by the rules of :class:`~acpp_drake.controllers.InertialParameterAdaptiveController`
-    (the shared :class:`~acpp_drake.controllers.inertial_adaptive.SlotineLiAdaptation`): ``"gradient"``
+    (the shared :class:`~acpp_drake.controllers.slotine_li.SlotineLiAdaptation`): ``"gradient"``
     (textbook, unconstrained) or ``"natural"`` (every pseudo-inertia positive definite at every sample).
     ``bodies=()`` with ``rule="gradient"`` and ``rotor_beta`` is task-space ACPP: only the rotor inertias
     adapt, projected to ``a_hat >= beta`` (ACPP eqs 15-17; the ACPP paper's future work).

@@ -16,6 +16,7 @@ from acpp_drake.hardware.bus import (
     message_count,
     status_message,
 )
+from acpp_drake.hardware.command_guard import CommandGuard, parking_switch
 from acpp_drake.hardware.config import (
     LcmLoopConfig,
     busy_cpu_seconds,
@@ -52,12 +53,10 @@ from acpp_drake.hardware.safety import (
     FIELDS,
     STATUS_KINDS,
     TORQUE_KIND,
-    CommandGuard,
     Fault,
     RawBytesSerializer,
     StatusChecks,
     StatusGuard,
-    parking_switch,
 )
 from acpp_drake.hardware.station import CommandDecoder, LcmStation, build_lcm_station
 

@@ -30,10 +30,11 @@ from acpp_drake.hardware.bus import (
     frozen_garbage,
     status_message,
 )
+from acpp_drake.hardware.command_guard import CommandGuard
 from acpp_drake.hardware.controller import build_lcm_controller
 from acpp_drake.hardware.loop import LcmRun, build_lcm_loop, simulate_lcm_loop
 from acpp_drake.hardware.lossy_link import LinkFaults
-from acpp_drake.hardware.safety import CommandGuard, StatusChecks
+from acpp_drake.hardware.safety import StatusChecks
 from acpp_drake.validation import positive_scalar
 
 __all__ = [

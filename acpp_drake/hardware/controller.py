@@ -46,7 +46,7 @@ Sampling semantics over LCM (law period ``T``, status period ``T_s`` = 5 ms, ``t
 Safety (:mod:`acpp_drake.hardware.safety`): every status is decoded and checked by a
 :class:`~acpp_drake.hardware.safety.StatusGuard` before the law sees it (it decodes, the joint count, finite values,
 stamps that neither go back nor jump, positions and speeds within the model file's limits), and the command
-is formed by a :class:`~acpp_drake.hardware.safety.CommandGuard` (the law's torque clipped at the file's effort
+is formed by a :class:`~acpp_drake.hardware.command_guard.CommandGuard` (the law's torque clipped at the file's effort
 limits, minus gravity, an optional torque rate limit, zero on a non-finite torque). A fault commands zero
 torque, latched until the controller is restarted, and parks the law; so does the watchdog
 (:class:`StatusWatchdog`) once no new status has arrived for ``watchdog_timeout``. Zero torque leaves the
@@ -92,14 +92,8 @@ from acpp_drake.hardware.bus import (
     check_lcm,
     message_count,
 )
-from acpp_drake.hardware.safety import (
-    CommandGuard,
-    Fault,
-    RawBytesSerializer,
-    StatusChecks,
-    StatusGuard,
-    parking_switch,
-)
+from acpp_drake.hardware.command_guard import CommandGuard, parking_switch
+from acpp_drake.hardware.safety import Fault, RawBytesSerializer, StatusChecks, StatusGuard
 from acpp_drake.trajectories import JointTrajectorySource
 
 __all__ = ["STOP_SPEED", "LcmController", "StatusWatchdog", "build_lcm_controller"]
@@ -241,7 +235,7 @@ class LcmController(Diagram):
     ``command`` is the torque sent (``clip(torque) - g(q_s)``, rate limited if asked, zero on a fault or
     once the watchdog trips), ``torque`` the law's ``actuation``, ``estimated_state`` the ``[q; v]`` of the
     newest status that passed the checks (measured position, estimated velocity), ``fault`` 1 while a fault
-    forces the command to zero (:class:`~acpp_drake.hardware.safety.CommandGuard`), ``sampled_gravity`` the driver's
+    forces the command to zero (:class:`~acpp_drake.hardware.command_guard.CommandGuard`), ``sampled_gravity`` the driver's
     ``g(q_s)`` the command was formed with (``command + sampled_gravity`` is the torque asked of the arm,
     within the effort limits). Holds an ``LcmInterfaceSystem`` on its ``lcm``, so that it receives messages
     while it is simulated, alone or in a larger diagram. Keeps the law, its control plant and the gravity
@@ -258,10 +252,10 @@ class LcmController(Diagram):
         status_channel: the channel of the ``lcmt_iiwa_status`` messages.
         command_channel: the channel the commands are published on.
         checks: the :class:`~acpp_drake.hardware.safety.StatusChecks` of the status guard, or None (its defaults).
-        torque_rate_limit: the :class:`~acpp_drake.hardware.safety.CommandGuard`'s rate limit [N m/s], or None.
+        torque_rate_limit: the :class:`~acpp_drake.hardware.command_guard.CommandGuard`'s rate limit [N m/s], or None.
 
     Raises:
-        TypeError: as :class:`~acpp_drake.hardware.safety.StatusGuard` and :class:`~acpp_drake.hardware.safety.CommandGuard`.
+        TypeError: as :class:`~acpp_drake.hardware.safety.StatusGuard` and :class:`~acpp_drake.hardware.command_guard.CommandGuard`.
         ValueError: if the law has no period, the model's actuators are not in joint order or its state does not
             fit the law, a limit, period or wait is not > 0, or the timeout does not exceed the law's period.
     """
@@ -457,7 +451,7 @@ def build_lcm_controller(
     into its ``desired_state`` (and ``desired_acceleration``, if it has one); its ``actuation``, clipped at
     ``effort_limits`` (True: the model file's; or one limit per joint [N m]), minus the driver's gravity
     compensation ``g(q)`` (links of ``model``, sampled with the law at its period), through the
-    :class:`~acpp_drake.hardware.safety.CommandGuard` (a damped stop on a fault, ``D = e / v_max`` per joint from the
+    :class:`~acpp_drake.hardware.command_guard.CommandGuard` (a damped stop on a fault, ``D = e / v_max`` per joint from the
     file's effort and velocity limits, then a hold where the arm stopped; ``torque_rate_limit`` [N m/s] per
     joint or None, the message clipped at the effort limits), the :class:`StatusWatchdog` (``watchdog_timeout`` [s],
     > the law's period and the 5 ms status period), ``IiwaCommandSender`` in ``kTorqueOnly`` mode and an
@@ -485,7 +479,7 @@ def build_lcm_controller(
         status_channel: the status channel (non-empty).
         command_channel: the command channel (non-empty).
         checks: the :class:`~acpp_drake.hardware.safety.StatusChecks` of the status guard, or None (its defaults).
-        torque_rate_limit: the :class:`~acpp_drake.hardware.safety.CommandGuard`'s rate limit [N m/s], a rate or
+        torque_rate_limit: the :class:`~acpp_drake.hardware.command_guard.CommandGuard`'s rate limit [N m/s], a rate or
             one per joint (> 0), or None (no rate limit).
 
     Returns:

@@ -21,7 +21,6 @@ from pydrake.systems.primitives import (
 
 from acpp_drake import arms, validation
 from acpp_drake.analysis.metrics import settling_time
-from acpp_drake.diagrams import log_outputs, read_logs
 from acpp_drake.hardware.bus import COMMAND_CHANNEL, STATUS_CHANNEL, LcmTap, check_lcm, command_timing, frozen_garbage
 from acpp_drake.hardware.controller import STOP_SPEED, LcmController, build_lcm_controller
 from acpp_drake.hardware.lossy_link import FATES, LinkFaults
@@ -30,6 +29,7 @@ from acpp_drake.hardware.safety import (
     Fault,
 )
 from acpp_drake.hardware.station import LcmStation, build_lcm_station
+from acpp_drake.recording import log_outputs, read_logs
 
 __all__ = ["LOG_NAMES", "LcmLoop", "LcmLoopRun", "LcmRun", "build_lcm_loop", "simulate_lcm_loop"]
 
@@ -37,7 +37,7 @@ __all__ = ["LOG_NAMES", "LcmLoop", "LcmLoopRun", "LcmRun", "build_lcm_loop", "si
 LOG_NAMES = {"estimated_state": "measured_state", "actuator_inertia_estimate": "estimate"}
 """Logs of a controller's outputs are named as :func:`acpp_drake.diagrams.simulate` names its logs where
 they mean the same (its own ``estimated_state`` is what it measured): ``names`` of
-:func:`acpp_drake.diagrams.log_outputs`."""
+:func:`acpp_drake.recording.log_outputs`."""
 
 
 @dataclass
