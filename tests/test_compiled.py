@@ -3,7 +3,8 @@ AutoDiff and symbolic forms."""
 
 import numpy as np
 import pytest
-from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
+from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.symbolic import Evaluate, Expression, Jacobian, MakeVectorContinuousVariable
 from pydrake.systems.framework import DiagramBuilder
 from reference import ROOT_ARM3
 
@@ -212,6 +213,18 @@ def test_laws_that_cannot_be_compiled_are_refused():
         )
 
 
+def autodiff_update_gradient(compiled, x, desired, a_d) -> np.ndarray:
+    """d(every discrete state group after one update) / d(estimated_state), from the law's AutoDiff form."""
+    n = len(x) // 2
+    autodiff = compiled.ToAutoDiffXd()
+    context = autodiff.CreateDefaultContext()
+    autodiff.GetInputPort("estimated_state").FixValue(context, InitializeAutoDiff(x))
+    autodiff.GetInputPort("desired_state").FixValue(context, InitializeAutoDiff(desired, np.zeros((2 * n, 2 * n))))
+    autodiff.GetInputPort("desired_acceleration").FixValue(context, InitializeAutoDiff(a_d, np.zeros((n, 2 * n))))
+    values = autodiff.EvalUniquePeriodicDiscreteUpdate(context)
+    return np.vstack([ExtractGradient(values.get_vector(i).CopyToVector()) for i in range(values.num_groups())])
+
+
 @pytest.mark.parametrize("law", ["idfl", "pd", "acpp", "acpp_box", "acpp_natural"])
 def test_autodiff_torque_derivative_equals_finite_differences(law):
     spec = run_spec(law, "lbr4p", 0.025, 1.0)
@@ -225,16 +238,26 @@ def test_autodiff_torque_derivative_equals_finite_differences(law):
 
     step = 1e-6
     finite = np.column_stack([(torque(x + step * e) - torque(x - step * e)) / (2 * step) for e in np.eye(2 * n)])
-    autodiff = compiled.ToAutoDiffXd()
-    context = autodiff.CreateDefaultContext()
-    autodiff.GetInputPort("estimated_state").FixValue(context, InitializeAutoDiff(x))
-    autodiff.GetInputPort("desired_state").FixValue(context, InitializeAutoDiff(desired, np.zeros((2 * n, 2 * n))))
-    autodiff.GetInputPort("desired_acceleration").FixValue(context, InitializeAutoDiff(a_d, np.zeros((n, 2 * n))))
-    values = autodiff.EvalUniquePeriodicDiscreteUpdate(context)
-    exact = np.vstack([ExtractGradient(values.get_vector(i).CopyToVector()) for i in range(values.num_groups())])
+    exact = autodiff_update_gradient(compiled, x, desired, a_d)
     rows = finite.shape[0]
     np.testing.assert_allclose(exact[:rows], finite, atol=1e-5 * max(1.0, np.abs(finite).max()))
-    assert np.abs(exact[:n]).max() > 1.0  # the torque does depend on the state
+    # The torque's velocity columns in closed form, at qdot = 0 with qdot_d = alpha qtilde (so qdot_r = 0: the
+    # terms C(q, qdot) qdot and C(q, qdot) qdot_r have zero velocity derivative there), with M(q) from a
+    # separate plant and the laws' gains K_v = 6, alpha = 1.5 and initial estimate a_hat (run_spec):
+    #   PD   u = -K_p qtilde - K_v qtilde_dot + M qddot_d + C qdot + g           -> du/dqdot = -K_v I
+    #   IDFL u = M (qddot_d - K_v qtilde_dot - K_p qtilde) + C qdot + g          -> du/dqdot = -K_v M
+    #   ACPP u = ... + (M + diag(a_hat)) (qddot_d - alpha qtilde_dot) + C qdot_r -> du/dqdot = -K_v I - alpha (M + diag(a_hat))
+    q, q_d = rng.uniform(-1, 1, n), rng.uniform(-1, 1, n)
+    plant = arms.make_control_plant("lbr4p")
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q)
+    M = plant.CalcMassMatrix(context)
+    kv, alpha, a_hat = 6.0, 1.5, np.linspace(0.05, 0.1, n)
+    expected = {"pd": -kv * np.eye(n), "idfl": -kv * M}.get(law, -kv * np.eye(n) - alpha * (M + np.diag(a_hat)))
+    at_rest = autodiff_update_gradient(
+        compiled, np.concatenate([q, np.zeros(n)]), np.concatenate([q_d, alpha * (q - q_d)]), a_d
+    )
+    np.testing.assert_allclose(at_rest[:n, n:], expected, rtol=0, atol=1e-12 * np.abs(expected).max())
 
 
 def test_the_closed_loop_converts_to_autodiff_and_symbolic():
@@ -249,7 +272,45 @@ def test_the_closed_loop_converts_to_autodiff_and_symbolic():
     builder.Connect(target.get_output_port(), controller.GetInputPort("desired_state"))
     builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port())
     diagram = builder.Build()
-    assert diagram.ToAutoDiffXd() is not None and diagram.ToSymbolic() is not None
+    # Each scalar type evaluates the same loop: the arm's state derivative and the law's one update at a moving
+    # state, against the double diagram (value), the kinematics d qdot / dx = [0 I] (known), finite
+    # differences of the double update (AutoDiff) and the AutoDiff gradient (symbolic, with qdot as variables).
+    x = np.concatenate([spec.q0, np.linspace(-0.3, 0.3, 7)])
+    context = diagram.CreateDefaultContext()
+
+    def update(state):
+        context.SetContinuousState(state)
+        return diagram.EvalUniquePeriodicDiscreteUpdate(context).get_vector(0).CopyToVector()
+
+    step = 1e-6
+    finite = np.column_stack([(update(x + step * e) - update(x - step * e)) / (2 * step) for e in np.eye(14)])
+    expected_update = update(x)
+    expected_derivatives = diagram.EvalTimeDerivatives(context).CopyToVector()
+    autodiff = diagram.ToAutoDiffXd()
+    autodiff_context = autodiff.CreateDefaultContext()
+    autodiff_context.SetContinuousState(InitializeAutoDiff(x))
+    derivatives = autodiff.EvalTimeDerivatives(autodiff_context).CopyToVector()
+    np.testing.assert_allclose(ExtractValue(derivatives)[:, 0], expected_derivatives, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(ExtractGradient(derivatives)[:7], np.hstack([np.zeros((7, 7)), np.eye(7)]))
+    updated = autodiff.EvalUniquePeriodicDiscreteUpdate(autodiff_context).get_vector(0).CopyToVector()
+    np.testing.assert_allclose(ExtractValue(updated)[:, 0], expected_update, rtol=1e-12, atol=1e-12)
+    gradient = ExtractGradient(updated)
+    np.testing.assert_allclose(gradient, finite, rtol=0, atol=1e-6 * np.abs(finite).max())
+    symbolic = diagram.ToSymbolic()
+    symbolic_context = symbolic.CreateDefaultContext()
+    velocities = MakeVectorContinuousVariable(7, "v")
+    symbolic_context.SetContinuousState(np.concatenate([[Expression(value) for value in x[:7]], velocities]))
+    at = dict(zip(velocities, x[7:]))
+    symbolic_update = symbolic.EvalUniquePeriodicDiscreteUpdate(symbolic_context).get_vector(0).CopyToVector()
+    np.testing.assert_allclose(Evaluate(symbolic_update, at)[:, 0], expected_update, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(
+        Evaluate(Jacobian(symbolic_update, velocities), at),
+        gradient[:, 7:],
+        rtol=0,
+        atol=1e-12 * np.abs(gradient).max(),
+    )
+    symbolic_derivatives = symbolic.EvalTimeDerivatives(symbolic_context).CopyToVector()
+    np.testing.assert_allclose(Evaluate(symbolic_derivatives, at)[:, 0], expected_derivatives, rtol=1e-12, atol=1e-12)
     # The law adds no continuous state to the loop (its symbolic update is stateless): only the arm's.
     assert diagram.CreateDefaultContext().num_continuous_states() == 14
     assert controller.CreateDefaultContext().num_continuous_states() == 0

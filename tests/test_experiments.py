@@ -1,4 +1,6 @@
-"""Each experiment program in its smoke configuration, run as a user runs it (a subprocess)."""
+"""Each experiment program in its smoke configuration, run as a user runs it (a subprocess). Where the run is
+the smoke form of a committed docs/<name> run, its results.json is also compared with the committed smoke
+reference (tests/published.py: a published number cannot move silently)."""
 
 import json
 import subprocess
@@ -8,12 +10,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from published import FOLDERS, assert_matches, reference
 
 from acpp_drake.config import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
 
-pytestmark = pytest.mark.slow  # subprocess runs of whole programs: `pytest -m 'not slow'` leaves them out
+# Every test that runs a program in a subprocess is marked slow (`pytest -m 'not slow'` leaves them out); the
+# unit tests of the programs' set-up (prepare, config keys) are not, so that quick runs keep them.
 
 
 def run(script, *arguments, timeout=900):  # a hang guard, not a time bar
@@ -35,6 +39,7 @@ def acpp_smoke(tmp_path_factory):
     return out, result
 
 
+@pytest.mark.slow
 def test_acpp_smoke_writes_every_output(acpp_smoke):
     out, result = acpp_smoke
     assert "[29/29]" in result.stdout  # one progress line per finished run
@@ -58,6 +63,7 @@ def test_acpp_smoke_writes_every_output(acpp_smoke):
     resolved = load_config(AcppExperimentConfig, out / "config.yaml")
     assert resolved.duration == 2.0 and resolved.kp == 9.0 and resolved.period == 0.025
     results = json.loads((out / "results.json").read_text())
+    assert_matches("acpp_lbr4p", results)  # the shipped config is docs/acpp_lbr4p's (test_published_numbers)
     assert list(results) == ["model", "simulation_1", "simulation_2", "simulation_3", "sensitivity", "comparisons"]
     assert list(results["simulation_3"]) == ["idfl", "pd", "acpp", "adaptive", "drake_idc"]
     assert 2.0e4 < results["model"]["cond_M_qd"] < 2.3e4
@@ -90,6 +96,7 @@ def results_run_name(out):
     return sorted(p.stem for p in (out / "logs").glob("acpp_T0.025_ott2008_x1_*_beta0.015.npz"))[0]
 
 
+@pytest.mark.slow
 def test_acpp_smoke_results_are_byte_identical_when_repeated(acpp_smoke, tmp_path):
     out, _ = acpp_smoke
     serial = tmp_path / "serial.yaml"
@@ -99,6 +106,7 @@ def test_acpp_smoke_results_are_byte_identical_when_repeated(acpp_smoke, tmp_pat
     assert (tmp_path / "again" / "results.json").read_bytes() == (out / "results.json").read_bytes()
 
 
+@pytest.mark.slow
 def test_aosc_smoke_writes_every_output(tmp_path):
     out = tmp_path / "aosc"
     result = run("aosc_planar3.py", "--smoke", "--meshcat", "--out", out)
@@ -114,6 +122,7 @@ def test_aosc_smoke_writes_every_output(tmp_path):
     ]:
         assert (out / f"{name}.png").stat().st_size > 10_000, name
     results = json.loads((out / "results.json").read_text())
+    assert_matches("aosc_planar3", results)
     assert results["model"]["robust_regressor_columns"] == 27
     assert set(results["runs"]) == {"aosc", "osc_exact", "osc_wrong", "aosc_frozen"}
     for name, entry in results["runs"].items():
@@ -138,6 +147,7 @@ def test_aosc_smoke_writes_every_output(tmp_path):
     assert (tmp_path / "again" / "results.json").read_bytes() == (out / "results.json").read_bytes()
 
 
+@pytest.mark.slow
 def test_benchmark_program_runs_and_writes_every_figure(tmp_path):
     """Benchmarks are not tests: this keeps benchmarks/run.py working and asserts no timing."""
     figures = tmp_path / "benchmarks.json"
@@ -188,6 +198,7 @@ def test_benchmark_program_runs_and_writes_every_figure(tmp_path):
     assert data["natural_full_parameter_over_drake_idc"] > 0
 
 
+@pytest.mark.slow
 def test_payload_smoke_writes_every_output_and_the_natural_law_stays_physical(tmp_path):
     out = tmp_path / "out"
     result = run("payload_lbr4p.py", "--smoke", "--meshcat", "--out", out)
@@ -205,6 +216,7 @@ def test_payload_smoke_writes_every_output_and_the_natural_law_stays_physical(tm
     for name in ("natural_link7", "pd"):
         assert (out / f"replay_{name}.html").stat().st_size > 100_000
     results = json.loads((out / "results.json").read_text())
+    assert_matches("payload_lbr4p", results)
     assert results["payload"]["mass"] == 3.0 and results["payload"]["center_of_mass_in_link7"] == [0.08, 0.0, 0.04]
     runs = results["runs"]
     assert set(runs) == {
@@ -227,11 +239,13 @@ def test_payload_smoke_writes_every_output_and_the_natural_law_stays_physical(tm
     assert identifiability["link7_and_rotors"]["rank"] == 17 and identifiability["all_bodies_and_rotors"]["rank"] < 77
 
 
+@pytest.mark.slow
 def test_stability_smoke_predicts_and_checks_the_largest_stable_periods(tmp_path):
     out = tmp_path / "out"
     result = run("stability_lbr4p.py", "--smoke", "--out", out)
     assert result.returncode == 0, result.stderr
     results = json.loads((out / "results.json").read_text())
+    assert_matches("stability_lbr4p", results)
     assert set(results["laws"]) == {"idfl", "pd", "acpp"}
     for law in ("pd", "acpp"):
         entry = results["laws"][law]
@@ -242,6 +256,7 @@ def test_stability_smoke_predicts_and_checks_the_largest_stable_periods(tmp_path
     ).read_text()
 
 
+@pytest.mark.slow
 def test_robustness_smoke_on_processes_and_dask_gives_the_same_results_and_resumes(tmp_path):
     pytest.importorskip("distributed")
     local, cluster = tmp_path / "local", tmp_path / "dask"
@@ -251,7 +266,7 @@ def test_robustness_smoke_on_processes_and_dask_gives_the_same_results_and_resum
     assert result.returncode == 0, result.stderr
     assert (local / "results.json").read_bytes() == (cluster / "results.json").read_bytes()
     stored_runs = sorted((local / "runs").glob("*.npz"))
-    assert stored_runs
+    assert len(stored_runs) == 24  # one per run: 2 draws x (4 + 8 laws) of the two designs
     for stored in stored_runs:  # what each worker kept of its run, identical too (NaN: no settling)
         a, b = np.load(stored), np.load(cluster / "runs" / stored.name)
         assert set(a.files) == {
@@ -264,6 +279,7 @@ def test_robustness_smoke_on_processes_and_dask_gives_the_same_results_and_resum
         }
         assert all(np.array_equal(a[key], b[key], equal_nan=True) for key in a.files)
     results = json.loads((local / "results.json").read_text())
+    assert_matches("robustness_lbr4p", results)
     assert results["study"] == {"computed": 24, "reused": 0, "failed": results["study"]["failed"]}
     designs = results["designs"]
     assert set(designs) == {"actuator_inertia", "model_errors"}
@@ -314,6 +330,7 @@ def test_robustness_smoke_on_processes_and_dask_gives_the_same_results_and_resum
     assert again["designs"] == results["designs"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("config", [None, "task_space_lbr4p.yaml"])
 def test_task_space_smoke_writes_every_output_and_the_natural_law_stays_physical(tmp_path, config):
     out = tmp_path / "out"
@@ -330,6 +347,7 @@ def test_task_space_smoke_writes_every_output_and_the_natural_law_stays_physical
     ]:
         assert (out / name).stat().st_size > 500, name
     results = json.loads((out / "results.json").read_text())
+    assert_matches("task_space_lbr4p" if config else "task_space_planar3", results)
     runs = results["runs"]
     expected = {
         "slotine_li_natural",
@@ -354,6 +372,7 @@ def test_task_space_smoke_writes_every_output_and_the_natural_law_stays_physical
     assert runs["slotine_li_exact"]["relative_model_error_final"] == 0.0
 
 
+@pytest.mark.slow
 def test_robustness_smoke_on_a_separate_dask_scheduler_and_worker(tmp_path):
     """The README's cluster recipe: a worker that has not imported the experiment script unpickles its
     reducer by value (a module-level cache in the script once broke every run there)."""
@@ -493,14 +512,19 @@ def test_a_config_key_of_several_types_takes_the_first_that_fits(tmp_path):
         read_config(Schema, tmp_path / "c.yaml")
 
 
+@pytest.mark.slow
 def test_the_arms_study_smoke_writes_a_recommendation_per_arm(tmp_path):
     pytest.importorskip("distributed")
     config = tmp_path / "arms.yaml"
-    config.write_text("arms: [planar3, ur5]\n")
+    config.write_text(FOLDERS["robustness_arms"].config)  # two of the seven arms: planar3, ur5
     result = run("robustness_arms.py", "--smoke", "--config", config, "--out", tmp_path / "out")
     assert result.returncode == 0, result.stderr[-3000:]
     results = json.loads((tmp_path / "out" / "results.json").read_text())
     assert list(results["arms"]) == ["planar3", "ur5"] and results["periods"] == [0.005, 0.01]
+    committed = reference("robustness_arms")  # seven arms; each arm's study is a run of its own, same seed
+    assert_matches(
+        "robustness_arms", results, {**committed, "arms": {arm: committed["arms"][arm] for arm in results["arms"]}}
+    )
     laws = {"idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive", "slotine_li_gradient", "slotine_li_natural"}
     for arm, entry in results["arms"].items():
         assert (tmp_path / "out" / arm / "REPORT.md").is_file() and set(entry["per_controller"]) == laws

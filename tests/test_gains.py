@@ -1,9 +1,13 @@
 """The gain rule of acpp_drake.analysis against its stated formulas, with the gravity error computed independently."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from acpp_drake import analysis, arms
+
+ROOT = Path(__file__).resolve().parents[1]
 
 QD = np.array([0, np.pi / 2, -np.pi / 2, -5 * np.pi / 9, 0, 0, 0])
 Q0 = np.array([0, np.pi / 6, 0, -5 * np.pi / 9, 0, 0, 0])
@@ -222,8 +226,26 @@ def test_the_rules_adaptation_gain_is_proportional_to_kv(period):
         analysis.rule_gains("lbr4p", QD, period, parameter_rate=0.0, **options)
 
 
-def test_the_paper_gains_stay_available():
-    assert analysis.PAPER_GAINS == {"kp": 9.0, "kv": 6.0, "alpha": 1.5, "adaptation_gain": 0.15}
+@pytest.mark.parametrize(
+    "config",
+    ["acpp_lbr4p", "stability_lbr4p", "robustness_lbr4p", "lcm_loop", "lcm_faults"],
+)
+def test_the_paper_gains_stay_available_and_are_the_reproductions_gains(config):
+    """The ACPP paper's section 4 values (K_p 9, K_v 6, alpha 1.5, L 0.15; K_p = alpha K_v there, 9 = 1.5 x 6) are
+    the gains each program on the paper's task ships and each committed run of it was made with (the YAML
+    files read as text, not through the library), the config schema's defaults and the rule's default L."""
+    import yaml
+
+    from acpp_drake.config import AcppSetPointGains
+
+    paper = {"kp": 9.0, "kv": 6.0, "alpha": 1.5, "adaptation_gain": 0.15}
+    assert analysis.PAPER_GAINS == paper and paper["kp"] == paper["alpha"] * paper["kv"]
+    for path in (ROOT / "experiments" / "configs" / f"{config}.yaml", ROOT / "docs" / config / "config.yaml"):
+        given = yaml.safe_load(path.read_text())
+        assert {key: given[key] for key in paper} == paper, path
+    assert {key: getattr(AcppSetPointGains(), key) for key in paper} == paper
+    chosen = analysis.rule_gains("lbr4p", QD, 1e-5, inertia_lower_bound=0.348)  # loose sampling bound: no warning
+    assert chosen.adaptation_gain == paper["adaptation_gain"] and chosen.reasons["adaptation_gain"].startswith("0.15: ")
 
 
 @pytest.mark.parametrize(

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from drake import lcmt_iiwa_command
+from published import FOLDERS, assert_matches
 from pydrake.lcm import DrakeLcm
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -353,6 +354,7 @@ def run_program(script, *arguments, timeout=900):  # a hang guard, not a time ba
     )
 
 
+@pytest.mark.slow
 def test_the_station_program_runs_on_memq_and_the_controller_program_waits_then_gives_up(tmp_path):
     short = tmp_path / "short.yaml"
     short.write_text("smoke_duration: 0.3\nstation_lead: 0.0\nstatus_wait: 0.3\n")
@@ -439,9 +441,10 @@ def test_the_controller_program_commands_a_scripted_driver_until_it_stops(tmp_pa
     )
 
 
+@pytest.mark.slow
 def test_the_lcm_loop_experiment_in_smoke_mode_writes_every_output(tmp_path):
     config = tmp_path / "fast.yaml"
-    config.write_text("realtime_duration: 0.2\nrealtime_periods: [0.005]\nrealtime_attempts: 1\n")
+    config.write_text(FOLDERS["lcm_loop"].config)  # shorter real-time settings, the shipped config otherwise
     result = run_program(
         "lcm_loop.py", "--smoke", "--realtime", "--meshcat", "--config", config, "--out", tmp_path / "out", timeout=900
     )
@@ -458,6 +461,10 @@ def test_the_lcm_loop_experiment_in_smoke_mode_writes_every_output(tmp_path):
     ]:
         assert (out / f"{name}.png").stat().st_size > 10_000, name
     results = json.loads((out / "results.json").read_text())
+    # The smoke form of docs/lcm_loop (tests/published.py), but for --realtime: that section holds wall-clock
+    # measurements only (the reference, run without --realtime, has it null); the shorter real-time settings of
+    # fast.yaml are read by that section alone (test_published_numbers checks the rest).
+    assert_matches("lcm_loop", {**results, "realtime": None})
     for key in ["final_error_norm", "settling_time_1e-3", "messages_received", "messages_published", "watchdog_trips"]:
         assert key in results, key
     assert results["watchdog_trips"] == 0 and results["messages_published"] == results["messages_received"]
@@ -466,11 +473,9 @@ def test_the_lcm_loop_experiment_in_smoke_mode_writes_every_output(tmp_path):
         assert entry["same_logs_as_unpaced"] and entry["paced"]["commands"] == 40 and entry["attempts"] == 1
         assert set(entry["paced"]["command_lateness_ms"]) == {"p50", "p99", "max"}
         alone = entry["controller_alone"]
-        assert (
-            alone["paced"]["commands"] == 40
-            and alone["paced"]["watchdog_trips"] == 0
-            and alone["unpaced_realtime_rate"] > 1.0
-        )
+        # Counts only: how fast the controller runs unpaced (unpaced_realtime_rate) is a wall time, which the
+        # machine and its load decide; benchmarks/ measures it, no test asserts it.
+        assert alone["paced"]["commands"] == 40 and alone["paced"]["watchdog_trips"] == 0
     assert results["differences"]["lcm_compiled_minus_lcm"]["max_abs_q_difference"] < 1e-10
     assert "| run | final error [rad] | settling 1e-3 | settling 1e-6 |" in (out / "REPORT.md").read_text()
 

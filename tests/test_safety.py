@@ -26,8 +26,8 @@ from pydrake.systems.primitives import LogVectorOutput
 from acpp_drake import arms, hardware
 from acpp_drake.controllers import PDController
 from acpp_drake.controllers.compiled import compile_controller
-from acpp_drake.hardware.lossy_link import CORRUPTIONS, LinkFaults
 from acpp_drake.hardware.command_guard import CommandGuard
+from acpp_drake.hardware.lossy_link import CORRUPTIONS, LinkFaults
 from acpp_drake.hardware.safety import FIELDS, StatusChecks, StatusGuard
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -29,6 +29,52 @@ def urdf_limits(path: Path) -> tuple[np.ndarray, np.ndarray]:
     return np.array(lower), np.array(upper)
 
 
+def urdf_set_point(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """``(q0, q_d)`` of the set-up rule from the file's limits: ``q_d`` a tenth of each range above its centre,
+    ``q0`` a fifth of the range (at most 0.5 rad) below ``q_d`` (the rule the next test checks setups against)."""
+    lower, upper = urdf_limits(path)
+    q_d = (lower + upper) / 2 + 0.1 * (upper - lower)
+    return q_d - np.minimum(0.2 * (upper - lower), 0.5), q_d
+
+
+def urdf_links(path: Path) -> dict:
+    """Each link's mass, centre of mass and inertia about it as the file's text gives them (links with a mass)."""
+    links = {}
+    for link in ElementTree.parse(path).getroot().iter("link"):
+        inertial = link.find("inertial")
+        if inertial is not None:
+            inertia = inertial.find("inertia")
+            links[link.get("name")] = {
+                "mass": float(inertial.find("mass").get("value")),
+                "com": np.array([float(x) for x in inertial.find("origin").get("xyz").split()]),
+                **{axis: float(inertia.get(axis.lower())) for axis in ("Ixx", "Iyy", "Izz")},
+            }
+    return links
+
+
+def urdf_transmissions(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """``(rotor_inertia * gear_ratio^2, effort limits)`` per revolute joint, in file order, from the file's text."""
+    root = ElementTree.parse(path).getroot()
+    tag = "{http://drake.mit.edu}"
+    joints = [j for j in root.iter("joint") if j.get("type") == "revolute"]
+    actuators = {t.find("joint").get("name"): t.find("actuator") for t in root.iter("transmission")}
+    reflected = [
+        float(actuators[j.get("name")].find(f"{tag}rotor_inertia").get("value"))
+        * float(actuators[j.get("name")].find(f"{tag}gear_ratio").get("value")) ** 2
+        for j in joints
+    ]
+    return np.array(reflected), np.array([float(j.find("limit").get("effort")) for j in joints])
+
+
+def test_the_test_arms_numbers_read_from_its_file():
+    """The values the checks below expect, as the file's comments and text state them."""
+    reflected, limits = urdf_transmissions(ARM4)
+    np.testing.assert_allclose(reflected, [0.4, 0.4, 0.2, 0.2], rtol=1e-12)  # 4e-5 x 100^2, 2e-5 x 100^2
+    assert limits.tolist() == [80.0, 80.0, 50.0, 20.0] and list(urdf_links(ARM4))[-1] == "arm4_link_4"
+    q0, q_d = urdf_set_point(ARM4)
+    np.testing.assert_allclose([q0, q_d], [[0.0, -0.5, -0.1, 0.1], [0.5, 0.0, 0.4, 0.6]], atol=1e-15)
+
+
 def test_set_point_is_a_fifth_of_each_range_at_most_half_a_radian_towards_the_centre():
     lower, upper = urdf_limits(ARM4)
     q0, q_d = setups.set_point(ARM4)
@@ -83,7 +129,9 @@ def test_a_derived_circle_the_tip_cannot_follow_is_refused():
     wide = dict(circle, radius=1.5)
     with pytest.raises(ValueError, match=r"^circle: the (tip cannot reach point \d+|derived circle reaches z)"):
         setups.check_circle(plant, setups.tip_body(plant), (0, 1, 2), setups.working_posture(plant), wide, base)
-    far = dict(circle, radius=0.5, center=tuple([*np.array(circle["center"]), 0, 0, 0.6]))
+    # 0.6 m above the derived centre (an array sum: the list unpacking ruff's RUF005 fix wrote here gave a
+    # 6-entry centre, and the check failed on its shape instead of on the reach)
+    far = dict(circle, radius=0.5, center=tuple(np.array(circle["center"]) + np.array([0.0, 0.0, 0.6])))
     with pytest.raises(ValueError, match=r"^circle: the tip cannot reach point \d+ of the derived circle"):
         setups.check_circle(plant, setups.tip_body(plant), (0, 1, 2), setups.working_posture(plant), far, base)
 
@@ -164,17 +212,98 @@ SHORT = {
 }
 
 
+def mass_matrix(q) -> np.ndarray:
+    """``M(q)`` of the test arm's links (a plant of its own)."""
+    plant = arms.make_control_plant(ARM4)
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q)
+    return plant.CalcMassMatrix(context)
+
+
+# The keys of each program's resolved config that the set-up rule derives from the file: q_d (or its
+# program's name for it) and, where the program has it, q0.
+SET_POINT_KEYS = {
+    "acpp_lbr4p.py": ("q_d", "q0"),
+    "stability_lbr4p.py": ("q_d", None),
+    "robustness_lbr4p.py": ("q_d", "q0"),
+    "payload_lbr4p.py": ("center", None),
+    "aosc_planar3.py": ("q0", None),  # the task starts at the rule's target posture
+    "task_space_planar3.py": ("q_seed", None),
+    "lcm_loop.py": ("q_d", "q0"),
+}
+
+
+def check_arm4_results(program: str, results: dict, q0: np.ndarray, q_d: np.ndarray) -> None:
+    """What each program reports of the test arm, against numbers from the file's text (or a plant of its own)."""
+    reflected, limits = urdf_transmissions(ARM4)
+    links = urdf_links(ARM4)
+    if program == "acpp_lbr4p.py":
+        np.testing.assert_allclose(results["model"]["true_reflected_inertia"], reflected, rtol=1e-12)
+        assert results["model"]["cond_M_q0"] == pytest.approx(np.linalg.cond(mass_matrix(q0)), rel=1e-9)
+        true_at_target = mass_matrix(q_d) + np.diag(reflected)
+        assert results["model"]["cond_M_plus_true_Mm_qd"] == pytest.approx(np.linalg.cond(true_at_target), rel=1e-9)
+        assert results["simulation_2"]["paper_setup"]["T"] == [0.01] and set(results["sensitivity"]) == {"x2"}
+        assert all(len(run["max_abs_torque"]) == 4 for run in results["simulation_3"].values())
+    elif program == "stability_lbr4p.py":
+        np.testing.assert_allclose(results["q_d"], q_d, atol=1e-15)
+        assert all(law["periods"] == [0.01] for law in results["laws"].values())  # --smoke keeps periods[::3]
+    elif program == "robustness_lbr4p.py":
+        assert results["study"] == {"computed": 12, "reused": 0, "failed": 0}  # 1 draw x (4 + 8 laws)
+        rule = results["designs"]["model_errors"]["rule_gains"]["0.005"]
+        assert rule["joints"] == [f"arm4_joint_{i}" for i in range(1, 5)]
+        # joint 4 turns link 4 about its x axis through its centre of mass: H_lo = 0.8 Ixx + 0.25 x reflected,
+        # and the sampling bound gives K_v = 0.25 H_lo / T
+        low = 0.8 * links["arm4_link_4"]["Ixx"] + 0.25 * reflected[3]
+        assert rule["inertia_low"][3] == pytest.approx(low, rel=1e-12)
+        assert rule["kv"][3] == pytest.approx(0.25 * low / 0.005, rel=1e-12)
+        np.testing.assert_allclose(rule["kp"], 1.5 * np.array(rule["kv"]), rtol=1e-12)
+    elif program == "payload_lbr4p.py":
+        payload = results["payload"]  # on the last body with a mass; the 3 kg at (0.08, 0, 0.04) in its frame
+        body = links["arm4_link_4"]
+        assert payload["body"] == "arm4_link_4" and payload["link7_nominal_mass"] == body["mass"]
+        first_moment = body["mass"] * body["com"] + 3.0 * np.array([0.08, 0.0, 0.04])
+        np.testing.assert_allclose(
+            payload["true_link7_parameters"][:4], [body["mass"] + 3.0, *first_moment], rtol=1e-12
+        )
+    elif program == "aosc_planar3.py":
+        names, values = results["model"]["parameter_names"], results["model"]["true_parameters"]
+        assert len(names) == len(values) and names[-1] == "known" and values[-1] == 1.0
+        for name, value in zip(names[:-1], values[:-1]):  # each a link's mass or inertia about its centre of mass
+            link, quantity = name.split(".")
+            assert value == pytest.approx(links[link][quantity], rel=1e-12), name
+        assert {name.split(".")[0] for name in names[:-1]} == set(links)
+    elif program == "task_space_planar3.py":
+        assert results["effort_limits"] == limits.tolist() and len(results["q0"]) == 4
+    elif program == "lcm_loop.py":
+        assert (
+            results["messages_published"] == results["messages_received"] == {"IIWA_STATUS": 200, "IIWA_COMMAND": 200}
+        )
+        np.testing.assert_allclose([results["task"]["q0"], results["task"]["q_d"]], [q0, q_d], atol=1e-15)
+        assert results["watchdog_trips"] == 0  # 1 s at 5 ms: one status and one command per period
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("program", sorted(SHORT))
 def test_every_program_runs_on_an_arm_it_ships_nothing_for(program, tmp_path):
+    """Each program derives its set-up from the file alone and reports that arm's numbers."""
+    import yaml
+
     shutil.copy(ARM4, tmp_path / "arm4.urdf")
     config = write(tmp_path / "arm.yaml", "model: arm4.urdf\n" + SHORT[program])
     result = run(ROOT / "experiments" / program, "--smoke", "--config", config, "--out", tmp_path / "out")
     assert result.returncode == 0, result.stderr[-3000:]
     results = json.loads((tmp_path / "out" / "results.json").read_text())
-    resolved = (tmp_path / "out" / "config.yaml").read_text()
-    assert "arm4.urdf" in resolved
-    assert results
+    resolved = yaml.safe_load((tmp_path / "out" / "config.yaml").read_text())
+    assert resolved["model"] == str((tmp_path / "arm4.urdf").resolve())  # relative: from the config's folder
+    q0, q_d = urdf_set_point(ARM4)
+    target, start = SET_POINT_KEYS[program]
+    np.testing.assert_allclose(resolved[target], q_d, atol=1e-15)
+    if start is not None:
+        np.testing.assert_allclose(resolved[start], q0, atol=1e-15)
+    if "initial_estimate" in resolved:  # beta + a tenth of diag M at the start (at q_d where there is no q0)
+        expected = resolved["beta"] + 0.1 * np.diag(mass_matrix(q_d if start is None else q0))
+        np.testing.assert_allclose(resolved["initial_estimate"], expected, rtol=1e-12)
+    check_arm4_results(program, results, q0, q_d)
     report = (tmp_path / "out" / "REPORT.md").read_text()
     assert "LBR4+" not in report and "link 7" not in report  # the report speaks of the arm that ran
     if program == "robustness_lbr4p.py":
@@ -200,7 +329,12 @@ def test_the_lcm_station_and_controller_take_the_arm(tmp_path):
         tmp_path / "station",
     )
     assert station.returncode == 0, station.stderr[-3000:]
-    assert json.loads((tmp_path / "station" / "results.json").read_text())
+    results = json.loads((tmp_path / "station" / "results.json").read_text())
+    q0, q_d = urdf_set_point(ARM4)
+    # 0.5 s of station lead + 0.5 s of run, one status per 5 ms; no controller: gravity compensation holds q0
+    assert results["messages_published"] == {"IIWA_STATUS": 200} and results["messages_received"] == {"IIWA_COMMAND": 0}
+    np.testing.assert_allclose(results["final_q"], q0, atol=1e-9)
+    assert results["final_error_norm"] == pytest.approx(np.linalg.norm(q0 - q_d), rel=1e-9)
     controller = run(
         ROOT / "experiments" / "lcm_controller.py",
         "--smoke",
@@ -222,4 +356,16 @@ def test_every_joint_space_example_takes_the_model(example, tmp_path):
     extra = ["--periods", "0.01"] if example == "parameter_sweep.py" else []
     result = run(ROOT / "examples" / example, "--model", ARM4, "--duration", 1.0, "--out", tmp_path, *extra)
     assert result.returncode == 0, result.stderr[-3000:]
-    assert len(json.loads((tmp_path / "results.json").read_text())) > 0
+    results = json.loads((tmp_path / "results.json").read_text())
+    reflected, _ = urdf_transmissions(ARM4)
+    if example == "acpp_own_arm.py":
+        np.testing.assert_allclose(results["true_reflected_inertia"], reflected, rtol=1e-12)
+        assert results["duration"] == 1.0 and len(results["final_estimate"]) == 4
+    elif example == "conditioning_monitor.py":  # the rule's set-point, from the file
+        q0, q_d = urdf_set_point(ARM4)
+        assert results["cond_M_q0"] == pytest.approx(np.linalg.cond(mass_matrix(q0)), rel=1e-9)
+        assert results["cond_M_qd"] == pytest.approx(np.linalg.cond(mass_matrix(q_d)), rel=1e-9)
+        assert results["duration"] == 1.0 and len(results["final_estimate"]) == 4
+    else:
+        assert list(results) == ["acpp_T0.01"] and results["acpp_T0.01"]["period"] == 0.01
+        assert len(results["acpp_T0.01"]["max_abs_torque"]) == len(results["acpp_T0.01"]["final_estimate"]) == 4
