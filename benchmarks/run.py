@@ -4,7 +4,7 @@
 
 1. Closed loop: LBR4+, control at 1 kHz, 10 s simulated; wall time of each controller's loop over the same
    loop with Drake's C++ InverseDynamicsController (+ ZeroOrderHold, same control plant and gains), runs
-   interleaved, medians of repeats.
+   interleaved, medians of repeats (9; 3 with ``--quick``).
 2. Per-step update cost [us] of each controller (the discrete update as the Simulator calls it), including
    the operational-space laws on the planar 3-link arm.
 3. Scaling with n-link chains (n = 3, 7, 14, 28): ACPP per-step cost against CalcMassMatrix.
@@ -17,16 +17,26 @@
    the regressor's wrench maps (the kinematics) and the 7 pseudo-inertia steps, by backend.
 7. The full-parameter updates by backend (``full_parameter_update_us``: natural, gradient, task-space
    natural, and the natural law with the robustness study's bounds, ``natural_bounded``; the default
-   backend's and each backend's) and the natural law's closed loop at 1 kHz over Drake's
-   InverseDynamicsController (``natural_full_parameter_over_drake_idc``).
+   backend's and each backend's) and the natural law's closed loop at 1 kHz, 10 s, over Drake's
+   InverseDynamicsController (``natural_full_parameter_over_drake_idc``; medians of 5 runs, 3 with ``--quick``).
 
-Every ratio is measured inside this one process run; the per-step figures (2, 3, 5, 6) are medians over
-rounds in which every compared batch runs once, in turn. Not a test: it prints figures and asserts nothing.
+The per-call figures (2, 3, 5, 6, 7) are measured the same way in the quick and the full run, all together in
+one interleaved measurement (:func:`per_call_figures`, :func:`measure`): every call has a fresh state, set on its
+own context (or drawn as its own arguments) before its repeat, outside the timed region, so that no call finds
+a cached value; a repeat is up to :data:`CALLS` calls in a row (as many as fit in :data:`REPEAT_S`), timed whole
+with ``time.perf_counter_ns`` with the garbage collector off; each of :data:`ROUNDS` rounds runs every batch in
+turn, :data:`WARMUP` untimed repeat and then :data:`REPEATS_PER_ROUND` timed ones, after a first untimed repeat
+of every batch. A figure is the median of its 800 repeats [us per call], printed with their interquartile range
+and range and with its ratio over Drake's IDC update measured in the same rounds (``x IDC``); every spread is in
+the JSON (``per_call_timings``), with the load average before and after. ``--quick`` makes fewer closed loops
+and runs only the smoke experiments. Every ratio is measured inside this one process run. Not a test: it prints
+figures and asserts nothing.
 """
 
 import argparse
 import dataclasses
 import functools
+import gc
 import json
 import os
 import platform
@@ -77,6 +87,11 @@ def joint_space_run(controller: str, period: float, model: str = "lbr4p", n: int
     )
 
 
+CLOSED_LOOP_S = 10.0
+"""[s] Simulated time of every closed loop (sections 1 and 7), in the quick run as in the full one: ``--quick``
+makes fewer of them."""
+SIZES = (3, 7, 14, 28)
+"""The n-link chains of section 3."""
 COMPILED = ("idfl", "pd", "acpp", "acpp_box", "acpp_natural", "adaptive")
 
 
@@ -104,72 +119,146 @@ def closed_loop(duration: float, repeats: int) -> dict:
         "compiled_over_drake_idc": compiled,
         "compiled_wall_s": {name: median[name, True] for name in COMPILED},
         "steps": round(duration / 1e-3),
+        "repeats": repeats,
     }
 
 
-def interleaved(batches: dict, rounds: int) -> dict:
-    """Median over ``rounds`` of each batch's cost [us per call]; every round runs every batch once, in
-    turn, so a slow spell of this shared machine hits all of them alike."""
-    costs = {name: [] for name in batches}
-    for round_index in range(rounds):
+ROUNDS = 200
+"""Rounds of the per-call measurement: each round runs every batch of every per-call section in turn, each with
+:data:`WARMUP` untimed and :data:`REPEATS_PER_ROUND` timed repeats back to back, so that a slow spell of the
+machine hits all of them alike and each figure's repeats spread over the whole measurement (14-21 s on the
+2-vCPU VM of benchmarks/README.md, whose own speed changes by up to 1.8x in phases of 1 to 40 s)."""
+REPEATS_PER_ROUND = 4
+"""Timed repeats of a batch in one round: ``ROUNDS x REPEATS_PER_ROUND`` (800) repeats make each per-call
+figure, in the quick run as in the full one."""
+CALLS = 10
+"""The most calls in one repeat, each at its own fresh state."""
+REPEAT_S = 5e-4
+"""[s] What one repeat should last at most: a batch makes as many calls a repeat (1 to :data:`CALLS`) as fit in
+it by a timed repeat after a first untimed one, as ``timeit``'s ``autorange`` picks its number. Much shorter
+than the time slice of a busy core (3 ms and more), so that few repeats are interrupted by another process."""
+WARMUP = 1
+"""Untimed repeats of a batch before its timed ones in every round: the caches that the batch before it left
+cold stay out of the figures, which are the costs of updates in a row (the first calls, numba's dispatch and
+cache load, pydrake's first conversions and each context's first evaluation, are the untimed repeat before
+the choice of calls)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Timing:
+    """The per-call cost [us] of one batch: the median over ``repeats`` timed repeats of ``calls`` calls each,
+    its spread across the repeats (quartiles, extremes) and ``over_reference``, its ratio over the reference
+    batch's (Drake's IDC update): the median over the rounds of the two batches' medians in the round, so that
+    both sides of each ratio ran within the same fraction of a second."""
+
+    median: float
+    q1: float
+    q3: float
+    min: float
+    max: float
+    repeats: int
+    calls: int
+    over_reference: float
+
+    @classmethod
+    def of(cls, rounds: list[list[float]], reference: list[list[float]], calls: int) -> "Timing":
+        """From the per-call costs [us] of each round's repeats, this batch's and the reference's."""
+        per_call_us = [cost for repeats in rounds for cost in repeats]
+        q1, _, q3 = statistics.quantiles(per_call_us, n=4)
+        ratio = statistics.median(
+            statistics.median(mine) / statistics.median(theirs) for mine, theirs in zip(rounds, reference)
+        )
+        return cls(
+            statistics.median(per_call_us), q1, q3, min(per_call_us), max(per_call_us), len(per_call_us), calls, ratio
+        )
+
+
+class UpdateBatch:
+    """``calls`` periodic discrete updates of ``system`` as the Simulator calls them, each on its own context
+    whose ``estimated_state`` (within 1e-3 of the fixed one: far from any singularity it avoids) and time
+    :meth:`prepare` sets anew before each repeat, outside the timed region: no update finds a cached value
+    (with the same inputs and only the time advanced, Drake's C++ controllers keep their inverse dynamics
+    cached) and the timed region holds the updates alone."""
+
+    def __init__(self, system, fix_inputs, calls: int = CALLS, seed: int = 0):
+        self.system, self.calls = system, calls
+        self.contexts = [system.CreateDefaultContext() for _ in range(calls)]
+        for context in self.contexts:
+            fix_inputs(system, context)
+        self.port = system.GetInputPort("estimated_state")
+        self.state = self.port.Eval(self.contexts[0]).copy()
+        self.rng = np.random.default_rng(seed)
+        self.time = 0.0
+
+    def prepare(self) -> None:
+        states = self.state + 1e-3 * self.rng.uniform(-1, 1, (self.calls, self.state.size))
+        for context, state in zip(self.contexts, states):  # the first ``calls`` contexts
+            self.time += 1e-3
+            context.SetTime(self.time)
+            self.port.FixValue(context, state)
+
+    def run(self) -> None:
+        update = self.system.EvalUniquePeriodicDiscreteUpdate
+        for context in self.contexts[: self.calls]:
+            update(context)
+
+
+class CallBatch:
+    """``calls`` calls ``function(*arguments)``, each with its own arguments, which ``make(rng)`` draws anew
+    for every call before each repeat, outside the timed region."""
+
+    def __init__(self, function, make, calls: int = CALLS, seed: int = 0):
+        self.function, self.make, self.calls = function, make, calls
+        self.rng = np.random.default_rng(seed)
+        self.arguments = []
+
+    def prepare(self) -> None:
+        self.arguments = [self.make(self.rng) for _ in range(self.calls)]
+
+    def run(self) -> None:
+        function = self.function
+        for arguments in self.arguments:
+            function(*arguments)
+
+
+def measure(
+    batches: dict, reference, rounds: int = ROUNDS, repeats: int = REPEATS_PER_ROUND, warmup: int = WARMUP
+) -> dict:
+    """Each batch's per-call cost (a :class:`Timing`) over ``rounds x repeats`` timed repeats. First each batch
+    makes two repeats of :data:`CALLS` calls, the first untimed (first calls), the second timed to choose its
+    calls a repeat (:data:`REPEAT_S`); then every round runs every batch in turn, ``warmup`` untimed repeats
+    and ``repeats`` timed ones, each timed whole with ``time.perf_counter_ns`` and the cyclic garbage collector
+    off inside it, as ``timeit`` does. States are prepared before each repeat, outside its timing. ``reference``:
+    the key of the batch every ratio is over."""
+    for batch in batches.values():
+        batch.calls = CALLS
+        batch.prepare()
+        batch.run()
+        batch.prepare()
+        start = time.perf_counter_ns()
+        batch.run()
+        per_call_s = (time.perf_counter_ns() - start) / CALLS / 1e9
+        batch.calls = max(1, min(CALLS, int(REPEAT_S / per_call_s)))
+    costs = {name: [] for name in batches}  # per round, per repeat
+    for _ in range(rounds):
         for name, batch in batches.items():
-            costs[name].append(batch(round_index))
-    return {name: statistics.median(values) for name, values in costs.items()}
-
-
-def update_batch(system, fix_inputs, samples: int):
-    """A batch of ``samples`` periodic discrete updates, each at a new time and a new ``estimated_state``
-    (with fixed inputs and only the time advanced, Drake's C++ controllers keep their inverse dynamics
-    cached); returns us per update, less the cost of writing the new state (:func:`state_write_batch`)."""
-    context = system.CreateDefaultContext()
-    fix_inputs(system, context)
-    port = system.GetInputPort("estimated_state")
-    states = _new_states(port.Eval(context), samples)
-    write = state_write_batch(system, fix_inputs, samples)
-
-    def batch(round_index: int) -> float:
-        start = time.perf_counter()
-        for i in range(samples):
-            context.SetTime((round_index * samples + i) * 1e-3)
-            port.FixValue(context, states[i])
-            system.EvalUniquePeriodicDiscreteUpdate(context)
-        return (time.perf_counter() - start) / samples * 1e6 - write(round_index)
-
-    return batch
-
-
-def _new_states(state: np.ndarray, samples: int) -> np.ndarray:
-    """``samples`` states within 1e-3 of the fixed one (far from any singularity it avoids)."""
-    return state + 1e-3 * np.random.default_rng(0).uniform(-1, 1, (samples, state.size))
-
-
-def state_write_batch(system, fix_inputs, samples: int):
-    """The cost [us] of the new time and ``estimated_state`` that :func:`update_batch` writes per update."""
-    context = system.CreateDefaultContext()
-    fix_inputs(system, context)
-    port = system.GetInputPort("estimated_state")
-    states = _new_states(port.Eval(context), samples)
-
-    def batch(round_index: int) -> float:
-        start = time.perf_counter()
-        for i in range(samples):
-            context.SetTime((round_index * samples + i) * 1e-3)
-            port.FixValue(context, states[i])
-        return (time.perf_counter() - start) / samples * 1e6
-
-    return batch
-
-
-def call_batch(function, samples: int):
-    """A batch of ``samples`` calls ``function(i)``; returns us per call."""
-
-    def batch(round_index: int) -> float:
-        start = time.perf_counter()
-        for i in range(samples):
-            function(round_index * samples + i)
-        return (time.perf_counter() - start) / samples * 1e6
-
-    return batch
+            costs[name].append([])
+            for _ in range(warmup):
+                batch.prepare()
+                batch.run()
+            for _ in range(repeats):
+                batch.prepare()
+                collecting = gc.isenabled()
+                gc.disable()
+                try:
+                    start = time.perf_counter_ns()
+                    batch.run()
+                    stop = time.perf_counter_ns()
+                finally:
+                    if collecting:
+                        gc.enable()
+                costs[name][-1].append((stop - start) / batch.calls / 1e3)
+    return {name: Timing.of(values, costs[reference], batches[name].calls) for name, values in costs.items()}
 
 
 def fix_joint_inputs(n):
@@ -228,33 +317,24 @@ def task_space_law(rule: str, backend: str = "auto") -> TaskSpaceAdaptiveControl
     )
 
 
-def full_parameter_updates(samples: int, rounds: int) -> dict:
-    """Per-update cost [us] (fresh states) of the natural and gradient laws and the task-space natural law,
-    by backend; the default backend's under their own names (``full_parameter_update_us``)."""
+def full_parameter_update_batches() -> dict:
+    """The natural and gradient laws, the natural law with the robustness study's bounds and the task-space
+    natural law, by backend (``<rule>_<backend>``)."""
     batches = {}
     for backend in BACKENDS:
         for rule in ("natural", "gradient"):
-            batches[f"{rule}_{backend}"] = update_batch(
-                full_parameter_run(f"slotine_li_{rule}", backend).make_controller(), fix_joint_inputs(7), samples
+            batches[f"{rule}_{backend}"] = UpdateBatch(
+                full_parameter_run(f"slotine_li_{rule}", backend).make_controller(), fix_joint_inputs(7)
             )
-        batches[f"natural_bounded_{backend}"] = update_batch(
-            full_parameter_run("slotine_li_natural", backend, bounded=True).make_controller(),
-            fix_joint_inputs(7),
-            samples,
+        batches[f"natural_bounded_{backend}"] = UpdateBatch(
+            full_parameter_run("slotine_li_natural", backend, bounded=True).make_controller(), fix_joint_inputs(7)
         )
-        batches[f"task_space_natural_{backend}"] = update_batch(
-            task_space_law("natural", backend), fix_lbr_task_inputs, samples
-        )
-    costs = interleaved(batches, rounds)
-    default = full_parameter_run("slotine_li_natural").make_controller().regressor.backend
-    return {
-        **{
-            name: costs[f"{name}_{default}"]
-            for name in ("natural", "gradient", "task_space_natural", "natural_bounded")
-        },
-        "default_backend": default,
-        **costs,
-    }
+        batches[f"task_space_natural_{backend}"] = UpdateBatch(task_space_law("natural", backend), fix_lbr_task_inputs)
+    return batches
+
+
+def default_backend() -> str:
+    return full_parameter_run("slotine_li_natural").make_controller().regressor.backend
 
 
 def natural_closed_loop(duration: float, repeats: int) -> dict:
@@ -273,16 +353,21 @@ def natural_closed_loop(duration: float, repeats: int) -> dict:
             simulate(loop, np.array(Q0), duration)
             times[name].append(time.perf_counter() - start)
     wall = {name: statistics.median(values) for name, values in times.items()}
-    return {"wall_s": wall, "natural_full_parameter_over_drake_idc": wall["slotine_li_natural"] / wall["drake_idc"]}
+    return {
+        "wall_s": wall,
+        "natural_full_parameter_over_drake_idc": wall["slotine_li_natural"] / wall["drake_idc"],
+        "repeats": repeats,
+    }
 
 
-def update_costs(samples: int, rounds: int) -> dict:
+def update_batches() -> dict:
+    """Every joint-space law (Drake's IDC, ``drake_idc``, the reference of every section), the
+    operational-space laws on the planar arm and the full-parameter laws at 77 parameters."""
     batches = {
-        name: update_batch(joint_space_run(name, 1e-3).make_controller(), fix_joint_inputs(7), samples)
-        for name in CONTROLLERS
+        name: UpdateBatch(joint_space_run(name, 1e-3).make_controller(), fix_joint_inputs(7)) for name in CONTROLLERS
     }
     task = dict(frame="planar3_tip", task_rows=(0, 1), kz=2.0, knu=4.0)
-    batches["aosc_planar3"] = update_batch(
+    batches["aosc_planar3"] = UpdateBatch(
         AdaptiveOperationalSpaceController(
             arms.make_control_plant("planar3"),
             gamma=0.5,
@@ -295,16 +380,15 @@ def update_costs(samples: int, rounds: int) -> dict:
             **task,
         ),
         fix_task_inputs,
-        samples,
     )
-    batches["osc_planar3"] = update_batch(
-        OperationalSpaceController(arms.make_control_plant("planar3"), **task), fix_task_inputs, samples
+    batches["osc_planar3"] = UpdateBatch(
+        OperationalSpaceController(arms.make_control_plant("planar3"), **task), fix_task_inputs
     )
     for name in FULL_PARAMETER_CONTROLLERS:
-        batches[f"{name}_77"] = update_batch(full_parameter_run(name).make_controller(), fix_joint_inputs(7), samples)
+        batches[f"{name}_77"] = UpdateBatch(full_parameter_run(name).make_controller(), fix_joint_inputs(7))
     for rule in ("gradient", "natural"):
-        batches[f"task_space_{rule}_77"] = update_batch(task_space_law(rule), fix_lbr_task_inputs, samples)
-    return interleaved(batches, rounds)
+        batches[f"task_space_{rule}_77"] = UpdateBatch(task_space_law(rule), fix_lbr_task_inputs)
+    return batches
 
 
 def fix_lbr_task_inputs(system, context):
@@ -344,25 +428,38 @@ def chain_urdf(n: int) -> str:
     )
 
 
-def scaling(sizes, samples: int, rounds: int) -> list[dict]:
+def scaling_batches(sizes) -> dict:
+    """ACPP's update on n-link chains and ``CalcMassMatrix`` of the same plant, each on its own context at a
+    fresh state (``CalcMassMatrix`` would otherwise find the position kinematics cached)."""
     batches = {}
-    with tempfile.TemporaryDirectory() as folder:
+    with tempfile.TemporaryDirectory() as folder:  # read when the plants are made
         for n in sizes:
             path = Path(folder) / f"chain{n}.urdf"
             path.write_text(chain_urdf(n))
             run = joint_space_run("acpp", 1e-3, model=str(path), n=n)
-            batches[("acpp", n)] = update_batch(run.make_controller(), fix_joint_inputs(n), samples)
-            plant = arms.make_control_plant(path)
-            context = plant.CreateDefaultContext()
-            q = np.random.default_rng(0).uniform(-1, 1, n)
+            batches[("acpp", n)] = UpdateBatch(run.make_controller(), fix_joint_inputs(n))
+            batches[("mass_matrix", n)] = MassMatrixBatch(arms.make_control_plant(path))
+    return batches
 
-            def mass_matrix(i, plant=plant, context=context, q=q):
-                plant.SetPositions(context, q + 1e-9 * i)  # a new state each time
-                plant.CalcMassMatrix(context)
 
-            batches[("mass_matrix", n)] = call_batch(mass_matrix, samples)
-        costs = interleaved(batches, rounds)
-    return [{"n": n, "acpp_us": costs[("acpp", n)], "mass_matrix_us": costs[("mass_matrix", n)]} for n in sizes]
+class MassMatrixBatch:
+    """``calls`` ``CalcMassMatrix`` calls, each on its own context, whose positions :meth:`prepare` sets anew
+    (uniform in [-1, 1]) before each repeat, outside the timed region."""
+
+    def __init__(self, plant, calls: int = CALLS, seed: int = 0):
+        self.plant, self.calls = plant, calls
+        self.contexts = [plant.CreateDefaultContext() for _ in range(calls)]
+        self.rng = np.random.default_rng(seed)
+
+    def prepare(self) -> None:
+        positions = self.rng.uniform(-1, 1, (self.calls, self.plant.num_positions()))
+        for context, q in zip(self.contexts, positions):  # the first ``calls`` contexts
+            self.plant.SetPositions(context, q)
+
+    def run(self) -> None:
+        calculate = self.plant.CalcMassMatrix
+        for context in self.contexts[: self.calls]:
+            calculate(context)
 
 
 class _NoOpController(JointSpaceController):
@@ -372,68 +469,72 @@ class _NoOpController(JointSpaceController):
         return np.zeros(self._n), []
 
 
-def floor(samples: int, rounds: int, loop: dict) -> dict:
+def floor_batches() -> dict:
+    """The Python floor (a no-op discrete update) and ACPP's five Drake calls alone (``polarised_terms`` at a
+    fresh state each call)."""
     terms = RigidBodyTerms(arms.make_control_plant("lbr4p"))
-    mean_state, half_difference, a = np.random.default_rng(1).uniform(-1, 1, (3, 14))
-
-    def drake_calls(i):
-        mean_state[0] = 1e-9 * i  # a new state each time, as in a simulation
-        terms.polarised_terms(mean_state, a[:7], half_difference[:7])
-
-    costs = interleaved(
-        {
-            "python_update": update_batch(
-                _NoOpController(arms.make_control_plant("lbr4p"), 1e-3), fix_joint_inputs(7), samples
-            ),
-            "acpp_drake_calls": call_batch(drake_calls, samples),
-            "drake_update": update_batch(
-                joint_space_run("drake_idc", 1e-3).make_controller(), fix_joint_inputs(7), samples
-            ),
-        },
-        rounds,
-    )
-    step_us = loop["wall_s"]["drake_idc"] / loop["steps"] * 1e6
     return {
-        "python_update_us": costs["python_update"],
-        "acpp_drake_calls_us": costs["acpp_drake_calls"],
-        "drake_idc_loop_step_us": step_us,
-        "drake_update_us": costs["drake_update"],
-        "budget_1.2x_us": costs["drake_update"] + 0.2 * step_us,
+        "python_update": UpdateBatch(_NoOpController(arms.make_control_plant("lbr4p"), 1e-3), fix_joint_inputs(7)),
+        "acpp_drake_calls": CallBatch(
+            terms.polarised_terms, lambda rng: (rng.uniform(-1, 1, 14), *rng.uniform(-1, 1, (2, 7))), seed=1
+        ),
     }
 
 
-def natural_update_parts(samples: int, rounds: int, backend: str = "drake") -> dict:
+def floor_figures(timings: dict, drake_update: Timing, loop: dict) -> dict:
+    """The floor's figures [us] and the budget of a 1.2x closed loop from this run's Drake IDC loop (section 1)."""
+    step_us = loop["wall_s"]["drake_idc"] / loop["steps"] * 1e6
+    return {
+        "python_update_us": timings["python_update"].median,
+        "acpp_drake_calls_us": timings["acpp_drake_calls"].median,
+        "drake_idc_loop_step_us": step_us,
+        "drake_update_us": drake_update.median,
+        "budget_1.2x_us": drake_update.median + 0.2 * step_us,
+    }
+
+
+def natural_update_part_batches(backend: str = "drake") -> dict:
     """The natural full-parameter update at 7 DoF (every body and the rotors) and its two largest parts, each
-    called alone at new arguments: the regressor's wrench maps and the 7 pseudo-inertia steps."""
+    called alone at fresh arguments: the regressor's wrench maps and the 7 pseudo-inertia steps (at the
+    gradient ``K^T (J s)`` of a fresh state, formed outside the timed region)."""
     run = full_parameter_run("slotine_li_natural", backend)
     controller = run.make_controller()
     compiled = backend == "numba"
     regressor, period = controller.regressor, controller.period
-    gain = np.full(regressor.num_bodies, run.parameter_gain)  # gamma_i of every body (all are adapted)
-    rng = np.random.default_rng(2)
-    states, velocities, accelerations, sliding = rng.uniform(-1, 1, (samples, 14)), *rng.uniform(-1, 1, (3, samples, 7))
+    step = period * np.full(regressor.num_bodies, run.parameter_gain)  # gamma_i T of every body (all are adapted)
     pi = regressor.parameters().reshape(-1, 10)
-    gradients = []
-    for i in range(samples):
-        J, K = regressor.wrench_maps_at(states[i], velocities[i], accelerations[i])
-        gradients.append(np.matmul((J @ sliding[i])[:, None, :], K)[:, 0, :])
 
-    def wrench_maps(i):
-        k = i % samples
-        regressor.wrench_maps_at(states[k], velocities[k], accelerations[k])
+    def kinematics_arguments(rng):
+        return rng.uniform(-1, 1, 14), *rng.uniform(-1, 1, (2, 7))
 
-    def pseudo_inertia_steps(i):
-        natural_parameter_step(pi, gradients[i % samples], period * gain, controller.max_step, compiled)
+    def step_arguments(rng):
+        state, velocity, acceleration = kinematics_arguments(rng)
+        J, K = regressor.wrench_maps_at(state, velocity, acceleration)
+        gradient = np.matmul((J @ rng.uniform(-1, 1, 7))[:, None, :], K)[:, 0, :]
+        return pi, gradient, step, controller.max_step, compiled
 
-    costs = interleaved(
-        {
-            "update": update_batch(controller, fix_joint_inputs(7), samples),
-            "wrench_maps": call_batch(wrench_maps, samples),
-            "pseudo_inertia_steps": call_batch(pseudo_inertia_steps, samples),
-        },
-        rounds,
+    return {
+        "update": UpdateBatch(controller, fix_joint_inputs(7)),
+        "wrench_maps": CallBatch(regressor.wrench_maps_at, kinematics_arguments, seed=2),
+        "pseudo_inertia_steps": CallBatch(natural_parameter_step, step_arguments, seed=3),
+    }
+
+
+def per_call_figures() -> dict:
+    """Every per-call figure of sections 2, 3, 5, 6 and 7, measured together (:func:`measure`): the section's
+    name -> ``{batch: Timing}``; Drake's IDC update (``update`` / ``drake_idc``) is the reference of them all."""
+    sections = {
+        "update": update_batches(),
+        "scaling": scaling_batches(SIZES),
+        "floor": floor_batches(),
+        **{f"natural_update_parts_{backend}": natural_update_part_batches(backend) for backend in BACKENDS},
+        "full_parameter_update": full_parameter_update_batches(),
+    }
+    timings = measure(
+        {(section, name): batch for section, batches in sections.items() for name, batch in batches.items()},
+        reference=("update", "drake_idc"),
     )
-    return {f"{name}_us": value for name, value in costs.items()}
+    return {section: {name: timings[section, name] for name in batches} for section, batches in sections.items()}
 
 
 FULL_RUNS = ("acpp_lbr4p.py", "aosc_planar3.py", "payload_lbr4p.py")
@@ -491,37 +592,105 @@ def experiment_wall(quick: bool, programs=None) -> tuple[dict, dict]:
     return full, smoke
 
 
+def print_timings(title: str, timings: dict, label=str) -> None:
+    """One section's per-call figures: median, interquartile range and range across the repeats [us per call],
+    and the ratio over Drake's IDC update measured in the same rounds (:class:`Timing`)."""
+    print(f"\n{title}")
+    print(f"   {'':28s} {'median':>8s}  {'IQR':>15s}  {'min-max':>17s}  {'x IDC':>6s}")
+    for name, timing in timings.items():
+        spread = f"{timing.q1:.2f}-{timing.q3:.2f}"
+        extremes = f"{timing.min:.2f}-{timing.max:.2f}"
+        print(
+            f"   {label(name):28s} {timing.median:8.2f}  {spread:>15s}  {extremes:>17s}  {timing.over_reference:6.2f}"
+        )
+
+
+def load_average() -> list[float]:
+    """The 1, 5 and 15 min load averages: how busy the machine was (2 cores: above 1 another process competes)."""
+    return [round(x, 2) for x in os.getloadavg()]
+
+
+def processor() -> str:
+    """The CPU's model name (Linux), else what ``platform`` knows."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, help="also write the figures to this JSON file")
-    parser.add_argument("--quick", action="store_true", help="shorter runs and fewer repeats (smoke experiments)")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="fewer closed-loop repeats, smoke experiments only; the per-call figures are measured as in the full run",
+    )
     parser.add_argument(
         "--programs", nargs="+", choices=SMOKE_RUNS, help="section 4: time only these programs (default: every one)"
     )
     arguments = parser.parse_args(argv)
     quick = arguments.quick
-    samples, rounds = (300, 3) if quick else (500, 15)
+    machine = {
+        "processor": processor(),
+        "cpus": os.cpu_count(),
+        "python": platform.python_version(),
+        "drake": version("drake"),
+        "load_average_at_start": load_average(),
+    }
     print(
-        f"machine: {platform.processor() or platform.machine()}, {platform.python_implementation()} {platform.python_version()}"
+        f"machine: {machine['processor']}, {machine['cpus']} CPUs, {platform.python_implementation()} {machine['python']}, "
+        f"drake {machine['drake']}, load average {' '.join(map(str, machine['load_average_at_start']))}"
     )
-    loop = closed_loop(2.0 if quick else 10.0, 3 if quick else 9)
-    print("\n1. closed loop, LBR4+, 1 kHz, median wall time [s] and ratio over Drake's InverseDynamicsController")
+    loop = closed_loop(CLOSED_LOOP_S, 3 if quick else 9)
+    print(
+        f"\n1. closed loop, LBR4+, 1 kHz, {CLOSED_LOOP_S:g} s, median wall time [s] of {loop['repeats']} interleaved runs "
+        "and ratio over Drake's InverseDynamicsController"
+    )
     for name in CONTROLLERS:
         print(f"   {name:10s} {loop['wall_s'][name]:7.3f} s   x{loop['ratios'][f'{name}_over_drake_idc']:.2f}")
     for name in COMPILED:
         print(
             f"   compiled {name:10s} {loop['compiled_wall_s'][name]:7.3f} s   x{loop['compiled_over_drake_idc'][name]:.2f}"
         )
-    costs = update_costs(samples, rounds)
-    print("\n2. per-step update cost [us]")
-    for name, value in costs.items():
-        print(f"   {name:14s} {value:7.1f}")
-    rows = scaling([3, 7, 14, 28], samples, rounds)
-    print("\n3. scaling: n, ACPP update [us], CalcMassMatrix [us], ratio")
+    load_before, start = load_average(), time.perf_counter()
+    timings = per_call_figures()
+    method = {
+        "rounds": ROUNDS,
+        "repeats_per_round": REPEATS_PER_ROUND,
+        "most_calls_a_repeat": CALLS,
+        "repeat_s": REPEAT_S,
+        "warmup_repeats_a_round": WARMUP,
+        "unit": "us per call",
+        "wall_s": time.perf_counter() - start,
+        "load_average_before": load_before,
+        "load_average_after": load_average(),
+    }
+    print(
+        f"\nper-call figures (sections 2, 3, 5, 6, 7), measured together in {method['wall_s']:.1f} s, load average "
+        f"{' '.join(map(str, method['load_average_before']))} before, {' '.join(map(str, method['load_average_after']))} "
+        f"after:\n   {ROUNDS} rounds, each running every batch in turn: {WARMUP} untimed and {REPEATS_PER_ROUND} timed "
+        f"repeats of up to {CALLS} calls (as many as fit in {REPEAT_S * 1e3:g} ms), a fresh state each call;\n"
+        f"   median, interquartile range and range over the {ROUNDS * REPEATS_PER_ROUND} repeats [us per call]; "
+        "x IDC: the ratio over Drake's IDC update in the same rounds"
+    )
+    reference = timings["update"]["drake_idc"]
+    costs = timings["update"]
+    print_timings("2. per-step update cost [us]", costs)
+    chains = timings["scaling"]
+    print_timings(
+        "3. scaling with n-link chains: ACPP update and CalcMassMatrix [us]",
+        chains,
+        label=lambda key: f"{key[0]} n={key[1]}",
+    )
+    rows = [
+        {"n": n, "acpp_us": chains["acpp", n].median, "mass_matrix_us": chains["mass_matrix", n].median} for n in SIZES
+    ]
     for row in rows:
-        print(
-            f"   {row['n']:3d} {row['acpp_us']:8.1f} {row['mass_matrix_us']:8.2f} {row['acpp_us'] / row['mass_matrix_us']:7.1f}"
-        )
+        print(f"   n = {row['n']:2d}: ACPP / CalcMassMatrix {row['acpp_us'] / row['mass_matrix_us']:5.1f}")
     growth = rows[-1]["acpp_us"] / rows[0]["acpp_us"], rows[-1]["mass_matrix_us"] / rows[0]["mass_matrix_us"]
     print(
         f"   growth from n = {rows[0]['n']} to {rows[-1]['n']}: ACPP x{growth[0]:.2f}, CalcMassMatrix x{growth[1]:.2f}"
@@ -530,31 +699,43 @@ def main(argv=None) -> None:
     if walls:
         print("\n4. experiment wall time [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in walls.items()))
     print("\n4. smoke runs (--smoke), wall time [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in smoke_walls.items()))
-    limits = floor(samples, rounds, loop)
-    print("\n5. floor [us]: " + ", ".join(f"{k.removesuffix('_us')} {v:.1f}" for k, v in limits.items()))
-    parts = {backend: natural_update_parts(samples, rounds, backend) for backend in BACKENDS}
-    for backend, part in parts.items():
-        print(
-            f"\n6. natural full-parameter update at 7 DoF and its parts alone [us], {backend}: "
-            + ", ".join(f"{k.removesuffix('_us')} {v:.1f}" for k, v in part.items())
-        )
-    updates = full_parameter_updates(samples, rounds)
-    natural_loop = natural_closed_loop(2.0 if quick else 10.0, 3 if quick else 5)
+    limits = floor_figures(timings["floor"], reference, loop)
+    print_timings("5. floor [us]", {**timings["floor"], "drake_update": reference})
     print(
-        "\n7. full-parameter update [us] by backend: "
-        + ", ".join(f"{k} {v:.1f}" if isinstance(v, float) else f"{k} {v}" for k, v in updates.items())
+        f"   Drake IDC loop step {limits['drake_idc_loop_step_us']:.1f} us (section 1), "
+        f"budget of a 1.2x loop {limits['budget_1.2x_us']:.1f} us"
     )
+    parts = {}
+    for backend in BACKENDS:
+        part = timings[f"natural_update_parts_{backend}"]
+        print_timings(f"6. natural full-parameter update at 7 DoF and its parts alone [us], {backend}", part)
+        parts[backend] = {f"{name}_us": timing.median for name, timing in part.items()}
+    default = default_backend()
+    update_timings = timings["full_parameter_update"]
+    print_timings(f"7. full-parameter update [us] by backend (default: {default})", update_timings)
+    updates = {
+        **{
+            name: update_timings[f"{name}_{default}"].median
+            for name in ("natural", "gradient", "task_space_natural", "natural_bounded")
+        },
+        "default_backend": default,
+        **{name: timing.median for name, timing in update_timings.items()},
+    }
+    natural_loop = natural_closed_loop(CLOSED_LOOP_S, 3 if quick else 5)
     print(
-        f"   natural full-parameter law, closed loop at 1 kHz: {natural_loop['wall_s']['slotine_li_natural']:.2f} s, "
-        f"x{natural_loop['natural_full_parameter_over_drake_idc']:.2f} Drake's IDC ({natural_loop['wall_s']['drake_idc']:.2f} s)"
+        f"   natural full-parameter law, closed loop at 1 kHz, {CLOSED_LOOP_S:g} s, median of {natural_loop['repeats']}: "
+        f"{natural_loop['wall_s']['slotine_li_natural']:.2f} s, x{natural_loop['natural_full_parameter_over_drake_idc']:.2f} "
+        f"Drake's IDC ({natural_loop['wall_s']['drake_idc']:.2f} s)"
     )
+    machine["load_average_at_end"] = load_average()
+    print(f"\nload average at the end: {' '.join(map(str, machine['load_average_at_end']))}")
     if arguments.json:
         figures = {
             **loop["ratios"],
             "compiled_over_drake_idc": loop["compiled_over_drake_idc"],
             "closed_loop_wall_s": loop["wall_s"],
             "compiled_closed_loop_wall_s": loop["compiled_wall_s"],
-            "update_us": costs,
+            "update_us": {name: timing.median for name, timing in costs.items()},
             "scaling": rows,
             **({"experiment_wall_s": walls} if walls else {}),
             "smoke_wall_s": smoke_walls,
@@ -563,12 +744,18 @@ def main(argv=None) -> None:
             "full_parameter_update_us": updates,
             "natural_full_parameter_over_drake_idc": natural_loop["natural_full_parameter_over_drake_idc"],
             "natural_full_parameter_closed_loop_wall_s": natural_loop["wall_s"],
-            "quick": quick,
-            "machine": {
-                "processor": platform.processor() or platform.machine(),
-                "python": platform.python_version(),
-                "drake": version("drake"),
+            "per_call_timings": {
+                "method": method,
+                **{
+                    section: {
+                        "_".join(map(str, name)) if isinstance(name, tuple) else name: dataclasses.asdict(timing)
+                        for name, timing in batches.items()
+                    }
+                    for section, batches in timings.items()
+                },
             },
+            "quick": quick,
+            "machine": machine,
         }
         arguments.json.write_text(json.dumps(figures, indent=2) + "\n")
 
