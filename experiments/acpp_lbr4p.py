@@ -147,9 +147,10 @@ def prepare(argv=None):
         positive_scalar(period, f"sweep_periods[{i}]")
     if config.duration < 10 * max([positive_scalar(config.period, "period"), *config.sweep_periods]):
         raise ValueError(f"duration: must be at least 10 sampling periods, got {config.duration:g} s")
-    arms.true_reflected_inertia(config.model, config.actuator_set, config.true_reflected_inertia_scale)
+    with cli.config_keys({"reflected_inertia_scale": "true_reflected_inertia_scale"}):  # the library's name
+        arms.true_reflected_inertia(config.model, config.actuator_set, config.true_reflected_inertia_scale)
     for i, scale in enumerate(config.sensitivity_scales):
-        with cli.config_keys({"true_reflected_inertia_scale": f"sensitivity_scales[{i}]"}):
+        with cli.config_keys({"reflected_inertia_scale": f"sensitivity_scales[{i}]"}):
             arms.true_reflected_inertia(config.model, config.actuator_set, scale)
     for i, name in enumerate(config.sensitivity_actuator_sets):
         with cli.config_keys({"actuator_set": f"sensitivity_actuator_sets[{i}]"}):

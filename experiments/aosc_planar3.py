@@ -34,8 +34,8 @@ DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "aosc_planar3.yam
 RUNS = ("aosc", "aosc_frozen", "osc_exact", "osc_wrong")
 # Library parameters whose config key has another name (the others share the name).
 CONFIG_KEYS = {
-    "model_mass_scale": "wrong_mass_scale",
-    "model_inertia_scale": "wrong_inertia_scale",
+    "mass_scale": "wrong_mass_scale",  # make_control_plant's names, in its messages
+    "inertia_scale": "wrong_inertia_scale",
     "amplitudes": "nullspace_amplitudes",
     "angular_frequencies": "nullspace_frequency",
     "phases": "nullspace_phases",
