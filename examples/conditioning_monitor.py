@@ -117,7 +117,7 @@ def main(argv=None) -> None:
         "min_eig_M_plus_estimate": float(min_eig_estimate.min()),
         "final_estimate": logs["estimate"][-1].tolist(),
     }
-    print(f"ACPP on the LBR4+, {t[-1]:g} s: final |q - q_d| = {final_error:.3g} rad")
+    print(f"ACPP on the {arms.arm_name(model)}, {t[-1]:g} s: final |q - q_d| = {final_error:.3g} rad")
     print(f"cond(M(q))                 link-only model: {cond_links[0]:.3g} at q0, {cond_links_at_qd:.3g} at q_d")
     print(f"cond(M(q) + diag(a_hat))   final: {cond_estimate[-1]:.3g} (max along the run {cond_estimate.max():.3g})")
     print(f"cond(M(q) + M_m)           true plant, final: {cond_true[-1]:.3g}")

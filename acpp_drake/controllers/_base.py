@@ -84,7 +84,7 @@ class SampledController(LeafSystem):
     Raises:
         TypeError: if ``control_plant`` is not a MultibodyPlant or ``period`` not a real number.
         ValueError: if ``control_plant`` is not finalized, not fully actuated (one actuator per velocity) or
-            has more positions than velocities, or ``period`` is not > 0.
+            has more positions than velocities, or ``period`` is not > 0 or is longer than ``LONGEST_PERIOD`` (1 s).
     """
 
     def __init__(self, control_plant: MultibodyPlant, period: float):
