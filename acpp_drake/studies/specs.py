@@ -14,7 +14,7 @@ from dataclasses import InitVar, dataclass
 import numpy as np
 from pydrake.systems.framework import System
 
-from acpp_drake import arms
+from acpp_drake import arms, validation
 from acpp_drake.arms.effects import PlantEffects
 from acpp_drake.controllers import (
     AdaptiveActuatorInertiaController,
@@ -401,14 +401,11 @@ def _renamed(spec, old_values: dict, prefix: str = "true_") -> None:
     """Moves the values given under a field's former name (an ``InitVar``) to the field ``prefix + name``, with a
     FutureWarning; a value given under both names raises."""
     for old, value in old_values.items():
-        if value is None:
-            continue
-        new = prefix + old
-        default = next(f.default for f in dataclasses.fields(spec) if f.name == new)
-        if getattr(spec, new) != default:
-            raise ValueError(f"{old}: the former name of {new}; give {new} only")
-        warnings.warn(f"{type(spec).__name__}: {old} is deprecated; it is now {new}", FutureWarning, stacklevel=4)
-        object.__setattr__(spec, new, value)
+        if value is not None:
+            new = prefix + old
+            default = next(f.default for f in dataclasses.fields(spec) if f.name == new)
+            given = validation.renamed_argument(getattr(spec, new), default, value, old, new, stacklevel=5)
+            object.__setattr__(spec, new, given)
 
 
 def _saturation(logs) -> str:
